@@ -1,0 +1,11 @@
+# The format library: no GL, no Embree.
+add_library(q3bsp STATIC
+  bsp.cpp
+  entities.cpp
+  map_file.cpp
+  srf.cpp
+  shader_script.cpp
+  filesystem.cpp
+  image.cpp
+)
+target_link_libraries(q3bsp PUBLIC glm::glm PRIVATE PkgConfig::LIBZIP OpenImageIO::OpenImageIO)

@@ -1,0 +1,21 @@
+# q3lightcore: the light compiler's phases (one file each). q3diff: lighting comparison (no Embree).
+# q3light: the command line tool that dispatches to both. None of these link a GL library.
+file(GLOB Q3LIGHT_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(REMOVE_ITEM Q3LIGHT_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+add_library(q3lightcore STATIC ${Q3LIGHT_CORE_SOURCES})
+target_link_libraries(q3lightcore PUBLIC q3bsp glm::glm embree TBB::tbb spdlog::spdlog nlohmann_json::nlohmann_json
+                                  CLI11::CLI11)
+target_compile_definitions(q3lightcore PUBLIC Q3LIGHT_VERSION="${PROJECT_VERSION}")
+
+file(GLOB Q3DIFF_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/diff/*.cpp)
+if(Q3DIFF_SOURCES)
+  add_library(q3diff STATIC ${Q3DIFF_SOURCES})
+  target_link_libraries(q3diff PUBLIC q3bsp glm::glm nlohmann_json::nlohmann_json PRIVATE OpenImageIO::OpenImageIO)
+endif()
+
+add_executable(q3light main.cpp)
+target_link_libraries(q3light PRIVATE q3lightcore)
+if(TARGET q3diff)
+  target_link_libraries(q3light PRIVATE q3diff)
+  target_compile_definitions(q3light PRIVATE Q3LIGHT_HAVE_DIFF=1)
+endif()

@@ -1,0 +1,320 @@
+#include "q3light/bounce.h"
+
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <spdlog/spdlog.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "q3light/radiosity_sampling.h"
+
+namespace q3l {
+
+namespace {
+
+// Farther than any two points of a map (coordinates are bounded by ±65536 and a little).
+constexpr float kFar = 4.0e5f;
+// Rays per work item: a patch holding much of the power shoots many rays, split for the threads.
+constexpr uint32_t kRaysPerTask = 512;
+// Fixed-point power landing on a patch: integer sums are the same in any order, hence for any thread
+// count. A ray's power is at most 2^30 quanta, so 2^33 rays per bounce cannot overflow.
+constexpr double kQuantaPerMaxRay = 1073741824.0; // 2^30
+
+// Stream tags, so that the shooting, gathering and ray-count streams of one patch are independent.
+constexpr uint64_t kShootTag = 1, kGatherTag = 2, kRouletteTag = 3;
+
+uint64_t patchStream(uint64_t seed, uint64_t tag, uint64_t patch, uint64_t bounce) {
+    return sampling::hashCombine(sampling::hashCombine(sampling::hashCombine(seed, tag), patch), bounce);
+}
+
+bool finiteNonNegative(const glm::vec3& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && v.x >= 0.0f && v.y >= 0.0f &&
+           v.z >= 0.0f;
+}
+
+// One ray of a patch's stream: a point uniform over the patch, a cosine-weighted direction about its
+// surface. Returns the patch the ray lands on (−1: none).
+int shootRay(const PatchSet& patches, const RayTracer& tracer, size_t patch, const sampling::RayStream& stream,
+             uint32_t index) {
+    const SurfaceSample sample = patches.samplePoint(patch, stream.position(index));
+    const glm::vec3 dir = sampling::cosineDirection(sample.normal, stream.direction(index));
+    glm::vec3 origin = patches.rayOrigin(patch, sample);
+    RayHit hit = tracer.intersect(origin, dir, kFar);
+    int target = patches.locate(origin, dir, hit);
+    if (target < 0 && hit.hit && !hit.sky) {
+        // Landed on something without a patch facing it: a ray that slipped through a face it started in
+        // the plane of, at the surface's edge. Try once more from a little inside.
+        origin = patches.rayOrigin(patch, patches.pulledInside(patch, sample));
+        hit = tracer.intersect(origin, dir, kFar);
+        target = patches.locate(origin, dir, hit);
+    }
+    return target;
+}
+
+// The direct light of a patch: the mean of its luxels weighted by the area of the surface each covers
+// (a luxel on the surface's edge covers half a footprint), so that E · A is the power it received. Where
+// no luxel covers any area, the plain mean of its mapped luxels.
+glm::vec3 patchEmission(const RadiosityPatch& patch, const LuxelGrid& grid, const std::vector<float>& luxelArea,
+                        const std::vector<glm::vec3>& light) {
+    glm::dvec3 weighted(0.0), plain(0.0);
+    double weight = 0.0;
+    int mapped = 0;
+    for (int j = patch.luxelY0; j < patch.luxelY1; ++j)
+        for (int i = patch.luxelX0; i < patch.luxelX1; ++i) {
+            const size_t k = grid.index(i, j);
+            if (k >= light.size() || k >= luxelArea.size()) continue;
+            const glm::dvec3 value(finiteNonNegative(light[k]) ? light[k] : glm::vec3(0.0f));
+            weighted += value * double(luxelArea[k]);
+            weight += double(luxelArea[k]);
+            if (grid.mapped[k]) {
+                plain += value;
+                ++mapped;
+            }
+        }
+    if (weight > 0.0) return glm::vec3(weighted / weight);
+    return mapped > 0 ? glm::vec3(plain / double(mapped)) : glm::vec3(0.0f);
+}
+
+} // namespace
+
+std::string BounceStats::summary() const {
+    return fmt::format("{} patches, {} bounces, {} rays, unshot {:.2e}, {:.2f} s", patches, iterations, rays,
+                       unshotFraction, seconds);
+}
+
+BounceSettings bounceSettings(const LightOptions& options) {
+    BounceSettings settings;
+    settings.maxBounces = std::max(options.bounce, 0);
+    settings.bounceScale = options.bounceScale;
+    return settings;
+}
+
+glm::vec3 effectiveReflectance(const SurfaceMaterial& material, float bounceScale) {
+    return material.reflectance * material.bounceScale * bounceScale * (562.5f / 255.0f);
+}
+
+glm::vec3 effectiveReflectance(const SurfaceMaterial& material, const LightOptions& options) {
+    return effectiveReflectance(material, options.bounceScale);
+}
+
+bool reflectsLight(const SurfaceMaterial& material) {
+    return !material.sky && !material.translucent;
+}
+
+BounceSolution::BounceSolution(const Scene& scene, const RayTracer& tracer, const LightmapLayout& layout,
+                               const PatchOptions& patchOptions)
+    : scene_(&scene), tracer_(&tracer), patches_(scene, layout, patchOptions),
+      indirect_(patches_.size(), glm::vec3(0.0f)), radiosity_(patches_.size(), glm::vec3(0.0f)) {}
+
+uint64_t BounceSolution::pointSeed(const glm::vec3& point, const glm::vec3& normal) {
+    uint64_t h = 0;
+    for (float f : {point.x, point.y, point.z, normal.x, normal.y, normal.z})
+        h = sampling::hashCombine(h, std::bit_cast<uint32_t>(f));
+    return h;
+}
+
+glm::vec3 BounceSolution::radiosityAlong(const glm::vec3& origin, const glm::vec3& dir) const {
+    const int patch = patches_.locate(origin, dir, tracer_->intersect(origin, dir, kFar));
+    return patch >= 0 ? radiosity_[size_t(patch)] : glm::vec3(0.0f);
+}
+
+glm::vec3 BounceSolution::indirectAt(const glm::vec3& point, const glm::vec3& normal, int rays) const {
+    if (rays <= 0) return glm::vec3(0.0f);
+    const sampling::RayStream stream(sampling::hashCombine(seed_, pointSeed(point, normal)));
+    glm::vec3 sum(0.0f);
+    // Cosine-weighted directions: the irradiance is the plain mean of the radiosity seen.
+    for (int m = 0; m < rays; ++m)
+        sum += radiosityAlong(point, sampling::cosineDirection(normal, stream.direction(uint32_t(m))));
+    return sum / float(rays);
+}
+
+std::vector<std::pair<int, double>> estimateFormFactors(const PatchSet& patches, const RayTracer& tracer,
+                                                        size_t patch, int rays, uint64_t seed) {
+    const sampling::RayStream stream(sampling::hashCombine(seed, patch));
+    std::map<int, int> hits;
+    for (int m = 0; m < rays; ++m) {
+        const int target = shootRay(patches, tracer, patch, stream, uint32_t(m));
+        if (target >= 0) ++hits[target];
+    }
+    std::vector<std::pair<int, double>> out;
+    for (const auto& [target, count] : hits)
+        out.emplace_back(target, double(count) / double(rays));
+    return out;
+}
+
+BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const LightmapLayout& layout,
+                           LuxelLight& luxels, const BounceSettings& settings, BounceStats& stats) {
+    const auto start = std::chrono::steady_clock::now();
+    BounceSolution solution(scene, tracer, layout, PatchOptions{settings.patchSize});
+    solution.seed_ = settings.seed;
+    const PatchSet& patches = solution.patches_;
+    const size_t count = patches.size();
+    stats.patches = int(count);
+    if (luxels.grids.size() != layout.grids.size())
+        throw std::invalid_argument("bounce: the luxel light does not match the lightmap layout");
+
+    // Reflectance and emission of every patch.
+    std::vector<glm::vec3> reflectance(count, glm::vec3(0.0f)), emission(count, glm::vec3(0.0f));
+    for (size_t p = 0; p < count; ++p) {
+        const RadiosityPatch& patch = patches[p];
+        const SurfaceMaterial& material = scene.materials[size_t(patch.surface)];
+        emission[p] = patchEmission(patch, layout.grids[size_t(patch.grid)], patches.luxelArea(size_t(patch.grid)),
+                                    luxels.grids[size_t(patch.grid)]);
+        if (!reflectsLight(material)) continue;
+        const glm::vec3 r = effectiveReflectance(material, settings.bounceScale);
+        if (!(r.x < 1.0f && r.y < 1.0f && r.z < 1.0f) && settings.maxBounces > 0)
+            throw std::runtime_error(fmt::format(
+                "shader {}: effective reflectance ({:.4f} {:.4f} {:.4f}) >= 1 (reflectance × q3map_bounceScale {} × "
+                "-bouncescale {} × 562.5/255): the bounces would not converge; lower q3map_bounceScale or "
+                "-bouncescale",
+                material.shaderName, r.x, r.y, r.z, material.bounceScale, settings.bounceScale));
+        reflectance[p] = finiteNonNegative(r) ? r : glm::vec3(0.0f);
+    }
+
+    std::vector<glm::vec3> unshot = emission, lastBounce(count, glm::vec3(0.0f));
+    std::vector<glm::vec3>& indirect = solution.indirect_;
+    std::vector<std::atomic<int64_t>> landed(3 * count);
+    std::vector<uint32_t> rayCount(count);
+    std::vector<glm::dvec3> rayPower(count);
+    double firstPower = 0.0;
+    bool capped = false;
+    auto unshotPower = [&](std::vector<glm::dvec3>& power) {
+        double total = 0.0; // in patch order: the same sum for any thread count
+        for (size_t p = 0; p < count; ++p) {
+            power[p] = patches[p].area * glm::dvec3(reflectance[p]) * glm::dvec3(unshot[p]);
+            total += power[p].x + power[p].y + power[p].z;
+        }
+        return total;
+    };
+    std::vector<glm::dvec3> power(count);
+    for (int bounce = 1; bounce <= settings.maxBounces; ++bounce) {
+        const double total = unshotPower(power);
+        if (bounce == 1) firstPower = total;
+        if (!(firstPower > 0.0) || !std::isfinite(total) || total <= settings.tolerance * firstPower) break;
+
+        // Rays in proportion to power, so that every ray of the bounce carries the same power; the
+        // fractional ray of each patch is shot with that probability (unbiased).
+        const double rays = double(std::max(settings.raysPerPatch, 1)) * double(count) * (total / firstPower);
+        double maxRayPower = 0.0;
+        std::vector<std::pair<uint32_t, uint32_t>> tasks; // (patch, first ray)
+        for (size_t p = 0; p < count; ++p) {
+            const double share = power[p].x + power[p].y + power[p].z;
+            const double expected = share > 0.0 ? rays * share / total : 0.0;
+            const double whole = std::floor(expected);
+            const double u = sampling::unitFromHash(patchStream(settings.seed, kRouletteTag, p, uint64_t(bounce)));
+            rayCount[p] = uint32_t(std::min(whole + (u < expected - whole ? 1.0 : 0.0), 4.0e9));
+            rayPower[p] = rayCount[p] > 0 ? power[p] / expected : glm::dvec3(0.0);
+            if (rayCount[p] > 0)
+                maxRayPower = std::max({maxRayPower, rayPower[p].x, rayPower[p].y, rayPower[p].z});
+            for (uint32_t first = 0; first < rayCount[p]; first += kRaysPerTask)
+                tasks.emplace_back(uint32_t(p), first);
+            stats.rays += rayCount[p];
+        }
+        const double quantum = maxRayPower > 0.0 ? maxRayPower / kQuantaPerMaxRay : 1.0;
+        for (auto& a : landed)
+            a.store(0, std::memory_order_relaxed);
+
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, tasks.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t t = r.begin(); t != r.end(); ++t) {
+                const auto [p, first] = tasks[t];
+                const sampling::RayStream stream(patchStream(settings.seed, kShootTag, p, uint64_t(bounce)));
+                const int64_t quanta[3] = {std::llround(rayPower[p].x / quantum), std::llround(rayPower[p].y / quantum),
+                                           std::llround(rayPower[p].z / quantum)};
+                const uint32_t end = std::min(rayCount[p], first + kRaysPerTask);
+                for (uint32_t m = first; m < end; ++m) {
+                    const int target = shootRay(patches, tracer, p, stream, m);
+                    if (target < 0 || !patches[size_t(target)].receives) continue;
+                    for (int c = 0; c < 3; ++c)
+                        landed[3 * size_t(target) + size_t(c)].fetch_add(quanta[c], std::memory_order_relaxed);
+                }
+            }
+        });
+
+        for (size_t p = 0; p < count; ++p) {
+            const glm::dvec3 arrived(double(landed[3 * p].load()), double(landed[3 * p + 1].load()),
+                                     double(landed[3 * p + 2].load()));
+            const glm::vec3 light = glm::vec3(arrived * quantum / patches[p].area);
+            lastBounce[p] = finiteNonNegative(light) ? light : glm::vec3(0.0f);
+            indirect[p] += lastBounce[p];
+            unshot[p] = lastBounce[p];
+        }
+        stats.iterations = bounce;
+        capped = bounce == settings.maxBounces;
+        spdlog::debug("bounce {}: {:.0f} rays, unshot power {:.3e} of the first bounce's", bounce, rays,
+                      total / firstPower);
+    }
+    stats.unshotFraction = firstPower > 0.0 ? unshotPower(power) / firstPower : 0.0;
+
+    // What each patch radiates for gathering: N − 1 bounces of its own, so a gathering point gets N.
+    for (size_t p = 0; p < count; ++p)
+        solution.radiosity_[p] = stats.iterations > 0
+                                     ? reflectance[p] * (emission[p] + indirect[p] - (capped ? lastBounce[p] : glm::vec3(0.0f)))
+                                     : glm::vec3(0.0f);
+
+    // Surfaces rays cannot land on (patches without shadows, translucent ones) gather their light instead.
+    std::vector<uint32_t> gatherers;
+    for (size_t p = 0; p < count; ++p)
+        if (!patches[p].receives) gatherers.push_back(uint32_t(p));
+    const int gatherRays = std::max(settings.gatherRays, 1);
+    if (stats.iterations > 0) {
+        tbb::parallel_for(size_t(0), gatherers.size(), [&](size_t k) {
+            const uint32_t p = gatherers[k];
+            const sampling::RayStream stream(patchStream(settings.seed, kGatherTag, p, 0));
+            glm::vec3 sum(0.0f);
+            for (int m = 0; m < gatherRays; ++m) {
+                const SurfaceSample sample = patches.samplePoint(p, stream.position(uint32_t(m)));
+                const glm::vec3 origin = patches.rayOrigin(p, sample);
+                sum += solution.radiosityAlong(origin,
+                                               sampling::cosineDirection(sample.normal, stream.direction(uint32_t(m))));
+            }
+            indirect[p] = sum / float(gatherRays);
+        });
+        stats.rays += uint64_t(gatherers.size()) * uint64_t(gatherRays);
+    }
+
+    // Back to the luxels: interpolated between patch centres; grids too thin for any patch gather per luxel.
+    std::vector<uint64_t> luxelGatherRays(layout.grids.size(), 0);
+    if (stats.iterations > 0) {
+        tbb::parallel_for(size_t(0), layout.grids.size(), [&](size_t g) {
+            const LuxelGrid& grid = layout.grids[g];
+            std::vector<glm::vec3>& light = luxels.grids[g];
+            if (light.size() != size_t(grid.width) * size_t(grid.height)) return;
+            const GridBlocks& blocks = patches.blocks(g);
+            const bool anyPatch = !blocks.nearestPatch.empty() && blocks.nearestPatch[0] >= 0;
+            for (int j = 0; j < grid.height; ++j)
+                for (int i = 0; i < grid.width; ++i) {
+                    const size_t k = grid.index(i, j);
+                    if (!grid.mapped[k]) continue;
+                    glm::vec3 add;
+                    if (anyPatch) {
+                        add = patches.interpolate(g, i, j, indirect);
+                    } else {
+                        const glm::vec3 point = liftSamplePoint(scene, grid.position[k], grid.normal[k]);
+                        add = solution.indirectAt(point, grid.normal[k], gatherRays);
+                        luxelGatherRays[g] += uint64_t(gatherRays);
+                    }
+                    if (finiteNonNegative(add)) light[k] += add;
+                }
+        });
+    }
+    for (uint64_t n : luxelGatherRays)
+        stats.rays += n;
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return solution;
+}
+
+void bounceLight(const Scene& scene, const RayTracer& tracer, const LightSet&, const LightmapLayout& layout,
+                 LuxelLight& luxels, const LightOptions& options, BounceStats& stats) {
+    solveBounce(scene, tracer, layout, luxels, bounceSettings(options), stats);
+}
+
+} // namespace q3l

@@ -1,0 +1,209 @@
+#include "q3light/compile.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <spdlog/spdlog.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include "bsp/bsp.h"
+#include "bsp/error.h"
+#include "bsp/map_file.h"
+#include "bsp/srf.h"
+#include "q3light/bounce.h"
+#include "q3light/direct.h"
+#include "q3light/lightgrid.h"
+#include "q3light/lights.h"
+#include "q3light/lightmap_alloc.h"
+#include "q3light/scene.h"
+#include "q3light/trace_embree.h"
+#include "q3light/vertexlight.h"
+#include "q3light/write.h"
+
+namespace q3l {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Times each phase and prints one line per phase (the summary lists them again).
+class PhaseTimer {
+  public:
+    void start(const char* name) {
+        name_ = name;
+        begin_ = Clock::now();
+        spdlog::info("{} ...", name);
+    }
+    double stop() {
+        const double seconds = std::chrono::duration<double>(Clock::now() - begin_).count();
+        phases_.push_back({name_, seconds});
+        spdlog::info("{}: {:.2f} s", name_, seconds);
+        return seconds;
+    }
+    const std::vector<std::pair<std::string, double>>& phases() const { return phases_; }
+
+  private:
+    std::string name_;
+    Clock::time_point begin_;
+    std::vector<std::pair<std::string, double>> phases_;
+};
+
+double peakMemoryMiB() {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return double(usage.ru_maxrss) / 1024.0;
+}
+
+std::vector<bsp::Entity> loadLightEntities(const LightOptions& options, const std::vector<bsp::Entity>& bspEntities) {
+    std::vector<bsp::Entity> lights;
+    if (std::filesystem::exists(options.mapPath)) {
+        const bsp::MapFile map = bsp::readMap(options.mapPath);
+        for (const bsp::MapEntity& e : map.entities)
+            lights.push_back(e.entity); // all entities: lights plus their targets
+        return lights;
+    }
+    spdlog::warn("{}: no .map beside the BSP; using the light entities of the BSP itself", options.mapPath);
+    return bspEntities;
+}
+
+} // namespace
+
+void compileLighting(const LightOptions& options) {
+    PhaseTimer timer;
+    const auto wallStart = Clock::now();
+    std::optional<tbb::global_control> threadLimit;
+    if (options.threads > 0)
+        threadLimit.emplace(tbb::global_control::max_allowed_parallelism, size_t(options.threads));
+    for (const std::string& name : options.unimplemented)
+        spdlog::warn("option -{} is accepted but not implemented in this version; it has no effect", name);
+
+    timer.start("load");
+    bsp::Bsp bsp = bsp::readBsp(options.bspPath);
+    const std::vector<bsp::Entity> bspEntities = bsp::parseEntities(bsp.entities, options.bspPath);
+    std::vector<bsp::Entity> lightEntities = loadLightEntities(options, bspEntities);
+    const std::optional<bsp::SrfFile> srf =
+        bsp::readSrfIfPresent(std::filesystem::path(options.bspPath).replace_extension(".srf").string());
+    bsp::FileSystemOptions fsOptions{options.basePaths, options.baseGame, options.game};
+    const bsp::FileSystem fs(fsOptions);
+    const bsp::ShaderLibrary shaders = bsp::ShaderLibrary::loadAll(fs);
+    for (const auto& e : shaders.errors())
+        spdlog::warn("{}:{}: {}", e.file, e.line, e.message);
+    timer.stop();
+
+    timer.start("scene");
+    const Scene scene = buildScene(bsp, shaders, fs, srf, std::move(lightEntities), options);
+    const RayTracer tracer(scene);
+    const LightSet lights = createLights(scene, options);
+    timer.stop();
+    spdlog::info("{} surfaces, {} occluder triangles ({} sky, {} filtering); {} point lights, {} suns, "
+                 "{} area-light triangles",
+                 bsp.surfaces.size(), scene.opaque.triangleCount(), scene.sky.triangleCount(),
+                 scene.filtered.triangleCount(), lights.points.size(), lights.suns.size(), lights.areas.size());
+
+    timer.start("lightmaps");
+    std::vector<LightmapRequest> requests;
+    for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
+        const SurfaceMaterial& m = scene.materials[i];
+        if (m.mode != LightingMode::Lightmap) continue;
+        requests.push_back({int(i), m.sampleSize, m.lightmapAxis});
+    }
+    LightingResult result;
+    result.layout = allocateLightmaps(bsp, requests, options.lightmapSize);
+    timer.stop();
+
+    timer.start("direct light");
+    const DirectLighting direct(scene, lights, tracer);
+    LightmapDirectStats luxelStats;
+    result.luxels = lightLuxels(direct, result.layout, options, luxelStats);
+    timer.stop();
+
+    BounceStats bounceStats;
+    if (options.bounce > 0) {
+        timer.start("bounce");
+        bounceLight(scene, tracer, lights, result.layout, result.luxels, options, bounceStats);
+        timer.stop();
+    }
+
+    DirectStats vertexStats, gridStats;
+    timer.start("vertex light");
+    result.vertexLight = computeVertexLight(direct, result.layout, result.luxels, vertexStats);
+    timer.stop();
+
+    if (!options.noGrid) {
+        timer.start("light grid");
+        glm::vec3 gridSize(64.0f, 64.0f, 128.0f);
+        for (const bsp::Entity& e : scene.entities)
+            if (e.classname() == "worldspawn")
+                if (auto g = e.getVec3("gridsize"); g && g->x > 0 && g->y > 0 && g->z > 0) gridSize = *g;
+        result.gridDimensions = gridDimensions(scene.worldMins, scene.worldMaxs, gridSize);
+        result.grid = computeLightGrid(direct, result.gridDimensions, gridStats);
+        result.hasGrid = true;
+        timer.stop();
+    }
+
+    timer.start("write");
+    storeLighting(bsp, scene, lights, result, options);
+    validateBsp(bsp, options.outputPath);
+    bsp::writeBspAtomic(bsp, options.outputPath);
+    timer.stop();
+
+    // Summary.
+    const double wall = std::chrono::duration<double>(Clock::now() - wallStart).count();
+    const uint64_t rays = tracer.raysTraced();
+    std::printf("q3light: %s → %s\n", options.bspPath.c_str(), options.outputPath.c_str());
+    std::printf("  surfaces %zu (lightmapped %zu), luxels %llu in %d pages, lights %zu point + %zu sun + %zu area\n",
+                bsp.surfaces.size(), result.layout.grids.size(), (unsigned long long)luxelStats.luxels,
+                result.layout.numPages, lights.points.size(), lights.suns.size(), lights.areas.size());
+    std::printf("  rays %llu (%.2f M/s over the whole run), grid %d×%d×%d, peak memory %.0f MiB, threads %d\n",
+                (unsigned long long)rays, wall > 0 ? double(rays) / wall / 1e6 : 0.0,
+                result.gridDimensions.counts[0], result.gridDimensions.counts[1],
+                result.gridDimensions.counts[2], peakMemoryMiB(),
+                options.threads > 0 ? options.threads : tbb::info::default_concurrency());
+    std::printf("  time:");
+    for (const auto& [name, seconds] : timer.phases())
+        std::printf(" %s %.2fs,", name.c_str(), seconds);
+    std::printf(" total %.2fs\n", wall);
+    if (options.verbose) {
+        const DirectStats& d = luxelStats.direct;
+        std::printf("  skipped: %llu light tests culled by PVS, %llu by plane side, %llu by envelope, %llu by spot "
+                    "cone, %llu suns facing away; %llu of %llu tests traced a shadow ray\n",
+                    (unsigned long long)d.culledByPvs, (unsigned long long)d.culledByPlane,
+                    (unsigned long long)d.culledByEnvelope, (unsigned long long)d.culledBySpot,
+                    (unsigned long long)d.sunSkipped, (unsigned long long)d.shadowRays,
+                    (unsigned long long)d.lightTests);
+        std::printf("  adaptive subsamples on %llu luxels; vertex samples %llu; grid samples %llu\n",
+                    (unsigned long long)luxelStats.adaptiveLuxels, (unsigned long long)vertexStats.samples,
+                    (unsigned long long)gridStats.samples);
+        if (options.bounce > 0)
+            std::printf("  bounce: %s\n", bounceStats.summary().c_str());
+    }
+}
+
+int runLight(int argc, char** argv) {
+    std::optional<LightOptions> options;
+    try {
+        options = parseLightOptions(argc, argv);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s\n", e.what());
+        return 2;
+    }
+    if (!options) return 0;
+    spdlog::set_pattern(isatty(fileno(stderr)) ? "%^%l%$: %v" : "%l: %v");
+    spdlog::set_level(options->verbose ? spdlog::level::debug : spdlog::level::info);
+    try {
+        compileLighting(*options);
+    } catch (const bsp::FormatError& e) {
+        std::fprintf(stderr, "%s\n", e.what());
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "q3light: %s\n", e.what());
+        return 2;
+    }
+    return 0;
+}
+
+} // namespace q3l

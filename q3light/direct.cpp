@@ -1,0 +1,515 @@
+#include "q3light/direct.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace q3l {
+
+void DirectStats::add(const DirectStats& o) {
+    samples += o.samples;
+    lightTests += o.lightTests;
+    culledByPvs += o.culledByPvs;
+    culledByPlane += o.culledByPlane;
+    culledByEnvelope += o.culledByEnvelope;
+    culledBySpot += o.culledBySpot;
+    shadowRays += o.shadowRays;
+    sunSkipped += o.sunSkipped;
+}
+
+DirectLighting::DirectLighting(const Scene& scene, const LightSet& lights, const RayTracer& tracer)
+    : scene_(scene), lights_(lights), tracer_(tracer), surfaceClusters_(scene.bsp->surfaces.size()) {
+    const bsp::Bsp& bsp = *scene.bsp;
+    for (const bsp::Leaf& leaf : bsp.leafs) {
+        if (leaf.cluster < 0) continue;
+        for (int k = 0; k < leaf.numLeafSurfaces; ++k) {
+            auto& list = surfaceClusters_[size_t(bsp.leafSurfaces[size_t(leaf.firstLeafSurface + k)])];
+            if (std::find(list.begin(), list.end(), leaf.cluster) == list.end()) list.push_back(leaf.cluster);
+        }
+    }
+    for (auto& list : surfaceClusters_)
+        std::sort(list.begin(), list.end());
+    for (const SurfaceMaterial& m : scene.materials)
+        anySky_ = anySky_ || m.sky;
+}
+
+float DirectLighting::pointLightValue(const PointLight& light, const glm::vec3& point, float cosTheta,
+                                      float distance, DirectStats* stats) {
+    float spotFactor = 1.0f;
+    if (light.spot) {
+        const glm::vec3 fromLight = point - light.origin;
+        const float along = glm::dot(fromLight, light.spotDirection);
+        if (along <= 0.0f) {
+            if (stats) ++stats->culledBySpot;
+            return 0.0f;
+        }
+        const float coneRadius = light.spotRadiusByDistance * along;
+        const float offAxis = glm::length(fromLight - light.spotDirection * along);
+        if (offAxis >= coneRadius) {
+            if (stats) ++stats->culledBySpot;
+            return 0.0f;
+        }
+        // A soft edge over the outer 32 units of the cone.
+        if (offAxis > coneRadius - 32.0f) spotFactor = (coneRadius - offAxis) / 32.0f;
+    }
+    const float angle = light.noAngle ? 1.0f : cosTheta;
+    float value;
+    if (light.linear) {
+        value = light.photons / 8000.0f * angle - light.fade * distance;
+    } else {
+        const float d = std::max(distance, 16.0f);
+        value = light.photons * angle / (d * d);
+    }
+    return std::max(value, 0.0f) * spotFactor;
+}
+
+LightCandidates DirectLighting::allLights() const {
+    LightCandidates c;
+    for (uint32_t i = 0; i < lights_.points.size(); ++i)
+        c.points.push_back(i);
+    for (uint32_t i = 0; i < lights_.emitters.size(); ++i)
+        c.areas.push_back(i);
+    for (uint32_t i = 0; i < lights_.suns.size(); ++i)
+        c.suns.push_back(i);
+    return c;
+}
+
+LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec3& maxs,
+                                           const std::vector<int>& clusters, const glm::vec3* planeNormal,
+                                           float planeDist, DirectStats& stats) const {
+    const auto& vis = scene_.bsp->visibility;
+    auto seenFrom = [&](int lightCluster) {
+        if (lightCluster < 0 || clusters.empty() || vis.empty()) return true;
+        for (int c : clusters)
+            if (vis.visible(lightCluster, c)) return true;
+        return false;
+    };
+    auto boxDistance = [&](const glm::vec3& p) {
+        const glm::vec3 d = glm::max(glm::max(mins - p, p - maxs), glm::vec3(0.0f));
+        return glm::length(d);
+    };
+    LightCandidates c;
+    for (uint32_t i = 0; i < lights_.points.size(); ++i) {
+        const PointLight& l = lights_.points[i];
+        if (planeNormal && glm::dot(*planeNormal, l.origin) - planeDist <= 0.0f) {
+            ++stats.culledByPlane;
+            continue;
+        }
+        if (boxDistance(l.origin) > l.envelope) {
+            ++stats.culledByEnvelope;
+            continue;
+        }
+        if (!seenFrom(l.cluster)) {
+            ++stats.culledByPvs;
+            continue;
+        }
+        c.points.push_back(i);
+    }
+    for (uint32_t i = 0; i < lights_.emitters.size(); ++i) {
+        const AreaEmitter& e = lights_.emitters[i];
+        if (planeNormal) {
+            // Culled when the emitter lies wholly behind the receiver's plane.
+            bool anyFront = false;
+            for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount && !anyFront; ++t)
+                for (const glm::vec3& v : lights_.emitterTriangles[t])
+                    anyFront = anyFront || glm::dot(*planeNormal, v) - planeDist > 0.01f;
+            if (!anyFront) {
+                ++stats.culledByPlane;
+                continue;
+            }
+        }
+        // Box-to-box distance against the envelope.
+        const glm::vec3 gap = glm::max(glm::max(mins - e.maxs, e.mins - maxs), glm::vec3(0.0f));
+        if (glm::length(gap) > e.envelope) {
+            ++stats.culledByEnvelope;
+            continue;
+        }
+        if (!seenFrom(e.cluster)) {
+            ++stats.culledByPvs;
+            continue;
+        }
+        c.areas.push_back(i);
+    }
+    for (uint32_t i = 0; i < lights_.suns.size(); ++i) {
+        if (planeNormal && glm::dot(*planeNormal, lights_.suns[i].direction) <= 0.0f) {
+            ++stats.sunSkipped;
+            continue;
+        }
+        c.suns.push_back(i);
+    }
+    return c;
+}
+
+glm::vec3 DirectLighting::lightAt(const glm::vec3& point, const glm::vec3& normal,
+                                  const LightCandidates& candidates, bool receiveShadows,
+                                  DirectStats& stats) const {
+    ++stats.samples;
+    glm::vec3 sum(0.0f);
+    const int cluster = scene_.clusterAt(point);
+    const auto& vis = scene_.bsp->visibility;
+    auto shadow = [&](const glm::vec3& dir, float distance) {
+        if (!receiveShadows) return glm::vec3(1.0f);
+        ++stats.shadowRays;
+        return tracer_.transmission(point, dir, distance);
+    };
+    for (uint32_t index : candidates.points) {
+        const PointLight& light = lights_.points[index];
+        ++stats.lightTests;
+        const glm::vec3 d = light.origin - point;
+        const float distance = glm::length(d);
+        if (distance > light.envelope || distance <= 0.0f) {
+            ++stats.culledByEnvelope;
+            continue;
+        }
+        const glm::vec3 l = d / distance;
+        const float cosTheta = glm::dot(normal, l);
+        if (cosTheta <= 0.0f) {
+            ++stats.culledByPlane;
+            continue;
+        }
+        if (light.cluster >= 0 && cluster >= 0 && !vis.visible(light.cluster, cluster)) {
+            ++stats.culledByPvs;
+            continue;
+        }
+        const float value = pointLightValue(light, point, cosTheta, distance, &stats);
+        if (value < lights_.cutoff) {
+            if (value > 0.0f) ++stats.culledByEnvelope;
+            continue;
+        }
+        sum += light.color * value * shadow(l, distance - 0.1f);
+    }
+    for (uint32_t index : candidates.suns) {
+        const SunLight& sun = lights_.suns[index];
+        const float cosTheta = glm::dot(normal, sun.direction);
+        if (cosTheta <= 0.0f) continue;
+        const float value = sun.intensity * cosTheta;
+        if (value < lights_.cutoff * 0.1f) continue;
+        glm::vec3 t(1.0f);
+        if (receiveShadows) {
+            ++stats.shadowRays;
+            t = tracer_.skyTransmission(point, sun.direction);
+        }
+        sum += sun.color * value * t;
+    }
+    for (uint32_t index : candidates.areas) {
+        ++stats.lightTests;
+        sum += emitterAt(lights_.emitters[index], point, &normal, cluster, receiveShadows, stats);
+    }
+    if (!lights_.skies.empty()) sum += skyAt(point, normal, receiveShadows, stats);
+    return sum;
+}
+
+namespace {
+// True when the whole box lies in front of the plane through `point` with normal `n`.
+bool boxInFront(const glm::vec3& mins, const glm::vec3& maxs, const glm::vec3& point, const glm::vec3& n) {
+    const glm::vec3 nearest(n.x >= 0.0f ? mins.x : maxs.x, n.y >= 0.0f ? mins.y : maxs.y, n.z >= 0.0f ? mins.z : maxs.z);
+    return glm::dot(nearest - point, n) > 0.0f;
+}
+} // namespace
+
+glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point, const glm::vec3* normal,
+                                     int cluster, bool receiveShadows, DirectStats& stats) const {
+    const auto& vis = scene_.bsp->visibility;
+    const glm::vec3 gap = glm::max(glm::max(e.mins - point, point - e.maxs), glm::vec3(0.0f));
+    const float boxDistance = glm::length(gap);
+    if (boxDistance > e.envelope) {
+        ++stats.culledByEnvelope;
+        return glm::vec3(0.0f);
+    }
+    if (e.planar && glm::dot(point - e.centroid, e.normal) <= 0.0f) {
+        ++stats.culledByPlane;
+        return glm::vec3(0.0f);
+    }
+    if (e.cluster >= 0 && cluster >= 0 && !vis.visible(e.cluster, cluster)) {
+        ++stats.culledByPvs;
+        return glm::vec3(0.0f);
+    }
+    auto visibility = [&](const glm::vec3& target) {
+        if (!receiveShadows) return glm::vec3(1.0f);
+        const glm::vec3 dt = target - point;
+        const float dl = glm::length(dt);
+        if (dl <= 0.2f) return glm::vec3(1.0f);
+        ++stats.shadowRays;
+        return tracer_.transmission(point, dt / dl, dl - 0.1f);
+    };
+    // Receivers without a surface (the grid) take the form factor of a surface facing the emitter.
+    const glm::vec3 n = normal ? *normal : glm::normalize(e.centroid - point);
+    const float distance = glm::length(point - e.centroid);
+
+    // The exact form factor of the whole surface: its outline when nothing needs clipping, else its
+    // triangles clipped to the receiver's hemisphere. Beyond 5 radii a planar emitter is a point source,
+    // F = A cosθe cosθr / (π d²), within about (r/d)² ≈ 4 %.
+    float f = 0.0f;
+    if (e.planar && distance > 5.0f * e.radius) {
+        const glm::vec3 l = (e.centroid - point) / distance;
+        const float cosReceiver = glm::dot(n, l), cosEmitter = -glm::dot(e.normal, l);
+        if (cosReceiver > 0.0f && cosEmitter > 0.0f)
+            f = e.area * cosReceiver * cosEmitter / (3.14159265f * distance * distance);
+    } else if (e.planar && e.edgeCount > 0 && boxInFront(e.mins, e.maxs, point, n)) {
+        f = pointToOutlineFormFactor(point, n, &lights_.emitterEdges[e.firstEdge], int(e.edgeCount));
+    } else {
+        for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t)
+            f += pointToPolygonFormFactor(point, n, lights_.emitterTriangles[t].data(), 3);
+    }
+    const float value = e.value * f;
+    if (value < lights_.cutoff) return glm::vec3(0.0f);
+    if (!receiveShadows) return e.color * value;
+    if (distance > 2.0f * e.radius) return e.color * value * visibility(e.centroid + e.normal * 0.25f);
+
+    // Near field: the visible fraction, from shadow rays to pieces made by bisecting the longest edge
+    // while a piece is closer than `split` of its radii. Each ray is weighted by its piece's point-source
+    // form factor, so a fully lit or fully shadowed point is exact and a penumbra is resolved by pieces.
+    const float split = lights_.nearFieldSplit;
+    struct Piece {
+        glm::vec3 v[3];
+    };
+    Piece stack[64];
+    glm::vec3 visibleWeight(0.0f);
+    float totalWeight = 0.0f;
+    for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
+        int top = 0;
+        const auto& root = lights_.emitterTriangles[t];
+        stack[top++] = {{root[0], root[1], root[2]}};
+        while (top > 0) {
+            const Piece piece = stack[--top];
+            const glm::vec3 centre = (piece.v[0] + piece.v[1] + piece.v[2]) / 3.0f;
+            float radius = 0.0f, longest = 0.0f;
+            int longestEdge = 0;
+            for (int k = 0; k < 3; ++k) {
+                radius = std::max(radius, glm::length(piece.v[k] - centre));
+                const float edge = glm::length(piece.v[(k + 1) % 3] - piece.v[k]);
+                if (edge > longest) {
+                    longest = edge;
+                    longestEdge = k;
+                }
+            }
+            const glm::vec3 toPiece = centre - point;
+            const float d = glm::length(toPiece);
+            if (d < split * radius && longest > e.finestEdge && top + 2 <= 64) {
+                // Bisect the longest edge: long thin emitters (light strips) split along their length only.
+                const glm::vec3& a = piece.v[longestEdge];
+                const glm::vec3& b = piece.v[(longestEdge + 1) % 3];
+                const glm::vec3& c = piece.v[(longestEdge + 2) % 3];
+                const glm::vec3 mid = (a + b) * 0.5f;
+                stack[top++] = {{a, mid, c}};
+                stack[top++] = {{mid, b, c}};
+                continue;
+            }
+            if (d <= 0.0f) continue;
+            const glm::vec3 l = toPiece / d;
+            const glm::vec3 pieceNormal = glm::cross(piece.v[1] - piece.v[0], piece.v[2] - piece.v[0]);
+            const float pieceArea = 0.5f * glm::length(pieceNormal);
+            const float cosEmitter = pieceArea > 0.0f ? std::abs(glm::dot(pieceNormal, l)) / (2.0f * pieceArea) : 0.0f;
+            const float weight = pieceArea * std::max(glm::dot(n, l), 0.0f) * cosEmitter / (d * d);
+            if (weight <= 0.0f) continue;
+            totalWeight += weight;
+            visibleWeight += weight * visibility(centre + e.normal * 0.25f);
+        }
+    }
+    if (totalWeight <= 0.0f) return e.color * value * visibility(e.centroid + e.normal * 0.25f);
+    return e.color * value * (visibleWeight / totalWeight);
+}
+
+namespace {
+
+// Stratified cosine-weighted directions about +z, `count` of them, offset by a per-point rotation.
+uint32_t hashPoint(const glm::vec3& p) {
+    uint32_t h = 2166136261u;
+    for (int k = 0; k < 3; ++k) {
+        uint32_t bits;
+        std::memcpy(&bits, &p[k], 4);
+        h = (h ^ bits) * 16777619u;
+    }
+    h ^= h >> 15;
+    h *= 0x2c1b3c6du;
+    h ^= h >> 12;
+    return h;
+}
+
+} // namespace
+
+glm::vec3 DirectLighting::skyAt(const glm::vec3& point, const glm::vec3& normal, bool receiveShadows,
+                                DirectStats& stats) const {
+    const int n = std::max(lights_.skySamples, 1);
+    const int columns = std::max(1, int(std::sqrt(float(n))));
+    const int rows = (n + columns - 1) / columns;
+    const glm::vec3 up = std::abs(normal.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0);
+    const glm::vec3 tu = glm::normalize(glm::cross(up, normal));
+    const glm::vec3 tv = glm::cross(normal, tu);
+    const uint32_t h = hashPoint(point);
+    const float rotation = float(h & 0xFFFFu) / 65536.0f * 6.2831853f;
+    const float shift = float(h >> 16) / 65536.0f;
+    float visible = 0.0f;
+    int total = 0;
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < columns && total < n; ++c, ++total) {
+            const float u1 = (float(r) + shift) / float(rows);
+            const float u2 = (float(c) + 0.5f) / float(columns);
+            const float sinTheta = std::sqrt(u1), cosTheta = std::sqrt(std::max(0.0f, 1.0f - u1));
+            const float phi = 6.2831853f * u2 + rotation;
+            const glm::vec3 d = tu * (sinTheta * std::cos(phi)) + tv * (sinTheta * std::sin(phi)) + normal * cosTheta;
+            if (d.z <= 0.0f) continue; // the sky is the upper hemisphere
+            if (!receiveShadows) {
+                visible += 1.0f;
+                continue;
+            }
+            ++stats.shadowRays;
+            const glm::vec3 t = tracer_.skyTransmission(point, d);
+            visible += (t.x + t.y + t.z) / 3.0f;
+        }
+    glm::vec3 sum(0.0f);
+    for (const SkyDome& sky : lights_.skies)
+        sum += sky.color * sky.value * visible / float(n);
+    return sum;
+}
+
+glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const glm::vec3& normal) {
+    glm::vec3 p = position + normal * kSampleOffset;
+    for (int step = 0; step < 4 && scene.insideSolid(p); ++step)
+        p += normal * 2.0f;
+    return p;
+}
+
+namespace {
+
+// A sample point inside luxel (i, j) at fractional offset (du, dv) in [-0.5, 0.5]: bilinear between the
+// centres of the luxel and its neighbours (extrapolated at the border), which keeps it on the surface.
+glm::vec3 subLuxelPosition(const LuxelGrid& g, int i, int j, float du, float dv) {
+    auto at = [&](int a, int b) { return g.position[g.index(std::clamp(a, 0, g.width - 1), std::clamp(b, 0, g.height - 1))]; };
+    const glm::vec3 c = at(i, j);
+    glm::vec3 stepU(0.0f), stepV(0.0f);
+    if (g.width > 1) stepU = (i + 1 < g.width) ? at(i + 1, j) - c : c - at(i - 1, j);
+    if (g.height > 1) stepV = (j + 1 < g.height) ? at(i, j + 1) - c : c - at(i, j - 1);
+    if (du < 0.0f && i > 0) stepU = c - at(i - 1, j);
+    if (dv < 0.0f && j > 0) stepV = c - at(i, j - 1);
+    return c + stepU * du + stepV * dv;
+}
+
+glm::vec3 sampleLuxel(const DirectLighting& lighting, const LuxelGrid& g, int i, int j, int n,
+                      const LightCandidates& candidates, bool receiveShadows, DirectStats& stats) {
+    const glm::vec3 normal = g.normal[g.index(i, j)];
+    if (n <= 1) {
+        const glm::vec3 p = liftSamplePoint(lighting.scene(), g.samplePosition[g.index(i, j)], normal);
+        return lighting.lightAt(p, normal, candidates, receiveShadows, stats);
+    }
+    glm::vec3 sum(0.0f);
+    for (int b = 0; b < n; ++b)
+        for (int a = 0; a < n; ++a) {
+            const float du = (float(a) + 0.5f) / float(n) - 0.5f;
+            const float dv = (float(b) + 0.5f) / float(n) - 0.5f;
+            const glm::vec3 p = liftSamplePoint(lighting.scene(), subLuxelPosition(g, i, j, du, dv), normal);
+            sum += lighting.lightAt(p, normal, candidates, receiveShadows, stats);
+        }
+    return sum / float(n * n);
+}
+
+void gaussianFilter(const LuxelGrid& g, std::vector<glm::vec3>& light) {
+    std::vector<glm::vec3> out(light.size());
+    for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i) {
+            if (!g.mapped[g.index(i, j)]) {
+                out[g.index(i, j)] = light[g.index(i, j)];
+                continue;
+            }
+            glm::vec3 sum(0.0f);
+            float weight = 0.0f;
+            for (int b = -1; b <= 1; ++b)
+                for (int a = -1; a <= 1; ++a) {
+                    const int x = i + a, y = j + b;
+                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !g.mapped[g.index(x, y)]) continue;
+                    const float w = float((2 - std::abs(a)) * (2 - std::abs(b)));
+                    sum += light[g.index(x, y)] * w;
+                    weight += w;
+                }
+            out[g.index(i, j)] = sum / weight;
+        }
+    light = std::move(out);
+}
+
+} // namespace
+
+LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& layout, const LightOptions& options,
+                       LightmapDirectStats& stats) {
+    const Scene& scene = lighting.scene();
+    LuxelLight out;
+    out.grids.resize(layout.grids.size());
+    std::vector<LightmapDirectStats> perGrid(layout.grids.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, layout.grids.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+            const LuxelGrid& g = layout.grids[gi];
+            LightmapDirectStats& st = perGrid[gi];
+            const SurfaceMaterial& material = scene.materials[size_t(g.surface)];
+            std::vector<glm::vec3>& light = out.grids[gi];
+            light.assign(size_t(g.width) * size_t(g.height), glm::vec3(0.0f));
+
+            // Bound of the surface's luxels, and its plane for planar surfaces.
+            glm::vec3 mins(1e30f), maxs(-1e30f);
+            for (size_t k = 0; k < g.position.size(); ++k) {
+                mins = glm::min(mins, g.position[k]);
+                maxs = glm::max(maxs, g.position[k]);
+            }
+            mins -= glm::vec3(kSampleOffset + 8.0f);
+            maxs += glm::vec3(kSampleOffset + 8.0f);
+            const bsp::Surface& surface = scene.bsp->surfaces[size_t(g.surface)];
+            glm::vec3 planeNormal(0.0f);
+            float planeDist = 0.0f;
+            bool planar = surface.surfaceType == bsp::SurfacePlanar && !g.normal.empty();
+            if (planar) {
+                // All luxel normals equal for a flat, unsmoothed face: then the plane can cull lights.
+                planeNormal = g.normal[0];
+                for (const glm::vec3& n : g.normal)
+                    planar = planar && glm::dot(n, planeNormal) > 0.9999f;
+                planeDist = glm::dot(planeNormal, g.position[0]) - 1.0f;
+            }
+            const LightCandidates candidates = lighting.candidates(
+                mins, maxs, lighting.surfaceClusters(g.surface), planar ? &planeNormal : nullptr, planeDist, st.direct);
+
+            const int super = std::max(options.super, 1);
+            for (int j = 0; j < g.height; ++j)
+                for (int i = 0; i < g.width; ++i) {
+                    if (!g.mapped[g.index(i, j)]) continue;
+                    ++st.luxels;
+                    light[g.index(i, j)] = sampleLuxel(lighting, g, i, j, super, candidates,
+                                                       material.receiveShadows, st.direct);
+                }
+
+            // Adaptive subsampling where a luxel differs from a neighbour by more than 2 units (shadow edges).
+            if (options.samples > 1) {
+                std::vector<uint8_t> refine(light.size(), 0);
+                for (int j = 0; j < g.height; ++j)
+                    for (int i = 0; i < g.width; ++i) {
+                        if (!g.mapped[g.index(i, j)]) continue;
+                        const glm::vec3 c = light[g.index(i, j)];
+                        for (auto [a, b] : {std::pair{1, 0}, std::pair{0, 1}}) {
+                            const int x = i + a, y = j + b;
+                            if (x >= g.width || y >= g.height || !g.mapped[g.index(x, y)]) continue;
+                            const glm::vec3 d = glm::abs(light[g.index(x, y)] - c);
+                            if (std::max({d.x, d.y, d.z}) > 2.0f) refine[g.index(i, j)] = refine[g.index(x, y)] = 1;
+                        }
+                    }
+                const int n = std::max(options.samples, super);
+                for (int j = 0; j < g.height; ++j)
+                    for (int i = 0; i < g.width; ++i)
+                        if (refine[g.index(i, j)]) {
+                            ++st.adaptiveLuxels;
+                            light[g.index(i, j)] = sampleLuxel(lighting, g, i, j, n == super ? n + 1 : n,
+                                                               candidates, material.receiveShadows, st.direct);
+                        }
+            }
+            if (options.filter) gaussianFilter(g, light);
+        }
+    });
+    for (const LightmapDirectStats& s : perGrid) {
+        stats.direct.add(s.direct);
+        stats.luxels += s.luxels;
+        stats.adaptiveLuxels += s.adaptiveLuxels;
+    }
+    return out;
+}
+
+} // namespace q3l

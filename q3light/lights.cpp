@@ -1,0 +1,372 @@
+#include "q3light/lights.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <array>
+#include <optional>
+#include <span>
+
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
+#include <glm/gtc/constants.hpp>
+#include <spdlog/spdlog.h>
+
+#include "q3light/patch.h"
+
+namespace q3l {
+
+namespace {
+
+constexpr float kPi = glm::pi<float>();
+
+bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+glm::vec3 normalizeColor(glm::vec3 c) {
+    const float m = std::max({c.x, c.y, c.z});
+    return m > 0.0f ? c / m : glm::vec3(1.0f);
+}
+
+glm::vec3 sunDirection(float degrees, float elevation) {
+    const float az = glm::radians(degrees), el = glm::radians(elevation);
+    return glm::normalize(glm::vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)));
+}
+
+// `count` directions spread within `deviance` degrees of `axis`, deterministic (golden-angle spiral).
+std::vector<glm::vec3> jitteredDirections(const glm::vec3& axis, float devianceDegrees, int count) {
+    std::vector<glm::vec3> out;
+    if (count <= 1 || devianceDegrees <= 0.0f) return {axis};
+    const glm::vec3 up = std::abs(axis.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0);
+    const glm::vec3 u = glm::normalize(glm::cross(up, axis));
+    const glm::vec3 v = glm::cross(axis, u);
+    const float maxAngle = glm::radians(devianceDegrees);
+    for (int k = 0; k < count; ++k) {
+        const float r = maxAngle * std::sqrt((float(k) + 0.5f) / float(count));
+        const float phi = float(k) * 2.39996323f;
+        out.push_back(glm::normalize(axis * std::cos(r) + (u * std::cos(phi) + v * std::sin(phi)) * std::sin(r)));
+    }
+    return out;
+}
+
+void addSun(LightSet& set, const glm::vec3& direction, const glm::vec3& color, float intensity,
+            float deviance, int samples) {
+    const auto dirs = jitteredDirections(direction, deviance, std::max(samples, 1));
+    for (const glm::vec3& d : dirs)
+        set.suns.push_back({d, color, intensity / float(dirs.size())});
+}
+
+// Splits a triangle until its longest edge is at most `maxEdge`.
+void subdivideTriangle(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c, float maxEdge, int depth,
+                       std::vector<std::array<glm::vec3, 3>>& out) {
+    const float longest = std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
+    if (longest <= maxEdge || depth >= 8) {
+        out.push_back({a, b, c});
+        return;
+    }
+    const glm::vec3 ab = (a + b) * 0.5f, bc = (b + c) * 0.5f, ca = (c + a) * 0.5f;
+    subdivideTriangle(a, ab, ca, maxEdge, depth + 1, out);
+    subdivideTriangle(ab, b, bc, maxEdge, depth + 1, out);
+    subdivideTriangle(ca, bc, c, maxEdge, depth + 1, out);
+    subdivideTriangle(ab, bc, ca, maxEdge, depth + 1, out);
+}
+
+} // namespace
+
+float fastAtan2(float y, float x) {
+    // Octant reduction and a minimax polynomial for atan on [0, 1]: |error| < 1e-5 rad.
+    const float ax = std::abs(x), ay = std::abs(y);
+    const float lo = std::min(ax, ay), hi = std::max(ax, ay);
+    if (hi == 0.0f) return 0.0f;
+    const float t = lo / hi;
+    const float t2 = t * t;
+    float a = t * (0.99997726f + t2 * (-0.33262347f + t2 * (0.19354346f + t2 * (-0.11643287f +
+                                                                                t2 * (0.05265332f - t2 * 0.01172120f)))));
+    if (ay > ax) a = 1.57079637f - a;
+    if (x < 0.0f) a = 3.14159274f - a;
+    return y < 0.0f ? -a : a;
+}
+
+float pointToOutlineFormFactor(const glm::vec3& p, const glm::vec3& n, const std::array<glm::vec3, 2>* edges,
+                               int count) {
+    float sum = 0.0f;
+    for (int k = 0; k < count; ++k) {
+        glm::vec3 r0 = edges[k][0] - p, r1 = edges[k][1] - p;
+        const float l0 = glm::length(r0), l1 = glm::length(r1);
+        if (l0 <= 0.0f || l1 <= 0.0f) return 0.0f;
+        r0 /= l0;
+        r1 /= l1;
+        const glm::vec3 c = glm::cross(r0, r1);
+        const float sinGamma = glm::length(c);
+        if (sinGamma <= 0.0f) continue;
+        sum += fastAtan2(sinGamma, glm::dot(r0, r1)) * glm::dot(n, c) / sinGamma;
+    }
+    return std::abs(sum) / (2.0f * kPi);
+}
+
+float pointToPolygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count) {
+    // Clip to the receiver's front half-space (a little above the tangent plane).
+    glm::vec3 clipped[16];
+    int m = 0;
+    for (int k = 0; k < count && m < 14; ++k) {
+        const glm::vec3& a = polygon[k];
+        const glm::vec3& b = polygon[(k + 1) % count];
+        const float da = glm::dot(a - p, n), db = glm::dot(b - p, n);
+        if (da >= 0.0f) clipped[m++] = a;
+        if ((da >= 0.0f) != (db >= 0.0f)) clipped[m++] = a + (b - a) * (da / (da - db));
+    }
+    if (m < 3) return 0.0f;
+    // Edge vectors relative to p, normalised first so the angles stay accurate for tiny and huge polygons.
+    glm::vec3 r[16];
+    for (int k = 0; k < m; ++k) {
+        r[k] = clipped[k] - p;
+        const float len = glm::length(r[k]);
+        if (len <= 0.0f) return 0.0f; // the point is on the polygon's corner
+        r[k] /= len;
+    }
+    float sum = 0.0f;
+    for (int k = 0; k < m; ++k) {
+        const glm::vec3& r0 = r[k];
+        const glm::vec3& r1 = r[(k + 1) % m];
+        const glm::vec3 c = glm::cross(r0, r1);
+        const float sinGamma = glm::length(c);
+        if (sinGamma <= 0.0f) continue;
+        const float gamma = fastAtan2(sinGamma, glm::dot(r0, r1));
+        sum += gamma * glm::dot(n, c) / sinGamma;
+    }
+    return std::abs(sum) / (2.0f * kPi);
+}
+
+LightSet createLights(const Scene& scene, const LightOptions& options) {
+    LightSet set;
+    set.cutoff = options.faster ? 0.5f : options.fast ? 0.25f : 0.05f;
+    const bsp::Bsp& bsp = *scene.bsp;
+
+    // Worldspawn ambient and minimum light.
+    const bsp::Entity* world = nullptr;
+    for (const bsp::Entity& e : scene.entities)
+        if (e.classname() == "worldspawn") world = &e;
+    if (world) {
+        const glm::vec3 color = world->getColor("_color").value_or(glm::vec3(1.0f));
+        const float ambient = world->getFloat("_ambient").value_or(world->getFloat("ambient").value_or(0.0f));
+        set.ambient = normalizeColor(color) * ambient;
+        set.minLight = normalizeColor(color) * world->getFloat("_minlight").value_or(0.0f);
+        set.minVertexLight = normalizeColor(color) * world->getFloat("_minvertexlight").value_or(0.0f);
+        set.minGridLight = normalizeColor(color) * world->getFloat("_mingridlight").value_or(0.0f);
+    }
+
+    // Target lookup for spotlights and suns: entities of the BSP and of the .map.
+    auto findTarget = [&](const std::string& name) -> std::optional<glm::vec3> {
+        for (const auto* list : {&scene.entities, &scene.lightEntities})
+            for (const bsp::Entity& e : *list)
+                if (e.get("targetname") == name)
+                    if (auto o = e.getVec3("origin")) return o;
+        return std::nullopt;
+    };
+
+    for (const bsp::Entity& e : scene.lightEntities) {
+        const std::string classname = e.classname();
+        if (classname.rfind("light", 0) != 0) continue;
+        const glm::vec3 origin = e.getVec3("origin").value_or(glm::vec3(0.0f));
+        float intensity = e.getFloat("_light").value_or(e.getFloat("light").value_or(300.0f));
+        const glm::vec3 rawColor = e.getColor("_color").value_or(glm::vec3(1.0f));
+        const float entityScale = e.getFloat("scale").value_or(1.0f);
+        if (!finite(origin) || !std::isfinite(intensity) || !finite(rawColor) || !std::isfinite(entityScale)) {
+            spdlog::warn("{}: light at ({}) has a non-finite origin, value or colour; skipped", options.mapPath,
+                         e.get("origin"));
+            continue;
+        }
+        if (rawColor.x < 0 || rawColor.y < 0 || rawColor.z < 0) {
+            spdlog::warn("{}: light at ({}) has a negative colour; skipped", options.mapPath, e.get("origin"));
+            continue;
+        }
+        const glm::vec3 color = normalizeColor(rawColor);
+        intensity *= entityScale;
+        if (intensity == 0.0f) continue;
+        const int spawnflags = e.getInt("spawnflags").value_or(0);
+        const std::string target = e.get("target");
+
+        // Sun entity: a light with _sun 1 shines along light → target, from infinitely far.
+        if (e.getInt("_sun").value_or(0) != 0) {
+            glm::vec3 dir(0.0f, 0.0f, 1.0f);
+            if (auto t = findTarget(target); t && glm::length(origin - *t) > 0.0f) dir = glm::normalize(origin - *t);
+            addSun(set, dir, color, intensity * options.skyScale * options.scale,
+                   e.getFloat("_deviance").value_or(0.0f), e.getInt("_samples").value_or(1));
+            continue;
+        }
+
+        PointLight light;
+        light.origin = origin;
+        light.color = color;
+        light.photons = intensity * options.pointScale * options.scale;
+        light.linear = spawnflags & 1;
+        light.noAngle = spawnflags & 2;
+        light.fade = std::max(e.getFloat("fade").value_or(1.0f), 0.001f);
+        if (!target.empty()) {
+            if (auto t = findTarget(target)) {
+                const glm::vec3 axis = *t - origin;
+                const float distance = glm::length(axis);
+                float radius = e.getFloat("radius").value_or(64.0f);
+                if (!std::isfinite(radius) || radius < 0.0f) {
+                    spdlog::warn("{}: spotlight at ({}) has a negative or non-finite radius; using 64",
+                                 options.mapPath, e.get("origin"));
+                    radius = 64.0f;
+                }
+                if (distance > 0.0f) {
+                    light.spot = true;
+                    light.spotDirection = axis / distance;
+                    light.spotRadiusByDistance = (radius + 16.0f) / distance;
+                }
+            }
+        }
+        if (light.photons < 0.0f) {
+            spdlog::warn("{}: light at ({}) has a negative value; skipped", options.mapPath, e.get("origin"));
+            continue;
+        }
+        light.envelope = light.linear ? light.photons / 8000.0f / light.fade
+                                      : std::sqrt(light.photons / set.cutoff);
+        light.cluster = scene.clusterAt(origin);
+        set.points.push_back(light);
+    }
+
+    // Sky shaders used by the map give suns and sky light, once per shader.
+    std::set<const bsp::ShaderDef*> skyShaders;
+    for (const SurfaceMaterial& m : scene.materials)
+        if (m.sky && m.shader) skyShaders.insert(m.shader);
+    for (const bsp::ShaderDef* shader : skyShaders) {
+        for (const bsp::SunParams& sun : shader->suns)
+            addSun(set, sunDirection(sun.degrees, sun.elevation), normalizeColor(sun.color),
+                   sun.intensity * options.skyScale * options.scale, sun.deviance, sun.samples);
+        if (shader->skyLight && shader->skyLight->value > 0.0f)
+            set.skies.push_back({shader->skyLight->value * options.skyScale * options.scale, glm::vec3(1.0f)});
+    }
+    set.skySamples = options.faster ? 8 : options.fast ? 16 : 32;
+    set.nearFieldSplit = options.faster ? 1.0f : options.fast ? 1.5f : 2.0f;
+
+    // Emitting surfaces become area lights: their triangles, subdivided.
+    const float areaFactor = 3.0f * options.areaScale * options.scale;
+    for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
+        const SurfaceMaterial& m = scene.materials[i];
+        if (m.surfaceLight <= 0.0f) continue;
+        const bsp::Surface& s = bsp.surfaces[i];
+        std::span<const bsp::DrawVert> verts(bsp.drawVerts.data() + s.firstVert, size_t(s.numVerts));
+        std::vector<std::array<glm::vec3, 3>> triangles;
+        std::vector<glm::vec3> triangleNormals;
+        std::vector<std::array<glm::vec3, 3>> coarse;
+        auto addTriangle = [&](glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 shadingNormal) {
+            glm::vec3 n = glm::cross(b - a, c - a);
+            if (glm::length(n) <= 1e-8f) return;
+            n = glm::normalize(n);
+            if (glm::dot(n, shadingNormal) < 0.0f) n = -n; // emit to the side the surface faces
+            // Coarse triangles are wound so that their form factor comes out positive from the front.
+            coarse.push_back({a, b, c});
+            subdivideTriangle(a, b, c, std::max(m.lightSubdivide, 4.0f), 0, triangles);
+            triangleNormals.resize(triangles.size(), n);
+        };
+        if (s.surfaceType == bsp::SurfacePatch && s.patchWidth >= 3 && s.patchHeight >= 3) {
+            const PatchMesh mesh = tessellatePatch(verts, s.patchWidth, s.patchHeight, 4);
+            for (size_t k = 0; k + 2 < mesh.indices.size(); k += 3) {
+                const PatchPoint &a = mesh.vertices[mesh.indices[k]], &b = mesh.vertices[mesh.indices[k + 1]],
+                                 &c = mesh.vertices[mesh.indices[k + 2]];
+                addTriangle(a.position, b.position, c.position, a.normal + b.normal + c.normal);
+            }
+        } else if (s.surfaceType == bsp::SurfacePlanar || s.surfaceType == bsp::SurfaceTriangles) {
+            for (int k = 0; k + 2 < s.numIndexes; k += 3) {
+                const int* idx = &bsp.drawIndexes[size_t(s.firstIndex + k)];
+                const bsp::DrawVert &a = verts[size_t(idx[0])], &b = verts[size_t(idx[1])], &c = verts[size_t(idx[2])];
+                const glm::vec3 shading = glm::vec3(a.normal[0] + b.normal[0] + c.normal[0],
+                                                    a.normal[1] + b.normal[1] + c.normal[1],
+                                                    a.normal[2] + b.normal[2] + c.normal[2]);
+                addTriangle(glm::vec3(a.xyz[0], a.xyz[1], a.xyz[2]), glm::vec3(b.xyz[0], b.xyz[1], b.xyz[2]),
+                            glm::vec3(c.xyz[0], c.xyz[1], c.xyz[2]), shading);
+            }
+        }
+        if (triangles.empty()) continue;
+        AreaEmitter emitter;
+        emitter.surface = int(i);
+        emitter.color = m.emitColor;
+        emitter.value = areaFactor * m.surfaceLight;
+        emitter.firstPiece = uint32_t(set.areas.size());
+        emitter.mins = glm::vec3(1e30f);
+        emitter.maxs = glm::vec3(-1e30f);
+        glm::vec3 weightedNormal(0.0f), weightedCentroid(0.0f);
+        for (size_t t = 0; t < triangles.size(); ++t) {
+            const auto& tri = triangles[t];
+            const float area = 0.5f * glm::length(glm::cross(tri[1] - tri[0], tri[2] - tri[0]));
+            emitter.area += area;
+            weightedNormal += triangleNormals[t] * area;
+            weightedCentroid += (tri[0] + tri[1] + tri[2]) / 3.0f * area;
+            for (const glm::vec3& v : tri) {
+                emitter.mins = glm::min(emitter.mins, v);
+                emitter.maxs = glm::max(emitter.maxs, v);
+            }
+        }
+        if (emitter.area <= 0.0f) continue;
+        emitter.centroid = weightedCentroid / emitter.area;
+        emitter.normal = glm::length(weightedNormal) > 0.0f ? glm::normalize(weightedNormal) : triangleNormals[0];
+        for (const glm::vec3& n : triangleNormals)
+            emitter.planar = emitter.planar && glm::dot(n, emitter.normal) > 0.9999f;
+        for (const auto& tri : triangles)
+            for (const glm::vec3& v : tri)
+                emitter.radius = std::max(emitter.radius, glm::length(v - emitter.centroid));
+        // F ≤ A / (π d²) at distance d: beyond the envelope the whole surface gives under the cut-off.
+        emitter.envelope = std::sqrt(emitter.value * emitter.area / (kPi * set.cutoff));
+        emitter.cluster = scene.clusterAt(emitter.centroid + emitter.normal * 1.0f);
+        emitter.firstTriangle = uint32_t(set.emitterTriangles.size());
+        set.emitterTriangles.insert(set.emitterTriangles.end(), coarse.begin(), coarse.end());
+        emitter.triangleCount = uint32_t(coarse.size());
+        emitter.finestEdge = std::max(m.lightSubdivide, 4.0f);
+        emitter.firstEdge = uint32_t(set.emitterEdges.size());
+        if (emitter.planar) {
+            // Outline: directed edges whose reverse is not an edge of another triangle.
+            std::vector<std::array<glm::vec3, 2>> edges;
+            for (const auto& tri : coarse)
+                for (int k = 0; k < 3; ++k)
+                    edges.push_back({tri[size_t(k)], tri[size_t((k + 1) % 3)]});
+            for (size_t a = 0; a < edges.size(); ++a) {
+                bool shared = false;
+                for (size_t b = 0; b < edges.size() && !shared; ++b)
+                    shared = b != a && edges[b][0] == edges[a][1] && edges[b][1] == edges[a][0];
+                if (!shared) set.emitterEdges.push_back(edges[a]);
+            }
+        }
+        emitter.edgeCount = uint32_t(set.emitterEdges.size()) - emitter.firstEdge;
+
+        for (size_t t = 0; t < triangles.size(); ++t) {
+            AreaLight light;
+            for (int v = 0; v < 3; ++v)
+                light.vertices[v] = triangles[t][size_t(v)];
+            light.normal = triangleNormals[t];
+            light.centroid = (light.vertices[0] + light.vertices[1] + light.vertices[2]) / 3.0f;
+            light.area = 0.5f * glm::length(glm::cross(light.vertices[1] - light.vertices[0],
+                                                       light.vertices[2] - light.vertices[0]));
+            for (const glm::vec3& v : light.vertices)
+                light.radius = std::max(light.radius, glm::length(v - light.centroid));
+            light.color = m.emitColor;
+            light.value = emitter.value;
+            light.envelope = emitter.envelope + emitter.radius;
+            light.cutoffShare = light.area / emitter.area;
+            light.surface = int(i);
+            light.cluster = emitter.cluster;
+            set.areas.push_back(light);
+        }
+        emitter.pieceCount = uint32_t(set.areas.size()) - emitter.firstPiece;
+        set.emitters.push_back(emitter);
+
+        // One backsplash point light per emitting surface, in front of its centre, facing back.
+        if (m.backsplashFraction > 0.0f && m.backsplashDistance > 0.0f) {
+            PointLight splash;
+            splash.origin = emitter.centroid + emitter.normal * m.backsplashDistance;
+            splash.color = m.emitColor;
+            splash.photons = m.backsplashFraction * m.surfaceLight * emitter.area * options.areaScale * options.scale;
+            splash.envelope = std::sqrt(splash.photons / set.cutoff);
+            splash.cluster = scene.clusterAt(splash.origin);
+            splash.backsplash = true;
+            if (splash.photons > 0.0f) set.points.push_back(splash);
+        }
+    }
+    return set;
+}
+
+} // namespace q3l

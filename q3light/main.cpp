@@ -1,0 +1,24 @@
+// q3light: `q3light [-light] [options] maps/foo.map` lights a map; `q3light info` and `q3light diff` are
+// the inspection tools.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+
+#include "q3light/compile.h"
+#include "q3light/info.h"
+#ifdef Q3LIGHT_HAVE_DIFF
+#include "q3light/diff/diff_cli.h"
+#endif
+
+int main(int argc, char** argv) {
+    try {
+        if (argc >= 2 && std::strcmp(argv[1], "info") == 0) return q3l::runInfo(argc - 1, argv + 1);
+#ifdef Q3LIGHT_HAVE_DIFF
+        if (argc >= 2 && std::strcmp(argv[1], "diff") == 0) return q3l::diff::runDiff(argc - 1, argv + 1);
+#endif
+        return q3l::runLight(argc, argv);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s\n", e.what());
+        return 2;
+    }
+}

@@ -1,0 +1,157 @@
+#include "q3light/options.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+
+#include <CLI/CLI.hpp>
+
+namespace q3l {
+
+namespace {
+
+// q3map2 spells long options with one dash. CLI11 wants two: rewrite "-name" to "--name" unless the
+// argument is a negative number or a single-letter flag.
+std::vector<std::string> normalizeArguments(int argc, char** argv) {
+    std::vector<std::string> out;
+    for (int i = 1; i < argc; ++i) {
+        std::string a = argv[i];
+        const bool singleDashWord = a.size() > 2 && a[0] == '-' && a[1] != '-' &&
+                                    (std::isalpha(static_cast<unsigned char>(a[1])) || a[1] == '_');
+        out.push_back(singleDashWord ? "-" + a : a);
+    }
+    return out;
+}
+
+std::string replaceExtension(const std::string& path, const std::string& extension) {
+    return std::filesystem::path(path).replace_extension(extension).string();
+}
+
+struct Parser {
+    CLI::App app{"q3light: the Quake 3 light compiler (drop-in for q3map2 -light)", "q3light"};
+    LightOptions o;
+    std::vector<float> backsplash;
+    std::string gameName;
+    bool modeLight = false;
+    bool keepLights = false;
+    // Accepted q3map2 options whose effect this version does not implement.
+
+    Parser() {
+        app.set_help_flag("--help,-h", "Print this help and exit");
+        app.add_option("input", o.input, "The map: maps/foo.map or maps/foo.bsp")->required();
+        app.add_flag("--light", modeLight, "Light stage (accepted for q3map2 compatibility; always on)");
+        app.add_option("--output", o.outputPath, "Write the lit BSP here instead of over the input");
+        app.add_option("--fs_basepath", o.basePaths, "Game base path (repeatable)")
+            ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+        app.add_option("--fs_basegame", o.baseGame, "Base game folder (baseq3, baseoa)");
+        app.add_option("--fs_game", o.game, "Mod folder searched before the base game");
+        app.add_option("--game", gameName, "quake3 (baseq3) or openarena (baseoa)");
+        app.add_flag("--fast", o.fast, "Tighter light envelopes: faster, slightly darker far away");
+        app.add_flag("--faster", o.faster, "As -fast, and coarser area-light sampling");
+        app.add_option("--super", o.super, "N×N supersamples per luxel")->check(CLI::Range(1, 16));
+        app.add_option("--samples", o.samples, "N×N adaptive subsamples at shadow edges")->check(CLI::Range(1, 16));
+        app.add_flag("--filter", o.filter, "3×3 Gaussian blur of the lightmaps");
+        app.add_flag("--patchshadows", o.patchShadows, "Curved patches cast shadows");
+        app.add_option("--samplesize", o.sampleSize, "Default luxel size, map units")
+            ->check(CLI::Range(1.0f, 1024.0f));
+        app.add_option("--minsamplesize", o.minSampleSize, "Smallest luxel size, map units")
+            ->check(CLI::Range(0.125f, 1024.0f));
+        app.add_option("--lightmapsize", o.lightmapSize, "Lightmap page size (128)")->check(CLI::Range(128, 128));
+        app.add_option("--pointscale", o.pointScale, "Point light photons per 'light' unit (7500)");
+        app.add_option("--areascale", o.areaScale, "Area light scale (0.25)");
+        app.add_option("--skyscale", o.skyScale, "Sun and sky light scale");
+        app.add_option("--scale", o.scale, "Scale of all lights");
+        app.add_option("--backsplash", backsplash, "Area-light backsplash fraction and distance")->expected(2);
+        app.add_option("--bounce", o.bounce, "Radiosity bounces (0: none)")->check(CLI::Range(0, 1000));
+        app.add_option("--bouncescale", o.bounceScale, "Bounce scale (q3map2 units; 0.25)");
+        app.add_option("--gamma", o.gamma, "Lightmap gamma")->check(CLI::PositiveNumber);
+        app.add_option("--compensate", o.compensate, "Divide lightmaps by this after gamma")
+            ->check(CLI::PositiveNumber);
+        app.add_option("--exposure", o.exposure, "Exposure curve instead of clamping (0: off)");
+        app.add_flag("--nogrid", o.noGrid, "Do not compute the light grid");
+        app.add_flag("--novertex", o.noVertex, "Do not compute vertex light");
+        app.add_flag("--nolm", o.noLightmaps, "Do not compute lightmaps");
+        app.add_flag("--keeplights", keepLights, "Keep light entities in the BSP (as worldspawn _keepLights)");
+        app.add_option("--threads", o.threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+        app.add_flag("--v,-v", o.verbose, "Verbose: counts of skipped work, per-phase details");
+
+        // Accepted so Radiant build menus keep working; each is named in a warning when used.
+        for (const char* flag : {"--dirty", "--deluxe", "--external", "--nocollapse", "--floodlight",
+                                 "--bouncegrid", "--shade", "--cheap", "--cheapgrid", "--nostyles",
+                                 "--randomsamples", "--sunonly", "--lomem", "--smooth", "--fastbounce",
+                                 "--fastgrid", "--nofastpoint", "--normalmap", "--trisoup", "--debug"}) {
+            app.add_flag_callback(
+                flag, [this, flag] { o.unimplemented.push_back(std::string(flag + 1)); },
+                "(accepted; not implemented yet)");
+        }
+        for (const char* option : {"--dirtdepth", "--dirtscale", "--dirtgain", "--dirtmode", "--deluxemode",
+                                   "--lightmapdir", "--approx", "--shadeangle", "--lightanglehl", "--debugsamplesize"}) {
+            app.add_option_function<std::string>(
+                option, [this, option](const std::string& v) {
+                    o.unimplemented.push_back(std::string(option + 1) + " " + v);
+                },
+                "(accepted; not implemented yet)");
+        }
+    }
+};
+
+} // namespace
+
+std::string lightUsage() {
+    Parser p;
+    return p.app.help();
+}
+
+std::optional<LightOptions> parseLightOptions(int argc, char** argv) {
+    Parser p;
+    std::vector<std::string> args = normalizeArguments(argc, argv);
+    std::string commandLine;
+    for (int i = 1; i < argc; ++i)
+        commandLine += (i > 1 ? " " : "") + std::string(argv[i]);
+    std::reverse(args.begin(), args.end()); // CLI11 takes them in reverse
+    try {
+        p.app.parse(args);
+    } catch (const CLI::CallForHelp&) {
+        std::fputs(p.app.help().c_str(), stdout);
+        return std::nullopt;
+    } catch (const CLI::ParseError& e) {
+        throw std::runtime_error(std::string("q3light: ") + e.what() + " (see q3light --help)");
+    }
+    LightOptions o = p.o;
+    o.commandLine = commandLine;
+    if (p.backsplash.size() == 2) {
+        o.backsplashFraction = p.backsplash[0];
+        o.backsplashDistance = p.backsplash[1];
+    }
+    o.keepLights = p.keepLights;
+    if (!p.gameName.empty()) {
+        if (p.gameName == "quake3")
+            o.baseGame = "baseq3";
+        else if (p.gameName == "openarena" || p.gameName == "oa")
+            o.baseGame = "baseoa";
+        else
+            throw std::runtime_error("q3light: unknown -game '" + p.gameName + "' (quake3 or openarena)");
+    }
+    namespace fs = std::filesystem;
+    const std::string ext = fs::path(o.input).extension().string();
+    o.bspPath = replaceExtension(o.input, ".bsp");
+    o.mapPath = replaceExtension(o.input, ".map");
+    if (ext != ".bsp" && ext != ".map" && !ext.empty())
+        throw std::runtime_error("q3light: " + o.input + ": expected a .map or .bsp file");
+    if (o.outputPath.empty()) o.outputPath = o.bspPath;
+    // Without -fs_basepath, the game root is two folders above the map (…/baseq3/maps/foo.bsp), as q3map2
+    // derives it; the game folder's name becomes the base game unless -fs_basegame says otherwise.
+    if (o.basePaths.empty()) {
+        const fs::path mapsFolder = fs::absolute(o.bspPath).parent_path();
+        if (mapsFolder.filename() == "maps") {
+            const fs::path gameFolder = mapsFolder.parent_path();
+            o.basePaths.push_back(gameFolder.parent_path().string());
+            if (p.app.count("--fs_basegame") == 0 && p.gameName.empty()) o.baseGame = gameFolder.filename().string();
+        }
+    }
+    return o;
+}
+
+} // namespace q3l

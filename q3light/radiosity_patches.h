@@ -1,0 +1,154 @@
+// Radiosity patches: every lightmapped surface cut into blocks of about k × k luxels of its LuxelGrid,
+// each block with the exact piece of the surface it covers (triangles in world space), so that a patch's
+// area is the area rays can land on and its sample points are uniform over that area.
+//
+// Blocks: a grid W luxels wide gets n = max(1, round(W / k)) block columns, column b holding luxels
+// [⌊bW/n⌋, ⌊(b+1)W/n⌋) (so no block is a sliver); likewise rows. Planar and triangle-soup grids: a block
+// is the rectangle of its luxels' footprints in the grid's projection (the outermost blocks extend to
+// infinity so that no part of the surface is left out); each surface triangle is clipped to the
+// rectangles it overlaps and lifted back onto itself. Patch (Bezier) grids: each luxel owns the quarter of
+// each luxel quad around it (the quad mesh through the luxel centres), and a block owns its luxels' quarters.
+//
+// Buried luxels: where a surface runs under a brush (a floor under a block), luxels whose sample point
+// stays inside solid are cut out of their patch: its area, its emission and its ray origins cover the
+// rest only.
+//
+// A ray's hit maps back to a patch through the hit surface's grid (projection or nearest luxel); hits on
+// brush faces (surface −1: the solid side that coincides with a drawn face) and on surfaces without patches
+// look for a coplanar lightmapped face facing the ray at the hit point instead.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include "q3light/lightmap_alloc.h"
+#include "q3light/scene.h"
+#include "q3light/trace_embree.h"
+
+namespace q3l {
+
+struct PatchOptions {
+    // Side of a patch, map units: a grid with sample size ss gets blocks of about max(1, round(size / ss))
+    // luxels a side. A shader's q3map_lightSubdivide, where it sets one, caps the size.
+    float patchSize = 32.0f;
+};
+
+// A triangle of a patch's surface, world space.
+struct PatchPiece {
+    glm::vec3 a{0.0f}, b{0.0f}, c{0.0f};
+    glm::vec3 normal{0.0f}; // unit, the side the surface faces (lit side)
+    float area = 0.0f;      // square map units
+};
+
+struct RadiosityPatch {
+    int grid = -1;    // index into layout.grids
+    int surface = -1; // BSP surface
+    int blockX = 0, blockY = 0;
+    int luxelX0 = 0, luxelY0 = 0, luxelX1 = 0, luxelY1 = 0; // its luxels: [x0, x1) × [y0, y1)
+    uint32_t firstPiece = 0, pieceCount = 0;
+    double area = 0.0;      // square map units, buried luxels excluded (> 0 for every patch)
+    glm::vec3 centre{0.0f}; // area centroid of its pieces
+    glm::vec3 normal{0.0f}; // unit, area-weighted mean of the pieces' normals
+    bool receives = false;  // its surface occludes rays, so rays can land on it
+    bool nearSolid = false; // some of its ray origins must be lifted out of a brush
+    bool partlyBuried = false; // some of its luxels are buried (their points are rejected)
+};
+
+// A grid's block lattice.
+struct GridBlocks {
+    int blocksX = 0, blocksY = 0;
+    std::vector<int32_t> startX, startY; // first luxel of each block column / row, then the grid size
+    std::vector<int32_t> patchOfBlock;   // row-major; −1 where the block covers none of the surface
+    std::vector<int32_t> nearestPatch;   // the block's patch, else the nearest one of the grid (−1: none at all)
+    std::vector<float> centreX, centreY; // block centres in luxel coordinates, ascending
+    size_t index(int bx, int by) const { return size_t(by) * size_t(blocksX) + size_t(bx); }
+    int blockOfX(int i) const { return blockOf(i, blocksX, startX.back()); }
+    int blockOfY(int j) const { return blockOf(j, blocksY, startY.back()); }
+    bool empty() const { return nearestPatch.empty() || nearestPatch[0] < 0; }
+
+  private:
+    // The block b with ⌊bW/n⌋ <= i < ⌊(b+1)W/n⌋.
+    static int blockOf(int i, int n, int w) {
+        if (i <= 0) return 0;
+        if (i >= w) return n - 1;
+        return int((int64_t(i + 1) * n - 1) / w);
+    }
+};
+
+// A point on a surface for a ray to start from.
+struct SurfaceSample {
+    glm::vec3 position{0.0f};
+    glm::vec3 normal{0.0f}; // unit geometric normal of the piece it lies on
+};
+
+class PatchSet {
+  public:
+    // `scene` and `layout` must outlive the PatchSet.
+    PatchSet(const Scene& scene, const LightmapLayout& layout, const PatchOptions& options = {});
+
+    size_t size() const { return patches_.size(); }
+    const RadiosityPatch& operator[](size_t patch) const { return patches_[patch]; }
+    const std::vector<RadiosityPatch>& patches() const { return patches_; }
+    std::span<const PatchPiece> pieces(size_t patch) const {
+        const RadiosityPatch& p = patches_[patch];
+        return {pieces_.data() + p.firstPiece, p.pieceCount};
+    }
+    const GridBlocks& blocks(size_t grid) const { return blocks_[grid]; }
+    // Per luxel of a grid (row-major): the area of the surface its footprint covers, square map units, 0
+    // where the luxel is buried (the weight of the luxel's light in its patch's mean).
+    const std::vector<float>& luxelArea(size_t grid) const { return luxelArea_[grid]; }
+    const LightmapLayout& layout() const { return *layout_; }
+    const Scene& scene() const { return *scene_; }
+    // Grid of a surface (−1: not lightmapped).
+    int gridOfSurface(int surface) const;
+
+    // A point uniformly distributed over the patch's unburied area, for u uniform in the unit square (a
+    // point that falls on a buried luxel is drawn again from the hash stream `retrySeed`).
+    SurfaceSample samplePoint(size_t patch, glm::vec2 u, uint64_t retrySeed = 0) const;
+    // The sample moved toward the patch's centre by a little more than the tracer's start offset: for a
+    // second try when a ray from a point on the surface's very edge (in the plane of the face beyond,
+    // closer to it than the start offset) slipped through that face.
+    SurfaceSample pulledInside(size_t patch, const SurfaceSample& sample) const;
+    // Where a ray from that sample starts: a little off the surface, and out of any brush it is in.
+    glm::vec3 rayOrigin(size_t patch, const SurfaceSample& sample) const;
+
+    // The patch that a ray from `origin` along unit `dir` landed on, given the tracer's hit; −1 for none
+    // (a miss, the sky, the back of a face, a surface without patches).
+    int locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit& hit) const;
+
+    // The value at luxel (i, j) of `grid` from per-patch values: bilinear between the centres of the
+    // grid's blocks; blocks without a patch drop out (the others' weights renormalised), and where all
+    // four are missing the block's nearest patch gives it. Zero for a grid without patches.
+    glm::vec3 interpolate(size_t grid, int i, int j, std::span<const glm::vec3> perPatch) const;
+
+  private:
+    void buildLocator();
+    bool buriedAt(const RadiosityPatch& patch, const glm::vec3& point, uint32_t piece) const;
+    int locateOnGrid(size_t grid, const glm::vec3& point, const glm::vec3& dir) const;
+    int locateCoplanar(const glm::vec3& point, const glm::vec3& dir) const;
+    int locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const;
+    int patchAtLuxel(size_t grid, int i, int j) const;
+
+    const Scene* scene_;
+    const LightmapLayout* layout_;
+    std::vector<RadiosityPatch> patches_;
+    std::vector<PatchPiece> pieces_;
+    std::vector<float> pieceCdf_;      // per piece: the patch's area up to and including it, over its area
+    std::vector<uint32_t> pieceLuxel_; // curved grids: the luxel owning each piece
+    std::vector<GridBlocks> blocks_;
+    std::vector<std::vector<float>> luxelArea_;
+    std::vector<std::vector<uint8_t>> buried_; // per grid, per luxel
+
+    // Locator: planar grids by the cells (side cellSize_) their bounds overlap; luxels of patch grids by
+    // the cell (side curvedCellSize_) they lie in.
+    float cellSize_ = 64.0f, curvedCellSize_ = 32.0f;
+    std::unordered_map<uint64_t, std::vector<uint32_t>> planarCells_;
+    std::unordered_map<uint64_t, std::vector<std::pair<uint32_t, uint32_t>>> curvedCells_; // (grid, luxel)
+};
+
+} // namespace q3l

@@ -1,0 +1,315 @@
+#include "q3light/scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include <glm/geometric.hpp>
+#include <spdlog/spdlog.h>
+
+#include "bsp/error.h"
+#include "bsp/image.h"
+#include "q3light/patch.h"
+
+namespace q3l {
+
+namespace {
+
+// Colour of a material: the average of its colour image (lightimage, editor image or first stage), as
+// the texture stores it, in 0..1.
+struct ImageColor {
+    glm::vec3 average{0.5f};
+    bool found = false;
+};
+
+ImageColor averageImageColor(const bsp::FileSystem& fs, const std::string& imageName,
+                             std::map<std::string, ImageColor>& cache) {
+    auto it = cache.find(imageName);
+    if (it != cache.end()) return it->second;
+    ImageColor color;
+    try {
+        if (auto image = bsp::loadTexture(fs, imageName)) {
+            const auto avg = image->average();
+            color.average = glm::vec3(avg[0], avg[1], avg[2]);
+            color.found = true;
+        }
+    } catch (const bsp::FormatError& e) {
+        spdlog::warn("{}", e.what());
+    }
+    cache.emplace(imageName, color);
+    return color;
+}
+
+glm::vec3 normalizedColor(glm::vec3 c) {
+    const float m = std::max({c.x, c.y, c.z});
+    return m > 0.0f ? c / m : glm::vec3(1.0f);
+}
+
+void appendTriangle(OccluderMesh& mesh, const glm::vec3& a, const glm::vec3& b, const glm::vec3& c,
+                    glm::vec2 sta, glm::vec2 stb, glm::vec2 stc, int surface) {
+    const uint32_t base = uint32_t(mesh.positions.size());
+    mesh.positions.insert(mesh.positions.end(), {a, b, c});
+    mesh.st.insert(mesh.st.end(), {sta, stb, stc});
+    mesh.indices.insert(mesh.indices.end(), {base, base + 1, base + 2});
+    mesh.triangleSurface.push_back(surface);
+}
+
+glm::vec3 toVec3(const float* v) { return {v[0], v[1], v[2]}; }
+
+} // namespace
+
+std::vector<std::vector<glm::dvec3>> brushFaceWindings(const bsp::Bsp& bsp, int brushIndex) {
+    const bsp::Brush& brush = bsp.brushes[size_t(brushIndex)];
+    std::vector<std::vector<glm::dvec3>> faces(size_t(brush.numSides));
+    for (int s = 0; s < brush.numSides; ++s) {
+        const bsp::Plane& p = bsp.planes[size_t(bsp.brushSides[size_t(brush.firstSide + s)].planeNum)];
+        const glm::dvec3 n(p.normal[0], p.normal[1], p.normal[2]);
+        // A square of side 2^18 on the plane, then clipped by every other plane of the brush.
+        const glm::dvec3 up = std::abs(n.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+        const glm::dvec3 u = glm::normalize(glm::cross(up, n)) * 262144.0;
+        const glm::dvec3 v = glm::normalize(glm::cross(n, u)) * 262144.0;
+        const glm::dvec3 centre = n * double(p.dist);
+        std::vector<glm::dvec3> w = {centre - u - v, centre + u - v, centre + u + v, centre - u + v};
+        for (int o = 0; o < brush.numSides && !w.empty(); ++o) {
+            if (o == s) continue;
+            const bsp::Plane& q = bsp.planes[size_t(bsp.brushSides[size_t(brush.firstSide + o)].planeNum)];
+            const glm::dvec3 qn(q.normal[0], q.normal[1], q.normal[2]);
+            if (glm::dot(qn, n) > 0.999999 && std::abs(double(q.dist) - double(p.dist)) < 1e-6) continue;
+            std::vector<glm::dvec3> clipped;
+            for (size_t k = 0; k < w.size(); ++k) {
+                const glm::dvec3& a = w[k];
+                const glm::dvec3& b = w[(k + 1) % w.size()];
+                const double da = glm::dot(qn, a) - q.dist;
+                const double db = glm::dot(qn, b) - q.dist;
+                if (da <= 0.01) clipped.push_back(a);
+                if ((da > 0.01 && db < -0.01) || (da < -0.01 && db > 0.01))
+                    clipped.push_back(a + (b - a) * (da / (da - db)));
+            }
+            w = std::move(clipped);
+        }
+        if (w.size() >= 3) faces[size_t(s)] = std::move(w);
+    }
+    return faces;
+}
+
+int Scene::leafAt(const glm::vec3& point) const {
+    if (bsp->nodes.empty()) return bsp->leafs.empty() ? -1 : 0;
+    int node = 0;
+    // Bounded walk: a validated tree has indices in range; a cyclic one must not hang.
+    for (size_t steps = 0; steps <= bsp->nodes.size(); ++steps) {
+        const bsp::Node& n = bsp->nodes[size_t(node)];
+        const bsp::Plane& p = bsp->planes[size_t(n.planeNum)];
+        const float d = p.normal[0] * point.x + p.normal[1] * point.y + p.normal[2] * point.z - p.dist;
+        const int child = n.children[d >= 0.0f ? 0 : 1];
+        if (child < 0) return -child - 1;
+        node = child;
+    }
+    return -1;
+}
+
+int Scene::clusterAt(const glm::vec3& point) const {
+    const int leaf = leafAt(point);
+    return leaf < 0 ? -1 : bsp->leafs[size_t(leaf)].cluster;
+}
+
+bool Scene::insideSolid(const glm::vec3& point) const {
+    const int leaf = leafAt(point);
+    if (leaf < 0) return false;
+    const bsp::Leaf& l = bsp->leafs[size_t(leaf)];
+    for (int k = 0; k < l.numLeafBrushes; ++k) {
+        const bsp::Brush& b = bsp->brushes[size_t(bsp->leafBrushes[size_t(l.firstLeafBrush + k)])];
+        if (!(bsp->shaders[size_t(b.shaderNum)].contentFlags & flags::ContentsSolid)) continue;
+        bool inside = true;
+        for (int s = 0; s < b.numSides && inside; ++s) {
+            const bsp::Plane& p = bsp->planes[size_t(bsp->brushSides[size_t(b.firstSide + s)].planeNum)];
+            inside = p.normal[0] * point.x + p.normal[1] * point.y + p.normal[2] * point.z - p.dist < -0.01f;
+        }
+        if (inside) return true;
+    }
+    return false;
+}
+
+Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const bsp::FileSystem& fs,
+                 const std::optional<bsp::SrfFile>& srf, std::vector<bsp::Entity> lightEntities,
+                 const LightOptions& options) {
+    Scene scene;
+    scene.bsp = &bsp;
+    scene.entities = bsp::parseEntities(bsp.entities, options.bspPath + " (entity lump)");
+    scene.lightEntities = std::move(lightEntities);
+    if (!bsp.models.empty()) {
+        scene.worldMins = toVec3(bsp.models[0].mins);
+        scene.worldMaxs = toVec3(bsp.models[0].maxs);
+    }
+
+    // Entity keys that apply per model: _castShadows / _receiveShadows, _lightmapscale.
+    struct ModelKeys {
+        std::optional<bool> cast, receive;
+        std::optional<float> lightmapScale;
+    };
+    std::vector<ModelKeys> modelKeys(bsp.models.size());
+    for (const bsp::Entity& e : scene.entities) {
+        int model = -1;
+        if (e.classname() == "worldspawn")
+            model = 0;
+        else if (const std::string* m = e.find("model"); m && m->size() > 1 && (*m)[0] == '*')
+            model = std::atoi(m->c_str() + 1);
+        if (model < 0 || model >= int(modelKeys.size())) continue;
+        auto boolKey = [&](const char* a, const char* b) -> std::optional<bool> {
+            if (auto v = e.getInt(a)) return *v != 0;
+            if (auto v = e.getInt(b)) return *v != 0;
+            return std::nullopt;
+        };
+        modelKeys[size_t(model)].cast = boolKey("_castShadows", "_cs");
+        modelKeys[size_t(model)].receive = boolKey("_receiveShadows", "_rs");
+        if (auto s = e.getFloat("_lightmapscale")) modelKeys[size_t(model)].lightmapScale = *s;
+        if (auto s = e.getFloat("_ls")) modelKeys[size_t(model)].lightmapScale = *s;
+    }
+    // Brush-model entities' surfaces cast shadows only with _castShadows (q3map2: world casts, models don't).
+    std::vector<int> surfaceModel(bsp.surfaces.size(), 0);
+    for (size_t m = 0; m < bsp.models.size(); ++m)
+        for (int k = 0; k < bsp.models[m].numSurfaces; ++k)
+            surfaceModel[size_t(bsp.models[m].firstSurface + k)] = int(m);
+
+    std::map<std::string, ImageColor> colorCache;
+    std::map<std::string, int> filterTextureIndex;
+    scene.materials.resize(bsp.surfaces.size());
+    scene.filterTextureOfSurface.assign(bsp.surfaces.size(), -1);
+    for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
+        const bsp::Surface& surface = bsp.surfaces[i];
+        const bsp::Shader& shaderRecord = bsp.shaders[size_t(surface.shaderNum)];
+        SurfaceMaterial& m = scene.materials[i];
+        m.shaderName = shaderRecord.nameString();
+        m.shader = shaders.find(m.shaderName);
+        m.surfaceFlags = shaderRecord.surfaceFlags;
+        m.contentFlags = shaderRecord.contentFlags;
+        m.model = surfaceModel[i];
+        const int sf = m.surfaceFlags;
+        m.sky = sf & flags::SurfSky;
+        m.alphaShadow = sf & flags::SurfAlphaShadow;
+        m.lightFilter = sf & flags::SurfLightFilter;
+        m.translucent = (m.contentFlags & flags::ContentsTranslucent) || m.alphaShadow || m.lightFilter ||
+                        (m.contentFlags & (flags::ContentsWater | flags::ContentsFog | flags::ContentsSlime |
+                                           flags::ContentsLava));
+        const bool drawable = surface.surfaceType == bsp::SurfacePlanar ||
+                              surface.surfaceType == bsp::SurfacePatch ||
+                              surface.surfaceType == bsp::SurfaceTriangles;
+        if (!drawable || m.sky || (sf & flags::SurfNoDraw))
+            m.mode = LightingMode::None;
+        else if (sf & (flags::SurfNoLightmap | flags::SurfPointLight))
+            m.mode = LightingMode::Vertex;
+        else
+            m.mode = LightingMode::Lightmap;
+        if (options.noLightmaps && m.mode == LightingMode::Lightmap) m.mode = LightingMode::Vertex;
+
+        // Sample size: -samplesize, then _lightmapscale of the entity, then the shader, then the .srf.
+        float sampleSize = options.sampleSize;
+        if (auto s = modelKeys[size_t(m.model)].lightmapScale; s && *s > 0.0f) sampleSize *= *s;
+        if (m.shader && m.shader->lightmapSampleSize) sampleSize = float(*m.shader->lightmapSampleSize);
+        std::optional<bsp::SurfaceExtra> extra;
+        if (srf) extra = srf->resolved(int(i));
+        if (extra && extra->sampleSize && *extra->sampleSize > 0) sampleSize = float(*extra->sampleSize);
+        m.sampleSize = std::max(sampleSize, options.minSampleSize);
+        if (extra && extra->lightmapAxis && glm::length(*extra->lightmapAxis) > 0.5f)
+            m.lightmapAxis = *extra->lightmapAxis;
+        if (extra && extra->ambientColor) m.ambient = *extra->ambientColor;
+
+        const ModelKeys& keys = modelKeys[size_t(m.model)];
+        m.castShadows = keys.cast.value_or(m.model == 0);
+        m.receiveShadows = keys.receive.value_or(true);
+        if (extra && extra->castShadows) m.castShadows = *extra->castShadows;
+        if (extra && extra->receiveShadows) m.receiveShadows = *extra->receiveShadows;
+
+        // Colour for reflection and emission.
+        const std::string colorImage = m.shader ? m.shader->colorImage() : m.shaderName;
+        const ImageColor color = averageImageColor(fs, colorImage, colorCache);
+        m.reflectance = color.average;
+        if (m.shader) {
+            if (m.shader->bounceScale) m.bounceScale = *m.shader->bounceScale;
+            if (m.shader->surfaceLight && *m.shader->surfaceLight > 0.0f) {
+                m.surfaceLight = *m.shader->surfaceLight;
+                m.emitColor = m.shader->lightRGB ? normalizedColor(*m.shader->lightRGB)
+                                                 : normalizedColor(color.average);
+            }
+            if (m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f)
+                m.lightSubdivide = *m.shader->lightSubdivide;
+        }
+        m.backsplashFraction = options.backsplashFraction;
+        m.backsplashDistance = options.backsplashDistance;
+        if (m.shader && m.shader->backsplashFraction) {
+            m.backsplashFraction = *m.shader->backsplashFraction;
+            m.backsplashDistance = m.shader->backsplashDistance.value_or(m.backsplashDistance);
+        }
+
+        // Filtering occluders need their texture.
+        if ((m.alphaShadow || m.lightFilter) && m.castShadows) {
+            auto it = filterTextureIndex.find(colorImage);
+            if (it == filterTextureIndex.end()) {
+                int index = -1;
+                try {
+                    if (auto image = bsp::loadTexture(fs, colorImage)) {
+                        scene.filterTextures.push_back({image->width, image->height, std::move(image->rgba)});
+                        index = int(scene.filterTextures.size()) - 1;
+                    } else {
+                        spdlog::warn("{}: texture {} of filtering shader {} not found; it casts no shadow",
+                                     options.bspPath, colorImage, m.shaderName);
+                    }
+                } catch (const bsp::FormatError& e) {
+                    spdlog::warn("{}", e.what());
+                }
+                it = filterTextureIndex.emplace(colorImage, index).first;
+            }
+            scene.filterTextureOfSurface[i] = it->second;
+        }
+    }
+
+    // Occluders from the drawn surfaces.
+    for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
+        const bsp::Surface& surface = bsp.surfaces[i];
+        const SurfaceMaterial& m = scene.materials[i];
+        if (!m.castShadows && !m.sky) continue;
+        if (m.translucent && !((m.alphaShadow || m.lightFilter) && scene.filterTextureOfSurface[i] >= 0)) continue;
+        if ((m.surfaceFlags & flags::SurfNoDraw) && !m.sky) continue;
+        OccluderMesh& target = m.sky ? scene.sky : (m.translucent ? scene.filtered : scene.opaque);
+        std::span<const bsp::DrawVert> verts(bsp.drawVerts.data() + surface.firstVert, size_t(surface.numVerts));
+        if (surface.surfaceType == bsp::SurfacePlanar || surface.surfaceType == bsp::SurfaceTriangles) {
+            for (int k = 0; k + 2 < surface.numIndexes; k += 3) {
+                const int* idx = &bsp.drawIndexes[size_t(surface.firstIndex + k)];
+                const bsp::DrawVert &a = verts[size_t(idx[0])], &b = verts[size_t(idx[1])], &c = verts[size_t(idx[2])];
+                appendTriangle(target, toVec3(a.xyz), toVec3(b.xyz), toVec3(c.xyz), {a.st[0], a.st[1]},
+                               {b.st[0], b.st[1]}, {c.st[0], c.st[1]}, int(i));
+            }
+        } else if (surface.surfaceType == bsp::SurfacePatch && (options.patchShadows || m.sky) &&
+                   surface.patchWidth >= 3 && surface.patchHeight >= 3) {
+            const PatchMesh mesh = tessellatePatch(verts, surface.patchWidth, surface.patchHeight,
+                                                   scene.patchSubdivisions);
+            for (size_t k = 0; k + 2 < mesh.indices.size(); k += 3) {
+                const PatchPoint &a = mesh.vertices[mesh.indices[k]], &b = mesh.vertices[mesh.indices[k + 1]],
+                                 &c = mesh.vertices[mesh.indices[k + 2]];
+                appendTriangle(target, a.position, b.position, c.position, a.st, b.st, c.st, int(i));
+            }
+        }
+    }
+
+    // Occluders from the world's solid brushes: caulked faces are not drawn surfaces but still block light.
+    if (!bsp.models.empty()) {
+        const bsp::Model& world = bsp.models[0];
+        for (int b = world.firstBrush; b < world.firstBrush + world.numBrushes; ++b) {
+            const bsp::Brush& brush = bsp.brushes[size_t(b)];
+            const int32_t contents = bsp.shaders[size_t(brush.shaderNum)].contentFlags;
+            if (!(contents & flags::ContentsSolid) || (contents & flags::ContentsTranslucent)) continue;
+            const auto faces = brushFaceWindings(bsp, b);
+            for (int s = 0; s < brush.numSides; ++s) {
+                const auto& w = faces[size_t(s)];
+                if (w.size() < 3) continue;
+                const int32_t sideShader = bsp.brushSides[size_t(brush.firstSide + s)].shaderNum;
+                const bool skySide = sideShader >= 0 && (bsp.shaders[size_t(sideShader)].surfaceFlags & flags::SurfSky);
+                OccluderMesh& target = skySide ? scene.sky : scene.opaque;
+                for (size_t k = 1; k + 1 < w.size(); ++k)
+                    appendTriangle(target, glm::vec3(w[0]), glm::vec3(w[k]), glm::vec3(w[k + 1]), {}, {}, {}, -1);
+            }
+        }
+    }
+    return scene;
+}
+
+} // namespace q3l

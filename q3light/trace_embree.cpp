@@ -1,0 +1,222 @@
+#include "q3light/trace_embree.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <embree3/rtcore.h>
+#include <glm/geometric.hpp>
+#include <tbb/enumerable_thread_specific.h>
+
+namespace q3l {
+
+namespace {
+
+constexpr unsigned kOpaqueGeometry = 0;
+constexpr unsigned kSkyGeometry = 1;
+
+// What a filter callback needs about the filtering surfaces.
+struct FilterData {
+    const OccluderMesh* mesh = nullptr;
+    const Scene* scene = nullptr;
+};
+
+// Embree passes our context pointer through to the filter callback: the transmission accumulates here.
+struct TransmissionContext {
+    RTCIntersectContext base;
+    glm::vec3 transmission{1.0f};
+};
+
+void filterOccluded(const RTCFilterFunctionNArguments* args) {
+    const auto* data = static_cast<const FilterData*>(args->geometryUserPtr);
+    auto* context = reinterpret_cast<TransmissionContext*>(args->context);
+    for (unsigned i = 0; i < args->N; ++i) {
+        if (args->valid[i] != -1) continue;
+        const unsigned prim = RTCHitN_primID(args->hit, args->N, i);
+        const float u = RTCHitN_u(args->hit, args->N, i);
+        const float v = RTCHitN_v(args->hit, args->N, i);
+        const OccluderMesh& mesh = *data->mesh;
+        const int surface = mesh.triangleSurface[prim];
+        const int textureIndex = data->scene->filterTextureOfSurface[size_t(surface)];
+        const SurfaceMaterial& material = data->scene->materials[size_t(surface)];
+        glm::vec3 pass(1.0f);
+        if (textureIndex >= 0) {
+            const FilterTexture& tex = data->scene->filterTextures[size_t(textureIndex)];
+            const glm::vec2 st = (1.0f - u - v) * mesh.st[3 * prim] + u * mesh.st[3 * prim + 1] +
+                                 v * mesh.st[3 * prim + 2];
+            auto wrap = [](float x, int n) {
+                const int k = int(std::floor(x * float(n)));
+                return ((k % n) + n) % n;
+            };
+            const uint8_t* texel =
+                &tex.rgba[(size_t(wrap(st.y, tex.height)) * size_t(tex.width) + size_t(wrap(st.x, tex.width))) * 4];
+            if (material.lightFilter) pass *= glm::vec3(texel[0], texel[1], texel[2]) / 255.0f;
+            if (material.alphaShadow) pass *= 1.0f - float(texel[3]) / 255.0f;
+        }
+        context->transmission *= pass;
+        // Keep going (reject the hit) unless almost nothing passes.
+        if (std::max({context->transmission.x, context->transmission.y, context->transmission.z}) > 1.0f / 512.0f)
+            args->valid[i] = 0;
+        else
+            context->transmission = glm::vec3(0.0f);
+    }
+}
+
+RTCGeometry makeTriangles(RTCDevice device, const OccluderMesh& mesh) {
+    RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                                 RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                                 std::max<size_t>(mesh.positions.size(), 1)));
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        vertices[3 * i] = mesh.positions[i].x;
+        vertices[3 * i + 1] = mesh.positions[i].y;
+        vertices[3 * i + 2] = mesh.positions[i].z;
+    }
+    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0,
+                                                                   RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                                                   mesh.triangleCount()));
+    std::copy(mesh.indices.begin(), mesh.indices.end(), indices);
+    return geometry;
+}
+
+RTCRay makeRay(const glm::vec3& origin, const glm::vec3& dir, float distance) {
+    RTCRay ray{};
+    ray.org_x = origin.x;
+    ray.org_y = origin.y;
+    ray.org_z = origin.z;
+    ray.dir_x = dir.x;
+    ray.dir_y = dir.y;
+    ray.dir_z = dir.z;
+    ray.tnear = RayTracer::startOffset(origin);
+    ray.tfar = distance;
+    ray.mask = 0xFFFFFFFFu;
+    ray.time = 0.0f;
+    ray.flags = 0;
+    return ray;
+}
+
+} // namespace
+
+struct RayTracer::Impl {
+    const Scene* scene = nullptr;
+    RTCDevice device = nullptr;
+    RTCScene blockers = nullptr;  // opaque (geometry 0) and sky (geometry 1)
+    RTCScene filtering = nullptr; // filtering surfaces; nullptr when there are none
+    FilterData filterData;
+    bool hasOpaque = false, hasSky = false;
+    mutable tbb::enumerable_thread_specific<uint64_t> rays{0};
+
+    ~Impl() {
+        if (blockers) rtcReleaseScene(blockers);
+        if (filtering) rtcReleaseScene(filtering);
+        if (device) rtcReleaseDevice(device);
+    }
+};
+
+RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+    Impl& s = *impl_;
+    s.scene = &scene;
+    s.device = rtcNewDevice(nullptr);
+    if (!s.device) throw std::runtime_error("q3light: Embree device creation failed");
+    s.blockers = rtcNewScene(s.device);
+    rtcSetSceneFlags(s.blockers, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(s.blockers, RTC_BUILD_QUALITY_HIGH);
+    // Attach in a fixed order so that geometry IDs are 0 (opaque) and 1 (sky) even when one is empty.
+    for (const OccluderMesh* mesh : {&scene.opaque, &scene.sky}) {
+        RTCGeometry g = makeTriangles(s.device, *mesh);
+        if (mesh->triangleCount() == 0) rtcDisableGeometry(g);
+        rtcCommitGeometry(g);
+        rtcAttachGeometry(s.blockers, g);
+        rtcReleaseGeometry(g);
+    }
+    s.hasOpaque = scene.opaque.triangleCount() > 0;
+    s.hasSky = scene.sky.triangleCount() > 0;
+    rtcCommitScene(s.blockers);
+
+    if (scene.filtered.triangleCount() > 0) {
+        s.filtering = rtcNewScene(s.device);
+        rtcSetSceneFlags(s.filtering, RTC_SCENE_FLAG_ROBUST);
+        RTCGeometry g = makeTriangles(s.device, scene.filtered);
+        s.filterData = {&scene.filtered, &scene};
+        rtcSetGeometryUserData(g, &s.filterData);
+        rtcSetGeometryOccludedFilterFunction(g, filterOccluded);
+        rtcCommitGeometry(g);
+        rtcAttachGeometry(s.filtering, g);
+        rtcReleaseGeometry(g);
+        rtcCommitScene(s.filtering);
+    }
+}
+
+RayTracer::~RayTracer() = default;
+
+float RayTracer::startOffset(const glm::vec3& origin) {
+    const float magnitude = std::max({std::abs(origin.x), std::abs(origin.y), std::abs(origin.z)});
+    return 0.02f + magnitude * 4e-6f;
+}
+
+glm::vec3 RayTracer::transmission(const glm::vec3& origin, const glm::vec3& dir, float distance) const {
+    const Impl& s = *impl_;
+    ++s.rays.local();
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRay ray = makeRay(origin, dir, distance);
+    rtcOccluded1(s.blockers, &context, &ray);
+    if (ray.tfar < 0.0f) return glm::vec3(0.0f);
+    if (!s.filtering) return glm::vec3(1.0f);
+    TransmissionContext filter;
+    rtcInitIntersectContext(&filter.base);
+    RTCRay filterRay = makeRay(origin, dir, distance);
+    rtcOccluded1(s.filtering, &filter.base, &filterRay);
+    return filterRay.tfar < 0.0f ? glm::vec3(0.0f) : filter.transmission;
+}
+
+RayHit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& dir, float distance) const {
+    const Impl& s = *impl_;
+    ++s.rays.local();
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit rayHit{};
+    rayHit.ray = makeRay(origin, dir, distance);
+    rayHit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rayHit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(s.blockers, &context, &rayHit);
+    RayHit out;
+    if (rayHit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return out;
+    out.hit = true;
+    out.t = rayHit.ray.tfar;
+    out.sky = rayHit.hit.geomID == kSkyGeometry;
+    const OccluderMesh& mesh = out.sky ? s.scene->sky : s.scene->opaque;
+    out.surface = mesh.triangleSurface[rayHit.hit.primID];
+    glm::vec3 n(rayHit.hit.Ng_x, rayHit.hit.Ng_y, rayHit.hit.Ng_z);
+    const float len = glm::length(n);
+    n = len > 0.0f ? n / len : glm::vec3(0.0f, 0.0f, 1.0f);
+    out.normal = glm::dot(n, dir) > 0.0f ? -n : n;
+    (void)kOpaqueGeometry;
+    return out;
+}
+
+glm::vec3 RayTracer::skyTransmission(const glm::vec3& origin, const glm::vec3& dir) const {
+    const Impl& s = *impl_;
+    // Far enough to leave any map (coordinates are bounded by ±65536 and a little).
+    constexpr float kFar = 4.0e5f;
+    const RayHit hit = intersect(origin, dir, kFar);
+    if (hit.hit && !hit.sky) return glm::vec3(0.0f);
+    // A map with sky surfaces is sealed: a ray that hits nothing has left through a leak or a gap.
+    if (!hit.hit && s.hasSky) return glm::vec3(0.0f);
+    if (!s.filtering) return glm::vec3(1.0f);
+    TransmissionContext filter;
+    rtcInitIntersectContext(&filter.base);
+    RTCRay filterRay = makeRay(origin, dir, hit.hit ? hit.t : kFar);
+    rtcOccluded1(s.filtering, &filter.base, &filterRay);
+    return filterRay.tfar < 0.0f ? glm::vec3(0.0f) : filter.transmission;
+}
+
+uint64_t RayTracer::raysTraced() const {
+    uint64_t total = 0;
+    for (uint64_t n : impl_->rays)
+        total += n;
+    return total;
+}
+
+} // namespace q3l

@@ -1,0 +1,50 @@
+// Ray queries against the scene's occluders, through Embree. Two BVHs: the blockers (opaque and sky
+// triangles) and the filtering surfaces (alphashadow / lightfilter), which attenuate instead of block.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include <glm/vec3.hpp>
+
+#include "q3light/scene.h"
+
+namespace q3l {
+
+struct RayHit {
+    bool hit = false;
+    float t = 0.0f;       // distance along the unit direction, map units
+    int surface = -1;     // BSP surface (-1: a brush face)
+    bool sky = false;     // the hit is a sky surface
+    glm::vec3 normal{0};  // geometric normal of the hit triangle, unit, facing the ray origin
+};
+
+class RayTracer {
+  public:
+    explicit RayTracer(const Scene& scene);
+    ~RayTracer();
+    RayTracer(const RayTracer&) = delete;
+    RayTracer& operator=(const RayTracer&) = delete;
+
+    // Colour of the light that gets from `origin` to `origin + dir * distance` (dir unit): 0 where a
+    // blocker (opaque or sky) is in the way, else the product of the filters crossed (1 when none).
+    glm::vec3 transmission(const glm::vec3& origin, const glm::vec3& dir, float distance) const;
+    // Sun and sky light: the light that reaches `origin` from direction `dir` (unit, toward the sky). It
+    // must reach a sky surface (or leave the world) before any opaque one.
+    glm::vec3 skyTransmission(const glm::vec3& origin, const glm::vec3& dir) const;
+    // Nearest blocker (opaque or sky) along the ray, up to `distance`.
+    RayHit intersect(const glm::vec3& origin, const glm::vec3& dir, float distance) const;
+
+    // Rays traced so far by this tracer (all threads), for the summary.
+    uint64_t raysTraced() const;
+
+    // Smallest distance a ray starts from its origin, scaled to the magnitude of the coordinates so that
+    // float precision far from the origin (±65536) does not make a surface shadow itself.
+    static float startOffset(const glm::vec3& origin);
+
+  private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+} // namespace q3l

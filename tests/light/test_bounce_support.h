@@ -1,0 +1,178 @@
+// Helpers for the radiosity tests: a test map loaded into the library's phases the way compile.cpp runs
+// them (scene, tracer, lights, lightmaps, direct light), so that a test can change the materials or the
+// direct light before solving the bounces.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "bsp/bsp.h"
+#include "bsp/map_file.h"
+#include "bsp/shader_script.h"
+#include "bsp/srf.h"
+#include "q3light/bounce.h"
+#include "q3light/direct.h"
+#include "q3light/lightmap_alloc.h"
+#include "q3light/lights.h"
+#include "q3light/options.h"
+#include "q3light/scene.h"
+#include "q3light/trace_embree.h"
+#include "support/test_support.h"
+
+namespace q3test {
+
+struct LoadedMap {
+    q3l::LightOptions options;
+    std::unique_ptr<bsp::FileSystem> fs;
+    std::unique_ptr<bsp::ShaderLibrary> shaders; // the materials point into it
+    std::unique_ptr<bsp::Bsp> bsp;
+    std::unique_ptr<q3l::Scene> scene;
+    std::unique_ptr<q3l::RayTracer> tracer;
+    q3l::LightSet lights;
+    q3l::LightmapLayout layout;
+    q3l::LuxelLight direct; // filled by lightDirect()
+
+    void lightDirect() {
+        const q3l::DirectLighting direct(*scene, lights, *tracer);
+        q3l::LightmapDirectStats stats;
+        this->direct = q3l::lightLuxels(direct, layout, options, stats);
+    }
+};
+
+// Loads maps/testmaps/baseq3/maps/NAME (read only) with q3light's command-line `args` (e.g.
+// {"-backsplash", "0", "0"}).
+inline LoadedMap loadTestMap(const std::string& name, std::vector<std::string> args = {}) {
+    const std::string map = testMapsBase() + "/baseq3/maps/" + name + ".map";
+    std::vector<std::string> argv = {"q3light", "-light"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    argv.insert(argv.end(), {"-fs_basepath", testMapsBase(), map});
+    std::vector<char*> pointers;
+    for (std::string& a : argv)
+        pointers.push_back(a.data());
+    LoadedMap out;
+    out.options = *q3l::parseLightOptions(int(pointers.size()), pointers.data());
+    out.bsp = std::make_unique<bsp::Bsp>(bsp::readBsp(out.options.bspPath));
+    std::vector<bsp::Entity> lightEntities;
+    for (const bsp::MapEntity& e : bsp::readMap(out.options.mapPath).entities)
+        lightEntities.push_back(e.entity);
+    const auto srf =
+        bsp::readSrfIfPresent(std::filesystem::path(out.options.bspPath).replace_extension(".srf").string());
+    out.fs = std::make_unique<bsp::FileSystem>(
+        bsp::FileSystemOptions{out.options.basePaths, out.options.baseGame, out.options.game});
+    out.shaders = std::make_unique<bsp::ShaderLibrary>(bsp::ShaderLibrary::loadAll(*out.fs));
+    out.scene = std::make_unique<q3l::Scene>(
+        q3l::buildScene(*out.bsp, *out.shaders, *out.fs, srf, std::move(lightEntities), out.options));
+    out.tracer = std::make_unique<q3l::RayTracer>(*out.scene);
+    out.lights = q3l::createLights(*out.scene, out.options);
+    std::vector<q3l::LightmapRequest> requests;
+    for (size_t i = 0; i < out.bsp->surfaces.size(); ++i)
+        if (out.scene->materials[i].mode == q3l::LightingMode::Lightmap)
+            requests.push_back({int(i), out.scene->materials[i].sampleSize, out.scene->materials[i].lightmapAxis});
+    out.layout = q3l::allocateLightmaps(*out.bsp, requests, out.options.lightmapSize);
+    return out;
+}
+
+// Direct light of `value` on every luxel (what the furnace's direct pass gives, without its noise).
+inline q3l::LuxelLight uniformLight(const q3l::LightmapLayout& layout, glm::vec3 value) {
+    q3l::LuxelLight light;
+    for (const q3l::LuxelGrid& g : layout.grids)
+        light.grids.emplace_back(size_t(g.width) * size_t(g.height), value);
+    return light;
+}
+
+// A scene built by hand: planar surfaces (convex polygons) that are lightmapped, occlude, and reflect.
+// No BSP tree: nothing is inside solid, every point is in no cluster.
+struct SyntheticScene {
+    std::unique_ptr<bsp::Bsp> bsp = std::make_unique<bsp::Bsp>();
+    std::unique_ptr<q3l::Scene> scene = std::make_unique<q3l::Scene>();
+    std::unique_ptr<q3l::RayTracer> tracer;
+    q3l::LightmapLayout layout;
+    std::vector<glm::vec3> surfaceNormals;
+
+    SyntheticScene() {
+        bsp::Shader shader{};
+        std::snprintf(shader.name, sizeof shader.name, "%s", "textures/synthetic/wall");
+        bsp->shaders.push_back(shader);
+    }
+
+    // A convex polygon with its corners counter-clockwise seen from the front (`normal`); returns the
+    // BSP surface index.
+    int addPolygon(const std::vector<glm::vec3>& corners, glm::vec3 normal) {
+        bsp::Surface s{};
+        s.surfaceType = bsp::SurfacePlanar;
+        s.shaderNum = 0;
+        s.lightmapNum = bsp::kLightmapByVertex;
+        s.firstVert = int32_t(bsp->drawVerts.size());
+        s.numVerts = int32_t(corners.size());
+        s.firstIndex = int32_t(bsp->drawIndexes.size());
+        for (const glm::vec3& c : corners) {
+            bsp::DrawVert v{};
+            for (int k = 0; k < 3; ++k) {
+                v.xyz[k] = c[k];
+                v.normal[k] = normal[k];
+            }
+            bsp->drawVerts.push_back(v);
+        }
+        // Quake 3 winds front faces clockwise: the fan (0, k + 1, k).
+        for (int k = 1; k + 1 < int(corners.size()); ++k)
+            bsp->drawIndexes.insert(bsp->drawIndexes.end(), {0, k + 1, k});
+        s.numIndexes = int32_t(bsp->drawIndexes.size()) - s.firstIndex;
+        bsp->surfaces.push_back(s);
+        surfaceNormals.push_back(normal);
+        return int(bsp->surfaces.size()) - 1;
+    }
+    // An axis-aligned rectangle [lo, hi] (flat along one axis) facing `normal` (± an axis).
+    int addRectangle(glm::vec3 lo, glm::vec3 hi, glm::vec3 normal) {
+        const int axis = std::abs(normal.x) > 0.5f ? 0 : (std::abs(normal.y) > 0.5f ? 1 : 2);
+        const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+        auto corner = [&](bool a, bool b) {
+            glm::vec3 c = lo;
+            c[u] = a ? hi[u] : lo[u];
+            c[v] = b ? hi[v] : lo[v];
+            return c;
+        };
+        // (u, v, axis) is right-handed: counter-clockwise about +axis is (0,0), (1,0), (1,1), (0,1).
+        std::vector<glm::vec3> corners = {corner(false, false), corner(true, false), corner(true, true),
+                                          corner(false, true)};
+        if (normal[axis] < 0.0f) std::reverse(corners.begin(), corners.end());
+        return addPolygon(corners, normal);
+    }
+
+    // Materials (lightmapped, reflectance `reflectance`), occluders, lightmaps (sample size `sampleSize`)
+    // and the tracer.
+    void finish(float sampleSize = 16.0f, glm::vec3 reflectance = glm::vec3(0.5f)) {
+        scene->bsp = bsp.get();
+        scene->materials.assign(bsp->surfaces.size(), q3l::SurfaceMaterial{});
+        std::vector<q3l::LightmapRequest> requests;
+        for (size_t i = 0; i < bsp->surfaces.size(); ++i) {
+            q3l::SurfaceMaterial& m = scene->materials[i];
+            m.shaderName = "textures/synthetic/wall";
+            m.mode = q3l::LightingMode::Lightmap;
+            m.reflectance = reflectance;
+            m.sampleSize = sampleSize;
+            requests.push_back({int(i), sampleSize, std::nullopt});
+            const bsp::Surface& s = bsp->surfaces[i];
+            for (int k = 0; k + 2 < s.numIndexes; k += 3) {
+                const uint32_t base = uint32_t(scene->opaque.positions.size());
+                for (int c = 0; c < 3; ++c) {
+                    const float* p = bsp->drawVerts[size_t(s.firstVert + bsp->drawIndexes[size_t(s.firstIndex + k + c)])].xyz;
+                    scene->opaque.positions.emplace_back(p[0], p[1], p[2]);
+                    scene->opaque.st.emplace_back(0.0f);
+                }
+                scene->opaque.indices.insert(scene->opaque.indices.end(), {base, base + 1, base + 2});
+                scene->opaque.triangleSurface.push_back(int32_t(i));
+            }
+        }
+        layout = q3l::allocateLightmaps(*bsp, requests);
+        tracer = std::make_unique<q3l::RayTracer>(*scene);
+    }
+};
+
+} // namespace q3test

@@ -1,0 +1,226 @@
+// Direct light on the analytic test maps against closed-form answers (see maps/testmaps and
+// shared/README.md). The reference values are computed here from the light model's equations, with an
+// independent visibility test, not taken from the compiler.
+#include <cmath>
+
+#include <glm/geometric.hpp>
+#include <gtest/gtest.h>
+
+#include "support/test_support.h"
+
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+
+// Segment–box overlap (slab test), for the pillar's shadow.
+bool segmentHitsBox(glm::vec3 a, glm::vec3 b, glm::vec3 lo, glm::vec3 hi) {
+    float t0 = 0.0f, t1 = 1.0f;
+    const glm::vec3 d = b - a;
+    for (int k = 0; k < 3; ++k) {
+        if (std::abs(d[k]) < 1e-9f) {
+            if (a[k] < lo[k] || a[k] > hi[k]) return false;
+            continue;
+        }
+        float u0 = (lo[k] - a[k]) / d[k], u1 = (hi[k] - a[k]) / d[k];
+        if (u0 > u1) std::swap(u0, u1);
+        t0 = std::max(t0, u0);
+        t1 = std::min(t1, u1);
+        if (t0 > t1) return false;
+    }
+    return true;
+}
+
+struct TestLight {
+    glm::vec3 origin;
+    float light;
+    glm::vec3 color;
+    bool linear = false;
+    bool spot = false;
+    glm::vec3 target{0.0f};
+    float radius = 64.0f;
+};
+
+// The q3map2 point-light model (shared/README.md), written out again for the test.
+glm::vec3 pointLightAt(const TestLight& l, glm::vec3 p, glm::vec3 n) {
+    const glm::vec3 d = l.origin - p;
+    const float dist = glm::length(d);
+    const float cosTheta = glm::dot(n, d / dist);
+    if (cosTheta <= 0.0f) return glm::vec3(0.0f);
+    const float photons = l.light * 7500.0f;
+    float value = l.linear ? photons / 8000.0f * cosTheta - dist
+                           : photons * cosTheta / (std::max(dist, 16.0f) * std::max(dist, 16.0f));
+    if (l.spot) {
+        const glm::vec3 axis = glm::normalize(l.target - l.origin);
+        const float along = glm::dot(p - l.origin, axis);
+        const float cone = (l.radius + 16.0f) / glm::length(l.target - l.origin) * along;
+        const float off = glm::length((p - l.origin) - axis * along);
+        if (along <= 0.0f || off >= cone) return glm::vec3(0.0f);
+        if (off > cone - 32.0f) value *= (cone - off) / 32.0f;
+    }
+    return l.color * std::max(value, 0.0f);
+}
+
+// Form factor from a point to a parallel rectangle with one corner straight above it (sides a, b, height h).
+double cornerFormFactor(double a, double b, double h) {
+    const double A = a / h, B = b / h;
+    return (A / std::sqrt(1 + A * A) * std::atan(B / std::sqrt(1 + A * A)) +
+            B / std::sqrt(1 + B * B) * std::atan(A / std::sqrt(1 + B * B))) /
+           (2.0 * kPi);
+}
+
+// Point at (x, y) below the rectangle [x0,x1]×[y0,y1] at height h, by superposition of corner rectangles.
+double parallelRectFormFactor(double x, double y, double x0, double x1, double y0, double y1, double h) {
+    auto signedCorner = [&](double dx, double dy) {
+        const double s = (dx < 0 ? -1.0 : 1.0) * (dy < 0 ? -1.0 : 1.0);
+        return s * cornerFormFactor(std::abs(dx), std::abs(dy), h);
+    };
+    return signedCorner(x1 - x, y1 - y) - signedCorner(x0 - x, y1 - y) - signedCorner(x1 - x, y0 - y) +
+           signedCorner(x0 - x, y0 - y);
+}
+
+void expectNear(const glm::vec3& got, const glm::vec3& want, float tolerance, const std::string& where) {
+    for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(got[k], want[k], tolerance) << where << " channel " << k;
+}
+
+} // namespace
+
+TEST(DirectAnalytic, PointLightsMatchTheFormulaWithPillarShadows) {
+    const bsp::Bsp lit = q3test::compileTestMap("pointlights", "");
+    const std::vector<TestLight> lights = {
+        {{-256, -256, 256}, 300, {1, 1, 1}},
+        {{256, -256, 256}, 500, {1, 0.5f, 0.2f}},
+        {{-256, 256, 256}, 300, {1, 1, 1}, true},
+        {{256, 256, 320}, 1000, {1, 1, 1}, false, true, {256, 256, 8}, 96},
+    };
+    const glm::vec3 pillarLo(-64, -64, 0), pillarHi(64, 64, 512);
+    int checked = 0, shadowed = 0;
+    for (int y = -448; y <= 448; y += 64)
+        for (int x = -448; x <= 448; x += 64) {
+            const glm::vec3 p(float(x), float(y), 0.0f);
+            if (std::abs(x) <= 80 && std::abs(y) <= 80) continue; // under and at the pillar's foot
+            glm::vec3 want(0.0f);
+            for (const TestLight& l : lights) {
+                if (segmentHitsBox(p + glm::vec3(0, 0, 0.5f), l.origin, pillarLo, pillarHi)) {
+                    ++shadowed;
+                    continue;
+                }
+                want += pointLightAt(l, p, {0, 0, 1});
+            }
+            want = glm::min(want, glm::vec3(255.0f));
+            const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
+            ASSERT_TRUE(got) << "no lightmapped floor at " << x << " " << y;
+            expectNear(*got, want, 1.0f + 0.01f * std::max({want.x, want.y, want.z}),
+                       "floor " + std::to_string(x) + " " + std::to_string(y));
+            ++checked;
+        }
+    EXPECT_GT(checked, 150);
+    EXPECT_GT(shadowed, 10); // the pillar really shadows some of the points checked
+}
+
+TEST(DirectAnalytic, SpotlightConeIsLitInsideAndDarkOutside) {
+    const bsp::Bsp lit = q3test::compileTestMap("pointlights", "");
+    // On the axis: the spot (1000 · 7500 / 320²) plus the other lights; 160 units off axis: no spot.
+    const TestLight spot{{256, 256, 320}, 1000, {1, 1, 1}, false, true, {256, 256, 8}, 96};
+    const auto onAxis = q3test::lightmapAt(lit, {256, 256, 0}, {0, 0, 1});
+    const auto outside = q3test::lightmapAt(lit, {416, 256, 0}, {0, 0, 1});
+    ASSERT_TRUE(onAxis && outside);
+    const float spotOnAxis = pointLightAt(spot, {256, 256, 0}, {0, 0, 1}).x;
+    EXPECT_NEAR(spotOnAxis, 73.24f, 0.05f);
+    EXPECT_GT(onAxis->x - outside->x, spotOnAxis * 0.7f);
+}
+
+TEST(DirectAnalytic, SunLightsTheCourtAndTheWallsFacingIt) {
+    const bsp::Bsp lit = q3test::compileTestMap("sun", "");
+    // Floor: 200 · sin 60° where the sky is in view along the sun direction.
+    const float floorWant = 200.0f * std::sin(60.0f * kPi / 180.0f);
+    for (glm::vec3 p : {glm::vec3(0, 0, 0), glm::vec3(-256, -256, 0), glm::vec3(128, -64, 0), glm::vec3(-400, 96, 0)}) {
+        const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
+        ASSERT_TRUE(got);
+        expectNear(*got, glm::vec3(floorWant), 1.5f, "sun floor");
+    }
+    // Walls at x = -512 (normal +x) and y = -512 (normal +y): 200 · cos60° · cos45°.
+    const float wallWant = 200.0f * 0.5f * std::cos(45.0f * kPi / 180.0f);
+    for (auto [p, n] : {std::pair{glm::vec3(-512, 0, 256), glm::vec3(1, 0, 0)},
+                        std::pair{glm::vec3(0, -512, 256), glm::vec3(0, 1, 0)}}) {
+        const auto got = q3test::lightmapAt(lit, p, n);
+        ASSERT_TRUE(got);
+        expectNear(*got, glm::vec3(wallWant), 1.5f, "sun wall");
+    }
+    // The walls facing away from the sun, and the floor in the shadow of the +x wall, get nothing.
+    const auto away = q3test::lightmapAt(lit, {512, 0, 256}, {-1, 0, 0});
+    ASSERT_TRUE(away);
+    EXPECT_LT(away->x, 0.5f);
+    const auto shadow = q3test::lightmapAt(lit, {480, 480, 0}, {0, 0, 1});
+    ASSERT_TRUE(shadow);
+    EXPECT_LT(shadow->x, 0.5f);
+}
+
+TEST(DirectAnalytic, AreaLightGivesTheExactFormFactorOnTheFloor) {
+    for (auto [map, value] : {std::pair{"plates", 100.0}, std::pair{"plates_bright", 1000.0}}) {
+        const bsp::Bsp lit = q3test::compileTestMap(map, "-backsplash 0 0");
+        int checked = 0;
+        for (int y = -240; y <= 240; y += 48)
+            for (int x = -240; x <= 240; x += 48) {
+                const double f = parallelRectFormFactor(x, y, -128, 128, -128, 128, 256);
+                const float want = std::min(float(0.75 * value * f), 255.0f);
+                const auto got = q3test::lightmapAt(lit, glm::vec3(float(x), float(y), 0.0f), {0, 0, 1});
+                ASSERT_TRUE(got) << map << " " << x << " " << y;
+                EXPECT_NEAR(got->x, want, 0.75f + 0.01f * want) << map << " at " << x << " " << y;
+                ++checked;
+            }
+        EXPECT_EQ(checked, 121);
+    }
+    // The values the test-map README states, as a cross-check of the reference itself.
+    EXPECT_NEAR(0.75 * 100 * parallelRectFormFactor(0, 0, -128, 128, -128, 128, 256), 17.96, 0.01);
+    EXPECT_NEAR(0.75 * 1000 * parallelRectFormFactor(128, 0, -128, 128, -128, 128, 256), 135.3, 0.1);
+}
+
+TEST(DirectAnalytic, FurnaceDirectLightIsUniformUpToTheEdges) {
+    // Six emitting faces, backsplash off: each inner point sees emitters over its whole hemisphere, so
+    // E = 0.75 · 50 · ΣF = 37.5 everywhere, including the outermost luxels (q3map2 reads ~27 % low there).
+    const bsp::Bsp lit = q3test::compileTestMap("furnace", "-backsplash 0 0");
+    int checked = 0;
+    for (int b = -256; b <= 256; b += 32)
+        for (int a = -256; a <= 256; a += 32) {
+            const auto got = q3test::lightmapAt(lit, glm::vec3(float(a), float(b), 0.0f), {0, 0, 1});
+            if (!got) continue;
+            expectNear(*got, glm::vec3(37.5f), 1.0f, "furnace floor " + std::to_string(a) + " " + std::to_string(b));
+            ++checked;
+        }
+    EXPECT_GT(checked, 200);
+}
+
+TEST(DirectAnalytic, FarFromTheOriginThePrecisionHolds) {
+    // 256³ room centred at 60000³, a 150 light at its centre: face centres get 150 · 7500 / 128².
+    const bsp::Bsp lit = q3test::compileTestMap("stress_huge", "");
+    const float want = 150.0f * 7500.0f / (128.0f * 128.0f);
+    const glm::vec3 c(60000.0f);
+    for (auto [offset, n] : {std::pair{glm::vec3(0, 0, -128), glm::vec3(0, 0, 1)},
+                             std::pair{glm::vec3(0, 0, 128), glm::vec3(0, 0, -1)},
+                             std::pair{glm::vec3(-128, 0, 0), glm::vec3(1, 0, 0)},
+                             std::pair{glm::vec3(0, 128, 0), glm::vec3(0, -1, 0)}}) {
+        const auto got = q3test::lightmapAt(lit, c + offset, n);
+        ASSERT_TRUE(got);
+        expectNear(*got, glm::vec3(want), 1.0f, "stress_huge face");
+    }
+}
+
+TEST(DirectAnalytic, TinyGeometryStaysFinite) {
+    const bsp::Bsp lit = q3test::compileTestMap("stress_tiny", "");
+    int lightmapped = 0;
+    for (const bsp::Surface& s : lit.surfaces) {
+        if (s.lightmapNum < 0) continue;
+        ++lightmapped;
+        EXPECT_GE(s.lightmapWidth, 1);
+        EXPECT_GE(s.lightmapHeight, 1);
+        EXPECT_LE(s.lightmapX + s.lightmapWidth, bsp::kLightmapSize);
+        EXPECT_LE(s.lightmapY + s.lightmapHeight, bsp::kLightmapSize);
+    }
+    EXPECT_GT(lightmapped, 0);
+    for (const bsp::DrawVert& v : lit.drawVerts) {
+        EXPECT_TRUE(std::isfinite(v.lightmap[0]) && std::isfinite(v.lightmap[1]));
+        EXPECT_GE(v.lightmap[0], 0.0f);
+        EXPECT_LE(v.lightmap[0], 1.0f);
+    }
+}

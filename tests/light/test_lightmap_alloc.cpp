@@ -1,0 +1,659 @@
+// Lightmap allocation: grid sizes and sample points against hand-computed geometry, packing invariants,
+// the lightmap fields written back, and all of that on the analytic test maps and real OpenArena maps.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <glm/geometric.hpp>
+#include <gtest/gtest.h>
+
+#include "q3light/lightmap_alloc.h"
+#include "q3light/patch.h"
+#include "support/test_support.h"
+
+namespace {
+
+using q3l::LightmapLayout;
+using q3l::LightmapRequest;
+using q3l::LuxelGrid;
+
+glm::vec3 position(const bsp::DrawVert& v) {
+    return {v.xyz[0], v.xyz[1], v.xyz[2]};
+}
+
+bsp::DrawVert vertex(glm::vec3 p, glm::vec3 n) {
+    bsp::DrawVert v{};
+    for (int k = 0; k < 3; ++k) {
+        v.xyz[k] = p[k];
+        v.normal[k] = n[k];
+    }
+    return v;
+}
+
+// A BSP holding only what allocation reads: shaders, vertices, indexes, surfaces.
+struct MapBuilder {
+    bsp::Bsp map;
+
+    MapBuilder() {
+        addShader("textures/test/white");
+        addShader("textures/test/flare");
+    }
+    void addShader(const std::string& name) {
+        bsp::Shader shader{};
+        std::snprintf(shader.name, sizeof shader.name, "%s", name.c_str());
+        map.shaders.push_back(shader);
+    }
+    int addSurface(int type, std::span<const bsp::DrawVert> vertices, std::span<const int32_t> indexes) {
+        bsp::Surface s{};
+        s.surfaceType = type;
+        s.lightmapNum = bsp::kLightmapByVertex;
+        s.firstVert = int32_t(map.drawVerts.size());
+        s.numVerts = int32_t(vertices.size());
+        s.firstIndex = int32_t(map.drawIndexes.size());
+        s.numIndexes = int32_t(indexes.size());
+        map.drawVerts.insert(map.drawVerts.end(), vertices.begin(), vertices.end());
+        map.drawIndexes.insert(map.drawIndexes.end(), indexes.begin(), indexes.end());
+        map.surfaces.push_back(s);
+        return int(map.surfaces.size() - 1);
+    }
+    // A convex polygon as a triangle fan, every vertex with the same normal.
+    int addFace(const std::vector<glm::vec3>& corners, glm::vec3 normal) {
+        std::vector<bsp::DrawVert> vertices;
+        for (glm::vec3 c : corners)
+            vertices.push_back(vertex(c, normal));
+        std::vector<int32_t> indexes;
+        for (int k = 1; k + 1 < int(corners.size()); ++k)
+            indexes.insert(indexes.end(), {0, k + 1, k});
+        return addSurface(bsp::SurfacePlanar, vertices, indexes);
+    }
+    int addFloor(float x0, float y0, float x1, float y1, float z = 0.0f) {
+        return addFace({{x0, y0, z}, {x1, y0, z}, {x1, y1, z}, {x0, y1, z}}, {0, 0, 1});
+    }
+    int addPatch(const std::vector<bsp::DrawVert>& controls, int width, int height) {
+        const int s = addSurface(bsp::SurfacePatch, controls, {});
+        map.surfaces[s].patchWidth = width;
+        map.surfaces[s].patchHeight = height;
+        return s;
+    }
+};
+
+LightmapLayout allocate(const bsp::Bsp& map, const std::vector<LightmapRequest>& requests, int page = 128) {
+    return q3l::allocateLightmaps(map, requests, page);
+}
+
+// Controls of a flat patch spanning [0, sizeX] × [0, sizeY] at z = 0, evenly spaced.
+std::vector<bsp::DrawVert> flatPatch(int width, int height, float sizeX, float sizeY) {
+    std::vector<bsp::DrawVert> controls;
+    for (int b = 0; b < height; ++b)
+        for (int a = 0; a < width; ++a)
+            controls.push_back(
+                vertex({sizeX * float(a) / float(width - 1), sizeY * float(b) / float(height - 1), 0.0f},
+                       {0, 0, 1}));
+    return controls;
+}
+
+TEST(LightmapAlloc, FloorSizeFollowsTheWorldAlignedGrid) {
+    struct Case {
+        float x0, y0, size, sampleSize;
+        int luxels;
+    };
+    // 512 units at 16: centres at 0, 16, ..., 512 → 33. Offset by 8 the ends fall mid-luxel: 34.
+    for (const Case& c : {Case{0, 0, 512, 16, 33}, Case{-256, -256, 512, 16, 33}, Case{0, 0, 512, 32, 17},
+                          Case{0, 0, 512, 8, 65}, Case{8, 8, 512, 16, 34}, Case{0, 0, 100, 16, 8},
+                          Case{3, 3, 0.125f, 16, 2}}) {
+        MapBuilder b;
+        const int floor = b.addFloor(c.x0, c.y0, c.x0 + c.size, c.y0 + c.size);
+        const LightmapLayout layout = allocate(b.map, {{floor, c.sampleSize, {}}});
+        ASSERT_EQ(layout.grids.size(), 1u);
+        const LuxelGrid& g = layout.grids[0];
+        EXPECT_EQ(g.width, c.luxels) << c.x0 << " " << c.size << " " << c.sampleSize;
+        EXPECT_EQ(g.height, c.luxels) << c.x0 << " " << c.size << " " << c.sampleSize;
+        EXPECT_EQ(g.sampleSize, c.sampleSize);
+        EXPECT_EQ(g.projectionAxis, 2);
+        EXPECT_EQ(layout.numPages, 1);
+    }
+}
+
+TEST(LightmapAlloc, FloorLuxelsSitOnTheirCentres) {
+    MapBuilder b;
+    const int floor = b.addFloor(0, 0, 512, 512, 40);
+    const LuxelGrid g = allocate(b.map, {{floor, 16, {}}}).grids[0];
+    ASSERT_EQ(g.width, 33);
+    for (int j = 0; j < g.height; ++j) {
+        for (int i = 0; i < g.width; ++i) {
+            EXPECT_LT(glm::distance(g.position[g.index(i, j)], glm::vec3(16 * i, 16 * j, 40)), 1e-3f);
+            EXPECT_EQ(g.normal[g.index(i, j)], glm::vec3(0, 0, 1));
+            EXPECT_EQ(g.mapped[g.index(i, j)], 1);
+        }
+    }
+    EXPECT_EQ(g.worldOrigin, glm::vec3(0, 0, 40));
+    EXPECT_EQ(g.sVector, glm::vec3(16, 0, 0));
+    EXPECT_EQ(g.tVector, glm::vec3(0, 16, 0));
+    EXPECT_EQ(g.vertexLuxel[2], glm::vec2(32, 32)); // corner (512, 512)
+}
+
+TEST(LightmapAlloc, CentresOffTheFaceAreClampedOntoIt) {
+    MapBuilder b;
+    const int floor = b.addFloor(8, 8, 520, 200);
+    const LuxelGrid g = allocate(b.map, {{floor, 16, {}}}).grids[0];
+    ASSERT_EQ(g.width, 34);
+    for (int j = 1; j + 1 < g.height; ++j) {
+        EXPECT_NEAR(g.position[g.index(0, j)].x, 8.0f, 1e-4f); // centre at x = 0, edge at 8
+        EXPECT_NEAR(g.position[g.index(1, j)].x, 16.0f, 1e-4f);
+        EXPECT_NEAR(g.position[g.index(33, j)].x, 520.0f, 1e-4f); // centre at 528
+        EXPECT_NEAR(g.position[g.index(1, j)].y, 16.0f * float(j), 1e-4f);
+        EXPECT_EQ(g.mapped[g.index(0, j)], 1); // footprints [-8, 8] and [520, 536] touch the face
+        EXPECT_EQ(g.mapped[g.index(33, j)], 1);
+    }
+}
+
+TEST(LightmapAlloc, TriangleCoverageAndNearestPoints) {
+    // Right triangle with legs of 100 units: in luxels (ss 16) the legs are 6.25 long. The closed
+    // footprint of luxel (i, j) meets {x, y >= 0, x + y <= 6.25} iff its corner nearest the origin does.
+    MapBuilder b;
+    const int tri = b.addFace({{0, 0, 0}, {100, 0, 0}, {0, 100, 0}}, {0, 0, 1});
+    const LuxelGrid g = allocate(b.map, {{tri, 16, {}}}).grids[0];
+    ASSERT_EQ(g.width, 8);
+    ASSERT_EQ(g.height, 8);
+    int mapped = 0;
+    for (int j = 0; j < g.height; ++j) {
+        for (int i = 0; i < g.width; ++i) {
+            const bool touches = std::max(i - 0.5, 0.0) + std::max(j - 0.5, 0.0) <= 6.25;
+            EXPECT_EQ(g.mapped[g.index(i, j)], touches ? 1 : 0) << i << "," << j;
+            mapped += touches;
+            const glm::vec3 p = g.position[g.index(i, j)];
+            // On the triangle always.
+            EXPECT_GE(p.x, -1e-3f);
+            EXPECT_GE(p.y, -1e-3f);
+            EXPECT_LE(p.x + p.y, 100.0f + 1e-3f);
+            EXPECT_EQ(p.z, 0.0f);
+            const glm::vec2 centre(16.0f * i, 16.0f * j);
+            if (centre.x + centre.y <= 100.0f) {
+                EXPECT_LT(glm::distance(glm::vec2(p), centre), 1e-3f);
+            } else {
+                // Beyond the hypotenuse: the foot of the perpendicular, where it falls on the segment.
+                const glm::vec2 foot((centre.x - centre.y + 100.0f) / 2, (centre.y - centre.x + 100.0f) / 2);
+                if (foot.x >= 0 && foot.y >= 0) {
+                    EXPECT_LT(glm::distance(glm::vec2(p), foot), 1e-3f) << i << "," << j;
+                }
+            }
+        }
+    }
+    EXPECT_GT(mapped, 0);
+}
+
+TEST(LightmapAlloc, TiltedPlaneAndAxisChoice) {
+    MapBuilder b;
+    // z = 0.25 x + 10 over [0, 256] × [0, 128]: normal mostly +z.
+    const glm::vec3 n = glm::normalize(glm::vec3(-0.25f, 0, 1));
+    const int slope = b.addFace({{0, 0, 10}, {256, 0, 74}, {256, 128, 74}, {0, 128, 10}}, n);
+    // A wall facing -x, slightly leaning: normal mostly x.
+    const glm::vec3 wallNormal = glm::normalize(glm::vec3(-1, 0, 0.2f));
+    const int wall = b.addFace({{0, 0, 0}, {0, 64, 0}, {40, 64, 200}, {40, 0, 200}}, wallNormal);
+    const LightmapLayout layout = allocate(b.map, {{slope, 16, {}}, {wall, 16, {}}});
+    const LuxelGrid& g = layout.grids[0];
+    EXPECT_EQ(g.projectionAxis, 2);
+    EXPECT_EQ(g.width, 17);
+    EXPECT_EQ(g.height, 9);
+    EXPECT_GT(glm::dot(g.planeNormal, n), 0.99999f);
+    for (int j = 0; j < g.height; ++j) {
+        for (int i = 0; i < g.width; ++i) {
+            const glm::vec3 p = g.position[g.index(i, j)];
+            EXPECT_LT(std::abs(p.z - (0.25f * p.x + 10.0f)), 0.01f);
+            EXPECT_LT(glm::distance(glm::vec2(p), glm::vec2(16 * i, 16 * j)), 1e-3f); // all centres inside
+        }
+    }
+    const LuxelGrid& w = layout.grids[1];
+    EXPECT_EQ(w.projectionAxis, 0);
+    EXPECT_EQ(w.width, 5);   // y: 0..64
+    EXPECT_EQ(w.height, 14); // z: 0..200 → ceil(12.5) + 1
+    for (size_t k = 0; k < w.position.size(); ++k) {
+        const glm::vec3 p = w.position[k];
+        EXPECT_LT(std::abs(glm::dot(p, wallNormal)), 0.01f);
+    }
+    // The .srf axis wins over the normal.
+    const LuxelGrid forced = allocate(b.map, {{slope, 16, glm::vec3(1, 0, 0)}}).grids[0];
+    EXPECT_EQ(forced.projectionAxis, 0);
+    EXPECT_EQ(forced.width, 9);  // y: 0..128
+    EXPECT_EQ(forced.height, 6); // z: 10..74 → floor(0.625) = 0 to ceil(4.625) = 5
+}
+
+TEST(LightmapAlloc, NormalsInterpolateTheVertexNormals) {
+    MapBuilder b;
+    const std::array<glm::vec3, 4> normals = {
+        glm::normalize(glm::vec3(-1, -1, 4)), glm::normalize(glm::vec3(1, -1, 4)),
+        glm::normalize(glm::vec3(1, 1, 4)), glm::normalize(glm::vec3(-1, 1, 4))};
+    const std::array<glm::vec3, 4> corners = {glm::vec3(0, 0, 0), glm::vec3(256, 0, 0),
+                                              glm::vec3(256, 256, 0), glm::vec3(0, 256, 0)};
+    std::vector<bsp::DrawVert> vertices;
+    for (int k = 0; k < 4; ++k)
+        vertices.push_back(vertex(corners[k], normals[k]));
+    const std::vector<int32_t> fan = {0, 2, 1, 0, 3, 2};
+    const int quad = b.addSurface(bsp::SurfacePlanar, vertices, fan);
+    const LuxelGrid g = allocate(b.map, {{quad, 16, {}}}).grids[0];
+    ASSERT_EQ(g.width, 17);
+    EXPECT_GT(glm::dot(g.normal[g.index(0, 0)], normals[0]), 0.99999f);
+    EXPECT_GT(glm::dot(g.normal[g.index(16, 16)], normals[2]), 0.99999f);
+    // The centre lies on the shared diagonal 0–2: halfway between those two normals.
+    EXPECT_GT(glm::dot(g.normal[g.index(8, 8)], glm::normalize(normals[0] + normals[2])), 0.99999f);
+    // A quarter along edge 0–1.
+    EXPECT_GT(glm::dot(g.normal[g.index(4, 0)], glm::normalize(0.75f * normals[0] + 0.25f * normals[1])),
+              0.99999f);
+    for (const glm::vec3& n : g.normal)
+        EXPECT_NEAR(glm::length(n), 1.0f, 1e-5f);
+    EXPECT_EQ(g.planeNormal, glm::vec3(0, 0, 1)); // the geometric normal, not the smoothed ones
+}
+
+TEST(LightmapAlloc, SoupSamplesLieOnTheirOwnTriangles) {
+    // A ridge along y: z = x / 2 up to x = 128, then back down to 0 at x = 256.
+    MapBuilder b;
+    std::vector<bsp::DrawVert> vertices;
+    for (glm::vec3 p : {glm::vec3(0, 0, 0), glm::vec3(128, 0, 64), glm::vec3(128, 128, 64),
+                        glm::vec3(0, 128, 0), glm::vec3(256, 0, 0), glm::vec3(256, 128, 0)})
+        vertices.push_back(vertex(p, {0, 0, 1}));
+    const std::vector<int32_t> indexes = {0, 2, 1, 0, 3, 2, 1, 5, 4, 1, 2, 5};
+    const int soup = b.addSurface(bsp::SurfaceTriangles, vertices, indexes);
+    const LuxelGrid g = allocate(b.map, {{soup, 16, {}}}).grids[0];
+    EXPECT_EQ(g.projectionAxis, 2);
+    EXPECT_EQ(g.width, 17);
+    EXPECT_EQ(g.height, 9);
+    for (int j = 0; j < g.height; ++j) {
+        for (int i = 0; i < g.width; ++i) {
+            const glm::vec3 p = g.position[g.index(i, j)];
+            const float ridge = p.x <= 128.0f ? p.x / 2 : (256.0f - p.x) / 2;
+            EXPECT_LT(std::abs(p.z - ridge), 0.01f) << i << "," << j;
+            EXPECT_EQ(g.mapped[g.index(i, j)], 1);
+        }
+    }
+}
+
+TEST(LightmapAlloc, OversizedSurfacesGrowTheirSampleSize) {
+    MapBuilder b;
+    const int runway = b.addFloor(0, 0, 4096, 64);
+    const int floor = b.addFloor(0, 0, 512, 512);
+    const LightmapLayout big = allocate(b.map, {{runway, 16, {}}});
+    const LuxelGrid& g = big.grids[0];
+    EXPECT_LE(g.width, 128);
+    EXPECT_GT(g.width, 120); // grown only as far as needed
+    EXPECT_GT(g.sampleSize, 16.0f);
+    EXPECT_EQ(g.width, int(std::ceil(4096.0 / g.sampleSize)) + 1);
+    EXPECT_EQ(g.height, int(std::ceil(64.0 / g.sampleSize)) + 1);
+    for (glm::vec2 v : g.vertexLuxel) {
+        EXPECT_GE(v.x, 0.0f);
+        EXPECT_LE(v.x, float(g.width - 1));
+    }
+    // Small page: a 512 floor at 4 units needs 129 luxels, more than 64.
+    const LuxelGrid small = allocate(b.map, {{floor, 4, {}}}, 64).grids[0];
+    EXPECT_LE(small.width, 64);
+    EXPECT_GT(small.sampleSize, 512.0f / 63.0f - 1e-3f);
+    EXPECT_LT(small.sampleSize, 512.0f / 60.0f);
+}
+
+TEST(LightmapAlloc, RejectsInvalidRequests) {
+    MapBuilder b;
+    const int floor = b.addFloor(0, 0, 64, 64);
+    bsp::DrawVert flareVertex = vertex({0, 0, 0}, {0, 0, 1});
+    const int flare = b.addSurface(bsp::SurfaceFlare, std::span(&flareVertex, 1), {});
+    b.map.surfaces[flare].shaderNum = 1;
+    try {
+        allocate(b.map, {{floor, 16, {}}, {flare, 16, {}}});
+        FAIL() << "a flare was given a lightmap";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("surface 1"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("textures/test/flare"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(allocate(b.map, {{7, 16, {}}}), std::invalid_argument);
+    EXPECT_THROW(allocate(b.map, {{floor, 0, {}}}), std::invalid_argument);
+    EXPECT_THROW(allocate(b.map, {{floor, NAN, {}}}), std::invalid_argument);
+    EXPECT_THROW(allocate(b.map, {{floor, 16, {}}}, 2), std::invalid_argument);
+    const int patch = b.addPatch(flatPatch(3, 3, 64, 64), 3, 3);
+    b.map.surfaces[patch].patchWidth = 4;
+    EXPECT_THROW(allocate(b.map, {{patch, 16, {}}}), std::invalid_argument);
+    b.map.drawIndexes[1] = 9; // outside the floor's 4 vertices
+    EXPECT_THROW(allocate(b.map, {{floor, 16, {}}}), std::invalid_argument);
+}
+
+TEST(LightmapAlloc, PatchGridsLandOnTexelCentres) {
+    MapBuilder b;
+    const int flat = b.addPatch(flatPatch(5, 3, 256, 128), 5, 3);
+    const LightmapLayout layout = allocate(b.map, {{flat, 16, {}}});
+    const LuxelGrid& g = layout.grids[0];
+    ASSERT_EQ(g.width, 17);
+    ASSERT_EQ(g.height, 9);
+    for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i) {
+            EXPECT_LT(glm::distance(g.position[g.index(i, j)], glm::vec3(16 * i, 16 * j, 0)), 1e-3f);
+            EXPECT_EQ(g.mapped[g.index(i, j)], 1);
+        }
+    EXPECT_EQ(g.vertexLuxel[0], glm::vec2(0, 0));
+    EXPECT_EQ(g.vertexLuxel[6], glm::vec2(4, 4)); // control (1, 1)
+    EXPECT_EQ(g.vertexLuxel[14], glm::vec2(16, 8));
+
+    // What the engine does: interpolate the controls' lightmap st with the Bezier at luxel parameters.
+    bsp::Bsp lit = b.map;
+    q3l::applyLightmapLayout(lit, layout);
+    const bsp::Surface& s = lit.surfaces[flat];
+    const std::span<const bsp::DrawVert> controls(&lit.drawVerts[size_t(s.firstVert)], size_t(s.numVerts));
+    for (int j = 0; j < g.height; ++j) {
+        for (int i = 0; i < g.width; ++i) {
+            const float u = float(i) / float(g.width - 1) * 2.0f, v = float(j) / float(g.height - 1);
+            const q3l::PatchPoint p = q3l::evaluatePatch(controls, 5, 3, u, v);
+            EXPECT_NEAR(p.lightmap.x * 128.0f, float(g.x + i) + 0.5f, 1e-3f);
+            EXPECT_NEAR(p.lightmap.y * 128.0f, float(g.y + j) + 0.5f, 1e-3f);
+        }
+    }
+}
+
+TEST(LightmapAlloc, CurvedPatchSizeFollowsItsArcLength) {
+    // Quarter cylinder, radius 100, 64 high; arc length from a fine polyline of the closed-form curve.
+    const std::array<glm::vec2, 3> arc = {glm::vec2(100, 0), glm::vec2(100, 100), glm::vec2(0, 100)};
+    std::vector<bsp::DrawVert> controls;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+            controls.push_back(vertex({arc[c].x, arc[c].y, 32.0f * r}, glm::normalize(glm::vec3(arc[c], 0))));
+    double length = 0.0;
+    for (int k = 1; k <= 10000; ++k) {
+        const auto at = [&](float t) {
+            return (1 - t) * (1 - t) * arc[0] + 2 * t * (1 - t) * arc[1] + t * t * arc[2];
+        };
+        length += glm::distance(at(float(k - 1) / 10000.0f), at(float(k) / 10000.0f));
+    }
+    MapBuilder b;
+    const int patch = b.addPatch(controls, 3, 3);
+    for (float ss : {4.0f, 16.0f, 32.0f}) {
+        const LuxelGrid g = allocate(b.map, {{patch, ss, {}}}).grids[0];
+        EXPECT_EQ(g.width, int(std::ceil(length / ss)) + 1) << ss;
+        EXPECT_EQ(g.height, int(std::ceil(64.0f / ss)) + 1) << ss;
+        for (size_t k = 0; k < g.normal.size(); ++k) // outward, horizontal
+            EXPECT_GT(glm::dot(g.normal[k], glm::normalize(glm::vec3(glm::vec2(g.position[k]), 0))), 0.99f);
+    }
+    // A long one is capped at the page.
+    const int longPatch = b.addPatch(flatPatch(3, 3, 8192, 8), 3, 3);
+    const LuxelGrid capped = allocate(b.map, {{longPatch, 16, {}}}).grids[0];
+    EXPECT_EQ(capped.width, 128);
+    EXPECT_EQ(capped.height, 2);
+}
+
+// Occupancy, bounds, vertex st inside the grid, samples on the surface, written fields.
+void checkLayout(const bsp::Bsp& map, const LightmapLayout& layout,
+                 const std::vector<LightmapRequest>& requests) {
+    ASSERT_EQ(layout.grids.size(), requests.size());
+    const int page = layout.pageSize;
+    std::vector<std::vector<uint8_t>> occupied(size_t(layout.numPages),
+                                               std::vector<uint8_t>(size_t(page) * page));
+    std::vector<int> pagesUsed(size_t(layout.numPages), 0);
+    for (size_t k = 0; k < layout.grids.size(); ++k) {
+        const LuxelGrid& g = layout.grids[k];
+        ASSERT_EQ(g.surface, requests[k].surface);
+        ASSERT_GE(g.page, 0);
+        ASSERT_LT(g.page, layout.numPages);
+        ASSERT_GE(g.width, 1);
+        ASSERT_GE(g.height, 1);
+        ASSERT_GE(g.x, 0);
+        ASSERT_GE(g.y, 0);
+        ASSERT_LE(g.x + g.width, page);
+        ASSERT_LE(g.y + g.height, page);
+        ++pagesUsed[size_t(g.page)];
+        for (int j = 0; j < g.height; ++j)
+            for (int i = 0; i < g.width; ++i) {
+                uint8_t& cell = occupied[size_t(g.page)][size_t(g.y + j) * page + size_t(g.x + i)];
+                ASSERT_EQ(cell, 0) << "surface " << g.surface << " overlaps another grid";
+                cell = 1;
+            }
+        const bsp::Surface& s = map.surfaces[size_t(g.surface)];
+        ASSERT_EQ(g.vertexLuxel.size(), size_t(s.numVerts));
+        ASSERT_EQ(g.position.size(), size_t(g.width) * g.height);
+        EXPECT_GT(std::count(g.mapped.begin(), g.mapped.end(), 1), 0) << "surface " << g.surface;
+        for (const glm::vec3& n : g.normal)
+            ASSERT_NEAR(glm::length(n), 1.0f, 1e-3f) << "surface " << g.surface;
+        if (s.surfaceType == bsp::SurfacePlanar) {
+            // Brush faces' vertices are snapped (to 1/8 unit here), so a slanted face's own vertices can sit
+            // a little off its plane; the samples may stray no further than that.
+            const float d = glm::dot(g.planeNormal, position(map.drawVerts[size_t(s.firstVert)]));
+            const auto offPlane = [&](glm::vec3 p) { return std::abs(glm::dot(g.planeNormal, p) - d); };
+            float vertexOffset = 0.0f;
+            for (int v = 0; v < s.numVerts; ++v)
+                vertexOffset =
+                    std::max(vertexOffset, offPlane(position(map.drawVerts[size_t(s.firstVert + v)])));
+            const float scale = std::max(1.0f, std::abs(d) * 1e-5f); // float resolution far out
+            for (size_t l = 0; l < g.position.size(); ++l)
+                ASSERT_LE(offPlane(g.position[l]), vertexOffset + 0.01f * scale)
+                    << "surface " << g.surface << " luxel " << l;
+        }
+        if (s.surfaceType != bsp::SurfacePatch) {
+            // A mapped luxel's sample is the nearest surface point to its centre, which its footprint
+            // reaches.
+            const auto [sAxis, tAxis] = g.projectionAxis == 0   ? std::array<int, 2>{1, 2}
+                                        : g.projectionAxis == 1 ? std::array<int, 2>{0, 2}
+                                                                : std::array<int, 2>{0, 1};
+            for (int j = 0; j < g.height; ++j)
+                for (int i = 0; i < g.width; ++i) {
+                    if (!g.mapped[g.index(i, j)]) continue;
+                    const glm::vec3 centre = g.worldOrigin + float(i) * g.sVector + float(j) * g.tVector;
+                    const glm::vec3 p = g.position[g.index(i, j)];
+                    const float offset = std::hypot(p[sAxis] - centre[sAxis], p[tAxis] - centre[tAxis]);
+                    ASSERT_LE(offset, g.sampleSize * 0.7072f + 1e-2f) << "surface " << g.surface;
+                }
+        }
+    }
+    for (int used : pagesUsed)
+        EXPECT_GT(used, 0); // numPages counts only pages holding grids
+
+    bsp::Bsp lit = map;
+    q3l::applyLightmapLayout(lit, layout);
+    for (const LuxelGrid& g : layout.grids) {
+        const bsp::Surface& s = lit.surfaces[size_t(g.surface)];
+        EXPECT_EQ(s.lightmapNum, g.page);
+        EXPECT_EQ(s.lightmapX, g.x);
+        EXPECT_EQ(s.lightmapY, g.y);
+        EXPECT_EQ(s.lightmapWidth, g.width);
+        EXPECT_EQ(s.lightmapHeight, g.height);
+        for (int k = 0; k < s.numVerts; ++k) {
+            const bsp::DrawVert& v = lit.drawVerts[size_t(s.firstVert + k)];
+            const float tx = v.lightmap[0] * float(page), ty = v.lightmap[1] * float(page);
+            // Inside the grid's texel rectangle, and never past its outer texel centres.
+            ASSERT_GE(tx, float(g.x) + 0.5f - 1e-3f) << "surface " << g.surface;
+            ASSERT_LE(tx, float(g.x + g.width) - 0.5f + 1e-3f) << "surface " << g.surface;
+            ASSERT_GE(ty, float(g.y) + 0.5f - 1e-3f) << "surface " << g.surface;
+            ASSERT_LE(ty, float(g.y + g.height) - 0.5f + 1e-3f) << "surface " << g.surface;
+            if (s.surfaceType != bsp::SurfacePatch) {
+                // The written projection reproduces the vertex's grid position.
+                const glm::vec3 origin(s.lightmapOrigin[0], s.lightmapOrigin[1], s.lightmapOrigin[2]);
+                const glm::vec3 sv(s.lightmapVecs[0][0], s.lightmapVecs[0][1], s.lightmapVecs[0][2]);
+                const glm::vec3 tv(s.lightmapVecs[1][0], s.lightmapVecs[1][1], s.lightmapVecs[1][2]);
+                EXPECT_NEAR(glm::dot(position(v) - origin, sv), g.vertexLuxel[size_t(k)].x, 2e-3f);
+                EXPECT_NEAR(glm::dot(position(v) - origin, tv), g.vertexLuxel[size_t(k)].y, 2e-3f);
+            }
+        }
+        if (s.surfaceType == bsp::SurfacePlanar) {
+            const glm::vec3 n(s.lightmapVecs[2][0], s.lightmapVecs[2][1], s.lightmapVecs[2][2]);
+            EXPECT_NEAR(glm::length(n), 1.0f, 1e-4f);
+        }
+    }
+}
+
+TEST(LightmapAlloc, PackingIsTightDisjointAndDeterministic) {
+    MapBuilder b;
+    std::mt19937 random(12345);
+    std::uniform_real_distribution<float> size(1.0f, 700.0f);
+    std::vector<LightmapRequest> requests;
+    for (int k = 0; k < 400; ++k) {
+        const float x = 64.0f * float(k % 20), y = 64.0f * float(k / 20);
+        requests.push_back({b.addFloor(x, y, x + size(random), y + size(random)), 16, {}});
+    }
+    const LightmapLayout layout = allocate(b.map, requests);
+    checkLayout(b.map, layout, requests);
+    const LightmapLayout again = allocate(b.map, requests);
+    ASSERT_EQ(again.numPages, layout.numPages);
+    for (size_t k = 0; k < layout.grids.size(); ++k) {
+        EXPECT_EQ(again.grids[k].page, layout.grids[k].page);
+        EXPECT_EQ(again.grids[k].x, layout.grids[k].x);
+        EXPECT_EQ(again.grids[k].y, layout.grids[k].y);
+    }
+    // Every page but the last (which takes the leftovers) is mostly full.
+    double area = 0.0;
+    for (const LuxelGrid& g : layout.grids)
+        if (g.page < layout.numPages - 1) area += double(g.width) * g.height;
+    EXPECT_GT(area / (double(layout.numPages - 1) * 128 * 128), 0.85);
+    EXPECT_NEAR(
+        q3l::layoutFillRatio(layout),
+        [&] {
+            double all = 0.0;
+            for (const LuxelGrid& g : layout.grids)
+                all += double(g.width) * g.height;
+            return all / (double(layout.numPages) * 128 * 128);
+        }(),
+        1e-12);
+}
+
+TEST(LightmapAlloc, FullPagesAndSlivers) {
+    MapBuilder b;
+    std::vector<LightmapRequest> requests;
+    for (int k = 0; k < 3; ++k)
+        requests.push_back({b.addFloor(0, 0, 127 * 16, 127 * 16), 16, {}}); // 128×128
+    for (int k = 0; k < 1000; ++k)
+        requests.push_back({b.addFloor(0, 0, 0.5f, 0.5f), 16, {}}); // 2×2
+    const LightmapLayout layout = allocate(b.map, requests);
+    checkLayout(b.map, layout, requests);
+    EXPECT_EQ(layout.numPages, 4);
+    EXPECT_EQ(layout.grids[0].width, 128);
+    EXPECT_EQ(layout.grids[0].page, 0);
+    EXPECT_EQ(layout.grids[3].page, 3);
+}
+
+TEST(LightmapAlloc, ApplyWritesPlanarVectorsAndKeepsPatchLodBounds) {
+    MapBuilder b;
+    const int floor = b.addFloor(0, 0, 512, 512, 40);
+    const int untouched = b.addFloor(0, 0, 64, 64);
+    const int lodPatch = b.addPatch(flatPatch(3, 3, 64, 64), 3, 3);
+    const int barePatch = b.addPatch(flatPatch(3, 5, 32, 96), 3, 5);
+    b.map.surfaces[lodPatch].lightmapVecs[0][0] = -100.0f; // the BSP stage's LOD group bounds
+    b.map.surfaces[lodPatch].lightmapVecs[1][0] = 100.0f;
+    const bsp::Bsp before = b.map;
+    const LightmapLayout layout = allocate(b.map, {{floor, 16, {}}, {lodPatch, 16, {}}, {barePatch, 16, {}}});
+    q3l::applyLightmapLayout(b.map, layout);
+    const bsp::Surface& f = b.map.surfaces[floor];
+    EXPECT_EQ(glm::vec3(f.lightmapOrigin[0], f.lightmapOrigin[1], f.lightmapOrigin[2]), glm::vec3(0, 0, 40));
+    EXPECT_EQ(glm::vec3(f.lightmapVecs[0][0], f.lightmapVecs[0][1], f.lightmapVecs[0][2]),
+              glm::vec3(1 / 16.0f, 0, 0));
+    EXPECT_EQ(glm::vec3(f.lightmapVecs[1][0], f.lightmapVecs[1][1], f.lightmapVecs[1][2]),
+              glm::vec3(0, 1 / 16.0f, 0));
+    EXPECT_EQ(glm::vec3(f.lightmapVecs[2][0], f.lightmapVecs[2][1], f.lightmapVecs[2][2]),
+              glm::vec3(0, 0, 1));
+    EXPECT_EQ(std::memcmp(&b.map.surfaces[untouched], &before.surfaces[untouched], sizeof(bsp::Surface)), 0);
+    EXPECT_EQ(b.map.surfaces[lodPatch].lightmapVecs[0][0], -100.0f);
+    EXPECT_EQ(b.map.surfaces[lodPatch].lightmapVecs[1][0], 100.0f);
+    EXPECT_EQ(b.map.surfaces[lodPatch].lightmapNum, layout.grids[1].page);
+    const bsp::Surface& bare = b.map.surfaces[barePatch];
+    EXPECT_EQ(glm::vec3(bare.lightmapVecs[0][0], bare.lightmapVecs[0][1], bare.lightmapVecs[0][2]),
+              glm::vec3(0));
+    EXPECT_EQ(glm::vec3(bare.lightmapVecs[1][0], bare.lightmapVecs[1][1], bare.lightmapVecs[1][2]),
+              glm::vec3(32, 96, 0));
+    // The floor's corner vertices sit on the outer texel centres.
+    const bsp::DrawVert& corner = b.map.drawVerts[size_t(f.firstVert + 2)]; // (512, 512)
+    EXPECT_FLOAT_EQ(corner.lightmap[0] * 128.0f, float(layout.grids[0].x) + 32.5f);
+    EXPECT_FLOAT_EQ(corner.lightmap[1] * 128.0f, float(layout.grids[0].y) + 32.5f);
+}
+
+// Surfaces a light compiler would give a lightmap, judged from the shader name and surface flags only.
+std::vector<LightmapRequest> lightmappedSurfaces(const bsp::Bsp& map, float sampleSize = 16.0f) {
+    constexpr int32_t kSurfSky = 0x4, kSurfNoDraw = 0x80, kSurfNoLightmap = 0x400;
+    std::vector<LightmapRequest> requests;
+    for (size_t k = 0; k < map.surfaces.size(); ++k) {
+        const bsp::Surface& s = map.surfaces[k];
+        if (s.surfaceType != bsp::SurfacePlanar && s.surfaceType != bsp::SurfacePatch &&
+            s.surfaceType != bsp::SurfaceTriangles)
+            continue;
+        const bsp::Shader& shader = map.shaders[size_t(s.shaderNum)];
+        if (shader.surfaceFlags & (kSurfSky | kSurfNoDraw | kSurfNoLightmap)) continue;
+        const std::string name = shader.nameString();
+        if (name.find("sky") != std::string::npos || name.find("nodraw") != std::string::npos ||
+            name.find("caulk") != std::string::npos || name.find("flare") != std::string::npos)
+            continue;
+        requests.push_back({int(k), sampleSize, {}});
+    }
+    return requests;
+}
+
+TEST(LightmapAlloc, AnalyticTestMaps) {
+    for (const char* name : {"pointlights", "cornell", "plates", "sun", "stress_tiny", "stress_huge"}) {
+        SCOPED_TRACE(name);
+        const bsp::Bsp map = bsp::readBsp(q3test::testMapsBase() + "/baseq3/maps/" + name + ".bsp");
+        const auto requests = lightmappedSurfaces(map);
+        ASSERT_FALSE(requests.empty());
+        const LightmapLayout layout = allocate(map, requests);
+        checkLayout(map, layout, requests);
+        // Halving the sample size roughly quadruples the luxels of big faces; never fewer.
+        const LightmapLayout fine = allocate(map, lightmappedSurfaces(map, 8.0f));
+        for (size_t k = 0; k < requests.size(); ++k) {
+            EXPECT_GE(fine.grids[k].width, layout.grids[k].width);
+            EXPECT_GE(fine.grids[k].height, layout.grids[k].height);
+            // w16 - 1 steps of 16 become 2 (w16 - 1) steps of 8, less up to one at each rounded end.
+            if (layout.grids[k].sampleSize == 16.0f && fine.grids[k].sampleSize == 8.0f) {
+                EXPECT_GE(fine.grids[k].width, 2 * layout.grids[k].width - 3);
+                EXPECT_LE(fine.grids[k].width, 2 * layout.grids[k].width - 1);
+                EXPECT_GE(fine.grids[k].height, 2 * layout.grids[k].height - 3);
+                EXPECT_LE(fine.grids[k].height, 2 * layout.grids[k].height - 1);
+            }
+        }
+    }
+}
+
+TEST(LightmapAlloc, PointlightsFloorIsTheRoomSize) {
+    // pointlights.map: a 1024 × 1024 room; its floor's grid spans the room's extent at 16 units.
+    const bsp::Bsp map = bsp::readBsp(q3test::testMapsBase() + "/baseq3/maps/pointlights.bsp");
+    const auto requests = lightmappedSurfaces(map);
+    const LightmapLayout layout = allocate(map, requests);
+    int floors = 0;
+    for (const LuxelGrid& g : layout.grids) {
+        const bsp::Surface& s = map.surfaces[size_t(g.surface)];
+        float lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        for (int k = 0; k < s.numVerts; ++k) {
+            const bsp::DrawVert& v = map.drawVerts[size_t(s.firstVert + k)];
+            for (int a = 0; a < 2; ++a) {
+                lo[a] = std::min(lo[a], v.xyz[a]);
+                hi[a] = std::max(hi[a], v.xyz[a]);
+            }
+        }
+        if (g.projectionAxis != 2) continue;
+        ++floors;
+        EXPECT_EQ(g.width, int(std::ceil(hi[0] / 16.0f) - std::floor(lo[0] / 16.0f)) + 1);
+        EXPECT_EQ(g.height, int(std::ceil(hi[1] / 16.0f) - std::floor(lo[1] / 16.0f)) + 1);
+    }
+    EXPECT_GT(floors, 0);
+}
+
+TEST(LightmapAlloc, OpenArenaMaps) {
+    for (const char* name : {"oacmpdm1", "oacmpdm8", "oacmpctf2", "aggressor"}) {
+        SCOPED_TRACE(name);
+        const auto bytes = q3test::readOpenArena(std::string("maps/") + name + ".bsp");
+        bsp::Bsp map = bsp::parseBsp(bytes, name);
+        q3test::makeUnlit(map);
+        const auto requests = lightmappedSurfaces(map);
+        ASSERT_GT(requests.size(), 500u);
+        const LightmapLayout layout = allocate(map, requests);
+        checkLayout(map, layout, requests);
+        // Sorted skyline packing leaves little but the last page's tail empty (docs/lightmaps.md): at least
+        // 90 % of the pages before the last are used, 80 % overall where there are 4 or more pages.
+        double used = 0.0;
+        for (const LuxelGrid& g : layout.grids)
+            if (g.page < layout.numPages - 1) used += double(g.width) * g.height;
+        if (layout.numPages > 1) {
+            EXPECT_GT(used / (double(layout.numPages - 1) * 128 * 128), 0.90);
+        }
+        if (layout.numPages >= 4) {
+            EXPECT_GT(q3l::layoutFillRatio(layout), 0.80);
+        }
+        std::printf("%s: %zu grids, %d pages, fill %.3f\n", name, layout.grids.size(), layout.numPages,
+                    q3l::layoutFillRatio(layout));
+    }
+}
+
+} // namespace

@@ -1,0 +1,174 @@
+#include "support/test_support.h"
+
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+namespace q3test {
+
+namespace fs = std::filesystem;
+
+std::string openArenaBase() {
+    const std::string base = Q3LIGHT_OPENARENA_BASE;
+    if (!fs::exists(fs::path(base) / "baseoa"))
+        ADD_FAILURE() << "OpenArena data missing at " << base << "/baseoa: run scripts/setup.sh";
+    return base;
+}
+
+std::string testMapsBase() { return Q3LIGHT_TESTMAPS; }
+fs::path sourceDir() { return Q3LIGHT_SOURCE_DIR; }
+fs::path binaryDir() { return Q3LIGHT_BINARY_DIR; }
+
+bsp::FileSystem& openArena() {
+    // One per test process: opening ~10 pk3 indexes is the slow part, and the object is read-only.
+    static bsp::FileSystem fileSystem(bsp::FileSystemOptions{{openArenaBase()}, "baseoa", ""});
+    return fileSystem;
+}
+
+namespace {
+struct TempRoot {
+    fs::path path;
+    TempRoot() {
+        path = binaryDir() / "tests" / "tmp" / ("p" + std::to_string(::getpid()));
+        fs::create_directories(path);
+    }
+    ~TempRoot() {
+        std::error_code ec;
+        fs::remove_all(path, ec);
+    }
+};
+} // namespace
+
+fs::path tempDir(const std::string& tag) {
+    static TempRoot root;
+    static int counter = 0;
+    fs::path dir = root.path / (tag + "_" + std::to_string(counter++));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    return dir;
+}
+
+std::vector<std::string> allOpenArenaBsps() {
+    std::vector<std::string> maps = openArena().list("maps", ".bsp");
+    // Only top-level maps/*.bsp.
+    std::erase_if(maps, [](const std::string& p) { return p.find('/', 5) != std::string::npos; });
+    return maps;
+}
+
+std::vector<std::string> oacmpMaps() {
+    return {"oacmpctf1", "oacmpctf2", "oacmpctf3", "oacmpdm1", "oacmpdm2", "oacmpdm3", "oacmpdm4",
+            "oacmpdm5",  "oacmpdm6",  "oacmpdm7",  "oacmpdm8", "oacmpdm9", "oacmpdm10"};
+}
+
+std::vector<uint8_t> readOpenArena(const std::string& virtualPath) {
+    auto bytes = openArena().read(virtualPath);
+    if (!bytes) {
+        ADD_FAILURE() << "missing in the OpenArena data: " << virtualPath;
+        return {};
+    }
+    return std::move(*bytes);
+}
+
+void makeUnlit(bsp::Bsp& b) {
+    for (bsp::Surface& s : b.surfaces) {
+        s.lightmapNum = bsp::kLightmapByVertex;
+        s.lightmapX = s.lightmapY = s.lightmapWidth = s.lightmapHeight = 0;
+    }
+    for (bsp::DrawVert& v : b.drawVerts) {
+        v.lightmap[0] = v.lightmap[1] = 0.0f;
+        std::memset(v.color, 0, sizeof v.color);
+    }
+    b.lightmaps.clear();
+    b.lightGrid.clear();
+}
+
+int run(const std::string& command, std::string* output) {
+    std::unique_ptr<FILE, int (*)(FILE*)> pipe(::popen((command + " 2>&1").c_str(), "r"), ::pclose);
+    if (!pipe) return -1;
+    std::string text;
+    char buffer[4096];
+    size_t n;
+    while ((n = std::fread(buffer, 1, sizeof buffer, pipe.get())) > 0)
+        text.append(buffer, n);
+    const int status = ::pclose(pipe.release());
+    if (output) *output = std::move(text);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+} // namespace q3test
+
+#include <cmath>
+
+#include <glm/geometric.hpp>
+
+namespace q3test {
+
+std::optional<glm::vec3> lightmapAt(const bsp::Bsp& b, const glm::vec3& point, const glm::vec3& normal) {
+    for (const bsp::Surface& s : b.surfaces) {
+        if (s.lightmapNum < 0 || (s.surfaceType != bsp::SurfacePlanar && s.surfaceType != bsp::SurfaceTriangles))
+            continue;
+        for (int k = 0; k + 2 < s.numIndexes; k += 3) {
+            const bsp::DrawVert* v[3];
+            for (int c = 0; c < 3; ++c)
+                v[c] = &b.drawVerts[size_t(s.firstVert + b.drawIndexes[size_t(s.firstIndex + k + c)])];
+            const glm::vec3 a(v[0]->xyz[0], v[0]->xyz[1], v[0]->xyz[2]);
+            const glm::vec3 e1 = glm::vec3(v[1]->xyz[0], v[1]->xyz[1], v[1]->xyz[2]) - a;
+            const glm::vec3 e2 = glm::vec3(v[2]->xyz[0], v[2]->xyz[1], v[2]->xyz[2]) - a;
+            glm::vec3 n = glm::cross(e1, e2);
+            const float area2 = glm::length(n);
+            if (area2 <= 0.0f) continue;
+            n /= area2;
+            // Quake 3 winds triangles clockwise seen from the front: the vertex normal says which side.
+            if (glm::dot(n, glm::vec3(v[0]->normal[0], v[0]->normal[1], v[0]->normal[2])) < 0.0f) n = -n;
+            if (glm::dot(n, normal) < 0.9998f) continue;
+            if (std::abs(glm::dot(point - a, n)) > 0.5f) continue;
+            // Barycentric coordinates of the point projected onto the triangle.
+            const glm::vec3 q = point - a;
+            const float d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
+            const float d20 = glm::dot(q, e1), d21 = glm::dot(q, e2);
+            const float denom = d00 * d11 - d01 * d01;
+            const float bv = (d11 * d20 - d01 * d21) / denom;
+            const float bw = (d00 * d21 - d01 * d20) / denom;
+            const float bu = 1.0f - bv - bw;
+            constexpr float kEps = -1e-4f;
+            if (bu < kEps || bv < kEps || bw < kEps) continue;
+            const float st[2] = {bu * v[0]->lightmap[0] + bv * v[1]->lightmap[0] + bw * v[2]->lightmap[0],
+                                 bu * v[0]->lightmap[1] + bv * v[1]->lightmap[1] + bw * v[2]->lightmap[1]};
+            // Bilinear filtering as the engine does: texel centres at (i + 0.5) / 128.
+            const float x = st[0] * bsp::kLightmapSize - 0.5f, y = st[1] * bsp::kLightmapSize - 0.5f;
+            const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+            const float fx = x - float(x0), fy = y - float(y0);
+            const uint8_t* page = b.lightmaps.data() + size_t(s.lightmapNum) * bsp::kLightmapBytes;
+            auto texel = [&](int tx, int ty) {
+                tx = std::clamp(tx, 0, bsp::kLightmapSize - 1);
+                ty = std::clamp(ty, 0, bsp::kLightmapSize - 1);
+                const uint8_t* t = page + (size_t(ty) * bsp::kLightmapSize + size_t(tx)) * 3;
+                return glm::vec3(t[0], t[1], t[2]);
+            };
+            return (texel(x0, y0) * (1 - fx) + texel(x0 + 1, y0) * fx) * (1 - fy) +
+                   (texel(x0, y0 + 1) * (1 - fx) + texel(x0 + 1, y0 + 1) * fx) * fy;
+        }
+    }
+    return std::nullopt;
+}
+
+std::string q3lightBinary() { return (binaryDir() / "q3light" / "q3light").string(); }
+
+bsp::Bsp compileTestMap(const std::string& name, const std::string& args, std::string* output) {
+    const fs::path dir = tempDir("map_" + name);
+    fs::copy(testMapsBase(), dir, fs::copy_options::recursive);
+    const fs::path map = dir / "baseq3" / "maps" / (name + ".map");
+    const std::string command = q3lightBinary() + " -light " + args + " -fs_basepath " + dir.string() + " " +
+                                map.string();
+    std::string text;
+    const int status = run(command, &text);
+    if (output) *output = text;
+    EXPECT_EQ(status, 0) << command << "\n" << text;
+    return bsp::readBsp((dir / "baseq3" / "maps" / (name + ".bsp")).string());
+}
+
+} // namespace q3test

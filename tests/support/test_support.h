@@ -1,0 +1,61 @@
+// Shared helpers for tests: where the real data is, temporary folders, BSP extraction from pk3s.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "bsp/bsp.h"
+#include "bsp/filesystem.h"
+
+namespace q3test {
+
+// The installed OpenArena base path (holds baseoa/); the test fails (not skips) when it is missing.
+std::string openArenaBase();
+// maps/testmaps from the repository: a game base path with baseq3/.
+std::string testMapsBase();
+std::filesystem::path sourceDir();
+std::filesystem::path binaryDir();
+
+// The OpenArena file system (basegame baseoa).
+bsp::FileSystem& openArena();
+
+// A fresh empty folder under the build tree, removed at exit of the test process.
+std::filesystem::path tempDir(const std::string& tag);
+
+// Every maps/*.bsp virtual path in the OpenArena pk3s, sorted.
+std::vector<std::string> allOpenArenaBsps();
+// The 13 OACMP map names (oacmpdm1 …).
+std::vector<std::string> oacmpMaps();
+// Reads a virtual file from the OpenArena file system; fails the test when missing.
+std::vector<uint8_t> readOpenArena(const std::string& virtualPath);
+
+// Makes a lit BSP unlit the way the BSP stage leaves it: lightmapNum -3, zero lightmap fields, vertex
+// lightmap coordinates and colours zeroed, lightmaps and grid lumps empty.
+void makeUnlit(bsp::Bsp& bsp);
+
+// Runs a shell command, returns its exit status; stdout+stderr go to `output` when given.
+int run(const std::string& command, std::string* output = nullptr);
+
+} // namespace q3test
+
+#include <optional>
+
+#include <glm/vec3.hpp>
+
+namespace q3test {
+
+// The lightmap value (0–255 per channel, bilinear) at a world point on a lightmapped planar or soup
+// surface whose normal is within 1° of `normal` and whose plane passes within 0.5 units of the point.
+// nullopt when no such surface covers the point.
+std::optional<glm::vec3> lightmapAt(const bsp::Bsp& bsp, const glm::vec3& point, const glm::vec3& normal);
+
+// The BSP compiled by the built q3light from a test map: copies maps/testmaps to a temp folder, runs
+// `q3light -light ARGS -fs_basepath TMP maps/NAME.map`, reads the result. Fails the test on a non-zero exit.
+bsp::Bsp compileTestMap(const std::string& name, const std::string& args, std::string* output = nullptr);
+
+// Path of the built q3light binary.
+std::string q3lightBinary();
+
+} // namespace q3test

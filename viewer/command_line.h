@@ -1,0 +1,74 @@
+// q3view's command line. Long options take one or two dashes (-fs_basepath like q3light, --mode).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "camera.h"
+#include "lighting.h"
+
+namespace q3view {
+
+enum class SyntheticScene { None, Sphere, Plane };
+
+struct ViewerOptions {
+    std::string bspPath; // a file, or a virtual path ("maps/x.bsp") found through the game file system
+    SyntheticScene synthetic = SyntheticScene::None;
+    int sphereSegments = 48; // slices around; stacks are half
+    std::string diffPath;    // --diff OTHER.bsp
+    float diffScale = 32.0f; // mean |difference| in lightmap bytes shown as full red
+    std::string screenshotPath;
+    int width = 1280, height = 720;
+    std::optional<Camera> camera; // --camera X Y Z YAW PITCH (+ --fov)
+    std::optional<float> fovX;
+    std::optional<ViewMode> mode;
+    std::vector<std::string> lightSpecs; // --light, in order
+    std::optional<std::string> materialSpec;
+    std::optional<glm::vec3> ambient;
+    std::optional<glm::vec3> objectColor;
+    bool fog = false;
+    std::optional<std::string> fogSpec;
+    bool wireframe = false;
+    std::string scenePath;
+    std::string mapLightsPath;
+    std::string shaderDir;
+    std::vector<std::string> basePaths; // -fs_basepath, repeatable
+    std::string baseGame = "baseq3";
+    bool baseGameGiven = false; // -fs_basegame or -game was on the command line
+    std::string game;
+    int overbrightShift = 1;
+    int patchSegments = 8;
+    int frames = 0; // window: quit after this many frames (smoke tests); 0 runs until closed
+    bool verbose = false;
+};
+
+// Thrown for --help (code 0, message = the help text) and for bad arguments (code ≠ 0).
+struct CommandLineExit {
+    int code = 0;
+    std::string message;
+};
+
+// Parses argv (argv[0] is the program). Throws CommandLineExit.
+ViewerOptions parseCommandLine(int argc, const char* const* argv);
+
+// "1280x720" → {1280, 720}; throws std::invalid_argument.
+std::pair<int, int> parseImageSize(const std::string& text);
+
+// With no -fs_basepath, the folders around a BSP on disk, as q3light derives them: ".../G/maps/x.bsp" gives
+// base path "..." and (unless -fs_basegame / -game said otherwise) base game G. Otherwise unchanged.
+void inferGamePaths(ViewerOptions& options);
+
+// The settings the options describe: defaults (Ka 1 for maps, whose Ia is the baked light; Ka 0.2 for
+// synthetic scenes, whose Ia is white), then the --scene file, then the individual options, then
+// --map-lights appended (beyond kMaxLights they are dropped with a warning). With no lights at all, dynamic
+// modes get one white light following the camera.
+// Throws std::runtime_error / std::invalid_argument for unreadable or bad values. `sceneCamera` receives the
+// scene file's camera, if it has one.
+RenderSettings resolveRenderSettings(const ViewerOptions& options,
+                                     std::optional<Camera>* sceneCamera = nullptr);
+
+// The default light of dynamic modes: white, at the camera, fatt = 1/(1 + d²/512²) (half at 512 units).
+PointLight cameraLight();
+
+} // namespace q3view

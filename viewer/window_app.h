@@ -1,0 +1,26 @@
+// The interactive viewer: a GLFW window with an OpenGL 3.3 core context, mouse look and WASD.
+#pragma once
+
+#include "camera.h"
+#include "lighting.h"
+#include "mesh.h"
+#include "shader_sources.h"
+
+namespace q3view {
+
+struct WindowOptions {
+    int width = 1280, height = 720;
+    bool diffAvailable = false; // the diff mode key works only with --diff
+    std::string shaderDir;      // non-empty: F5 reloads the GLSL from here
+    int frames = 0;             // > 0: close after this many frames
+};
+
+// Runs until the window closes; returns the process exit status. Throws std::runtime_error when no window
+// or context can be created (for example without a display).
+int runWindow(const Scene& scene, RenderSettings settings, Camera camera, const ShaderSources& sources,
+              const WindowOptions& options);
+
+// One line per key, for --help and the H key.
+const char* windowKeyHelp();
+
+} // namespace q3view
