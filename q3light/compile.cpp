@@ -1,5 +1,6 @@
 #include "q3light/compile.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -15,11 +16,16 @@
 #include "bsp/map_file.h"
 #include "bsp/srf.h"
 #include "q3light/bounce.h"
+#include "q3light/deluxe.h"
 #include "q3light/direct.h"
+#include "q3light/dirt.h"
+#include "q3light/external_lightmaps.h"
+#include "q3light/floodlight.h"
 #include "q3light/lightgrid.h"
 #include "q3light/lights.h"
 #include "q3light/lightmap_alloc.h"
 #include "q3light/scene.h"
+#include "q3light/seams.h"
 #include "q3light/trace_embree.h"
 #include "q3light/vertexlight.h"
 #include "q3light/write.h"
@@ -94,6 +100,9 @@ void compileLighting(const LightOptions& options) {
         spdlog::warn("{}:{}: {}", e.file, e.line, e.message);
     timer.stop();
 
+    // A BSP lit before with -external points at generated shaders: back to the shaders it was built with.
+    restoreBaseShaders(bsp, shaders);
+
     timer.start("scene");
     const Scene scene = buildScene(bsp, shaders, fs, srf, std::move(lightEntities), options);
     const RayTracer tracer(scene);
@@ -109,7 +118,9 @@ void compileLighting(const LightOptions& options) {
     for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
         const SurfaceMaterial& m = scene.materials[i];
         if (m.mode != LightingMode::Lightmap) continue;
-        requests.push_back({int(i), m.sampleSize, m.lightmapAxis});
+        // -samplescale multiplies every surface's sample size; -minsamplesize stays the floor.
+        requests.push_back({int(i), std::max(m.sampleSize * options.sampleScale, options.minSampleSize),
+                            m.lightmapAxis});
     }
     LightingResult result;
     result.layout = allocateLightmaps(bsp, requests, options.lightmapSize);
@@ -121,17 +132,71 @@ void compileLighting(const LightOptions& options) {
     result.luxels = lightLuxels(direct, result.layout, options, luxelStats);
     timer.stop();
 
+    // Floodlight adds to the direct light; dirt then darkens both (and, below, what bounces).
+    const std::optional<FloodlightSettings> floodlight = floodlightSettings(options, scene.entities);
+    if (floodlight) {
+        timer.start("floodlight");
+        addLuxelFloodlight(scene, tracer, result.layout, *floodlight, result.luxels.grids);
+        timer.stop();
+    }
+    DirtMaps dirt;
+    const DirtSettings dirtParameters = dirtSettings(options);
+    if (options.dirty) {
+        timer.start("dirt");
+        dirt = computeLuxelDirt(scene, tracer, result.layout, dirtParameters);
+        for (size_t gi = 0; gi < dirt.grids.size(); ++gi)
+            for (size_t k = 0; k < dirt.grids[gi].size(); ++k)
+                result.luxels.grids[gi][k] *= dirt.grids[gi][k];
+        timer.stop();
+    }
+    if (options.deluxe) {
+        timer.start("deluxe");
+        result.deluxe = computeDeluxeDirections(direct, result.layout, options.deluxeMode == 1);
+        timer.stop();
+    }
+
     BounceStats bounceStats;
     if (options.bounce > 0) {
         timer.start("bounce");
+        // Dirt applies to all light, bounced light too: the bounce pass adds to the luxels, and what it
+        // added is darkened like the rest.
+        std::vector<std::vector<glm::vec3>> beforeBounce;
+        if (options.dirty) beforeBounce = result.luxels.grids;
         bounceLight(scene, tracer, lights, result.layout, result.luxels, options, bounceStats);
+        if (options.dirty)
+            for (size_t gi = 0; gi < dirt.grids.size(); ++gi)
+                for (size_t k = 0; k < dirt.grids[gi].size(); ++k) {
+                    glm::vec3& c = result.luxels.grids[gi][k];
+                    c = beforeBounce[gi][k] + (c - beforeBounce[gi][k]) * dirt.grids[gi][k];
+                }
         timer.stop();
     }
+
+    SeamStats seamStats;
+    if (options.seams) seamStats = stitchSeams(result.layout, result.luxels.grids);
 
     DirectStats vertexStats, gridStats;
     timer.start("vertex light");
     result.vertexLight = computeVertexLight(direct, result.layout, result.luxels, vertexStats);
+    if (floodlight) addVertexFloodlight(scene, tracer, *floodlight, result.vertexLight);
+    if (options.dirty) {
+        const std::vector<float> vertexDirt = computeVertexDirt(scene, tracer, dirtParameters);
+        for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
+            if (scene.materials[i].mode != LightingMode::Vertex) continue;
+            const bsp::Surface& s = bsp.surfaces[i];
+            for (int k = 0; k < s.numVerts; ++k)
+                result.vertexLight[size_t(s.firstVert + k)] *= vertexDirt[size_t(s.firstVert + k)];
+        }
+    }
     timer.stop();
+
+    int approximated = 0;
+    if (options.approx > 0) {
+        const std::vector<uint8_t> approximable = approximableSurfaces(bsp, scene, lights, result.layout,
+                                                                       result.luxels, result.vertexLight, options);
+        approximated = int(std::count(approximable.begin(), approximable.end(), uint8_t(1)));
+        dropApproximatedGrids(bsp, requests, approximable, result);
+    }
 
     if (!options.noGrid) {
         timer.start("light grid");
@@ -146,8 +211,18 @@ void compileLighting(const LightOptions& options) {
     }
 
     timer.start("write");
-    storeLighting(bsp, scene, lights, result, options);
+    const StoreSummary stored = storeLighting(bsp, scene, lights, result, options);
     validateBsp(bsp, options.outputPath);
+    // The original stays as foo.bsp.bak when it is overwritten (a hard link when possible, else a copy),
+    // made before the new file is renamed over it.
+    if (options.backup && std::filesystem::exists(options.outputPath)) {
+        const std::string backupPath = options.outputPath + ".bak";
+        std::error_code ec;
+        std::filesystem::remove(backupPath, ec);
+        std::filesystem::create_hard_link(options.outputPath, backupPath, ec);
+        if (ec) std::filesystem::copy_file(options.outputPath, backupPath, ec);
+        if (ec) throw bsp::FormatError(backupPath, "cannot write the backup: " + ec.message());
+    }
     bsp::writeBspAtomic(bsp, options.outputPath);
     timer.stop();
 
@@ -163,6 +238,23 @@ void compileLighting(const LightOptions& options) {
                 result.gridDimensions.counts[0], result.gridDimensions.counts[1],
                 result.gridDimensions.counts[2], peakMemoryMiB(),
                 options.threads > 0 ? options.threads : tbb::info::default_concurrency());
+    if (options.dirty || floodlight || options.deluxe || stored.external || options.approx > 0 ||
+        options.sampleScale != 1.0f) {
+        std::printf("  extras:");
+        if (options.dirty)
+            std::printf(" dirt (mode %d, depth %g, %llu rays),", options.dirtMode, double(options.dirtDepth),
+                        (unsigned long long)dirt.rays);
+        if (floodlight)
+            std::printf(" floodlight %g at %g units,", double(floodlight->intensity), double(floodlight->distance));
+        if (options.deluxe) std::printf(" deluxe %s space,", options.deluxeMode == 1 ? "tangent" : "world");
+        if (options.sampleScale != 1.0f) std::printf(" sample scale %g,", double(options.sampleScale));
+        if (options.approx > 0) std::printf(" %d surfaces vertex lit by -approx %d,", approximated, options.approx);
+        if (stored.external)
+            std::printf(" %d external %d² pages (%d images, %d shaders) in %s,", stored.lightmapPages,
+                        stored.pageSize, stored.externalImages, stored.externalShaders,
+                        externalLightmapPaths(options).lightmapFolder.c_str());
+        std::printf(" seams stitched %llu luxels\n", (unsigned long long)seamStats.stitched);
+    }
     std::printf("  time:");
     for (const auto& [name, seconds] : timer.phases())
         std::printf(" %s %.2fs,", name.c_str(), seconds);

@@ -258,14 +258,17 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
             glm::vec3 n = glm::cross(b - a, c - a);
             if (glm::length(n) <= 1e-8f) return;
             n = glm::normalize(n);
-            if (glm::dot(n, shadingNormal) < 0.0f) n = -n; // emit to the side the surface faces
-            // Coarse triangles are wound so that their form factor comes out positive from the front.
+            // Emit to the side the surface faces, and wind the triangle so cross(b − a, c − a) points there.
+            if (glm::dot(n, shadingNormal) < 0.0f) {
+                n = -n;
+                std::swap(b, c);
+            }
             coarse.push_back({a, b, c});
             subdivideTriangle(a, b, c, std::max(m.lightSubdivide, 4.0f), 0, triangles);
             triangleNormals.resize(triangles.size(), n);
         };
         if (s.surfaceType == bsp::SurfacePatch && s.patchWidth >= 3 && s.patchHeight >= 3) {
-            const PatchMesh mesh = tessellatePatch(verts, s.patchWidth, s.patchHeight, 4);
+            const PatchMesh mesh = tessellatePatch(verts, s.patchWidth, s.patchHeight, 2);
             for (size_t k = 0; k + 2 < mesh.indices.size(); k += 3) {
                 const PatchPoint &a = mesh.vertices[mesh.indices[k]], &b = mesh.vertices[mesh.indices[k + 1]],
                                  &c = mesh.vertices[mesh.indices[k + 2]];

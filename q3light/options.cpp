@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 
@@ -58,7 +59,33 @@ struct Parser {
             ->check(CLI::Range(1.0f, 1024.0f));
         app.add_option("--minsamplesize", o.minSampleSize, "Smallest luxel size, map units")
             ->check(CLI::Range(0.125f, 1024.0f));
-        app.add_option("--lightmapsize", o.lightmapSize, "Lightmap page size (128)")->check(CLI::Range(128, 128));
+        app.add_option("--samplescale", o.sampleScale, "Multiply every surface's luxel size")
+            ->check(CLI::Range(0.01f, 1024.0f));
+        app.add_option("--lightmapsize", o.lightmapSize,
+                       "Lightmap page size, a power of two >= 128 (128; larger pages are stored externally)")
+            ->check(CLI::Validator(
+                [](const std::string& text) -> std::string {
+                    const long size = std::strtol(text.c_str(), nullptr, 10);
+                    if (size < 128 || size > 8192 || (size & (size - 1)) != 0)
+                        return "lightmap size must be a power of two from 128 to 8192";
+                    return "";
+                },
+                "POW2"));
+        app.add_flag("--nocollapse", o.noCollapse, "Never share identical lightmaps (q3light never does)");
+        app.add_option("--approx", o.approx, "Vertex light planar surfaces whose lightmap it matches within N")
+            ->check(CLI::Range(0, 255));
+        app.add_flag("--dirty", o.dirty, "Dirt mapping: darken light in corners and crevices");
+        app.add_option("--dirtdepth", o.dirtDepth, "Dirt ray length, map units (128)")->check(CLI::Range(1.0f, 1e5f));
+        app.add_option("--dirtscale", o.dirtScale, "Dirt amount scale (1)")->check(CLI::Range(0.0f, 100.0f));
+        app.add_option("--dirtgain", o.dirtGain, "Dirt exponent; lower is stronger (1)")->check(CLI::Range(0.01f, 100.0f));
+        app.add_option("--dirtmode", o.dirtMode, "Dirt rays: 0 ordered, 1 jittered")->check(CLI::Range(0, 1));
+        app.add_flag("--floodlight", o.floodlight, "Floodlight: occluded uniform light from all directions");
+        app.add_flag("--external", o.external, "Store lightmaps as maps/<map>/lm_NNNN.tga with a generated shader");
+        app.add_option("--lightmapdir", o.lightmapDir, "External lightmap folder, relative to the game folder");
+        app.add_flag("!--no-seams", o.seams, "Do not stitch the luxels that surfaces share along their edges");
+        app.add_flag("--deluxe", o.deluxe, "Deluxe maps: the dominant light direction after each lightmap page");
+        app.add_option("--deluxemode", o.deluxeMode, "Deluxe directions: 0 world space, 1 tangent space")
+            ->check(CLI::Range(0, 1));
         app.add_option("--pointscale", o.pointScale, "Point light photons per 'light' unit (7500)");
         app.add_option("--areascale", o.areaScale, "Area light scale (0.25)");
         app.add_option("--skyscale", o.skyScale, "Sun and sky light scale");
@@ -73,21 +100,20 @@ struct Parser {
         app.add_flag("--nogrid", o.noGrid, "Do not compute the light grid");
         app.add_flag("--novertex", o.noVertex, "Do not compute vertex light");
         app.add_flag("--nolm", o.noLightmaps, "Do not compute lightmaps");
+        app.add_flag("!--no-backup", o.backup, "Do not keep the overwritten BSP as FILE.bsp.bak");
         app.add_flag("--keeplights", keepLights, "Keep light entities in the BSP (as worldspawn _keepLights)");
         app.add_option("--threads", o.threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
         app.add_flag("--v,-v", o.verbose, "Verbose: counts of skipped work, per-phase details");
 
         // Accepted so Radiant build menus keep working; each is named in a warning when used.
-        for (const char* flag : {"--dirty", "--deluxe", "--external", "--nocollapse", "--floodlight",
-                                 "--bouncegrid", "--shade", "--cheap", "--cheapgrid", "--nostyles",
+        for (const char* flag : {"--bouncegrid", "--shade", "--cheap", "--cheapgrid", "--nostyles",
                                  "--randomsamples", "--sunonly", "--lomem", "--smooth", "--fastbounce",
                                  "--fastgrid", "--nofastpoint", "--normalmap", "--trisoup", "--debug"}) {
             app.add_flag_callback(
                 flag, [this, flag] { o.unimplemented.push_back(std::string(flag + 1)); },
                 "(accepted; not implemented yet)");
         }
-        for (const char* option : {"--dirtdepth", "--dirtscale", "--dirtgain", "--dirtmode", "--deluxemode",
-                                   "--lightmapdir", "--approx", "--shadeangle", "--lightanglehl", "--debugsamplesize"}) {
+        for (const char* option : {"--shadeangle", "--lightanglehl", "--debugsamplesize"}) {
             app.add_option_function<std::string>(
                 option, [this, option](const std::string& v) {
                     o.unimplemented.push_back(std::string(option + 1) + " " + v);
@@ -141,6 +167,8 @@ std::optional<LightOptions> parseLightOptions(int argc, char** argv) {
     if (ext != ".bsp" && ext != ".map" && !ext.empty())
         throw std::runtime_error("q3light: " + o.input + ": expected a .map or .bsp file");
     if (o.outputPath.empty()) o.outputPath = o.bspPath;
+    // Pages larger than the BSP's 128 only exist as external images (as in q3map2).
+    if (o.lightmapSize != 128) o.external = true;
     // Without -fs_basepath, the game root is two folders above the map (…/baseq3/maps/foo.bsp), as q3map2
     // derives it; the game folder's name becomes the base game unless -fs_basegame says otherwise.
     if (o.basePaths.empty()) {
