@@ -1,5 +1,7 @@
 #include "q3light/direct.h"
 
+#include "q3light/progress.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -450,6 +452,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
     LuxelLight out;
     out.grids.resize(layout.grids.size());
     std::vector<LightmapDirectStats> perGrid(layout.grids.size());
+    ProgressBar progress("direct light", layout.grids.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, layout.grids.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t gi = r.begin(); gi != r.end(); ++gi) {
             const LuxelGrid& g = layout.grids[gi];
@@ -513,6 +516,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
                         }
             }
             if (options.filter) gaussianFilter(g, light);
+            progress.advance();
         }
     });
     for (const LightmapDirectStats& s : perGrid) {

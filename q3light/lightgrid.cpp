@@ -1,5 +1,7 @@
 #include "q3light/lightgrid.h"
 
+#include "q3light/progress.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -32,6 +34,7 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
     const Scene& scene = lighting.scene();
     const int slices = dims.counts[2];
     std::vector<DirectStats> perSlice(static_cast<size_t>(slices));
+    ProgressBar progress("light grid", size_t(slices));
     tbb::parallel_for(tbb::blocked_range<int>(0, slices, 1), [&](const tbb::blocked_range<int>& r) {
         for (int z = r.begin(); z != r.end(); ++z) {
             DirectStats& st = perSlice[size_t(z)];
@@ -76,6 +79,7 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
                     }
                     cells[(size_t(z) * dims.counts[1] + y) * dims.counts[0] + x] = cell;
                 }
+            progress.advance();
         }
     });
     for (const DirectStats& s : perSlice)

@@ -221,8 +221,14 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
 
         // Colour for reflection and emission.
         const std::string colorImage = m.shader ? m.shader->colorImage() : m.shaderName;
+        const bool firstLook = !colorCache.contains(colorImage);
         const ImageColor color = averageImageColor(fs, colorImage, colorCache);
         m.reflectance = color.average;
+        if (!color.found && firstLook && m.mode != LightingMode::None && !(sf & flags::SurfNoDraw))
+            spdlog::warn("{}: shader {}: image {} not found in the game's files; using 50 % grey for its "
+                         "reflectance{}",
+                         options.bspPath, m.shaderName, colorImage,
+                         m.shader && m.shader->surfaceLight ? " and white for its light" : "");
         if (m.shader) {
             if (m.shader->bounceScale) m.bounceScale = *m.shader->bounceScale;
             if (m.shader->surfaceLight && *m.shader->surfaceLight > 0.0f) {
