@@ -153,37 +153,9 @@ glm::vec3 DirectLighting::lightAt(const glm::vec3& point, const glm::vec3& norma
     ++stats.samples;
     glm::vec3 sum(0.0f);
     const int cluster = scene_.clusterAt(point);
-    const auto& vis = scene_.bsp->visibility;
-    auto shadow = [&](const glm::vec3& dir, float distance) {
-        if (!receiveShadows) return glm::vec3(1.0f);
-        ++stats.shadowRays;
-        return tracer_.transmission(point, dir, distance);
-    };
     for (uint32_t index : candidates.points) {
-        const PointLight& light = lights_.points[index];
         ++stats.lightTests;
-        const glm::vec3 d = light.origin - point;
-        const float distance = glm::length(d);
-        if (distance > light.envelope || distance <= 0.0f) {
-            ++stats.culledByEnvelope;
-            continue;
-        }
-        const glm::vec3 l = d / distance;
-        const float cosTheta = glm::dot(normal, l);
-        if (cosTheta <= 0.0f) {
-            ++stats.culledByPlane;
-            continue;
-        }
-        if (light.cluster >= 0 && cluster >= 0 && !vis.visible(light.cluster, cluster)) {
-            ++stats.culledByPvs;
-            continue;
-        }
-        const float value = pointLightValue(light, point, cosTheta, distance, &stats);
-        if (value < lights_.cutoff) {
-            if (value > 0.0f) ++stats.culledByEnvelope;
-            continue;
-        }
-        sum += light.color * value * shadow(l, distance - 0.1f);
+        sum += pointLightAt(lights_.points[index], point, &normal, cluster, receiveShadows, stats);
     }
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
@@ -213,6 +185,34 @@ bool boxInFront(const glm::vec3& mins, const glm::vec3& maxs, const glm::vec3& p
     return glm::dot(nearest - point, n) > 0.0f;
 }
 } // namespace
+
+glm::vec3 DirectLighting::pointLightAt(const PointLight& light, const glm::vec3& point, const glm::vec3* normal,
+                                       int cluster, bool receiveShadows, DirectStats& stats) const {
+    const glm::vec3 d = light.origin - point;
+    const float distance = glm::length(d);
+    if (distance > light.envelope || distance <= 0.0f) {
+        ++stats.culledByEnvelope;
+        return glm::vec3(0.0f);
+    }
+    const glm::vec3 l = d / distance;
+    const float cosTheta = normal ? glm::dot(*normal, l) : 1.0f;
+    if (cosTheta <= 0.0f) {
+        ++stats.culledByPlane;
+        return glm::vec3(0.0f);
+    }
+    if (light.cluster >= 0 && cluster >= 0 && !scene_.bsp->visibility.visible(light.cluster, cluster)) {
+        ++stats.culledByPvs;
+        return glm::vec3(0.0f);
+    }
+    const float value = pointLightValue(light, point, cosTheta, distance, &stats);
+    if (value < lights_.cutoff) {
+        if (value > 0.0f) ++stats.culledByEnvelope;
+        return glm::vec3(0.0f);
+    }
+    if (!receiveShadows) return light.color * value;
+    ++stats.shadowRays;
+    return light.color * value * tracer_.transmission(point, l, distance - 0.1f);
+}
 
 glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point, const glm::vec3* normal,
                                      int cluster, bool receiveShadows, DirectStats& stats) const {

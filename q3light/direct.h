@@ -66,6 +66,9 @@ class DirectLighting {
     // Per surface: the PVS clusters of the leafs that hold it.
     const std::vector<int>& surfaceClusters(int surface) const { return surfaceClusters_[size_t(surface)]; }
 
+    // One point light at a point (`normal` nullptr: a receiver facing the light, the grid).
+    glm::vec3 pointLightAt(const PointLight& light, const glm::vec3& point, const glm::vec3* normal, int cluster,
+                           bool receiveShadows, DirectStats& stats) const;
     // One emitting surface's light at a point (near: its pieces; far: the whole surface). `normal`
     // nullptr: a receiver facing the emitter (the grid).
     glm::vec3 emitterAt(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3* normal, int cluster,
@@ -113,27 +116,11 @@ template <typename Visit>
 void DirectLighting::forEachLight(const glm::vec3& point, const LightCandidates& candidates, DirectStats& stats,
                                   Visit&& visit) const {
     const int cluster = scene_.clusterAt(point);
-    const auto& vis = scene_.bsp->visibility;
     for (uint32_t index : candidates.points) {
         const PointLight& light = lights_.points[index];
         ++stats.lightTests;
-        if (light.cluster >= 0 && cluster >= 0 && !vis.visible(light.cluster, cluster)) {
-            ++stats.culledByPvs;
-            continue;
-        }
-        const glm::vec3 d = light.origin - point;
-        const float distance = glm::length(d);
-        if (distance > light.envelope || distance <= 0.0f) {
-            ++stats.culledByEnvelope;
-            continue;
-        }
-        const glm::vec3 l = d / distance;
-        const float value = pointLightValue(light, point, 1.0f, distance, &stats);
-        if (value < lights_.cutoff) continue;
-        ++stats.shadowRays;
-        const glm::vec3 t = tracer_.transmission(point, l, distance - 0.1f);
-        if (t.x + t.y + t.z <= 0.0f) continue;
-        visit(l, light.color * value * t);
+        const glm::vec3 c = pointLightAt(light, point, nullptr, cluster, true, stats);
+        if (c.x + c.y + c.z > 0.0f) visit(glm::normalize(light.origin - point), c);
     }
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
