@@ -227,6 +227,21 @@ class TriangleBuckets {
         return {bestTriangle, best};
     }
 
+    // Whether p lies inside (or on) a triangle. A containing triangle's box holds p, so p's own bucket
+    // lists it: no ring search.
+    bool contains(glm::vec2 p) const {
+        const int bx = bucketOf(p.x, columns_), by = bucketOf(p.y, rows_);
+        for (uint32_t t : cells_[size_t(by) * columns_ + bx]) {
+            const auto& tri = triangles_[t];
+            const float area2 = cross2(tri[1] - tri[0], tri[2] - tri[0]);
+            if (std::abs(area2) <= 1e-12f) continue;
+            const float wa = cross2(tri[1] - p, tri[2] - p) / area2;
+            const float wb = cross2(tri[2] - p, tri[0] - p) / area2;
+            if (wa >= 0.0f && wb >= 0.0f && 1.0f - wa - wb >= 0.0f) return true;
+        }
+        return false;
+    }
+
   private:
     static int bucketOf(float coordinate, int count) {
         return std::clamp(int(std::floor(coordinate / float(kBucketSize))), 0, count - 1);
@@ -390,7 +405,7 @@ LuxelGrid projectedGrid(const bsp::Bsp& bsp, const LightmapRequest& request, int
     // Luxels on the surface's boundary sample the centroid of the part of their footprint that lies on
     // the surface. A centre exactly on an edge where walls meet sees the adjacent walls edge-on and gets
     // a fraction of the light (q3map2's dark outer ring); the covered part's centroid does not.
-    auto inside = [&](glm::vec2 p) { return buckets.nearest(p).second.distanceSquared == 0.0f; };
+    auto inside = [&](glm::vec2 p) { return buckets.contains(p); };
     grid.samplePosition = grid.position;
     for (int j = 0; j < grid.height; ++j) {
         for (int i = 0; i < grid.width; ++i) {

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
+
+#include <tbb/parallel_for.h>
 
 #include <glm/geometric.hpp>
 #include <spdlog/spdlog.h>
@@ -170,7 +173,26 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         for (int k = 0; k < bsp.models[m].numSurfaces; ++k)
             surfaceModel[size_t(bsp.models[m].firstSurface + k)] = int(m);
 
+    // Average colours of every distinct colour image, decoded in parallel (the slow part of this phase).
     std::map<std::string, ImageColor> colorCache;
+    {
+        std::vector<std::string> names;
+        for (const bsp::Surface& surface : bsp.surfaces) {
+            const std::string shaderName = bsp.shaders[size_t(surface.shaderNum)].nameString();
+            const bsp::ShaderDef* def = shaders.find(shaderName);
+            names.push_back(def ? def->colorImage() : shaderName);
+        }
+        std::sort(names.begin(), names.end());
+        names.erase(std::unique(names.begin(), names.end()), names.end());
+        std::vector<ImageColor> colors(names.size());
+        tbb::parallel_for(size_t(0), names.size(), [&](size_t k) {
+            std::map<std::string, ImageColor> local;
+            colors[k] = averageImageColor(fs, names[k], local);
+        });
+        for (size_t k = 0; k < names.size(); ++k)
+            colorCache.emplace(names[k], colors[k]);
+    }
+    std::set<std::string> warnedImages;
     std::map<std::string, int> filterTextureIndex;
     scene.materials.resize(bsp.surfaces.size());
     scene.filterTextureOfSurface.assign(bsp.surfaces.size(), -1);
@@ -221,7 +243,7 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
 
         // Colour for reflection and emission.
         const std::string colorImage = m.shader ? m.shader->colorImage() : m.shaderName;
-        const bool firstLook = !colorCache.contains(colorImage);
+        const bool firstLook = warnedImages.insert(colorImage).second;
         const ImageColor color = averageImageColor(fs, colorImage, colorCache);
         m.reflectance = color.average;
         if (!color.found && firstLook && m.mode != LightingMode::None && !(sf & flags::SurfNoDraw))
