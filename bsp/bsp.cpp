@@ -167,6 +167,7 @@ Bsp parseBsp(std::span<const uint8_t> bytes, const std::string& name) {
                 throw FormatError(name, fmt("visibility lump: %d clusters × %d bytes do not fit in %zu bytes",
                                             vis.numClusters, vis.clusterBytes, v.size() - 8));
             bsp.visibility.bits.assign(v.begin() + 8, v.end());
+            bsp.visibility.present = true;
         }
     }
 
@@ -354,7 +355,7 @@ std::vector<uint8_t> serializeBsp(const Bsp& bsp) {
     appendArray(data[LumpSurfaces], bsp.surfaces);
     data[LumpLightmaps] = bsp.lightmaps;
     appendArray(data[LumpLightGrid], bsp.lightGrid);
-    if (!bsp.visibility.empty() || !bsp.visibility.bits.empty()) {
+    if (bsp.visibility.present || !bsp.visibility.empty() || !bsp.visibility.bits.empty()) {
         auto& v = data[LumpVisibility];
         v.resize(8);
         std::memcpy(v.data(), &bsp.visibility.numClusters, 4);

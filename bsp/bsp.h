@@ -162,6 +162,7 @@ struct Visibility {
     int32_t numClusters = 0;
     int32_t clusterBytes = 0;
     std::vector<uint8_t> bits;
+    bool present = false; // the file had a visibility lump (possibly a bare 0-cluster header)
     bool empty() const { return numClusters == 0; }
     // True when cluster `to` is potentially visible from `from` (or there is no vis data).
     bool visible(int from, int to) const;

@@ -44,8 +44,9 @@ bool finiteNonNegative(const glm::vec3& v) {
 // One ray of a patch's stream: a point uniform over the patch, a cosine-weighted direction about its
 // surface. Returns the patch the ray lands on (−1: none).
 int shootRay(const PatchSet& patches, const RayTracer& tracer, size_t patch, const sampling::RayStream& stream,
-             uint32_t index) {
-    const SurfaceSample sample = patches.samplePoint(patch, stream.position(index));
+             uint64_t streamSeed, uint32_t index) {
+    const SurfaceSample sample =
+        patches.samplePoint(patch, stream.position(index), sampling::hashCombine(streamSeed, index));
     const glm::vec3 dir = sampling::cosineDirection(sample.normal, stream.direction(index));
     glm::vec3 origin = patches.rayOrigin(patch, sample);
     RayHit hit = tracer.intersect(origin, dir, kFar);
@@ -58,30 +59,6 @@ int shootRay(const PatchSet& patches, const RayTracer& tracer, size_t patch, con
         target = patches.locate(origin, dir, hit);
     }
     return target;
-}
-
-// The direct light of a patch: the mean of its luxels weighted by the area of the surface each covers
-// (a luxel on the surface's edge covers half a footprint), so that E · A is the power it received. Where
-// no luxel covers any area, the plain mean of its mapped luxels.
-glm::vec3 patchEmission(const RadiosityPatch& patch, const LuxelGrid& grid, const std::vector<float>& luxelArea,
-                        const std::vector<glm::vec3>& light) {
-    glm::dvec3 weighted(0.0), plain(0.0);
-    double weight = 0.0;
-    int mapped = 0;
-    for (int j = patch.luxelY0; j < patch.luxelY1; ++j)
-        for (int i = patch.luxelX0; i < patch.luxelX1; ++i) {
-            const size_t k = grid.index(i, j);
-            if (k >= light.size() || k >= luxelArea.size()) continue;
-            const glm::dvec3 value(finiteNonNegative(light[k]) ? light[k] : glm::vec3(0.0f));
-            weighted += value * double(luxelArea[k]);
-            weight += double(luxelArea[k]);
-            if (grid.mapped[k]) {
-                plain += value;
-                ++mapped;
-            }
-        }
-    if (weight > 0.0) return glm::vec3(weighted / weight);
-    return mapped > 0 ? glm::vec3(plain / double(mapped)) : glm::vec3(0.0f);
 }
 
 } // namespace
@@ -139,10 +116,11 @@ glm::vec3 BounceSolution::indirectAt(const glm::vec3& point, const glm::vec3& no
 
 std::vector<std::pair<int, double>> estimateFormFactors(const PatchSet& patches, const RayTracer& tracer,
                                                         size_t patch, int rays, uint64_t seed) {
-    const sampling::RayStream stream(sampling::hashCombine(seed, patch));
+    const uint64_t streamSeed = sampling::hashCombine(seed, patch);
+    const sampling::RayStream stream(streamSeed);
     std::map<int, int> hits;
     for (int m = 0; m < rays; ++m) {
-        const int target = shootRay(patches, tracer, patch, stream, uint32_t(m));
+        const int target = shootRay(patches, tracer, patch, stream, streamSeed, uint32_t(m));
         if (target >= 0) ++hits[target];
     }
     std::vector<std::pair<int, double>> out;
@@ -159,6 +137,16 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
     const PatchSet& patches = solution.patches_;
     const size_t count = patches.size();
     stats.patches = int(count);
+    {
+        int nearSolid = 0, buried = 0, receivers = 0;
+        for (const RadiosityPatch& p : patches.patches()) {
+            nearSolid += p.nearSolid;
+            buried += p.partlyBuried;
+            receivers += p.receives;
+        }
+        spdlog::debug("bounce: {} patches: {} receive rays, {} start near solid, {} partly buried", count, receivers,
+                      nearSolid, buried);
+    }
     if (luxels.grids.size() != layout.grids.size())
         throw std::invalid_argument("bounce: the luxel light does not match the lightmap layout");
 
@@ -167,8 +155,7 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
     for (size_t p = 0; p < count; ++p) {
         const RadiosityPatch& patch = patches[p];
         const SurfaceMaterial& material = scene.materials[size_t(patch.surface)];
-        emission[p] = patchEmission(patch, layout.grids[size_t(patch.grid)], patches.luxelArea(size_t(patch.grid)),
-                                    luxels.grids[size_t(patch.grid)]);
+        emission[p] = patches.meanOverPatch(p, luxels.grids[size_t(patch.grid)]);
         if (!reflectsLight(material)) continue;
         const glm::vec3 r = effectiveReflectance(material, settings.bounceScale);
         if (!(r.x < 1.0f && r.y < 1.0f && r.z < 1.0f) && settings.maxBounces > 0)
@@ -179,6 +166,18 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
                 material.shaderName, r.x, r.y, r.z, material.bounceScale, settings.bounceScale));
         reflectance[p] = finiteNonNegative(r) ? r : glm::vec3(0.0f);
     }
+
+    // Patches too small to expect minLandings first-bounce landings (slivers, tiny plates: their share of
+    // the area times the first bounce's rays) would be speckled by the few that land: they do not collect
+    // landings (the little power that lands on them is dropped) and gather instead, below. The choice is
+    // made a priori, by area, so that neither estimate is biased by it.
+    double totalArea = 0.0;
+    for (size_t p = 0; p < count; ++p)
+        totalArea += patches[p].area;
+    const double firstRays = double(std::max(settings.raysPerPatch, 1)) * double(count);
+    std::vector<uint8_t> collects(count, 0);
+    for (size_t p = 0; p < count; ++p)
+        collects[p] = patches[p].receives && firstRays * patches[p].area / totalArea >= settings.minLandings;
 
     std::vector<glm::vec3> unshot = emission, lastBounce(count, glm::vec3(0.0f));
     std::vector<glm::vec3>& indirect = solution.indirect_;
@@ -226,13 +225,14 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
         tbb::parallel_for(tbb::blocked_range<size_t>(0, tasks.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t t = r.begin(); t != r.end(); ++t) {
                 const auto [p, first] = tasks[t];
-                const sampling::RayStream stream(patchStream(settings.seed, kShootTag, p, uint64_t(bounce)));
+                const uint64_t streamSeed = patchStream(settings.seed, kShootTag, p, uint64_t(bounce));
+                const sampling::RayStream stream(streamSeed);
                 const int64_t quanta[3] = {std::llround(rayPower[p].x / quantum), std::llround(rayPower[p].y / quantum),
                                            std::llround(rayPower[p].z / quantum)};
                 const uint32_t end = std::min(rayCount[p], first + kRaysPerTask);
                 for (uint32_t m = first; m < end; ++m) {
-                    const int target = shootRay(patches, tracer, p, stream, m);
-                    if (target < 0 || !patches[size_t(target)].receives) continue;
+                    const int target = shootRay(patches, tracer, p, stream, streamSeed, m);
+                    if (target < 0 || !collects[size_t(target)]) continue;
                     for (int c = 0; c < 3; ++c)
                         landed[3 * size_t(target) + size_t(c)].fetch_add(quanta[c], std::memory_order_relaxed);
                 }
@@ -260,18 +260,22 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
                                      ? reflectance[p] * (emission[p] + indirect[p] - (capped ? lastBounce[p] : glm::vec3(0.0f)))
                                      : glm::vec3(0.0f);
 
-    // Surfaces rays cannot land on (patches without shadows, translucent ones) gather their light instead.
+    // Surfaces rays cannot land on (patches without shadows, translucent ones) and the tiny patches above
+    // gather their light instead: G cosine-weighted rays from points over the patch, each seeing the
+    // radiosity of the patch it hits, N bounces like the others.
+    const int gatherRays = std::max(settings.gatherRays, 1);
     std::vector<uint32_t> gatherers;
     for (size_t p = 0; p < count; ++p)
-        if (!patches[p].receives) gatherers.push_back(uint32_t(p));
-    const int gatherRays = std::max(settings.gatherRays, 1);
+        if (!collects[p]) gatherers.push_back(uint32_t(p));
     if (stats.iterations > 0) {
         tbb::parallel_for(size_t(0), gatherers.size(), [&](size_t k) {
             const uint32_t p = gatherers[k];
-            const sampling::RayStream stream(patchStream(settings.seed, kGatherTag, p, 0));
+            const uint64_t streamSeed = patchStream(settings.seed, kGatherTag, p, 0);
+            const sampling::RayStream stream(streamSeed);
             glm::vec3 sum(0.0f);
             for (int m = 0; m < gatherRays; ++m) {
-                const SurfaceSample sample = patches.samplePoint(p, stream.position(uint32_t(m)));
+                const SurfaceSample sample =
+                    patches.samplePoint(p, stream.position(uint32_t(m)), sampling::hashCombine(streamSeed, uint64_t(m)));
                 const glm::vec3 origin = patches.rayOrigin(p, sample);
                 sum += solution.radiosityAlong(origin,
                                                sampling::cosineDirection(sample.normal, stream.direction(uint32_t(m))));
@@ -289,7 +293,7 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             std::vector<glm::vec3>& light = luxels.grids[g];
             if (light.size() != size_t(grid.width) * size_t(grid.height)) return;
             const GridBlocks& blocks = patches.blocks(g);
-            const bool anyPatch = !blocks.nearestPatch.empty() && blocks.nearestPatch[0] >= 0;
+            const bool anyPatch = !blocks.empty();
             for (int j = 0; j < grid.height; ++j)
                 for (int i = 0; i < grid.width; ++i) {
                     const size_t k = grid.index(i, j);

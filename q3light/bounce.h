@@ -40,6 +40,9 @@ struct BounceSettings {
     float patchSize = 32.0f;    // map units per patch side (see PatchOptions)
     double tolerance = 1e-4;    // stop when the unshot power falls below this fraction of the first bounce's
     int gatherRays = 128;       // rays per patch of surfaces that rays cannot land on (gathered instead)
+    // Patches expected to catch fewer first-bounce rays than this (raysPerPatch × patches × their share of
+    // the area) gather instead too: tiny patches and slivers would be speckled by a few landings. 0: none.
+    double minLandings = 64.0;
     float bounceScale = 0.25f;  // -bouncescale
     uint64_t seed = 0x7133'6c69'6768'7400ull; // all patch streams derive from it
 };

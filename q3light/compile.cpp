@@ -22,8 +22,8 @@
 #include "q3light/external_lightmaps.h"
 #include "q3light/floodlight.h"
 #include "q3light/lightgrid.h"
-#include "q3light/lights.h"
 #include "q3light/lightmap_alloc.h"
+#include "q3light/lights.h"
 #include "q3light/scene.h"
 #include "q3light/seams.h"
 #include "q3light/trace_embree.h"
@@ -119,8 +119,8 @@ void compileLighting(const LightOptions& options) {
         const SurfaceMaterial& m = scene.materials[i];
         if (m.mode != LightingMode::Lightmap) continue;
         // -samplescale multiplies every surface's sample size; -minsamplesize stays the floor.
-        requests.push_back({int(i), std::max(m.sampleSize * options.sampleScale, options.minSampleSize),
-                            m.lightmapAxis});
+        requests.push_back(
+            {int(i), std::max(m.sampleSize * options.sampleScale, options.minSampleSize), m.lightmapAxis});
     }
     LightingResult result;
     result.layout = allocateLightmaps(bsp, requests, options.lightmapSize);
@@ -192,8 +192,8 @@ void compileLighting(const LightOptions& options) {
 
     int approximated = 0;
     if (options.approx > 0) {
-        const std::vector<uint8_t> approximable = approximableSurfaces(bsp, scene, lights, result.layout,
-                                                                       result.luxels, result.vertexLight, options);
+        const std::vector<uint8_t> approximable = approximableSurfaces(
+            bsp, scene, lights, result.layout, result.luxels, result.vertexLight, options);
         approximated = int(std::count(approximable.begin(), approximable.end(), uint8_t(1)));
         dropApproximatedGrids(bsp, requests, approximable, result);
     }
@@ -245,10 +245,12 @@ void compileLighting(const LightOptions& options) {
             std::printf(" dirt (mode %d, depth %g, %llu rays),", options.dirtMode, double(options.dirtDepth),
                         (unsigned long long)dirt.rays);
         if (floodlight)
-            std::printf(" floodlight %g at %g units,", double(floodlight->intensity), double(floodlight->distance));
+            std::printf(" floodlight %g at %g units,", double(floodlight->intensity),
+                        double(floodlight->distance));
         if (options.deluxe) std::printf(" deluxe %s space,", options.deluxeMode == 1 ? "tangent" : "world");
         if (options.sampleScale != 1.0f) std::printf(" sample scale %g,", double(options.sampleScale));
-        if (options.approx > 0) std::printf(" %d surfaces vertex lit by -approx %d,", approximated, options.approx);
+        if (options.approx > 0)
+            std::printf(" %d surfaces vertex lit by -approx %d,", approximated, options.approx);
         if (stored.external)
             std::printf(" %d external %d² pages (%d images, %d shaders) in %s,", stored.lightmapPages,
                         stored.pageSize, stored.externalImages, stored.externalShaders,

@@ -72,18 +72,25 @@ struct Parser {
                 },
                 "POW2"));
         app.add_flag("--nocollapse", o.noCollapse, "Never share identical lightmaps (q3light never does)");
-        app.add_option("--approx", o.approx, "Vertex light planar surfaces whose lightmap it matches within N")
+        app.add_option("--approx", o.approx,
+                       "Vertex light planar surfaces whose lightmap it matches within N")
             ->check(CLI::Range(0, 255));
         app.add_flag("--dirty", o.dirty, "Dirt mapping: darken light in corners and crevices");
-        app.add_option("--dirtdepth", o.dirtDepth, "Dirt ray length, map units (128)")->check(CLI::Range(1.0f, 1e5f));
+        app.add_option("--dirtdepth", o.dirtDepth, "Dirt ray length, map units (128)")
+            ->check(CLI::Range(1.0f, 1e5f));
         app.add_option("--dirtscale", o.dirtScale, "Dirt amount scale (1)")->check(CLI::Range(0.0f, 100.0f));
-        app.add_option("--dirtgain", o.dirtGain, "Dirt exponent; lower is stronger (1)")->check(CLI::Range(0.01f, 100.0f));
+        app.add_option("--dirtgain", o.dirtGain, "Dirt exponent; lower is stronger (1)")
+            ->check(CLI::Range(0.01f, 100.0f));
         app.add_option("--dirtmode", o.dirtMode, "Dirt rays: 0 ordered, 1 jittered")->check(CLI::Range(0, 1));
         app.add_flag("--floodlight", o.floodlight, "Floodlight: occluded uniform light from all directions");
-        app.add_flag("--external", o.external, "Store lightmaps as maps/<map>/lm_NNNN.tga with a generated shader");
-        app.add_option("--lightmapdir", o.lightmapDir, "External lightmap folder, relative to the game folder");
-        app.add_flag("!--no-seams", o.seams, "Do not stitch the luxels that surfaces share along their edges");
-        app.add_flag("--deluxe", o.deluxe, "Deluxe maps: the dominant light direction after each lightmap page");
+        app.add_flag("--external", o.external,
+                     "Store lightmaps as maps/<map>/lm_NNNN.tga with a generated shader");
+        app.add_option("--lightmapdir", o.lightmapDir,
+                       "External lightmap folder, relative to the game folder");
+        app.add_flag("!--no-seams", o.seams,
+                     "Do not stitch the luxels that surfaces share along their edges");
+        app.add_flag("--deluxe", o.deluxe,
+                     "Deluxe maps: the dominant light direction after each lightmap page");
         app.add_option("--deluxemode", o.deluxeMode, "Deluxe directions: 0 world space, 1 tangent space")
             ->check(CLI::Range(0, 1));
         app.add_option("--pointscale", o.pointScale, "Point light photons per 'light' unit (7500)");

@@ -30,10 +30,12 @@ struct LightOptions {
     float sampleSize = 16.0f;  // -samplesize: map units per luxel (default for surfaces without one)
     float minSampleSize = 1.0f; // -minsamplesize: no surface gets a smaller luxel, map units
     float sampleScale = 1.0f;   // -samplescale: multiplies every surface's sample size
-    int lightmapSize = 128;     // -lightmapsize N: page side, texels (a power of two >= 128; > 128 implies -external)
-    bool noCollapse = false;    // -nocollapse: q3light never shares identical lightmaps, so this changes nothing
-    int approx = 0;             // -approx N: planar surfaces whose lightmap vertex light matches within N (0..255
-                                // bytes) become vertex lit (0: off)
+    // -lightmapsize N: page side, texels (a power of two >= 128; > 128 implies -external)
+    int lightmapSize = 128;
+    // -nocollapse: q3light never shares identical lightmaps between surfaces, so this changes nothing
+    bool noCollapse = false;
+    // -approx N: planar surfaces whose lightmap their vertex light matches within N bytes become vertex lit
+    int approx = 0;
 
     // Dirt mapping (docs/light-options.md)
     bool dirty = false;       // -dirty
@@ -42,20 +44,20 @@ struct LightOptions {
     float dirtGain = 1.0f;    // -dirtgain: exponent of the occlusion
     int dirtMode = 0;         // -dirtmode 0: ordered cone, 1: jittered
 
-    // Floodlight: a uniform, occluded sky-like light from every direction (-floodlight; worldspawn _floodlight
-    // "r g b distance intensity" enables it too and overrides these)
+    // Floodlight: a uniform, occluded sky-like light from every direction (-floodlight; worldspawn
+    // _floodlight "r g b distance intensity" enables it too and overrides these)
     bool floodlight = false;
     float floodlightColor[3] = {240.0f, 240.0f, 255.0f}; // normalised so the largest channel is 1
     float floodlightDistance = 1024.0f;                  // map units: rays longer than this are open
     float floodlightIntensity = 128.0f;                  // 0-255 units on an open surface
 
     // Lightmap storage
-    bool external = false;    // -external: pages as maps/<map>/lm_NNNN.tga plus scripts/q3map2_<map>.shader
-    std::string lightmapDir;  // -lightmapdir: where external pages go, relative to the game folder (default
-                              // maps/<map>)
-    bool seams = true;        // stitch luxels shared across surface edges (seams.h); --no-seams: don't
-    bool deluxe = false;      // -deluxe: a direction page after each lightmap page
-    int deluxeMode = 0;       // -deluxemode 0: world space, 1: tangent space
+    bool external = false;   // -external: pages as maps/<map>/lm_NNNN.tga plus scripts/q3map2_<map>.shader
+    std::string lightmapDir; // -lightmapdir: where external pages go, relative to the game folder (default
+                             // maps/<map>)
+    bool seams = true;       // stitch luxels shared across surface edges (seams.h); --no-seams: don't
+    bool deluxe = false;     // -deluxe: a direction page after each lightmap page
+    int deluxeMode = 0;      // -deluxemode 0: world space, 1: tangent space
 
     // Scales (q3map2 semantics)
     float pointScale = 7500.0f; // -pointscale: photons per unit of a light entity's "light" value

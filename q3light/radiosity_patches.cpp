@@ -10,6 +10,7 @@
 #include <glm/geometric.hpp>
 #include <tbb/parallel_for.h>
 
+#include "q3light/direct.h"
 #include "q3light/radiosity_sampling.h"
 
 namespace q3l {
@@ -83,54 +84,50 @@ uint64_t cellKey(int64_t x, int64_t y, int64_t z) {
     return (uint64_t(x + kBias) << 42) | (uint64_t(y + kBias) << 21) | uint64_t(z + kBias);
 }
 
-} // namespace
+// Luxel states for buried-luxel handling.
+constexpr uint8_t kLuxelFree = 0, kLuxelLifted = 1, kLuxelBuried = 2;
 
-PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const PatchOptions& options)
-    : scene_(&scene), layout_(&layout) {
-    const bsp::Bsp& bsp = *scene.bsp;
-    gridOfSurface_.assign(bsp.surfaces.size(), -1);
-    // Rays land only on what the tracer can hit: the opaque occluders' surfaces.
-    std::vector<uint8_t> occludes(bsp.surfaces.size(), 0);
-    for (int32_t s : scene.opaque.triangleSurface)
-        if (s >= 0 && size_t(s) < occludes.size()) occludes[size_t(s)] = 1;
+// One grid's patches, built independently of the others (ids local to the grid until merged).
+struct GridBuild {
+    GridBlocks blocks;
+    std::vector<float> luxelArea;
+    std::vector<uint8_t> state; // kLuxel*
+    std::vector<RadiosityPatch> patches;
+    std::vector<PatchPiece> pieces;
+    std::vector<float> cdf;
+    std::vector<uint32_t> pieceLuxel; // curved grids only (else empty)
+    std::vector<uint32_t> memberBlocks; // per patch (firstBlock, blockCount): the blocks it covers
+    std::vector<std::vector<PatchPiece>> piecesOfBlock;
+    std::vector<std::vector<uint32_t>> luxelsOfBlockPieces; // curved: owner luxel per piece, per block
+};
 
-    blocks_.resize(layout.grids.size());
-    luxelArea_.resize(layout.grids.size());
-    for (size_t g = 0; g < layout.grids.size(); ++g) {
-        const LuxelGrid& grid = layout.grids[g];
-        if (grid.surface < 0 || size_t(grid.surface) >= bsp.surfaces.size()) continue;
-        gridOfSurface_[size_t(grid.surface)] = int32_t(g);
-        luxelArea_[g].assign(size_t(grid.width) * size_t(grid.height), 0.0f);
-        const SurfaceMaterial& material = scene.materials[size_t(grid.surface)];
-        float size = options.patchSize;
-        if (material.shader && material.shader->lightSubdivide && *material.shader->lightSubdivide > 0.0f)
-            size = std::min(size, *material.shader->lightSubdivide);
-        const float luxels = std::isfinite(size) && grid.sampleSize > 0.0f ? size / grid.sampleSize : 1.0f;
-        const int blockSize = int(std::clamp(std::lround(luxels), 1l, long(std::max({grid.width, grid.height, 1}))));
-        const bool receives = occludes[size_t(grid.surface)] != 0;
-        if (bsp.surfaces[size_t(grid.surface)].surfaceType == bsp::SurfacePatch)
-            buildCurved(g, blockSize, receives);
-        else
-            buildProjected(g, blockSize, receives);
-    }
-    buildLocator();
+std::vector<int32_t> blockStarts(int luxels, int blockSize) {
+    const int count = std::max(1, int(std::lround(double(luxels) / double(blockSize))));
+    std::vector<int32_t> starts(size_t(count) + 1);
+    for (int b = 0; b <= count; ++b)
+        starts[size_t(b)] = int32_t(int64_t(b) * luxels / count);
+    return starts;
 }
 
-int PatchSet::gridOfSurface(int surface) const {
-    return surface >= 0 && size_t(surface) < gridOfSurface_.size() ? gridOfSurface_[size_t(surface)] : -1;
+void makeBlocks(GridBuild& build, const LuxelGrid& grid, int blockSize) {
+    GridBlocks& blocks = build.blocks;
+    blocks.startX = blockStarts(grid.width, blockSize);
+    blocks.startY = blockStarts(grid.height, blockSize);
+    blocks.blocksX = int(blocks.startX.size()) - 1;
+    blocks.blocksY = int(blocks.startY.size()) - 1;
+    for (int b = 0; b < blocks.blocksX; ++b)
+        blocks.centreX.push_back(0.5f * float(blocks.startX[size_t(b)] + blocks.startX[size_t(b) + 1] - 1));
+    for (int b = 0; b < blocks.blocksY; ++b)
+        blocks.centreY.push_back(0.5f * float(blocks.startY[size_t(b)] + blocks.startY[size_t(b) + 1] - 1));
+    build.piecesOfBlock.resize(size_t(blocks.blocksX) * size_t(blocks.blocksY));
+    build.luxelsOfBlockPieces.resize(build.piecesOfBlock.size());
 }
 
-void PatchSet::buildProjected(size_t g, int blockSize, bool receives) {
-    const LuxelGrid& grid = layout_->grids[g];
-    const bsp::Bsp& bsp = *scene_->bsp;
+void buildProjected(GridBuild& build, const bsp::Bsp& bsp, const LuxelGrid& grid) {
     const bsp::Surface& surface = bsp.surfaces[size_t(grid.surface)];
     const bool planar = surface.surfaceType == bsp::SurfacePlanar;
-    const int blocksX = (grid.width + blockSize - 1) / blockSize, blocksY = (grid.height + blockSize - 1) / blockSize;
-    std::vector<std::vector<PatchPiece>> piecesOfBlock(size_t(blocksX) * size_t(blocksY));
-    if (grid.vertexLuxel.size() != size_t(surface.numVerts)) {
-        addPatches(g, blockSize, piecesOfBlock, receives);
-        return;
-    }
+    const GridBlocks& blocks = build.blocks;
+    if (grid.vertexLuxel.size() != size_t(surface.numVerts)) return;
     const bsp::DrawVert* vertices = &bsp.drawVerts[size_t(surface.firstVert)];
 
     std::vector<std::array<int32_t, 3>> triangles;
@@ -143,6 +140,12 @@ void PatchSet::buildProjected(size_t g, int blockSize, bool receives) {
             triangles.push_back({0, k, k + 1});
 
     constexpr float kUnbounded = 1e30f;
+    auto luxelEdge = [](int first, int count, int luxels, bool low) {
+        // The footprint boundary before luxel `first` (low) or after luxel first + count − 1; the grid's
+        // outer boundaries reach to infinity.
+        if (low) return first == 0 ? -kUnbounded : float(first) - 0.5f;
+        return first + count >= luxels ? kUnbounded : float(first + count) - 0.5f;
+    };
     for (const auto& t : triangles) {
         if (std::min({t[0], t[1], t[2]}) < 0 || std::max({t[0], t[1], t[2]}) >= surface.numVerts) continue;
         const glm::vec3 A = vec3Of(vertices[t[0]].xyz), B = vec3Of(vertices[t[1]].xyz), C = vec3Of(vertices[t[2]].xyz);
@@ -159,35 +162,27 @@ void PatchSet::buildProjected(size_t g, int blockSize, bool receives) {
                 vec3Of(vertices[t[0]].normal) + vec3Of(vertices[t[1]].normal) + vec3Of(vertices[t[2]].normal);
             if (glm::dot(normal, reference) < 0.0f) normal = -normal;
         }
+        const float toWorld = length3 / std::abs(area2); // 3D area per projected area
         const glm::vec2 lo = glm::min(a, glm::min(b, c)), hi = glm::max(a, glm::max(b, c));
-        const int bx0 = std::clamp(int(std::floor((lo.x + 0.5f) / float(blockSize))), 0, blocksX - 1);
-        const int bx1 = std::clamp(int(std::floor((hi.x + 0.5f) / float(blockSize))), 0, blocksX - 1);
-        const int by0 = std::clamp(int(std::floor((lo.y + 0.5f) / float(blockSize))), 0, blocksY - 1);
-        const int by1 = std::clamp(int(std::floor((hi.y + 0.5f) / float(blockSize))), 0, blocksY - 1);
+        auto luxelOf = [](float x, int luxels) { return std::clamp(int(std::floor(x + 0.5f)), 0, luxels - 1); };
+        const int bx0 = blocks.blockOfX(luxelOf(lo.x, grid.width)), bx1 = blocks.blockOfX(luxelOf(hi.x, grid.width));
+        const int by0 = blocks.blockOfY(luxelOf(lo.y, grid.height)), by1 = blocks.blockOfY(luxelOf(hi.y, grid.height));
         for (int by = by0; by <= by1; ++by)
             for (int bx = bx0; bx <= bx1; ++bx) {
-                const float x0 = bx == 0 ? -kUnbounded : float(bx * blockSize) - 0.5f;
-                const float x1 = bx == blocksX - 1 ? kUnbounded : float(bx * blockSize + blockSize) - 0.5f;
-                const float y0 = by == 0 ? -kUnbounded : float(by * blockSize) - 0.5f;
-                const float y1 = by == blocksY - 1 ? kUnbounded : float(by * blockSize + blockSize) - 0.5f;
-                const Polygon2 polygon = clipToRectangle({a, b, c}, x0, x1, y0, y1);
+                const int x0 = blocks.startX[size_t(bx)], x1 = blocks.startX[size_t(bx) + 1];
+                const int y0 = blocks.startY[size_t(by)], y1 = blocks.startY[size_t(by) + 1];
+                const Polygon2 polygon =
+                    clipToRectangle({a, b, c}, luxelEdge(x0, x1 - x0, grid.width, true),
+                                    luxelEdge(x0, x1 - x0, grid.width, false), luxelEdge(y0, y1 - y0, grid.height, true),
+                                    luxelEdge(y0, y1 - y0, grid.height, false));
                 if (polygon.size() < 3) continue;
-                // Each luxel's share: the piece clipped to its footprint (the grid's edge luxels take
-                // everything beyond the grid, like the edge blocks).
-                const float toWorld = length3 / std::abs(area2); // 3D area per projected area
-                const int lastI = std::min(grid.width, (bx + 1) * blockSize) - 1;
-                const int lastJ = std::min(grid.height, (by + 1) * blockSize) - 1;
-                const int i0 = std::clamp(int(std::floor(lo.x + 0.5f)), bx * blockSize, lastI);
-                const int i1 = std::clamp(int(std::floor(hi.x + 0.5f)), bx * blockSize, lastI);
-                const int j0 = std::clamp(int(std::floor(lo.y + 0.5f)), by * blockSize, lastJ);
-                const int j1 = std::clamp(int(std::floor(hi.y + 0.5f)), by * blockSize, lastJ);
-                for (int j = j0; j <= j1; ++j)
-                    for (int i = i0; i <= i1; ++i) {
-                        const Polygon2 part = clipToRectangle(polygon, i == 0 ? -kUnbounded : float(i) - 0.5f,
-                                                              i == grid.width - 1 ? kUnbounded : float(i) + 0.5f,
-                                                              j == 0 ? -kUnbounded : float(j) - 0.5f,
-                                                              j == grid.height - 1 ? kUnbounded : float(j) + 0.5f);
-                        if (part.size() >= 3) luxelArea_[g][grid.index(i, j)] += polygonArea(part) * toWorld;
+                // Each luxel's share: the piece clipped to its footprint.
+                for (int j = std::max(y0, luxelOf(lo.y, grid.height)); j <= std::min(y1 - 1, luxelOf(hi.y, grid.height)); ++j)
+                    for (int i = std::max(x0, luxelOf(lo.x, grid.width)); i <= std::min(x1 - 1, luxelOf(hi.x, grid.width)); ++i) {
+                        const Polygon2 part =
+                            clipToRectangle(polygon, luxelEdge(i, 1, grid.width, true), luxelEdge(i, 1, grid.width, false),
+                                            luxelEdge(j, 1, grid.height, true), luxelEdge(j, 1, grid.height, false));
+                        if (part.size() >= 3) build.luxelArea[grid.index(i, j)] += polygonArea(part) * toWorld;
                     }
                 // Back onto the triangle itself through the barycentric coordinates in the projection.
                 std::vector<glm::vec3> world;
@@ -200,17 +195,14 @@ void PatchSet::buildProjected(size_t g, int blockSize, bool receives) {
                     PatchPiece piece{world[0], world[k], world[k + 1], normal, 0.0f};
                     piece.area = 0.5f * glm::length(glm::cross(piece.b - piece.a, piece.c - piece.a));
                     if (piece.area > 0.0f && std::isfinite(piece.area))
-                        piecesOfBlock[size_t(by) * size_t(blocksX) + size_t(bx)].push_back(piece);
+                        build.piecesOfBlock[blocks.index(bx, by)].push_back(piece);
                 }
             }
     }
-    addPatches(g, blockSize, piecesOfBlock, receives);
 }
 
-void PatchSet::buildCurved(size_t g, int blockSize, bool receives) {
-    const LuxelGrid& grid = layout_->grids[g];
-    const int blocksX = (grid.width + blockSize - 1) / blockSize, blocksY = (grid.height + blockSize - 1) / blockSize;
-    std::vector<std::vector<PatchPiece>> piecesOfBlock(size_t(blocksX) * size_t(blocksY));
+void buildCurved(GridBuild& build, const LuxelGrid& grid) {
+    const GridBlocks& blocks = build.blocks;
     auto at = [&](int i, int j) { return grid.position[grid.index(i, j)]; };
     for (int j0 = 0; j0 + 1 < grid.height; ++j0)
         for (int i0 = 0; i0 + 1 < grid.width; ++i0) {
@@ -221,109 +213,241 @@ void PatchSet::buildCurved(size_t g, int blockSize, bool receives) {
                     const int oi = ci == i0 ? i0 + 1 : i0, oj = cj == j0 ? j0 + 1 : j0;
                     const glm::vec3 p = at(ci, cj);
                     const glm::vec3 alongI = (p + at(oi, cj)) * 0.5f, alongJ = (p + at(ci, oj)) * 0.5f;
-                    const glm::vec3 luxelNormal = grid.normal[grid.index(ci, cj)];
+                    const size_t luxel = grid.index(ci, cj);
                     for (const auto& [q, r] : {std::pair{alongI, centre}, std::pair{centre, alongJ}}) {
                         const glm::vec3 cross = glm::cross(q - p, r - p);
                         const float length = glm::length(cross);
                         if (!(length > 1e-9f) || !std::isfinite(length)) continue;
                         glm::vec3 normal = cross / length;
-                        if (glm::dot(normal, luxelNormal) < 0.0f) normal = -normal;
-                        const size_t block = size_t(cj / blockSize) * size_t(blocksX) + size_t(ci / blockSize);
-                        luxelArea_[g][grid.index(ci, cj)] += 0.5f * length;
-                        piecesOfBlock[block].push_back({p, q, r, normal, 0.5f * length});
+                        if (glm::dot(normal, grid.normal[luxel]) < 0.0f) normal = -normal;
+                        const size_t block = blocks.index(blocks.blockOfX(ci), blocks.blockOfY(cj));
+                        build.piecesOfBlock[block].push_back({p, q, r, normal, 0.5f * length});
+                        build.luxelsOfBlockPieces[block].push_back(uint32_t(luxel));
+                        build.luxelArea[luxel] += 0.5f * length;
                     }
                 }
         }
-    addPatches(g, blockSize, piecesOfBlock, receives);
 }
 
-void PatchSet::addPatches(size_t g, int blockSize, std::vector<std::vector<PatchPiece>>& piecesOfBlock,
-                          bool receives) {
-    const LuxelGrid& grid = layout_->grids[g];
-    GridBlocks& blocks = blocks_[g];
-    blocks.blockSize = blockSize;
-    blocks.blocksX = (grid.width + blockSize - 1) / blockSize;
-    blocks.blocksY = (grid.height + blockSize - 1) / blockSize;
-    blocks.patchOfBlock.assign(size_t(blocks.blocksX) * size_t(blocks.blocksY), -1);
-    for (int bx = 0; bx < blocks.blocksX; ++bx)
-        blocks.centreX.push_back(float(bx * blockSize) + float(std::min(blockSize, grid.width - bx * blockSize) - 1) * 0.5f);
-    for (int by = 0; by < blocks.blocksY; ++by)
-        blocks.centreY.push_back(float(by * blockSize) +
-                                 float(std::min(blockSize, grid.height - by * blockSize) - 1) * 0.5f);
-
-    for (int by = 0; by < blocks.blocksY; ++by)
-        for (int bx = 0; bx < blocks.blocksX; ++bx) {
-            const std::vector<PatchPiece>& list = piecesOfBlock[blocks.index(bx, by)];
-            double area = 0.0;
-            glm::dvec3 centroid(0.0), normal(0.0);
-            for (const PatchPiece& piece : list) {
-                area += piece.area;
-                centroid += glm::dvec3(piece.a + piece.b + piece.c) * (double(piece.area) / 3.0);
-                normal += glm::dvec3(piece.normal) * double(piece.area);
-            }
-            if (!(area > 0.0) || !std::isfinite(area)) continue;
-            RadiosityPatch patch;
-            patch.grid = int(g);
-            patch.surface = grid.surface;
-            patch.blockX = bx;
-            patch.blockY = by;
-            patch.luxelX0 = bx * blockSize;
-            patch.luxelY0 = by * blockSize;
-            patch.luxelX1 = std::min(grid.width, patch.luxelX0 + blockSize);
-            patch.luxelY1 = std::min(grid.height, patch.luxelY0 + blockSize);
-            patch.firstPiece = uint32_t(pieces_.size());
-            patch.pieceCount = uint32_t(list.size());
-            patch.area = area;
-            patch.centre = glm::vec3(centroid / area);
-            const double normalLength = glm::length(normal);
-            patch.normal = normalLength > 0.0 ? glm::vec3(normal / normalLength) : list.front().normal;
-            patch.receives = receives;
-            double cumulative = 0.0;
-            for (const PatchPiece& piece : list) {
-                cumulative += piece.area;
-                pieces_.push_back(piece);
-                pieceCdf_.push_back(float(cumulative / area));
-            }
-            pieceCdf_.back() = 1.0f;
-            blocks.patchOfBlock[blocks.index(bx, by)] = int32_t(patches_.size());
-            patches_.push_back(patch);
-        }
-
-    // Nearest patch of each block: breadth-first from the blocks with a patch, in index order.
-    blocks.nearestPatch = blocks.patchOfBlock;
-    std::deque<int> queue;
-    for (size_t b = 0; b < blocks.nearestPatch.size(); ++b)
-        if (blocks.nearestPatch[b] >= 0) queue.push_back(int(b));
-    while (!queue.empty()) {
-        const int b = queue.front();
-        queue.pop_front();
-        const int bx = b % blocks.blocksX, by = b / blocks.blocksX;
-        for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+void addPatches(GridBuild& build, const LuxelGrid& grid, int gridIndex, bool receives, bool curved) {
+    GridBlocks& blocks = build.blocks;
+    const size_t blockCount = size_t(blocks.blocksX) * size_t(blocks.blocksY);
+    blocks.patchOfBlock.assign(blockCount, -1);
+    // Buried luxels hold no area: what is left of each block is its patch.
+    for (size_t k = 0; k < build.luxelArea.size(); ++k)
+        if (build.state[k] == kLuxelBuried) build.luxelArea[k] = 0.0f;
+    auto luxelRange = [&](size_t block) {
+        const int bx = int(block % size_t(blocks.blocksX)), by = int(block / size_t(blocks.blocksX));
+        return std::array<int, 4>{blocks.startX[size_t(bx)], blocks.startX[size_t(bx) + 1], blocks.startY[size_t(by)],
+                                  blocks.startY[size_t(by) + 1]};
+    };
+    std::vector<double> visible(blockCount, 0.0), pieceArea(blockCount, 0.0);
+    double largest = 0.0;
+    for (size_t b = 0; b < blockCount; ++b) {
+        const auto [x0, x1, y0, y1] = luxelRange(b);
+        for (int j = y0; j < y1; ++j)
+            for (int i = x0; i < x1; ++i)
+                visible[b] += build.luxelArea[grid.index(i, j)];
+        for (const PatchPiece& piece : build.piecesOfBlock[b])
+            pieceArea[b] += piece.area;
+        if (!(pieceArea[b] > 0.0) || !std::isfinite(pieceArea[b]) || !std::isfinite(visible[b])) visible[b] = 0.0;
+        largest = std::max(largest, visible[b]);
+    }
+    // A block holding under a quarter of the grid's largest (a sliver at the surface's edge, a corner
+    // under a brush) joins its largest neighbour: tiny patches would catch a few rays each, and speckle.
+    std::vector<size_t> owner(blockCount);
+    for (size_t b = 0; b < blockCount; ++b) {
+        owner[b] = b;
+        if (!(visible[b] > 0.0) || visible[b] >= 0.25 * largest) continue;
+        const int bx = int(b % size_t(blocks.blocksX)), by = int(b / size_t(blocks.blocksX));
+        double best = visible[b];
+        for (const auto& [dx, dy] : {std::pair{-1, 0}, std::pair{1, 0}, std::pair{0, -1}, std::pair{0, 1}}) {
             const int x = bx + dx, y = by + dy;
             if (x < 0 || y < 0 || x >= blocks.blocksX || y >= blocks.blocksY) continue;
-            int32_t& n = blocks.nearestPatch[blocks.index(x, y)];
-            if (n >= 0) continue;
-            n = blocks.nearestPatch[size_t(b)];
-            queue.push_back(int(blocks.index(x, y)));
+            const size_t n = blocks.index(x, y);
+            if (visible[n] > best) { // strictly larger: the chains end
+                best = visible[n];
+                owner[b] = n;
+            }
         }
     }
+    auto root = [&](size_t b) {
+        while (owner[b] != b)
+            b = owner[b];
+        return b;
+    };
+    std::vector<std::vector<uint32_t>> members(blockCount);
+    for (size_t b = 0; b < blockCount; ++b)
+        if (visible[b] > 0.0) members[root(b)].push_back(uint32_t(b));
+
+    for (size_t b = 0; b < blockCount; ++b) {
+        if (members[b].empty()) continue;
+        RadiosityPatch patch;
+        patch.grid = gridIndex;
+        patch.surface = grid.surface;
+        patch.blockX = int(b % size_t(blocks.blocksX));
+        patch.blockY = int(b / size_t(blocks.blocksX));
+        patch.luxelX0 = grid.width;
+        patch.luxelY0 = grid.height;
+        double area = 0.0, pieces = 0.0;
+        glm::dvec3 centroid(0.0), normal(0.0);
+        patch.firstPiece = uint32_t(build.pieces.size());
+        patch.firstBlock = uint32_t(build.memberBlocks.size());
+        const size_t firstPiece = build.pieces.size();
+        for (uint32_t m : members[b]) {
+            const auto [x0, x1, y0, y1] = luxelRange(m);
+            patch.luxelX0 = std::min(patch.luxelX0, x0);
+            patch.luxelX1 = std::max(patch.luxelX1, x1);
+            patch.luxelY0 = std::min(patch.luxelY0, y0);
+            patch.luxelY1 = std::max(patch.luxelY1, y1);
+            for (int j = y0; j < y1; ++j)
+                for (int i = x0; i < x1; ++i) {
+                    const uint8_t state = build.state[grid.index(i, j)];
+                    patch.partlyBuried = patch.partlyBuried || state == kLuxelBuried;
+                    patch.nearSolid = patch.nearSolid || state != kLuxelFree;
+                }
+            area += visible[m];
+            const std::vector<PatchPiece>& list = build.piecesOfBlock[m];
+            for (size_t k = 0; k < list.size(); ++k) {
+                pieces += list[k].area;
+                centroid += glm::dvec3(list[k].a + list[k].b + list[k].c) * (double(list[k].area) / 3.0);
+                normal += glm::dvec3(list[k].normal) * double(list[k].area);
+                build.pieces.push_back(list[k]);
+                if (curved) build.pieceLuxel.push_back(build.luxelsOfBlockPieces[m][k]);
+            }
+            build.memberBlocks.push_back(m);
+            blocks.patchOfBlock[m] = int32_t(build.patches.size());
+        }
+        patch.pieceCount = uint32_t(build.pieces.size() - firstPiece);
+        patch.blockCount = uint32_t(members[b].size());
+        patch.area = area;
+        patch.centre = glm::vec3(centroid / pieces);
+        const double normalLength = glm::length(normal);
+        patch.normal = normalLength > 0.0 ? glm::vec3(normal / normalLength) : build.pieces[firstPiece].normal;
+        patch.receives = receives;
+        double cumulative = 0.0;
+        for (size_t k = firstPiece; k < build.pieces.size(); ++k) {
+            cumulative += build.pieces[k].area;
+            build.cdf.push_back(float(cumulative / pieces));
+        }
+        build.cdf.back() = 1.0f;
+        build.patches.push_back(patch);
+    }
+    build.piecesOfBlock.clear();
+    build.luxelsOfBlockPieces.clear();
+}
+
+} // namespace
+
+PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const PatchOptions& options)
+    : scene_(&scene), layout_(&layout) {
+    const bsp::Bsp& bsp = *scene.bsp;
+    gridOfSurface_.assign(bsp.surfaces.size(), -1);
+    // Rays land only on what the tracer can hit: the opaque occluders' surfaces.
+    std::vector<uint8_t> occludes(bsp.surfaces.size(), 0);
+    for (int32_t s : scene.opaque.triangleSurface)
+        if (s >= 0 && size_t(s) < occludes.size()) occludes[size_t(s)] = 1;
+
+    // Each grid on its own (in parallel), then merged in grid order: the same ids for any thread count.
+    std::vector<GridBuild> builds(layout.grids.size());
+    tbb::parallel_for(size_t(0), layout.grids.size(), [&](size_t g) {
+        const LuxelGrid& grid = layout.grids[g];
+        if (grid.surface < 0 || size_t(grid.surface) >= bsp.surfaces.size()) return;
+        GridBuild& build = builds[g];
+        const size_t luxels = size_t(grid.width) * size_t(grid.height);
+        build.luxelArea.assign(luxels, 0.0f);
+        build.state.assign(luxels, kLuxelFree);
+        for (size_t k = 0; k < luxels && k < grid.position.size(); ++k) {
+            // As the direct pass lifts its sample points: buried where even lifting leaves it in solid.
+            const glm::vec3 lifted = liftSamplePoint(scene, grid.position[k], grid.normal[k]);
+            if (scene.insideSolid(lifted))
+                build.state[k] = kLuxelBuried;
+            else if (glm::length(lifted - grid.position[k]) > 1.5f * kSampleOffset)
+                build.state[k] = kLuxelLifted;
+        }
+        const SurfaceMaterial& material = scene.materials[size_t(grid.surface)];
+        float size = options.patchSize;
+        if (material.shader && material.shader->lightSubdivide && *material.shader->lightSubdivide > 0.0f)
+            size = std::min(size, *material.shader->lightSubdivide);
+        const double luxelsPerPatch = std::isfinite(size) && grid.sampleSize > 0.0f ? size / grid.sampleSize : 1.0;
+        const int blockSize = int(std::clamp(std::round(luxelsPerPatch), 1.0, double(std::max({grid.width, grid.height, 1}))));
+        makeBlocks(build, grid, blockSize);
+        const bool curved = bsp.surfaces[size_t(grid.surface)].surfaceType == bsp::SurfacePatch;
+        if (curved)
+            buildCurved(build, grid);
+        else
+            buildProjected(build, bsp, grid);
+        addPatches(build, grid, int(g), occludes[size_t(grid.surface)] != 0, curved);
+    });
+
+    blocks_.resize(layout.grids.size());
+    luxelArea_.resize(layout.grids.size());
+    buried_.resize(layout.grids.size());
+    for (size_t g = 0; g < layout.grids.size(); ++g) {
+        GridBuild& build = builds[g];
+        const int32_t firstPatch = int32_t(patches_.size());
+        const uint32_t firstPiece = uint32_t(pieces_.size());
+        if (layout.grids[g].surface >= 0 && size_t(layout.grids[g].surface) < bsp.surfaces.size())
+            gridOfSurface_[size_t(layout.grids[g].surface)] = int32_t(g);
+        const uint32_t firstMember = uint32_t(memberBlocks_.size());
+        for (RadiosityPatch& patch : build.patches) {
+            patch.firstPiece += firstPiece;
+            patch.firstBlock += firstMember;
+            patches_.push_back(patch);
+        }
+        memberBlocks_.insert(memberBlocks_.end(), build.memberBlocks.begin(), build.memberBlocks.end());
+        pieces_.insert(pieces_.end(), build.pieces.begin(), build.pieces.end());
+        pieceCdf_.insert(pieceCdf_.end(), build.cdf.begin(), build.cdf.end());
+        if (build.pieceLuxel.empty())
+            pieceLuxel_.resize(pieces_.size(), 0);
+        else
+            pieceLuxel_.insert(pieceLuxel_.end(), build.pieceLuxel.begin(), build.pieceLuxel.end());
+        GridBlocks& blocks = build.blocks;
+        for (int32_t& p : blocks.patchOfBlock)
+            if (p >= 0) p += firstPatch;
+        // Nearest patch of each block: breadth-first from the blocks with a patch, in index order.
+        blocks.nearestPatch = blocks.patchOfBlock;
+        std::deque<int> queue;
+        for (size_t b = 0; b < blocks.nearestPatch.size(); ++b)
+            if (blocks.nearestPatch[b] >= 0) queue.push_back(int(b));
+        while (!queue.empty()) {
+            const int b = queue.front();
+            queue.pop_front();
+            const int bx = b % blocks.blocksX, by = b / blocks.blocksX;
+            for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+                const int x = bx + dx, y = by + dy;
+                if (x < 0 || y < 0 || x >= blocks.blocksX || y >= blocks.blocksY) continue;
+                int32_t& n = blocks.nearestPatch[blocks.index(x, y)];
+                if (n >= 0) continue;
+                n = blocks.nearestPatch[size_t(b)];
+                queue.push_back(int(blocks.index(x, y)));
+            }
+        }
+        blocks_[g] = std::move(blocks);
+        luxelArea_[g] = std::move(build.luxelArea);
+        buried_[g] = std::move(build.state);
+    }
+    buildLocator();
+}
+
+int PatchSet::gridOfSurface(int surface) const {
+    return surface >= 0 && size_t(surface) < gridOfSurface_.size() ? gridOfSurface_[size_t(surface)] : -1;
 }
 
 void PatchSet::buildLocator() {
     const bsp::Bsp& bsp = *scene_->bsp;
-    // Ray origins that start inside a brush (a face running into a wall) must be lifted out of it.
+    // Ray origins that start inside a brush (a face running into a wall) must be lifted out of it: the
+    // luxels said so for most; the pieces' corners catch footprints that reach under a brush.
     tbb::parallel_for(size_t(0), patches_.size(), [&](size_t p) {
         RadiosityPatch& patch = patches_[p];
+        if (patch.nearSolid) return;
         const bool curved = bsp.surfaces[size_t(patch.surface)].surfaceType == bsp::SurfacePatch;
         for (const PatchPiece& piece : pieces(p)) {
             const glm::vec3 centroid = (piece.a + piece.b + piece.c) / 3.0f;
-            SurfaceSample sample{centroid, piece.normal};
-            bool inside = scene_->insideSolid(rayOrigin(p, sample));
+            bool inside = scene_->insideSolid(centroid + piece.normal * kSampleOffset);
             if (!curved)
-                for (const glm::vec3& v : {piece.a, piece.b, piece.c}) {
-                    sample.position = glm::mix(v, centroid, 0.05f);
-                    inside = inside || scene_->insideSolid(rayOrigin(p, sample));
-                }
+                for (const glm::vec3& v : {piece.a, piece.b, piece.c})
+                    inside = inside || scene_->insideSolid(glm::mix(v, centroid, 0.05f) + piece.normal * kSampleOffset);
             if (inside) {
                 patch.nearSolid = true;
                 break;
@@ -335,7 +459,7 @@ void PatchSet::buildLocator() {
     for (size_t g = 0; g < layout_->grids.size(); ++g) {
         const LuxelGrid& grid = layout_->grids[g];
         const GridBlocks& blocks = blocks_[g];
-        if (grid.surface < 0 || blocks.nearestPatch.empty() || blocks.nearestPatch[0] < 0) continue;
+        if (grid.surface < 0 || blocks.empty()) continue;
         const bsp::Surface& surface = bsp.surfaces[size_t(grid.surface)];
         if (surface.surfaceType == bsp::SurfacePatch) {
             for (int j = 0; j < grid.height; ++j)
@@ -353,9 +477,11 @@ void PatchSet::buildLocator() {
     for (size_t g = 0; g < layout_->grids.size(); ++g) {
         const LuxelGrid& grid = layout_->grids[g];
         const GridBlocks& blocks = blocks_[g];
-        if (grid.surface < 0 || blocks.nearestPatch.empty() || blocks.nearestPatch[0] < 0) continue;
+        if (grid.surface < 0 || blocks.empty()) continue;
         const bsp::Surface& surface = bsp.surfaces[size_t(grid.surface)];
         if (surface.surfaceType == bsp::SurfacePatch) {
+            // Rays land on patch meshes only where they occlude (-patchshadows).
+            curvedReceivers_ = curvedReceivers_ || patches_[size_t(blocks.nearestPatch[0])].receives;
             for (int j = 0; j < grid.height; ++j)
                 for (int i = 0; i < grid.width; ++i) {
                     const glm::vec3 p = grid.position[grid.index(i, j)];
@@ -373,6 +499,19 @@ void PatchSet::buildLocator() {
                         hi = glm::max(hi, v);
                     }
             }
+            PlanarRecord record;
+            record.normal = grid.planeNormal;
+            record.dist = glm::dot(grid.planeNormal, grid.worldOrigin);
+            const auto [sAxis, tAxis] = projectedAxes(grid.projectionAxis);
+            record.sAxis = uint8_t(sAxis);
+            record.tAxis = uint8_t(tAxis);
+            record.origin = glm::vec2(grid.worldOrigin[sAxis], grid.worldOrigin[tAxis]);
+            record.inverseSampleSize = 1.0f / grid.sampleSize;
+            record.width = grid.width;
+            record.height = grid.height;
+            record.grid = uint32_t(g);
+            const uint32_t recordIndex = uint32_t(planarRecords_.size());
+            planarRecords_.push_back(record);
             const glm::vec3 margin(planeTolerance(glm::max(glm::abs(lo), glm::abs(hi))) + 1.0f);
             lo -= margin;
             hi += margin;
@@ -382,19 +521,39 @@ void PatchSet::buildLocator() {
             for (int64_t z = z0; z <= z1; ++z)
                 for (int64_t y = y0; y <= y1; ++y)
                     for (int64_t x = x0; x <= x1; ++x)
-                        planarCells_[cellKey(x, y, z)].push_back(uint32_t(g));
+                        planarCells_[cellKey(x, y, z)].push_back(recordIndex);
         }
     }
 }
 
-SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u) const {
+SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySeed) const {
     const RadiosityPatch& p = patches_[patch];
     const float* cdf = pieceCdf_.data() + p.firstPiece;
-    const uint32_t k = std::min(uint32_t(std::upper_bound(cdf, cdf + p.pieceCount, u.x) - cdf), p.pieceCount - 1);
-    const float lo = k > 0 ? cdf[k - 1] : 0.0f, hi = cdf[k];
-    const float x = hi > lo ? std::clamp((u.x - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
-    const PatchPiece& piece = pieces_[p.firstPiece + k];
-    return {sampling::trianglePoint(piece.a, piece.b, piece.c, {x, u.y}), piece.normal};
+    SurfaceSample sample;
+    for (uint64_t attempt = 0; attempt <= 16; ++attempt) {
+        if (attempt > 0) // a buried point: draw another, uniform over the whole patch, and keep the first unburied
+            u = glm::vec2(float(sampling::unitFromHash(sampling::hashCombine(retrySeed, 2 * attempt))),
+                          float(sampling::unitFromHash(sampling::hashCombine(retrySeed, 2 * attempt + 1))));
+        const uint32_t k =
+            std::min(uint32_t(std::upper_bound(cdf, cdf + p.pieceCount, u.x) - cdf), p.pieceCount - 1);
+        const float lo = k > 0 ? cdf[k - 1] : 0.0f, hi = cdf[k];
+        const float x = hi > lo ? std::clamp((u.x - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
+        const PatchPiece& piece = pieces_[p.firstPiece + k];
+        sample = {sampling::trianglePoint(piece.a, piece.b, piece.c, {x, u.y}), piece.normal};
+        if (!buriedAt(p, sample.position, p.firstPiece + k)) break;
+    }
+    return sample;
+}
+
+bool PatchSet::buriedAt(const RadiosityPatch& patch, const glm::vec3& point, uint32_t piece) const {
+    if (!patch.partlyBuried) return false;
+    const LuxelGrid& grid = layout_->grids[size_t(patch.grid)];
+    const std::vector<uint8_t>& state = buried_[size_t(patch.grid)];
+    if (grid.projectionAxis < 0) return state[pieceLuxel_[piece]] == kLuxelBuried;
+    const auto [sAxis, tAxis] = projectedAxes(grid.projectionAxis);
+    const int i = std::clamp(int(std::lround((point[sAxis] - grid.worldOrigin[sAxis]) / grid.sampleSize)), 0, grid.width - 1);
+    const int j = std::clamp(int(std::lround((point[tAxis] - grid.worldOrigin[tAxis]) / grid.sampleSize)), 0, grid.height - 1);
+    return state[grid.index(i, j)] == kLuxelBuried;
 }
 
 SurfaceSample PatchSet::pulledInside(size_t patch, const SurfaceSample& sample) const {
@@ -408,19 +567,20 @@ SurfaceSample PatchSet::pulledInside(size_t patch, const SurfaceSample& sample) 
 glm::vec3 PatchSet::rayOrigin(size_t patch, const SurfaceSample& sample) const {
     // Off the surface by a quarter of the tracer's start offset: above the float rounding of the point, so
     // that grazing rays do not re-hit the surface, yet close enough not to skip the corners around.
-    glm::vec3 origin = sample.position + sample.normal * (0.25f * RayTracer::startOffset(sample.position));
-    if (patches_[patch].nearSolid)
-        for (int step = 0; step < 4 && scene_->insideSolid(origin); ++step)
-            origin += sample.normal * 2.0f;
-    return origin;
+    const glm::vec3 origin = sample.position + sample.normal * (0.25f * RayTracer::startOffset(sample.position));
+    if (!patches_[patch].nearSolid) return origin;
+    // Out of a brush the way the direct pass lifts its sample points (the solid test needs some depth).
+    glm::vec3 probe = sample.position + sample.normal * kSampleOffset;
+    if (!scene_->insideSolid(probe)) return origin;
+    for (int step = 0; step < 4 && scene_->insideSolid(probe); ++step)
+        probe += sample.normal * 2.0f;
+    return probe;
 }
 
 int PatchSet::patchAtLuxel(size_t g, int i, int j) const {
     const GridBlocks& blocks = blocks_[g];
     if (blocks.nearestPatch.empty()) return -1;
-    const int bx = std::clamp(i / blocks.blockSize, 0, blocks.blocksX - 1);
-    const int by = std::clamp(j / blocks.blockSize, 0, blocks.blocksY - 1);
-    return blocks.nearestPatch[blocks.index(bx, by)];
+    return blocks.nearestPatch[blocks.index(blocks.blockOfX(i), blocks.blockOfY(j))];
 }
 
 int PatchSet::locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit& hit) const {
@@ -432,8 +592,8 @@ int PatchSet::locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit
         if (patch >= 0) return patch;
     }
     // A brush face (the solid side of a drawn face), or a surface without patches over a lightmapped one.
-    const int patch = locateCoplanar(point, dir);
-    return patch >= 0 ? patch : locateCurved(point, dir, -1);
+    const int patch = locateCoplanar(point, dir, hit.normal);
+    return patch >= 0 || !curvedReceivers_ ? patch : locateCurved(point, dir, -1);
 }
 
 int PatchSet::locateOnGrid(size_t g, const glm::vec3& point, const glm::vec3& dir) const {
@@ -451,7 +611,7 @@ int PatchSet::locateOnGrid(size_t g, const glm::vec3& point, const glm::vec3& di
     return patchAtLuxel(g, li, lj);
 }
 
-int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir) const {
+int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const glm::vec3& faceNormal) const {
     const auto it = planarCells_.find(cellKey(cellCoordinate(point.x, cellSize_), cellCoordinate(point.y, cellSize_),
                                               cellCoordinate(point.z, cellSize_)));
     if (it == planarCells_.end()) return -1;
@@ -459,22 +619,27 @@ int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir) const
     int best = -1;
     bool bestMapped = false;
     float bestDistance = 0.0f;
-    for (uint32_t g : it->second) {
-        const LuxelGrid& grid = layout_->grids[g];
-        if (glm::dot(grid.planeNormal, dir) >= 0.0f) continue;
-        const float distance = std::abs(glm::dot(point - grid.worldOrigin, grid.planeNormal));
+    for (uint32_t r : it->second) {
+        const PlanarRecord& record = planarRecords_[r];
+        // Facing the ray, and parallel to the face that was hit (within 2.5°: a drawn face and its brush
+        // side share a plane; a neighbouring face at an angle does not).
+        if (glm::dot(record.normal, dir) >= 0.0f || std::abs(glm::dot(record.normal, faceNormal)) < 0.999f) continue;
+        const float distance = std::abs(glm::dot(point, record.normal) - record.dist);
         if (!(distance <= tolerance)) continue;
-        const auto [sAxis, tAxis] = projectedAxes(grid.projectionAxis);
-        const float i = (point[sAxis] - grid.worldOrigin[sAxis]) / grid.sampleSize;
-        const float j = (point[tAxis] - grid.worldOrigin[tAxis]) / grid.sampleSize;
-        if (!(i > -1.0f && j > -1.0f && i < float(grid.width) && j < float(grid.height))) continue;
-        const int li = std::clamp(int(std::lround(i)), 0, grid.width - 1);
-        const int lj = std::clamp(int(std::lround(j)), 0, grid.height - 1);
+        const float i = (point[record.sAxis] - record.origin.x) * record.inverseSampleSize;
+        const float j = (point[record.tAxis] - record.origin.y) * record.inverseSampleSize;
+        // Within the grid's luxel footprints (and a little: float rounding at the outermost edges).
+        constexpr float kEdge = 0.5f + 1.0f / 64.0f;
+        if (!(i > -kEdge && j > -kEdge && i < float(record.width - 1) + kEdge && j < float(record.height - 1) + kEdge))
+            continue;
+        const int li = std::clamp(int(std::lround(i)), 0, record.width - 1);
+        const int lj = std::clamp(int(std::lround(j)), 0, record.height - 1);
         // Of coplanar neighbours, the one whose luxels cover the point; then the nearest plane.
+        const LuxelGrid& grid = layout_->grids[record.grid];
         const bool mapped = grid.mapped[grid.index(li, lj)] != 0;
         if (best >= 0 && (bestMapped && !mapped)) continue;
         if (best >= 0 && bestMapped == mapped && distance >= bestDistance) continue;
-        const int patch = patchAtLuxel(g, li, lj);
+        const int patch = patchAtLuxel(record.grid, li, lj);
         if (patch < 0) continue;
         best = patch;
         bestMapped = mapped;
@@ -514,9 +679,40 @@ int PatchSet::locateCurved(const glm::vec3& point, const glm::vec3& dir, int onl
     return patchAtLuxel(size_t(bestGrid), bestLuxel % grid.width, bestLuxel / grid.width);
 }
 
+glm::vec3 PatchSet::meanOverPatch(size_t patch, const std::vector<glm::vec3>& luxelValues) const {
+    const RadiosityPatch& p = patches_[patch];
+    const LuxelGrid& grid = layout_->grids[size_t(p.grid)];
+    const GridBlocks& blocks = blocks_[size_t(p.grid)];
+    const std::vector<float>& area = luxelArea_[size_t(p.grid)];
+    glm::dvec3 weighted(0.0), plain(0.0);
+    double weight = 0.0;
+    int mapped = 0;
+    for (uint32_t m = p.firstBlock; m < p.firstBlock + p.blockCount; ++m) {
+        const uint32_t block = memberBlocks_[m];
+        const int bx = int(block % uint32_t(blocks.blocksX)), by = int(block / uint32_t(blocks.blocksX));
+        for (int j = blocks.startY[size_t(by)]; j < blocks.startY[size_t(by) + 1]; ++j)
+            for (int i = blocks.startX[size_t(bx)]; i < blocks.startX[size_t(bx) + 1]; ++i) {
+                const size_t k = grid.index(i, j);
+                if (k >= luxelValues.size()) continue;
+                const glm::vec3 v = luxelValues[k];
+                const bool valid = std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && v.x >= 0.0f &&
+                                   v.y >= 0.0f && v.z >= 0.0f;
+                const glm::dvec3 value(valid ? v : glm::vec3(0.0f));
+                weighted += value * double(area[k]);
+                weight += double(area[k]);
+                if (grid.mapped[k] && buried_[size_t(p.grid)][k] != kLuxelBuried) {
+                    plain += value;
+                    ++mapped;
+                }
+            }
+    }
+    if (weight > 0.0) return glm::vec3(weighted / weight);
+    return mapped > 0 ? glm::vec3(plain / double(mapped)) : glm::vec3(0.0f);
+}
+
 glm::vec3 PatchSet::interpolate(size_t g, int i, int j, std::span<const glm::vec3> perPatch) const {
     const GridBlocks& blocks = blocks_[g];
-    if (blocks.nearestPatch.empty() || blocks.nearestPatch[0] < 0) return glm::vec3(0.0f);
+    if (blocks.empty()) return glm::vec3(0.0f);
     // Bracketing block centres along one axis, and the weight of the upper one.
     auto bracket = [](const std::vector<float>& centres, float x, int& b0, int& b1, float& t) {
         const int upper = int(std::upper_bound(centres.begin(), centres.end(), x) - centres.begin());

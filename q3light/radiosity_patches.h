@@ -48,9 +48,10 @@ struct PatchPiece {
 struct RadiosityPatch {
     int grid = -1;    // index into layout.grids
     int surface = -1; // BSP surface
-    int blockX = 0, blockY = 0;
-    int luxelX0 = 0, luxelY0 = 0, luxelX1 = 0, luxelY1 = 0; // its luxels: [x0, x1) × [y0, y1)
+    int blockX = 0, blockY = 0; // its first block
+    int luxelX0 = 0, luxelY0 = 0, luxelX1 = 0, luxelY1 = 0; // bounds of its luxels: [x0, x1) × [y0, y1)
     uint32_t firstPiece = 0, pieceCount = 0;
+    uint32_t firstBlock = 0, blockCount = 0; // its blocks (a block too small for a patch joins a neighbour's)
     double area = 0.0;      // square map units, buried luxels excluded (> 0 for every patch)
     glm::vec3 centre{0.0f}; // area centroid of its pieces
     glm::vec3 normal{0.0f}; // unit, area-weighted mean of the pieces' normals
@@ -106,6 +107,10 @@ class PatchSet {
     const Scene& scene() const { return *scene_; }
     // Grid of a surface (−1: not lightmapped).
     int gridOfSurface(int surface) const;
+    // The mean of per-luxel values (one per luxel of the patch's grid) over the patch, each luxel weighted by
+    // the area it covers (non-finite or negative values count as 0): a patch's direct light E, so that
+    // E · area is the power it received.
+    glm::vec3 meanOverPatch(size_t patch, const std::vector<glm::vec3>& luxelValues) const;
 
     // A point uniformly distributed over the patch's unburied area, for u uniform in the unit square (a
     // point that falls on a buried luxel is drawn again from the hash stream `retrySeed`).
@@ -130,7 +135,7 @@ class PatchSet {
     void buildLocator();
     bool buriedAt(const RadiosityPatch& patch, const glm::vec3& point, uint32_t piece) const;
     int locateOnGrid(size_t grid, const glm::vec3& point, const glm::vec3& dir) const;
-    int locateCoplanar(const glm::vec3& point, const glm::vec3& dir) const;
+    int locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const glm::vec3& faceNormal) const;
     int locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const;
     int patchAtLuxel(size_t grid, int i, int j) const;
 
@@ -140,14 +145,28 @@ class PatchSet {
     std::vector<PatchPiece> pieces_;
     std::vector<float> pieceCdf_;      // per piece: the patch's area up to and including it, over its area
     std::vector<uint32_t> pieceLuxel_; // curved grids: the luxel owning each piece
+    std::vector<uint32_t> memberBlocks_; // per patch: its blocks (indices within its grid)
     std::vector<GridBlocks> blocks_;
     std::vector<std::vector<float>> luxelArea_;
-    std::vector<std::vector<uint8_t>> buried_; // per grid, per luxel
+    std::vector<std::vector<uint8_t>> buried_; // per grid, per luxel: free, lifted or buried
+    std::vector<int32_t> gridOfSurface_;
 
     // Locator: planar grids by the cells (side cellSize_) their bounds overlap; luxels of patch grids by
     // the cell (side curvedCellSize_) they lie in.
     float cellSize_ = 64.0f, curvedCellSize_ = 32.0f;
-    std::unordered_map<uint64_t, std::vector<uint32_t>> planarCells_;
+    bool curvedReceivers_ = false; // some patch grid occludes, so rays can land on it
+    // What the coplanar search reads of a planar grid, packed (the hot path of brush-face hits).
+    struct PlanarRecord {
+        glm::vec3 normal{0.0f}; // the grid's plane normal
+        float dist = 0.0f;      // plane: dot(normal, p) = dist
+        glm::vec2 origin{0.0f}; // luxel (0, 0)'s centre in the projected axes
+        float inverseSampleSize = 1.0f;
+        uint8_t sAxis = 0, tAxis = 1;
+        int32_t width = 0, height = 0;
+        uint32_t grid = 0;
+    };
+    std::vector<PlanarRecord> planarRecords_;
+    std::unordered_map<uint64_t, std::vector<uint32_t>> planarCells_; // indices into planarRecords_
     std::unordered_map<uint64_t, std::vector<std::pair<uint32_t, uint32_t>>> curvedCells_; // (grid, luxel)
 };
 

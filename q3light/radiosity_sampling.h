@@ -4,6 +4,7 @@
 // them.
 #pragma once
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <initializer_list>
@@ -46,8 +47,8 @@ class Sobol4 {
     }
     uint32_t sample(int dimension, uint32_t index) const {
         uint32_t result = 0;
-        for (int bit = 0; index != 0; index >>= 1, ++bit)
-            if (index & 1u) result ^= direction_[dimension][bit];
+        for (; index != 0; index &= index - 1) // one XOR per set bit
+            result ^= direction_[dimension][std::countr_zero(index)];
         return result;
     }
     static const Sobol4& instance() {
@@ -79,7 +80,7 @@ class Sobol4 {
 // position (one joint sequence: two independent 2D sequences with the same index would correlate).
 class RayStream {
   public:
-    explicit RayStream(uint64_t streamSeed) {
+    explicit RayStream(uint64_t streamSeed) : sobol_(&Sobol4::instance()) {
         for (int d = 0; d < 4; ++d)
             shift_[d] = uint32_t(mix64(streamSeed + uint64_t(d)) >> 32);
     }
@@ -89,8 +90,9 @@ class RayStream {
   private:
     // 24 bits: exactly representable, strictly below 1.
     float value(int dimension, uint32_t index) const {
-        return float((Sobol4::instance().sample(dimension, index) ^ shift_[dimension]) >> 8) * 0x1.0p-24f;
+        return float((sobol_->sample(dimension, index) ^ shift_[dimension]) >> 8) * 0x1.0p-24f;
     }
+    const Sobol4* sobol_;
     uint32_t shift_[4];
 };
 

@@ -2,6 +2,7 @@
 // colours, the light grid and the worldspawn keys — then written atomically.
 #pragma once
 
+#include <span>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -20,17 +21,48 @@ namespace q3l {
 struct LightingResult {
     LightmapLayout layout;
     LuxelLight luxels;                  // final linear light per luxel (direct + bounce), no ambient
+    // -deluxe: per luxel unit light direction of every grid (layout order), world or tangent space; empty
+    // without -deluxe.
+    std::vector<std::vector<glm::vec3>> deluxe;
     std::vector<glm::vec3> vertexLight; // per draw vertex, linear
+    std::vector<uint8_t>
+        vertexLitByApprox; // per surface: 1 where -approx made a lightmapped surface vertex lit
     bool hasGrid = false;
     GridDimensions gridDimensions;
     std::vector<GridCellLight> grid;
 };
 
+// What storeLighting wrote, for the summary.
+struct StoreSummary {
+    int lightmapPages = 0; // pages of light (deluxe pages not counted)
+    int pageSize = bsp::kLightmapSize;
+    bool external = false;
+    int externalImages = 0;  // lm_NNNN.tga files written
+    int externalShaders = 0; // shaders generated
+};
+
 ColourPipeline colourPipeline(const LightOptions& options);
 
-// Rewrites `bsp`'s lighting from `result` (the input geometry is not touched).
-void storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& lights, const LightingResult& result,
-                   const LightOptions& options);
+// Rewrites `bsp`'s lighting from `result` (the input geometry is not touched, except that external
+// lightmaps point surfaces at generated shaders: external_lightmaps.h). Pages of lightmaps (and with
+// -deluxe their direction pages, interleaved: page 2k light, 2k + 1 directions, lightmapNum doubled) go to
+// the lightmaps lump when they are 128 × 128 and not -external, else to external images.
+StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
+                           const LightingResult& result, const LightOptions& options);
+
+// -approx N: marks the planar and soup surfaces whose every mapped luxel, after the byte conversion, is
+// within N (per channel) of the light interpolated from their vertices over their triangles; they become
+// vertex lit. Returns per surface 1 for those. `vertexLight` per draw vertex, as computeVertexLight gives it.
+std::vector<uint8_t> approximableSurfaces(const bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
+                                          const LightmapLayout& layout, const LuxelLight& luxels,
+                                          const std::vector<glm::vec3>& vertexLight,
+                                          const LightOptions& options);
+
+// Removes the marked surfaces' grids from the layout and the per-grid data, re-packing the rest (which keep
+// their luxels): allocateLightmaps runs again on the remaining `requests` (those the layout was made from, in
+// its order), which rebuilds the same grids. Sets result.vertexLitByApprox.
+void dropApproximatedGrids(const bsp::Bsp& bsp, std::span<const LightmapRequest> requests,
+                           const std::vector<uint8_t>& approximated, LightingResult& result);
 
 // Fills unmapped luxels from their mapped neighbours (two rings), so bilinear filtering at surface edges
 // does not pull in black.

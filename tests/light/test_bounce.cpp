@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <numeric>
 #include <string>
 #include <vector>
@@ -140,6 +139,7 @@ TEST(BounceFurnace, ErrorFallsLikeInverseSquareRootOfRays) {
         BounceSettings settings;
         settings.maxBounces = kBounces;
         settings.raysPerPatch = n;
+        settings.minLandings = 0; // the shooting estimator alone (no gathering for small patches)
         const Solved s = solve(m, q3test::uniformLight(m.layout, glm::vec3(float(E))), settings);
         double sum = 0, area = 0;
         for (size_t p = 0; p < s.solution.patches().size(); ++p) {
@@ -172,6 +172,7 @@ void checkEnergyConservation(const char* map, std::vector<std::string> args, dou
     BounceSettings settings;
     settings.maxBounces = 1;
     settings.raysPerPatch = 256;
+    settings.minLandings = 0; // the landed power itself, not gathered estimates
     const Solved s = solve(m, m.direct, settings);
     const q3l::PatchSet& patches = s.solution.patches();
     glm::dvec3 emitted(0.0), received(0.0);
@@ -600,34 +601,3 @@ TEST(BounceBinary, ReflectanceOfOneOrMoreIsAClearError) {
 }
 
 } // namespace
-#include "q3light/radiosity_sampling.h"
-TEST(Diag, CornellLoss) {
-    LoadedMap m = q3test::loadTestMap("cornell_bright");
-    const q3l::PatchSet patches(*m.scene, m.layout);
-    std::map<std::string, std::pair<double, double>> byShader;
-    int shown = 0;
-    for (size_t p = 0; p < patches.size(); ++p) {
-        double sum = 0; for (auto [j, f] : q3l::estimateFormFactors(patches, *m.tracer, p, 256, 3)) sum += f;
-        auto& e = byShader[m.scene->materials[size_t(patches[p].surface)].shaderName]; e.first += sum * patches[p].area; e.second += patches[p].area;
-        if (sum < 0.9 && shown++ < 5) {
-            std::printf("patch %zu %s centre %.1f %.1f %.1f n %.2f %.2f %.2f row %.3f nearSolid %d\n", p, m.scene->materials[size_t(patches[p].surface)].shaderName.c_str(), patches[p].centre.x, patches[p].centre.y, patches[p].centre.z, patches[p].normal.x, patches[p].normal.y, patches[p].normal.z, sum, patches[p].nearSolid);
-            q3l::sampling::RayStream st(5); int k2 = 0;
-            for (uint32_t k = 0; k < 64 && k2 < 3; ++k) { auto smp = patches.samplePoint(p, st.position(k)); auto o = patches.rayOrigin(p, smp); auto d = q3l::sampling::cosineDirection(smp.normal, st.direction(k)); auto h = m.tracer->intersect(o, d, 4e5f); if (patches.locate(o, d, h) < 0) { ++k2; auto q = o + d * h.t; std::printf("   lost: o %.2f %.2f %.2f hit %d sky %d surf %d (%s) at %.2f %.2f %.2f n %.2f %.2f %.2f\n", o.x, o.y, o.z, h.hit, h.sky, h.surface, h.surface >= 0 ? m.scene->materials[h.surface].shaderName.c_str() : "-", q.x, q.y, q.z, h.normal.x, h.normal.y, h.normal.z); } }
-        }
-    }
-    for (auto& [k, v] : byShader) std::printf("%s: mean row sum %.4f area %.0f\n", k.c_str(), v.first / v.second, v.second);
-}
-TEST(Diag, Rotated) {
-    LoadedMap m = q3test::loadTestMap("cornell_bright");
-    const q3l::PatchSet patches(*m.scene, m.layout);
-    int g = patches.gridOfSurface(6);
-    auto& G = m.layout.grids[size_t(g)];
-    glm::vec3 p(367.91f, 81.56f, 1.92f);
-    std::printf("grid %d %dx%d axis %d origin %.2f %.2f %.2f s %.2f %.2f %.2f t %.2f %.2f %.2f n %.3f %.3f %.3f ss %.2f surfType %d\n", g, G.width, G.height, G.projectionAxis, G.worldOrigin.x, G.worldOrigin.y, G.worldOrigin.z, G.sVector.x, G.sVector.y, G.sVector.z, G.tVector.x, G.tVector.y, G.tVector.z, G.planeNormal.x, G.planeNormal.y, G.planeNormal.z, G.sampleSize, m.bsp->surfaces[6].surfaceType);
-    auto& B = patches.blocks(size_t(g));
-    std::printf("blocks %dx%d k %d\n", B.blocksX, B.blocksY, B.blockSize);
-    for (int32_t q : B.nearestPatch) std::printf("%d ", q);
-    std::printf("\n");
-    auto& s = m.bsp->surfaces[6];
-    for (int k = 0; k < s.numVerts; ++k) { auto& v = m.bsp->drawVerts[size_t(s.firstVert + k)]; std::printf("v %.2f %.2f %.2f n %.2f %.2f %.2f\n", v.xyz[0], v.xyz[1], v.xyz[2], v.normal[0], v.normal[1], v.normal[2]); }
-}

@@ -1,0 +1,192 @@
+#include "q3light/dirt.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "q3light/direct.h"
+
+namespace q3l {
+
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+constexpr float kConeHalfAngle = 88.0f * kPi / 180.0f; // radians
+constexpr int kAzimuthSteps = 16;
+constexpr int kOrderedRings = 3;
+constexpr int kJitteredRings = 4;
+
+bool skipsDirt(const SurfaceMaterial& m) {
+    return m.shader && m.shader->noDirty;
+}
+
+glm::vec3 coneDirection(float elevation, float azimuth) {
+    const float s = std::sin(elevation);
+    return glm::vec3(s * std::cos(azimuth), s * std::sin(azimuth), std::cos(elevation));
+}
+
+float unitFloat(uint32_t bits) {
+    return float(bits >> 8) / 16777216.0f;
+} // [0, 1)
+
+// Box filter of the factors over the mapped luxels of the 3 × 3 neighbourhood.
+void filterFactors(const LuxelGrid& g, std::vector<float>& factors) {
+    std::vector<float> out = factors;
+    for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i) {
+            if (!g.mapped[g.index(i, j)]) continue;
+            float sum = 0.0f;
+            int n = 0;
+            for (int b = -1; b <= 1; ++b)
+                for (int a = -1; a <= 1; ++a) {
+                    const int x = i + a, y = j + b;
+                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !g.mapped[g.index(x, y)]) continue;
+                    sum += factors[g.index(x, y)];
+                    ++n;
+                }
+            out[g.index(i, j)] = sum / float(n);
+        }
+    factors = std::move(out);
+}
+
+} // namespace
+
+uint32_t mixBits(uint32_t x) {
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    x ^= x >> 16;
+    return x;
+}
+
+void tangentFrame(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
+    const glm::vec3 up = std::abs(n.z) < 0.9f ? glm::vec3(0.0f, 0.0f, 1.0f) : glm::vec3(1.0f, 0.0f, 0.0f);
+    t = glm::normalize(glm::cross(up, n));
+    b = glm::cross(n, t);
+}
+
+DirtSettings dirtSettings(const LightOptions& options) {
+    DirtSettings s;
+    s.mode = options.dirtMode;
+    s.depth = options.dirtDepth;
+    s.scale = options.dirtScale;
+    s.gain = options.dirtGain;
+    return s;
+}
+
+std::vector<glm::vec3> dirtDirections(int mode, uint32_t seed) {
+    std::vector<glm::vec3> out;
+    if (mode == 0) {
+        out.reserve(1 + kOrderedRings * kAzimuthSteps);
+        out.push_back(glm::vec3(0.0f, 0.0f, 1.0f));
+        for (int ring = 0; ring < kOrderedRings; ++ring)
+            for (int step = 0; step < kAzimuthSteps; ++step)
+                out.push_back(coneDirection(kConeHalfAngle * (float(ring) + 0.5f) / float(kOrderedRings),
+                                            2.0f * kPi * float(step) / float(kAzimuthSteps)));
+        return out;
+    }
+    out.reserve(kJitteredRings * kAzimuthSteps);
+    uint32_t state = mixBits(seed ^ 0x9e3779b9u);
+    for (int ring = 0; ring < kJitteredRings; ++ring)
+        for (int step = 0; step < kAzimuthSteps; ++step) {
+            state = mixBits(state + 0x632be5abu);
+            const float u = unitFloat(state);
+            state = mixBits(state + 0x632be5abu);
+            const float v = unitFloat(state);
+            out.push_back(coneDirection(kConeHalfAngle * (float(ring) + u) / float(kJitteredRings),
+                                        2.0f * kPi * (float(step) + v) / float(kAzimuthSteps)));
+        }
+    return out;
+}
+
+float dirtOcclusion(const RayTracer& tracer, const glm::vec3& point, const glm::vec3& normal,
+                    const std::vector<glm::vec3>& directions, float depth) {
+    if (directions.empty() || depth <= 0.0f) return 0.0f;
+    glm::vec3 t, b;
+    tangentFrame(normal, t, b);
+    float sum = 0.0f;
+    for (const glm::vec3& d : directions) {
+        const glm::vec3 world = t * d.x + b * d.y + normal * d.z;
+        const RayHit hit = tracer.intersect(point, world, depth);
+        if (!hit.hit || hit.sky || hit.t >= depth) continue;
+        sum += 1.0f - hit.t / depth;
+    }
+    return sum / float(directions.size());
+}
+
+float dirtFactor(float occlusion, const DirtSettings& settings) {
+    const float o = std::clamp(occlusion, 0.0f, 1.0f);
+    const float amount = std::clamp(settings.scale * std::pow(o, settings.gain), 0.0f, 1.0f);
+    return 1.0f - amount;
+}
+
+DirtMaps computeLuxelDirt(const Scene& scene, const RayTracer& tracer, const LightmapLayout& layout,
+                          const DirtSettings& settings) {
+    DirtMaps out;
+    out.grids.resize(layout.grids.size());
+    std::atomic<uint64_t> rays{0};
+    const std::vector<glm::vec3> ordered = dirtDirections(0, 0);
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, layout.grids.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+            uint64_t traced = 0;
+            for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+                const LuxelGrid& g = layout.grids[gi];
+                std::vector<float>& factors = out.grids[gi];
+                factors.assign(size_t(g.width) * size_t(g.height), 1.0f);
+                if (skipsDirt(scene.materials[size_t(g.surface)])) continue;
+                for (int j = 0; j < g.height; ++j)
+                    for (int i = 0; i < g.width; ++i) {
+                        const size_t k = g.index(i, j);
+                        if (!g.mapped[k]) continue;
+                        const glm::vec3 n = g.normal[k];
+                        const glm::vec3 p = liftSamplePoint(scene, g.samplePosition[k], n);
+                        const uint32_t seed = mixBits(uint32_t(g.surface) * 0x01000193u) ^ uint32_t(k);
+                        const std::vector<glm::vec3> jittered = settings.mode == 0
+                                                                    ? std::vector<glm::vec3>()
+                                                                    : dirtDirections(settings.mode, seed);
+                        const std::vector<glm::vec3>& directions = settings.mode == 0 ? ordered : jittered;
+                        traced += directions.size();
+                        factors[k] =
+                            dirtFactor(dirtOcclusion(tracer, p, n, directions, settings.depth), settings);
+                    }
+                filterFactors(g, factors);
+            }
+            rays += traced;
+        });
+    out.rays = rays.load();
+    return out;
+}
+
+std::vector<float> computeVertexDirt(const Scene& scene, const RayTracer& tracer,
+                                     const DirtSettings& settings) {
+    const bsp::Bsp& bsp = *scene.bsp;
+    std::vector<float> out(bsp.drawVerts.size(), 1.0f);
+    const std::vector<glm::vec3> ordered = dirtDirections(0, 0);
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, bsp.surfaces.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t si = r.begin(); si != r.end(); ++si) {
+                const SurfaceMaterial& m = scene.materials[si];
+                if (m.mode != LightingMode::Vertex || skipsDirt(m)) continue;
+                const bsp::Surface& s = bsp.surfaces[si];
+                for (int k = 0; k < s.numVerts; ++k) {
+                    const size_t v = size_t(s.firstVert + k);
+                    const bsp::DrawVert& dv = bsp.drawVerts[v];
+                    glm::vec3 n(dv.normal[0], dv.normal[1], dv.normal[2]);
+                    const float len = glm::length(n);
+                    n = len > 0.0f ? n / len : glm::vec3(0.0f, 0.0f, 1.0f);
+                    const glm::vec3 p = liftSamplePoint(scene, glm::vec3(dv.xyz[0], dv.xyz[1], dv.xyz[2]), n);
+                    const std::vector<glm::vec3> directions =
+                        settings.mode == 0 ? ordered : dirtDirections(settings.mode, mixBits(uint32_t(v)));
+                    out[v] = dirtFactor(dirtOcclusion(tracer, p, n, directions, settings.depth), settings);
+                }
+            }
+        });
+    return out;
+}
+
+} // namespace q3l

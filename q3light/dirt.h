@@ -1,0 +1,70 @@
+// Dirt mapping (-dirty): ambient-occlusion-like darkening of the light in corners and crevices, as q3map2's
+// dirtmapping does it. At each luxel, rays leave the sample point in a cone of half-angle 88° about the
+// surface normal; a ray that hits an opaque (non-sky) surface at distance t < depth counts 1 − t/depth,
+// so near occluders weigh most and anything beyond -dirtdepth nothing:
+//
+//   occlusion o = (1/N) Σ_rays [hit at t < depth] · (1 − t / depth)            ∈ [0, 1]
+//   dirt      a = clamp(scale · clamp(o, 0, 1)^gain, 0, 1)                       (-dirtscale, -dirtgain)
+//   factor    f = 1 − a                                                          multiplies the light
+//
+// The factors of a grid are then box-filtered over the 3 × 3 mapped neighbours of each luxel (as q3map2
+// does), so the ray pattern does not show. Mode 0 (ordered) uses the same 49 directions everywhere: the
+// normal plus 16 azimuths × 3 elevation rings at 14.7°, 44° and 73.3° from the normal (uniform in the
+// angle). Mode 1 (random) uses 64 directions, 4 rings × 16 azimuths, each jittered within its cell by a
+// hash of the surface and luxel: noise instead of banding, and the same result for any thread count.
+// Shaders with q3map_noDirty get f = 1.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "q3light/lightmap_alloc.h"
+#include "q3light/options.h"
+#include "q3light/scene.h"
+#include "q3light/trace_embree.h"
+
+namespace q3l {
+
+struct DirtSettings {
+    int mode = 0;         // 0: ordered cone, 1: jittered (deterministic per luxel)
+    float depth = 128.0f; // map units: occluders beyond this do not darken
+    float scale = 1.0f;   // multiplies the dirt amount
+    float gain = 1.0f;    // exponent of the occlusion (lower: stronger)
+};
+
+DirtSettings dirtSettings(const LightOptions& options);
+
+// Unit ray directions in the cone about +z (the normal in tangent space) for one sample; `seed` picks the
+// jitter of mode 1 and is ignored by mode 0.
+std::vector<glm::vec3> dirtDirections(int mode, uint32_t seed);
+
+// The occlusion o at `point` (already lifted off its surface) with unit `normal`, from `directions`
+// (tangent space, as dirtDirections gives them).
+float dirtOcclusion(const RayTracer& tracer, const glm::vec3& point, const glm::vec3& normal,
+                    const std::vector<glm::vec3>& directions, float depth);
+
+// The light factor f = 1 − clamp(scale · o^gain, 0, 1) for occlusion o.
+float dirtFactor(float occlusion, const DirtSettings& settings);
+
+// Per luxel light factors of every grid of the layout (same order), 1 where nothing is near.
+struct DirtMaps {
+    std::vector<std::vector<float>> grids;
+    uint64_t rays = 0;
+};
+
+DirtMaps computeLuxelDirt(const Scene& scene, const RayTracer& tracer, const LightmapLayout& layout,
+                          const DirtSettings& settings);
+
+// Per draw vertex light factors for the vertex-lit surfaces (1 for every other vertex).
+std::vector<float> computeVertexDirt(const Scene& scene, const RayTracer& tracer,
+                                     const DirtSettings& settings);
+
+// An orthonormal tangent frame (t, b) for the unit normal n, chosen from n alone (deterministic).
+void tangentFrame(const glm::vec3& n, glm::vec3& t, glm::vec3& b);
+
+// A small integer hash (well mixed bits), for deterministic jitter.
+uint32_t mixBits(uint32_t x);
+
+} // namespace q3l

@@ -1,0 +1,126 @@
+#include "q3light/floodlight.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <spdlog/spdlog.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "q3light/direct.h"
+#include "q3light/dirt.h"
+
+namespace q3l {
+
+namespace {
+
+constexpr int kStrata = 8; // 8 × 8 rays
+constexpr float kTwoPi = 6.28318531f;
+
+glm::vec3 normalizedColor(glm::vec3 c) {
+    const float largest = std::max({c.x, c.y, c.z});
+    return largest > 0.0f ? c / largest : glm::vec3(1.0f);
+}
+
+} // namespace
+
+std::optional<FloodlightSettings> floodlightSettings(const LightOptions& options,
+                                                     const std::vector<bsp::Entity>& entities) {
+    FloodlightSettings s;
+    s.color = normalizedColor(
+        glm::vec3(options.floodlightColor[0], options.floodlightColor[1], options.floodlightColor[2]));
+    s.distance = options.floodlightDistance;
+    s.intensity = options.floodlightIntensity;
+    bool enabled = options.floodlight;
+    const int world = bsp::findEntity(entities, "worldspawn");
+    if (world >= 0) {
+        if (const std::string* value = entities[size_t(world)].find("_floodlight")) {
+            std::istringstream in(*value);
+            float r = 0, g = 0, b = 0, distance = 0, intensity = 0;
+            if (in >> r >> g >> b >> distance >> intensity && r >= 0 && g >= 0 && b >= 0 && r + g + b > 0 &&
+                distance > 0 && intensity >= 0 && std::isfinite(distance) && std::isfinite(intensity)) {
+                s.color = normalizedColor(glm::vec3(r, g, b));
+                s.distance = distance;
+                s.intensity = intensity;
+                enabled = true;
+            } else {
+                spdlog::warn("worldspawn _floodlight \"{}\": expected \"r g b distance intensity\"; ignored",
+                             *value);
+            }
+        }
+    }
+    if (!enabled) return std::nullopt;
+    return s;
+}
+
+float floodlightVisibility(const RayTracer& tracer, const glm::vec3& point, const glm::vec3& normal,
+                           float distance, uint32_t seed) {
+    glm::vec3 t, b;
+    tangentFrame(normal, t, b);
+    uint32_t state = mixBits(seed ^ 0x85ebca6bu);
+    float open = 0.0f;
+    for (int row = 0; row < kStrata; ++row)
+        for (int column = 0; column < kStrata; ++column) {
+            state = mixBits(state + 0x632be5abu);
+            const float u1 = (float(row) + float(state >> 8) / 16777216.0f) / float(kStrata);
+            state = mixBits(state + 0x632be5abu);
+            const float u2 = (float(column) + float(state >> 8) / 16777216.0f) / float(kStrata);
+            // Cosine-weighted: sinθ = √u1.
+            const float sinTheta = std::sqrt(u1), cosTheta = std::sqrt(std::max(0.0f, 1.0f - u1));
+            const float phi = kTwoPi * u2;
+            const glm::vec3 d =
+                t * (sinTheta * std::cos(phi)) + b * (sinTheta * std::sin(phi)) + normal * cosTheta;
+            const RayHit hit = tracer.intersect(point, d, distance);
+            if (!hit.hit || hit.sky || hit.t >= distance)
+                open += 1.0f;
+            else
+                open += hit.t / distance;
+        }
+    return open / float(kStrata * kStrata);
+}
+
+void addLuxelFloodlight(const Scene& scene, const RayTracer& tracer, const LightmapLayout& layout,
+                        const FloodlightSettings& settings, std::vector<std::vector<glm::vec3>>& luxels) {
+    const glm::vec3 light = settings.color * settings.intensity;
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, layout.grids.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+                const LuxelGrid& g = layout.grids[gi];
+                for (size_t k = 0; k < g.mapped.size(); ++k) {
+                    if (!g.mapped[k]) continue;
+                    const glm::vec3 p = liftSamplePoint(scene, g.samplePosition[k], g.normal[k]);
+                    const uint32_t seed = mixBits(uint32_t(g.surface) * 0x27d4eb2du) ^ uint32_t(k);
+                    luxels[gi][k] +=
+                        light * floodlightVisibility(tracer, p, g.normal[k], settings.distance, seed);
+                }
+            }
+        });
+}
+
+void addVertexFloodlight(const Scene& scene, const RayTracer& tracer, const FloodlightSettings& settings,
+                         std::vector<glm::vec3>& vertexLight) {
+    const bsp::Bsp& bsp = *scene.bsp;
+    const glm::vec3 light = settings.color * settings.intensity;
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, bsp.surfaces.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t si = r.begin(); si != r.end(); ++si) {
+                if (scene.materials[si].mode != LightingMode::Vertex) continue;
+                const bsp::Surface& s = bsp.surfaces[si];
+                for (int k = 0; k < s.numVerts; ++k) {
+                    const size_t v = size_t(s.firstVert + k);
+                    const bsp::DrawVert& dv = bsp.drawVerts[v];
+                    glm::vec3 n(dv.normal[0], dv.normal[1], dv.normal[2]);
+                    const float len = glm::length(n);
+                    n = len > 0.0f ? n / len : glm::vec3(0.0f, 0.0f, 1.0f);
+                    const glm::vec3 p = liftSamplePoint(scene, glm::vec3(dv.xyz[0], dv.xyz[1], dv.xyz[2]), n);
+                    vertexLight[v] +=
+                        light * floodlightVisibility(tracer, p, n, settings.distance, mixBits(uint32_t(v)));
+                }
+            }
+        });
+}
+
+} // namespace q3l

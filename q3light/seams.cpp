@@ -1,0 +1,106 @@
+#include "q3light/seams.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include <glm/geometric.hpp>
+
+namespace q3l {
+
+namespace {
+
+constexpr float kNormalAgreement = 0.98f; // cos of about 11.5°
+constexpr float kMatchFraction = 0.01f;   // of the smaller sample size
+constexpr float kCellSize = 0.5f;         // spatial hash cell, map units
+
+struct SeamLuxel {
+    glm::vec3 point;
+    uint32_t grid;
+    uint32_t luxel;
+};
+
+int64_t cellCoordinate(float v) {
+    return int64_t(std::floor(v / kCellSize));
+}
+
+uint64_t cellKey(int64_t x, int64_t y, int64_t z) {
+    const uint64_t ux = uint64_t(x) & 0x1FFFFF, uy = uint64_t(y) & 0x1FFFFF, uz = uint64_t(z) & 0x1FFFFF;
+    return (ux << 42) | (uy << 21) | uz;
+}
+
+// True when a mapped luxel lies within two luxels of an unmapped one or of the grid's edge.
+bool nearBorder(const LuxelGrid& g, int i, int j) {
+    for (int b = -2; b <= 2; ++b)
+        for (int a = -2; a <= 2; ++a) {
+            const int x = i + a, y = j + b;
+            if (x < 0 || y < 0 || x >= g.width || y >= g.height || !g.mapped[g.index(x, y)]) return true;
+        }
+    return false;
+}
+
+} // namespace
+
+glm::vec3 seamPoint(const LuxelGrid& g, int i, int j) {
+    const int k = g.projectionAxis;
+    if (k < 0 || g.planeNormal[k] == 0.0f) return g.position[g.index(i, j)];
+    glm::vec3 c = g.worldOrigin + g.sVector * float(i) + g.tVector * float(j);
+    // worldOrigin lies on the plane; move the lattice point along axis k back onto it.
+    const float off = glm::dot(g.planeNormal, c - g.worldOrigin);
+    c[k] -= off / g.planeNormal[k];
+    return c;
+}
+
+SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm::vec3>>& light) {
+    SeamStats stats;
+    std::vector<SeamLuxel> luxels;
+    for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
+        const LuxelGrid& g = layout.grids[gi];
+        for (int j = 0; j < g.height; ++j)
+            for (int i = 0; i < g.width; ++i)
+                if (g.mapped[g.index(i, j)] && nearBorder(g, i, j))
+                    luxels.push_back({seamPoint(g, i, j), uint32_t(gi), uint32_t(g.index(i, j))});
+    }
+    stats.candidates = luxels.size();
+    std::unordered_map<uint64_t, std::vector<uint32_t>> cells;
+    cells.reserve(luxels.size());
+    for (uint32_t n = 0; n < luxels.size(); ++n) {
+        const glm::vec3& p = luxels[n].point;
+        cells[cellKey(cellCoordinate(p.x), cellCoordinate(p.y), cellCoordinate(p.z))].push_back(n);
+    }
+    // New values from the old ones, so the order of visits does not matter.
+    std::vector<std::pair<uint32_t, glm::vec3>> updates;
+    for (uint32_t n = 0; n < luxels.size(); ++n) {
+        const SeamLuxel& a = luxels[n];
+        const LuxelGrid& ga = layout.grids[a.grid];
+        const glm::vec3 na = ga.normal[a.luxel];
+        glm::vec3 sum = light[a.grid][a.luxel];
+        int count = 1;
+        const int64_t cx = cellCoordinate(a.point.x), cy = cellCoordinate(a.point.y),
+                      cz = cellCoordinate(a.point.z);
+        for (int64_t dz = -1; dz <= 1; ++dz)
+            for (int64_t dy = -1; dy <= 1; ++dy)
+                for (int64_t dx = -1; dx <= 1; ++dx) {
+                    const auto found = cells.find(cellKey(cx + dx, cy + dy, cz + dz));
+                    if (found == cells.end()) continue;
+                    for (uint32_t m : found->second) {
+                        const SeamLuxel& b = luxels[m];
+                        if (b.grid == a.grid) continue;
+                        const LuxelGrid& gb = layout.grids[b.grid];
+                        const float tolerance =
+                            std::min(kMatchFraction * std::min(ga.sampleSize, gb.sampleSize), kCellSize);
+                        if (glm::length(a.point - b.point) > tolerance) continue;
+                        if (glm::dot(na, gb.normal[b.luxel]) < kNormalAgreement) continue;
+                        sum += light[b.grid][b.luxel];
+                        ++count;
+                    }
+                }
+        if (count > 1) updates.push_back({n, sum / float(count)});
+    }
+    for (const auto& [n, value] : updates)
+        light[luxels[n].grid][luxels[n].luxel] = value;
+    stats.stitched = updates.size();
+    return stats;
+}
+
+} // namespace q3l

@@ -1,0 +1,38 @@
+// Lightmap seams: where two surfaces meet, each has its own grid, and the engine filters each grid on its
+// own side of the edge; luxels that lie at the same place on both sides must hold the same light or the
+// edge shows a step. Coplanar neighbours share luxel centres (the world lattice of lightmap_alloc.h), and a
+// luxel whose footprint merely touches a surface is mapped on it, so both grids hold the luxels on both sides
+// of the edge, sampled at different points (each on its own surface). Stitching sets every such luxel to
+// the mean of all luxels at the same point:
+//
+//   seam point: planar/soup grids: the lattice centre worldOrigin + i·sVector + j·tVector moved along the
+//               projection axis onto the grid's plane; patches: the luxel position
+//   a matches b  when they are in different grids, |p_a − p_b| ≤ 0.01 · min(ss_a, ss_b) and n_a · n_b ≥ 0.98
+//   light_a ← (light_a + Σ_matches light_b) / (1 + matches)       (from the values before stitching)
+//
+// Only luxels within two luxels of their grid's unmapped border take part (no others can match). Luxels of
+// grids with different sample sizes or projection axes rarely coincide and are left as they are. Runs after
+// bounce (and dirt), before vertex light.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "q3light/lightmap_alloc.h"
+
+namespace q3l {
+
+struct SeamStats {
+    uint64_t candidates = 0; // border luxels considered
+    uint64_t stitched = 0;   // luxels that matched at least one luxel of another grid
+};
+
+// The point a luxel is matched at (see above).
+glm::vec3 seamPoint(const LuxelGrid& grid, int i, int j);
+
+// Stitches `light` (per grid, in layout order) in place.
+SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm::vec3>>& light);
+
+} // namespace q3l

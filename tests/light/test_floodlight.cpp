@@ -1,0 +1,142 @@
+// Floodlight (-floodlight, worldspawn _floodlight) and the other options of the same group: -samplescale,
+// -minsamplesize with it, -nocollapse, -approx.
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "bsp/entities.h"
+#include "support/test_support.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const glm::vec3 kUp(0.0f, 0.0f, 1.0f);
+
+float luminance(const glm::vec3& c) {
+    return (c.x + c.y + c.z) / 3.0f;
+}
+
+glm::vec3 sample(const bsp::Bsp& b, const glm::vec3& p, const glm::vec3& n = kUp) {
+    const std::optional<glm::vec3> v = q3test::lightmapAt(b, p, n);
+    EXPECT_TRUE(v.has_value()) << "no lightmapped surface at " << p.x << " " << p.y << " " << p.z;
+    return v.value_or(glm::vec3(0.0f));
+}
+
+// Lights test map NAME with the worldspawn key `key` set to `value` in its BSP (where the light stage reads
+// worldspawn keys, as q3map2 does).
+bsp::Bsp compileWithWorldspawn(const std::string& name, const std::string& key, const std::string& value,
+                               const std::string& args) {
+    const fs::path dir = q3test::tempDir("flood_" + name);
+    fs::copy(q3test::testMapsBase(), dir, fs::copy_options::recursive);
+    const fs::path maps = dir / "baseq3" / "maps";
+    const std::string bspPath = (maps / (name + ".bsp")).string();
+    bsp::Bsp input = bsp::readBsp(bspPath);
+    std::vector<bsp::Entity> entities = bsp::parseEntities(input.entities, bspPath);
+    const int world = bsp::findEntity(entities, "worldspawn");
+    EXPECT_GE(world, 0);
+    if (world >= 0) entities[size_t(world)].set(key, value);
+    input.entities = bsp::serializeEntities(entities);
+    input.entities.push_back('\0');
+    bsp::writeBspAtomic(input, bspPath);
+    std::string output;
+    const std::string command = q3test::q3lightBinary() + " -light " + args + " -fs_basepath " +
+                                dir.string() + " " + (maps / (name + ".map")).string();
+    EXPECT_EQ(q3test::run(command, &output), 0) << command << "\n" << output;
+    return bsp::readBsp(bspPath);
+}
+
+TEST(Floodlight, OpenCourtGetsNearlyItsIntensity) {
+    // The sun map: a court open to the sky; floodlight rays that reach the sky count as open.
+    const bsp::Bsp plain = q3test::compileTestMap("sun", "-nogrid");
+    const bsp::Bsp flood = compileWithWorldspawn("sun", "_floodlight", "255 255 255 1024 40", "-nogrid");
+    const glm::vec3 centre(0.0f, 0.0f, 0.0f), corner(-500.0f, -500.0f, 0.0f);
+    const float addedCentre = luminance(sample(flood, centre)) - luminance(sample(plain, centre));
+    const float addedCorner = luminance(sample(flood, corner)) - luminance(sample(plain, corner));
+    std::printf("[measured] sun court, floodlight 40: +%.2f at the centre, +%.2f in a corner\n", addedCentre,
+                addedCorner);
+    EXPECT_GT(addedCentre, 0.8f * 40.0f);
+    EXPECT_LT(addedCentre, 40.0f + 1.0f);
+    EXPECT_LT(addedCorner, addedCentre - 5.0f) << "walls within the flood distance shade the corner";
+}
+
+TEST(Floodlight, ClosedRoomAndColour) {
+    const bsp::Bsp plain = q3test::compileTestMap("pointlights", "-nogrid");
+    // Red only: green and blue do not change.
+    const bsp::Bsp red = compileWithWorldspawn("pointlights", "_floodlight", "255 0 0 1024 32", "-nogrid");
+    const glm::vec3 p(-256.0f, -256.0f, 0.0f);
+    const glm::vec3 a = sample(plain, p), b = sample(red, p);
+    std::printf(
+        "[measured] pointlights floor, red floodlight 32 over 1024: %.2f %.2f %.2f → %.2f %.2f %.2f\n", a.x,
+        a.y, a.z, b.x, b.y, b.z);
+    EXPECT_NEAR(b.y, a.y, 0.5f);
+    EXPECT_NEAR(b.z, a.z, 0.5f);
+    // The ceiling 512 above blocks every ray at t ≥ 512 of 1024: F is between 0.5 and 1.
+    EXPECT_GT(b.x - a.x, 0.5f * 32.0f - 1.0f);
+    EXPECT_LT(b.x - a.x, 0.9f * 32.0f);
+    // -floodlight alone: the default (240 240 255, 1024, 128) lights it too, bluish.
+    const bsp::Bsp defaults = q3test::compileTestMap("pointlights", "-nogrid -floodlight");
+    const glm::vec3 c = sample(defaults, p);
+    EXPECT_GT(luminance(c), luminance(a) + 40.0f);
+    EXPECT_GT(c.z - a.z, c.x - a.x);
+}
+
+TEST(Floodlight, MalformedKeyIsIgnored) {
+    const bsp::Bsp plain = q3test::compileTestMap("pointlights", "-nogrid");
+    const bsp::Bsp bad = compileWithWorldspawn("pointlights", "_floodlight", "1 1", "-nogrid");
+    EXPECT_EQ(plain.lightmaps, bad.lightmaps);
+}
+
+TEST(SampleScale, ScalesEverySurfacesLuxels) {
+    const bsp::Bsp plain = q3test::compileTestMap("pointlights", "-nogrid");
+    const bsp::Bsp coarse = q3test::compileTestMap("pointlights", "-nogrid -samplescale 2");
+    const bsp::Bsp floored =
+        q3test::compileTestMap("pointlights", "-nogrid -samplescale 0.5 -minsamplesize 16");
+    ASSERT_EQ(plain.surfaces.size(), coarse.surfaces.size());
+    int compared = 0;
+    for (size_t i = 0; i < plain.surfaces.size(); ++i) {
+        if (plain.surfaces[i].lightmapNum < 0) continue;
+        // ceil/floor of the extent over the doubled sample size: (W − 1) / 2 + 1.
+        EXPECT_EQ(coarse.surfaces[i].lightmapWidth, (plain.surfaces[i].lightmapWidth - 1) / 2 + 1) << i;
+        EXPECT_EQ(floored.surfaces[i].lightmapWidth, plain.surfaces[i].lightmapWidth) << i;
+        ++compared;
+    }
+    EXPECT_GT(compared, 5);
+    EXPECT_LT(coarse.numLightmaps(), plain.numLightmaps());
+}
+
+TEST(NoCollapse, ChangesNothing) {
+    const bsp::Bsp plain = q3test::compileTestMap("pointlights", "-nogrid");
+    std::string output;
+    const bsp::Bsp noCollapse = q3test::compileTestMap("pointlights", "-nogrid -nocollapse", &output);
+    EXPECT_EQ(plain.lightmaps, noCollapse.lightmaps);
+    EXPECT_EQ(output.find("not implemented"), std::string::npos) << output;
+}
+
+TEST(Approx, UniformSurfacesBecomeVertexLit) {
+    // The furnace without backsplash: 37.5 everywhere, so every face is within 2 of its vertex light.
+    const bsp::Bsp uniform = q3test::compileTestMap("furnace", "-nogrid -backsplash 0 0 -approx 2");
+    int lit = 0;
+    for (const bsp::Surface& s : uniform.surfaces) {
+        if (s.surfaceType != bsp::SurfacePlanar) continue;
+        EXPECT_EQ(s.lightmapNum, bsp::kLightmapByVertex);
+        for (int k = 0; k < s.numVerts; ++k) {
+            const bsp::DrawVert& v = uniform.drawVerts[size_t(s.firstVert + k)];
+            EXPECT_NEAR(v.color[0], 37.5, 1.5);
+            ++lit;
+        }
+    }
+    EXPECT_GT(lit, 0);
+    EXPECT_EQ(uniform.numLightmaps(), 0);
+    // Point-lit floors vary far more than 2 between vertices: they keep their lightmaps.
+    const bsp::Bsp varied = q3test::compileTestMap("pointlights", "-nogrid -approx 2");
+    const bsp::Bsp plain = q3test::compileTestMap("pointlights", "-nogrid");
+    EXPECT_NEAR(luminance(sample(varied, glm::vec3(-256.0f, -256.0f, 0.0f))),
+                luminance(sample(plain, glm::vec3(-256.0f, -256.0f, 0.0f))), 0.01f);
+    EXPECT_GT(varied.numLightmaps(), 0);
+}
+
+} // namespace
