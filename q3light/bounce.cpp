@@ -43,8 +43,8 @@ bool finiteNonNegative(const glm::vec3& v) {
 
 // One ray of a patch's stream: a point uniform over the patch, a cosine-weighted direction about its
 // surface. Returns the patch the ray lands on (−1: none).
-int shootRay(const PatchSet& patches, const RayTracer& tracer, size_t patch, const sampling::RayStream& stream,
-             uint64_t streamSeed, uint32_t index) {
+int shootRay(const PatchSet& patches, const RayTracer& tracer, size_t patch,
+             const sampling::RayStream& stream, uint64_t streamSeed, uint32_t index) {
     const SurfaceSample sample =
         patches.samplePoint(patch, stream.position(index), sampling::hashCombine(streamSeed, index));
     const glm::vec3 dir = sampling::cosineDirection(sample.normal, stream.direction(index));
@@ -144,8 +144,8 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             buried += p.partlyBuried;
             receivers += p.receives;
         }
-        spdlog::debug("bounce: {} patches: {} receive rays, {} start near solid, {} partly buried", count, receivers,
-                      nearSolid, buried);
+        spdlog::debug("bounce: {} patches: {} receive rays, {} start near solid, {} partly buried", count,
+                      receivers, nearSolid, buried);
     }
     if (luxels.grids.size() != layout.grids.size())
         throw std::invalid_argument("bounce: the luxel light does not match the lightmap layout");
@@ -160,24 +160,27 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
         const glm::vec3 r = effectiveReflectance(material, settings.bounceScale);
         if (!(r.x < 1.0f && r.y < 1.0f && r.z < 1.0f) && settings.maxBounces > 0)
             throw std::runtime_error(fmt::format(
-                "shader {}: effective reflectance ({:.4f} {:.4f} {:.4f}) >= 1 (reflectance × q3map_bounceScale {} × "
+                "shader {}: effective reflectance ({:.4f} {:.4f} {:.4f}) >= 1 (reflectance × "
+                "q3map_bounceScale {} × "
                 "-bouncescale {} × 562.5/255): the bounces would not converge; lower q3map_bounceScale or "
                 "-bouncescale",
                 material.shaderName, r.x, r.y, r.z, material.bounceScale, settings.bounceScale));
         reflectance[p] = finiteNonNegative(r) ? r : glm::vec3(0.0f);
     }
 
-    // Patches too small to expect minLandings first-bounce landings (slivers, tiny plates: their share of
-    // the area times the first bounce's rays) would be speckled by the few that land: they do not collect
-    // landings (the little power that lands on them is dropped) and gather instead, below. The choice is
-    // made a priori, by area, so that neither estimate is biased by it.
+    // Patches too small to expect min(minLandings, raysPerPatch / 4) first-bounce landings (slivers, tiny
+    // plates: their share of the area times the first bounce's rays) would be speckled by the few that
+    // land: they do not collect landings (the little power that lands on them is dropped) and gather
+    // instead, below. The choice is made a priori, by area, so that neither estimate is biased by it.
     double totalArea = 0.0;
     for (size_t p = 0; p < count; ++p)
         totalArea += patches[p].area;
-    const double firstRays = double(std::max(settings.raysPerPatch, 1)) * double(count);
+    const double raysPerPatch = double(std::max(settings.raysPerPatch, 1));
+    const double minLandings = std::min(settings.minLandings, raysPerPatch / 4.0);
     std::vector<uint8_t> collects(count, 0);
     for (size_t p = 0; p < count; ++p)
-        collects[p] = patches[p].receives && firstRays * patches[p].area / totalArea >= settings.minLandings;
+        collects[p] =
+            patches[p].receives && raysPerPatch * double(count) * patches[p].area / totalArea >= minLandings;
 
     std::vector<glm::vec3> unshot = emission, lastBounce(count, glm::vec3(0.0f));
     std::vector<glm::vec3>& indirect = solution.indirect_;
@@ -209,7 +212,8 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             const double share = power[p].x + power[p].y + power[p].z;
             const double expected = share > 0.0 ? rays * share / total : 0.0;
             const double whole = std::floor(expected);
-            const double u = sampling::unitFromHash(patchStream(settings.seed, kRouletteTag, p, uint64_t(bounce)));
+            const double u =
+                sampling::unitFromHash(patchStream(settings.seed, kRouletteTag, p, uint64_t(bounce)));
             rayCount[p] = uint32_t(std::min(whole + (u < expected - whole ? 1.0 : 0.0), 4.0e9));
             rayPower[p] = rayCount[p] > 0 ? power[p] / expected : glm::dvec3(0.0);
             if (rayCount[p] > 0)
@@ -222,22 +226,25 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
         for (auto& a : landed)
             a.store(0, std::memory_order_relaxed);
 
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, tasks.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t t = r.begin(); t != r.end(); ++t) {
-                const auto [p, first] = tasks[t];
-                const uint64_t streamSeed = patchStream(settings.seed, kShootTag, p, uint64_t(bounce));
-                const sampling::RayStream stream(streamSeed);
-                const int64_t quanta[3] = {std::llround(rayPower[p].x / quantum), std::llround(rayPower[p].y / quantum),
-                                           std::llround(rayPower[p].z / quantum)};
-                const uint32_t end = std::min(rayCount[p], first + kRaysPerTask);
-                for (uint32_t m = first; m < end; ++m) {
-                    const int target = shootRay(patches, tracer, p, stream, streamSeed, m);
-                    if (target < 0 || !collects[size_t(target)]) continue;
-                    for (int c = 0; c < 3; ++c)
-                        landed[3 * size_t(target) + size_t(c)].fetch_add(quanta[c], std::memory_order_relaxed);
+        tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, tasks.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+                for (size_t t = r.begin(); t != r.end(); ++t) {
+                    const auto [p, first] = tasks[t];
+                    const uint64_t streamSeed = patchStream(settings.seed, kShootTag, p, uint64_t(bounce));
+                    const sampling::RayStream stream(streamSeed);
+                    const int64_t quanta[3] = {std::llround(rayPower[p].x / quantum),
+                                               std::llround(rayPower[p].y / quantum),
+                                               std::llround(rayPower[p].z / quantum)};
+                    const uint32_t end = std::min(rayCount[p], first + kRaysPerTask);
+                    for (uint32_t m = first; m < end; ++m) {
+                        const int target = shootRay(patches, tracer, p, stream, streamSeed, m);
+                        if (target < 0 || !collects[size_t(target)]) continue;
+                        for (int c = 0; c < 3; ++c)
+                            landed[3 * size_t(target) + size_t(c)].fetch_add(quanta[c],
+                                                                             std::memory_order_relaxed);
+                    }
                 }
-            }
-        });
+            });
 
         for (size_t p = 0; p < count; ++p) {
             const glm::dvec3 arrived(double(landed[3 * p].load()), double(landed[3 * p + 1].load()),
@@ -256,9 +263,10 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
 
     // What each patch radiates for gathering: N − 1 bounces of its own, so a gathering point gets N.
     for (size_t p = 0; p < count; ++p)
-        solution.radiosity_[p] = stats.iterations > 0
-                                     ? reflectance[p] * (emission[p] + indirect[p] - (capped ? lastBounce[p] : glm::vec3(0.0f)))
-                                     : glm::vec3(0.0f);
+        solution.radiosity_[p] =
+            stats.iterations > 0
+                ? reflectance[p] * (emission[p] + indirect[p] - (capped ? lastBounce[p] : glm::vec3(0.0f)))
+                : glm::vec3(0.0f);
 
     // Surfaces rays cannot land on (patches without shadows, translucent ones) and the tiny patches above
     // gather their light instead: G cosine-weighted rays from points over the patch, each seeing the
@@ -274,11 +282,11 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             const sampling::RayStream stream(streamSeed);
             glm::vec3 sum(0.0f);
             for (int m = 0; m < gatherRays; ++m) {
-                const SurfaceSample sample =
-                    patches.samplePoint(p, stream.position(uint32_t(m)), sampling::hashCombine(streamSeed, uint64_t(m)));
+                const SurfaceSample sample = patches.samplePoint(
+                    p, stream.position(uint32_t(m)), sampling::hashCombine(streamSeed, uint64_t(m)));
                 const glm::vec3 origin = patches.rayOrigin(p, sample);
-                sum += solution.radiosityAlong(origin,
-                                               sampling::cosineDirection(sample.normal, stream.direction(uint32_t(m))));
+                sum += solution.radiosityAlong(
+                    origin, sampling::cosineDirection(sample.normal, stream.direction(uint32_t(m))));
             }
             indirect[p] = sum / float(gatherRays);
         });

@@ -35,15 +35,16 @@
 namespace q3l {
 
 struct BounceSettings {
-    int maxBounces = 0;         // -bounce N: at most N bounces (0: none)
-    int raysPerPatch = 256;     // first-bounce rays per patch on average (later bounces: in proportion to power)
-    float patchSize = 32.0f;    // map units per patch side (see PatchOptions)
-    double tolerance = 1e-4;    // stop when the unshot power falls below this fraction of the first bounce's
-    int gatherRays = 128;       // rays per patch of surfaces that rays cannot land on (gathered instead)
-    // Patches expected to catch fewer first-bounce rays than this (raysPerPatch × patches × their share of
-    // the area) gather instead too: tiny patches and slivers would be speckled by a few landings. 0: none.
+    int maxBounces = 0;      // -bounce N: at most N bounces (0: none)
+    int raysPerPatch = 256;  // first-bounce rays per patch on average (later bounces: in proportion to power)
+    float patchSize = 32.0f; // map units per patch side (see PatchOptions)
+    double tolerance = 1e-4; // stop when the unshot power falls below this fraction of the first bounce's
+    int gatherRays = 128;    // rays per patch of surfaces that rays cannot land on (gathered instead)
+    // Patches expected to catch fewer first-bounce rays than min(this, raysPerPatch / 4) (raysPerPatch ×
+    // patches × their share of the area) gather instead: tiny patches and slivers would be speckled by a
+    // few landings. 0: none.
     double minLandings = 64.0;
-    float bounceScale = 0.25f;  // -bouncescale
+    float bounceScale = 0.25f;                // -bouncescale
     uint64_t seed = 0x7133'6c69'6768'7400ull; // all patch streams derive from it
 };
 
@@ -81,8 +82,7 @@ class BounceSolution {
     // For the light grid: calls visit(direction, colour) for `rays` uniform directions over the sphere,
     // where colour × max(0, n·direction) summed over the calls is the indirect light a surface with
     // normal n at `point` would get (colour = 4 B / rays, B the radiosity seen that way).
-    template <typename Visit>
-    void forEachIncoming(const glm::vec3& point, int rays, Visit&& visit) const;
+    template <typename Visit> void forEachIncoming(const glm::vec3& point, int rays, Visit&& visit) const;
 
   private:
     friend BounceSolution solveBounce(const Scene&, const RayTracer&, const LightmapLayout&, LuxelLight&,
@@ -104,8 +104,9 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
                            LuxelLight& luxels, const BounceSettings& settings, BounceStats& stats);
 
 // The compile pipeline's entry: solveBounce with bounceSettings(options), the solution dropped.
-void bounceLight(const Scene& scene, const RayTracer& tracer, const LightSet& lights, const LightmapLayout& layout,
-                 LuxelLight& luxels, const LightOptions& options, BounceStats& stats);
+void bounceLight(const Scene& scene, const RayTracer& tracer, const LightSet& lights,
+                 const LightmapLayout& layout, LuxelLight& luxels, const LightOptions& options,
+                 BounceStats& stats);
 
 // The effective reflectance r of a material, per channel (see the header comment).
 glm::vec3 effectiveReflectance(const SurfaceMaterial& material, float bounceScale);

@@ -59,12 +59,14 @@ int smoothNormals(bsp::Bsp& bsp, std::span<const SurfaceMaterial> materials, flo
     std::vector<size_t> smoothed;
     for (size_t s = 0; s < bsp.surfaces.size() && s < materials.size(); ++s) {
         const bsp::Surface& surface = bsp.surfaces[s];
-        const bool meshLike = surface.surfaceType == bsp::SurfacePlanar || surface.surfaceType == bsp::SurfaceTriangles;
+        const bool meshLike =
+            surface.surfaceType == bsp::SurfacePlanar || surface.surfaceType == bsp::SurfaceTriangles;
         if (!meshLike || materials[s].mode == LightingMode::None) continue;
         if (!(shadeAngleOf(materials[s], globalShadeAngleDegrees) > 0.0f)) continue;
         if (surface.firstVert < 0 || surface.numVerts <= 0 ||
-            size_t(surface.firstVert) + size_t(surface.numVerts) > bsp.drawVerts.size() || surface.firstIndex < 0 ||
-            surface.numIndexes < 0 || size_t(surface.firstIndex) + size_t(surface.numIndexes) > bsp.drawIndexes.size())
+            size_t(surface.firstVert) + size_t(surface.numVerts) > bsp.drawVerts.size() ||
+            surface.firstIndex < 0 || surface.numIndexes < 0 ||
+            size_t(surface.firstIndex) + size_t(surface.numIndexes) > bsp.drawIndexes.size())
             continue;
         smoothed.push_back(s);
     }
@@ -80,14 +82,15 @@ int smoothNormals(bsp::Bsp& bsp, std::span<const SurfaceMaterial> materials, flo
             if (std::min({index[0], index[1], index[2]}) < 0 ||
                 std::max({index[0], index[1], index[2]}) >= surface.numVerts)
                 continue;
-            const glm::vec3 a = vec3Of(v[index[0]].xyz), b = vec3Of(v[index[1]].xyz), c = vec3Of(v[index[2]].xyz);
+            const glm::vec3 a = vec3Of(v[index[0]].xyz), b = vec3Of(v[index[1]].xyz),
+                            c = vec3Of(v[index[2]].xyz);
             const glm::vec3 cross = glm::cross(b - a, c - a);
             const float length = glm::length(cross);
             if (!(length > 0.0f) || !std::isfinite(length)) continue;
             // BSP front faces wind clockwise; the vertex normals settle which side is in front.
             glm::vec3 faceNormal = -cross / length;
-            const glm::vec3 vertexNormals = vec3Of(v[index[0]].normal) + vec3Of(v[index[1]].normal) +
-                                            vec3Of(v[index[2]].normal);
+            const glm::vec3 vertexNormals =
+                vec3Of(v[index[0]].normal) + vec3Of(v[index[1]].normal) + vec3Of(v[index[2]].normal);
             if (glm::dot(faceNormal, vertexNormals) < 0.0f) faceNormal = -faceNormal;
             const float area = 0.5f * length;
             corners.push_back({a, faceNormal, area * cornerAngle(a, b, c)});
@@ -105,7 +108,8 @@ int smoothNormals(bsp::Bsp& bsp, std::span<const SurfaceMaterial> materials, flo
     std::vector<std::pair<size_t, float>> vertices; // (drawVert index, cos of the shade angle)
     for (size_t s : smoothed) {
         const float cosAngle =
-            std::cos(std::min(shadeAngleOf(materials[s], globalShadeAngleDegrees), 180.0f) * std::numbers::pi_v<float> / 180.0f);
+            std::cos(std::min(shadeAngleOf(materials[s], globalShadeAngleDegrees), 180.0f) *
+                     std::numbers::pi_v<float> / 180.0f);
         for (int k = 0; k < bsp.surfaces[s].numVerts; ++k)
             vertices.emplace_back(size_t(bsp.surfaces[s].firstVert + k), cosAngle);
     }

@@ -51,7 +51,8 @@ Polygon2 clipPolygon(const Polygon2& polygon, int axis, float bound, float sign)
         const glm::vec2 a = polygon[k], b = polygon[(k + 1) % polygon.size()];
         const float da = sign * (a[axis] - bound), db = sign * (b[axis] - bound);
         if (da >= 0.0f) out.push_back(a);
-        if ((da > 0.0f && db < 0.0f) || (da < 0.0f && db > 0.0f)) out.push_back(a + (b - a) * (da / (da - db)));
+        if ((da > 0.0f && db < 0.0f) || (da < 0.0f && db > 0.0f))
+            out.push_back(a + (b - a) * (da / (da - db)));
     }
     return out;
 }
@@ -87,6 +88,18 @@ uint64_t cellKey(int64_t x, int64_t y, int64_t z) {
 // Luxel states for buried-luxel handling.
 constexpr uint8_t kLuxelFree = 0, kLuxelLifted = 1, kLuxelBuried = 2;
 
+// A point of a surface stays inside a brush when the direct pass's lift (kSampleOffset, then up to four
+// 2-unit steps along the normal) does not get it out: nothing can see it, and no ray can leave it.
+bool pointBuried(const Scene& scene, const glm::vec3& point, const glm::vec3& normal) {
+    glm::vec3 probe = point + normal * kSampleOffset;
+    for (int step = 0; step < 4 && scene.insideSolid(probe); ++step)
+        probe += normal * 2.0f;
+    return scene.insideSolid(probe);
+}
+
+// Points over a block's pieces: how many of a stratified set are buried decides its visible fraction.
+constexpr int kVisibilityProbes = 32;
+
 // One grid's patches, built independently of the others (ids local to the grid until merged).
 struct GridBuild {
     GridBlocks blocks;
@@ -95,10 +108,8 @@ struct GridBuild {
     std::vector<RadiosityPatch> patches;
     std::vector<PatchPiece> pieces;
     std::vector<float> cdf;
-    std::vector<uint32_t> pieceLuxel; // curved grids only (else empty)
     std::vector<uint32_t> memberBlocks; // per patch (firstBlock, blockCount): the blocks it covers
     std::vector<std::vector<PatchPiece>> piecesOfBlock;
-    std::vector<std::vector<uint32_t>> luxelsOfBlockPieces; // curved: owner luxel per piece, per block
 };
 
 std::vector<int32_t> blockStarts(int luxels, int blockSize) {
@@ -120,7 +131,6 @@ void makeBlocks(GridBuild& build, const LuxelGrid& grid, int blockSize) {
     for (int b = 0; b < blocks.blocksY; ++b)
         blocks.centreY.push_back(0.5f * float(blocks.startY[size_t(b)] + blocks.startY[size_t(b) + 1] - 1));
     build.piecesOfBlock.resize(size_t(blocks.blocksX) * size_t(blocks.blocksY));
-    build.luxelsOfBlockPieces.resize(build.piecesOfBlock.size());
 }
 
 void buildProjected(GridBuild& build, const bsp::Bsp& bsp, const LuxelGrid& grid) {
@@ -148,7 +158,8 @@ void buildProjected(GridBuild& build, const bsp::Bsp& bsp, const LuxelGrid& grid
     };
     for (const auto& t : triangles) {
         if (std::min({t[0], t[1], t[2]}) < 0 || std::max({t[0], t[1], t[2]}) >= surface.numVerts) continue;
-        const glm::vec3 A = vec3Of(vertices[t[0]].xyz), B = vec3Of(vertices[t[1]].xyz), C = vec3Of(vertices[t[2]].xyz);
+        const glm::vec3 A = vec3Of(vertices[t[0]].xyz), B = vec3Of(vertices[t[1]].xyz),
+                        C = vec3Of(vertices[t[2]].xyz);
         const glm::vec2 a = grid.vertexLuxel[size_t(t[0])], b = grid.vertexLuxel[size_t(t[1])],
                         c = grid.vertexLuxel[size_t(t[2])];
         const float area2 = cross2(b - a, c - a);
@@ -164,25 +175,32 @@ void buildProjected(GridBuild& build, const bsp::Bsp& bsp, const LuxelGrid& grid
         }
         const float toWorld = length3 / std::abs(area2); // 3D area per projected area
         const glm::vec2 lo = glm::min(a, glm::min(b, c)), hi = glm::max(a, glm::max(b, c));
-        auto luxelOf = [](float x, int luxels) { return std::clamp(int(std::floor(x + 0.5f)), 0, luxels - 1); };
-        const int bx0 = blocks.blockOfX(luxelOf(lo.x, grid.width)), bx1 = blocks.blockOfX(luxelOf(hi.x, grid.width));
-        const int by0 = blocks.blockOfY(luxelOf(lo.y, grid.height)), by1 = blocks.blockOfY(luxelOf(hi.y, grid.height));
+        auto luxelOf = [](float x, int luxels) {
+            return std::clamp(int(std::floor(x + 0.5f)), 0, luxels - 1);
+        };
+        const int bx0 = blocks.blockOfX(luxelOf(lo.x, grid.width)),
+                  bx1 = blocks.blockOfX(luxelOf(hi.x, grid.width));
+        const int by0 = blocks.blockOfY(luxelOf(lo.y, grid.height)),
+                  by1 = blocks.blockOfY(luxelOf(hi.y, grid.height));
         for (int by = by0; by <= by1; ++by)
             for (int bx = bx0; bx <= bx1; ++bx) {
                 const int x0 = blocks.startX[size_t(bx)], x1 = blocks.startX[size_t(bx) + 1];
                 const int y0 = blocks.startY[size_t(by)], y1 = blocks.startY[size_t(by) + 1];
-                const Polygon2 polygon =
-                    clipToRectangle({a, b, c}, luxelEdge(x0, x1 - x0, grid.width, true),
-                                    luxelEdge(x0, x1 - x0, grid.width, false), luxelEdge(y0, y1 - y0, grid.height, true),
-                                    luxelEdge(y0, y1 - y0, grid.height, false));
+                const Polygon2 polygon = clipToRectangle({a, b, c}, luxelEdge(x0, x1 - x0, grid.width, true),
+                                                         luxelEdge(x0, x1 - x0, grid.width, false),
+                                                         luxelEdge(y0, y1 - y0, grid.height, true),
+                                                         luxelEdge(y0, y1 - y0, grid.height, false));
                 if (polygon.size() < 3) continue;
                 // Each luxel's share: the piece clipped to its footprint.
-                for (int j = std::max(y0, luxelOf(lo.y, grid.height)); j <= std::min(y1 - 1, luxelOf(hi.y, grid.height)); ++j)
-                    for (int i = std::max(x0, luxelOf(lo.x, grid.width)); i <= std::min(x1 - 1, luxelOf(hi.x, grid.width)); ++i) {
-                        const Polygon2 part =
-                            clipToRectangle(polygon, luxelEdge(i, 1, grid.width, true), luxelEdge(i, 1, grid.width, false),
-                                            luxelEdge(j, 1, grid.height, true), luxelEdge(j, 1, grid.height, false));
-                        if (part.size() >= 3) build.luxelArea[grid.index(i, j)] += polygonArea(part) * toWorld;
+                for (int j = std::max(y0, luxelOf(lo.y, grid.height));
+                     j <= std::min(y1 - 1, luxelOf(hi.y, grid.height)); ++j)
+                    for (int i = std::max(x0, luxelOf(lo.x, grid.width));
+                         i <= std::min(x1 - 1, luxelOf(hi.x, grid.width)); ++i) {
+                        const Polygon2 part = clipToRectangle(
+                            polygon, luxelEdge(i, 1, grid.width, true), luxelEdge(i, 1, grid.width, false),
+                            luxelEdge(j, 1, grid.height, true), luxelEdge(j, 1, grid.height, false));
+                        if (part.size() >= 3)
+                            build.luxelArea[grid.index(i, j)] += polygonArea(part) * toWorld;
                     }
                 // Back onto the triangle itself through the barycentric coordinates in the projection.
                 std::vector<glm::vec3> world;
@@ -206,7 +224,8 @@ void buildCurved(GridBuild& build, const LuxelGrid& grid) {
     auto at = [&](int i, int j) { return grid.position[grid.index(i, j)]; };
     for (int j0 = 0; j0 + 1 < grid.height; ++j0)
         for (int i0 = 0; i0 + 1 < grid.width; ++i0) {
-            const glm::vec3 centre = (at(i0, j0) + at(i0 + 1, j0) + at(i0, j0 + 1) + at(i0 + 1, j0 + 1)) * 0.25f;
+            const glm::vec3 centre =
+                (at(i0, j0) + at(i0 + 1, j0) + at(i0, j0 + 1) + at(i0 + 1, j0 + 1)) * 0.25f;
             // Each corner luxel owns the quarter of the quad next to it.
             for (int cj = j0; cj <= j0 + 1; ++cj)
                 for (int ci = i0; ci <= i0 + 1; ++ci) {
@@ -222,35 +241,55 @@ void buildCurved(GridBuild& build, const LuxelGrid& grid) {
                         if (glm::dot(normal, grid.normal[luxel]) < 0.0f) normal = -normal;
                         const size_t block = blocks.index(blocks.blockOfX(ci), blocks.blockOfY(cj));
                         build.piecesOfBlock[block].push_back({p, q, r, normal, 0.5f * length});
-                        build.luxelsOfBlockPieces[block].push_back(uint32_t(luxel));
                         build.luxelArea[luxel] += 0.5f * length;
                     }
                 }
         }
 }
 
-void addPatches(GridBuild& build, const LuxelGrid& grid, int gridIndex, bool receives, bool curved) {
+void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int gridIndex, bool receives) {
     GridBlocks& blocks = build.blocks;
     const size_t blockCount = size_t(blocks.blocksX) * size_t(blocks.blocksY);
     blocks.patchOfBlock.assign(blockCount, -1);
-    // Buried luxels hold no area: what is left of each block is its patch.
-    for (size_t k = 0; k < build.luxelArea.size(); ++k)
-        if (build.state[k] == kLuxelBuried) build.luxelArea[k] = 0.0f;
     auto luxelRange = [&](size_t block) {
         const int bx = int(block % size_t(blocks.blocksX)), by = int(block / size_t(blocks.blocksX));
-        return std::array<int, 4>{blocks.startX[size_t(bx)], blocks.startX[size_t(bx) + 1], blocks.startY[size_t(by)],
-                                  blocks.startY[size_t(by) + 1]};
+        return std::array<int, 4>{blocks.startX[size_t(bx)], blocks.startX[size_t(bx) + 1],
+                                  blocks.startY[size_t(by)], blocks.startY[size_t(by) + 1]};
     };
-    std::vector<double> visible(blockCount, 0.0), pieceArea(blockCount, 0.0);
+    // Each block's visible area: all of it, or where some luxel is near a brush, the fraction of probe
+    // points that are not buried (a floor running under a block, a ceiling over a slot).
+    std::vector<double> visible(blockCount, 0.0);
+    std::vector<uint8_t> partlyBuried(blockCount, 0), nearSolid(blockCount, 0);
     double largest = 0.0;
     for (size_t b = 0; b < blockCount; ++b) {
+        const std::vector<PatchPiece>& list = build.piecesOfBlock[b];
+        double area = 0.0;
+        for (const PatchPiece& piece : list)
+            area += piece.area;
+        if (!(area > 0.0) || !std::isfinite(area)) continue;
         const auto [x0, x1, y0, y1] = luxelRange(b);
         for (int j = y0; j < y1; ++j)
             for (int i = x0; i < x1; ++i)
-                visible[b] += build.luxelArea[grid.index(i, j)];
-        for (const PatchPiece& piece : build.piecesOfBlock[b])
-            pieceArea[b] += piece.area;
-        if (!(pieceArea[b] > 0.0) || !std::isfinite(pieceArea[b]) || !std::isfinite(visible[b])) visible[b] = 0.0;
+                nearSolid[b] = nearSolid[b] || build.state[grid.index(i, j)] != kLuxelFree;
+        double fraction = 1.0;
+        if (nearSolid[b]) {
+            const sampling::RayStream stream(sampling::hashCombine(uint64_t(gridIndex), b));
+            int free = 0;
+            for (int m = 0; m < kVisibilityProbes; ++m) {
+                const glm::vec2 u = stream.position(uint32_t(m));
+                const double target = u.x * area;
+                double cumulative = 0.0;
+                size_t k = 0;
+                while (k + 1 < list.size() && cumulative + list[k].area < target)
+                    cumulative += list[k++].area;
+                const float x = float(std::clamp((target - cumulative) / double(list[k].area), 0.0, 1.0));
+                const glm::vec3 point = sampling::trianglePoint(list[k].a, list[k].b, list[k].c, {x, u.y});
+                free += pointBuried(scene, point, list[k].normal) ? 0 : 1;
+            }
+            fraction = double(free) / kVisibilityProbes;
+            partlyBuried[b] = free < kVisibilityProbes;
+        }
+        visible[b] = area * fraction;
         largest = std::max(largest, visible[b]);
     }
     // A block holding under a quarter of the grid's largest (a sliver at the surface's edge, a corner
@@ -300,12 +339,8 @@ void addPatches(GridBuild& build, const LuxelGrid& grid, int gridIndex, bool rec
             patch.luxelX1 = std::max(patch.luxelX1, x1);
             patch.luxelY0 = std::min(patch.luxelY0, y0);
             patch.luxelY1 = std::max(patch.luxelY1, y1);
-            for (int j = y0; j < y1; ++j)
-                for (int i = x0; i < x1; ++i) {
-                    const uint8_t state = build.state[grid.index(i, j)];
-                    patch.partlyBuried = patch.partlyBuried || state == kLuxelBuried;
-                    patch.nearSolid = patch.nearSolid || state != kLuxelFree;
-                }
+            patch.partlyBuried = patch.partlyBuried || partlyBuried[m];
+            patch.nearSolid = patch.nearSolid || nearSolid[m];
             area += visible[m];
             const std::vector<PatchPiece>& list = build.piecesOfBlock[m];
             for (size_t k = 0; k < list.size(); ++k) {
@@ -313,7 +348,6 @@ void addPatches(GridBuild& build, const LuxelGrid& grid, int gridIndex, bool rec
                 centroid += glm::dvec3(list[k].a + list[k].b + list[k].c) * (double(list[k].area) / 3.0);
                 normal += glm::dvec3(list[k].normal) * double(list[k].area);
                 build.pieces.push_back(list[k]);
-                if (curved) build.pieceLuxel.push_back(build.luxelsOfBlockPieces[m][k]);
             }
             build.memberBlocks.push_back(m);
             blocks.patchOfBlock[m] = int32_t(build.patches.size());
@@ -323,7 +357,8 @@ void addPatches(GridBuild& build, const LuxelGrid& grid, int gridIndex, bool rec
         patch.area = area;
         patch.centre = glm::vec3(centroid / pieces);
         const double normalLength = glm::length(normal);
-        patch.normal = normalLength > 0.0 ? glm::vec3(normal / normalLength) : build.pieces[firstPiece].normal;
+        patch.normal =
+            normalLength > 0.0 ? glm::vec3(normal / normalLength) : build.pieces[firstPiece].normal;
         patch.receives = receives;
         double cumulative = 0.0;
         for (size_t k = firstPiece; k < build.pieces.size(); ++k) {
@@ -334,7 +369,6 @@ void addPatches(GridBuild& build, const LuxelGrid& grid, int gridIndex, bool rec
         build.patches.push_back(patch);
     }
     build.piecesOfBlock.clear();
-    build.luxelsOfBlockPieces.clear();
 }
 
 } // namespace
@@ -369,15 +403,17 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
         float size = options.patchSize;
         if (material.shader && material.shader->lightSubdivide && *material.shader->lightSubdivide > 0.0f)
             size = std::min(size, *material.shader->lightSubdivide);
-        const double luxelsPerPatch = std::isfinite(size) && grid.sampleSize > 0.0f ? size / grid.sampleSize : 1.0;
-        const int blockSize = int(std::clamp(std::round(luxelsPerPatch), 1.0, double(std::max({grid.width, grid.height, 1}))));
+        const double luxelsPerPatch =
+            std::isfinite(size) && grid.sampleSize > 0.0f ? size / grid.sampleSize : 1.0;
+        const int blockSize =
+            int(std::clamp(std::round(luxelsPerPatch), 1.0, double(std::max({grid.width, grid.height, 1}))));
         makeBlocks(build, grid, blockSize);
         const bool curved = bsp.surfaces[size_t(grid.surface)].surfaceType == bsp::SurfacePatch;
         if (curved)
             buildCurved(build, grid);
         else
             buildProjected(build, bsp, grid);
-        addPatches(build, grid, int(g), occludes[size_t(grid.surface)] != 0, curved);
+        addPatches(build, scene, grid, int(g), occludes[size_t(grid.surface)] != 0);
     });
 
     blocks_.resize(layout.grids.size());
@@ -398,10 +434,6 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
         memberBlocks_.insert(memberBlocks_.end(), build.memberBlocks.begin(), build.memberBlocks.end());
         pieces_.insert(pieces_.end(), build.pieces.begin(), build.pieces.end());
         pieceCdf_.insert(pieceCdf_.end(), build.cdf.begin(), build.cdf.end());
-        if (build.pieceLuxel.empty())
-            pieceLuxel_.resize(pieces_.size(), 0);
-        else
-            pieceLuxel_.insert(pieceLuxel_.end(), build.pieceLuxel.begin(), build.pieceLuxel.end());
         GridBlocks& blocks = build.blocks;
         for (int32_t& p : blocks.patchOfBlock)
             if (p >= 0) p += firstPatch;
@@ -414,7 +446,8 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
             const int b = queue.front();
             queue.pop_front();
             const int bx = b % blocks.blocksX, by = b / blocks.blocksX;
-            for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+            for (const auto& [dx, dy] :
+                 {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
                 const int x = bx + dx, y = by + dy;
                 if (x < 0 || y < 0 || x >= blocks.blocksX || y >= blocks.blocksY) continue;
                 int32_t& n = blocks.nearestPatch[blocks.index(x, y)];
@@ -447,7 +480,8 @@ void PatchSet::buildLocator() {
             bool inside = scene_->insideSolid(centroid + piece.normal * kSampleOffset);
             if (!curved)
                 for (const glm::vec3& v : {piece.a, piece.b, piece.c})
-                    inside = inside || scene_->insideSolid(glm::mix(v, centroid, 0.05f) + piece.normal * kSampleOffset);
+                    inside = inside ||
+                             scene_->insideSolid(glm::mix(v, centroid, 0.05f) + piece.normal * kSampleOffset);
             if (inside) {
                 patch.nearSolid = true;
                 break;
@@ -466,9 +500,11 @@ void PatchSet::buildLocator() {
                 for (int i = 0; i < grid.width; ++i) {
                     const glm::vec3 p = grid.position[grid.index(i, j)];
                     if (i + 1 < grid.width)
-                        curvedSpacing = std::max(curvedSpacing, glm::length(grid.position[grid.index(i + 1, j)] - p));
+                        curvedSpacing =
+                            std::max(curvedSpacing, glm::length(grid.position[grid.index(i + 1, j)] - p));
                     if (j + 1 < grid.height)
-                        curvedSpacing = std::max(curvedSpacing, glm::length(grid.position[grid.index(i, j + 1)] - p));
+                        curvedSpacing =
+                            std::max(curvedSpacing, glm::length(grid.position[grid.index(i, j + 1)] - p));
                 }
         }
     }
@@ -485,7 +521,8 @@ void PatchSet::buildLocator() {
             for (int j = 0; j < grid.height; ++j)
                 for (int i = 0; i < grid.width; ++i) {
                     const glm::vec3 p = grid.position[grid.index(i, j)];
-                    curvedCells_[cellKey(cellCoordinate(p.x, curvedCellSize_), cellCoordinate(p.y, curvedCellSize_),
+                    curvedCells_[cellKey(cellCoordinate(p.x, curvedCellSize_),
+                                         cellCoordinate(p.y, curvedCellSize_),
                                          cellCoordinate(p.z, curvedCellSize_))]
                         .push_back({uint32_t(g), uint32_t(grid.index(i, j))});
                 }
@@ -531,7 +568,8 @@ SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySee
     const float* cdf = pieceCdf_.data() + p.firstPiece;
     SurfaceSample sample;
     for (uint64_t attempt = 0; attempt <= 16; ++attempt) {
-        if (attempt > 0) // a buried point: draw another, uniform over the whole patch, and keep the first unburied
+        if (attempt >
+            0) // a buried point: draw another, uniform over the whole patch, and keep the first unburied
             u = glm::vec2(float(sampling::unitFromHash(sampling::hashCombine(retrySeed, 2 * attempt))),
                           float(sampling::unitFromHash(sampling::hashCombine(retrySeed, 2 * attempt + 1))));
         const uint32_t k =
@@ -540,20 +578,9 @@ SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySee
         const float x = hi > lo ? std::clamp((u.x - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
         const PatchPiece& piece = pieces_[p.firstPiece + k];
         sample = {sampling::trianglePoint(piece.a, piece.b, piece.c, {x, u.y}), piece.normal};
-        if (!buriedAt(p, sample.position, p.firstPiece + k)) break;
+        if (!p.partlyBuried || !pointBuried(*scene_, sample.position, sample.normal)) break;
     }
     return sample;
-}
-
-bool PatchSet::buriedAt(const RadiosityPatch& patch, const glm::vec3& point, uint32_t piece) const {
-    if (!patch.partlyBuried) return false;
-    const LuxelGrid& grid = layout_->grids[size_t(patch.grid)];
-    const std::vector<uint8_t>& state = buried_[size_t(patch.grid)];
-    if (grid.projectionAxis < 0) return state[pieceLuxel_[piece]] == kLuxelBuried;
-    const auto [sAxis, tAxis] = projectedAxes(grid.projectionAxis);
-    const int i = std::clamp(int(std::lround((point[sAxis] - grid.worldOrigin[sAxis]) / grid.sampleSize)), 0, grid.width - 1);
-    const int j = std::clamp(int(std::lround((point[tAxis] - grid.worldOrigin[tAxis]) / grid.sampleSize)), 0, grid.height - 1);
-    return state[grid.index(i, j)] == kLuxelBuried;
 }
 
 SurfaceSample PatchSet::pulledInside(size_t patch, const SurfaceSample& sample) const {
@@ -567,7 +594,8 @@ SurfaceSample PatchSet::pulledInside(size_t patch, const SurfaceSample& sample) 
 glm::vec3 PatchSet::rayOrigin(size_t patch, const SurfaceSample& sample) const {
     // Off the surface by a quarter of the tracer's start offset: above the float rounding of the point, so
     // that grazing rays do not re-hit the surface, yet close enough not to skip the corners around.
-    const glm::vec3 origin = sample.position + sample.normal * (0.25f * RayTracer::startOffset(sample.position));
+    const glm::vec3 origin =
+        sample.position + sample.normal * (0.25f * RayTracer::startOffset(sample.position));
     if (!patches_[patch].nearSolid) return origin;
     // Out of a brush the way the direct pass lifts its sample points (the solid test needs some depth).
     glm::vec3 probe = sample.position + sample.normal * kSampleOffset;
@@ -587,14 +615,17 @@ int PatchSet::locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit
     if (!hit.hit || hit.sky || !std::isfinite(hit.t)) return -1;
     const glm::vec3 point = origin + dir * hit.t;
     const int g = gridOfSurface(hit.surface);
-    if (g >= 0) {
-        const int patch = locateOnGrid(size_t(g), point, dir);
-        if (patch >= 0) return patch;
-    }
-    // A brush face (the solid side of a drawn face), or a surface without patches over a lightmapped one.
-    const int patch = locateCoplanar(point, dir, hit.normal);
-    return patch >= 0 || !curvedReceivers_ ? patch : locateCurved(point, dir, -1);
+    int patch = g >= 0 ? locateOnGrid(size_t(g), point, dir) : -1;
+    // Else a brush face (the solid side of a drawn face), or a surface without patches over a lightmapped
+    // one; patch meshes only where they occlude.
+    if (patch < 0) patch = locateCoplanar(point, dir, hit.normal);
+    if (patch < 0 && curvedReceivers_) patch = locateCurved(point, dir, -1);
+    // A landing on a buried part came from inside the brush: it lands nowhere (the visible area is all the
+    // patch counts).
+    if (patch >= 0 && patches_[size_t(patch)].partlyBuried && pointBuried(*scene_, point, hit.normal)) return -1;
+    return patch;
 }
+
 
 int PatchSet::locateOnGrid(size_t g, const glm::vec3& point, const glm::vec3& dir) const {
     const LuxelGrid& grid = layout_->grids[g];
@@ -611,9 +642,11 @@ int PatchSet::locateOnGrid(size_t g, const glm::vec3& point, const glm::vec3& di
     return patchAtLuxel(g, li, lj);
 }
 
-int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const glm::vec3& faceNormal) const {
-    const auto it = planarCells_.find(cellKey(cellCoordinate(point.x, cellSize_), cellCoordinate(point.y, cellSize_),
-                                              cellCoordinate(point.z, cellSize_)));
+int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir,
+                             const glm::vec3& faceNormal) const {
+    const auto it =
+        planarCells_.find(cellKey(cellCoordinate(point.x, cellSize_), cellCoordinate(point.y, cellSize_),
+                                  cellCoordinate(point.z, cellSize_)));
     if (it == planarCells_.end()) return -1;
     const float tolerance = planeTolerance(point);
     int best = -1;
@@ -623,14 +656,16 @@ int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const
         const PlanarRecord& record = planarRecords_[r];
         // Facing the ray, and parallel to the face that was hit (within 2.5°: a drawn face and its brush
         // side share a plane; a neighbouring face at an angle does not).
-        if (glm::dot(record.normal, dir) >= 0.0f || std::abs(glm::dot(record.normal, faceNormal)) < 0.999f) continue;
+        if (glm::dot(record.normal, dir) >= 0.0f || std::abs(glm::dot(record.normal, faceNormal)) < 0.999f)
+            continue;
         const float distance = std::abs(glm::dot(point, record.normal) - record.dist);
         if (!(distance <= tolerance)) continue;
         const float i = (point[record.sAxis] - record.origin.x) * record.inverseSampleSize;
         const float j = (point[record.tAxis] - record.origin.y) * record.inverseSampleSize;
         // Within the grid's luxel footprints (and a little: float rounding at the outermost edges).
         constexpr float kEdge = 0.5f + 1.0f / 64.0f;
-        if (!(i > -kEdge && j > -kEdge && i < float(record.width - 1) + kEdge && j < float(record.height - 1) + kEdge))
+        if (!(i > -kEdge && j > -kEdge && i < float(record.width - 1) + kEdge &&
+              j < float(record.height - 1) + kEdge))
             continue;
         const int li = std::clamp(int(std::lround(i)), 0, record.width - 1);
         const int lj = std::clamp(int(std::lround(j)), 0, record.height - 1);
@@ -650,7 +685,8 @@ int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const
 
 int PatchSet::locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const {
     if (curvedCells_.empty()) return -1;
-    const int64_t cx = cellCoordinate(point.x, curvedCellSize_), cy = cellCoordinate(point.y, curvedCellSize_),
+    const int64_t cx = cellCoordinate(point.x, curvedCellSize_),
+                  cy = cellCoordinate(point.y, curvedCellSize_),
                   cz = cellCoordinate(point.z, curvedCellSize_);
     float bestDistance2 = curvedCellSize_ * curvedCellSize_;
     int bestGrid = -1, bestLuxel = -1;
@@ -667,7 +703,8 @@ int PatchSet::locateCurved(const glm::vec3& point, const glm::vec3& dir, int onl
                     const float distance2 = glm::dot(d, d);
                     // Ties: the lower (grid, luxel), so the answer does not depend on the cells' order.
                     if (distance2 < bestDistance2 ||
-                        (distance2 == bestDistance2 && std::pair(int(g), int(luxel)) < std::pair(bestGrid, bestLuxel))) {
+                        (distance2 == bestDistance2 &&
+                         std::pair(int(g), int(luxel)) < std::pair(bestGrid, bestLuxel))) {
                         bestDistance2 = distance2;
                         bestGrid = int(g);
                         bestLuxel = int(luxel);
@@ -695,12 +732,15 @@ glm::vec3 PatchSet::meanOverPatch(size_t patch, const std::vector<glm::vec3>& lu
                 const size_t k = grid.index(i, j);
                 if (k >= luxelValues.size()) continue;
                 const glm::vec3 v = luxelValues[k];
-                const bool valid = std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && v.x >= 0.0f &&
-                                   v.y >= 0.0f && v.z >= 0.0f;
+                const bool valid = std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) &&
+                                   v.x >= 0.0f && v.y >= 0.0f && v.z >= 0.0f;
                 const glm::dvec3 value(valid ? v : glm::vec3(0.0f));
-                weighted += value * double(area[k]);
-                weight += double(area[k]);
-                if (grid.mapped[k] && buried_[size_t(p.grid)][k] != kLuxelBuried) {
+                const bool buried = buried_[size_t(p.grid)][k] == kLuxelBuried;
+                if (!buried) {
+                    weighted += value * double(area[k]);
+                    weight += double(area[k]);
+                }
+                if (grid.mapped[k]) {
                     plain += value;
                     ++mapped;
                 }
@@ -719,7 +759,8 @@ glm::vec3 PatchSet::interpolate(size_t g, int i, int j, std::span<const glm::vec
         b0 = std::max(upper - 1, 0);
         b1 = std::min(upper, int(centres.size()) - 1);
         if (upper == 0) b1 = 0;
-        t = b1 > b0 ? std::clamp((x - centres[size_t(b0)]) / (centres[size_t(b1)] - centres[size_t(b0)]), 0.0f, 1.0f)
+        t = b1 > b0 ? std::clamp((x - centres[size_t(b0)]) / (centres[size_t(b1)] - centres[size_t(b0)]),
+                                 0.0f, 1.0f)
                     : 0.0f;
     };
     int x0, x1, y0, y1;
@@ -729,8 +770,9 @@ glm::vec3 PatchSet::interpolate(size_t g, int i, int j, std::span<const glm::vec
     glm::vec3 sum(0.0f);
     float weight = 0.0f;
     const std::array<std::pair<size_t, float>, 4> corners = {
-        std::pair{blocks.index(x0, y0), (1.0f - tx) * (1.0f - ty)}, std::pair{blocks.index(x1, y0), tx * (1.0f - ty)},
-        std::pair{blocks.index(x0, y1), (1.0f - tx) * ty}, std::pair{blocks.index(x1, y1), tx * ty}};
+        std::pair{blocks.index(x0, y0), (1.0f - tx) * (1.0f - ty)},
+        std::pair{blocks.index(x1, y0), tx * (1.0f - ty)}, std::pair{blocks.index(x0, y1), (1.0f - tx) * ty},
+        std::pair{blocks.index(x1, y1), tx * ty}};
     for (const auto& [block, w] : corners) {
         const int32_t patch = blocks.patchOfBlock[block];
         if (patch < 0 || w <= 0.0f) continue;

@@ -9,9 +9,10 @@
 // rectangles it overlaps and lifted back onto itself. Patch (Bezier) grids: each luxel owns the quarter of
 // each luxel quad around it (the quad mesh through the luxel centres), and a block owns its luxels' quarters.
 //
-// Buried luxels: where a surface runs under a brush (a floor under a block), luxels whose sample point
-// stays inside solid are cut out of their patch: its area, its emission and its ray origins cover the
-// rest only.
+// Buried parts: where a surface runs under a brush (a floor under a block), points that stay inside solid
+// after the direct pass's lift are cut out of their patch: its area is the visible fraction (from probe
+// points), its ray origins are drawn again where buried, landings there (rays from inside the brush) do not
+// count, and its emission is the mean over its unburied luxels.
 //
 // A ray's hit maps back to a patch through the hit surface's grid (projection or nearest luxel); hits on
 // brush faces (surface −1: the solid side that coincides with a drawn face) and on surfaces without patches
@@ -46,18 +47,18 @@ struct PatchPiece {
 };
 
 struct RadiosityPatch {
-    int grid = -1;    // index into layout.grids
-    int surface = -1; // BSP surface
-    int blockX = 0, blockY = 0; // its first block
+    int grid = -1;                                          // index into layout.grids
+    int surface = -1;                                       // BSP surface
+    int blockX = 0, blockY = 0;                             // its first block
     int luxelX0 = 0, luxelY0 = 0, luxelX1 = 0, luxelY1 = 0; // bounds of its luxels: [x0, x1) × [y0, y1)
     uint32_t firstPiece = 0, pieceCount = 0;
     uint32_t firstBlock = 0, blockCount = 0; // its blocks (a block too small for a patch joins a neighbour's)
-    double area = 0.0;      // square map units, buried luxels excluded (> 0 for every patch)
-    glm::vec3 centre{0.0f}; // area centroid of its pieces
-    glm::vec3 normal{0.0f}; // unit, area-weighted mean of the pieces' normals
-    bool receives = false;  // its surface occludes rays, so rays can land on it
-    bool nearSolid = false; // some of its ray origins must be lifted out of a brush
-    bool partlyBuried = false; // some of its luxels are buried (their points are rejected)
+    double area = 0.0;                       // square map units, buried luxels excluded (> 0 for every patch)
+    glm::vec3 centre{0.0f};                  // area centroid of its pieces
+    glm::vec3 normal{0.0f};                  // unit, area-weighted mean of the pieces' normals
+    bool receives = false;                   // its surface occludes rays, so rays can land on it
+    bool nearSolid = false;                  // some of its ray origins must be lifted out of a brush
+    bool partlyBuried = false;               // some of its luxels are buried (their points are rejected)
 };
 
 // A grid's block lattice.
@@ -65,7 +66,8 @@ struct GridBlocks {
     int blocksX = 0, blocksY = 0;
     std::vector<int32_t> startX, startY; // first luxel of each block column / row, then the grid size
     std::vector<int32_t> patchOfBlock;   // row-major; −1 where the block covers none of the surface
-    std::vector<int32_t> nearestPatch;   // the block's patch, else the nearest one of the grid (−1: none at all)
+    std::vector<int32_t>
+        nearestPatch; // the block's patch, else the nearest one of the grid (−1: none at all)
     std::vector<float> centreX, centreY; // block centres in luxel coordinates, ascending
     size_t index(int bx, int by) const { return size_t(by) * size_t(blocksX) + size_t(bx); }
     int blockOfX(int i) const { return blockOf(i, blocksX, startX.back()); }
@@ -100,16 +102,16 @@ class PatchSet {
         return {pieces_.data() + p.firstPiece, p.pieceCount};
     }
     const GridBlocks& blocks(size_t grid) const { return blocks_[grid]; }
-    // Per luxel of a grid (row-major): the area of the surface its footprint covers, square map units, 0
-    // where the luxel is buried (the weight of the luxel's light in its patch's mean).
+    // Per luxel of a grid (row-major): the area of the surface its footprint covers, square map units (the
+    // weight of the luxel's light in its patch's mean).
     const std::vector<float>& luxelArea(size_t grid) const { return luxelArea_[grid]; }
     const LightmapLayout& layout() const { return *layout_; }
     const Scene& scene() const { return *scene_; }
     // Grid of a surface (−1: not lightmapped).
     int gridOfSurface(int surface) const;
-    // The mean of per-luxel values (one per luxel of the patch's grid) over the patch, each luxel weighted by
-    // the area it covers (non-finite or negative values count as 0): a patch's direct light E, so that
-    // E · area is the power it received.
+    // The mean of per-luxel values (one per luxel of the patch's grid) over the patch's unburied luxels,
+    // each weighted by the area it covers (non-finite or negative values count as 0): a patch's direct
+    // light E, so that E · area (its visible area) is the power it received.
     glm::vec3 meanOverPatch(size_t patch, const std::vector<glm::vec3>& luxelValues) const;
 
     // A point uniformly distributed over the patch's unburied area, for u uniform in the unit square (a
@@ -143,8 +145,7 @@ class PatchSet {
     const LightmapLayout* layout_;
     std::vector<RadiosityPatch> patches_;
     std::vector<PatchPiece> pieces_;
-    std::vector<float> pieceCdf_;      // per piece: the patch's area up to and including it, over its area
-    std::vector<uint32_t> pieceLuxel_; // curved grids: the luxel owning each piece
+    std::vector<float> pieceCdf_;        // per piece: the patch's area up to and including it, over its area
     std::vector<uint32_t> memberBlocks_; // per patch: its blocks (indices within its grid)
     std::vector<GridBlocks> blocks_;
     std::vector<std::vector<float>> luxelArea_;

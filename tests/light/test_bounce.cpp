@@ -59,7 +59,8 @@ Solved solve(const LoadedMap& m, LuxelLight light, const BounceSettings& setting
 //     σ_i² = (A_tot r E² / (R₁ A_i)) Σ_{b=1..N} r^b.
 // Stratified sampling makes the real spread smaller; the noise carried over from earlier bounces is
 // spread over the whole room and is much smaller still.
-std::vector<double> predictedSigma(const q3l::PatchSet& patches, double E, double r, int bounces, int raysPerPatch) {
+std::vector<double> predictedSigma(const q3l::PatchSet& patches, double E, double r, int bounces,
+                                   int raysPerPatch) {
     double totalArea = 0;
     for (const auto& p : patches.patches())
         totalArea += p.area;
@@ -120,10 +121,11 @@ TEST(BounceFurnace, GeometricSeriesForSeveralReflectancesAndBounces) {
             EXPECT_LT(maxLuxelError, 5.0 * sigmaMax) << "ρ " << rho << ", " << bounces << " bounces";
             // The mean: energy is conserved up to the rounding of ray counts.
             EXPECT_NEAR(meanMappedLuxel(m.layout, s.light), total, 0.002 * total + 3.0 * sigmaMax / 40.0);
-            std::printf("ρ %.2f r %.4f N %d: expected %.3f, mean luxel %.3f, max luxel error %.3f, patch RMS z %.2f "
-                        "max z %.2f (σ max %.3f), %s\n",
-                        rho, r, bounces, total, meanMappedLuxel(m.layout, s.light), maxLuxelError, rmsZ, maxZ,
-                        sigmaMax, s.stats.summary().c_str());
+            std::printf(
+                "ρ %.2f r %.4f N %d: expected %.3f, mean luxel %.3f, max luxel error %.3f, patch RMS z %.2f "
+                "max z %.2f (σ max %.3f), %s\n",
+                rho, r, bounces, total, meanMappedLuxel(m.layout, s.light), maxLuxelError, rmsZ, maxZ,
+                sigmaMax, s.stats.summary().c_str());
         }
     }
 }
@@ -153,7 +155,8 @@ TEST(BounceFurnace, ErrorFallsLikeInverseSquareRootOfRays) {
                     100 * std::sqrt(sum / area) / expected);
     }
     // Least-squares slope of log RMS against log rays: −½ for independent rays.
-    const double mx = std::accumulate(rays.begin(), rays.end(), 0.0) / 4, my = std::accumulate(rms.begin(), rms.end(), 0.0) / 4;
+    const double mx = std::accumulate(rays.begin(), rays.end(), 0.0) / 4,
+                 my = std::accumulate(rms.begin(), rms.end(), 0.0) / 4;
     double sxy = 0, sxx = 0;
     for (size_t k = 0; k < 4; ++k) {
         sxy += (rays[k] - mx) * (rms[k] - my);
@@ -187,7 +190,8 @@ void checkEnergyConservation(const char* map, std::vector<std::string> args, dou
         double w = 0;
         for (int j = patch.luxelY0; j < patch.luxelY1; ++j)
             for (int i = patch.luxelX0; i < patch.luxelX1; ++i) {
-                e += glm::dvec3(m.direct.grids[size_t(patch.grid)][grid.index(i, j)]) * double(area[grid.index(i, j)]);
+                e += glm::dvec3(m.direct.grids[size_t(patch.grid)][grid.index(i, j)]) *
+                     double(area[grid.index(i, j)]);
                 w += area[grid.index(i, j)];
             }
         emitted += glm::dvec3(r) * (e / w) * patch.area;
@@ -215,8 +219,9 @@ TEST(BounceStability, StressBrightConvergesTowardItsLimit) {
     settings.maxBounces = 1000;
     settings.raysPerPatch = 16;
     settings.patchSize = 64.0f;
-    const double r = q3l::effectiveReflectance(m.scene->materials[size_t(m.layout.grids[0].surface)],
-                                              settings.bounceScale).x;
+    const double r =
+        q3l::effectiveReflectance(m.scene->materials[size_t(m.layout.grids[0].surface)], settings.bounceScale)
+            .x;
     ASSERT_NEAR(r, 252.0 / 255.0, 1e-4);
     const Solved s = solve(m, q3test::uniformLight(m.layout, glm::vec3(7.5f)), settings);
     // Stopped by the tolerance (unshot power 1e-4 of the first bounce's), long before 1000 bounces.
@@ -238,8 +243,8 @@ TEST(BounceStability, StressBrightConvergesTowardItsLimit) {
     // Per patch: σ/L ≈ r √((1 − r) / rays per patch) ≈ 2.7 %; 5σ.
     EXPECT_GT(lo, 0.85 * expected);
     EXPECT_LT(hi, 1.15 * expected);
-    std::printf("stress_bright: limit %.2f, %d bounces expected %.2f, mean %.2f, range [%.2f, %.2f]; %s\n", limit,
-                s.stats.iterations, expected, mean, lo, hi, s.stats.summary().c_str());
+    std::printf("stress_bright: limit %.2f, %d bounces expected %.2f, mean %.2f, range [%.2f, %.2f]; %s\n",
+                limit, s.stats.iterations, expected, mean, lo, hi, s.stats.summary().c_str());
 }
 
 TEST(BounceStability, AlbedoNearOneStaysFinite) {
@@ -273,7 +278,8 @@ TEST(BounceStability, RefusesReflectanceOfOneOrMore) {
         q3l::solveBounce(*m.scene, *m.tracer, m.layout, light, settings, stats);
         FAIL() << "r = 1 was accepted";
     } catch (const std::runtime_error& e) {
-        EXPECT_NE(std::string(e.what()).find("textures/q3light_test/emit_gray90"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("textures/q3light_test/emit_gray90"), std::string::npos)
+            << e.what();
         EXPECT_NE(std::string(e.what()).find("reflectance"), std::string::npos) << e.what();
     }
     // Just below 1 is accepted.
@@ -307,7 +313,8 @@ TEST(BounceStability, TinyHugeAndSliverPatchesStayFinite) {
     settings.maxBounces = 4;
     settings.raysPerPatch = 256;
     BounceStats stats;
-    const q3l::BounceSolution solution = q3l::solveBounce(*s.scene, *s.tracer, s.layout, light, settings, stats);
+    const q3l::BounceSolution solution =
+        q3l::solveBounce(*s.scene, *s.tracer, s.layout, light, settings, stats);
     const double r = kDefaultScale * 0.8, expected = 50.0 * (1 + geometricSum(r, 4));
     for (size_t g = 0; g < s.layout.grids.size(); ++g)
         for (size_t k = 0; k < light.grids[g].size(); ++k) {
@@ -367,7 +374,8 @@ TEST(BounceCornell, RedAndGreenBleedOntoTheFloor) {
     settings.maxBounces = 2;
     settings.raysPerPatch = 256;
     const Solved s = solve(m, m.direct, settings);
-    // Floor luxels (normal up, z ≈ 0) within 100 units of the red wall (x = 0) and of the green one (x = 552).
+    // Floor luxels (normal up, z ≈ 0) within 100 units of the red wall (x = 0) and of the green one (x =
+    // 552).
     glm::dvec3 directRed(0.0), bouncedRed(0.0), directGreen(0.0), bouncedGreen(0.0);
     for (size_t g = 0; g < m.layout.grids.size(); ++g) {
         const q3l::LuxelGrid& grid = m.layout.grids[g];
@@ -390,8 +398,9 @@ TEST(BounceCornell, RedAndGreenBleedOntoTheFloor) {
     const double directGR = directGreen.y / directGreen.x, bouncedGR = bouncedGreen.y / bouncedGreen.x;
     EXPECT_GT(bouncedRG, 1.05 * directRG);
     EXPECT_GT(bouncedGR, 1.05 * directGR);
-    std::printf("floor by the red wall: R/G %.3f direct, %.3f with 2 bounces; by the green wall: G/R %.3f, %.3f\n",
-                directRG, bouncedRG, directGR, bouncedGR);
+    std::printf(
+        "floor by the red wall: R/G %.3f direct, %.3f with 2 bounces; by the green wall: G/R %.3f, %.3f\n",
+        directRG, bouncedRG, directGR, bouncedGR);
 }
 
 TEST(BounceGather, SurfacesRaysCannotLandOnGatherTheSameLight) {
@@ -427,7 +436,8 @@ TEST(BounceGather, SurfacesRaysCannotLandOnGatherTheSameLight) {
     settings.raysPerPatch = 256;
     settings.gatherRays = 512;
     BounceStats stats;
-    const q3l::BounceSolution solution = q3l::solveBounce(*s.scene, *s.tracer, s.layout, light, settings, stats);
+    const q3l::BounceSolution solution =
+        q3l::solveBounce(*s.scene, *s.tracer, s.layout, light, settings, stats);
     const double r = kDefaultScale * 0.9, expected = 37.5 * geometricSum(r, 3);
     int plates = 0;
     for (size_t p = 0; p < solution.patches().size(); ++p) {
@@ -494,7 +504,8 @@ TEST(BounceCurved, BezierFloorTakesPartLikeAFlatOne) {
     settings.maxBounces = 2;
     settings.raysPerPatch = 256;
     BounceStats stats;
-    const q3l::BounceSolution solution = q3l::solveBounce(*s.scene, *s.tracer, s.layout, light, settings, stats);
+    const q3l::BounceSolution solution =
+        q3l::solveBounce(*s.scene, *s.tracer, s.layout, light, settings, stats);
     const double r = kDefaultScale * 0.9, expected = 37.5 * geometricSum(r, 2);
     double floorArea = 0, floorSum = 0;
     for (size_t p = 0; p < solution.patches().size(); ++p) {
@@ -561,11 +572,12 @@ TEST(BounceBinary, FurnaceLightmapsFollowTheSeries) {
             area += patches.luxelArea(g)[k];
         }
     const double meanDirect = weighted / area;
-    const double r = q3l::effectiveReflectance(m.scene->materials[size_t(m.layout.grids[0].surface)], 0.25f).x;
+    const double r =
+        q3l::effectiveReflectance(m.scene->materials[size_t(m.layout.grids[0].surface)], 0.25f).x;
     const std::vector<std::pair<glm::vec3, glm::vec3>> probes = {
-        {{0, 0, 0}, {0, 0, 1}},       {{100, -60, 0}, {0, 0, 1}},  {{0, 0, 512}, {0, 0, -1}},
-        {{-90, 120, 512}, {0, 0, -1}}, {{-256, 0, 256}, {1, 0, 0}}, {{256, 50, 300}, {-1, 0, 0}},
-        {{0, -256, 256}, {0, 1, 0}},  {{-40, 256, 180}, {0, -1, 0}}};
+        {{0, 0, 0}, {0, 0, 1}},        {{100, -60, 0}, {0, 0, 1}},   {{0, 0, 512}, {0, 0, -1}},
+        {{-90, 120, 512}, {0, 0, -1}}, {{-256, 0, 256}, {1, 0, 0}},  {{256, 50, 300}, {-1, 0, 0}},
+        {{0, -256, 256}, {0, 1, 0}},   {{-40, 256, 180}, {0, -1, 0}}};
     for (const int bounces : {1, 4}) {
         const bsp::Bsp lit =
             q3test::compileTestMap("furnace", "-bounce " + std::to_string(bounces) + " -backsplash 0 0");
@@ -576,14 +588,14 @@ TEST(BounceBinary, FurnaceLightmapsFollowTheSeries) {
         for (const auto& [point, normal] : probes) {
             const auto value = q3test::lightmapAt(lit, point, normal);
             ASSERT_TRUE(value) << point.x << " " << point.y << " " << point.z;
-            EXPECT_NEAR(value->x, expected, 5 * sigma + 0.5) << bounces << " bounces at " << point.x << " " << point.y
-                                                              << " " << point.z;
+            EXPECT_NEAR(value->x, expected, 5 * sigma + 0.5)
+                << bounces << " bounces at " << point.x << " " << point.y << " " << point.z;
             sum += value->x;
         }
         const double mean = sum / double(probes.size());
         EXPECT_NEAR(mean, expected, 5 * sigma / std::sqrt(double(probes.size())) + 0.5);
-        std::printf("%d bounces: expected %.2f (mean direct %.3f, r %.4f), probes' mean %.2f, σ %.2f\n", bounces,
-                    expected, meanDirect, r, mean, sigma);
+        std::printf("%d bounces: expected %.2f (mean direct %.3f, r %.4f), probes' mean %.2f, σ %.2f\n",
+                    bounces, expected, meanDirect, r, mean, sigma);
     }
 }
 
@@ -592,9 +604,10 @@ TEST(BounceBinary, ReflectanceOfOneOrMoreIsAClearError) {
     const auto dir = q3test::tempDir("bounce_refuse");
     std::filesystem::copy(q3test::testMapsBase(), dir, std::filesystem::copy_options::recursive);
     std::string output;
-    const int status = q3test::run(q3test::q3lightBinary() + " -light -bounce 2 -bouncescale 10 -fs_basepath " +
-                                       dir.string() + " " + (dir / "baseq3/maps/furnace.map").string(),
-                                   &output);
+    const int status =
+        q3test::run(q3test::q3lightBinary() + " -light -bounce 2 -bouncescale 10 -fs_basepath " +
+                        dir.string() + " " + (dir / "baseq3/maps/furnace.map").string(),
+                    &output);
     EXPECT_NE(status, 0);
     EXPECT_NE(output.find("emit_gray90"), std::string::npos) << output;
     EXPECT_NE(output.find("reflectance"), std::string::npos) << output;

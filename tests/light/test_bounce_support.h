@@ -74,7 +74,8 @@ inline LoadedMap loadTestMap(const std::string& name, std::vector<std::string> a
     std::vector<q3l::LightmapRequest> requests;
     for (size_t i = 0; i < out.bsp->surfaces.size(); ++i)
         if (out.scene->materials[i].mode == q3l::LightingMode::Lightmap)
-            requests.push_back({int(i), out.scene->materials[i].sampleSize, out.scene->materials[i].lightmapAxis});
+            requests.push_back(
+                {int(i), out.scene->materials[i].sampleSize, out.scene->materials[i].lightmapAxis});
     out.layout = q3l::allocateLightmaps(*out.bsp, requests, out.options.lightmapSize);
     return out;
 }
@@ -162,7 +163,9 @@ struct SyntheticScene {
             for (int k = 0; k + 2 < s.numIndexes; k += 3) {
                 const uint32_t base = uint32_t(scene->opaque.positions.size());
                 for (int c = 0; c < 3; ++c) {
-                    const float* p = bsp->drawVerts[size_t(s.firstVert + bsp->drawIndexes[size_t(s.firstIndex + k + c)])].xyz;
+                    const float* p =
+                        bsp->drawVerts[size_t(s.firstVert + bsp->drawIndexes[size_t(s.firstIndex + k + c)])]
+                            .xyz;
                     scene->opaque.positions.emplace_back(p[0], p[1], p[2]);
                     scene->opaque.st.emplace_back(0.0f);
                 }

@@ -32,7 +32,8 @@ double pointToCornerRectangle(double X, double Y) {
 double parallelRectangles(double X, double Y) {
     const double x2 = X * X, y2 = Y * Y;
     return 2 / (kPi * X * Y) *
-           (0.5 * std::log((1 + x2) * (1 + y2) / (1 + x2 + y2)) + X * std::sqrt(1 + y2) * std::atan(X / std::sqrt(1 + y2)) +
+           (0.5 * std::log((1 + x2) * (1 + y2) / (1 + x2 + y2)) +
+            X * std::sqrt(1 + y2) * std::atan(X / std::sqrt(1 + y2)) +
             Y * std::sqrt(1 + x2) * std::atan(Y / std::sqrt(1 + x2)) - X * std::atan(X) - Y * std::atan(Y));
 }
 
@@ -146,7 +147,8 @@ TEST(FormFactor, ErrorFallsLikeInverseSquareRootOfRays) {
         constexpr int kSeeds = 64;
         for (int seed = 0; seed < kSeeds; ++seed) {
             double f = 0;
-            for (const auto& [j, value] : q3l::estimateFormFactors(patches, *s.tracer, size_t(source), rays, seed))
+            for (const auto& [j, value] :
+                 q3l::estimateFormFactors(patches, *s.tracer, size_t(source), rays, seed))
                 if (j == target) f = value;
             sum += (f - exact) * (f - exact);
         }
@@ -156,8 +158,8 @@ TEST(FormFactor, ErrorFallsLikeInverseSquareRootOfRays) {
     // And the coarse error itself is below the binomial (independent rays) standard error.
     EXPECT_LT(coarse, 1.2 * std::sqrt(exact * (1 - exact) / 64));
     EXPECT_GT(coarse / fine, 3.0) << "RMS error " << coarse << " at 64 rays, " << fine << " at 1024";
-    std::printf("F = %.5f: RMS error %.5f at 64 rays, %.5f at 1024 (binomial %.5f, %.5f)\n", exact, coarse, fine,
-                std::sqrt(exact * (1 - exact) / 64), std::sqrt(exact * (1 - exact) / 1024));
+    std::printf("F = %.5f: RMS error %.5f at 64 rays, %.5f at 1024 (binomial %.5f, %.5f)\n", exact, coarse,
+                fine, std::sqrt(exact * (1 - exact) / 64), std::sqrt(exact * (1 - exact) / 1024));
 }
 
 // Row sums and reciprocity in a closed room.
@@ -194,7 +196,8 @@ void checkClosedRoom(const q3test::LoadedMap& m, double minRowSum) {
         const size_t i = (k * 9973) % patches.size();
         std::vector<std::pair<double, int>> others;
         for (const auto& [j, f] : rows[i])
-            if (glm::dot(patches[i].normal, patches[size_t(j)].normal) < 0.99f && f >= 2e-3) others.emplace_back(f, j);
+            if (glm::dot(patches[i].normal, patches[size_t(j)].normal) < 0.99f && f >= 2e-3)
+                others.emplace_back(f, j);
         if (others.empty()) continue;
         std::sort(others.begin(), others.end());
         const size_t j = size_t(k % 2 == 0 ? others.back().second : others[others.size() / 4].second);
@@ -203,7 +206,8 @@ void checkClosedRoom(const q3test::LoadedMap& m, double minRowSum) {
         const double variance = ai * ai * std::max(fij, 1.0 / kPairRays) * (1 - fij) / kPairRays +
                                 aj * aj * std::max(fji, 1.0 / kPairRays) * (1 - fji) / kPairRays;
         const double z = (ai * fij - aj * fji) / std::sqrt(variance);
-        EXPECT_LT(std::abs(z), 4.0) << "patches " << i << ", " << j << ": A F = " << ai * fij << " vs " << aj * fji;
+        EXPECT_LT(std::abs(z), 4.0) << "patches " << i << ", " << j << ": A F = " << ai * fij << " vs "
+                                    << aj * fji;
         sumZ2 += z * z;
         ++pairs;
     }

@@ -80,7 +80,8 @@ Shading measure(const q3test::SyntheticScene& s, const q3l::LuxelLight& light) {
         auto lit = [&](size_t k) {
             const glm::vec3 p = grid.position[k];
             const glm::vec3 radial = glm::normalize(glm::vec3(p.x, p.y, 0.0f));
-            return grid.mapped[k] && glm::dot(radial, kSunDirection) > 0.2f && p.z > 4.0f && p.z < kHeight - 4.0f;
+            return grid.mapped[k] && glm::dot(radial, kSunDirection) > 0.2f && p.z > 4.0f &&
+                   p.z < kHeight - 4.0f;
         };
         for (int j = 0; j < grid.height; ++j)
             for (int i = 0; i < grid.width; ++i) {
@@ -89,13 +90,15 @@ Shading measure(const q3test::SyntheticScene& s, const q3l::LuxelLight& light) {
                 const glm::vec3 p = grid.position[k];
                 const glm::vec3 radial = glm::normalize(glm::vec3(p.x, p.y, 0.0f));
                 const double value = light.grids[g][k].x;
-                out.maxError = std::max(out.maxError, std::abs(value - kSun * glm::dot(radial, kSunDirection)));
+                out.maxError =
+                    std::max(out.maxError, std::abs(value - kSun * glm::dot(radial, kSunDirection)));
                 if (i + 1 < grid.width && lit(grid.index(i + 1, j)))
-                    out.neighbourStep =
-                        std::max(out.neighbourStep, std::abs(value - double(light.grids[g][grid.index(i + 1, j)].x)));
+                    out.neighbourStep = std::max(
+                        out.neighbourStep, std::abs(value - double(light.grids[g][grid.index(i + 1, j)].x)));
                 // On a seam: the point's angle is a multiple of the facet angle.
                 const double angle = std::atan2(p.y, p.x) / (2 * std::numbers::pi / kFacets);
-                if (std::abs(angle - std::round(angle)) < 1e-3) seam.push_back({p, float(value), grid.surface});
+                if (std::abs(angle - std::round(angle)) < 1e-3)
+                    seam.push_back({p, float(value), grid.surface});
             }
     }
     for (size_t a = 0; a < seam.size(); ++a)
