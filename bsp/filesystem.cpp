@@ -19,8 +19,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Larger members than this are refused rather than allocated (the largest real BSP is ~20 MB).
-constexpr uint64_t kMaxMemberBytes = uint64_t(1) << 30;
+// Larger members than this are refused rather than read (the largest real BSP is ~20 MB).
+constexpr uint64_t kMaxMemberBytes = uint64_t(1) << 28;
+// Reading grows the buffer by what actually decompresses, at most this much ahead of it: a corrupt or
+// hostile directory entry that claims a huge size costs nothing until the data is really there.
+constexpr size_t kReadChunk = size_t(1) << 20;
 
 std::string toLower(std::string text) {
     for (char& c : text)
@@ -117,21 +120,26 @@ std::vector<uint8_t> readMember(const Source& source, const std::string& key) {
     if (!file)
         throw FormatError(where, std::string("cannot open the archive entry: ") +
                                      zip_strerror(source.archive.get()));
-    std::vector<uint8_t> bytes(size_t(stat.size));
+    const size_t expected = size_t(stat.size);
+    std::vector<uint8_t> bytes;
     size_t done = 0;
-    while (done < bytes.size()) {
+    while (done < expected) {
+        bytes.resize(std::min(expected, done + kReadChunk));
         const zip_int64_t n = zip_fread(file.get(), bytes.data() + done, bytes.size() - done);
         if (n < 0)
             throw FormatError(where, std::string("corrupt archive entry: ") + zip_file_strerror(file.get()));
         if (n == 0) break;
         done += size_t(n);
     }
-    if (done != bytes.size()) throw FormatError(where, "archive entry is shorter than its recorded size");
+    if (done != expected) throw FormatError(where, "archive entry is shorter than its recorded size");
     return bytes;
 }
 
 std::vector<uint8_t> readLoose(const Source& source, const std::string& key) {
     const fs::path path = fs::path(source.path) / source.looseFiles.at(key);
+    std::error_code ec;
+    if (const uintmax_t size = fs::file_size(path, ec); !ec && size > kMaxMemberBytes)
+        throw FormatError(path.string(), "file of " + std::to_string(size) + " bytes is too large");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw FormatError(path.string(), std::string("cannot open: ") + std::strerror(errno));
     std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

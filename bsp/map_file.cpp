@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <glm/geometric.hpp>
@@ -29,6 +30,12 @@ bool startsWithIgnoreCase(std::string_view text, std::string_view prefix) {
 
 bool equalsIgnoreCase(std::string_view a, std::string_view b) {
     return a.size() == b.size() && startsWithIgnoreCase(a, b);
+}
+
+std::string formatNumber(double value) {
+    std::ostringstream out;
+    out << value;
+    return out.str();
 }
 
 struct Token {
@@ -75,23 +82,40 @@ class MapLexer {
         fail(token.line, std::string("expected a number (") + what + "), found " + describe(token));
     }
 
+    // A number stored as float (patch points): beyond the float range is an error, not infinity.
+    float floatNumber(const char* what) {
+        const int line = next_.line;
+        const double value = number(what);
+        if (std::abs(value) > double(std::numeric_limits<float>::max()))
+            fail(line, std::string("number out of range (") + what + "): " + formatNumber(value));
+        return float(value);
+    }
+
     bool nextIsNumber() const {
         double ignored;
         return !next_.end && !next_.quoted && parseNumber(next_.text, ignored);
     }
 
+    // A token as error messages quote it; long ones are cut so that the message stays one line.
     static std::string describe(const Token& token) {
         if (token.end) return "end of file";
-        return "\"" + std::string(token.text) + "\"";
+        return quoted(token.text);
+    }
+
+    static std::string quoted(std::string_view text) {
+        constexpr size_t kMax = 64;
+        if (text.size() <= kMax) return "\"" + std::string(text) + "\"";
+        return "\"" + std::string(text.substr(0, kMax)) + "\"… (" + std::to_string(text.size()) + " bytes)";
     }
 
   private:
+    // A whole token that is a finite number ("nan", "inf" and overflowing values are not numbers here).
     static bool parseNumber(std::string_view text, double& value) {
         const char* begin = text.data();
         const char* end = text.data() + text.size();
         if (begin != end && *begin == '+') ++begin;
         const auto result = std::from_chars(begin, end, value);
-        return result.ec == std::errc() && result.ptr == end;
+        return result.ec == std::errc() && result.ptr == end && std::isfinite(value);
     }
 
     void advance() {
@@ -135,12 +159,6 @@ class MapLexer {
     int line_ = 1;
     Token next_;
 };
-
-std::string formatNumber(double value) {
-    std::ostringstream out;
-    out << value;
-    return out.str();
-}
 
 glm::dvec3 parsePoint(MapLexer& lexer, const char* what) {
     lexer.expect("(");
@@ -235,6 +253,9 @@ void parseBrushDef3(MapLexer& lexer, MapBrush& brush) {
         const double d = lexer.number("plane distance");
         lexer.expect(")");
         planeToPoints(normal, d, side.points);
+        for (const glm::dvec3& p : side.points)
+            if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+                lexer.fail(line, "brushDef3 plane is out of range");
         parseTextureMatrix(lexer, side.texParams);
         side.texture = textureName(lexer.take(), lexer);
         parseTrailingNumbers(lexer, line, side.texParams);
@@ -261,19 +282,21 @@ void parsePatchDef2(MapLexer& lexer, MapPatch& patch) {
                                        " (each must be odd, 3 to 1023)");
     patch.width = int(width);
     patch.height = int(height);
-    patch.xyz.resize(size_t(patch.width) * patch.height);
-    patch.st.resize(patch.xyz.size() * 2);
+    // Points are appended as they are read: memory follows the input, not the size the header claims.
+    const size_t points = size_t(patch.width) * size_t(patch.height);
+    patch.xyz.reserve(std::min<size_t>(points, 4096));
+    patch.st.reserve(std::min<size_t>(points, 4096) * 2);
     // The file lists `width` rows of `height` points each; we store row-major by that order.
     lexer.expect("(");
     for (int i = 0; i < patch.width; ++i) {
         lexer.expect("(");
         for (int j = 0; j < patch.height; ++j) {
-            const size_t index = size_t(i) * patch.height + j;
             lexer.expect("(");
+            glm::vec3& p = patch.xyz.emplace_back();
             for (int k = 0; k < 3; ++k)
-                patch.xyz[index][k] = float(lexer.number("patch control point"));
-            patch.st[index * 2] = float(lexer.number("patch texture coordinate"));
-            patch.st[index * 2 + 1] = float(lexer.number("patch texture coordinate"));
+                p[k] = lexer.floatNumber("patch control point");
+            patch.st.push_back(lexer.floatNumber("patch texture coordinate"));
+            patch.st.push_back(lexer.floatNumber("patch texture coordinate"));
             lexer.expect(")");
         }
         lexer.expect(")");
@@ -317,7 +340,7 @@ void parseEntity(MapLexer& lexer, MapEntity& entity) {
         }
         const Token value = lexer.take();
         if (value.end || value.is("{") || value.is("}"))
-            lexer.fail(token.line, "key \"" + std::string(token.text) + "\" has no value");
+            lexer.fail(token.line, "key " + MapLexer::quoted(token.text) + " has no value");
         entity.entity.pairs.emplace_back(std::string(token.text), std::string(value.text));
     }
 }

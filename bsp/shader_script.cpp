@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <cmath>
+#include <limits>
 
 #include "bsp/filesystem.h"
 
@@ -34,14 +36,15 @@ std::string shaderKey(std::string_view name) {
     return key;
 }
 
-// Like atof: the leading number of the text, 0 when there is none.
+// Like atof: the leading number of the text, 0 when there is none. "nan", "inf" and values beyond the
+// float range read as 0 too: no shader means them, and they would poison every light they reach.
 float toFloat(std::string_view text) {
     const char* begin = text.data();
     const char* end = begin + text.size();
     if (begin != end && *begin == '+') ++begin;
     float value = 0.0f;
     const auto result = std::from_chars(begin, end, value);
-    return result.ec == std::errc() ? value : 0.0f;
+    return result.ec == std::errc() && std::isfinite(value) ? value : 0.0f;
 }
 
 bool isNumber(std::string_view text) {
@@ -50,7 +53,22 @@ bool isNumber(std::string_view text) {
     if (begin != end && *begin == '+') ++begin;
     float value;
     const auto result = std::from_chars(begin, end, value);
-    return result.ec == std::errc() && result.ptr == end;
+    return result.ec == std::errc() && result.ptr == end && std::isfinite(value);
+}
+
+// float → int as atoi would read the same text, saturating instead of the undefined conversion of a
+// value beyond the int range (q3map_sunExt … 1e30).
+int toInt(float value) {
+    if (!(value > -2147483648.0f)) return std::numeric_limits<int>::min();
+    if (!(value < 2147483648.0f)) return std::numeric_limits<int>::max();
+    return int(value);
+}
+
+// A name or word quoted in an error message: long ones are cut so that the message stays one line.
+std::string quoted(std::string_view text) {
+    constexpr size_t kMax = 64;
+    if (text.size() <= kMax) return std::string(text);
+    return std::string(text.substr(0, kMax)) + "… (" + std::to_string(text.size()) + " bytes)";
 }
 
 struct Token {
@@ -200,10 +218,10 @@ class TypedFieldFiller {
             // q3map_sunExt's deviance and sample count are optional, as in q3map2.
             if (extended && d.args.size() >= 7 && isNumber(d.args[6])) sun.deviance = number(d, 6);
             if (extended && d.args.size() >= 8 && isNumber(d.args[7]))
-                sun.samples = std::max(1, int(number(d, 7)));
+                sun.samples = std::max(1, toInt(number(d, 7)));
             shader_.suns.push_back(sun);
         } else if (k == "q3map_skylight") {
-            if (need(d, 2)) shader_.skyLight = SkyLightParams{number(d, 0), int(number(d, 1))};
+            if (need(d, 2)) shader_.skyLight = SkyLightParams{number(d, 0), toInt(number(d, 1))};
         } else if (k == "q3map_backsplash") {
             if (need(d, 2)) {
                 shader_.backsplashFraction = number(d, 0) / 100.0f;
@@ -212,7 +230,7 @@ class TypedFieldFiller {
         } else if (k == "q3map_bouncescale") {
             if (need(d, 1)) shader_.bounceScale = number(d, 0);
         } else if (k == "q3map_lightmapsamplesize") {
-            if (need(d, 1)) shader_.lightmapSampleSize = int(number(d, 0)); // atoi, as q3map2
+            if (need(d, 1)) shader_.lightmapSampleSize = toInt(number(d, 0)); // atoi, as q3map2
         } else if (k == "q3map_shadeangle") {
             if (need(d, 1)) shader_.shadeAngle = number(d, 0);
         } else if (k == "q3map_vertexscale") {
@@ -231,7 +249,8 @@ class TypedFieldFiller {
         if (d.args.size() >= count) return true;
         errors_.push_back(
             {shader_.sourceFile, d.line,
-             d.keyword + " needs " + std::to_string(count) + " argument(s) in shader " + shader_.name});
+             quoted(d.keyword) + " needs " + std::to_string(count) + " argument(s) in shader " +
+                 quoted(shader_.name)});
         return false;
     }
 
@@ -296,7 +315,7 @@ void ShaderLibrary::addScript(std::string_view text, const std::string& sourceFi
         }
         if (lexer.peek().kind != Token::Kind::OpenBrace) {
             // Most likely the body's '{' is missing: skip to the '}' that closes it.
-            error(nameToken.line, "shader \"" + std::string(nameToken.text) + "\" is not followed by '{'");
+            error(nameToken.line, "shader \"" + quoted(nameToken.text) + "\" is not followed by '{'");
             while (lexer.peek().kind != Token::Kind::End) {
                 const Token t = lexer.take();
                 if (t.kind == Token::Kind::CloseBrace) break;
@@ -329,19 +348,19 @@ void ShaderLibrary::addScript(std::string_view text, const std::string& sourceFi
                         break;
                     }
                     if (lexer.peek().kind == Token::Kind::OpenBrace) {
-                        error(lexer.take().line, "nested '{' inside a stage of shader " + shader.name);
+                        error(lexer.take().line, "nested '{' inside a stage of shader " + quoted(shader.name));
                         skipBlock();
                         continue;
                     }
                     stage.directives.push_back(parseDirective(lexer));
                     applyStageDirective(stage, stage.directives.back());
                 }
-                if (!stageClosed) error(open.line, "unterminated stage in shader " + shader.name);
+                if (!stageClosed) error(open.line, "unterminated stage in shader " + quoted(shader.name));
                 continue;
             }
             shader.directives.push_back(parseDirective(lexer));
         }
-        if (!closed) error(shader.line, "unterminated shader " + shader.name + " (missing '}')");
+        if (!closed) error(shader.line, "unterminated shader " + quoted(shader.name) + " (missing '}')");
 
         TypedFieldFiller filler(shader, errors_);
         for (const ShaderDirective& d : shader.directives)

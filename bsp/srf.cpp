@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -13,8 +14,9 @@ namespace bsp {
 
 namespace {
 
-// q3map2 never writes more surfaces than its MAX_MAP_DRAW_SURFS; this bound only guards allocation.
-constexpr int kMaxSurfaceNumber = 1 << 22;
+// q3map2 never writes more surfaces than its MAX_MAP_DRAW_SURFS (0x20000); this bound, twice that,
+// guards the allocation: one short line "262143 { }" costs 2^18 SurfaceExtra records (~30 MB), no more.
+constexpr int kMaxSurfaceNumber = 1 << 18;
 
 bool isSpace(char c) {
     return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
@@ -63,13 +65,23 @@ class SrfLexer {
             const char* end = begin + token.text.size();
             if (begin != end && *begin == '+') ++begin;
             const auto result = std::from_chars(begin, end, value);
-            if (result.ec == std::errc() && result.ptr == end) return value;
+            bool finite = true;
+            if constexpr (std::is_floating_point_v<T>) finite = std::isfinite(value); // no "nan", "inf"
+            if (result.ec == std::errc() && result.ptr == end && finite) return value;
         }
         fail(token.line, "bad number for " + std::string(key) + ": " + describe(token));
     }
 
+    // A token as error messages quote it; long ones are cut so that the message stays one line.
     static std::string describe(const Token& token) {
-        return token.end ? "end of file" : "\"" + std::string(token.text) + "\"";
+        if (token.end) return "end of file";
+        return quoted(token.text);
+    }
+
+    static std::string quoted(std::string_view text) {
+        constexpr size_t kMax = 64;
+        if (text.size() <= kMax) return "\"" + std::string(text) + "\"";
+        return "\"" + std::string(text.substr(0, kMax)) + "\"… (" + std::to_string(text.size()) + " bytes)";
     }
 
   private:
@@ -188,8 +200,7 @@ SrfFile parseSrf(std::string_view text, const std::string& name) {
         const char* end = begin + head.text.size();
         const auto result = std::from_chars(begin, end, surfaceNum);
         if (result.ec != std::errc() || result.ptr != end)
-            lexer.fail(head.line,
-                       "expected a surface number or \"default\", found \"" + std::string(head.text) + "\"");
+            lexer.fail(head.line, "expected a surface number or \"default\", found " + SrfLexer::describe(head));
         if (surfaceNum < 0 || surfaceNum >= kMaxSurfaceNumber)
             lexer.fail(head.line, "surface number " + std::to_string(surfaceNum) + " out of range");
         if (size_t(surfaceNum) >= srf.surfaces.size()) srf.surfaces.resize(size_t(surfaceNum) + 1);

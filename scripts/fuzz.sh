@@ -56,6 +56,7 @@ for t in "${targets[@]}"; do
   # timeout: one input taking more than 10 s is a finding (a hang).
   rc=0
   ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 UBSAN_OPTIONS=print_stacktrace=1 \
+    LSAN_OPTIONS=suppressions="$PWD/fuzz/lsan.supp" \
     "$bin" "$build/corpus/$t" "${dict[@]}" -max_total_time="$seconds" -max_len="$(max_len "$t")" \
     -rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=10 -print_final_stats=1 \
     -jobs="$jobs" -workers="$jobs" -artifact_prefix="$build/artifacts/$t/" >"$log" 2>&1 || rc=$?
