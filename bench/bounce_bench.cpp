@@ -6,9 +6,11 @@
 //   bounce_bench [--out DIR] [--maps oacmpdm5,cornell_bright] [--bounces N] [--threads N] [--quick]
 //
 // The reference (1-luxel patches, many rays, two seeds) is computed once per map and bounce count and
-// cached in DIR (default: <build>/bench-bounce). With two independent references A and B the reference
-// (A + B) / 2 has a noise variance of mean((A − B)²) / 4 per luxel, which is subtracted from each
-// configuration's mean squared error ("corrected" RMS): what remains is the configuration's own error.
+// cached in DIR (default: <build>/bench-bounce). The error is the RMS over the luxels, each weighted by the
+// area of the surface it covers (buried luxels, inside brushes, count 0), of the lightmap (direct +
+// indirect) against the reference. With two independent references A and B the reference (A + B) / 2 has
+// a noise variance of mean((A − B)²) / 4, which is subtracted from each configuration's mean squared error
+// ("corrected" RMS): what remains is the configuration's own error.
 // See docs/performance.md.
 #include <chrono>
 #include <cmath>
@@ -177,11 +179,29 @@ void writeCache(const fs::path& path, const std::vector<float>& values) {
         .write(reinterpret_cast<const char*>(values.data()), std::streamsize(values.size() * sizeof(float)));
 }
 
-double meanSquare(const std::vector<float>& a, const std::vector<float>& b) {
-    double sum = 0;
-    for (size_t k = 0; k < a.size(); ++k)
-        sum += (double(a[k]) - double(b[k])) * (double(a[k]) - double(b[k]));
-    return sum / double(a.size());
+// Per flattened value: the weight of its luxel in the error, the area of the surface it covers, 0 where
+// it is buried (inside a brush: no one sees it).
+std::vector<double> luxelWeights(const Map& m) {
+    const q3l::PatchSet patches(*m.scene, m.layout);
+    std::vector<double> out;
+    for (size_t g = 0; g < m.layout.grids.size(); ++g)
+        for (size_t k = 0; k < m.direct.grids[g].size(); ++k)
+            if (m.layout.grids[g].mapped[k]) {
+                const double w = patches.luxelBuried(g, k) ? 0.0 : double(patches.luxelArea(g)[k]);
+                out.insert(out.end(), {w, w, w});
+            }
+    return out;
+}
+
+// The weighted mean of (a − b)².
+double meanSquare(const std::vector<float>& a, const std::vector<float>& b,
+                  const std::vector<double>& weight) {
+    double sum = 0, total = 0;
+    for (size_t k = 0; k < a.size(); ++k) {
+        sum += weight[k] * (double(a[k]) - double(b[k])) * (double(a[k]) - double(b[k]));
+        total += weight[k];
+    }
+    return sum / total;
 }
 
 } // namespace
@@ -229,6 +249,7 @@ int main(int argc, char** argv) {
     for (const std::string& name : maps) {
         const Map m = loadMap(name, out / "work");
         const std::vector<float> direct = flatten(m.layout, m.direct);
+        const std::vector<double> weight = luxelWeights(m);
         std::printf("%s: %zu mapped luxels, direct light %.2f s\n", name.c_str(), direct.size() / 3,
                     m.directSeconds);
 
@@ -256,13 +277,14 @@ int main(int argc, char** argv) {
             writeCache(cache, refs[k]);
         }
         std::vector<float> ref(direct.size());
-        double indirectSum = 0;
+        double indirectSum = 0, weightSum = 0;
         for (size_t k = 0; k < ref.size(); ++k) {
             ref[k] = 0.5f * (refs[0][k] + refs[1][k]);
-            indirectSum += ref[k] - direct[k];
+            indirectSum += weight[k] * (ref[k] - direct[k]);
+            weightSum += weight[k];
         }
-        const double meanIndirect = indirectSum / double(ref.size());
-        const double referenceNoise = meanSquare(refs[0], refs[1]) / 4.0; // variance of (A + B) / 2
+        const double meanIndirect = indirectSum / weightSum;
+        const double referenceNoise = meanSquare(refs[0], refs[1], weight) / 4.0; // variance of (A + B) / 2
         std::printf("  reference: mean indirect %.3f, its own RMS noise %.4f\n", meanIndirect,
                     std::sqrt(referenceNoise));
 
@@ -279,7 +301,7 @@ int main(int argc, char** argv) {
                 const q3l::PatchSet probe(*m.scene, m.layout, q3l::PatchOptions{patchSize});
                 if (double(n) * double(probe.size()) > rayBudget) continue;
                 const Run run = solve(m, settings);
-                const double mse = meanSquare(run.light, ref);
+                const double mse = meanSquare(run.light, ref, weight);
                 const double corrected = std::sqrt(std::max(0.0, mse - referenceNoise));
                 std::printf(
                     "  patch %4.0f, %5d rays/patch: %7d patches, %10llu rays, %7.2f s (CPU %7.2f s), RMS "

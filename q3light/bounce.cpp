@@ -144,8 +144,10 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             buried += p.partlyBuried;
             receivers += p.receives;
         }
-        spdlog::debug("bounce: {} patches: {} receive rays, {} start near solid, {} partly buried", count,
-                      receivers, nearSolid, buried);
+        spdlog::debug(
+            "bounce: {} patches in {:.2f} s: {} receive rays, {} start near solid, {} partly buried", count,
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), receivers,
+            nearSolid, buried);
     }
     if (luxels.grids.size() != layout.grids.size())
         throw std::invalid_argument("bounce: the luxel light does not match the lightmap layout");

@@ -35,11 +35,13 @@
 namespace q3l {
 
 struct BounceSettings {
-    int maxBounces = 0;      // -bounce N: at most N bounces (0: none)
-    int raysPerPatch = 256;  // first-bounce rays per patch on average (later bounces: in proportion to power)
-    float patchSize = 32.0f; // map units per patch side (see PatchOptions)
+    int maxBounces = 0; // -bounce N: at most N bounces (0: none)
+    // Defaults from bench/bounce_bench (docs/performance.md): one luxel per patch at the default sample
+    // size is the most accurate for a given time on real maps; 64 rays keep -bounce near q3map2's time.
+    int raysPerPatch = 64;   // first-bounce rays per patch on average (later bounces: in proportion to power)
+    float patchSize = 16.0f; // map units per patch side (see PatchOptions)
     double tolerance = 1e-4; // stop when the unshot power falls below this fraction of the first bounce's
-    int gatherRays = 128;    // rays per patch of surfaces that rays cannot land on (gathered instead)
+    int gatherRays = 64;     // rays per patch of surfaces that rays cannot land on (gathered instead)
     // Patches expected to catch fewer first-bounce rays than min(this, raysPerPatch / 4) (raysPerPatch ×
     // patches × their share of the area) gather instead: tiny patches and slivers would be speckled by a
     // few landings. 0: none.

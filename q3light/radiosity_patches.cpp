@@ -256,8 +256,8 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
         return std::array<int, 4>{blocks.startX[size_t(bx)], blocks.startX[size_t(bx) + 1],
                                   blocks.startY[size_t(by)], blocks.startY[size_t(by) + 1]};
     };
-    // Each block's visible area: all of it, or where some luxel is near a brush, the fraction of probe
-    // points that are not buried (a floor running under a block, a ceiling over a slot).
+    // Each block's visible area: all of it, or where some luxel is buried, the fraction of probe points
+    // that are not buried (a floor running under a block, a ceiling over a slot).
     std::vector<double> visible(blockCount, 0.0);
     std::vector<uint8_t> partlyBuried(blockCount, 0), nearSolid(blockCount, 0);
     double largest = 0.0;
@@ -268,11 +268,15 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
             area += piece.area;
         if (!(area > 0.0) || !std::isfinite(area)) continue;
         const auto [x0, x1, y0, y1] = luxelRange(b);
+        bool anyBuried = false;
         for (int j = y0; j < y1; ++j)
-            for (int i = x0; i < x1; ++i)
-                nearSolid[b] = nearSolid[b] || build.state[grid.index(i, j)] != kLuxelFree;
+            for (int i = x0; i < x1; ++i) {
+                const uint8_t state = build.state[grid.index(i, j)];
+                nearSolid[b] = nearSolid[b] || state != kLuxelFree;
+                anyBuried = anyBuried || state == kLuxelBuried;
+            }
         double fraction = 1.0;
-        if (nearSolid[b]) {
+        if (anyBuried) {
             const sampling::RayStream stream(sampling::hashCombine(uint64_t(gridIndex), b));
             int free = 0;
             for (int m = 0; m < kVisibilityProbes; ++m) {
@@ -463,6 +467,10 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
     buildLocator();
 }
 
+bool PatchSet::luxelBuried(size_t grid, size_t luxel) const {
+    return luxel < buried_[grid].size() && buried_[grid][luxel] == kLuxelBuried;
+}
+
 int PatchSet::gridOfSurface(int surface) const {
     return surface >= 0 && size_t(surface) < gridOfSurface_.size() ? gridOfSurface_[size_t(surface)] : -1;
 }
@@ -470,22 +478,13 @@ int PatchSet::gridOfSurface(int surface) const {
 void PatchSet::buildLocator() {
     const bsp::Bsp& bsp = *scene_->bsp;
     // Ray origins that start inside a brush (a face running into a wall) must be lifted out of it: the
-    // luxels said so for most; the pieces' corners catch footprints that reach under a brush.
+    // luxels said so for most; the pieces' centroids catch footprints that reach under a brush.
     tbb::parallel_for(size_t(0), patches_.size(), [&](size_t p) {
         RadiosityPatch& patch = patches_[p];
-        if (patch.nearSolid) return;
-        const bool curved = bsp.surfaces[size_t(patch.surface)].surfaceType == bsp::SurfacePatch;
         for (const PatchPiece& piece : pieces(p)) {
+            if (patch.nearSolid) break;
             const glm::vec3 centroid = (piece.a + piece.b + piece.c) / 3.0f;
-            bool inside = scene_->insideSolid(centroid + piece.normal * kSampleOffset);
-            if (!curved)
-                for (const glm::vec3& v : {piece.a, piece.b, piece.c})
-                    inside = inside ||
-                             scene_->insideSolid(glm::mix(v, centroid, 0.05f) + piece.normal * kSampleOffset);
-            if (inside) {
-                patch.nearSolid = true;
-                break;
-            }
+            patch.nearSolid = scene_->insideSolid(centroid + piece.normal * kSampleOffset);
         }
     });
 
@@ -622,10 +621,10 @@ int PatchSet::locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit
     if (patch < 0 && curvedReceivers_) patch = locateCurved(point, dir, -1);
     // A landing on a buried part came from inside the brush: it lands nowhere (the visible area is all the
     // patch counts).
-    if (patch >= 0 && patches_[size_t(patch)].partlyBuried && pointBuried(*scene_, point, hit.normal)) return -1;
+    if (patch >= 0 && patches_[size_t(patch)].partlyBuried && pointBuried(*scene_, point, hit.normal))
+        return -1;
     return patch;
 }
-
 
 int PatchSet::locateOnGrid(size_t g, const glm::vec3& point, const glm::vec3& dir) const {
     const LuxelGrid& grid = layout_->grids[g];

@@ -36,7 +36,7 @@ namespace q3l {
 struct PatchOptions {
     // Side of a patch, map units: a grid with sample size ss gets blocks of about max(1, round(size / ss))
     // luxels a side. A shader's q3map_lightSubdivide, where it sets one, caps the size.
-    float patchSize = 32.0f;
+    float patchSize = 16.0f;
 };
 
 // A triangle of a patch's surface, world space.
@@ -105,6 +105,8 @@ class PatchSet {
     // Per luxel of a grid (row-major): the area of the surface its footprint covers, square map units (the
     // weight of the luxel's light in its patch's mean).
     const std::vector<float>& luxelArea(size_t grid) const { return luxelArea_[grid]; }
+    // Whether a luxel's sample point stays inside a brush after the direct pass's lift (nothing sees it).
+    bool luxelBuried(size_t grid, size_t luxel) const;
     const LightmapLayout& layout() const { return *layout_; }
     const Scene& scene() const { return *scene_; }
     // Grid of a surface (−1: not lightmapped).

@@ -94,6 +94,7 @@ TEST(BounceFurnace, GeometricSeriesForSeveralReflectancesAndBounces) {
             BounceSettings settings;
             settings.maxBounces = bounces;
             settings.raysPerPatch = kRays;
+            settings.patchSize = 32.0f;
             const Solved s = solve(m, q3test::uniformLight(m.layout, glm::vec3(float(E))), settings);
             ASSERT_EQ(s.stats.iterations, bounces);
             const double expected = E * geometricSum(r, bounces);
@@ -141,6 +142,7 @@ TEST(BounceFurnace, ErrorFallsLikeInverseSquareRootOfRays) {
         BounceSettings settings;
         settings.maxBounces = kBounces;
         settings.raysPerPatch = n;
+        settings.patchSize = 32.0f;
         settings.minLandings = 0; // the shooting estimator alone (no gathering for small patches)
         const Solved s = solve(m, q3test::uniformLight(m.layout, glm::vec3(float(E))), settings);
         double sum = 0, area = 0;
@@ -175,6 +177,7 @@ void checkEnergyConservation(const char* map, std::vector<std::string> args, dou
     BounceSettings settings;
     settings.maxBounces = 1;
     settings.raysPerPatch = 256;
+    settings.patchSize = 32.0f;
     settings.minLandings = 0; // the landed power itself, not gathered estimates
     const Solved s = solve(m, m.direct, settings);
     const q3l::PatchSet& patches = s.solution.patches();
@@ -183,18 +186,9 @@ void checkEnergyConservation(const char* map, std::vector<std::string> args, dou
         const auto& patch = patches[p];
         const q3l::SurfaceMaterial& material = m.scene->materials[size_t(patch.surface)];
         const glm::vec3 r = q3l::effectiveReflectance(material, settings.bounceScale);
-        // The patch's emission: the area-weighted mean of its luxels' direct light.
-        const auto& grid = m.layout.grids[size_t(patch.grid)];
-        const auto& area = patches.luxelArea(size_t(patch.grid));
-        glm::dvec3 e(0.0);
-        double w = 0;
-        for (int j = patch.luxelY0; j < patch.luxelY1; ++j)
-            for (int i = patch.luxelX0; i < patch.luxelX1; ++i) {
-                e += glm::dvec3(m.direct.grids[size_t(patch.grid)][grid.index(i, j)]) *
-                     double(area[grid.index(i, j)]);
-                w += area[grid.index(i, j)];
-            }
-        emitted += glm::dvec3(r) * (e / w) * patch.area;
+        // The patch's emission: the area-weighted mean of its unburied luxels' direct light.
+        const glm::dvec3 e(patches.meanOverPatch(p, m.direct.grids[size_t(patch.grid)]));
+        emitted += glm::dvec3(r) * e * patch.area;
         received += glm::dvec3(s.solution.indirect()[p]) * patch.area;
     }
     for (int c = 0; c < 3; ++c) {
@@ -312,6 +306,7 @@ TEST(BounceStability, TinyHugeAndSliverPatchesStayFinite) {
     BounceSettings settings;
     settings.maxBounces = 4;
     settings.raysPerPatch = 256;
+    settings.patchSize = 32.0f;
     BounceStats stats;
     const q3l::BounceSolution solution =
         q3l::solveBounce(*s.scene, *s.tracer, s.layout, light, settings, stats);
@@ -352,6 +347,7 @@ TEST(BounceStability, RealStressMapsStayFinite) {
         BounceSettings settings;
         settings.maxBounces = 3;
         settings.raysPerPatch = 64;
+        settings.patchSize = 32.0f;
         const Solved s = solve(m, m.direct, settings);
         double added = 0;
         for (size_t g = 0; g < m.layout.grids.size(); ++g)
@@ -373,6 +369,7 @@ TEST(BounceCornell, RedAndGreenBleedOntoTheFloor) {
     BounceSettings settings;
     settings.maxBounces = 2;
     settings.raysPerPatch = 256;
+    settings.patchSize = 32.0f;
     const Solved s = solve(m, m.direct, settings);
     // Floor luxels (normal up, z ≈ 0) within 100 units of the red wall (x = 0) and of the green one (x =
     // 552).
@@ -434,6 +431,7 @@ TEST(BounceGather, SurfacesRaysCannotLandOnGatherTheSameLight) {
     BounceSettings settings;
     settings.maxBounces = 3;
     settings.raysPerPatch = 256;
+    settings.patchSize = 32.0f;
     settings.gatherRays = 512;
     BounceStats stats;
     const q3l::BounceSolution solution =
@@ -503,6 +501,7 @@ TEST(BounceCurved, BezierFloorTakesPartLikeAFlatOne) {
     BounceSettings settings;
     settings.maxBounces = 2;
     settings.raysPerPatch = 256;
+    settings.patchSize = 32.0f;
     BounceStats stats;
     const q3l::BounceSolution solution =
         q3l::solveBounce(*s.scene, *s.tracer, s.layout, light, settings, stats);
@@ -526,6 +525,7 @@ TEST(BounceDeterminism, SameLightForAnyThreadCount) {
     BounceSettings settings;
     settings.maxBounces = 3;
     settings.raysPerPatch = 32;
+    settings.patchSize = 32.0f;
     LuxelLight one, many;
     {
         tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
@@ -582,8 +582,10 @@ TEST(BounceBinary, FurnaceLightmapsFollowTheSeries) {
         const bsp::Bsp lit =
             q3test::compileTestMap("furnace", "-bounce " + std::to_string(bounces) + " -backsplash 0 0");
         const double expected = 37.5 + meanDirect * geometricSum(r, bounces);
-        // Default 256 rays per patch: σ per patch ≈ 37.5 √(r Σ r^b / 256) ≈ 1.6 (4 bounces); ± rounding.
-        const double sigma = 37.5 * std::sqrt(r * geometricSum(r, bounces) / 256.0);
+        // The default rays per patch n: σ per patch ≈ 37.5 √(r Σ r^b / n) (3.2 for 4 bounces at 64); ±
+        // rounding.
+        const double sigma =
+            37.5 * std::sqrt(r * geometricSum(r, bounces) / double(q3l::BounceSettings{}.raysPerPatch));
         double sum = 0;
         for (const auto& [point, normal] : probes) {
             const auto value = q3test::lightmapAt(lit, point, normal);
