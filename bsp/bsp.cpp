@@ -162,7 +162,7 @@ Bsp parseBsp(std::span<const uint8_t> bytes, const std::string& name) {
             std::memcpy(&bsp.visibility.clusterBytes, v.data() + 4, 4);
             const auto& vis = bsp.visibility;
             if (vis.numClusters < 0 || vis.clusterBytes < 0 ||
-                (vis.numClusters > 0 && vis.clusterBytes < (vis.numClusters + 7) / 8) ||
+                (vis.numClusters > 0 && int64_t(vis.clusterBytes) < (int64_t(vis.numClusters) + 7) / 8) ||
                 int64_t(vis.numClusters) * vis.clusterBytes > int64_t(v.size() - 8))
                 throw FormatError(name, fmt("visibility lump: %d clusters × %d bytes do not fit in %zu bytes",
                                             vis.numClusters, vis.clusterBytes, v.size() - 8));
@@ -403,6 +403,8 @@ std::vector<uint8_t> serializeBsp(const Bsp& bsp) {
 std::vector<uint8_t> readWholeFile(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw FormatError(path, std::string("cannot open: ") + std::strerror(errno));
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw FormatError(path, "is a folder, not a file");
     in.seekg(0, std::ios::end);
     const std::streamoff size = in.tellg();
     if (size < 0) throw FormatError(path, "cannot determine the file size");

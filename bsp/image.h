@@ -23,8 +23,8 @@ struct Image {
     std::array<float, 4> average() const;
 };
 
-// Decodes the bytes of an image file; `name` gives the format hint (extension) and is used in errors.
-// Throws FormatError("name: not a decodable image (…)").
+// Decodes the bytes of an image file (PNG, JPEG, BMP or TGA, chosen by the bytes' signature; at most 2^24
+// texels); `name` is used in errors. Throws FormatError("name: not a decodable image (…)").
 Image decodeImage(std::span<const uint8_t> bytes, const std::string& name);
 
 // Loads a texture the way the engine does: the exact name, then with ".tga", ".jpg", ".png" in turn

@@ -214,6 +214,8 @@ std::optional<SrfFile> readSrfIfPresent(const std::string& path) {
     if (!std::filesystem::exists(path, ec)) return std::nullopt;
     std::ifstream in(path, std::ios::binary);
     if (!in) throw FormatError(path, "cannot open");
+    if (std::error_code dirError; std::filesystem::is_directory(path, dirError))
+        throw FormatError(path, "is a folder, not a file");
     std::ostringstream buffer;
     buffer << in.rdbuf();
     if (in.bad()) throw FormatError(path, "read error");

@@ -60,23 +60,7 @@ void check(bool condition, const char* what) {
     std::abort();
 }
 
-// Inputs that hit a finding reported in a file this harness does not own, skipped so that fuzzing can
-// go past it until it is fixed (each has a failing test in tests/reliability). Empty when none is open.
-bool knownOpenBspFinding(std::span<const uint8_t> bytes) {
-    // bsp.cpp parseBsp: (numClusters + 7) / 8 overflows int for numClusters > INT_MAX - 7
-    // (ReliabilityBspFindings.VisibilityClusterCountNearIntMax).
-    if (bytes.size() < 8 + 17 * 8) return false;
-    int32_t offset, length;
-    std::memcpy(&offset, bytes.data() + 8 + bsp::LumpVisibility * 8, 4);
-    std::memcpy(&length, bytes.data() + 8 + bsp::LumpVisibility * 8 + 4, 4);
-    if (offset < 0 || length < 8 || size_t(offset) + 8 > bytes.size()) return false;
-    int32_t clusters;
-    std::memcpy(&clusters, bytes.data() + offset, 4);
-    return clusters > INT32_MAX - 7;
-}
-
 void runBsp(std::span<const uint8_t> bytes) {
-    if (knownOpenBspFinding(bytes)) return;
     bsp::Bsp parsed;
     try {
         parsed = bsp::parseBsp(bytes, "fuzz.bsp");

@@ -72,6 +72,8 @@ BounceSettings bounceSettings(const LightOptions& options) {
     BounceSettings settings;
     settings.maxBounces = std::max(options.bounce, 0);
     settings.bounceScale = options.bounceScale;
+    settings.raysPerPatch = options.bounceRays;
+    settings.patchSize = options.bouncePatch;
     return settings;
 }
 
@@ -324,11 +326,6 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
         stats.rays += n;
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return solution;
-}
-
-void bounceLight(const Scene& scene, const RayTracer& tracer, const LightSet&, const LightmapLayout& layout,
-                 LuxelLight& luxels, const LightOptions& options, BounceStats& stats) {
-    solveBounce(scene, tracer, layout, luxels, bounceSettings(options), stats);
 }
 
 } // namespace q3l

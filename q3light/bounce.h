@@ -50,7 +50,7 @@ struct BounceSettings {
     uint64_t seed = 0x7133'6c69'6768'7400ull; // all patch streams derive from it
 };
 
-// The settings for the command line's options (-bounce, -bouncescale; the rest default).
+// The settings for the command line's options (-bounce, -bouncescale, -bouncerays, -bouncepatch).
 BounceSettings bounceSettings(const LightOptions& options);
 
 struct BounceStats {
@@ -104,11 +104,6 @@ class BounceSolution {
 // is >= 1 (the bounces would not converge). Deterministic for any thread count.
 BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const LightmapLayout& layout,
                            LuxelLight& luxels, const BounceSettings& settings, BounceStats& stats);
-
-// The compile pipeline's entry: solveBounce with bounceSettings(options), the solution dropped.
-void bounceLight(const Scene& scene, const RayTracer& tracer, const LightSet& lights,
-                 const LightmapLayout& layout, LuxelLight& luxels, const LightOptions& options,
-                 BounceStats& stats);
 
 // The effective reflectance r of a material, per channel (see the header comment).
 glm::vec3 effectiveReflectance(const SurfaceMaterial& material, float bounceScale);

@@ -2,12 +2,16 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <glm/geometric.hpp>
 #include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
@@ -24,6 +28,7 @@
 #include "q3light/lightgrid.h"
 #include "q3light/lightmap_alloc.h"
 #include "q3light/lights.h"
+#include "q3light/phong.h"
 #include "q3light/scene.h"
 #include "q3light/seams.h"
 #include "q3light/trace_embree.h"
@@ -76,6 +81,42 @@ std::vector<bsp::Entity> loadLightEntities(const LightOptions& options, const st
     return bspEntities;
 }
 
+// Vertex-lit surfaces gather the solved radiosity at each vertex (lightmapped ones read their luxels).
+void addVertexBounce(const Scene& scene, const BounceSolution& bounce, std::vector<glm::vec3>& vertexLight) {
+    const bsp::Bsp& bsp = *scene.bsp;
+    std::vector<size_t> vertexLit;
+    for (size_t i = 0; i < bsp.surfaces.size(); ++i)
+        if (scene.materials[i].mode == LightingMode::Vertex) vertexLit.push_back(i);
+    tbb::parallel_for(size_t(0), vertexLit.size(), [&](size_t n) {
+        const bsp::Surface& s = bsp.surfaces[vertexLit[n]];
+        for (int k = 0; k < s.numVerts; ++k) {
+            const bsp::DrawVert& v = bsp.drawVerts[size_t(s.firstVert + k)];
+            glm::vec3 normal(v.normal[0], v.normal[1], v.normal[2]);
+            if (glm::length(normal) <= 0.0f) continue;
+            normal = glm::normalize(normal);
+            const glm::vec3 p = liftSamplePoint(scene, glm::vec3(v.xyz[0], v.xyz[1], v.xyz[2]), normal);
+            vertexLight[size_t(s.firstVert + k)] += bounce.indirectAt(p, normal, 64);
+        }
+    });
+}
+
+// -bouncegrid: each cell's incoming bounced light split into directed and ambient parts the way the
+// direct lights are (lightgrid.cpp), along the cell's existing dominant direction.
+void addGridBounce(const BounceSolution& bounce, const GridDimensions& dims, std::vector<GridCellLight>& cells) {
+    tbb::parallel_for(size_t(0), cells.size(), [&](size_t index) {
+        const int x = int(index % size_t(dims.counts[0]));
+        const int y = int(index / size_t(dims.counts[0]) % size_t(dims.counts[1]));
+        const int z = int(index / (size_t(dims.counts[0]) * size_t(dims.counts[1])));
+        const glm::vec3 p = dims.origin + glm::vec3(float(x), float(y), float(z)) * dims.size;
+        GridCellLight& cell = cells[index];
+        bounce.forEachIncoming(p, 64, [&](const glm::vec3& dir, const glm::vec3& colour) {
+            const float along = std::max(glm::dot(dir, cell.direction), 0.0f);
+            cell.directed += colour * along;
+            cell.ambient += colour * (1.0f - along) * 0.5f;
+        });
+    });
+}
+
 } // namespace
 
 void compileLighting(const LightOptions& options) {
@@ -114,6 +155,9 @@ void compileLighting(const LightOptions& options) {
                  scene.filtered.triangleCount(), lights.points.size(), lights.suns.size(), lights.areas.size());
 
     timer.start("lightmaps");
+    // Phong shading: smoothed vertex normals (q3map_shadeAngle, -shade/-shadeangle) before the luxel
+    // normals are interpolated from them.
+    smoothNormals(bsp, scene, options.shadeAngle);
     std::vector<LightmapRequest> requests;
     for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
         const SurfaceMaterial& m = scene.materials[i];
@@ -156,13 +200,14 @@ void compileLighting(const LightOptions& options) {
     }
 
     BounceStats bounceStats;
+    std::optional<BounceSolution> bounce; // kept for vertex-lit surfaces and the grid
     if (options.bounce > 0) {
         timer.start("bounce");
         // Dirt applies to all light, bounced light too: the bounce pass adds to the luxels, and what it
         // added is darkened like the rest.
         std::vector<std::vector<glm::vec3>> beforeBounce;
         if (options.dirty) beforeBounce = result.luxels.grids;
-        bounceLight(scene, tracer, lights, result.layout, result.luxels, options, bounceStats);
+        bounce.emplace(solveBounce(scene, tracer, result.layout, result.luxels, bounceSettings(options), bounceStats));
         if (options.dirty)
             for (size_t gi = 0; gi < dirt.grids.size(); ++gi)
                 for (size_t k = 0; k < dirt.grids[gi].size(); ++k) {
@@ -173,11 +218,22 @@ void compileLighting(const LightOptions& options) {
     }
 
     SeamStats seamStats;
-    if (options.seams) seamStats = stitchSeams(result.layout, result.luxels.grids);
+    if (options.seams) {
+        // Light may cross a seam only where nothing stands between the two luxels' sample points.
+        const SeamConnected connected = [&](const glm::vec3& pa, const glm::vec3& na, const glm::vec3& pb,
+                                            const glm::vec3& nb) {
+            const glm::vec3 a = liftSamplePoint(scene, pa, na), b = liftSamplePoint(scene, pb, nb);
+            const float distance = glm::length(b - a);
+            if (distance <= RayTracer::startOffset(a)) return true;
+            return tracer.intersect(a, (b - a) / distance, distance).hit == false;
+        };
+        seamStats = stitchSeams(result.layout, result.luxels.grids, connected);
+    }
 
     DirectStats vertexStats, gridStats;
     timer.start("vertex light");
     result.vertexLight = computeVertexLight(direct, result.layout, result.luxels, vertexStats);
+    if (bounce) addVertexBounce(scene, *bounce, result.vertexLight);
     if (floodlight) addVertexFloodlight(scene, tracer, *floodlight, result.vertexLight);
     if (options.dirty) {
         const std::vector<float> vertexDirt = computeVertexDirt(scene, tracer, dirtParameters);
@@ -203,9 +259,16 @@ void compileLighting(const LightOptions& options) {
         glm::vec3 gridSize(64.0f, 64.0f, 128.0f);
         for (const bsp::Entity& e : scene.entities)
             if (e.classname() == "worldspawn")
-                if (auto g = e.getVec3("gridsize"); g && g->x > 0 && g->y > 0 && g->z > 0) gridSize = *g;
+                if (auto g = e.getVec3("gridsize")) {
+                    if (std::isfinite(g->x + g->y + g->z) && g->x > 0 && g->y > 0 && g->z > 0)
+                        gridSize = *g;
+                    else
+                        spdlog::warn("{}: worldspawn gridsize '{}' is not three positive numbers; using 64 64 128",
+                                     options.mapPath, e.get("gridsize"));
+                }
         result.gridDimensions = gridDimensions(scene.worldMins, scene.worldMaxs, gridSize);
         result.grid = computeLightGrid(direct, result.gridDimensions, gridStats);
+        if (bounce && options.bounceGrid) addGridBounce(*bounce, result.gridDimensions, result.grid);
         result.hasGrid = true;
         timer.stop();
     }

@@ -50,8 +50,16 @@ std::vector<glm::vec3> jitteredDirections(const glm::vec3& axis, float devianceD
     return out;
 }
 
+// More jittered copies than this add shadow rays without a visible change in the penumbra.
+constexpr int kMaxSunSamples = 1024;
+
+// `where` names the source in the warning when the sample count is clamped.
 void addSun(LightSet& set, const glm::vec3& direction, const glm::vec3& color, float intensity,
-            float deviance, int samples) {
+            float deviance, int samples, const std::string& where) {
+    if (samples > kMaxSunSamples) {
+        spdlog::warn("{}: sun with {} samples; using {}", where, samples, kMaxSunSamples);
+        samples = kMaxSunSamples;
+    }
     const auto dirs = jitteredDirections(direction, deviance, std::max(samples, 1));
     for (const glm::vec3& d : dirs)
         set.suns.push_back({d, color, intensity / float(dirs.size())});
@@ -192,7 +200,8 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
             glm::vec3 dir(0.0f, 0.0f, 1.0f);
             if (auto t = findTarget(target); t && glm::length(origin - *t) > 0.0f) dir = glm::normalize(origin - *t);
             addSun(set, dir, color, intensity * options.skyScale * options.scale,
-                   e.getFloat("_deviance").value_or(0.0f), e.getInt("_samples").value_or(1));
+                   e.getFloat("_deviance").value_or(0.0f), e.getInt("_samples").value_or(1),
+                   options.mapPath + ": _sun light at (" + e.get("origin") + ") _samples");
             continue;
         }
 
@@ -237,7 +246,8 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
     for (const bsp::ShaderDef* shader : skyShaders) {
         for (const bsp::SunParams& sun : shader->suns)
             addSun(set, sunDirection(sun.degrees, sun.elevation), normalizeColor(sun.color),
-                   sun.intensity * options.skyScale * options.scale, sun.deviance, sun.samples);
+                   sun.intensity * options.skyScale * options.scale, sun.deviance, sun.samples,
+                   "shader " + shader->name + ": q3map_sun(Ext) samples");
         if (shader->skyLight && shader->skyLight->value > 0.0f)
             set.skies.push_back({shader->skyLight->value * options.skyScale * options.scale, glm::vec3(1.0f)});
     }

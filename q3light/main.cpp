@@ -1,5 +1,6 @@
 // q3light: `q3light [-light] [options] maps/foo.map` lights a map; `q3light info` and `q3light diff` are
 // the inspection tools.
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -11,6 +12,9 @@
 #endif
 
 int main(int argc, char** argv) {
+    // Past a file-size limit (ulimit -f) write(2) then fails with EFBIG, which the atomic writer reports
+    // and cleans up after, instead of the default SIGXFSZ killing the process mid-write.
+    std::signal(SIGXFSZ, SIG_IGN);
     try {
         if (argc >= 2 && std::strcmp(argv[1], "info") == 0) return q3l::runInfo(argc - 1, argv + 1);
 #ifdef Q3LIGHT_HAVE_DIFF

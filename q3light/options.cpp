@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -100,6 +101,14 @@ struct Parser {
         app.add_option("--backsplash", backsplash, "Area-light backsplash fraction and distance")->expected(2);
         app.add_option("--bounce", o.bounce, "Radiosity bounces (0: none)")->check(CLI::Range(0, 1000));
         app.add_option("--bouncescale", o.bounceScale, "Bounce scale (q3map2 units; 0.25)");
+        app.add_option("--bouncerays", o.bounceRays, "First-bounce rays per patch (64)")->check(CLI::Range(1, 1 << 20));
+        app.add_option("--bouncepatch", o.bouncePatch, "Radiosity patch size, map units (16)")
+            ->check(CLI::Range(1.0f, 4096.0f));
+        app.add_flag("--bouncegrid", o.bounceGrid, "Add bounced light to the light grid");
+        app.add_flag_callback("--shade", [this] { if (o.shadeAngle == 0.0f) o.shadeAngle = 179.0f; },
+                              "Smooth the normals of every surface (as -shadeangle 179)");
+        app.add_option("--shadeangle", o.shadeAngle, "Smooth normals across edges under this angle, degrees")
+            ->check(CLI::Range(0.0f, 180.0f));
         app.add_option("--gamma", o.gamma, "Lightmap gamma")->check(CLI::PositiveNumber);
         app.add_option("--compensate", o.compensate, "Divide lightmaps by this after gamma")
             ->check(CLI::PositiveNumber);
@@ -112,15 +121,30 @@ struct Parser {
         app.add_option("--threads", o.threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
         app.add_flag("--v,-v", o.verbose, "Verbose: counts of skipped work, per-phase details");
 
+        // CLI::Range lets NaN through (every comparison with it is false); no float option takes one.
+        const CLI::Validator finite(
+            [](std::string& text) -> std::string {
+                char* end = nullptr;
+                const double value = std::strtod(text.c_str(), &end);
+                if (end != text.c_str() && !std::isfinite(value)) return "'" + text + "' is not a finite number";
+                return "";
+            },
+            "FINITE");
+        for (const char* name : {"--samplesize", "--minsamplesize", "--samplescale", "--dirtdepth", "--dirtscale",
+                                 "--dirtgain", "--pointscale", "--areascale", "--skyscale", "--scale",
+                                 "--backsplash", "--bouncescale", "--bouncepatch", "--shadeangle", "--gamma",
+                                 "--compensate", "--exposure"})
+            app.get_option(name)->check(finite);
+
         // Accepted so Radiant build menus keep working; each is named in a warning when used.
-        for (const char* flag : {"--bouncegrid", "--shade", "--cheap", "--cheapgrid", "--nostyles",
+        for (const char* flag : {"--cheap", "--cheapgrid", "--nostyles",
                                  "--randomsamples", "--sunonly", "--lomem", "--smooth", "--fastbounce",
                                  "--fastgrid", "--nofastpoint", "--normalmap", "--trisoup", "--debug"}) {
             app.add_flag_callback(
                 flag, [this, flag] { o.unimplemented.push_back(std::string(flag + 1)); },
                 "(accepted; not implemented yet)");
         }
-        for (const char* option : {"--shadeangle", "--lightanglehl", "--debugsamplesize"}) {
+        for (const char* option : {"--lightanglehl", "--debugsamplesize"}) {
             app.add_option_function<std::string>(
                 option, [this, option](const std::string& v) {
                     o.unimplemented.push_back(std::string(option + 1) + " " + v);

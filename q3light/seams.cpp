@@ -20,8 +20,14 @@ struct SeamLuxel {
     uint32_t luxel;
 };
 
+// Points far outside any map (non-finite or beyond 2^24 units) share the outermost cells: the conversion
+// to an integer and the neighbour offsets stay in range.
 int64_t cellCoordinate(float v) {
-    return int64_t(std::floor(v / kCellSize));
+    constexpr float kLimit = 16777216.0f / kCellSize;
+    const float cell = std::floor(v / kCellSize);
+    if (!(cell > -kLimit)) return int64_t(-kLimit);
+    if (!(cell < kLimit)) return int64_t(kLimit);
+    return int64_t(cell);
 }
 
 uint64_t cellKey(int64_t x, int64_t y, int64_t z) {
@@ -51,7 +57,8 @@ glm::vec3 seamPoint(const LuxelGrid& g, int i, int j) {
     return c;
 }
 
-SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm::vec3>>& light) {
+SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm::vec3>>& light,
+                      const SeamConnected& connected) {
     SeamStats stats;
     std::vector<SeamLuxel> luxels;
     for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
@@ -91,6 +98,9 @@ SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm:
                             std::min(kMatchFraction * std::min(ga.sampleSize, gb.sampleSize), kCellSize);
                         if (glm::length(a.point - b.point) > tolerance) continue;
                         if (glm::dot(na, gb.normal[b.luxel]) < kNormalAgreement) continue;
+                        if (connected && !connected(ga.samplePosition[a.luxel], na,
+                                                    gb.samplePosition[b.luxel], gb.normal[b.luxel]))
+                            continue;
                         sum += light[b.grid][b.luxel];
                         ++count;
                     }

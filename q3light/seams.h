@@ -10,12 +10,16 @@
 //   a matches b  when they are in different grids, |p_a − p_b| ≤ 0.01 · min(ss_a, ss_b) and n_a · n_b ≥ 0.98
 //   light_a ← (light_a + Σ_matches light_b) / (1 + matches)       (from the values before stitching)
 //
+//   and the two luxels' sample points see each other (`connected`): surfaces that share a lattice point
+//   across a thin wall (a floor on each side of a 2-unit brush) must not average light through it.
+//
 // Only luxels within two luxels of their grid's unmapped border take part (no others can match). Luxels of
 // grids with different sample sizes or projection axes rarely coincide and are left as they are. Runs after
 // bounce (and dirt), before vertex light.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -32,7 +36,13 @@ struct SeamStats {
 // The point a luxel is matched at (see above).
 glm::vec3 seamPoint(const LuxelGrid& grid, int i, int j);
 
-// Stitches `light` (per grid, in layout order) in place.
-SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm::vec3>>& light);
+// Whether light may flow between two luxels: called with each one's sample position and normal. Must be
+// thread-safe and symmetric.
+using SeamConnected = std::function<bool(const glm::vec3& pointA, const glm::vec3& normalA,
+                                         const glm::vec3& pointB, const glm::vec3& normalB)>;
+
+// Stitches `light` (per grid, in layout order) in place. Without `connected`, every match is stitched.
+SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm::vec3>>& light,
+                      const SeamConnected& connected = {});
 
 } // namespace q3l

@@ -1,6 +1,25 @@
 #!/usr/bin/env bash
-# The whole test suite (ctest) on the build made by scripts/setup.sh.
+# The whole test suite on the build made by scripts/setup.sh, then its hostile-input part once more under
+# AddressSanitizer + UndefinedBehaviorSanitizer.
+#
+#   1. ctest on build/ (every test).
+#   2. scripts/sanitize.sh on build-asan/, limited to the format library's tests and the reliability tests
+#      that feed q3light broken, hostile and huge input, kill it, fill its disk and check its numerics:
+#      the code that must never read out of bounds. The nightly-style scripts/sanitize.sh with no
+#      arguments runs the whole suite that way (docs/reliability.md).
+#
+# Q3LIGHT_TEST_SANITIZE=0 skips step 2 (a quick local run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake --build build -j"$(nproc)" | { grep -vE '^\[[0-9]+/[0-9]+\]' || true; }
 ctest --test-dir build --output-on-failure -j"$(nproc)" --timeout 900
+
+if [ "${Q3LIGHT_TEST_SANITIZE:-1}" != 0 ]; then
+  echo "== the format library and reliability tests under ASan + UBSan (build-asan)"
+  sanitized="q3light"
+  for t in tests/bsp/test_*.cpp; do sanitized+=" bsp_$(basename "$t" .cpp)"; done
+  sanitized+=" reliability_fuzz_regressions reliability_parser_hardening reliability_bad_input"
+  sanitized+=" reliability_atomic_write reliability_direct_numerics"
+  # The tests are labelled by folder; those of executables not built here (determinism) carry no label.
+  SANITIZE_TARGETS="$sanitized" scripts/sanitize.sh -L '^(bsp|reliability)$'
+fi

@@ -13,7 +13,9 @@ function(q3_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} q3testsupport GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE ${Q3LIGHT_TEST_DEFINES})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  # Labelled by folder (bsp, light, diff, viewer, reliability): scripts/test.sh picks the sanitized part by it.
+  get_filename_component(folder ${CMAKE_CURRENT_SOURCE_DIR} NAME)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${folder})
 endfunction()
 
 add_library(q3testsupport STATIC support/test_support.cpp)

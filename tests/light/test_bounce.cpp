@@ -601,6 +601,39 @@ TEST(BounceBinary, FurnaceLightmapsFollowTheSeries) {
     }
 }
 
+// -bouncegrid: the furnace's light field is uniform, so every grid cell's light (ambient + directed, what
+// a model facing the light gets) grows by the factor the walls' luxels grow by; without it the grid keeps
+// the direct light only.
+TEST(BounceBinary, BounceGridAddsTheIndirectLightToTheGrid) {
+    const auto gridMean = [](const bsp::Bsp& b) {
+        double sum = 0;
+        for (const bsp::GridPoint& g : b.lightGrid)
+            sum += double(g.ambient[0]) + double(g.directed[0]);
+        return sum / double(std::max<size_t>(b.lightGrid.size(), 1));
+    };
+    const auto wallMean = [](const bsp::Bsp& b) {
+        double sum = 0;
+        int n = 0;
+        for (const glm::vec3 p : {glm::vec3(0, 0, 0), glm::vec3(100, -60, 0), glm::vec3(0, 0, 512)})
+            if (const auto v = q3test::lightmapAt(b, p, p.z > 0 ? glm::vec3(0, 0, -1) : glm::vec3(0, 0, 1))) {
+                sum += v->x;
+                ++n;
+            }
+        return n ? sum / n : 0.0;
+    };
+    const bsp::Bsp direct = q3test::compileTestMap("furnace", "-backsplash 0 0");
+    const bsp::Bsp bounced = q3test::compileTestMap("furnace", "-bounce 2 -backsplash 0 0");
+    const bsp::Bsp gridded = q3test::compileTestMap("furnace", "-bounce 2 -bouncegrid -backsplash 0 0");
+    ASSERT_FALSE(direct.lightGrid.empty());
+    ASSERT_EQ(direct.lightGrid.size(), gridded.lightGrid.size());
+    EXPECT_EQ(gridMean(bounced), gridMean(direct)) << "the grid changed without -bouncegrid";
+    const double luxelGain = wallMean(bounced) / wallMean(direct);
+    const double gridGain = gridMean(gridded) / gridMean(direct);
+    EXPECT_GT(luxelGain, 1.5);
+    EXPECT_NEAR(gridGain, luxelGain, 0.1 * luxelGain);
+    std::printf("furnace -bounce 2: luxels × %.3f, grid × %.3f with -bouncegrid\n", luxelGain, gridGain);
+}
+
 TEST(BounceBinary, ReflectanceOfOneOrMoreIsAClearError) {
     // -bouncescale 10 makes r = 5 ρ whichever way the scale is counted: refused, naming the shader.
     const auto dir = q3test::tempDir("bounce_refuse");
