@@ -16,6 +16,9 @@ option(Q3LIGHT_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 add_compile_options(-Wall -Wextra)
 if(Q3LIGHT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # GCC 12's flow analysis under the sanitizers reports std::function inside <regex> as maybe
+  # uninitialized (a known false positive in the standard library's headers, not in ours).
+  add_compile_options(-Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -53,6 +53,10 @@ std::vector<glm::vec3> jitteredDirections(const glm::vec3& axis, float devianceD
 // More jittered copies than this add shadow rays without a visible change in the penumbra.
 constexpr int kMaxSunSamples = 1024;
 
+// q3map2 gives the backsplash copy of an emitter 7 × the backsplash fraction of its value (0.35 at the
+// default 5 %).
+constexpr float kBacksplashValueScale = 7.0f;
+
 // `where` names the source in the warning when the sample count is clamped.
 void addSun(LightSet& set, const glm::vec3& direction, const glm::vec3& color, float intensity,
             float deviance, int samples, const std::string& where) {
@@ -79,6 +83,87 @@ void subdivideTriangle(const glm::vec3& a, const glm::vec3& b, const glm::vec3& 
     subdivideTriangle(ca, bc, c, maxEdge, depth + 1, out);
     subdivideTriangle(ab, bc, ca, maxEdge, depth + 1, out);
 }
+
+// An emitting surface's area light: its triangles subdivided to `lightSubdivide` (`triangles`, with their
+// normals: the side they emit to), the unsubdivided ones (`coarse`, for the near-field hierarchy), and
+// `value` (E = value · F at a receiver).
+void addAreaEmitter(LightSet& set, const Scene& scene, int surface, const glm::vec3& color, float value,
+                    float lightSubdivide, const std::vector<std::array<glm::vec3, 3>>& triangles,
+                    const std::vector<glm::vec3>& triangleNormals,
+                    const std::vector<std::array<glm::vec3, 3>>& coarse) {
+    if (triangles.empty() || value <= 0.0f) return;
+    AreaEmitter emitter;
+    emitter.surface = surface;
+    emitter.color = color;
+    emitter.value = value;
+    emitter.firstPiece = uint32_t(set.areas.size());
+    emitter.mins = glm::vec3(1e30f);
+    emitter.maxs = glm::vec3(-1e30f);
+    glm::vec3 weightedNormal(0.0f), weightedCentroid(0.0f);
+    for (size_t t = 0; t < triangles.size(); ++t) {
+        const auto& tri = triangles[t];
+        const float area = 0.5f * glm::length(glm::cross(tri[1] - tri[0], tri[2] - tri[0]));
+        emitter.area += area;
+        weightedNormal += triangleNormals[t] * area;
+        weightedCentroid += (tri[0] + tri[1] + tri[2]) / 3.0f * area;
+        for (const glm::vec3& v : tri) {
+            emitter.mins = glm::min(emitter.mins, v);
+            emitter.maxs = glm::max(emitter.maxs, v);
+        }
+    }
+    if (emitter.area <= 0.0f) return;
+    emitter.centroid = weightedCentroid / emitter.area;
+    emitter.normal = glm::length(weightedNormal) > 0.0f ? glm::normalize(weightedNormal) : triangleNormals[0];
+    for (const glm::vec3& n : triangleNormals)
+        emitter.planar = emitter.planar && glm::dot(n, emitter.normal) > 0.9999f;
+    for (const auto& tri : triangles)
+        for (const glm::vec3& v : tri)
+            emitter.radius = std::max(emitter.radius, glm::length(v - emitter.centroid));
+    // F ≤ A / (π d²) at distance d: beyond the envelope the whole surface gives under the cut-off.
+    emitter.envelope = std::sqrt(emitter.value * emitter.area / (kPi * set.cutoff));
+    emitter.cluster = scene.clusterAt(emitter.centroid + emitter.normal * 1.0f);
+    emitter.firstTriangle = uint32_t(set.emitterTriangles.size());
+    set.emitterTriangles.insert(set.emitterTriangles.end(), coarse.begin(), coarse.end());
+    emitter.triangleCount = uint32_t(coarse.size());
+    emitter.finestEdge = std::max(lightSubdivide, 4.0f);
+    emitter.firstEdge = uint32_t(set.emitterEdges.size());
+    if (emitter.planar) {
+        // Outline: directed edges whose reverse is not an edge of another triangle.
+        std::vector<std::array<glm::vec3, 2>> edges;
+        for (const auto& tri : coarse)
+            for (int k = 0; k < 3; ++k)
+                edges.push_back({tri[size_t(k)], tri[size_t((k + 1) % 3)]});
+        for (size_t a = 0; a < edges.size(); ++a) {
+            bool shared = false;
+            for (size_t b = 0; b < edges.size() && !shared; ++b)
+                shared = b != a && edges[b][0] == edges[a][1] && edges[b][1] == edges[a][0];
+            if (!shared) set.emitterEdges.push_back(edges[a]);
+        }
+    }
+    emitter.edgeCount = uint32_t(set.emitterEdges.size()) - emitter.firstEdge;
+
+    for (size_t t = 0; t < triangles.size(); ++t) {
+        AreaLight light;
+        for (int v = 0; v < 3; ++v)
+            light.vertices[v] = triangles[t][size_t(v)];
+        light.normal = triangleNormals[t];
+        light.centroid = (light.vertices[0] + light.vertices[1] + light.vertices[2]) / 3.0f;
+        light.area = 0.5f * glm::length(glm::cross(light.vertices[1] - light.vertices[0],
+                                                   light.vertices[2] - light.vertices[0]));
+        for (const glm::vec3& v : light.vertices)
+            light.radius = std::max(light.radius, glm::length(v - light.centroid));
+        light.color = color;
+        light.value = emitter.value;
+        light.envelope = emitter.envelope + emitter.radius;
+        light.cutoffShare = light.area / emitter.area;
+        light.surface = surface;
+        light.cluster = emitter.cluster;
+        set.areas.push_back(light);
+    }
+    emitter.pieceCount = uint32_t(set.areas.size()) - emitter.firstPiece;
+    set.emitters.push_back(emitter);
+}
+
 
 } // namespace
 
@@ -296,87 +381,29 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
             }
         }
         if (triangles.empty()) continue;
-        AreaEmitter emitter;
-        emitter.surface = int(i);
-        emitter.color = m.emitColor;
-        emitter.value = areaFactor * m.surfaceLight;
-        emitter.firstPiece = uint32_t(set.areas.size());
-        emitter.mins = glm::vec3(1e30f);
-        emitter.maxs = glm::vec3(-1e30f);
-        glm::vec3 weightedNormal(0.0f), weightedCentroid(0.0f);
-        for (size_t t = 0; t < triangles.size(); ++t) {
-            const auto& tri = triangles[t];
-            const float area = 0.5f * glm::length(glm::cross(tri[1] - tri[0], tri[2] - tri[0]));
-            emitter.area += area;
-            weightedNormal += triangleNormals[t] * area;
-            weightedCentroid += (tri[0] + tri[1] + tri[2]) / 3.0f * area;
-            for (const glm::vec3& v : tri) {
-                emitter.mins = glm::min(emitter.mins, v);
-                emitter.maxs = glm::max(emitter.maxs, v);
-            }
-        }
-        if (emitter.area <= 0.0f) continue;
-        emitter.centroid = weightedCentroid / emitter.area;
-        emitter.normal = glm::length(weightedNormal) > 0.0f ? glm::normalize(weightedNormal) : triangleNormals[0];
-        for (const glm::vec3& n : triangleNormals)
-            emitter.planar = emitter.planar && glm::dot(n, emitter.normal) > 0.9999f;
-        for (const auto& tri : triangles)
-            for (const glm::vec3& v : tri)
-                emitter.radius = std::max(emitter.radius, glm::length(v - emitter.centroid));
-        // F ≤ A / (π d²) at distance d: beyond the envelope the whole surface gives under the cut-off.
-        emitter.envelope = std::sqrt(emitter.value * emitter.area / (kPi * set.cutoff));
-        emitter.cluster = scene.clusterAt(emitter.centroid + emitter.normal * 1.0f);
-        emitter.firstTriangle = uint32_t(set.emitterTriangles.size());
-        set.emitterTriangles.insert(set.emitterTriangles.end(), coarse.begin(), coarse.end());
-        emitter.triangleCount = uint32_t(coarse.size());
-        emitter.finestEdge = std::max(m.lightSubdivide, 4.0f);
-        emitter.firstEdge = uint32_t(set.emitterEdges.size());
-        if (emitter.planar) {
-            // Outline: directed edges whose reverse is not an edge of another triangle.
-            std::vector<std::array<glm::vec3, 2>> edges;
-            for (const auto& tri : coarse)
-                for (int k = 0; k < 3; ++k)
-                    edges.push_back({tri[size_t(k)], tri[size_t((k + 1) % 3)]});
-            for (size_t a = 0; a < edges.size(); ++a) {
-                bool shared = false;
-                for (size_t b = 0; b < edges.size() && !shared; ++b)
-                    shared = b != a && edges[b][0] == edges[a][1] && edges[b][1] == edges[a][0];
-                if (!shared) set.emitterEdges.push_back(edges[a]);
-            }
-        }
-        emitter.edgeCount = uint32_t(set.emitterEdges.size()) - emitter.firstEdge;
+        addAreaEmitter(set, scene, int(i), m.emitColor, areaFactor * m.surfaceLight, m.lightSubdivide, triangles,
+                       triangleNormals, coarse);
 
-        for (size_t t = 0; t < triangles.size(); ++t) {
-            AreaLight light;
-            for (int v = 0; v < 3; ++v)
-                light.vertices[v] = triangles[t][size_t(v)];
-            light.normal = triangleNormals[t];
-            light.centroid = (light.vertices[0] + light.vertices[1] + light.vertices[2]) / 3.0f;
-            light.area = 0.5f * glm::length(glm::cross(light.vertices[1] - light.vertices[0],
-                                                       light.vertices[2] - light.vertices[0]));
-            for (const glm::vec3& v : light.vertices)
-                light.radius = std::max(light.radius, glm::length(v - light.centroid));
-            light.color = m.emitColor;
-            light.value = emitter.value;
-            light.envelope = emitter.envelope + emitter.radius;
-            light.cutoffShare = light.area / emitter.area;
-            light.surface = int(i);
-            light.cluster = emitter.cluster;
-            set.areas.push_back(light);
-        }
-        emitter.pieceCount = uint32_t(set.areas.size()) - emitter.firstPiece;
-        set.emitters.push_back(emitter);
-
-        // One backsplash point light per emitting surface, in front of its centre, facing back.
-        if (m.backsplashFraction > 0.0f && m.backsplashDistance > 0.0f) {
-            PointLight splash;
-            splash.origin = emitter.centroid + emitter.normal * m.backsplashDistance;
-            splash.color = m.emitColor;
-            splash.photons = m.backsplashFraction * m.surfaceLight * emitter.area * options.areaScale * options.scale;
-            splash.envelope = std::sqrt(splash.photons / set.cutoff);
-            splash.cluster = scene.clusterAt(splash.origin);
-            splash.backsplash = true;
-            if (splash.photons > 0.0f) set.points.push_back(splash);
+        // Backsplash (as q3map2 does it): a copy of the emitter `distance` in front of it, facing back at it,
+        // emitting 7 × fraction of its value. It lights the emitting surface and what stands around it.
+        if (m.backsplashFraction > 0.0f && m.backsplashDistance > 0.0f && !m.sky) {
+            auto splashTriangle = [&](const std::array<glm::vec3, 3>& t, const glm::vec3& n) {
+                const glm::vec3 offset = n * m.backsplashDistance;
+                return std::array<glm::vec3, 3>{t[0] + offset, t[2] + offset, t[1] + offset};
+            };
+            std::vector<std::array<glm::vec3, 3>> splashTriangles, splashCoarse;
+            std::vector<glm::vec3> splashNormals;
+            for (size_t t = 0; t < triangles.size(); ++t) {
+                splashTriangles.push_back(splashTriangle(triangles[t], triangleNormals[t]));
+                splashNormals.push_back(-triangleNormals[t]);
+            }
+            for (const auto& t : coarse) {
+                const glm::vec3 n = glm::normalize(glm::cross(t[1] - t[0], t[2] - t[0]));
+                splashCoarse.push_back(splashTriangle(t, n));
+            }
+            addAreaEmitter(set, scene, int(i), m.emitColor,
+                           kBacksplashValueScale * m.backsplashFraction * areaFactor * m.surfaceLight,
+                           m.lightSubdivide, splashTriangles, splashNormals, splashCoarse);
         }
     }
     return set;

@@ -30,7 +30,6 @@ struct PointLight {
     float spotRadiusByDistance = 0.0f;          // cone radius per unit of distance along the axis
     float envelope = 0.0f;   // beyond this distance the contribution is under the cut-off
     int cluster = -1;        // PVS cluster of the origin (-1: outside or in solid: never culled)
-    bool backsplash = false; // made from an area light
 };
 
 struct SunLight {

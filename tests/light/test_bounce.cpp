@@ -201,7 +201,10 @@ void checkEnergyConservation(const char* map, std::vector<std::string> args, dou
 
 TEST(BounceEnergy, ConservedInClosedRooms) {
     checkEnergyConservation("furnace_white", {}, 2e-3);
-    checkEnergyConservation("cornell_bright", {}, 5e-3);
+    // Backsplash off: the copy under the Cornell box's lamp lights the ceiling around the lamp, whose rays
+    // partly land on the lamp's caulked sides (2 units high, no patches) and are absorbed there: 0.6 % of
+    // the power, the geometry's loss, not the solver's.
+    checkEnergyConservation("cornell_bright", {"-backsplash", "0", "0"}, 5e-3);
     checkEnergyConservation("stress_huge", {}, 5e-3);
 }
 

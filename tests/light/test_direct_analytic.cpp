@@ -176,6 +176,30 @@ TEST(DirectAnalytic, AreaLightGivesTheExactFormFactorOnTheFloor) {
     EXPECT_NEAR(0.75 * 1000 * parallelRectFormFactor(128, 0, -128, 128, -128, 128, 256), 135.3, 0.1);
 }
 
+// The default backsplash (shared/README.md): a copy of the emitter 23 units in front of it, facing back,
+// with 0.35 of its value. It lights the emitter's own face by the exact form factor of that copy and adds
+// nothing to the floor (it faces away from it).
+TEST(DirectAnalytic, BacksplashLightsTheEmitterAndNotTheFloor) {
+    const bsp::Bsp lit = q3test::compileTestMap("plates", "");
+    int checked = 0;
+    for (int y = -112; y <= 112; y += 32)
+        for (int x = -112; x <= 112; x += 32) {
+            const double f = parallelRectFormFactor(x, y, -128, 128, -128, 128, 23);
+            const float want = float(0.75 * 0.35 * 100 * f);
+            const auto got = q3test::lightmapAt(lit, glm::vec3(float(x), float(y), 256.0f), {0, 0, -1});
+            ASSERT_TRUE(got) << "emitter at " << x << " " << y;
+            EXPECT_NEAR(got->x, want, 0.75f + 0.02f * want) << "emitter at " << x << " " << y;
+            const double floorF = parallelRectFormFactor(x, y, -128, 128, -128, 128, 256);
+            const auto floor = q3test::lightmapAt(lit, glm::vec3(float(x), float(y), 0.0f), {0, 0, 1});
+            ASSERT_TRUE(floor);
+            EXPECT_NEAR(floor->x, 0.75 * 100 * floorF, 0.75 + 0.01 * 0.75 * 100 * floorF) << "floor at " << x << " " << y;
+            ++checked;
+        }
+    EXPECT_EQ(checked, 64);
+    // The emitter's centre: F = 0.974 of the copy 23 units away.
+    EXPECT_NEAR(0.75 * 0.35 * 100 * parallelRectFormFactor(0, 0, -128, 128, -128, 128, 23), 25.57, 0.01);
+}
+
 TEST(DirectAnalytic, FurnaceDirectLightIsUniformUpToTheEdges) {
     // Six emitting faces, backsplash off: each inner point sees emitters over its whole hemisphere, so
     // E = 0.75 · 50 · ΣF = 37.5 everywhere, including the outermost luxels (q3map2 reads ~27 % low there).

@@ -233,21 +233,6 @@ fs::path SceneBuilder::write(const fs::path& root, const std::string& name) cons
 
 namespace {
 
-glm::vec3 samplePage(const bsp::Bsp& b, int page, float s, float t) {
-    const float x = s * bsp::kLightmapSize - 0.5f, y = t * bsp::kLightmapSize - 0.5f;
-    const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
-    const float fx = x - float(x0), fy = y - float(y0);
-    const uint8_t* data = b.lightmaps.data() + size_t(page) * bsp::kLightmapBytes;
-    auto texel = [&](int tx, int ty) {
-        tx = std::clamp(tx, 0, bsp::kLightmapSize - 1);
-        ty = std::clamp(ty, 0, bsp::kLightmapSize - 1);
-        const uint8_t* p = data + (size_t(ty) * bsp::kLightmapSize + size_t(tx)) * 3;
-        return glm::vec3(p[0], p[1], p[2]);
-    };
-    return (texel(x0, y0) * (1 - fx) + texel(x0 + 1, y0) * fx) * (1 - fy) +
-           (texel(x0, y0 + 1) * (1 - fx) + texel(x0 + 1, y0 + 1) * fx) * fy;
-}
-
 glm::vec3 xyzOf(const bsp::DrawVert& v) {
     return {v.xyz[0], v.xyz[1], v.xyz[2]};
 }
@@ -278,7 +263,7 @@ std::optional<glm::vec3> lightmapOfSurfaceAt(const bsp::Bsp& b, int surface, con
         for (int k = 0; k < 2; ++k)
             lm[k] = (st(i0, j0, k) * (1 - fx) + st(i0 + 1, j0, k) * fx) * (1 - fy) +
                     (st(i0, j0 + 1, k) * (1 - fx) + st(i0 + 1, j0 + 1, k) * fx) * fy;
-        return samplePage(b, s.lightmapNum, lm[0], lm[1]);
+        return q3test::samplePage(b, s.lightmapNum, lm[0], lm[1]);
     }
     for (int k = 0; k + 2 < s.numIndexes; k += 3) {
         const bsp::DrawVert* v[3];
@@ -294,7 +279,7 @@ std::optional<glm::vec3> lightmapOfSurfaceAt(const bsp::Bsp& b, int surface, con
         const float bv = (d11 * d20 - d01 * d21) / denom, bw = (d00 * d21 - d01 * d20) / denom,
                     bu = 1 - bv - bw;
         if (bu < -1e-4f || bv < -1e-4f || bw < -1e-4f) continue;
-        return samplePage(b, s.lightmapNum,
+        return q3test::samplePage(b, s.lightmapNum,
                           bu * v[0]->lightmap[0] + bv * v[1]->lightmap[0] + bw * v[2]->lightmap[0],
                           bu * v[0]->lightmap[1] + bv * v[1]->lightmap[1] + bw * v[2]->lightmap[1]);
     }

@@ -107,6 +107,22 @@ int run(const std::string& command, std::string* output) {
 
 namespace q3test {
 
+glm::vec3 samplePage(const bsp::Bsp& b, int page, float s, float t) {
+    // Bilinear filtering as the engine does: texel centres at (i + 0.5) / 128.
+    const float x = s * bsp::kLightmapSize - 0.5f, y = t * bsp::kLightmapSize - 0.5f;
+    const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+    const float fx = x - float(x0), fy = y - float(y0);
+    const uint8_t* data = b.lightmaps.data() + size_t(page) * bsp::kLightmapBytes;
+    auto texel = [&](int tx, int ty) {
+        tx = std::clamp(tx, 0, bsp::kLightmapSize - 1);
+        ty = std::clamp(ty, 0, bsp::kLightmapSize - 1);
+        const uint8_t* p = data + (size_t(ty) * bsp::kLightmapSize + size_t(tx)) * 3;
+        return glm::vec3(p[0], p[1], p[2]);
+    };
+    return (texel(x0, y0) * (1 - fx) + texel(x0 + 1, y0) * fx) * (1 - fy) +
+           (texel(x0, y0 + 1) * (1 - fx) + texel(x0 + 1, y0 + 1) * fx) * fy;
+}
+
 std::optional<glm::vec3> lightmapAt(const bsp::Bsp& b, const glm::vec3& point, const glm::vec3& normal) {
     for (const bsp::Surface& s : b.surfaces) {
         if (s.lightmapNum < 0 || (s.surfaceType != bsp::SurfacePlanar && s.surfaceType != bsp::SurfaceTriangles))
@@ -138,19 +154,7 @@ std::optional<glm::vec3> lightmapAt(const bsp::Bsp& b, const glm::vec3& point, c
             if (bu < kEps || bv < kEps || bw < kEps) continue;
             const float st[2] = {bu * v[0]->lightmap[0] + bv * v[1]->lightmap[0] + bw * v[2]->lightmap[0],
                                  bu * v[0]->lightmap[1] + bv * v[1]->lightmap[1] + bw * v[2]->lightmap[1]};
-            // Bilinear filtering as the engine does: texel centres at (i + 0.5) / 128.
-            const float x = st[0] * bsp::kLightmapSize - 0.5f, y = st[1] * bsp::kLightmapSize - 0.5f;
-            const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
-            const float fx = x - float(x0), fy = y - float(y0);
-            const uint8_t* page = b.lightmaps.data() + size_t(s.lightmapNum) * bsp::kLightmapBytes;
-            auto texel = [&](int tx, int ty) {
-                tx = std::clamp(tx, 0, bsp::kLightmapSize - 1);
-                ty = std::clamp(ty, 0, bsp::kLightmapSize - 1);
-                const uint8_t* t = page + (size_t(ty) * bsp::kLightmapSize + size_t(tx)) * 3;
-                return glm::vec3(t[0], t[1], t[2]);
-            };
-            return (texel(x0, y0) * (1 - fx) + texel(x0 + 1, y0) * fx) * (1 - fy) +
-                   (texel(x0, y0 + 1) * (1 - fx) + texel(x0 + 1, y0 + 1) * fx) * fy;
+            return samplePage(b, s.lightmapNum, st[0], st[1]);
         }
     }
     return std::nullopt;
