@@ -215,7 +215,7 @@ glm::vec3 DirectLighting::pointLightAt(const PointLight& light, const glm::vec3&
 }
 
 glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point, const glm::vec3* normal,
-                                     int cluster, bool receiveShadows, DirectStats& stats) const {
+                                     int cluster, bool receiveShadows, DirectStats& stats, bool nearField) const {
     const auto& vis = scene_.bsp->visibility;
     const glm::vec3 gap = glm::max(glm::max(e.mins - point, point - e.maxs), glm::vec3(0.0f));
     const float boxDistance = glm::length(gap);
@@ -272,7 +272,7 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
     const float value = e.value * f;
     if (value < lights_.cutoff) return glm::vec3(0.0f);
     if (!receiveShadows) return e.color * value;
-    if (distance > 2.0f * e.radius) return e.color * value * visibility(e.centroid + e.normal * 0.25f);
+    if (!nearField || distance > 2.0f * e.radius) return e.color * value * visibility(e.centroid + e.normal * 0.25f);
 
     // Near field: the visible fraction, from shadow rays to pieces made by bisecting the longest edge
     // while a piece is closer than `split` of its radii. Each ray is weighted by its piece's point-source

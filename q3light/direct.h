@@ -54,10 +54,12 @@ class DirectLighting {
                       bool receiveShadows, DirectStats& stats) const;
 
     // For the light grid: calls `visit(directionToLight, color)` for each light reaching `point` (no
-    // surface: the colour is what a surface facing the light would get).
+    // surface: the colour is what a surface facing the light would get). `nearField` false: an emitter's
+    // visibility is one shadow ray to its centre at any distance (the grid's 64-unit cells cannot show a
+    // penumbra; q3map2's grid traces one ray per light too).
     template <typename Visit>
     void forEachLight(const glm::vec3& point, const LightCandidates& candidates, DirectStats& stats,
-                      Visit&& visit) const;
+                      Visit&& visit, bool nearField = true) const;
 
     const LightSet& lights() const { return lights_; }
     const Scene& scene() const { return scene_; }
@@ -72,7 +74,7 @@ class DirectLighting {
     // One emitting surface's light at a point (near: its pieces; far: the whole surface). `normal`
     // nullptr: a receiver facing the emitter (the grid).
     glm::vec3 emitterAt(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3* normal, int cluster,
-                        bool receiveShadows, DirectStats& stats) const;
+                        bool receiveShadows, DirectStats& stats, bool nearField = true) const;
     // Sky domes at a surface point: stratified cosine-weighted rays that must reach the sky.
     glm::vec3 skyAt(const glm::vec3& point, const glm::vec3& normal, bool receiveShadows, DirectStats& stats) const;
 
@@ -114,7 +116,7 @@ glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const g
 
 template <typename Visit>
 void DirectLighting::forEachLight(const glm::vec3& point, const LightCandidates& candidates, DirectStats& stats,
-                                  Visit&& visit) const {
+                                  Visit&& visit, bool nearField) const {
     const int cluster = scene_.clusterAt(point);
     for (uint32_t index : candidates.points) {
         const PointLight& light = lights_.points[index];
@@ -132,7 +134,7 @@ void DirectLighting::forEachLight(const glm::vec3& point, const LightCandidates&
     for (uint32_t index : candidates.areas) {
         const AreaEmitter& e = lights_.emitters[index];
         ++stats.lightTests;
-        const glm::vec3 c = emitterAt(e, point, nullptr, cluster, true, stats);
+        const glm::vec3 c = emitterAt(e, point, nullptr, cluster, true, stats, nearField);
         if (c.x + c.y + c.z > 0.0f) visit(glm::normalize(e.centroid - point), c);
     }
     if (!lights_.skies.empty()) {

@@ -63,9 +63,10 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
                         glm::vec3 direction, color;
                     };
                     std::vector<Contribution> contributions;
-                    lighting.forEachLight(p, all, st, [&](const glm::vec3& dir, const glm::vec3& color) {
-                        contributions.push_back({dir, color});
-                    });
+                    lighting.forEachLight(
+                        p, all, st,
+                        [&](const glm::vec3& dir, const glm::vec3& color) { contributions.push_back({dir, color}); },
+                        /*nearField=*/false);
                     GridCellLight cell;
                     glm::vec3 weighted(0.0f);
                     for (const auto& c : contributions)
