@@ -208,3 +208,30 @@ TEST(Phong, OnlyCoincidentVerticesAreMerged) {
 }
 
 } // namespace
+
+namespace {
+
+// Vertices of `lit` whose normal differs from the unlit input's by more than 1e-4.
+int changedNormals(const bsp::Bsp& input, const bsp::Bsp& lit) {
+    int changed = 0;
+    for (size_t i = 0; i < input.drawVerts.size() && i < lit.drawVerts.size(); ++i)
+        for (int k = 0; k < 3; ++k)
+            if (std::abs(input.drawVerts[i].normal[k] - lit.drawVerts[i].normal[k]) > 1e-4f) {
+                ++changed;
+                break;
+            }
+    return changed;
+}
+
+} // namespace
+
+// The command line: -shadeangle A smooths the pointlights room's 90° corners only when A > 90, -shade as
+// 179°, and the smoothed normals are what the lit BSP holds. Without them no normal changes.
+TEST(Phong, ShadeOptionsSmoothTheMapsNormals) {
+    const bsp::Bsp input = bsp::readBsp(q3test::testMapsBase() + "/baseq3/maps/pointlights.bsp");
+    EXPECT_EQ(changedNormals(input, q3test::compileTestMap("pointlights", "-fast")), 0);
+    EXPECT_EQ(changedNormals(input, q3test::compileTestMap("pointlights", "-fast -shadeangle 60")), 0);
+    const int smoothed = changedNormals(input, q3test::compileTestMap("pointlights", "-fast -shadeangle 100"));
+    EXPECT_GT(smoothed, 0);
+    EXPECT_EQ(changedNormals(input, q3test::compileTestMap("pointlights", "-fast -shade")), smoothed);
+}
