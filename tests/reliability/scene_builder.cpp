@@ -33,6 +33,18 @@ bsp::DrawVert vertex(const glm::vec3& p, const glm::vec3& n) {
     return v;
 }
 
+// A surface as the BSP stage leaves it: no fog, no lightmap yet.
+bsp::Surface unlitSurface(int shader, int32_t type, int32_t firstVert, int32_t numVerts) {
+    bsp::Surface s{};
+    s.shaderNum = shader;
+    s.fogNum = -1;
+    s.surfaceType = type;
+    s.firstVert = firstVert;
+    s.numVerts = numVerts;
+    s.lightmapNum = bsp::kLightmapByVertex;
+    return s;
+}
+
 std::string vecText(const glm::vec3& v) {
     char text[96];
     std::snprintf(text, sizeof text, "%g %g %g", double(v.x), double(v.y), double(v.z));
@@ -68,15 +80,10 @@ int SceneBuilder::plane(const glm::vec3& normal, float dist) {
 
 int SceneBuilder::quad(const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v,
                        const glm::vec3& normal, const std::string& shader) {
-    bsp::Surface s{};
-    s.shaderNum = shaderIndex(shader, 0, kContentsSolid);
-    s.fogNum = -1;
-    s.surfaceType = bsp::SurfacePlanar;
-    s.firstVert = int32_t(bsp_.drawVerts.size());
-    s.numVerts = 4;
+    bsp::Surface s = unlitSurface(shaderIndex(shader, 0, kContentsSolid), bsp::SurfacePlanar,
+                                  int32_t(bsp_.drawVerts.size()), 4);
     s.firstIndex = int32_t(bsp_.drawIndexes.size());
     s.numIndexes = 6;
-    s.lightmapNum = bsp::kLightmapByVertex;
     const glm::vec3 n = glm::normalize(normal);
     for (const glm::vec3& p : {corner, corner + u, corner + u + v, corner + v})
         bsp_.drawVerts.push_back(vertex(p, n));
@@ -95,13 +102,8 @@ int SceneBuilder::quad(const glm::vec3& corner, const glm::vec3& u, const glm::v
 
 int SceneBuilder::flatPatch(const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v,
                             const glm::vec3& normal, const std::string& shader) {
-    bsp::Surface s{};
-    s.shaderNum = shaderIndex(shader, 0, kContentsSolid);
-    s.fogNum = -1;
-    s.surfaceType = bsp::SurfacePatch;
-    s.firstVert = int32_t(bsp_.drawVerts.size());
-    s.numVerts = 9;
-    s.lightmapNum = bsp::kLightmapByVertex;
+    bsp::Surface s = unlitSurface(shaderIndex(shader, 0, kContentsSolid), bsp::SurfacePatch,
+                                  int32_t(bsp_.drawVerts.size()), 9);
     s.patchWidth = 3;
     s.patchHeight = 3;
     const glm::vec3 n = glm::normalize(normal);
