@@ -266,8 +266,24 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
     } else if (e.planar && e.edgeCount > 0 && boxInFront(e.mins, e.maxs, point, n)) {
         f = pointToOutlineFormFactor(point, n, &lights_.emitterEdges[e.firstEdge], int(e.edgeCount));
     } else {
-        for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t)
-            f += pointToPolygonFormFactor(point, n, lights_.emitterTriangles[t].data(), 3);
+        // Triangle by triangle: exact near the point, a point source beyond 5 of its own radii (the same
+        // (r/d)² rule as above, per triangle), which spares curved emitters most of the exact integrals.
+        for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
+            const auto& tri = lights_.emitterTriangles[t];
+            const glm::vec3 c = (tri[0] + tri[1] + tri[2]) / 3.0f;
+            const glm::vec3 d = c - point;
+            const float d2 = glm::dot(d, d);
+            float r2 = 0.0f;
+            for (const glm::vec3& v : tri)
+                r2 = std::max(r2, glm::dot(v - c, v - c));
+            if (d2 > 25.0f * r2) {
+                const glm::vec3 an = glm::cross(tri[1] - tri[0], tri[2] - tri[0]) * 0.5f; // area × normal (front)
+                const float cosR = glm::dot(n, d), cosE = glm::dot(an, d);
+                if (cosR > 0.0f && cosE < 0.0f) f += -cosE * cosR / (3.14159265f * d2 * d2);
+            } else {
+                f += pointToPolygonFormFactor(point, n, tri.data(), 3);
+            }
+        }
     }
     const float value = e.value * f;
     if (value < lights_.cutoff) return glm::vec3(0.0f);
@@ -291,19 +307,16 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
         while (top > 0) {
             const Piece piece = stack[--top];
             const glm::vec3 centre = (piece.v[0] + piece.v[1] + piece.v[2]) / 3.0f;
-            float radius = 0.0f, longest = 0.0f;
-            int longestEdge = 0;
-            for (int k = 0; k < 3; ++k) {
-                radius = std::max(radius, glm::length(piece.v[k] - centre));
-                const float edge = glm::length(piece.v[(k + 1) % 3] - piece.v[k]);
-                if (edge > longest) {
-                    longest = edge;
-                    longestEdge = k;
-                }
-            }
+            // Squared lengths: this loop runs per piece per luxel, and only the leaves need a distance.
+            auto length2 = [](const glm::vec3& a) { return glm::dot(a, a); };
+            const float radius2 = std::max({length2(piece.v[0] - centre), length2(piece.v[1] - centre),
+                                            length2(piece.v[2] - centre)});
+            const float edge2[3] = {length2(piece.v[1] - piece.v[0]), length2(piece.v[2] - piece.v[1]),
+                                    length2(piece.v[0] - piece.v[2])};
+            const int longestEdge = edge2[0] >= edge2[1] ? (edge2[0] >= edge2[2] ? 0 : 2) : (edge2[1] >= edge2[2] ? 1 : 2);
             const glm::vec3 toPiece = centre - point;
-            const float d = glm::length(toPiece);
-            if (d < split * radius && longest > e.finestEdge && top + 2 <= 64) {
+            const float d2 = length2(toPiece);
+            if (d2 < split * split * radius2 && edge2[longestEdge] > e.finestEdge * e.finestEdge && top + 2 <= 64) {
                 // Bisect the longest edge: long thin emitters (light strips) split along their length only.
                 const glm::vec3& a = piece.v[longestEdge];
                 const glm::vec3& b = piece.v[(longestEdge + 1) % 3];
@@ -313,7 +326,8 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
                 stack[top++] = {{mid, b, c}};
                 continue;
             }
-            if (d <= 0.0f) continue;
+            if (d2 <= 0.0f) continue;
+            const float d = std::sqrt(d2);
             const glm::vec3 l = toPiece / d;
             const glm::vec3 pieceNormal = glm::cross(piece.v[1] - piece.v[0], piece.v[2] - piece.v[0]);
             const float pieceArea = 0.5f * glm::length(pieceNormal);
