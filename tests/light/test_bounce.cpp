@@ -637,6 +637,37 @@ TEST(BounceBinary, BounceGridAddsTheIndirectLightToTheGrid) {
     std::printf("furnace -bounce 2: luxels × %.3f, grid × %.3f with -bouncegrid\n", luxelGain, gridGain);
 }
 
+// q3map2's own figures for furnace_white (shared/README.md): mean 16.3 direct, 37 after 8 bounces. Our
+// mean is over points spread evenly over the six inner faces (the lamp included); q3map2's outermost luxels
+// read ~27 % low, so its direct mean sits a little under ours.
+TEST(BounceBinary, FurnaceWhiteMatchesQ3map2sFigures) {
+    const auto faceMean = [](const bsp::Bsp& b) {
+        double sum = 0;
+        int n = 0;
+        for (float u = -248; u <= 248; u += 16)
+            for (float v = 8; v <= 504; v += 16) {
+                const float w = u, h = v - 256.0f; // floor/ceiling use (u, h) over [-256, 256]²
+                const std::pair<glm::vec3, glm::vec3> probes[6] = {
+                    {{w, h, 0}, {0, 0, 1}},    {{w, h, 512}, {0, 0, -1}}, {{-256, w, v}, {1, 0, 0}},
+                    {{256, w, v}, {-1, 0, 0}}, {{w, -256, v}, {0, 1, 0}}, {{w, 256, v}, {0, -1, 0}}};
+                for (const auto& [point, normal] : probes)
+                    if (const auto value = q3test::lightmapAt(b, point, normal)) {
+                        sum += value->x;
+                        ++n;
+                    }
+            }
+        EXPECT_EQ(n, 6 * 32 * 32);
+        return sum / std::max(n, 1);
+    };
+    const double direct = faceMean(q3test::compileTestMap("furnace_white", ""));
+    const double bounced = faceMean(q3test::compileTestMap("furnace_white", "-bounce 8"));
+    std::printf("furnace_white: mean %.2f direct (q3map2 16.3), %.2f after 8 bounces (q3map2 37)\n", direct,
+                bounced);
+    EXPECT_NEAR(direct, 16.3, 0.08 * 16.3);
+    EXPECT_GE(direct, 16.3 * 0.98);
+    EXPECT_NEAR(bounced, 37.0, 0.05 * 37.0);
+}
+
 TEST(BounceBinary, ReflectanceOfOneOrMoreIsAClearError) {
     // -bouncescale 10 makes r = 5 ρ whichever way the scale is counted: refused, naming the shader.
     const auto dir = q3test::tempDir("bounce_refuse");
