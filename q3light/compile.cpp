@@ -101,7 +101,8 @@ void addVertexBounce(const Scene& scene, const BounceSolution& bounce, std::vect
 }
 
 // -bouncegrid: each cell's incoming bounced light split into directed and ambient parts the way the
-// direct lights are (lightgrid.cpp), along the cell's existing dominant direction.
+// direct lights are (lightgrid.h), along the cell's existing dominant direction (without the extra eighth
+// of the directed colour, which q3map2 adds for direct light only).
 void addGridBounce(const BounceSolution& bounce, const GridDimensions& dims, std::vector<GridCellLight>& cells) {
     tbb::parallel_for(size_t(0), cells.size(), [&](size_t index) {
         const int x = int(index % size_t(dims.counts[0]));
@@ -112,7 +113,7 @@ void addGridBounce(const BounceSolution& bounce, const GridDimensions& dims, std
         bounce.forEachIncoming(p, 64, [&](const glm::vec3& dir, const glm::vec3& colour) {
             const float along = std::max(glm::dot(dir, cell.direction), 0.0f);
             cell.directed += colour * along;
-            cell.ambient += colour * (1.0f - along) * 0.5f;
+            cell.ambient += colour * (1.0f - along) * kGridAmbientShare;
         });
     });
 }

@@ -72,12 +72,15 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
                     for (const auto& c : contributions)
                         weighted += c.direction * (c.color.x + c.color.y + c.color.z);
                     if (glm::length(weighted) > 0.0f) cell.direction = glm::normalize(weighted);
+                    // q3map2's split, so that models keep their look: what the dominant direction does not
+                    // carry goes to the ambient at a quarter, and an eighth of the directed colour is added
+                    // to the ambient so that a model's far side is not black.
                     for (const auto& c : contributions) {
                         const float along = std::max(glm::dot(c.direction, cell.direction), 0.0f);
                         cell.directed += c.color * along;
-                        // What the dominant direction does not carry lights a model from all sides.
-                        cell.ambient += c.color * (1.0f - along) * 0.5f;
+                        cell.ambient += c.color * (1.0f - along) * kGridAmbientShare;
                     }
+                    cell.ambient += cell.directed * kGridAmbientFromDirected;
                     cells[(size_t(z) * dims.counts[1] + y) * dims.counts[0] + x] = cell;
                 }
             progress.advance();

@@ -27,6 +27,12 @@ struct GridDimensions {
 GridDimensions gridDimensions(const glm::vec3& worldMins, const glm::vec3& worldMaxs, glm::vec3 gridSize);
 
 // Linear light per cell before the byte conversion, 0–255 units.
+// How a cell's contributions c_i (direction d_i) split, with d the dominant direction (q3map2's model):
+//   directed = Σ c_i max(0, d_i·d),  ambient = Σ c_i (1 − max(0, d_i·d)) · kGridAmbientShare
+//                                             + directed · kGridAmbientFromDirected
+constexpr float kGridAmbientShare = 0.25f;
+constexpr float kGridAmbientFromDirected = 0.125f;
+
 struct GridCellLight {
     glm::vec3 ambient{0.0f};
     glm::vec3 directed{0.0f};

@@ -2,10 +2,13 @@
 // shared/README.md). The reference values are computed here from the light model's equations, with an
 // independent visibility test, not taken from the compiler.
 #include <cmath>
+#include <cstdio>
 
 #include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
 #include <gtest/gtest.h>
 
+#include "q3light/lightgrid.h"
 #include "support/test_support.h"
 
 namespace {
@@ -247,4 +250,30 @@ TEST(DirectAnalytic, TinyGeometryStaysFinite) {
         EXPECT_GE(v.lightmap[0], 0.0f);
         EXPECT_LE(v.lightmap[0], 1.0f);
     }
+}
+
+// The light grid of the sun court: a cell the sun reaches gets the sun's 200 as its directed colour (a model
+// facing the sun), an eighth of it as ambient (q3map2's split, lightgrid.h), and the sun's direction;
+// a cell in a wall's shadow gets nothing.
+TEST(DirectAnalytic, SunlitGridCellsHoldTheSunAndAnEighthAsAmbient) {
+    const bsp::Bsp lit = q3test::compileTestMap("sun", "");
+    const float elevation = glm::radians(60.0f), azimuth = glm::radians(45.0f);
+    const glm::vec3 sun(std::cos(azimuth) * std::cos(elevation), std::sin(azimuth) * std::cos(elevation),
+                        std::sin(elevation));
+    int sunlit = 0, dark = 0;
+    for (const bsp::GridPoint& g : lit.lightGrid) {
+        if (g.directed[0] == 0) {
+            EXPECT_EQ(g.ambient[0], 0);
+            ++dark;
+            continue;
+        }
+        if (g.directed[0] < 150) continue; // partly shadowed or nudged out of a wall
+        ++sunlit;
+        EXPECT_NEAR(g.directed[0], 200, 1);
+        EXPECT_NEAR(g.ambient[0], 25, 1);
+        EXPECT_GT(glm::dot(q3l::decodeGridDirection(g.latLong), sun), std::cos(glm::radians(3.0f)));
+    }
+    EXPECT_GT(sunlit, 10);
+    EXPECT_GT(dark, 0);
+    std::printf("sun court grid: %d sunlit cells, %d dark\n", sunlit, dark);
 }
