@@ -12,7 +12,7 @@
 // patch centres and added to their direct light. See docs/radiosity.md.
 //
 // Effective reflectance (q3map2 units): r = ρ · q3map_bounceScale · bounceScale · 562.5 / 255
-// (= 0.5515 ρ with the default -bouncescale 0.25).
+// (= 0.5515 ρ with the default bounceScale 0.25; q3map2's -bouncescale F multiplies it: 1.81333 gives r = ρ).
 #pragma once
 
 #include <cstdint>

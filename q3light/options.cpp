@@ -35,6 +35,8 @@ struct Parser {
     CLI::App app{"q3light: the Quake 3 light compiler (drop-in for q3map2 -light)", "q3light"};
     LightOptions o;
     std::vector<float> backsplash;
+    // Factors on q3map2's defaults (LightOptions holds the products).
+    float pointFactor = 1.0f, areaFactor = 1.0f, skyFactor = 1.0f, scaleFactor = 1.0f, bounceFactor = 1.0f;
     std::string gameName;
     bool modeLight = false;
     bool keepLights = false;
@@ -94,13 +96,14 @@ struct Parser {
                      "Deluxe maps: the dominant light direction after each lightmap page");
         app.add_option("--deluxemode", o.deluxeMode, "Deluxe directions: 0 world space, 1 tangent space")
             ->check(CLI::Range(0, 1));
-        app.add_option("--pointscale", o.pointScale, "Point light photons per 'light' unit (7500)");
-        app.add_option("--areascale", o.areaScale, "Area light scale (0.25)");
-        app.add_option("--skyscale", o.skyScale, "Sun and sky light scale");
-        app.add_option("--scale", o.scale, "Scale of all lights");
+        // As in q3map2, the scales multiply the defaults (-pointscale 2: 15000 photons per unit of "light").
+        app.add_option("--pointscale,--point", pointFactor, "Multiply point lights' photons (7500 per 'light' unit)");
+        app.add_option("--areascale,--area", areaFactor, "Multiply area lights' scale (0.25)");
+        app.add_option("--skyscale,--sky", skyFactor, "Multiply sun and sky light");
+        app.add_option("--scale", scaleFactor, "Multiply all light: point, area, sky and bounce");
         app.add_option("--backsplash", backsplash, "Area-light backsplash fraction and distance")->expected(2);
         app.add_option("--bounce", o.bounce, "Radiosity bounces (0: none)")->check(CLI::Range(0, 1000));
-        app.add_option("--bouncescale", o.bounceScale, "Bounce scale (q3map2 units; 0.25)");
+        app.add_option("--bouncescale", bounceFactor, "Multiply the bounce scale (0.25; 1.81333 makes r = rho)");
         app.add_option("--bouncerays", o.bounceRays, "First-bounce rays per patch (64)")->check(CLI::Range(1, 1 << 20));
         app.add_option("--bouncepatch", o.bouncePatch, "Radiosity patch size, map units (16)")
             ->check(CLI::Range(1.0f, 4096.0f));
@@ -178,6 +181,11 @@ std::optional<LightOptions> parseLightOptions(int argc, char** argv) {
     }
     LightOptions o = p.o;
     o.commandLine = commandLine;
+    o.pointScale *= p.pointFactor;
+    o.areaScale *= p.areaFactor;
+    o.skyScale *= p.skyFactor;
+    o.scale *= p.scaleFactor;
+    o.bounceScale *= p.bounceFactor * p.scaleFactor; // q3map2's -scale scales bounced light too
     if (p.backsplash.size() == 2) {
         o.backsplashFraction = p.backsplash[0];
         o.backsplashDistance = p.backsplash[1];

@@ -60,16 +60,18 @@ struct LightOptions {
     int deluxeMode = 0;      // -deluxemode 0: world space, 1: tangent space
 
     // Scales (q3map2 semantics)
-    float pointScale = 7500.0f; // -pointscale: photons per unit of a light entity's "light" value
-    float areaScale = 0.25f;    // -areascale: q3map2's area-light scale (0.25 by default)
-    float skyScale = 1.0f;      // -skyscale
-    float scale = 1.0f;         // -scale: all lights
+    // The command line's -pointscale, -areascale, -skyscale, -scale and -bouncescale multiply these
+    // defaults, as in q3map2.
+    float pointScale = 7500.0f; // photons per unit of a light entity's "light" value
+    float areaScale = 0.25f;    // q3map2's area-light scale
+    float skyScale = 1.0f;      // sun and sky
+    float scale = 1.0f;         // all direct light (-scale; it multiplies bounceScale too)
     float backsplashFraction = 0.05f; // -backsplash F D
     float backsplashDistance = 23.0f;
 
     // Bounce (radiosity)
     int bounce = 0;             // -bounce N: 0 = none
-    float bounceScale = 0.25f;  // -bouncescale
+    float bounceScale = 0.25f;  // 0.25 × -bouncescale × -scale
     int bounceRays = 64;        // -bouncerays N: first-bounce rays per patch (our extension)
     float bouncePatch = 16.0f;  // -bouncepatch U: patch side, map units (our extension)
     bool bounceGrid = false;    // -bouncegrid: the light grid gets bounced light too

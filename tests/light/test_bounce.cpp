@@ -669,7 +669,7 @@ TEST(BounceBinary, FurnaceWhiteMatchesQ3map2sFigures) {
 }
 
 TEST(BounceBinary, ReflectanceOfOneOrMoreIsAClearError) {
-    // -bouncescale 10 makes r = 5 ρ whichever way the scale is counted: refused, naming the shader.
+    // -bouncescale 10 makes bounceScale 2.5 and r = 5.5 ρ: refused, naming the shader.
     const auto dir = q3test::tempDir("bounce_refuse");
     std::filesystem::copy(q3test::testMapsBase(), dir, std::filesystem::copy_options::recursive);
     std::string output;
