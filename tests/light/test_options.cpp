@@ -28,7 +28,8 @@ TEST(LightOptions, ScalesMultiplyQ3map2sDefaults) {
     EXPECT_EQ(defaults.pointScale, 7500.0f);
     EXPECT_EQ(defaults.areaScale, 0.25f);
     EXPECT_EQ(defaults.bounceScale, 0.25f);
-    const q3l::LightOptions o = parse({"-pointscale", "2", "-areascale", "0.5", "-skyscale", "3", "-bouncescale", "2"});
+    const q3l::LightOptions o =
+        parse({"-pointscale", "2", "-areascale", "0.5", "-skyscale", "3", "-bouncescale", "2"});
     EXPECT_EQ(o.pointScale, 15000.0f);
     EXPECT_EQ(o.areaScale, 0.125f);
     EXPECT_EQ(o.skyScale, 3.0f);
