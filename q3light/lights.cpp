@@ -337,7 +337,7 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
             set.skies.push_back({shader->skyLight->value * options.skyScale * options.scale, glm::vec3(1.0f)});
     }
     set.skySamples = options.faster ? 8 : options.fast ? 16 : 32;
-    set.nearFieldSplit = options.faster ? 1.0f : options.fast ? 1.5f : 2.0f;
+    set.nearFieldSplit = options.faster ? 1.0f : options.fast ? 1.0f : 2.0f;
 
     // Emitting surfaces become area lights: their triangles, subdivided.
     const float areaFactor = 3.0f * options.areaScale * options.scale;
