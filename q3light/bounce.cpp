@@ -72,7 +72,14 @@ BounceSettings bounceSettings(const LightOptions& options) {
     BounceSettings settings;
     settings.maxBounces = std::max(options.bounce, 0);
     settings.bounceScale = options.bounceScale;
-    settings.raysPerPatch = options.bounceRays;
+    // -fast halves the rays: docs/performance.md measures 23.8 % of the mean indirect light as RMS error
+    // at 32 rays against 17.5 % at 64 on oacmpdm5 (0.47 against 0.35 lightmap units), for 56 % of the time.
+    const bool fast = options.fast || options.faster;
+    if (options.bounceRays > 0)
+        settings.raysPerPatch = options.bounceRays;
+    else if (fast)
+        settings.raysPerPatch = 32;
+    if (fast) settings.gatherRays = 32;
     settings.patchSize = options.bouncePatch;
     return settings;
 }

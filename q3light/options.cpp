@@ -104,7 +104,7 @@ struct Parser {
         app.add_option("--backsplash", backsplash, "Area-light backsplash fraction and distance")->expected(2);
         app.add_option("--bounce", o.bounce, "Radiosity bounces (0: none)")->check(CLI::Range(0, 1000));
         app.add_option("--bouncescale", bounceFactor, "Multiply the bounce scale (0.25; 1.81333 makes r = rho)");
-        app.add_option("--bouncerays", o.bounceRays, "First-bounce rays per patch (64)")->check(CLI::Range(1, 1 << 20));
+        app.add_option("--bouncerays", o.bounceRays, "First-bounce rays per patch (64; 32 with -fast)")->check(CLI::Range(1, 1 << 20));
         app.add_option("--bouncepatch", o.bouncePatch, "Radiosity patch size, map units (16)")
             ->check(CLI::Range(1.0f, 4096.0f));
         app.add_flag("--bouncegrid", o.bounceGrid, "Add bounced light to the light grid");

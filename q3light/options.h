@@ -72,7 +72,7 @@ struct LightOptions {
     // Bounce (radiosity)
     int bounce = 0;             // -bounce N: 0 = none
     float bounceScale = 0.25f;  // 0.25 × -bouncescale × -scale
-    int bounceRays = 64;        // -bouncerays N: first-bounce rays per patch (our extension)
+    int bounceRays = 0;         // -bouncerays N: first-bounce rays per patch (our extension); 0: 64, 32 with -fast
     float bouncePatch = 16.0f;  // -bouncepatch U: patch side, map units (our extension)
     bool bounceGrid = false;    // -bouncegrid: the light grid gets bounced light too
     float shadeAngle = 0.0f;    // -shade (179°) / -shadeangle A: smooth normals of every surface; 0: by shader
