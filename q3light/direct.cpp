@@ -252,22 +252,12 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
         const float cosReceiver = glm::dot(n, l), cosEmitter = -glm::dot(e.normal, l);
         if (cosReceiver > 0.0f && cosEmitter > 0.0f)
             f = e.area * cosReceiver * cosEmitter / (3.14159265f * distance * distance);
-    } else if (!e.planar && distance > 5.0f * e.radius) {
-        // A curved emitter far away: each of its triangles as a point source.
-        for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
-            const auto& tri = lights_.emitterTriangles[t];
-            const glm::vec3 c = (tri[0] + tri[1] + tri[2]) / 3.0f;
-            const glm::vec3 an = glm::cross(tri[1] - tri[0], tri[2] - tri[0]) * 0.5f; // area × normal (front)
-            const glm::vec3 d = c - point;
-            const float d2 = glm::dot(d, d);
-            const float cosR = glm::dot(n, d), cosE = glm::dot(an, d);
-            if (cosR > 0.0f && cosE < 0.0f) f += -cosE * cosR / (3.14159265f * d2 * d2);
-        }
     } else if (e.planar && e.edgeCount > 0 && boxInFront(e.mins, e.maxs, point, n)) {
         f = pointToOutlineFormFactor(point, n, &lights_.emitterEdges[e.firstEdge], int(e.edgeCount));
     } else {
-        // Triangle by triangle: exact near the point, a point source beyond 5 of its own radii (the same
-        // (r/d)² rule as above, per triangle), which spares curved emitters most of the exact integrals.
+        // Triangle by triangle (curved emitters, and planar ones the receiver's plane cuts): exact near
+        // the point, a point source beyond 5 of its own radii (the same (r/d)² rule as above, per
+        // triangle), which spares curved emitters most of the exact integrals.
         for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
             const auto& tri = lights_.emitterTriangles[t];
             const glm::vec3 c = (tri[0] + tri[1] + tri[2]) / 3.0f;
