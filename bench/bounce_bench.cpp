@@ -64,19 +64,6 @@ double secondsSince(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-// The BSP stage's output for a shipped map: lightmaps and light grid dropped, lightmap fields reset.
-void makeUnlit(bsp::Bsp& b) {
-    for (bsp::Surface& s : b.surfaces) {
-        s.lightmapNum = bsp::kLightmapByVertex;
-        s.lightmapX = s.lightmapY = s.lightmapWidth = s.lightmapHeight = 0;
-    }
-    for (bsp::DrawVert& v : b.drawVerts) {
-        v.lightmap[0] = v.lightmap[1] = 0.0f;
-        std::memset(v.color, 0, sizeof v.color);
-    }
-    b.lightmaps.clear();
-    b.lightGrid.clear();
-}
 
 // Writes maps/NAME.bsp (unlit) and maps/NAME.map from the OpenArena pk3s into `dir`; returns the .map path.
 std::string extractOpenArenaMap(const std::string& name, const fs::path& dir) {
@@ -87,7 +74,7 @@ std::string extractOpenArenaMap(const std::string& name, const fs::path& dir) {
         throw std::runtime_error(name + ": not in the OpenArena data at " + kOpenArena);
     fs::create_directories(dir / "maps");
     bsp::Bsp b = bsp::parseBsp(*bspBytes, name);
-    makeUnlit(b);
+    bsp::makeUnlit(b);
     bsp::writeBspAtomic(b, (dir / "maps" / (name + ".bsp")).string());
     std::ofstream((dir / "maps" / (name + ".map")).string(), std::ios::binary)
         .write(reinterpret_cast<const char*>(mapBytes->data()), std::streamsize(mapBytes->size()));

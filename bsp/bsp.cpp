@@ -467,6 +467,19 @@ void writeFileAtomic(const std::string& path, std::span<const uint8_t> bytes) {
     }
 }
 
+void makeUnlit(Bsp& b) {
+    for (Surface& s : b.surfaces) {
+        s.lightmapNum = kLightmapByVertex;
+        s.lightmapX = s.lightmapY = s.lightmapWidth = s.lightmapHeight = 0;
+    }
+    for (DrawVert& v : b.drawVerts) {
+        v.lightmap[0] = v.lightmap[1] = 0.0f;
+        std::memset(v.color, 0, sizeof v.color);
+    }
+    b.lightmaps.clear();
+    b.lightGrid.clear();
+}
+
 void writeBspAtomic(const Bsp& bsp, const std::string& path) {
     const std::vector<uint8_t> bytes = serializeBsp(bsp);
     writeFileAtomic(path, bytes);

@@ -214,6 +214,11 @@ std::vector<uint8_t> serializeBsp(const Bsp& bsp);
 // leaving any existing `path` untouched.
 void writeBspAtomic(const Bsp& bsp, const std::string& path);
 
+// Makes a lit BSP unlit the way the BSP stage leaves it: lightmapNum -3, zero lightmap fields, vertex
+// lightmap coordinates and colours zeroed, lightmaps and grid lumps empty (for tests and benchmarks that
+// relight shipped maps).
+void makeUnlit(Bsp& bsp);
+
 // Writes `bytes` atomically (temporary file in the same folder, fsync, rename). Throws FormatError.
 void writeFileAtomic(const std::string& path, std::span<const uint8_t> bytes);
 std::vector<uint8_t> readWholeFile(const std::string& path); // throws FormatError

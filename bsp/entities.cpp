@@ -22,13 +22,6 @@ bool isSpace(char c) {
     return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
 }
 
-// A token quoted in an error message: long ones are cut so that the message stays one readable line.
-std::string quoted(std::string_view text) {
-    constexpr size_t kMax = 64;
-    if (text.size() <= kMax) return "\"" + std::string(text) + "\"";
-    return "\"" + std::string(text.substr(0, kMax)) + "\"… (" + std::to_string(text.size()) + " bytes)";
-}
-
 // Parses leading whitespace and a number the way atof/atoi would, but reports when there is none.
 // As with atof, "nan" and "inf" (and so "info_null") read as NaN and infinity: callers check.
 template <typename T> std::optional<T> parseLeadingNumber(std::string_view text, size_t& pos) {
@@ -192,7 +185,7 @@ std::vector<Entity> parseEntities(std::string_view text, const std::string& name
         const EntityLexer::Token open = lexer.next();
         if (open.kind == Kind::End) break;
         if (open.kind != Kind::OpenBrace)
-            fail(open.line, "expected '{' to start an entity, found " + quoted(open.text));
+            fail(open.line, "expected '{' to start an entity, found " + quotedForMessage(open.text));
         Entity& entity = entities.emplace_back();
         for (;;) {
             const EntityLexer::Token key = lexer.next();
@@ -202,7 +195,7 @@ std::vector<Entity> parseEntities(std::string_view text, const std::string& name
             if (key.kind == Kind::OpenBrace) fail(key.line, "unexpected '{' inside an entity");
             const EntityLexer::Token value = lexer.next();
             if (value.kind != Kind::String)
-                fail(key.line, "key " + quoted(key.text) + " has no value");
+                fail(key.line, "key " + quotedForMessage(key.text) + " has no value");
             entity.pairs.emplace_back(std::string(key.text), std::string(value.text));
         }
     }

@@ -3,6 +3,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace bsp {
 
@@ -18,5 +19,20 @@ class FormatError : public std::runtime_error {
     std::string file_;
     std::string problem_;
 };
+
+// Text as an error message shows it: up to 64 characters; a longer text is cut and followed by
+// "… (N bytes)", so that a 10 MB token still gives a one-line message.
+inline std::string cutForMessage(std::string_view text) {
+    constexpr size_t kMax = 64;
+    if (text.size() <= kMax) return std::string(text);
+    return std::string(text.substr(0, kMax)) + "… (" + std::to_string(text.size()) + " bytes)";
+}
+
+// The same in double quotes (the cut note after the closing quote).
+inline std::string quotedForMessage(std::string_view text) {
+    constexpr size_t kMax = 64;
+    if (text.size() <= kMax) return "\"" + std::string(text) + "\"";
+    return "\"" + std::string(text.substr(0, kMax)) + "\"… (" + std::to_string(text.size()) + " bytes)";
+}
 
 } // namespace bsp

@@ -100,13 +100,7 @@ class MapLexer {
     // A token as error messages quote it; long ones are cut so that the message stays one line.
     static std::string describe(const Token& token) {
         if (token.end) return "end of file";
-        return quoted(token.text);
-    }
-
-    static std::string quoted(std::string_view text) {
-        constexpr size_t kMax = 64;
-        if (text.size() <= kMax) return "\"" + std::string(text) + "\"";
-        return "\"" + std::string(text.substr(0, kMax)) + "\"… (" + std::to_string(text.size()) + " bytes)";
+        return quotedForMessage(token.text);
     }
 
   private:
@@ -341,7 +335,7 @@ void parseEntity(MapLexer& lexer, MapEntity& entity) {
         }
         const Token value = lexer.take();
         if (value.end || value.is("{") || value.is("}"))
-            lexer.fail(token.line, "key " + MapLexer::quoted(token.text) + " has no value");
+            lexer.fail(token.line, "key " + quotedForMessage(token.text) + " has no value");
         entity.entity.pairs.emplace_back(std::string(token.text), std::string(value.text));
     }
 }

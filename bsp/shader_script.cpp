@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "bsp/error.h"
 #include "bsp/filesystem.h"
 
 namespace bsp {
@@ -62,13 +63,6 @@ int toInt(float value) {
     if (!(value > -2147483648.0f)) return std::numeric_limits<int>::min();
     if (!(value < 2147483648.0f)) return std::numeric_limits<int>::max();
     return int(value);
-}
-
-// A name or word quoted in an error message: long ones are cut so that the message stays one line.
-std::string quoted(std::string_view text) {
-    constexpr size_t kMax = 64;
-    if (text.size() <= kMax) return std::string(text);
-    return std::string(text.substr(0, kMax)) + "… (" + std::to_string(text.size()) + " bytes)";
 }
 
 struct Token {
@@ -249,8 +243,8 @@ class TypedFieldFiller {
         if (d.args.size() >= count) return true;
         errors_.push_back(
             {shader_.sourceFile, d.line,
-             quoted(d.keyword) + " needs " + std::to_string(count) + " argument(s) in shader " +
-                 quoted(shader_.name)});
+             cutForMessage(d.keyword) + " needs " + std::to_string(count) + " argument(s) in shader " +
+                 cutForMessage(shader_.name)});
         return false;
     }
 
@@ -315,7 +309,7 @@ void ShaderLibrary::addScript(std::string_view text, const std::string& sourceFi
         }
         if (lexer.peek().kind != Token::Kind::OpenBrace) {
             // Most likely the body's '{' is missing: skip to the '}' that closes it.
-            error(nameToken.line, "shader \"" + quoted(nameToken.text) + "\" is not followed by '{'");
+            error(nameToken.line, "shader \"" + cutForMessage(nameToken.text) + "\" is not followed by '{'");
             while (lexer.peek().kind != Token::Kind::End) {
                 const Token t = lexer.take();
                 if (t.kind == Token::Kind::CloseBrace) break;
@@ -348,19 +342,19 @@ void ShaderLibrary::addScript(std::string_view text, const std::string& sourceFi
                         break;
                     }
                     if (lexer.peek().kind == Token::Kind::OpenBrace) {
-                        error(lexer.take().line, "nested '{' inside a stage of shader " + quoted(shader.name));
+                        error(lexer.take().line, "nested '{' inside a stage of shader " + cutForMessage(shader.name));
                         skipBlock();
                         continue;
                     }
                     stage.directives.push_back(parseDirective(lexer));
                     applyStageDirective(stage, stage.directives.back());
                 }
-                if (!stageClosed) error(open.line, "unterminated stage in shader " + quoted(shader.name));
+                if (!stageClosed) error(open.line, "unterminated stage in shader " + cutForMessage(shader.name));
                 continue;
             }
             shader.directives.push_back(parseDirective(lexer));
         }
-        if (!closed) error(shader.line, "unterminated shader " + quoted(shader.name) + " (missing '}')");
+        if (!closed) error(shader.line, "unterminated shader " + cutForMessage(shader.name) + " (missing '}')");
 
         TypedFieldFiller filler(shader, errors_);
         for (const ShaderDirective& d : shader.directives)

@@ -75,13 +75,7 @@ class SrfLexer {
     // A token as error messages quote it; long ones are cut so that the message stays one line.
     static std::string describe(const Token& token) {
         if (token.end) return "end of file";
-        return quoted(token.text);
-    }
-
-    static std::string quoted(std::string_view text) {
-        constexpr size_t kMax = 64;
-        if (text.size() <= kMax) return "\"" + std::string(text) + "\"";
-        return "\"" + std::string(text.substr(0, kMax)) + "\"… (" + std::to_string(text.size()) + " bytes)";
+        return quotedForMessage(token.text);
     }
 
   private:

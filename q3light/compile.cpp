@@ -83,21 +83,9 @@ std::vector<bsp::Entity> loadLightEntities(const LightOptions& options, const st
 
 // Vertex-lit surfaces gather the solved radiosity at each vertex (lightmapped ones read their luxels).
 void addVertexBounce(const Scene& scene, const BounceSolution& bounce, std::vector<glm::vec3>& vertexLight) {
-    const bsp::Bsp& bsp = *scene.bsp;
-    std::vector<size_t> vertexLit;
-    for (size_t i = 0; i < bsp.surfaces.size(); ++i)
-        if (scene.materials[i].mode == LightingMode::Vertex) vertexLit.push_back(i);
-    tbb::parallel_for(size_t(0), vertexLit.size(), [&](size_t n) {
-        const bsp::Surface& s = bsp.surfaces[vertexLit[n]];
-        for (int k = 0; k < s.numVerts; ++k) {
-            const bsp::DrawVert& v = bsp.drawVerts[size_t(s.firstVert + k)];
-            glm::vec3 normal(v.normal[0], v.normal[1], v.normal[2]);
-            if (glm::length(normal) <= 0.0f) continue;
-            normal = glm::normalize(normal);
-            const glm::vec3 p = liftSamplePoint(scene, glm::vec3(v.xyz[0], v.xyz[1], v.xyz[2]), normal);
-            vertexLight[size_t(s.firstVert + k)] += bounce.indirectAt(p, normal, 64);
-        }
-    });
+    forEachVertexSample(
+        scene, [&](size_t si) { return scene.materials[si].mode == LightingMode::Vertex; },
+        [&](size_t v, const glm::vec3& p, const glm::vec3& n) { vertexLight[v] += bounce.indirectAt(p, n, 64); });
 }
 
 // -bouncegrid: each cell's incoming bounced light split into directed and ambient parts the way the

@@ -78,27 +78,7 @@ std::vector<std::vector<glm::vec3>> computeDeluxeDirections(const DirectLighting
                 std::vector<glm::vec3>& directions = out[gi];
                 directions.assign(g.normal.begin(), g.normal.end());
                 DirectStats stats;
-                glm::vec3 mins(1e30f), maxs(-1e30f);
-                for (const glm::vec3& p : g.position) {
-                    mins = glm::min(mins, p);
-                    maxs = glm::max(maxs, p);
-                }
-                mins -= glm::vec3(kSampleOffset + 8.0f);
-                maxs += glm::vec3(kSampleOffset + 8.0f);
-                // As the direct pass does: a flat face culls the lights behind its plane.
-                const bsp::Surface& surface = scene.bsp->surfaces[size_t(g.surface)];
-                glm::vec3 planeNormal(0.0f);
-                float planeDist = 0.0f;
-                bool planar = surface.surfaceType == bsp::SurfacePlanar && !g.normal.empty();
-                if (planar) {
-                    planeNormal = g.normal[0];
-                    for (const glm::vec3& n : g.normal)
-                        planar = planar && glm::dot(n, planeNormal) > 0.9999f;
-                    planeDist = glm::dot(planeNormal, g.position[0]) - 1.0f;
-                }
-                const LightCandidates candidates =
-                    lighting.candidates(mins, maxs, lighting.surfaceClusters(g.surface),
-                                        planar ? &planeNormal : nullptr, planeDist, stats);
+                const LightCandidates candidates = lighting.candidatesForGrid(g, stats);
                 for (size_t k = 0; k < g.mapped.size(); ++k) {
                     if (!g.mapped[k]) continue;
                     const glm::vec3 n = g.normal[k];

@@ -70,6 +70,28 @@ float DirectLighting::pointLightValue(const PointLight& light, const glm::vec3& 
     return std::max(value, 0.0f) * spotFactor;
 }
 
+LightCandidates DirectLighting::candidatesForGrid(const LuxelGrid& g, DirectStats& stats) const {
+    glm::vec3 mins(1e30f), maxs(-1e30f);
+    for (const glm::vec3& p : g.position) {
+        mins = glm::min(mins, p);
+        maxs = glm::max(maxs, p);
+    }
+    mins -= glm::vec3(kSampleOffset + 8.0f);
+    maxs += glm::vec3(kSampleOffset + 8.0f);
+    const bsp::Surface& surface = scene_.bsp->surfaces[size_t(g.surface)];
+    glm::vec3 planeNormal(0.0f);
+    float planeDist = 0.0f;
+    bool planar = surface.surfaceType == bsp::SurfacePlanar && !g.normal.empty();
+    if (planar) {
+        // All luxel normals equal for a flat, unsmoothed face: then the plane can cull lights.
+        planeNormal = g.normal[0];
+        for (const glm::vec3& n : g.normal)
+            planar = planar && glm::dot(n, planeNormal) > 0.9999f;
+        planeDist = glm::dot(planeNormal, g.position[0]) - 1.0f;
+    }
+    return candidates(mins, maxs, surfaceClusters(g.surface), planar ? &planeNormal : nullptr, planeDist, stats);
+}
+
 LightCandidates DirectLighting::allLights() const {
     LightCandidates c;
     for (uint32_t i = 0; i < lights_.points.size(); ++i)
@@ -465,27 +487,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
             std::vector<glm::vec3>& light = out.grids[gi];
             light.assign(size_t(g.width) * size_t(g.height), glm::vec3(0.0f));
 
-            // Bound of the surface's luxels, and its plane for planar surfaces.
-            glm::vec3 mins(1e30f), maxs(-1e30f);
-            for (size_t k = 0; k < g.position.size(); ++k) {
-                mins = glm::min(mins, g.position[k]);
-                maxs = glm::max(maxs, g.position[k]);
-            }
-            mins -= glm::vec3(kSampleOffset + 8.0f);
-            maxs += glm::vec3(kSampleOffset + 8.0f);
-            const bsp::Surface& surface = scene.bsp->surfaces[size_t(g.surface)];
-            glm::vec3 planeNormal(0.0f);
-            float planeDist = 0.0f;
-            bool planar = surface.surfaceType == bsp::SurfacePlanar && !g.normal.empty();
-            if (planar) {
-                // All luxel normals equal for a flat, unsmoothed face: then the plane can cull lights.
-                planeNormal = g.normal[0];
-                for (const glm::vec3& n : g.normal)
-                    planar = planar && glm::dot(n, planeNormal) > 0.9999f;
-                planeDist = glm::dot(planeNormal, g.position[0]) - 1.0f;
-            }
-            const LightCandidates candidates = lighting.candidates(
-                mins, maxs, lighting.surfaceClusters(g.surface), planar ? &planeNormal : nullptr, planeDist, st.direct);
+            const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
 
             const int super = std::max(options.super, 1);
             for (int j = 0; j < g.height; ++j)

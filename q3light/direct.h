@@ -8,6 +8,8 @@
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include "q3light/lightmap_alloc.h"
 #include "q3light/lights.h"
@@ -45,6 +47,9 @@ class DirectLighting {
     // (empty: unknown, no PVS culling), optionally only from the front of `plane` (normal, dist).
     LightCandidates candidates(const glm::vec3& mins, const glm::vec3& maxs, const std::vector<int>& clusters,
                                const glm::vec3* planeNormal, float planeDist, DirectStats& stats) const;
+    // The candidates of a luxel grid: its luxels' bound (plus the sample offset and 8 units), its
+    // surface's PVS clusters, and its plane where the surface is flat (all luxel normals equal).
+    LightCandidates candidatesForGrid(const LuxelGrid& grid, DirectStats& stats) const;
     // All lights (for the light grid and vertices without a useful bound).
     LightCandidates allLights() const;
 
@@ -111,6 +116,30 @@ constexpr float kSampleOffset = 0.5f;
 // Sample point for a surface point: pushed off along the normal, and further out of solid when it falls
 // inside a brush (up to 8 units).
 glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const glm::vec3& normal);
+
+// The vertex passes (vertex-lit surfaces' dirt, floodlight, bounce): calls visit(vertex, point, normal)
+// for every vertex of each surface `include(surfaceIndex)` accepts, with its unit normal (+z where the
+// normal is zero) and its sample point lifted as luxels' are. Parallel over surfaces: `visit` may write
+// per-vertex slots.
+template <typename Include, typename Visit>
+void forEachVertexSample(const Scene& scene, Include&& include, Visit&& visit) {
+    const bsp::Bsp& bsp = *scene.bsp;
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, bsp.surfaces.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t si = r.begin(); si != r.end(); ++si) {
+                if (!include(si)) continue;
+                const bsp::Surface& s = bsp.surfaces[si];
+                for (int k = 0; k < s.numVerts; ++k) {
+                    const size_t v = size_t(s.firstVert + k);
+                    const bsp::DrawVert& dv = bsp.drawVerts[v];
+                    glm::vec3 n(dv.normal[0], dv.normal[1], dv.normal[2]);
+                    const float len = glm::length(n);
+                    n = len > 0.0f ? n / len : glm::vec3(0.0f, 0.0f, 1.0f);
+                    visit(v, liftSamplePoint(scene, glm::vec3(dv.xyz[0], dv.xyz[1], dv.xyz[2]), n), n);
+                }
+            }
+        });
+}
 
 // ---- template implementation ----
 

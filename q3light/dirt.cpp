@@ -167,24 +167,16 @@ std::vector<float> computeVertexDirt(const Scene& scene, const RayTracer& tracer
     const bsp::Bsp& bsp = *scene.bsp;
     std::vector<float> out(bsp.drawVerts.size(), 1.0f);
     const std::vector<glm::vec3> ordered = dirtDirections(0, 0);
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, bsp.surfaces.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t si = r.begin(); si != r.end(); ++si) {
-                const SurfaceMaterial& m = scene.materials[si];
-                if (m.mode != LightingMode::Vertex || skipsDirt(m)) continue;
-                const bsp::Surface& s = bsp.surfaces[si];
-                for (int k = 0; k < s.numVerts; ++k) {
-                    const size_t v = size_t(s.firstVert + k);
-                    const bsp::DrawVert& dv = bsp.drawVerts[v];
-                    glm::vec3 n(dv.normal[0], dv.normal[1], dv.normal[2]);
-                    const float len = glm::length(n);
-                    n = len > 0.0f ? n / len : glm::vec3(0.0f, 0.0f, 1.0f);
-                    const glm::vec3 p = liftSamplePoint(scene, glm::vec3(dv.xyz[0], dv.xyz[1], dv.xyz[2]), n);
-                    const std::vector<glm::vec3> directions =
-                        settings.mode == 0 ? ordered : dirtDirections(settings.mode, mixBits(uint32_t(v)));
-                    out[v] = dirtFactor(dirtOcclusion(tracer, p, n, directions, settings.depth), settings);
-                }
-            }
+    forEachVertexSample(
+        scene,
+        [&](size_t si) {
+            const SurfaceMaterial& m = scene.materials[si];
+            return m.mode == LightingMode::Vertex && !skipsDirt(m);
+        },
+        [&](size_t v, const glm::vec3& p, const glm::vec3& n) {
+            const std::vector<glm::vec3> directions =
+                settings.mode == 0 ? ordered : dirtDirections(settings.mode, mixBits(uint32_t(v)));
+            out[v] = dirtFactor(dirtOcclusion(tracer, p, n, directions, settings.depth), settings);
         });
     return out;
 }

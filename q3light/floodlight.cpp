@@ -102,24 +102,11 @@ void addLuxelFloodlight(const Scene& scene, const RayTracer& tracer, const Light
 
 void addVertexFloodlight(const Scene& scene, const RayTracer& tracer, const FloodlightSettings& settings,
                          std::vector<glm::vec3>& vertexLight) {
-    const bsp::Bsp& bsp = *scene.bsp;
     const glm::vec3 light = settings.color * settings.intensity;
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, bsp.surfaces.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t si = r.begin(); si != r.end(); ++si) {
-                if (scene.materials[si].mode != LightingMode::Vertex) continue;
-                const bsp::Surface& s = bsp.surfaces[si];
-                for (int k = 0; k < s.numVerts; ++k) {
-                    const size_t v = size_t(s.firstVert + k);
-                    const bsp::DrawVert& dv = bsp.drawVerts[v];
-                    glm::vec3 n(dv.normal[0], dv.normal[1], dv.normal[2]);
-                    const float len = glm::length(n);
-                    n = len > 0.0f ? n / len : glm::vec3(0.0f, 0.0f, 1.0f);
-                    const glm::vec3 p = liftSamplePoint(scene, glm::vec3(dv.xyz[0], dv.xyz[1], dv.xyz[2]), n);
-                    vertexLight[v] +=
-                        light * floodlightVisibility(tracer, p, n, settings.distance, mixBits(uint32_t(v)));
-                }
-            }
+    forEachVertexSample(
+        scene, [&](size_t si) { return scene.materials[si].mode == LightingMode::Vertex; },
+        [&](size_t v, const glm::vec3& p, const glm::vec3& n) {
+            vertexLight[v] += light * floodlightVisibility(tracer, p, n, settings.distance, mixBits(uint32_t(v)));
         });
 }
 

@@ -73,18 +73,6 @@ std::vector<uint8_t> readOpenArena(const std::string& virtualPath) {
     return std::move(*bytes);
 }
 
-void makeUnlit(bsp::Bsp& b) {
-    for (bsp::Surface& s : b.surfaces) {
-        s.lightmapNum = bsp::kLightmapByVertex;
-        s.lightmapX = s.lightmapY = s.lightmapWidth = s.lightmapHeight = 0;
-    }
-    for (bsp::DrawVert& v : b.drawVerts) {
-        v.lightmap[0] = v.lightmap[1] = 0.0f;
-        std::memset(v.color, 0, sizeof v.color);
-    }
-    b.lightmaps.clear();
-    b.lightGrid.clear();
-}
 
 int run(const std::string& command, std::string* output) {
     std::unique_ptr<FILE, int (*)(FILE*)> pipe(::popen((command + " 2>&1").c_str(), "r"), ::pclose);

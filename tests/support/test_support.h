@@ -31,9 +31,7 @@ std::vector<std::string> oacmpMaps();
 // Reads a virtual file from the OpenArena file system; fails the test when missing.
 std::vector<uint8_t> readOpenArena(const std::string& virtualPath);
 
-// Makes a lit BSP unlit the way the BSP stage leaves it: lightmapNum -3, zero lightmap fields, vertex
-// lightmap coordinates and colours zeroed, lightmaps and grid lumps empty.
-void makeUnlit(bsp::Bsp& bsp);
+using bsp::makeUnlit; // in the format library (bsp.h)
 
 // Runs a shell command, returns its exit status; stdout+stderr go to `output` when given.
 int run(const std::string& command, std::string* output = nullptr);
