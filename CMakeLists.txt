@@ -48,6 +48,9 @@ find_package(spdlog REQUIRED)
 # libzip: through pkg-config (Debian 12's CMake package wants the zipcmp tools installed too).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+# stb_image decodes textures (PNG, JPEG, BMP, TGA) for the compiler: a small library, where OpenImageIO
+# would load some 260 shared libraries (0.5 s) at every start. The viewer keeps OpenImageIO.
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 find_package(GTest REQUIRED)
 
 # Where the installed OpenArena data lives; tests skip nothing silently: they fail if it is missing.

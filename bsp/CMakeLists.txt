@@ -8,4 +8,4 @@ add_library(q3bsp STATIC
   filesystem.cpp
   image.cpp
 )
-target_link_libraries(q3bsp PUBLIC glm::glm PRIVATE PkgConfig::LIBZIP OpenImageIO::OpenImageIO)
+target_link_libraries(q3bsp PUBLIC glm::glm PRIVATE PkgConfig::LIBZIP PkgConfig::STB)

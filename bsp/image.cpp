@@ -1,13 +1,18 @@
 #include "bsp/image.h"
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <iterator>
 #include <string_view>
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+#include <climits>
+
+#include <stb_image.h>
+#include <stb_image_write.h>
 
 #include "bsp/error.h"
 #include "bsp/filesystem.h"
@@ -20,13 +25,13 @@ namespace {
 // wide (4096 × 4096 is 64 MiB decoded).
 constexpr int64_t kMaxImageTexels = int64_t(1) << 24;
 
-// The OpenImageIO reader for the bytes, by their signature: the formats the engine and q3map2 load
-// (PNG, JPEG, BMP; anything else is tried as TGA, which has no signature). Deciding by content handles
-// the mislabelled textures real packs have (a JPEG named .tga), and keeps every other OIIO reader —
-// and the plugins that would try to open `name` from the disk — away from untrusted bytes.
+// The format of the bytes, by their signature: the formats the engine and q3map2 load (PNG, JPEG, BMP;
+// anything else is taken as TGA, which has no signature). Deciding by content handles the mislabelled
+// textures real packs have (a JPEG named .tga); the header checks below follow it.
 const char* readerFor(std::span<const uint8_t> bytes) {
     static constexpr uint8_t kPng[] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
-    if (bytes.size() >= sizeof kPng && std::equal(std::begin(kPng), std::end(kPng), bytes.begin())) return "png";
+    if (bytes.size() >= sizeof kPng && std::equal(std::begin(kPng), std::end(kPng), bytes.begin()))
+        return "png";
     if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) return "jpeg";
     if (bytes.size() >= 2 && bytes[0] == 'B' && bytes[1] == 'M') return "bmp";
     return "targa";
@@ -35,8 +40,12 @@ const char* readerFor(std::span<const uint8_t> bytes) {
 uint32_t be32(std::span<const uint8_t> b, size_t at) {
     return uint32_t(b[at]) << 24 | uint32_t(b[at + 1]) << 16 | uint32_t(b[at + 2]) << 8 | uint32_t(b[at + 3]);
 }
-uint32_t be16(std::span<const uint8_t> b, size_t at) { return uint32_t(b[at]) << 8 | b[at + 1]; }
-uint32_t le16(std::span<const uint8_t> b, size_t at) { return uint32_t(b[at]) | uint32_t(b[at + 1]) << 8; }
+uint32_t be16(std::span<const uint8_t> b, size_t at) {
+    return uint32_t(b[at]) << 8 | b[at + 1];
+}
+uint32_t le16(std::span<const uint8_t> b, size_t at) {
+    return uint32_t(b[at]) | uint32_t(b[at + 1]) << 8;
+}
 
 // Whether a width × height image (each 0 .. 2^32) is over the limit, without overflowing.
 bool overLimit(int64_t width, int64_t height) {
@@ -85,7 +94,8 @@ std::string checkHeader(std::span<const uint8_t> bytes, std::string_view format)
             }
             if (marker == 0xD9 || marker == 0xDA) break; // end of image, start of scan
             const size_t length = be16(bytes, at + 2);
-            const bool frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+            const bool frame =
+                marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
             if (frame && at + 9 <= bytes.size()) {
                 const int64_t height = be16(bytes, at + 5), width = be16(bytes, at + 7);
                 if (overLimit(width, height)) return tooLarge(width, height);
@@ -117,13 +127,10 @@ std::string stripExtension(const std::string& name) {
     return name;
 }
 
-std::string oiioError(const OIIO::ImageInput* in) {
-    std::string message = in ? in->geterror() : OIIO::geterror();
-    while (!message.empty() && (message.back() == '\n' || message.back() == ' '))
-        message.pop_back();
-    for (char& c : message) // keep the error on one line
-        if (c == '\n') c = ' ';
-    return message.empty() ? "unknown error" : message;
+// stb_image's reason for the last failure on this thread, on one line.
+std::string stbError() {
+    const char* reason = stbi_failure_reason();
+    return reason && *reason ? std::string(reason) : "unknown error";
 }
 
 } // namespace
@@ -141,74 +148,79 @@ std::array<float, 4> Image::average() const {
     return mean;
 }
 
-Image decodeImage(std::span<const uint8_t> bytes, const std::string& name) {
-    auto fail = [&](const std::string& why) -> Image {
+namespace {
+
+// The checks before decoding: not empty, addressable by stb_image, a header our limits accept, and one
+// stb_image recognises (its size read without decoding). Throws FormatError("name: not a decodable
+// image (…)").
+void checkDecodable(std::span<const uint8_t> bytes, const std::string& name) {
+    auto fail = [&](const std::string& why) {
         throw FormatError(name, "not a decodable image (" + why + ")");
     };
-    if (bytes.empty()) return fail("empty file");
-    OIIO::Filesystem::IOMemReader reader(bytes.data(), bytes.size());
-    // Texture alpha is straight (unassociated); without this hint the PNG and TGA readers premultiply.
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);
-    // With a config, the readers take the proxy from it rather than from the argument.
-    OIIO::Filesystem::IOProxy* proxy = &reader;
-    config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+    if (bytes.empty()) fail("empty file");
+    if (bytes.size() > size_t(INT_MAX)) fail("larger than 2 GiB");
     const char* format = readerFor(bytes);
-    if (const std::string problem = checkHeader(bytes, format); !problem.empty()) return fail(problem);
-    std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::create(format);
-    if (!in) return fail(std::string("no ") + format + " reader: " + oiioError(nullptr));
-    if (!in->supports("ioproxy")) return fail(std::string("the ") + format + " reader cannot read from memory");
-    if (!in->set_ioproxy(&reader)) return fail(oiioError(in.get()));
-    OIIO::ImageSpec opened;
-    if (!in->open(name, opened, config)) return fail(oiioError(in.get()));
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1)
-        return fail("bad dimensions");
-    if (overLimit(spec.width, spec.height))
-        return fail(tooLarge(spec.width, spec.height));
-    const int channels = std::min(spec.nchannels, 4); // extra channels are not texture data
-    std::vector<uint8_t> decoded(size_t(spec.width) * size_t(spec.height) * size_t(channels));
-    // 8-bit files are read in their native format: asking OIIO for a conversion, even to the format the
-    // file already has, makes it stage the pixels through a 64 MiB buffer, however small the image.
-    const bool native8 = spec.format == OIIO::TypeDesc::UINT8 && spec.channelformats.empty();
-    if (!in->read_image(0, 0, 0, channels, native8 ? OIIO::TypeDesc::UNKNOWN : OIIO::TypeDesc::UINT8,
-                        decoded.data()))
-        return fail(oiioError(in.get()));
-    in->close();
+    // stb_image reads more formats than the engine: keep the others out (their decoders see no bytes).
+    for (std::string_view other : {"GIF8", "8BPS", "#?RADIANCE", "#?RGBE", "\x53\x80\xF6\x34", "P5", "P6"})
+        if (bytes.size() >= other.size() && std::equal(other.begin(), other.end(), bytes.begin(),
+                                                       [](char a, uint8_t b) { return uint8_t(a) == b; }))
+            fail("not a PNG, JPEG, BMP or TGA file");
+    if (const std::string problem = checkHeader(bytes, format); !problem.empty()) fail(problem);
+    int width = 0, height = 0, channels = 0;
+    if (!stbi_info_from_memory(bytes.data(), int(bytes.size()), &width, &height, &channels))
+        fail(std::string(format) + ": " + stbError());
+    if (width <= 0 || height <= 0 || channels <= 0) fail("bad dimensions");
+    if (overLimit(width, height)) fail(tooLarge(width, height));
+}
 
+} // namespace
+
+void probeImage(std::span<const uint8_t> bytes, const std::string& name) {
+    checkDecodable(bytes, name);
+}
+
+Image decodeImage(std::span<const uint8_t> bytes, const std::string& name) {
+    checkDecodable(bytes, name);
+    // Straight (unassociated) alpha, 8 bits per channel, expanded to RGBA: grey becomes R = G = B, a
+    // missing alpha 255, 16-bit PNGs are reduced to 8 bits.
+    int width = 0, height = 0, channels = 0;
+    stbi_uc* pixels = stbi_load_from_memory(bytes.data(), int(bytes.size()), &width, &height, &channels, 4);
+    if (!pixels) throw FormatError(name, "not a decodable image (" + stbError() + ")");
     Image image;
-    image.width = spec.width;
-    image.height = spec.height;
+    image.width = width;
+    image.height = height;
     image.channels = 4;
-    image.rgba.resize(size_t(image.width) * size_t(image.height) * 4);
-    const size_t texels = size_t(image.width) * size_t(image.height);
-    for (size_t i = 0; i < texels; ++i) {
-        const uint8_t* src = &decoded[i * size_t(channels)];
-        uint8_t* dst = &image.rgba[i * 4];
-        if (channels >= 3) {
-            dst[0] = src[0];
-            dst[1] = src[1];
-            dst[2] = src[2];
-            dst[3] = channels >= 4 ? src[3] : 255;
-        } else { // grey, or grey + alpha
-            dst[0] = dst[1] = dst[2] = src[0];
-            dst[3] = channels == 2 ? src[1] : 255;
-        }
-    }
+    image.rgba.assign(pixels, pixels + size_t(width) * size_t(height) * 4);
+    stbi_image_free(pixels);
     return image;
 }
 
-std::optional<Image> loadTexture(const FileSystem& fs, const std::string& name) {
+std::optional<std::string> findTexture(const FileSystem& fs, const std::string& name) {
     if (name.empty()) return std::nullopt;
     std::vector<std::string> candidates{name};
     const std::string stem = stripExtension(name);
     for (const char* extension : {".tga", ".jpg", ".png"})
         if (stem + extension != name) candidates.push_back(stem + extension);
-    for (const std::string& candidate : candidates) {
-        std::optional<std::vector<uint8_t>> bytes = fs.read(candidate);
-        if (bytes) return decodeImage(*bytes, fs.describe(candidate));
-    }
+    for (const std::string& candidate : candidates)
+        if (fs.exists(candidate)) return candidate;
     return std::nullopt;
+}
+
+bool probeTexture(const FileSystem& fs, const std::string& name) {
+    const std::optional<std::string> file = findTexture(fs, name);
+    if (!file) return false;
+    const std::optional<std::vector<uint8_t>> bytes = fs.read(*file);
+    if (!bytes) return false;
+    probeImage(*bytes, fs.describe(*file));
+    return true;
+}
+
+std::optional<Image> loadTexture(const FileSystem& fs, const std::string& name) {
+    const std::optional<std::string> file = findTexture(fs, name);
+    if (!file) return std::nullopt;
+    std::optional<std::vector<uint8_t>> bytes = fs.read(*file);
+    if (!bytes) return std::nullopt;
+    return decodeImage(*bytes, fs.describe(*file));
 }
 
 void writeImage(const std::string& path, int width, int height, int channels,
@@ -218,17 +230,20 @@ void writeImage(const std::string& path, int width, int height, int channels,
                                     std::to_string(height) + "x" + std::to_string(channels));
     if (pixels.size() < size_t(width) * size_t(height) * size_t(channels))
         throw FormatError(path, "pixel buffer is smaller than the image");
-    std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(path);
-    if (!out) throw FormatError(path, "no image writer for this file name (" + oiioError(nullptr) + ")");
-    OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);
-    spec.attribute("oiio:UnassociatedAlpha", 1); // the pixels are straight alpha: store them as given
-    if (!out->open(path, spec)) throw FormatError(path, "cannot write: " + out->geterror());
-    if (!out->write_image(OIIO::TypeDesc::UINT8, pixels.data())) {
-        const std::string error = out->geterror();
-        out->close();
-        throw FormatError(path, "cannot write: " + error);
-    }
-    if (!out->close()) throw FormatError(path, "cannot write: " + out->geterror());
+    // Straight alpha stored as given; the format by the name's extension.
+    std::string extension = std::filesystem::path(path).extension().string();
+    for (char& c : extension)
+        c = char(std::tolower(static_cast<unsigned char>(c)));
+    int written = 0;
+    if (extension == ".png")
+        written = stbi_write_png(path.c_str(), width, height, channels, pixels.data(), width * channels);
+    else if (extension == ".tga")
+        written = stbi_write_tga(path.c_str(), width, height, channels, pixels.data());
+    else if (extension == ".bmp")
+        written = stbi_write_bmp(path.c_str(), width, height, channels, pixels.data());
+    else
+        throw FormatError(path, "no image writer for this file name (PNG, TGA or BMP)");
+    if (!written) throw FormatError(path, "cannot write: " + std::string(std::strerror(errno)));
 }
 
 } // namespace bsp

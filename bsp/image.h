@@ -30,8 +30,16 @@ Image decodeImage(std::span<const uint8_t> bytes, const std::string& name);
 // Loads a texture the way the engine does: the exact name, then with ".tga", ".jpg", ".png" in turn
 // (any given extension is stripped first). nullopt when none exists; throws when one exists but is corrupt.
 std::optional<Image> loadTexture(const FileSystem& fs, const std::string& name);
+// The file loadTexture would read for `name` (nullopt: none exists), without reading it.
+std::optional<std::string> findTexture(const FileSystem& fs, const std::string& name);
+// Whether loadTexture would find an image for `name`, reading only the file's header, not its pixels;
+// throws FormatError as decodeImage does when the header is not an image's.
+bool probeTexture(const FileSystem& fs, const std::string& name);
+// The header part of decodeImage: throws its FormatError when the bytes' header is not an image's.
+void probeImage(std::span<const uint8_t> bytes, const std::string& name);
 
 // Writes an 8-bit image (PNG/TGA by extension) through OpenImageIO; throws FormatError.
-void writeImage(const std::string& path, int width, int height, int channels, std::span<const uint8_t> pixels);
+void writeImage(const std::string& path, int width, int height, int channels,
+                std::span<const uint8_t> pixels);
 
 } // namespace bsp

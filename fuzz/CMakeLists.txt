@@ -16,7 +16,7 @@ set(Q3FUZZ_COMPILE_FLAGS -fsanitize=fuzzer-no-link,${Q3FUZZ_SANITIZERS} -fno-san
 file(GLOB Q3FUZZ_BSP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bsp/*.cpp)
 add_library(q3bsp_fuzz STATIC ${Q3FUZZ_BSP_SOURCES} harness.cpp)
 target_compile_options(q3bsp_fuzz PRIVATE ${Q3FUZZ_COMPILE_FLAGS})
-target_link_libraries(q3bsp_fuzz PUBLIC glm::glm PkgConfig::LIBZIP OpenImageIO::OpenImageIO)
+target_link_libraries(q3bsp_fuzz PUBLIC glm::glm PkgConfig::LIBZIP PkgConfig::STB)
 
 set(Q3FUZZ_TARGETS bsp entities map srf shader pk3 image)
 set(Q3FUZZ_BINARIES "")

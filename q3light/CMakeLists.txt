@@ -10,7 +10,7 @@ target_compile_definitions(q3lightcore PUBLIC Q3LIGHT_VERSION="${PROJECT_VERSION
 file(GLOB Q3DIFF_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/diff/*.cpp)
 if(Q3DIFF_SOURCES)
   add_library(q3diff STATIC ${Q3DIFF_SOURCES})
-  target_link_libraries(q3diff PUBLIC q3bsp glm::glm nlohmann_json::nlohmann_json PRIVATE OpenImageIO::OpenImageIO)
+  target_link_libraries(q3diff PUBLIC q3bsp glm::glm nlohmann_json::nlohmann_json)
 endif()
 
 add_executable(q3light main.cpp)

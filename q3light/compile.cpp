@@ -216,7 +216,9 @@ void compileLighting(const LightOptions& options) {
             if (distance <= RayTracer::startOffset(a)) return true;
             return tracer.intersect(a, (b - a) / distance, distance).hit == false;
         };
+        timer.start("seams");
         seamStats = stitchSeams(result.layout, result.luxels.grids, connected);
+        timer.stop();
     }
 
     DirectStats vertexStats, gridStats;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <span>
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
@@ -89,7 +90,8 @@ LightCandidates DirectLighting::candidatesForGrid(const LuxelGrid& g, DirectStat
             planar = planar && glm::dot(n, planeNormal) > 0.9999f;
         planeDist = glm::dot(planeNormal, g.position[0]) - 1.0f;
     }
-    return candidates(mins, maxs, surfaceClusters(g.surface), planar ? &planeNormal : nullptr, planeDist, stats);
+    return candidates(mins, maxs, surfaceClusters(g.surface), planar ? &planeNormal : nullptr, planeDist,
+                      stats);
 }
 
 LightCandidates DirectLighting::allLights() const {
@@ -169,47 +171,213 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
     return c;
 }
 
+namespace {
+
+constexpr float kPi = 3.14159265f;
+
+// Shadow rays waiting for a packet. When traced, each ray's transmission goes to sink(pending, t).
+// Rays arrive light by light over neighbouring points, so a packet is coherent.
+struct PendingShadow {
+    size_t slot;         // the point the ray starts from
+    glm::vec3 weight;    // light carried when nothing blocks
+    glm::vec3 direction; // toward the light (for arrivals)
+};
+
+template <typename Sink> class ShadowBatch {
+  public:
+    ShadowBatch(const RayTracer& tracer, Sink sink) : tracer_(tracer), sink_(std::move(sink)) {}
+    ShadowBatch(const ShadowBatch&) = delete;
+    ShadowBatch& operator=(const ShadowBatch&) = delete;
+
+    void add(const glm::vec3& origin, const glm::vec3& dir, float distance, const PendingShadow& pending) {
+        rays_[count_] = {origin, dir, distance};
+        pending_[count_] = pending;
+        if (++count_ == RayTracer::kPacketSize) flush();
+    }
+    void flush() {
+        if (count_ == 0) return;
+        glm::vec3 transmission[RayTracer::kPacketSize];
+        tracer_.transmission(rays_, count_, transmission);
+        for (int i = 0; i < count_; ++i)
+            sink_(pending_[i], transmission[i]);
+        count_ = 0;
+    }
+
+  private:
+    const RayTracer& tracer_;
+    Sink sink_;
+    ShadowRay rays_[RayTracer::kPacketSize];
+    PendingShadow pending_[RayTracer::kPacketSize];
+    int count_ = 0;
+};
+
+// True when the whole box lies in front of the plane through `point` with normal `n`.
+bool boxInFront(const glm::vec3& mins, const glm::vec3& maxs, const glm::vec3& point, const glm::vec3& n) {
+    const glm::vec3 nearest(n.x >= 0.0f ? mins.x : maxs.x, n.y >= 0.0f ? mins.y : maxs.y,
+                            n.z >= 0.0f ? mins.z : maxs.z);
+    return glm::dot(nearest - point, n) > 0.0f;
+}
+
+} // namespace
+
+bool DirectLighting::outlineApplies(const AreaEmitter& e, const glm::vec3& point, const glm::vec3& n) const {
+    if (!boxInFront(e.mins, e.maxs, point, n)) return false;
+    for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
+        const glm::vec4& plane = lights_.emitterTrianglePlanes[t];
+        if (glm::dot(glm::vec3(plane), point) - plane.w <= 0.0f) return false;
+    }
+    return true;
+}
+
 glm::vec3 DirectLighting::lightAt(const glm::vec3& point, const glm::vec3& normal,
                                   const LightCandidates& candidates, bool receiveShadows,
                                   DirectStats& stats) const {
-    ++stats.samples;
-    glm::vec3 sum(0.0f);
-    const int cluster = scene_.clusterAt(point);
+    const SamplePoint sample{point, normal};
+    glm::vec3 light(0.0f);
+    lightPoints(std::span(&sample, 1), candidates, receiveShadows, std::span(&light, 1), stats);
+    return light;
+}
+
+void DirectLighting::lightPoints(std::span<const SamplePoint> points, const LightCandidates& candidates,
+                                 bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats) const {
+    std::vector<int> clusters(points.size());
+    for (size_t k = 0; k < points.size(); ++k) {
+        clusters[k] = scene_.clusterAt(points[k].position);
+        out[k] = glm::vec3(0.0f);
+    }
+    stats.samples += points.size();
+    ShadowBatch batch(tracer_,
+                      [&](const PendingShadow& p, const glm::vec3& t) { out[p.slot] += p.weight * t; });
+    // Light by light over all points: each light's data stays in cache and its rays go out in packets.
     for (uint32_t index : candidates.points) {
-        ++stats.lightTests;
-        sum += pointLightAt(lights_.points[index], point, &normal, cluster, receiveShadows, stats);
+        const PointLight& light = lights_.points[index];
+        for (size_t k = 0; k < points.size(); ++k) {
+            const SamplePoint& s = points[k];
+            ++stats.lightTests;
+            out[k] += pointLightTerms(light, s.position, &s.normal, clusters[k], receiveShadows, stats,
+                                      [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                          batch.add(s.position, dir, distance, {k, weight, dir});
+                                      });
+        }
     }
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
-        const float cosTheta = glm::dot(normal, sun.direction);
-        if (cosTheta <= 0.0f) continue;
-        const float value = sun.intensity * cosTheta;
-        if (value < lights_.cutoff * 0.1f) continue;
-        glm::vec3 t(1.0f);
-        if (receiveShadows) {
-            ++stats.shadowRays;
-            t = tracer_.skyTransmission(point, sun.direction);
+        for (size_t k = 0; k < points.size(); ++k) {
+            const float cosTheta = glm::dot(points[k].normal, sun.direction);
+            if (cosTheta <= 0.0f) continue;
+            const float value = sun.intensity * cosTheta;
+            if (value < lights_.cutoff * 0.1f) continue;
+            glm::vec3 t(1.0f);
+            if (receiveShadows) {
+                ++stats.shadowRays;
+                t = tracer_.skyTransmission(points[k].position, sun.direction);
+            }
+            out[k] += sun.color * value * t;
         }
-        sum += sun.color * value * t;
     }
+    std::vector<NearFieldPiece> pieces;
     for (uint32_t index : candidates.areas) {
-        ++stats.lightTests;
-        sum += emitterAt(lights_.emitters[index], point, &normal, cluster, receiveShadows, stats);
+        const AreaEmitter& emitter = lights_.emitters[index];
+        for (size_t k = 0; k < points.size(); ++k) {
+            const SamplePoint& s = points[k];
+            ++stats.lightTests;
+            out[k] +=
+                emitterTerms(emitter, s.position, &s.normal, clusters[k], receiveShadows, stats, true, pieces,
+                             [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                 batch.add(s.position, dir, distance, {k, weight, dir});
+                             });
+        }
     }
-    if (!lights_.skies.empty()) sum += skyAt(point, normal, receiveShadows, stats);
-    return sum;
+    if (!lights_.skies.empty())
+        for (size_t k = 0; k < points.size(); ++k)
+            out[k] += skyAt(points[k].position, points[k].normal, receiveShadows, stats);
+    batch.flush();
 }
 
-namespace {
-// True when the whole box lies in front of the plane through `point` with normal `n`.
-bool boxInFront(const glm::vec3& mins, const glm::vec3& maxs, const glm::vec3& point, const glm::vec3& n) {
-    const glm::vec3 nearest(n.x >= 0.0f ? mins.x : maxs.x, n.y >= 0.0f ? mins.y : maxs.y, n.z >= 0.0f ? mins.z : maxs.z);
-    return glm::dot(nearest - point, n) > 0.0f;
+std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::span<const glm::vec3> points,
+                                                                        const LightCandidates& candidates,
+                                                                        DirectStats& stats,
+                                                                        bool nearField) const {
+    std::vector<LightArrival> out;
+    auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color) {
+        if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color});
+    };
+    ShadowBatch batch(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
+        arrive(p.slot, p.direction, p.weight * t);
+    });
+    std::vector<int> clusters(points.size());
+    for (size_t k = 0; k < points.size(); ++k)
+        clusters[k] = scene_.clusterAt(points[k]);
+    for (uint32_t index : candidates.points) {
+        const PointLight& light = lights_.points[index];
+        for (size_t k = 0; k < points.size(); ++k) {
+            ++stats.lightTests;
+            const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
+            arrive(k, toLight,
+                   pointLightTerms(light, points[k], nullptr, clusters[k], true, stats,
+                                   [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                       batch.add(points[k], dir, distance, {k, weight, toLight});
+                                   }));
+        }
+    }
+    for (uint32_t index : candidates.suns) {
+        const SunLight& sun = lights_.suns[index];
+        for (size_t k = 0; k < points.size(); ++k) {
+            ++stats.shadowRays;
+            arrive(k, sun.direction,
+                   sun.color * sun.intensity * tracer_.skyTransmission(points[k], sun.direction));
+        }
+    }
+    std::vector<NearFieldPiece> pieces;
+    for (uint32_t index : candidates.areas) {
+        const AreaEmitter& e = lights_.emitters[index];
+        for (size_t k = 0; k < points.size(); ++k) {
+            ++stats.lightTests;
+            const glm::vec3 toEmitter = glm::normalize(e.centroid - points[k]);
+            arrive(k, toEmitter,
+                   emitterTerms(e, points[k], nullptr, clusters[k], true, stats, nearField, pieces,
+                                [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                    batch.add(points[k], dir, distance, {k, weight, toEmitter});
+                                }));
+        }
+    }
+    if (!lights_.skies.empty())
+        for (size_t k = 0; k < points.size(); ++k)
+            arrive(k, glm::vec3(0.0f, 0.0f, 1.0f),
+                   skyAt(points[k], glm::vec3(0.0f, 0.0f, 1.0f), true, stats));
+    batch.flush();
+    return out;
 }
-} // namespace
 
-glm::vec3 DirectLighting::pointLightAt(const PointLight& light, const glm::vec3& point, const glm::vec3* normal,
-                                       int cluster, bool receiveShadows, DirectStats& stats) const {
+glm::vec3 DirectLighting::pointLightAt(const PointLight& light, const glm::vec3& point,
+                                       const glm::vec3* normal, int cluster, bool receiveShadows,
+                                       DirectStats& stats) const {
+    glm::vec3 shadowed(0.0f);
+    const glm::vec3 unshadowed =
+        pointLightTerms(light, point, normal, cluster, receiveShadows, stats,
+                        [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                            shadowed += weight * tracer_.transmission(point, dir, distance);
+                        });
+    return unshadowed + shadowed;
+}
+
+glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point, const glm::vec3* normal,
+                                    int cluster, bool receiveShadows, DirectStats& stats,
+                                    bool nearField) const {
+    std::vector<NearFieldPiece> pieces;
+    glm::vec3 shadowed(0.0f);
+    const glm::vec3 unshadowed =
+        emitterTerms(e, point, normal, cluster, receiveShadows, stats, nearField, pieces,
+                     [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                         shadowed += weight * tracer_.transmission(point, dir, distance);
+                     });
+    return unshadowed + shadowed;
+}
+
+template <typename Shadow>
+glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::vec3& point,
+                                          const glm::vec3* normal, int cluster, bool receiveShadows,
+                                          DirectStats& stats, Shadow&& shadow) const {
     const glm::vec3 d = light.origin - point;
     const float distance = glm::length(d);
     if (distance > light.envelope || distance <= 0.0f) {
@@ -233,11 +401,14 @@ glm::vec3 DirectLighting::pointLightAt(const PointLight& light, const glm::vec3&
     }
     if (!receiveShadows) return light.color * value;
     ++stats.shadowRays;
-    return light.color * value * tracer_.transmission(point, l, distance - 0.1f);
+    shadow(light.color * value, l, distance - 0.1f);
+    return glm::vec3(0.0f);
 }
 
-glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point, const glm::vec3* normal,
-                                     int cluster, bool receiveShadows, DirectStats& stats, bool nearField) const {
+template <typename Shadow>
+glm::vec3 DirectLighting::emitterTerms(const AreaEmitter& e, const glm::vec3& point, const glm::vec3* normal,
+                                       int cluster, bool receiveShadows, DirectStats& stats, bool nearField,
+                                       std::vector<NearFieldPiece>& pieces, Shadow&& shadow) const {
     const auto& vis = scene_.bsp->visibility;
     const glm::vec3 gap = glm::max(glm::max(e.mins - point, point - e.maxs), glm::vec3(0.0f));
     const float boxDistance = glm::length(gap);
@@ -253,17 +424,24 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
         ++stats.culledByPvs;
         return glm::vec3(0.0f);
     }
-    auto visibility = [&](const glm::vec3& target) {
-        if (!receiveShadows) return glm::vec3(1.0f);
-        const glm::vec3 dt = target - point;
-        const float dl = glm::length(dt);
-        if (dl <= 0.2f) return glm::vec3(1.0f);
-        ++stats.shadowRays;
-        return tracer_.transmission(point, dt / dl, dl - 0.1f);
-    };
     // Receivers without a surface (the grid) take the form factor of a surface facing the emitter.
     const glm::vec3 n = normal ? *normal : glm::normalize(e.centroid - point);
     const float distance = glm::length(point - e.centroid);
+
+    // A cheap upper bound first: every emitter point q lies within `radius` of the centroid, so
+    // |q − p| ≥ d − r, n·(q − p) ≤ n·(c − p) + r, and on a planar emitter cosθe = h / |q − p|. Emitters
+    // that pass the box envelope but give under the cut-off here (grazing, or mostly behind the
+    // receiver's plane) are spared the exact integral; no result changes.
+    if (const float near = distance - e.radius; near > 1.0f) {
+        const float cosReceiver = std::min(1.0f, (glm::dot(n, e.centroid - point) + e.radius) / near);
+        const float cosEmitter =
+            e.planar ? std::min(1.0f, glm::dot(point - e.centroid, e.normal) / near) : 1.0f;
+        const float bound = e.value * e.area * std::max(cosReceiver, 0.0f) * cosEmitter / (kPi * near * near);
+        if (bound * 1.001f < lights_.cutoff) {
+            ++stats.culledByEnvelope;
+            return glm::vec3(0.0f);
+        }
+    }
 
     // The exact form factor of the whole surface: its outline when nothing needs clipping, else its
     // triangles clipped to the receiver's hemisphere. Beyond 5 radii a planar emitter is a point source,
@@ -273,8 +451,12 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
         const glm::vec3 l = (e.centroid - point) / distance;
         const float cosReceiver = glm::dot(n, l), cosEmitter = -glm::dot(e.normal, l);
         if (cosReceiver > 0.0f && cosEmitter > 0.0f)
-            f = e.area * cosReceiver * cosEmitter / (3.14159265f * distance * distance);
+            f = e.area * cosReceiver * cosEmitter / (kPi * distance * distance);
     } else if (e.planar && e.edgeCount > 0 && boxInFront(e.mins, e.maxs, point, n)) {
+        f = pointToOutlineFormFactor(point, n, &lights_.emitterEdges[e.firstEdge], int(e.edgeCount));
+    } else if (!e.planar && e.edgeCount < 2 * e.triangleCount && outlineApplies(e, point, n)) {
+        // A curved emitter (a patch) whose triangles all face the point and need no clipping: the sum of
+        // their form factors is the outline's, at a fraction of the edges.
         f = pointToOutlineFormFactor(point, n, &lights_.emitterEdges[e.firstEdge], int(e.edgeCount));
     } else {
         // Triangle by triangle (curved emitters, and planar ones the receiver's plane cuts): exact near
@@ -289,9 +471,10 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
             for (const glm::vec3& v : tri)
                 r2 = std::max(r2, glm::dot(v - c, v - c));
             if (d2 > 25.0f * r2) {
-                const glm::vec3 an = glm::cross(tri[1] - tri[0], tri[2] - tri[0]) * 0.5f; // area × normal (front)
+                const glm::vec3 an =
+                    glm::cross(tri[1] - tri[0], tri[2] - tri[0]) * 0.5f; // area × normal (front)
                 const float cosR = glm::dot(n, d), cosE = glm::dot(an, d);
-                if (cosR > 0.0f && cosE < 0.0f) f += -cosE * cosR / (3.14159265f * d2 * d2);
+                if (cosR > 0.0f && cosE < 0.0f) f += -cosE * cosR / (kPi * d2 * d2);
             } else {
                 f += pointToPolygonFormFactor(point, n, tri.data(), 3);
             }
@@ -300,7 +483,24 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
     const float value = e.value * f;
     if (value < lights_.cutoff) return glm::vec3(0.0f);
     if (!receiveShadows) return e.color * value;
-    if (!nearField || distance > 2.0f * e.radius) return e.color * value * visibility(e.centroid + e.normal * 0.25f);
+
+    // A shadow ray toward `target` carrying `weight`; targets within 0.2 units count as visible.
+    glm::vec3 unshadowed(0.0f);
+    auto toward = [&](const glm::vec3& target, const glm::vec3& weight) {
+        const glm::vec3 dt = target - point;
+        const float dl = glm::length(dt);
+        if (dl <= 0.2f) {
+            unshadowed += weight;
+            return;
+        }
+        ++stats.shadowRays;
+        shadow(weight, dt / dl, dl - 0.1f);
+    };
+    const glm::vec3 offset = e.normal * 0.25f;
+    if (!nearField || distance > 2.0f * e.radius) {
+        toward(e.centroid + offset, e.color * value);
+        return unshadowed;
+    }
 
     // Near field: the visible fraction, from shadow rays to pieces made by bisecting the longest edge
     // while a piece is closer than `split` of its radii. Each ray is weighted by its piece's point-source
@@ -310,7 +510,7 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
         glm::vec3 v[3];
     };
     Piece stack[64];
-    glm::vec3 visibleWeight(0.0f);
+    pieces.clear();
     float totalWeight = 0.0f;
     for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
         int top = 0;
@@ -321,14 +521,16 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
             const glm::vec3 centre = (piece.v[0] + piece.v[1] + piece.v[2]) / 3.0f;
             // Squared lengths: this loop runs per piece per luxel, and only the leaves need a distance.
             auto length2 = [](const glm::vec3& a) { return glm::dot(a, a); };
-            const float radius2 = std::max({length2(piece.v[0] - centre), length2(piece.v[1] - centre),
-                                            length2(piece.v[2] - centre)});
+            const float radius2 = std::max(
+                {length2(piece.v[0] - centre), length2(piece.v[1] - centre), length2(piece.v[2] - centre)});
             const float edge2[3] = {length2(piece.v[1] - piece.v[0]), length2(piece.v[2] - piece.v[1]),
                                     length2(piece.v[0] - piece.v[2])};
-            const int longestEdge = edge2[0] >= edge2[1] ? (edge2[0] >= edge2[2] ? 0 : 2) : (edge2[1] >= edge2[2] ? 1 : 2);
+            const int longestEdge =
+                edge2[0] >= edge2[1] ? (edge2[0] >= edge2[2] ? 0 : 2) : (edge2[1] >= edge2[2] ? 1 : 2);
             const glm::vec3 toPiece = centre - point;
             const float d2 = length2(toPiece);
-            if (d2 < split * split * radius2 && edge2[longestEdge] > e.finestEdge * e.finestEdge && top + 2 <= 64) {
+            if (d2 < split * split * radius2 && edge2[longestEdge] > e.finestEdge * e.finestEdge &&
+                top + 2 <= 64) {
                 // Bisect the longest edge: long thin emitters (light strips) split along their length only.
                 const glm::vec3& a = piece.v[longestEdge];
                 const glm::vec3& b = piece.v[(longestEdge + 1) % 3];
@@ -343,15 +545,22 @@ glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point
             const glm::vec3 l = toPiece / d;
             const glm::vec3 pieceNormal = glm::cross(piece.v[1] - piece.v[0], piece.v[2] - piece.v[0]);
             const float pieceArea = 0.5f * glm::length(pieceNormal);
-            const float cosEmitter = pieceArea > 0.0f ? std::abs(glm::dot(pieceNormal, l)) / (2.0f * pieceArea) : 0.0f;
+            const float cosEmitter =
+                pieceArea > 0.0f ? std::abs(glm::dot(pieceNormal, l)) / (2.0f * pieceArea) : 0.0f;
             const float weight = pieceArea * std::max(glm::dot(n, l), 0.0f) * cosEmitter / (d * d);
             if (weight <= 0.0f) continue;
             totalWeight += weight;
-            visibleWeight += weight * visibility(centre + e.normal * 0.25f);
+            pieces.push_back({centre, weight});
         }
     }
-    if (totalWeight <= 0.0f) return e.color * value * visibility(e.centroid + e.normal * 0.25f);
-    return e.color * value * (visibleWeight / totalWeight);
+    if (totalWeight <= 0.0f) {
+        toward(e.centroid + offset, e.color * value);
+        return unshadowed;
+    }
+    const glm::vec3 perWeight = e.color * (value / totalWeight);
+    for (const NearFieldPiece& piece : pieces)
+        toward(piece.centre + offset, perWeight * piece.weight);
+    return unshadowed;
 }
 
 namespace {
@@ -391,7 +600,8 @@ glm::vec3 DirectLighting::skyAt(const glm::vec3& point, const glm::vec3& normal,
             const float u2 = (float(c) + 0.5f) / float(columns);
             const float sinTheta = std::sqrt(u1), cosTheta = std::sqrt(std::max(0.0f, 1.0f - u1));
             const float phi = 6.2831853f * u2 + rotation;
-            const glm::vec3 d = tu * (sinTheta * std::cos(phi)) + tv * (sinTheta * std::sin(phi)) + normal * cosTheta;
+            const glm::vec3 d =
+                tu * (sinTheta * std::cos(phi)) + tv * (sinTheta * std::sin(phi)) + normal * cosTheta;
             if (d.z <= 0.0f) continue; // the sky is the upper hemisphere
             if (!receiveShadows) {
                 visible += 1.0f;
@@ -419,7 +629,9 @@ namespace {
 // A sample point inside luxel (i, j) at fractional offset (du, dv) in [-0.5, 0.5]: bilinear between the
 // centres of the luxel and its neighbours (extrapolated at the border), which keeps it on the surface.
 glm::vec3 subLuxelPosition(const LuxelGrid& g, int i, int j, float du, float dv) {
-    auto at = [&](int a, int b) { return g.position[g.index(std::clamp(a, 0, g.width - 1), std::clamp(b, 0, g.height - 1))]; };
+    auto at = [&](int a, int b) {
+        return g.position[g.index(std::clamp(a, 0, g.width - 1), std::clamp(b, 0, g.height - 1))];
+    };
     const glm::vec3 c = at(i, j);
     glm::vec3 stepU(0.0f), stepV(0.0f);
     if (g.width > 1) stepU = (i + 1 < g.width) ? at(i + 1, j) - c : c - at(i - 1, j);
@@ -429,22 +641,41 @@ glm::vec3 subLuxelPosition(const LuxelGrid& g, int i, int j, float du, float dv)
     return c + stepU * du + stepV * dv;
 }
 
-glm::vec3 sampleLuxel(const DirectLighting& lighting, const LuxelGrid& g, int i, int j, int n,
-                      const LightCandidates& candidates, bool receiveShadows, DirectStats& stats) {
+// The sample points of luxel (i, j), appended to `out`: its centre, or n×n ordered subsamples.
+void appendLuxelSamples(const Scene& scene, const LuxelGrid& g, int i, int j, int n,
+                        std::vector<SamplePoint>& out) {
     const glm::vec3 normal = g.normal[g.index(i, j)];
     if (n <= 1) {
-        const glm::vec3 p = liftSamplePoint(lighting.scene(), g.samplePosition[g.index(i, j)], normal);
-        return lighting.lightAt(p, normal, candidates, receiveShadows, stats);
+        out.push_back({liftSamplePoint(scene, g.samplePosition[g.index(i, j)], normal), normal});
+        return;
     }
-    glm::vec3 sum(0.0f);
     for (int b = 0; b < n; ++b)
         for (int a = 0; a < n; ++a) {
             const float du = (float(a) + 0.5f) / float(n) - 0.5f;
             const float dv = (float(b) + 0.5f) / float(n) - 0.5f;
-            const glm::vec3 p = liftSamplePoint(lighting.scene(), subLuxelPosition(g, i, j, du, dv), normal);
-            sum += lighting.lightAt(p, normal, candidates, receiveShadows, stats);
+            out.push_back({liftSamplePoint(scene, subLuxelPosition(g, i, j, du, dv), normal), normal});
         }
-    return sum / float(n * n);
+}
+
+// Lights the luxels `luxels` (indices into the grid) with n×n samples each, all of them in one pass so
+// that their shadow rays travel in packets; each luxel gets the mean of its samples.
+void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std::vector<size_t>& luxels,
+                   int n, const LightCandidates& candidates, bool receiveShadows,
+                   std::vector<glm::vec3>& light, DirectStats& stats) {
+    const size_t perLuxel = n <= 1 ? 1 : size_t(n) * size_t(n);
+    std::vector<SamplePoint> samples;
+    samples.reserve(luxels.size() * perLuxel);
+    for (size_t index : luxels)
+        appendLuxelSamples(lighting.scene(), g, int(index % size_t(g.width)), int(index / size_t(g.width)), n,
+                           samples);
+    std::vector<glm::vec3> values(samples.size());
+    lighting.lightPoints(samples, candidates, receiveShadows, values, stats);
+    for (size_t k = 0; k < luxels.size(); ++k) {
+        glm::vec3 sum(0.0f);
+        for (size_t s = 0; s < perLuxel; ++s)
+            sum += values[k * perLuxel + s];
+        light[luxels[k]] = perLuxel == 1 ? sum : sum / float(perLuxel);
+    }
 }
 
 void gaussianFilter(const LuxelGrid& g, std::vector<glm::vec3>& light) {
@@ -472,59 +703,61 @@ void gaussianFilter(const LuxelGrid& g, std::vector<glm::vec3>& light) {
 
 } // namespace
 
-LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& layout, const LightOptions& options,
-                       LightmapDirectStats& stats) {
+LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& layout,
+                       const LightOptions& options, LightmapDirectStats& stats) {
     const Scene& scene = lighting.scene();
     LuxelLight out;
     out.grids.resize(layout.grids.size());
     std::vector<LightmapDirectStats> perGrid(layout.grids.size());
     ProgressBar progress("direct light", layout.grids.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, layout.grids.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t gi = r.begin(); gi != r.end(); ++gi) {
-            const LuxelGrid& g = layout.grids[gi];
-            LightmapDirectStats& st = perGrid[gi];
-            const SurfaceMaterial& material = scene.materials[size_t(g.surface)];
-            std::vector<glm::vec3>& light = out.grids[gi];
-            light.assign(size_t(g.width) * size_t(g.height), glm::vec3(0.0f));
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, layout.grids.size(), 1),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+                              const LuxelGrid& g = layout.grids[gi];
+                              LightmapDirectStats& st = perGrid[gi];
+                              const SurfaceMaterial& material = scene.materials[size_t(g.surface)];
+                              std::vector<glm::vec3>& light = out.grids[gi];
+                              light.assign(size_t(g.width) * size_t(g.height), glm::vec3(0.0f));
 
-            const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
+                              const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
 
-            const int super = std::max(options.super, 1);
-            for (int j = 0; j < g.height; ++j)
-                for (int i = 0; i < g.width; ++i) {
-                    if (!g.mapped[g.index(i, j)]) continue;
-                    ++st.luxels;
-                    light[g.index(i, j)] = sampleLuxel(lighting, g, i, j, super, candidates,
-                                                       material.receiveShadows, st.direct);
-                }
+                              const int super = std::max(options.super, 1);
+                              std::vector<size_t> mapped;
+                              for (size_t index = 0; index < light.size(); ++index)
+                                  if (g.mapped[index]) mapped.push_back(index);
+                              st.luxels += mapped.size();
+                              lightLuxelSet(lighting, g, mapped, super, candidates, material.receiveShadows,
+                                            light, st.direct);
 
-            // Adaptive subsampling where a luxel differs from a neighbour by more than 2 units (shadow edges).
-            if (options.samples > 1) {
-                std::vector<uint8_t> refine(light.size(), 0);
-                for (int j = 0; j < g.height; ++j)
-                    for (int i = 0; i < g.width; ++i) {
-                        if (!g.mapped[g.index(i, j)]) continue;
-                        const glm::vec3 c = light[g.index(i, j)];
-                        for (auto [a, b] : {std::pair{1, 0}, std::pair{0, 1}}) {
-                            const int x = i + a, y = j + b;
-                            if (x >= g.width || y >= g.height || !g.mapped[g.index(x, y)]) continue;
-                            const glm::vec3 d = glm::abs(light[g.index(x, y)] - c);
-                            if (std::max({d.x, d.y, d.z}) > 2.0f) refine[g.index(i, j)] = refine[g.index(x, y)] = 1;
-                        }
-                    }
-                const int n = std::max(options.samples, super);
-                for (int j = 0; j < g.height; ++j)
-                    for (int i = 0; i < g.width; ++i)
-                        if (refine[g.index(i, j)]) {
-                            ++st.adaptiveLuxels;
-                            light[g.index(i, j)] = sampleLuxel(lighting, g, i, j, n == super ? n + 1 : n,
-                                                               candidates, material.receiveShadows, st.direct);
-                        }
-            }
-            if (options.filter) gaussianFilter(g, light);
-            progress.advance();
-        }
-    });
+                              // Adaptive subsampling where a luxel differs from a neighbour by more than 2
+                              // units (shadow edges).
+                              if (options.samples > 1) {
+                                  std::vector<uint8_t> refine(light.size(), 0);
+                                  for (int j = 0; j < g.height; ++j)
+                                      for (int i = 0; i < g.width; ++i) {
+                                          if (!g.mapped[g.index(i, j)]) continue;
+                                          const glm::vec3 c = light[g.index(i, j)];
+                                          for (auto [a, b] : {std::pair{1, 0}, std::pair{0, 1}}) {
+                                              const int x = i + a, y = j + b;
+                                              if (x >= g.width || y >= g.height || !g.mapped[g.index(x, y)])
+                                                  continue;
+                                              const glm::vec3 d = glm::abs(light[g.index(x, y)] - c);
+                                              if (std::max({d.x, d.y, d.z}) > 2.0f)
+                                                  refine[g.index(i, j)] = refine[g.index(x, y)] = 1;
+                                          }
+                                      }
+                                  const int n = std::max(options.samples, super);
+                                  std::vector<size_t> refined;
+                                  for (size_t index = 0; index < refine.size(); ++index)
+                                      if (refine[index]) refined.push_back(index);
+                                  st.adaptiveLuxels += refined.size();
+                                  lightLuxelSet(lighting, g, refined, n == super ? n + 1 : n, candidates,
+                                                material.receiveShadows, light, st.direct);
+                              }
+                              if (options.filter) gaussianFilter(g, light);
+                              progress.advance();
+                          }
+                      });
     for (const LightmapDirectStats& s : perGrid) {
         stats.direct.add(s.direct);
         stats.luxels += s.luxels;

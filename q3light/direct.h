@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <glm/geometric.hpp>
@@ -21,14 +22,14 @@ namespace q3l {
 
 // Counts of the work done and skipped (what `-v` reports).
 struct DirectStats {
-    uint64_t samples = 0;         // points at which light was gathered
-    uint64_t lightTests = 0;      // (sample, light) pairs considered
-    uint64_t culledByPvs = 0;     // lights skipped per surface because no cluster of it is visible
-    uint64_t culledByPlane = 0;   // lights behind the surface's plane
+    uint64_t samples = 0;          // points at which light was gathered
+    uint64_t lightTests = 0;       // (sample, light) pairs considered
+    uint64_t culledByPvs = 0;      // lights skipped per surface because no cluster of it is visible
+    uint64_t culledByPlane = 0;    // lights behind the surface's plane
     uint64_t culledByEnvelope = 0; // too far: contribution under the cut-off
-    uint64_t culledBySpot = 0;    // outside a spotlight's cone
+    uint64_t culledBySpot = 0;     // outside a spotlight's cone
     uint64_t shadowRays = 0;
-    uint64_t sunSkipped = 0;      // suns skipped per surface (no sky reachable / facing away)
+    uint64_t sunSkipped = 0; // suns skipped per surface (no sky reachable / facing away)
     void add(const DirectStats& o);
 };
 
@@ -37,6 +38,12 @@ struct LightCandidates {
     std::vector<uint32_t> points;
     std::vector<uint32_t> areas; // emitters (LightSet::emitters)
     std::vector<uint32_t> suns;
+};
+
+// A point to light: on (just off) a surface, with its unit normal.
+struct SamplePoint {
+    glm::vec3 position{0.0f};
+    glm::vec3 normal{0.0f, 0.0f, 1.0f};
 };
 
 class DirectLighting {
@@ -57,14 +64,33 @@ class DirectLighting {
     // `cluster` is the point's PVS cluster (-1: unknown). `receiveShadows` false: no shadow rays.
     glm::vec3 lightAt(const glm::vec3& point, const glm::vec3& normal, const LightCandidates& candidates,
                       bool receiveShadows, DirectStats& stats) const;
+    // The same for many points at once (out[k] for points[k]), light by light: the shadow rays of
+    // neighbouring points toward one light are traced as packets. Same values as lightAt per point.
+    void lightPoints(std::span<const SamplePoint> points, const LightCandidates& candidates,
+                     bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats) const;
 
-    // For the light grid: calls `visit(directionToLight, color)` for each light reaching `point` (no
-    // surface: the colour is what a surface facing the light would get). `nearField` false: an emitter's
+    // One light's arrival at a point: the unit direction toward the light and the colour a surface
+    // facing it would get, 0–255 linear units. One light may arrive in several parts (the near-field
+    // pieces of an emitter, each with its own shadow ray), all along the same direction.
+    struct LightArrival {
+        size_t point;        // index into the points given
+        glm::vec3 direction; // unit, toward the light's origin or the emitter's centroid
+        glm::vec3 color;
+    };
+    // For the light grid and deluxe directions: every candidate light that reaches each of `points` (no
+    // surface: the receiver faces each light), shadow rays in packets. `nearField` false: an emitter's
     // visibility is one shadow ray to its centre at any distance (the grid's 64-unit cells cannot show a
-    // penumbra; q3map2's grid traces one ray per light too).
+    // penumbra; q3map2's grid traces one ray per light too). Deterministic order.
+    std::vector<LightArrival> lightArrivals(std::span<const glm::vec3> points,
+                                            const LightCandidates& candidates, DirectStats& stats,
+                                            bool nearField = true) const;
+    // The same at one point: calls visit(directionToLight, color) per arrival.
     template <typename Visit>
     void forEachLight(const glm::vec3& point, const LightCandidates& candidates, DirectStats& stats,
-                      Visit&& visit, bool nearField = true) const;
+                      Visit&& visit, bool nearField = true) const {
+        for (const LightArrival& a : lightArrivals(std::span(&point, 1), candidates, stats, nearField))
+            visit(a.direction, a.color);
+    }
 
     const LightSet& lights() const { return lights_; }
     const Scene& scene() const { return scene_; }
@@ -74,20 +100,41 @@ class DirectLighting {
     const std::vector<int>& surfaceClusters(int surface) const { return surfaceClusters_[size_t(surface)]; }
 
     // One point light at a point (`normal` nullptr: a receiver facing the light, the grid).
-    glm::vec3 pointLightAt(const PointLight& light, const glm::vec3& point, const glm::vec3* normal, int cluster,
-                           bool receiveShadows, DirectStats& stats) const;
+    glm::vec3 pointLightAt(const PointLight& light, const glm::vec3& point, const glm::vec3* normal,
+                           int cluster, bool receiveShadows, DirectStats& stats) const;
     // One emitting surface's light at a point (near: its pieces; far: the whole surface). `normal`
     // nullptr: a receiver facing the emitter (the grid).
-    glm::vec3 emitterAt(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3* normal, int cluster,
-                        bool receiveShadows, DirectStats& stats, bool nearField = true) const;
+    glm::vec3 emitterAt(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3* normal,
+                        int cluster, bool receiveShadows, DirectStats& stats, bool nearField = true) const;
     // Sky domes at a surface point: stratified cosine-weighted rays that must reach the sky.
-    glm::vec3 skyAt(const glm::vec3& point, const glm::vec3& normal, bool receiveShadows, DirectStats& stats) const;
+    glm::vec3 skyAt(const glm::vec3& point, const glm::vec3& normal, bool receiveShadows,
+                    DirectStats& stats) const;
 
     // Point light, spot and linear falloff, without shadow: 0–255 units for a surface with cosθ = `cosTheta`.
-    static float pointLightValue(const PointLight& light, const glm::vec3& point, float cosTheta, float distance,
-                                 DirectStats* stats);
+    static float pointLightValue(const PointLight& light, const glm::vec3& point, float cosTheta,
+                                 float distance, DirectStats* stats);
 
   private:
+    // A near-field piece of an emitter: where its shadow ray goes and its share of the form factor.
+    struct NearFieldPiece {
+        glm::vec3 centre;
+        float weight;
+    };
+    // The light of one point light / emitter at a point, split in two: the return value needs no shadow
+    // ray; each shadowed part is handed to shadow(weight, unitDirection, distance), to be multiplied by
+    // the transmission along that ray (traced at once or in a packet). `pieces`: scratch space.
+    template <typename Shadow>
+    glm::vec3 pointLightTerms(const PointLight& light, const glm::vec3& point, const glm::vec3* normal,
+                              int cluster, bool receiveShadows, DirectStats& stats, Shadow&& shadow) const;
+    template <typename Shadow>
+    glm::vec3 emitterTerms(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3* normal,
+                           int cluster, bool receiveShadows, DirectStats& stats, bool nearField,
+                           std::vector<NearFieldPiece>& pieces, Shadow&& shadow) const;
+
+    // A curved emitter's outline gives its exact form factor at `point`: it lies wholly in front of the
+    // receiver's plane (normal n) and each of its triangles faces the point.
+    bool outlineApplies(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3& n) const;
+
     const Scene& scene_;
     const LightSet& lights_;
     const RayTracer& tracer_;
@@ -107,8 +154,8 @@ struct LightmapDirectStats {
 };
 
 // Lights every luxel of every grid. Deterministic for any thread count.
-LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& layout, const LightOptions& options,
-                       LightmapDirectStats& stats);
+LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& layout,
+                       const LightOptions& options, LightmapDirectStats& stats);
 
 // The offset of sample points from their surface along the normal, map units.
 constexpr float kSampleOffset = 0.5f;
@@ -139,37 +186,6 @@ void forEachVertexSample(const Scene& scene, Include&& include, Visit&& visit) {
                 }
             }
         });
-}
-
-// ---- template implementation ----
-
-template <typename Visit>
-void DirectLighting::forEachLight(const glm::vec3& point, const LightCandidates& candidates, DirectStats& stats,
-                                  Visit&& visit, bool nearField) const {
-    const int cluster = scene_.clusterAt(point);
-    for (uint32_t index : candidates.points) {
-        const PointLight& light = lights_.points[index];
-        ++stats.lightTests;
-        const glm::vec3 c = pointLightAt(light, point, nullptr, cluster, true, stats);
-        if (c.x + c.y + c.z > 0.0f) visit(glm::normalize(light.origin - point), c);
-    }
-    for (uint32_t index : candidates.suns) {
-        const SunLight& sun = lights_.suns[index];
-        ++stats.shadowRays;
-        const glm::vec3 t = tracer_.skyTransmission(point, sun.direction);
-        if (t.x + t.y + t.z <= 0.0f) continue;
-        visit(sun.direction, sun.color * sun.intensity * t);
-    }
-    for (uint32_t index : candidates.areas) {
-        const AreaEmitter& e = lights_.emitters[index];
-        ++stats.lightTests;
-        const glm::vec3 c = emitterAt(e, point, nullptr, cluster, true, stats, nearField);
-        if (c.x + c.y + c.z > 0.0f) visit(glm::normalize(e.centroid - point), c);
-    }
-    if (!lights_.skies.empty()) {
-        const glm::vec3 c = skyAt(point, glm::vec3(0.0f, 0.0f, 1.0f), true, stats);
-        if (c.x + c.y + c.z > 0.0f) visit(glm::vec3(0.0f, 0.0f, 1.0f), c);
-    }
 }
 
 } // namespace q3l

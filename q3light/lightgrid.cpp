@@ -38,19 +38,25 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
     tbb::parallel_for(tbb::blocked_range<int>(0, slices, 1), [&](const tbb::blocked_range<int>& r) {
         for (int z = r.begin(); z != r.end(); ++z) {
             DirectStats& st = perSlice[size_t(z)];
-            const glm::vec3 sliceMins = dims.origin + glm::vec3(0.0f, 0.0f, float(z) * dims.size.z) - glm::vec3(32.0f);
-            const glm::vec3 sliceMaxs = dims.origin +
-                                        glm::vec3(float(dims.counts[0] - 1) * dims.size.x,
-                                                  float(dims.counts[1] - 1) * dims.size.y, float(z) * dims.size.z) +
-                                        glm::vec3(32.0f);
+            const glm::vec3 sliceMins =
+                dims.origin + glm::vec3(0.0f, 0.0f, float(z) * dims.size.z) - glm::vec3(32.0f);
+            const glm::vec3 sliceMaxs =
+                dims.origin +
+                glm::vec3(float(dims.counts[0] - 1) * dims.size.x, float(dims.counts[1] - 1) * dims.size.y,
+                          float(z) * dims.size.z) +
+                glm::vec3(32.0f);
             const LightCandidates all = lighting.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, st);
+            // The cells of the slice that stand in open space (nudged out of brushes where one is close).
+            // A cell left inside a brush keeps no light: the engine skips all-black cells when it
+            // interpolates, so they do not darken the models beside a wall.
+            std::vector<glm::vec3> points;
+            std::vector<size_t> cellOfPoint;
             for (int y = 0; y < dims.counts[1]; ++y)
                 for (int x = 0; x < dims.counts[0]; ++x) {
                     glm::vec3 p = dims.origin + glm::vec3(float(x), float(y), float(z)) * dims.size;
-                    // A point inside a brush sees nothing: look for open space close by, as models stand there.
                     if (scene.insideSolid(p)) {
-                        static constexpr float kNudge[6][3] = {{0, 0, 8}, {0, 0, -8}, {8, 0, 0},
-                                                               {-8, 0, 0}, {0, 8, 0}, {0, -8, 0}};
+                        static constexpr float kNudge[6][3] = {{0, 0, 8},  {0, 0, -8}, {8, 0, 0},
+                                                               {-8, 0, 0}, {0, 8, 0},  {0, -8, 0}};
                         for (const auto& n : kNudge) {
                             const glm::vec3 q = p + glm::vec3(n[0], n[1], n[2]) * 2.0f;
                             if (!scene.insideSolid(q)) {
@@ -58,31 +64,46 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
                                 break;
                             }
                         }
+                        if (scene.insideSolid(p)) continue;
                     }
-                    struct Contribution {
-                        glm::vec3 direction, color;
-                    };
-                    std::vector<Contribution> contributions;
-                    lighting.forEachLight(
-                        p, all, st,
-                        [&](const glm::vec3& dir, const glm::vec3& color) { contributions.push_back({dir, color}); },
-                        /*nearField=*/false);
-                    GridCellLight cell;
-                    glm::vec3 weighted(0.0f);
-                    for (const auto& c : contributions)
-                        weighted += c.direction * (c.color.x + c.color.y + c.color.z);
-                    if (glm::length(weighted) > 0.0f) cell.direction = glm::normalize(weighted);
-                    // q3map2's split, so that models keep their look: what the dominant direction does not
-                    // carry goes to the ambient at a quarter, and an eighth of the directed colour is added
-                    // to the ambient so that a model's far side is not black.
-                    for (const auto& c : contributions) {
-                        const float along = std::max(glm::dot(c.direction, cell.direction), 0.0f);
-                        cell.directed += c.color * along;
-                        cell.ambient += c.color * (1.0f - along) * kGridAmbientShare;
-                    }
-                    cell.ambient += cell.directed * kGridAmbientFromDirected;
-                    cells[(size_t(z) * dims.counts[1] + y) * dims.counts[0] + x] = cell;
+                    points.push_back(p);
+                    cellOfPoint.push_back((size_t(z) * dims.counts[1] + y) * dims.counts[0] + x);
                 }
+            // All the slice's cells at once, so that shadow rays to each light go out in packets; then
+            // the arrivals grouped by cell.
+            const std::vector<DirectLighting::LightArrival> arrivals =
+                lighting.lightArrivals(points, all, st, /*nearField=*/false);
+            std::vector<size_t> first(points.size() + 1, 0);
+            for (const auto& a : arrivals)
+                ++first[a.point + 1];
+            for (size_t k = 0; k < points.size(); ++k)
+                first[k + 1] += first[k];
+            std::vector<size_t> order(arrivals.size());
+            {
+                std::vector<size_t> next(first.begin(), first.end() - 1);
+                for (size_t i = 0; i < arrivals.size(); ++i)
+                    order[next[arrivals[i].point]++] = i;
+            }
+            for (size_t k = 0; k < points.size(); ++k) {
+                GridCellLight cell;
+                glm::vec3 weighted(0.0f);
+                for (size_t i = first[k]; i < first[k + 1]; ++i) {
+                    const auto& c = arrivals[order[i]];
+                    weighted += c.direction * (c.color.x + c.color.y + c.color.z);
+                }
+                if (glm::length(weighted) > 0.0f) cell.direction = glm::normalize(weighted);
+                // q3map2's split, so that models keep their look: what the dominant direction does not
+                // carry goes to the ambient at a quarter, and an eighth of the directed colour is added
+                // to the ambient so that a model's far side is not black.
+                for (size_t i = first[k]; i < first[k + 1]; ++i) {
+                    const auto& c = arrivals[order[i]];
+                    const float along = std::max(glm::dot(c.direction, cell.direction), 0.0f);
+                    cell.directed += c.color * along;
+                    cell.ambient += c.color * (1.0f - along) * kGridAmbientShare;
+                }
+                cell.ambient += cell.directed * kGridAmbientFromDirected;
+                cells[cellOfPoint[k]] = cell;
+            }
             progress.advance();
         }
     });
@@ -109,8 +130,9 @@ glm::vec3 decodeGridDirection(const uint8_t latLong[2]) {
     return {std::cos(lat) * std::sin(lng), std::sin(lat) * std::sin(lng), std::cos(lng)};
 }
 
-std::vector<bsp::GridPoint> encodeLightGrid(const std::vector<GridCellLight>& cells, const ColourPipeline& colour,
-                                            const glm::vec3& ambient, const glm::vec3& minGridLight) {
+std::vector<bsp::GridPoint> encodeLightGrid(const std::vector<GridCellLight>& cells,
+                                            const ColourPipeline& colour, const glm::vec3& ambient,
+                                            const glm::vec3& minGridLight) {
     std::vector<bsp::GridPoint> out(cells.size());
     for (size_t i = 0; i < cells.size(); ++i) {
         const GridCellLight& c = cells[i];

@@ -126,8 +126,12 @@ void addAreaEmitter(LightSet& set, const Scene& scene, int surface, const glm::v
     set.emitterTriangles.insert(set.emitterTriangles.end(), coarse.begin(), coarse.end());
     emitter.triangleCount = uint32_t(coarse.size());
     emitter.finestEdge = std::max(lightSubdivide, 4.0f);
+    for (const auto& tri : coarse) {
+        const glm::vec3 n = glm::normalize(glm::cross(tri[1] - tri[0], tri[2] - tri[0]));
+        set.emitterTrianglePlanes.emplace_back(n, glm::dot(n, tri[0]));
+    }
     emitter.firstEdge = uint32_t(set.emitterEdges.size());
-    if (emitter.planar) {
+    {
         // Outline: directed edges whose reverse is not an edge of another triangle.
         std::vector<std::array<glm::vec3, 2>> edges;
         for (const auto& tri : coarse)

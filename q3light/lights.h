@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
 
 #include "q3light/options.h"
 #include "q3light/scene.h"
@@ -72,8 +73,9 @@ struct AreaEmitter {
     bool planar = true;
     uint32_t firstPiece = 0, pieceCount = 0;       // in LightSet::areas
     uint32_t firstTriangle = 0, triangleCount = 0; // in LightSet::emitterTriangles (unsubdivided)
-    // Planar emitters: the outline (edges used by one triangle only, in triangle winding). Interior edges
-    // cancel in the contour integral, so F over the outline equals the sum over the triangles.
+    // The outline (edges used by one triangle only, in triangle winding). Interior edges cancel in the
+    // contour integral, so F over the outline equals the sum over the triangles wherever no triangle
+    // needs clipping and (curved emitters) every triangle faces the point.
     uint32_t firstEdge = 0, edgeCount = 0; // in LightSet::emitterEdges
     float finestEdge = 120.0f; // pieces are not split below this edge length (q3map_lightSubdivide)
 };
@@ -91,6 +93,7 @@ struct LightSet {
     std::vector<AreaLight> areas;          // pieces, grouped by emitter
     std::vector<AreaEmitter> emitters;
     std::vector<std::array<glm::vec3, 3>> emitterTriangles;
+    std::vector<glm::vec4> emitterTrianglePlanes; // per emitterTriangles entry: unit front normal, distance
     std::vector<std::array<glm::vec3, 2>> emitterEdges;
     std::vector<SkyDome> skies;
     int skySamples = 32;                   // rays per sample point for sky domes

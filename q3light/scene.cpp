@@ -38,6 +38,7 @@ ImageColor averageImageColor(const bsp::FileSystem& fs, const std::string& image
         }
     } catch (const bsp::FormatError& e) {
         spdlog::warn("{}", e.what());
+        color.found = true; // it exists: the warning says what is wrong with it (50 % grey stands in)
     }
     cache.emplace(imageName, color);
     return color;
@@ -173,17 +174,23 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         for (int k = 0; k < bsp.models[m].numSurfaces; ++k)
             surfaceModel[size_t(bsp.models[m].firstSurface + k)] = int(m);
 
-    // Average colours of every distinct colour image, decoded in parallel (the slow part of this phase).
+    // Average colours of the distinct colour images that are used, decoded in parallel (the slow part of
+    // this phase): every surface's for bounce (its reflectance), else only emitters' without
+    // q3map_lightRGB. The others' headers are only probed, for the missing- and broken-image warnings.
     std::map<std::string, ImageColor> colorCache;
     {
-        std::vector<std::string> names;
+        const bool needReflectance = options.bounce > 0;
+        std::vector<std::string> names, lookedUp;
         for (const bsp::Surface& surface : bsp.surfaces) {
             const std::string shaderName = bsp.shaders[size_t(surface.shaderNum)].nameString();
             const bsp::ShaderDef* def = shaders.find(shaderName);
-            names.push_back(def ? def->colorImage() : shaderName);
+            const bool colorsLight = def && def->surfaceLight && *def->surfaceLight > 0.0f && !def->lightRGB;
+            (needReflectance || colorsLight ? names : lookedUp).push_back(def ? def->colorImage() : shaderName);
         }
-        std::sort(names.begin(), names.end());
-        names.erase(std::unique(names.begin(), names.end()), names.end());
+        for (std::vector<std::string>* list : {&names, &lookedUp}) {
+            std::sort(list->begin(), list->end());
+            list->erase(std::unique(list->begin(), list->end()), list->end());
+        }
         std::vector<ImageColor> colors(names.size());
         tbb::parallel_for(size_t(0), names.size(), [&](size_t k) {
             std::map<std::string, ImageColor> local;
@@ -191,6 +198,17 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         });
         for (size_t k = 0; k < names.size(); ++k)
             colorCache.emplace(names[k], colors[k]);
+        std::vector<char> found(lookedUp.size(), 0);
+        tbb::parallel_for(size_t(0), lookedUp.size(), [&](size_t k) {
+            try {
+                found[k] = bsp::probeTexture(fs, lookedUp[k]);
+            } catch (const bsp::FormatError& e) {
+                spdlog::warn("{}", e.what());
+                found[k] = 1; // it exists: the warning above says what is wrong with it
+            }
+        });
+        for (size_t k = 0; k < lookedUp.size(); ++k)
+            colorCache.emplace(lookedUp[k], ImageColor{glm::vec3(0.5f), found[k] != 0});
     }
     std::set<std::string> warnedImages;
     std::map<std::string, int> filterTextureIndex;

@@ -59,7 +59,7 @@ struct SurfaceMaterial {
     bool lightFilter = false; // tints by the texel colour
     float sampleSize = 16.0f; // map units per luxel
     std::optional<glm::vec3> lightmapAxis;
-    glm::vec3 reflectance{0.5f}; // 0..1 average colour of the shader's colour image (bounce)
+    glm::vec3 reflectance{0.5f}; // 0..1 average colour of the shader's colour image (decoded with -bounce only)
     float bounceScale = 1.0f;    // q3map_bounceScale
     float surfaceLight = 0.0f;   // q3map_surfacelight value (0: not an emitter)
     glm::vec3 emitColor{1.0f};   // emission colour, largest channel 1

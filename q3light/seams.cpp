@@ -5,6 +5,8 @@
 #include <unordered_map>
 
 #include <glm/geometric.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 namespace q3l {
 
@@ -75,41 +77,55 @@ SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm:
         const glm::vec3& p = luxels[n].point;
         cells[cellKey(cellCoordinate(p.x), cellCoordinate(p.y), cellCoordinate(p.z))].push_back(n);
     }
-    // New values from the old ones, so the order of visits does not matter.
-    std::vector<std::pair<uint32_t, glm::vec3>> updates;
-    for (uint32_t n = 0; n < luxels.size(); ++n) {
-        const SeamLuxel& a = luxels[n];
-        const LuxelGrid& ga = layout.grids[a.grid];
-        const glm::vec3 na = ga.normal[a.luxel];
-        glm::vec3 sum = light[a.grid][a.luxel];
-        int count = 1;
-        const int64_t cx = cellCoordinate(a.point.x), cy = cellCoordinate(a.point.y),
-                      cz = cellCoordinate(a.point.z);
-        for (int64_t dz = -1; dz <= 1; ++dz)
-            for (int64_t dy = -1; dy <= 1; ++dy)
-                for (int64_t dx = -1; dx <= 1; ++dx) {
-                    const auto found = cells.find(cellKey(cx + dx, cy + dy, cz + dz));
-                    if (found == cells.end()) continue;
-                    for (uint32_t m : found->second) {
-                        const SeamLuxel& b = luxels[m];
-                        if (b.grid == a.grid) continue;
-                        const LuxelGrid& gb = layout.grids[b.grid];
-                        const float tolerance =
-                            std::min(kMatchFraction * std::min(ga.sampleSize, gb.sampleSize), kCellSize);
-                        if (glm::length(a.point - b.point) > tolerance) continue;
-                        if (glm::dot(na, gb.normal[b.luxel]) < kNormalAgreement) continue;
-                        if (connected && !connected(ga.samplePosition[a.luxel], na,
-                                                    gb.samplePosition[b.luxel], gb.normal[b.luxel]))
-                            continue;
-                        sum += light[b.grid][b.luxel];
-                        ++count;
-                    }
+    // New values from the old ones, one slot per luxel: the order of visits (and threads) does not matter.
+    std::vector<glm::vec3> stitched(luxels.size());
+    std::vector<uint8_t> changed(luxels.size(), 0);
+    tbb::parallel_for(
+        tbb::blocked_range<uint32_t>(0, uint32_t(luxels.size()), 256),
+        [&](const tbb::blocked_range<uint32_t>& r) {
+            for (uint32_t n = r.begin(); n != r.end(); ++n) {
+                const SeamLuxel& a = luxels[n];
+                const LuxelGrid& ga = layout.grids[a.grid];
+                const glm::vec3 na = ga.normal[a.luxel];
+                glm::vec3 sum = light[a.grid][a.luxel];
+                int count = 1;
+                // Only the cells within the match tolerance of the point (at most this luxel's; a cell per
+                // axis unless the point lies that close to a cell wall).
+                const float reach = std::min(kMatchFraction * ga.sampleSize, kCellSize);
+                const glm::vec3 lo = a.point - glm::vec3(reach), hi = a.point + glm::vec3(reach);
+                for (int64_t z = cellCoordinate(lo.z); z <= cellCoordinate(hi.z); ++z)
+                    for (int64_t y = cellCoordinate(lo.y); y <= cellCoordinate(hi.y); ++y)
+                        for (int64_t x = cellCoordinate(lo.x); x <= cellCoordinate(hi.x); ++x) {
+                            const auto found = cells.find(cellKey(x, y, z));
+                            if (found == cells.end()) continue;
+                            for (uint32_t m : found->second) {
+                                const SeamLuxel& b = luxels[m];
+                                if (b.grid == a.grid) continue;
+                                const LuxelGrid& gb = layout.grids[b.grid];
+                                const float tolerance = std::min(
+                                    kMatchFraction * std::min(ga.sampleSize, gb.sampleSize), kCellSize);
+                                if (glm::length(a.point - b.point) > tolerance) continue;
+                                if (glm::dot(na, gb.normal[b.luxel]) < kNormalAgreement) continue;
+                                if (connected && !connected(ga.samplePosition[a.luxel], na,
+                                                            gb.samplePosition[b.luxel], gb.normal[b.luxel]))
+                                    continue;
+                                sum += light[b.grid][b.luxel];
+                                ++count;
+                            }
+                        }
+                if (count > 1) {
+                    stitched[n] = sum / float(count);
+                    changed[n] = 1;
                 }
-        if (count > 1) updates.push_back({n, sum / float(count)});
-    }
-    for (const auto& [n, value] : updates)
-        light[luxels[n].grid][luxels[n].luxel] = value;
-    stats.stitched = updates.size();
+            }
+        });
+    size_t updates = 0;
+    for (uint32_t n = 0; n < luxels.size(); ++n)
+        if (changed[n]) {
+            light[luxels[n].grid][luxels[n].luxel] = stitched[n];
+            ++updates;
+        }
+    stats.stitched = updates;
     return stats;
 }
 

@@ -22,10 +22,11 @@ struct FilterData {
     const Scene* scene = nullptr;
 };
 
-// Embree passes our context pointer through to the filter callback: the transmission accumulates here.
+// Embree passes our context pointer through to the filter callback: the transmission of each ray
+// accumulates here, indexed by the ray's id (its lane in a packet, 0 for a single ray).
 struct TransmissionContext {
     RTCIntersectContext base;
-    glm::vec3 transmission{1.0f};
+    glm::vec3 transmission[RayTracer::kPacketSize];
 };
 
 void filterOccluded(const RTCFilterFunctionNArguments* args) {
@@ -43,23 +44,26 @@ void filterOccluded(const RTCFilterFunctionNArguments* args) {
         glm::vec3 pass(1.0f);
         if (textureIndex >= 0) {
             const FilterTexture& tex = data->scene->filterTextures[size_t(textureIndex)];
-            const glm::vec2 st = (1.0f - u - v) * mesh.st[3 * prim] + u * mesh.st[3 * prim + 1] +
-                                 v * mesh.st[3 * prim + 2];
+            const glm::vec2 st =
+                (1.0f - u - v) * mesh.st[3 * prim] + u * mesh.st[3 * prim + 1] + v * mesh.st[3 * prim + 2];
             auto wrap = [](float x, int n) {
                 const int k = int(std::floor(x * float(n)));
                 return ((k % n) + n) % n;
             };
-            const uint8_t* texel =
-                &tex.rgba[(size_t(wrap(st.y, tex.height)) * size_t(tex.width) + size_t(wrap(st.x, tex.width))) * 4];
+            const uint8_t* texel = &tex.rgba[(size_t(wrap(st.y, tex.height)) * size_t(tex.width) +
+                                              size_t(wrap(st.x, tex.width))) *
+                                             4];
             if (material.lightFilter) pass *= glm::vec3(texel[0], texel[1], texel[2]) / 255.0f;
             if (material.alphaShadow) pass *= 1.0f - float(texel[3]) / 255.0f;
         }
-        context->transmission *= pass;
+        glm::vec3& transmission =
+            context->transmission[RTCRayN_id(args->ray, args->N, i) % RayTracer::kPacketSize];
+        transmission *= pass;
         // Keep going (reject the hit) unless almost nothing passes.
-        if (std::max({context->transmission.x, context->transmission.y, context->transmission.z}) > 1.0f / 512.0f)
+        if (std::max({transmission.x, transmission.y, transmission.z}) > 1.0f / 512.0f)
             args->valid[i] = 0;
         else
-            context->transmission = glm::vec3(0.0f);
+            transmission = glm::vec3(0.0f);
     }
 }
 
@@ -73,9 +77,8 @@ RTCGeometry makeTriangles(RTCDevice device, const OccluderMesh& mesh) {
         vertices[3 * i + 1] = mesh.positions[i].y;
         vertices[3 * i + 2] = mesh.positions[i].z;
     }
-    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0,
-                                                                   RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                                                                   mesh.triangleCount()));
+    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangleCount()));
     std::copy(mesh.indices.begin(), mesh.indices.end(), indices);
     return geometry;
 }
@@ -93,7 +96,32 @@ RTCRay makeRay(const glm::vec3& origin, const glm::vec3& dir, float distance) {
     ray.mask = 0xFFFFFFFFu;
     ray.time = 0.0f;
     ray.flags = 0;
+    ray.id = 0;
     return ray;
+}
+
+TransmissionContext makeTransmissionContext() {
+    TransmissionContext context;
+    rtcInitIntersectContext(&context.base);
+    for (glm::vec3& t : context.transmission)
+        t = glm::vec3(1.0f);
+    return context;
+}
+
+// Lane i of a 16-wide packet.
+void setLane(RTCRay16& packet, int i, const ShadowRay& ray) {
+    packet.org_x[i] = ray.origin.x;
+    packet.org_y[i] = ray.origin.y;
+    packet.org_z[i] = ray.origin.z;
+    packet.dir_x[i] = ray.dir.x;
+    packet.dir_y[i] = ray.dir.y;
+    packet.dir_z[i] = ray.dir.z;
+    packet.tnear[i] = RayTracer::startOffset(ray.origin);
+    packet.tfar[i] = ray.distance;
+    packet.mask[i] = 0xFFFFFFFFu;
+    packet.time[i] = 0.0f;
+    packet.flags[i] = 0;
+    packet.id[i] = unsigned(i);
 }
 
 } // namespace
@@ -164,11 +192,45 @@ glm::vec3 RayTracer::transmission(const glm::vec3& origin, const glm::vec3& dir,
     rtcOccluded1(s.blockers, &context, &ray);
     if (ray.tfar < 0.0f) return glm::vec3(0.0f);
     if (!s.filtering) return glm::vec3(1.0f);
-    TransmissionContext filter;
-    rtcInitIntersectContext(&filter.base);
+    TransmissionContext filter = makeTransmissionContext();
     RTCRay filterRay = makeRay(origin, dir, distance);
     rtcOccluded1(s.filtering, &filter.base, &filterRay);
-    return filterRay.tfar < 0.0f ? glm::vec3(0.0f) : filter.transmission;
+    return filterRay.tfar < 0.0f ? glm::vec3(0.0f) : filter.transmission[0];
+}
+
+void RayTracer::transmission(const ShadowRay* rays, int count, glm::vec3* out) const {
+    static_assert(kPacketSize == 16, "packets are RTCRay16");
+    const Impl& s = *impl_;
+    count = std::clamp(count, 0, kPacketSize);
+    s.rays.local() += uint64_t(count);
+    RTCRay16 packet;
+    alignas(64) int valid[kPacketSize]; // Embree wants the mask aligned like the packet
+    for (int i = 0; i < kPacketSize; ++i) {
+        setLane(packet, i, rays[i < count ? i : 0]);
+        valid[i] = i < count ? -1 : 0;
+    }
+    // Packet and single-ray traversal agree except on degenerate rays: axis-parallel rays that graze the
+    // T-junction cracks between BSP faces, where either may call the crack open. On oacmpdm8 that is 7 of
+    // 15 M shadow rays; with RTC_INTERSECT_CONTEXT_FLAG_COHERENT it is 27, for a few per cent of speed,
+    // so the default (incoherent) traversal is kept.
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    rtcOccluded16(valid, s.blockers, &context, &packet);
+    bool anyOpen = false;
+    for (int i = 0; i < count; ++i) {
+        const bool blocked = packet.tfar[i] < 0.0f;
+        out[i] = glm::vec3(blocked ? 0.0f : 1.0f);
+        valid[i] = blocked || !s.filtering ? 0 : -1;
+        anyOpen = anyOpen || valid[i] != 0;
+    }
+    if (!anyOpen) return;
+    TransmissionContext filter = makeTransmissionContext();
+    RTCRay16 filterPacket;
+    for (int i = 0; i < kPacketSize; ++i)
+        setLane(filterPacket, i, rays[i < count ? i : 0]);
+    rtcOccluded16(valid, s.filtering, &filter.base, &filterPacket);
+    for (int i = 0; i < count; ++i)
+        if (valid[i] != 0) out[i] = filterPacket.tfar[i] < 0.0f ? glm::vec3(0.0f) : filter.transmission[i];
 }
 
 RayHit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& dir, float distance) const {
@@ -205,11 +267,10 @@ glm::vec3 RayTracer::skyTransmission(const glm::vec3& origin, const glm::vec3& d
     // A map with sky surfaces is sealed: a ray that hits nothing has left through a leak or a gap.
     if (!hit.hit && s.hasSky) return glm::vec3(0.0f);
     if (!s.filtering) return glm::vec3(1.0f);
-    TransmissionContext filter;
-    rtcInitIntersectContext(&filter.base);
+    TransmissionContext filter = makeTransmissionContext();
     RTCRay filterRay = makeRay(origin, dir, hit.hit ? hit.t : kFar);
     rtcOccluded1(s.filtering, &filter.base, &filterRay);
-    return filterRay.tfar < 0.0f ? glm::vec3(0.0f) : filter.transmission;
+    return filterRay.tfar < 0.0f ? glm::vec3(0.0f) : filter.transmission[0];
 }
 
 uint64_t RayTracer::raysTraced() const {

@@ -48,16 +48,34 @@ struct LoadedMap {
 
 // Loads maps/testmaps/baseq3/maps/NAME (read only) with q3light's command-line `args` (e.g.
 // {"-backsplash", "0", "0"}).
+inline LoadedMap loadMapWith(std::vector<std::string> argv);
 inline LoadedMap loadTestMap(const std::string& name, std::vector<std::string> args = {}) {
     const std::string map = testMapsBase() + "/baseq3/maps/" + name + ".map";
     std::vector<std::string> argv = {"q3light", "-light"};
     argv.insert(argv.end(), args.begin(), args.end());
     argv.insert(argv.end(), {"-fs_basepath", testMapsBase(), map});
+    return loadMapWith(std::move(argv));
+}
+
+// Loads an OpenArena map (a .map or .bsp path, e.g. one copied out of a pk3 into a temporary folder)
+// with OpenArena's game files and q3light's command-line `args`.
+inline LoadedMap loadOpenArenaMap(const std::string& path, std::vector<std::string> args = {}) {
+    std::vector<std::string> argv = {"q3light", "-light"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    argv.insert(argv.end(), {"-fs_basepath", openArenaBase(), "-fs_basegame", "baseoa", path});
+    return loadMapWith(std::move(argv));
+}
+
+// The phases up to the lightmap layout for a q3light command line.
+inline LoadedMap loadMapWith(std::vector<std::string> argv) {
     std::vector<char*> pointers;
     for (std::string& a : argv)
         pointers.push_back(a.data());
     LoadedMap out;
     out.options = *q3l::parseLightOptions(int(pointers.size()), pointers.data());
+    // These scenes are for the bounce solver: their materials need the reflectance, which buildScene
+    // decodes only when bounce is on.
+    out.options.bounce = std::max(out.options.bounce, 1);
     out.bsp = std::make_unique<bsp::Bsp>(bsp::readBsp(out.options.bspPath));
     std::vector<bsp::Entity> lightEntities;
     for (const bsp::MapEntity& e : bsp::readMap(out.options.mapPath).entities)

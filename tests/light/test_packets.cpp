@@ -1,0 +1,244 @@
+// Shadow rays in packets: RayTracer's 16-wide transmission against its single-ray one (opaque and
+// filtering occluders), and DirectLighting's batched, light-by-light evaluation (lightPoints,
+// lightArrivals) against the point-by-point one on a real map.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+
+#include <glm/geometric.hpp>
+#include <gtest/gtest.h>
+
+#include "q3light/direct.h"
+#include "q3light/lightgrid.h"
+#include "q3light/lights.h"
+#include "q3light/trace_embree.h"
+#include "support/test_support.h"
+#include "test_bounce_support.h"
+
+namespace {
+
+// Appends the quad [lo, hi] (flat in z at lo.z) to `mesh` as two triangles of `surface`, with texture
+// coordinates 0..repeat across it.
+void addQuad(q3l::OccluderMesh& mesh, glm::vec3 lo, glm::vec3 hi, int surface, float repeat) {
+    const uint32_t base = uint32_t(mesh.positions.size());
+    mesh.positions.insert(mesh.positions.end(),
+                          {lo, {hi.x, lo.y, lo.z}, {hi.x, hi.y, lo.z}, {lo.x, hi.y, lo.z}});
+    mesh.st.insert(mesh.st.end(), {{0.0f, 0.0f}, {repeat, 0.0f}, {repeat, repeat}, {0.0f, repeat}});
+    mesh.indices.insert(mesh.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+    mesh.triangleSurface.insert(mesh.triangleSurface.end(), {surface, surface});
+}
+
+// Layers of quads over z = 0..300: opaque ones with holes between them, an alphashadow checkerboard
+// and a red-green lightfilter, so that rays cross zero, one or several filters and some are blocked.
+struct LayeredScene {
+    bsp::Bsp bsp;
+    q3l::Scene scene;
+
+    LayeredScene() {
+        bsp.surfaces.resize(3);
+        scene.bsp = &bsp;
+        scene.materials.resize(3);
+        scene.materials[1].alphaShadow = true;
+        scene.materials[1].translucent = true;
+        scene.materials[2].lightFilter = true;
+        scene.materials[2].translucent = true;
+        scene.filterTextureOfSurface = {-1, 0, 1};
+        q3l::FilterTexture checker{4, 4, {}}, tint{2, 2, {}};
+        for (int y = 0; y < 4; ++y)
+            for (int x = 0; x < 4; ++x)
+                checker.rgba.insert(checker.rgba.end(), {255, 255, 255, uint8_t((x + y) % 2 ? 200 : 40)});
+        tint.rgba = {255, 64, 64, 255, 64, 255, 64, 255, 64, 64, 255, 255, 255, 255, 64, 255};
+        scene.filterTextures = {checker, tint};
+        for (int k = 0; k < 4; ++k)
+            addQuad(scene.opaque, {-256.0f + 128.0f * k, -256.0f, 60.0f},
+                    {-192.0f + 128.0f * k, 256.0f, 60.0f}, 0, 1);
+        addQuad(scene.filtered, {-256.0f, -256.0f, 120.0f}, {0.0f, 256.0f, 120.0f}, 1, 8);
+        addQuad(scene.filtered, {-256.0f, -128.0f, 180.0f}, {256.0f, 128.0f, 180.0f}, 2, 4);
+        addQuad(scene.opaque, {-64.0f, -64.0f, 240.0f}, {64.0f, 64.0f, 240.0f}, 0, 1);
+    }
+};
+
+TEST(Packets, TransmissionEqualsTheSingleRayOne) {
+    LayeredScene layered;
+    const q3l::RayTracer tracer(layered.scene);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::vector<q3l::ShadowRay> rays;
+    for (int i = 0; i < 2000; ++i) {
+        // From below the layers toward a point above them: coherent groups (one target per 16) and
+        // random ones alternate.
+        const glm::vec3 from(200.0f * u(rng), 200.0f * u(rng), 10.0f);
+        const glm::vec3 to = (i / 16) % 2 ? glm::vec3(40.0f * float(i / 16 % 5), 0.0f, 320.0f)
+                                          : glm::vec3(300.0f * u(rng), 300.0f * u(rng), 320.0f);
+        const float length = glm::length(to - from);
+        rays.push_back({from, (to - from) / length, length});
+    }
+    int blocked = 0, filtered = 0, clear = 0;
+    // Full packets, and partial ones (5 and 11 rays) so that the unused lanes are exercised too.
+    for (int size : {16, 5, 11}) {
+        for (size_t start = 0; start < rays.size(); start += size_t(size)) {
+            const int count = int(std::min(rays.size() - start, size_t(size)));
+            glm::vec3 packet[16];
+            tracer.transmission(&rays[start], count, packet);
+            for (int i = 0; i < count; ++i) {
+                const q3l::ShadowRay& r = rays[start + size_t(i)];
+                const glm::vec3 single = tracer.transmission(r.origin, r.dir, r.distance);
+                for (int c = 0; c < 3; ++c)
+                    ASSERT_NEAR(packet[i][c], single[c], 1e-5f)
+                        << "ray " << start + size_t(i) << " of packets of " << size;
+                if (size != 16) continue;
+                const float sum = single.x + single.y + single.z;
+                if (sum == 0.0f)
+                    ++blocked;
+                else if (sum < 2.999f)
+                    ++filtered;
+                else
+                    ++clear;
+            }
+        }
+    }
+    // The scene must give all three outcomes, or the comparison proves little.
+    EXPECT_GT(blocked, 100);
+    EXPECT_GT(filtered, 100);
+    EXPECT_GT(clear, 20);
+    std::printf("2000 rays: %d blocked, %d filtered, %d clear\n", blocked, filtered, clear);
+}
+
+// A real area- and point-lit map: the batched luxel evaluation gives what the light at each point alone
+// gives, and the grid's arrivals carry the same total light.
+TEST(Packets, BatchedLightEqualsPointByPointOnOacmpdm8) {
+    const std::filesystem::path dir = q3test::tempDir("packets");
+    const std::string bspPath = (dir / "oacmpdm8.bsp").string();
+    {
+        const std::vector<uint8_t> bytes = q3test::readOpenArena("maps/oacmpdm8.bsp");
+        std::ofstream(bspPath, std::ios::binary)
+            .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+        const std::vector<uint8_t> map = q3test::readOpenArena("sources/maps/oacmpdm8.map");
+        std::ofstream((dir / "oacmpdm8.map").string(), std::ios::binary)
+            .write(reinterpret_cast<const char*>(map.data()), std::streamsize(map.size()));
+    }
+    q3test::LoadedMap m = q3test::loadOpenArenaMap(bspPath, {"-fast"});
+    const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
+    ASSERT_GT(m.lights.points.size(), 10u);
+    ASSERT_GT(m.lights.emitters.size(), 10u);
+
+    // Packets and single rays may disagree on degenerate rays only (axis-parallel rays through the
+    // T-junction cracks between BSP faces: trace_embree.cpp), a handful in millions: so almost every
+    // luxel must agree to float precision, and the few others by little on the mean.
+    size_t compared = 0, lit = 0, differing = 0, arrivalsCompared = 0, arrivalsDiffering = 0;
+    double sumDifference = 0.0;
+    auto agree = [](const glm::vec3& a, const glm::vec3& b) {
+        for (int c = 0; c < 3; ++c)
+            if (std::abs(a[c] - b[c]) > 1e-4f * std::max(1.0f, std::abs(b[c]))) return false;
+        return true;
+    };
+    for (size_t gi = 0; gi < m.layout.grids.size(); gi += 7) {
+        const q3l::LuxelGrid& g = m.layout.grids[gi];
+        q3l::DirectStats stats;
+        const q3l::LightCandidates candidates = lighting.candidatesForGrid(g, stats);
+        std::vector<q3l::SamplePoint> points;
+        for (size_t k = 0; k < g.position.size(); ++k)
+            if (g.mapped[k])
+                points.push_back(
+                    {q3l::liftSamplePoint(*m.scene, g.samplePosition[k], g.normal[k]), g.normal[k]});
+        std::vector<glm::vec3> batched(points.size());
+        lighting.lightPoints(points, candidates, true, batched, stats);
+        std::vector<glm::vec3> positions;
+        for (size_t k = 0; k < points.size(); ++k) {
+            positions.push_back(points[k].position);
+            const glm::vec3 alone =
+                lighting.lightAt(points[k].position, points[k].normal, candidates, true, stats);
+            if (!agree(batched[k], alone)) ++differing;
+            sumDifference += std::abs(double(batched[k].x) - double(alone.x));
+            ++compared;
+            if (alone.x + alone.y + alone.z > 1.0f) ++lit;
+        }
+        // Arrivals: their per-point sum over lights equals the sum of forEachLight's visits.
+        const auto arrivals = lighting.lightArrivals(positions, candidates, stats, false);
+        std::vector<glm::vec3> total(positions.size(), glm::vec3(0.0f));
+        for (const auto& a : arrivals)
+            total[a.point] += a.color;
+        for (size_t k = 0; k < positions.size(); k += 5) {
+            glm::vec3 visited(0.0f);
+            lighting.forEachLight(
+                positions[k], candidates, stats,
+                [&](const glm::vec3&, const glm::vec3& color) { visited += color; }, false);
+            if (!agree(total[k], visited)) ++arrivalsDiffering;
+            ++arrivalsCompared;
+        }
+    }
+    std::printf(
+        "%zu luxels compared (%zu lit), %zu differ, mean |difference| %.2e; %zu grid points, %zu differ\n",
+        compared, lit, differing, sumDifference / double(compared), arrivalsCompared, arrivalsDiffering);
+    EXPECT_GT(compared, 5000u);
+    EXPECT_GT(lit, compared / 4);
+    EXPECT_LE(differing, compared / 1000);
+    EXPECT_LT(sumDifference / double(compared), 0.01);
+    EXPECT_LE(arrivalsDiffering, arrivalsCompared / 1000);
+}
+
+} // namespace
+
+namespace {
+
+// The light grid of a real map, computed slice by slice in packets: cells that stand in open space get
+// the light their point gets from each light (forEachLight, one at a time), and cells left inside a
+// brush after the nudges get none, so that the engine, which skips all-black cells, ignores them.
+TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidAreBlack) {
+    const std::filesystem::path dir = q3test::tempDir("packets_grid");
+    const std::string bspPath = (dir / "oacmpdm5.bsp").string();
+    for (const char* name : {"maps/oacmpdm5.bsp", "sources/maps/oacmpdm5.map"}) {
+        const std::vector<uint8_t> bytes = q3test::readOpenArena(name);
+        const std::string to = (dir / std::filesystem::path(name).filename()).string();
+        std::ofstream(to, std::ios::binary)
+            .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    }
+    q3test::LoadedMap m = q3test::loadOpenArenaMap(bspPath, {"-fast"});
+    const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
+    const q3l::GridDimensions dims =
+        q3l::gridDimensions(m.scene->worldMins, m.scene->worldMaxs, glm::vec3(64, 64, 128));
+    q3l::DirectStats stats;
+    const std::vector<q3l::GridCellLight> cells = q3l::computeLightGrid(lighting, dims, stats);
+    ASSERT_EQ(cells.size(), dims.total());
+    size_t inSolid = 0, open = 0, openLit = 0, checked = 0;
+    for (int z = 0; z < dims.counts[2]; ++z)
+        for (int y = 0; y < dims.counts[1]; ++y)
+            for (int x = 0; x < dims.counts[0]; ++x) {
+                const glm::vec3 p = dims.origin + glm::vec3(float(x), float(y), float(z)) * dims.size;
+                const q3l::GridCellLight& cell = cells[(size_t(z) * dims.counts[1] + y) * dims.counts[0] + x];
+                const float total = cell.ambient.x + cell.ambient.y + cell.ambient.z + cell.directed.x +
+                                    cell.directed.y + cell.directed.z;
+                bool solid = m.scene->insideSolid(p);
+                for (glm::vec3 nudge : {glm::vec3(0, 0, 16), glm::vec3(0, 0, -16), glm::vec3(16, 0, 0),
+                                        glm::vec3(-16, 0, 0), glm::vec3(0, 16, 0), glm::vec3(0, -16, 0)})
+                    solid = solid && m.scene->insideSolid(p + nudge);
+                if (solid) {
+                    ++inSolid;
+                    EXPECT_EQ(total, 0.0f) << "cell in solid at " << p.x << " " << p.y << " " << p.z;
+                    continue;
+                }
+                ++open;
+                if (total > 0.0f) ++openLit;
+                // Every 23rd open cell whose point was not nudged: its total against forEachLight's.
+                if (m.scene->insideSolid(p) || open % 23 != 0) continue;
+                glm::vec3 directed(0.0f);
+                lighting.forEachLight(
+                    p, lighting.allLights(), stats,
+                    [&](const glm::vec3&, const glm::vec3& color) { directed += color; }, false);
+                const float want = directed.x + directed.y + directed.z;
+                // The cell splits what arrives into directed and ambient (a quarter of what is off the
+                // dominant direction, plus an eighth of the directed): its total lies between a quarter
+                // and 1.125 times what arrives.
+                EXPECT_GE(total, 0.25f * want - 1e-3f);
+                EXPECT_LE(total, 1.125f * want + 1e-3f);
+                ++checked;
+            }
+    std::printf("grid %zu cells: %zu in solid, %zu open (%zu lit), %zu checked against forEachLight\n",
+                cells.size(), inSolid, open, openLit, checked);
+    EXPECT_GT(inSolid, 100u);
+    EXPECT_GT(openLit, open / 2);
+    EXPECT_GT(checked, 50u);
+}
+
+} // namespace
