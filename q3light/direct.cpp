@@ -505,52 +505,64 @@ glm::vec3 DirectLighting::emitterTerms(const AreaEmitter& e, const glm::vec3& po
     // Near field: the visible fraction, from shadow rays to pieces made by bisecting the longest edge
     // while a piece is closer than `split` of its radii. Each ray is weighted by its piece's point-source
     // form factor, so a fully lit or fully shadowed point is exact and a penumbra is resolved by pieces.
-    const float split = lights_.nearFieldSplit;
-    struct Piece {
-        glm::vec3 v[3];
-    };
-    Piece stack[64];
+    const float split2 = lights_.nearFieldSplit * lights_.nearFieldSplit;
+    const float finest2 = e.finestEdge * e.finestEdge;
     pieces.clear();
     float totalWeight = 0.0f;
-    for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
+    // A piece the split stops at: its shadow ray's weight, its point-source form factor.
+    auto leaf = [&](const glm::vec3& centre, const glm::vec3& crossNormal, float area,
+                    const glm::vec3& toPiece, float d2) {
+        if (d2 <= 0.0f) return;
+        const float d = std::sqrt(d2);
+        const glm::vec3 l = toPiece / d;
+        const float cosEmitter = area > 0.0f ? std::abs(glm::dot(crossNormal, l)) / (2.0f * area) : 0.0f;
+        const float weight = area * std::max(glm::dot(n, l), 0.0f) * cosEmitter / (d * d);
+        if (weight <= 0.0f) return;
+        totalWeight += weight;
+        pieces.push_back({centre, weight});
+    };
+    // Pieces past the precomputed trees (huge emitters with a fine q3map_lightSubdivide) split here.
+    auto splitOnTheFly = [&](const EmitterPiece& from) {
+        EmitterPiece stack[64];
         int top = 0;
-        const auto& root = lights_.emitterTriangles[t];
-        stack[top++] = {{root[0], root[1], root[2]}};
+        stack[top++] = from;
         while (top > 0) {
-            const Piece piece = stack[--top];
-            const glm::vec3 centre = (piece.v[0] + piece.v[1] + piece.v[2]) / 3.0f;
-            // Squared lengths: this loop runs per piece per luxel, and only the leaves need a distance.
-            auto length2 = [](const glm::vec3& a) { return glm::dot(a, a); };
-            const float radius2 = std::max(
-                {length2(piece.v[0] - centre), length2(piece.v[1] - centre), length2(piece.v[2] - centre)});
-            const float edge2[3] = {length2(piece.v[1] - piece.v[0]), length2(piece.v[2] - piece.v[1]),
-                                    length2(piece.v[0] - piece.v[2])};
-            const int longestEdge =
-                edge2[0] >= edge2[1] ? (edge2[0] >= edge2[2] ? 0 : 2) : (edge2[1] >= edge2[2] ? 1 : 2);
-            const glm::vec3 toPiece = centre - point;
-            const float d2 = length2(toPiece);
-            if (d2 < split * split * radius2 && edge2[longestEdge] > e.finestEdge * e.finestEdge &&
-                top + 2 <= 64) {
-                // Bisect the longest edge: long thin emitters (light strips) split along their length only.
-                const glm::vec3& a = piece.v[longestEdge];
-                const glm::vec3& b = piece.v[(longestEdge + 1) % 3];
-                const glm::vec3& c = piece.v[(longestEdge + 2) % 3];
+            const EmitterPiece piece = stack[--top];
+            const glm::vec3 toPiece = piece.centre - point;
+            const float d2 = glm::dot(toPiece, toPiece);
+            if (d2 < split2 * piece.radius2 && piece.longestEdge2 > finest2 && top + 2 <= 64) {
+                const glm::vec3& a = piece.v[piece.longestEdge];
+                const glm::vec3& b = piece.v[(piece.longestEdge + 1) % 3];
+                const glm::vec3& c = piece.v[(piece.longestEdge + 2) % 3];
                 const glm::vec3 mid = (a + b) * 0.5f;
-                stack[top++] = {{a, mid, c}};
-                stack[top++] = {{mid, b, c}};
+                stack[top++] = makeEmitterPiece(a, mid, c);
+                stack[top++] = makeEmitterPiece(mid, b, c);
                 continue;
             }
-            if (d2 <= 0.0f) continue;
-            const float d = std::sqrt(d2);
-            const glm::vec3 l = toPiece / d;
-            const glm::vec3 pieceNormal = glm::cross(piece.v[1] - piece.v[0], piece.v[2] - piece.v[0]);
-            const float pieceArea = 0.5f * glm::length(pieceNormal);
-            const float cosEmitter =
-                pieceArea > 0.0f ? std::abs(glm::dot(pieceNormal, l)) / (2.0f * pieceArea) : 0.0f;
-            const float weight = pieceArea * std::max(glm::dot(n, l), 0.0f) * cosEmitter / (d * d);
-            if (weight <= 0.0f) continue;
-            totalWeight += weight;
-            pieces.push_back({centre, weight});
+            leaf(piece.centre, piece.crossNormal, piece.area, toPiece, d2);
+        }
+    };
+    // Bisect the longest edge while a piece is closer than `split` of its radii and longer than the
+    // finest edge (long thin emitters, light strips, split along their length only), through the pieces
+    // precomputed per triangle (LightSet::emitterPieces).
+    for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
+        uint32_t stack[64];
+        int top = 0;
+        stack[top++] = lights_.emitterPieceRoots[t];
+        while (top > 0) {
+            const EmitterPiece& piece = lights_.emitterPieces[stack[--top]];
+            const glm::vec3 toPiece = piece.centre - point;
+            const float d2 = glm::dot(toPiece, toPiece);
+            if (d2 < split2 * piece.radius2 && piece.longestEdge2 > finest2 && top + 2 <= 64) {
+                if (piece.child < 0) {
+                    splitOnTheFly(piece);
+                    continue;
+                }
+                stack[top++] = uint32_t(piece.child);
+                stack[top++] = uint32_t(piece.child + 1);
+                continue;
+            }
+            leaf(piece.centre, piece.crossNormal, piece.area, toPiece, d2);
         }
     }
     if (totalWeight <= 0.0f) {

@@ -84,6 +84,8 @@ void subdivideTriangle(const glm::vec3& a, const glm::vec3& b, const glm::vec3& 
     subdivideTriangle(ab, bc, ca, maxEdge, depth + 1, out);
 }
 
+void addPieceTrees(LightSet& set, uint32_t first, float finestEdge);
+
 // An emitting surface's area light: its triangles subdivided to `lightSubdivide` (`triangles`, with their
 // normals: the side they emit to), the unsubdivided ones (`coarse`, for the near-field hierarchy), and
 // `value` (E = value · F at a receiver).
@@ -126,6 +128,7 @@ void addAreaEmitter(LightSet& set, const Scene& scene, int surface, const glm::v
     set.emitterTriangles.insert(set.emitterTriangles.end(), coarse.begin(), coarse.end());
     emitter.triangleCount = uint32_t(coarse.size());
     emitter.finestEdge = std::max(lightSubdivide, 4.0f);
+    addPieceTrees(set, emitter.firstTriangle, emitter.finestEdge);
     for (const auto& tri : coarse) {
         const glm::vec3 n = glm::normalize(glm::cross(tri[1] - tri[0], tri[2] - tri[0]));
         set.emitterTrianglePlanes.emplace_back(n, glm::dot(n, tri[0]));
@@ -169,7 +172,52 @@ void addAreaEmitter(LightSet& set, const Scene& scene, int surface, const glm::v
 }
 
 
+// The piece trees of the triangles [first, emitterTriangles.size()) of one emitter: each root, then,
+// breadth first, the halves of every piece whose longest edge exceeds `finestEdge`, up to
+// kPrecomputedPiecesPerTriangle pieces per triangle.
+void addPieceTrees(LightSet& set, uint32_t first, float finestEdge) {
+    for (uint32_t t = first; t < set.emitterTriangles.size(); ++t) {
+        const auto& tri = set.emitterTriangles[t];
+        const uint32_t root = uint32_t(set.emitterPieces.size());
+        set.emitterPieceRoots.push_back(root);
+        set.emitterPieces.push_back(makeEmitterPiece(tri[0], tri[1], tri[2]));
+        std::vector<uint32_t> queue{root};
+        int budget = kPrecomputedPiecesPerTriangle - 1;
+        for (size_t q = 0; q < queue.size() && budget >= 2; ++q) {
+            const EmitterPiece piece = set.emitterPieces[queue[q]];
+            if (piece.longestEdge2 <= finestEdge * finestEdge) continue;
+            const glm::vec3& a = piece.v[piece.longestEdge];
+            const glm::vec3& b = piece.v[(piece.longestEdge + 1) % 3];
+            const glm::vec3& c = piece.v[(piece.longestEdge + 2) % 3];
+            const glm::vec3 mid = (a + b) * 0.5f;
+            const int32_t child = int32_t(set.emitterPieces.size());
+            set.emitterPieces[queue[q]].child = child;
+            set.emitterPieces.push_back(makeEmitterPiece(a, mid, c));
+            set.emitterPieces.push_back(makeEmitterPiece(mid, b, c));
+            queue.push_back(uint32_t(child));
+            queue.push_back(uint32_t(child + 1));
+            budget -= 2;
+        }
+    }
+}
+
 } // namespace
+
+EmitterPiece makeEmitterPiece(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
+    EmitterPiece p;
+    p.v[0] = a;
+    p.v[1] = b;
+    p.v[2] = c;
+    p.centre = (a + b + c) / 3.0f;
+    auto length2 = [](const glm::vec3& x) { return glm::dot(x, x); };
+    p.radius2 = std::max({length2(a - p.centre), length2(b - p.centre), length2(c - p.centre)});
+    const float edge2[3] = {length2(b - a), length2(c - b), length2(a - c)};
+    p.longestEdge = edge2[0] >= edge2[1] ? (edge2[0] >= edge2[2] ? 0 : 2) : (edge2[1] >= edge2[2] ? 1 : 2);
+    p.longestEdge2 = edge2[p.longestEdge];
+    p.crossNormal = glm::cross(b - a, c - a);
+    p.area = 0.5f * glm::length(p.crossNormal);
+    return p;
+}
 
 float fastAtan2(float y, float x) {
     // Octant reduction and a minimax polynomial for atan on [0, 1]: |error| < 1e-5 rad.

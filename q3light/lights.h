@@ -80,6 +80,20 @@ struct AreaEmitter {
     float finestEdge = 120.0f; // pieces are not split below this edge length (q3map_lightSubdivide)
 };
 
+// A near-field piece of an emitter triangle (see AreaEmitter): what the per-point subdivision needs of
+// it, computed once. Its two halves (bisected at the longest edge) are at `child` and `child + 1`; -1:
+// not precomputed (a leaf of the split, or past the node budget: then split on the fly).
+struct EmitterPiece {
+    glm::vec3 v[3];
+    glm::vec3 centre{0.0f};
+    glm::vec3 crossNormal{0.0f}; // cross(v1 − v0, v2 − v0): 2 × area × unit normal
+    float area = 0.0f;
+    float radius2 = 0.0f;      // squared, from the centre to the farthest vertex
+    float longestEdge2 = 0.0f; // squared
+    int longestEdge = 0;       // edge k runs from v[k] to v[k + 1]
+    int32_t child = -1;
+};
+
 // A uniform sky (q3map_skylight): an open horizontal floor receives `value`. Sampled with stratified
 // cosine-weighted rays that must reach a sky surface.
 struct SkyDome {
@@ -94,6 +108,9 @@ struct LightSet {
     std::vector<AreaEmitter> emitters;
     std::vector<std::array<glm::vec3, 3>> emitterTriangles;
     std::vector<glm::vec4> emitterTrianglePlanes; // per emitterTriangles entry: unit front normal, distance
+    // Near-field piece trees, one per emitterTriangles entry, rooted at emitterPieces[emitterPieceRoots[t]].
+    std::vector<EmitterPiece> emitterPieces;
+    std::vector<uint32_t> emitterPieceRoots;
     std::vector<std::array<glm::vec3, 2>> emitterEdges;
     std::vector<SkyDome> skies;
     int skySamples = 32;                   // rays per sample point for sky domes
@@ -104,6 +121,12 @@ struct LightSet {
     glm::vec3 minGridLight{0.0f};
     float cutoff = 0.05f;     // contributions under this (0–255 units) are skipped; see envelopes
 };
+
+// Pieces precomputed per emitter triangle (breadth first, the rest split on the fly).
+constexpr int kPrecomputedPiecesPerTriangle = 1024;
+
+// A piece's geometry from its corners.
+EmitterPiece makeEmitterPiece(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c);
 
 // Builds all lights. Warns (spdlog) about lights that are malformed (NaN, negative radius) and skips them.
 LightSet createLights(const Scene& scene, const LightOptions& options);
