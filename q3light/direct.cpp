@@ -221,7 +221,11 @@ bool boxInFront(const glm::vec3& mins, const glm::vec3& maxs, const glm::vec3& p
 } // namespace
 
 bool DirectLighting::outlineApplies(const AreaEmitter& e, const glm::vec3& point, const glm::vec3& n) const {
-    if (!boxInFront(e.mins, e.maxs, point, n)) return false;
+    if (e.edgeCount == 0 || !boxInFront(e.mins, e.maxs, point, n)) return false;
+    if (e.planar) return true; // emitterTerms has culled points behind its plane
+    // A curved emitter (a patch): its outline pays only where interior edges cancel, and only while
+    // every triangle faces the point.
+    if (e.edgeCount >= 2 * e.triangleCount) return false;
     for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
         const glm::vec4& plane = lights_.emitterTrianglePlanes[t];
         if (glm::dot(glm::vec3(plane), point) - plane.w <= 0.0f) return false;
@@ -349,31 +353,6 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
     return out;
 }
 
-glm::vec3 DirectLighting::pointLightAt(const PointLight& light, const glm::vec3& point,
-                                       const glm::vec3* normal, int cluster, bool receiveShadows,
-                                       DirectStats& stats) const {
-    glm::vec3 shadowed(0.0f);
-    const glm::vec3 unshadowed =
-        pointLightTerms(light, point, normal, cluster, receiveShadows, stats,
-                        [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                            shadowed += weight * tracer_.transmission(point, dir, distance);
-                        });
-    return unshadowed + shadowed;
-}
-
-glm::vec3 DirectLighting::emitterAt(const AreaEmitter& e, const glm::vec3& point, const glm::vec3* normal,
-                                    int cluster, bool receiveShadows, DirectStats& stats,
-                                    bool nearField) const {
-    std::vector<NearFieldPiece> pieces;
-    glm::vec3 shadowed(0.0f);
-    const glm::vec3 unshadowed =
-        emitterTerms(e, point, normal, cluster, receiveShadows, stats, nearField, pieces,
-                     [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                         shadowed += weight * tracer_.transmission(point, dir, distance);
-                     });
-    return unshadowed + shadowed;
-}
-
 template <typename Shadow>
 glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::vec3& point,
                                           const glm::vec3* normal, int cluster, bool receiveShadows,
@@ -452,11 +431,7 @@ glm::vec3 DirectLighting::emitterTerms(const AreaEmitter& e, const glm::vec3& po
         const float cosReceiver = glm::dot(n, l), cosEmitter = -glm::dot(e.normal, l);
         if (cosReceiver > 0.0f && cosEmitter > 0.0f)
             f = e.area * cosReceiver * cosEmitter / (kPi * distance * distance);
-    } else if (e.planar && e.edgeCount > 0 && boxInFront(e.mins, e.maxs, point, n)) {
-        f = pointToOutlineFormFactor(point, n, &lights_.emitterEdges[e.firstEdge], int(e.edgeCount));
-    } else if (!e.planar && e.edgeCount < 2 * e.triangleCount && outlineApplies(e, point, n)) {
-        // A curved emitter (a patch) whose triangles all face the point and need no clipping: the sum of
-        // their form factors is the outline's, at a fraction of the edges.
+    } else if (outlineApplies(e, point, n)) {
         f = pointToOutlineFormFactor(point, n, &lights_.emitterEdges[e.firstEdge], int(e.edgeCount));
     } else {
         // Triangle by triangle (curved emitters, and planar ones the receiver's plane cuts): exact near

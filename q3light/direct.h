@@ -99,13 +99,6 @@ class DirectLighting {
     // Per surface: the PVS clusters of the leafs that hold it.
     const std::vector<int>& surfaceClusters(int surface) const { return surfaceClusters_[size_t(surface)]; }
 
-    // One point light at a point (`normal` nullptr: a receiver facing the light, the grid).
-    glm::vec3 pointLightAt(const PointLight& light, const glm::vec3& point, const glm::vec3* normal,
-                           int cluster, bool receiveShadows, DirectStats& stats) const;
-    // One emitting surface's light at a point (near: its pieces; far: the whole surface). `normal`
-    // nullptr: a receiver facing the emitter (the grid).
-    glm::vec3 emitterAt(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3* normal,
-                        int cluster, bool receiveShadows, DirectStats& stats, bool nearField = true) const;
     // Sky domes at a surface point: stratified cosine-weighted rays that must reach the sky.
     glm::vec3 skyAt(const glm::vec3& point, const glm::vec3& normal, bool receiveShadows,
                     DirectStats& stats) const;
@@ -131,8 +124,9 @@ class DirectLighting {
                            int cluster, bool receiveShadows, DirectStats& stats, bool nearField,
                            std::vector<NearFieldPiece>& pieces, Shadow&& shadow) const;
 
-    // A curved emitter's outline gives its exact form factor at `point`: it lies wholly in front of the
-    // receiver's plane (normal n) and each of its triangles faces the point.
+    // The emitter's outline gives its exact form factor at `point`: it lies wholly in front of the
+    // receiver's plane (normal n) and, if curved, each of its triangles faces the point (the interior
+    // edges then cancel).
     bool outlineApplies(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3& n) const;
 
     const Scene& scene_;

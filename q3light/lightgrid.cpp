@@ -57,14 +57,16 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
                     if (scene.insideSolid(p)) {
                         static constexpr float kNudge[6][3] = {{0, 0, 8},  {0, 0, -8}, {8, 0, 0},
                                                                {-8, 0, 0}, {0, 8, 0},  {0, -8, 0}};
+                        bool open = false;
                         for (const auto& n : kNudge) {
                             const glm::vec3 q = p + glm::vec3(n[0], n[1], n[2]) * 2.0f;
                             if (!scene.insideSolid(q)) {
                                 p = q;
+                                open = true;
                                 break;
                             }
                         }
-                        if (scene.insideSolid(p)) continue;
+                        if (!open) continue;
                     }
                     points.push_back(p);
                     cellOfPoint.push_back((size_t(z) * dims.counts[1] + y) * dims.counts[0] + x);
