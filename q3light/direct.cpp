@@ -220,19 +220,6 @@ bool boxInFront(const glm::vec3& mins, const glm::vec3& maxs, const glm::vec3& p
 
 } // namespace
 
-bool DirectLighting::outlineApplies(const AreaEmitter& e, const glm::vec3& point, const glm::vec3& n) const {
-    if (e.edgeCount == 0 || !boxInFront(e.mins, e.maxs, point, n)) return false;
-    if (e.planar) return true; // emitterTerms has culled points behind its plane
-    // A curved emitter (a patch): its outline pays only where interior edges cancel, and only while
-    // every triangle faces the point.
-    if (e.edgeCount >= 2 * e.triangleCount) return false;
-    for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
-        const glm::vec4& plane = lights_.emitterTrianglePlanes[t];
-        if (glm::dot(glm::vec3(plane), point) - plane.w <= 0.0f) return false;
-    }
-    return true;
-}
-
 glm::vec3 DirectLighting::lightAt(const glm::vec3& point, const glm::vec3& normal,
                                   const LightCandidates& candidates, bool receiveShadows,
                                   DirectStats& stats) const {
@@ -279,14 +266,14 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
             out[k] += sun.color * value * t;
         }
     }
-    std::vector<NearFieldPiece> pieces;
+    EmitterScratch scratch;
     for (uint32_t index : candidates.areas) {
         const AreaEmitter& emitter = lights_.emitters[index];
         for (size_t k = 0; k < points.size(); ++k) {
             const SamplePoint& s = points[k];
             ++stats.lightTests;
             out[k] +=
-                emitterTerms(emitter, s.position, &s.normal, clusters[k], receiveShadows, stats, true, pieces,
+                emitterTerms(emitter, s.position, &s.normal, clusters[k], receiveShadows, stats, true, scratch,
                              [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                  batch.add(s.position, dir, distance, {k, weight, dir});
                              });
@@ -332,14 +319,14 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
                    sun.color * sun.intensity * tracer_.skyTransmission(points[k], sun.direction));
         }
     }
-    std::vector<NearFieldPiece> pieces;
+    EmitterScratch scratch;
     for (uint32_t index : candidates.areas) {
         const AreaEmitter& e = lights_.emitters[index];
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.lightTests;
             const glm::vec3 toEmitter = glm::normalize(e.centroid - points[k]);
             arrive(k, toEmitter,
-                   emitterTerms(e, points[k], nullptr, clusters[k], true, stats, nearField, pieces,
+                   emitterTerms(e, points[k], nullptr, clusters[k], true, stats, nearField, scratch,
                                 [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                     batch.add(points[k], dir, distance, {k, weight, toEmitter});
                                 }));
@@ -387,7 +374,7 @@ glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::ve
 template <typename Shadow>
 glm::vec3 DirectLighting::emitterTerms(const AreaEmitter& e, const glm::vec3& point, const glm::vec3* normal,
                                        int cluster, bool receiveShadows, DirectStats& stats, bool nearField,
-                                       std::vector<NearFieldPiece>& pieces, Shadow&& shadow) const {
+                                       EmitterScratch& scratch, Shadow&& shadow) const {
     const auto& vis = scene_.bsp->visibility;
     const glm::vec3 gap = glm::max(glm::max(e.mins - point, point - e.maxs), glm::vec3(0.0f));
     const float boxDistance = glm::length(gap);
@@ -431,29 +418,10 @@ glm::vec3 DirectLighting::emitterTerms(const AreaEmitter& e, const glm::vec3& po
         const float cosReceiver = glm::dot(n, l), cosEmitter = -glm::dot(e.normal, l);
         if (cosReceiver > 0.0f && cosEmitter > 0.0f)
             f = e.area * cosReceiver * cosEmitter / (kPi * distance * distance);
-    } else if (outlineApplies(e, point, n)) {
+    } else if (e.planar && boxInFront(e.mins, e.maxs, point, n)) {
         f = pointToOutlineFormFactor(point, n, &lights_.emitterEdges[e.firstEdge], int(e.edgeCount));
     } else {
-        // Triangle by triangle (curved emitters, and planar ones the receiver's plane cuts): exact near
-        // the point, a point source beyond 5 of its own radii (the same (r/d)² rule as above, per
-        // triangle), which spares curved emitters most of the exact integrals.
-        for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
-            const auto& tri = lights_.emitterTriangles[t];
-            const glm::vec3 c = (tri[0] + tri[1] + tri[2]) / 3.0f;
-            const glm::vec3 d = c - point;
-            const float d2 = glm::dot(d, d);
-            float r2 = 0.0f;
-            for (const glm::vec3& v : tri)
-                r2 = std::max(r2, glm::dot(v - c, v - c));
-            if (d2 > 25.0f * r2) {
-                const glm::vec3 an =
-                    glm::cross(tri[1] - tri[0], tri[2] - tri[0]) * 0.5f; // area × normal (front)
-                const float cosR = glm::dot(n, d), cosE = glm::dot(an, d);
-                if (cosR > 0.0f && cosE < 0.0f) f += -cosE * cosR / (kPi * d2 * d2);
-            } else {
-                f += pointToPolygonFormFactor(point, n, tri.data(), 3);
-            }
-        }
+        f = pointToFacingTrianglesFormFactor(point, n, lights_, e, scratch.triangleClass);
     }
     const float value = e.value * f;
     if (value < lights_.cutoff) return glm::vec3(0.0f);
@@ -482,6 +450,7 @@ glm::vec3 DirectLighting::emitterTerms(const AreaEmitter& e, const glm::vec3& po
     // form factor, so a fully lit or fully shadowed point is exact and a penumbra is resolved by pieces.
     const float split2 = lights_.nearFieldSplit * lights_.nearFieldSplit;
     const float finest2 = e.finestEdge * e.finestEdge;
+    std::vector<NearFieldPiece>& pieces = scratch.pieces;
     pieces.clear();
     float totalWeight = 0.0f;
     // A piece the split stops at: its shadow ray's weight, its point-source form factor.

@@ -113,21 +113,22 @@ class DirectLighting {
         glm::vec3 centre;
         float weight;
     };
+    // Per-thread scratch space of emitterTerms.
+    struct EmitterScratch {
+        std::vector<NearFieldPiece> pieces;
+        std::vector<uint8_t> triangleClass; // see pointToFacingTrianglesFormFactor
+    };
     // The light of one point light / emitter at a point, split in two: the return value needs no shadow
     // ray; each shadowed part is handed to shadow(weight, unitDirection, distance), to be multiplied by
-    // the transmission along that ray (traced at once or in a packet). `pieces`: scratch space.
+    // the transmission along that ray (traced at once or in a packet).
     template <typename Shadow>
     glm::vec3 pointLightTerms(const PointLight& light, const glm::vec3& point, const glm::vec3* normal,
                               int cluster, bool receiveShadows, DirectStats& stats, Shadow&& shadow) const;
     template <typename Shadow>
     glm::vec3 emitterTerms(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3* normal,
                            int cluster, bool receiveShadows, DirectStats& stats, bool nearField,
-                           std::vector<NearFieldPiece>& pieces, Shadow&& shadow) const;
+                           EmitterScratch& scratch, Shadow&& shadow) const;
 
-    // The emitter's outline gives its exact form factor at `point`: it lies wholly in front of the
-    // receiver's plane (normal n) and, if curved, each of its triangles faces the point (the interior
-    // edges then cancel).
-    bool outlineApplies(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3& n) const;
 
     const Scene& scene_;
     const LightSet& lights_;

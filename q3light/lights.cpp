@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <map>
 #include <set>
 
 #include <array>
@@ -133,19 +135,17 @@ void addAreaEmitter(LightSet& set, const Scene& scene, int surface, const glm::v
         const glm::vec3 n = glm::normalize(glm::cross(tri[1] - tri[0], tri[2] - tri[0]));
         set.emitterTrianglePlanes.emplace_back(n, glm::dot(n, tri[0]));
     }
+    // The outline: the edges no other triangle shares (reversed).
     emitter.firstEdge = uint32_t(set.emitterEdges.size());
-    {
-        // Outline: directed edges whose reverse is not an edge of another triangle.
-        std::vector<std::array<glm::vec3, 2>> edges;
-        for (const auto& tri : coarse)
-            for (int k = 0; k < 3; ++k)
-                edges.push_back({tri[size_t(k)], tri[size_t((k + 1) % 3)]});
-        for (size_t a = 0; a < edges.size(); ++a) {
-            bool shared = false;
-            for (size_t b = 0; b < edges.size() && !shared; ++b)
-                shared = b != a && edges[b][0] == edges[a][1] && edges[b][1] == edges[a][0];
-            if (!shared) set.emitterEdges.push_back(edges[a]);
+    for (std::array<int32_t, 3> neighbours : triangleNeighbours(coarse)) {
+        const size_t t = set.emitterTriangleNeighbours.size() - emitter.firstTriangle;
+        for (int k = 0; k < 3; ++k) {
+            if (neighbours[size_t(k)] >= 0)
+                neighbours[size_t(k)] += int32_t(emitter.firstTriangle);
+            else
+                set.emitterEdges.push_back({coarse[t][size_t(k)], coarse[t][size_t((k + 1) % 3)]});
         }
+        set.emitterTriangleNeighbours.push_back(neighbours);
     }
     emitter.edgeCount = uint32_t(set.emitterEdges.size()) - emitter.firstEdge;
 
@@ -233,24 +233,24 @@ float fastAtan2(float y, float x) {
     return y < 0.0f ? -a : a;
 }
 
+float contourEdgeTerm(const glm::vec3& r0, const glm::vec3& r1, const glm::vec3& edge, const glm::vec3& n) {
+    // r0 × edge is r0 × r1 without the cancellation of two nearly parallel long vectors (a small or far
+    // edge), so no normalisation is needed: γ = atan2(|r0 × r1|, r0·r1) for any lengths.
+    const glm::vec3 c = glm::cross(r0, edge);
+    const float sinGammaScaled = glm::length(c);
+    if (sinGammaScaled <= 0.0f) return 0.0f;
+    return fastAtan2(sinGammaScaled, glm::dot(r0, r1)) * glm::dot(n, c) / sinGammaScaled;
+}
+
 float pointToOutlineFormFactor(const glm::vec3& p, const glm::vec3& n, const std::array<glm::vec3, 2>* edges,
                                int count) {
     float sum = 0.0f;
-    for (int k = 0; k < count; ++k) {
-        glm::vec3 r0 = edges[k][0] - p, r1 = edges[k][1] - p;
-        const float l0 = glm::length(r0), l1 = glm::length(r1);
-        if (l0 <= 0.0f || l1 <= 0.0f) return 0.0f;
-        r0 /= l0;
-        r1 /= l1;
-        const glm::vec3 c = glm::cross(r0, r1);
-        const float sinGamma = glm::length(c);
-        if (sinGamma <= 0.0f) continue;
-        sum += fastAtan2(sinGamma, glm::dot(r0, r1)) * glm::dot(n, c) / sinGamma;
-    }
+    for (int k = 0; k < count; ++k)
+        sum += contourEdgeTerm(edges[k][0] - p, edges[k][1] - p, edges[k][1] - edges[k][0], n);
     return std::abs(sum) / (2.0f * kPi);
 }
 
-float pointToPolygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count) {
+float signedContourIntegral(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count) {
     // Clip to the receiver's front half-space (a little above the tangent plane).
     glm::vec3 clipped[16];
     int m = 0;
@@ -262,23 +262,79 @@ float pointToPolygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm
         if ((da >= 0.0f) != (db >= 0.0f)) clipped[m++] = a + (b - a) * (da / (da - db));
     }
     if (m < 3) return 0.0f;
-    // Edge vectors relative to p, normalised first so the angles stay accurate for tiny and huge polygons.
-    glm::vec3 r[16];
-    for (int k = 0; k < m; ++k) {
-        r[k] = clipped[k] - p;
-        const float len = glm::length(r[k]);
-        if (len <= 0.0f) return 0.0f; // the point is on the polygon's corner
-        r[k] /= len;
-    }
     float sum = 0.0f;
     for (int k = 0; k < m; ++k) {
-        const glm::vec3& r0 = r[k];
-        const glm::vec3& r1 = r[(k + 1) % m];
-        const glm::vec3 c = glm::cross(r0, r1);
-        const float sinGamma = glm::length(c);
-        if (sinGamma <= 0.0f) continue;
-        const float gamma = fastAtan2(sinGamma, glm::dot(r0, r1));
-        sum += gamma * glm::dot(n, c) / sinGamma;
+        const glm::vec3& a = clipped[k];
+        const glm::vec3& b = clipped[(k + 1) % m];
+        sum += contourEdgeTerm(a - p, b - p, b - a, n);
+    }
+    return sum;
+}
+
+float pointToPolygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count) {
+    return std::abs(signedContourIntegral(p, n, polygon, count)) / (2.0f * kPi);
+}
+
+std::vector<std::array<int32_t, 3>> triangleNeighbours(std::span<const std::array<glm::vec3, 3>> triangles) {
+    // Directed edges by their end points' bits: edge (a, b) pairs with the one edge (b, a) where each
+    // occurs exactly once, which keeps the pairing symmetric on non-manifold meshes.
+    using Key = std::array<uint32_t, 6>;
+    auto key = [](const glm::vec3& a, const glm::vec3& b) {
+        Key k;
+        std::memcpy(k.data(), &a, 12);
+        std::memcpy(k.data() + 3, &b, 12);
+        return k;
+    };
+    std::map<Key, std::vector<int32_t>> directed; // edge → triangle indices
+    for (size_t t = 0; t < triangles.size(); ++t)
+        for (size_t k = 0; k < 3; ++k)
+            directed[key(triangles[t][k], triangles[t][(k + 1) % 3])].push_back(int32_t(t));
+    std::vector<std::array<int32_t, 3>> out(triangles.size(), {-1, -1, -1});
+    for (size_t t = 0; t < triangles.size(); ++t)
+        for (size_t k = 0; k < 3; ++k) {
+            const glm::vec3& a = triangles[t][k];
+            const glm::vec3& b = triangles[t][(k + 1) % 3];
+            const auto reverse = directed.find(key(b, a));
+            if (directed[key(a, b)].size() == 1 && reverse != directed.end() && reverse->second.size() == 1)
+                out[t][k] = reverse->second[0];
+        }
+    return out;
+}
+
+float pointToFacingTrianglesFormFactor(const glm::vec3& p, const glm::vec3& n, const LightSet& set,
+                                       const AreaEmitter& e, std::vector<uint8_t>& triangleClass) {
+    // Triangles facing away give nothing; those wholly in front of the receiver's plane ("whole") are
+    // integrated over the boundary of their union, since an edge two of them share is traversed once each
+    // way and its terms cancel exactly; those the plane cuts are clipped and integrated one by one. All the
+    // facing triangles are wound the same way as seen from the point, so their terms share one sign.
+    enum : uint8_t { kNone, kWhole, kClipped };
+    triangleClass.resize(e.triangleCount);
+    const auto* triangles = &set.emitterTriangles[e.firstTriangle];
+    const auto* planes = &set.emitterTrianglePlanes[e.firstTriangle];
+    const float pn = glm::dot(p, n);
+    float sum = 0.0f;
+    for (uint32_t t = 0; t < e.triangleCount; ++t) {
+        const glm::vec4& plane = planes[t];
+        uint8_t cls = kNone;
+        if (glm::dot(glm::vec3(plane), p) - plane.w > 0.0f) {
+            int inFront = 0;
+            for (const glm::vec3& v : triangles[t])
+                inFront += glm::dot(v, n) - pn >= 0.0f;
+            cls = inFront == 3 ? kWhole : inFront > 0 ? kClipped : kNone;
+        }
+        triangleClass[t] = cls;
+        if (cls == kClipped) sum += signedContourIntegral(p, n, triangles[t].data(), 3);
+    }
+    for (uint32_t t = 0; t < e.triangleCount; ++t) {
+        if (triangleClass[t] != kWhole) continue;
+        const auto& neighbours = set.emitterTriangleNeighbours[e.firstTriangle + t];
+        for (size_t k = 0; k < 3; ++k) {
+            const int32_t other = neighbours[k];
+            if (other >= 0 && triangleClass[uint32_t(other) - e.firstTriangle] == kWhole) continue;
+            const glm::vec3& a = triangles[t][k];
+            const glm::vec3& b = triangles[t][(k + 1) % 3];
+            sum += contourEdgeTerm(a - p, b - p, b - a, n);
+        }
     }
     return std::abs(sum) / (2.0f * kPi);
 }

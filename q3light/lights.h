@@ -9,6 +9,8 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <span>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -112,6 +114,9 @@ struct LightSet {
     std::vector<EmitterPiece> emitterPieces;
     std::vector<uint32_t> emitterPieceRoots;
     std::vector<std::array<glm::vec3, 2>> emitterEdges;
+    // Per emitterTriangles entry, for its edge k (v[k] → v[k + 1]): the triangle (an emitterTriangles
+    // index) with the same edge reversed, or -1 (the outline, and non-manifold edges). Symmetric.
+    std::vector<std::array<int32_t, 3>> emitterTriangleNeighbours;
     std::vector<SkyDome> skies;
     int skySamples = 32;                   // rays per sample point for sky domes
     float nearFieldSplit = 2.0f;           // area-light pieces split while nearer than this many radii
@@ -135,10 +140,29 @@ LightSet createLights(const Scene& scene, const LightOptions& options);
 // clipped to the half-space in front of the point: F = 1/2π · Σ γ_k · n·(r_k × r_k+1)/|r_k × r_k+1|.
 float pointToPolygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count);
 
+// The contour integral Σ γ_k · n·(r_k × r_k+1)/|r_k × r_k+1| of a polygon clipped to the point's front
+// half-space, not yet |·|/2π: its sign says which way the polygon is wound as seen from p.
+float signedContourIntegral(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count);
+
+// One edge's term of that integral: r0, r1 from the point to the edge's ends (any length), edge = r1 − r0
+// (taken from the vertices, for precision).
+float contourEdgeTerm(const glm::vec3& r0, const glm::vec3& r1, const glm::vec3& edge, const glm::vec3& n);
+
 // Form factor from a point with unit normal n to a planar polygon given by its outline edges (the
 // polygon wholly in front of the point: no clipping).
 float pointToOutlineFormFactor(const glm::vec3& p, const glm::vec3& n, const std::array<glm::vec3, 2>* edges,
                                int count);
+
+// For each triangle's edge k (v[k] → v[k + 1]): the triangle with the same edge reversed (same vertex
+// bits), or -1 where there is none or the edge is not manifold. Symmetric.
+std::vector<std::array<int32_t, 3>> triangleNeighbours(std::span<const std::array<glm::vec3, 3>> triangles);
+
+// Exact form factor from a point with unit normal n to the triangles of emitter `e` that face it (the
+// side their winding makes the front), each clipped to the point's front half-space: curved emitters,
+// and planar ones the receiver's plane cuts. Edges between two facing, unclipped triangles cancel and are
+// skipped. `triangleClass`: scratch space.
+float pointToFacingTrianglesFormFactor(const glm::vec3& p, const glm::vec3& n, const LightSet& set,
+                                       const AreaEmitter& e, std::vector<uint8_t>& triangleClass);
 
 // atan2 to within 1e-5 rad, several times faster than the library's (the form factor's inner loop).
 float fastAtan2(float y, float x);
