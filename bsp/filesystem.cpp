@@ -105,7 +105,9 @@ std::unique_ptr<Source> indexFolder(const fs::path& folder) {
     return source;
 }
 
-std::vector<uint8_t> readMember(const Source& source, const std::string& key) {
+// The entry's bytes, or its first `limit` bytes (then `size` gets the whole entry's size).
+std::vector<uint8_t> readMember(const Source& source, const std::string& key, size_t limit = SIZE_MAX,
+                                uint64_t* size = nullptr) {
     const zip_uint64_t index = source.members.at(key);
     const std::string where = source.path + ":" + key;
     std::lock_guard lock(source.archiveMutex);
@@ -120,7 +122,8 @@ std::vector<uint8_t> readMember(const Source& source, const std::string& key) {
     if (!file)
         throw FormatError(where, std::string("cannot open the archive entry: ") +
                                      zip_strerror(source.archive.get()));
-    const size_t expected = size_t(stat.size);
+    if (size) *size = stat.size;
+    const size_t expected = std::min(size_t(stat.size), limit);
     std::vector<uint8_t> bytes;
     size_t done = 0;
     while (done < expected) {
@@ -135,15 +138,28 @@ std::vector<uint8_t> readMember(const Source& source, const std::string& key) {
     return bytes;
 }
 
-std::vector<uint8_t> readLoose(const Source& source, const std::string& key) {
+std::vector<uint8_t> readLoose(const Source& source, const std::string& key, size_t limit = SIZE_MAX,
+                               uint64_t* size = nullptr) {
     const fs::path path = fs::path(source.path) / source.looseFiles.at(key);
     std::error_code ec;
     if (const uintmax_t size = fs::file_size(path, ec); !ec && size > kMaxMemberBytes)
         throw FormatError(path.string(), "file of " + std::to_string(size) + " bytes is too large");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw FormatError(path.string(), std::string("cannot open: ") + std::strerror(errno));
-    std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<uint8_t> bytes;
+    if (limit == SIZE_MAX) {
+        bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    } else {
+        bytes.resize(limit);
+        in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(limit));
+        bytes.resize(size_t(in.gcount()));
+        if (!in.eof()) in.clear();
+    }
     if (in.bad()) throw FormatError(path.string(), "read error");
+    if (size) {
+        const uintmax_t whole = fs::file_size(path, ec);
+        *size = ec ? bytes.size() : uint64_t(whole);
+    }
     return bytes;
 }
 
@@ -213,6 +229,16 @@ std::optional<std::vector<uint8_t>> FileSystem::read(const std::string& virtualP
     const Source* source = impl_->find(key);
     if (!source) return std::nullopt;
     return source->isPk3 ? readMember(*source, key) : readLoose(*source, key);
+}
+
+std::optional<FilePrefix> FileSystem::readPrefix(const std::string& virtualPath, size_t maxBytes) const {
+    const std::string key = normalizeVirtualPath(virtualPath);
+    const Source* source = impl_->find(key);
+    if (!source) return std::nullopt;
+    FilePrefix prefix;
+    prefix.bytes = source->isPk3 ? readMember(*source, key, maxBytes, &prefix.size)
+                                 : readLoose(*source, key, maxBytes, &prefix.size);
+    return prefix;
 }
 
 bool FileSystem::exists(const std::string& virtualPath) const {

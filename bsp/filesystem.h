@@ -19,6 +19,11 @@ struct FileSystemOptions {
     std::string game;                   // -fs_game: a mod folder searched before baseGame; empty: none
 };
 
+struct FilePrefix {
+    std::vector<uint8_t> bytes;
+    uint64_t size = 0; // of the whole file
+};
+
 class FileSystem {
   public:
     // Opens every pk3 under each <basePath>/<game folder>. An unreadable pk3 throws FormatError naming it.
@@ -29,6 +34,9 @@ class FileSystem {
 
     // The bytes of a virtual path ("scripts/base.shader"), or nullopt when no source has it.
     std::optional<std::vector<uint8_t>> read(const std::string& virtualPath) const;
+    // Its first `maxBytes` bytes (all of it when shorter) and its whole size: a header without
+    // inflating the rest of a compressed pk3 entry.
+    std::optional<FilePrefix> readPrefix(const std::string& virtualPath, size_t maxBytes) const;
     bool exists(const std::string& virtualPath) const;
     // Virtual paths under `folder` ending in `extension` (e.g. "scripts", ".shader"), sorted, unique.
     std::vector<std::string> list(const std::string& folder, const std::string& extension) const;

@@ -60,14 +60,14 @@ std::string tooLarge(int64_t width, int64_t height) {
 // allocates a chunk's declared length (up to 2 GiB) before reading it, libjpeg its coefficient buffers for
 // the declared size. So the header is checked here first, on the bytes we hold. Returns the problem, or
 // an empty string (the decoder then has the last word on everything else).
-std::string checkHeader(std::span<const uint8_t> bytes, std::string_view format) {
+std::string checkHeader(std::span<const uint8_t> bytes, uint64_t fileSize, std::string_view format) {
     if (format == "png") {
         // Signature, then chunks: length (big-endian), type, data, CRC. No chunk can be longer than the file.
         size_t at = 8;
         bool first = true;
         while (at + 8 <= bytes.size()) {
             const uint32_t length = be32(bytes, at);
-            if (length > bytes.size() - at - 8) return "PNG chunk longer than the file";
+            if (length > fileSize - at - 8) return "PNG chunk longer than the file";
             if (first) {
                 if (length < 8 || std::memcmp(&bytes[at + 4], "IHDR", 4) != 0) return "PNG without IHDR";
                 const int64_t width = be32(bytes, at + 8), height = be32(bytes, at + 12);
@@ -153,19 +153,20 @@ namespace {
 // The checks before decoding: not empty, addressable by stb_image, a header our limits accept, and one
 // stb_image recognises (its size read without decoding). Throws FormatError("name: not a decodable
 // image (…)").
-void checkDecodable(std::span<const uint8_t> bytes, const std::string& name) {
+// `bytes` may be the file's first part only (fileSize: the whole file's).
+void checkDecodable(std::span<const uint8_t> bytes, uint64_t fileSize, const std::string& name) {
     auto fail = [&](const std::string& why) {
         throw FormatError(name, "not a decodable image (" + why + ")");
     };
     if (bytes.empty()) fail("empty file");
-    if (bytes.size() > size_t(INT_MAX)) fail("larger than 2 GiB");
+    if (fileSize > uint64_t(INT_MAX)) fail("larger than 2 GiB");
     const char* format = readerFor(bytes);
     // stb_image reads more formats than the engine: keep the others out (their decoders see no bytes).
     for (std::string_view other : {"GIF8", "8BPS", "#?RADIANCE", "#?RGBE", "\x53\x80\xF6\x34", "P5", "P6"})
         if (bytes.size() >= other.size() && std::equal(other.begin(), other.end(), bytes.begin(),
                                                        [](char a, uint8_t b) { return uint8_t(a) == b; }))
             fail("not a PNG, JPEG, BMP or TGA file");
-    if (const std::string problem = checkHeader(bytes, format); !problem.empty()) fail(problem);
+    if (const std::string problem = checkHeader(bytes, fileSize, format); !problem.empty()) fail(problem);
     int width = 0, height = 0, channels = 0;
     if (!stbi_info_from_memory(bytes.data(), int(bytes.size()), &width, &height, &channels))
         fail(std::string(format) + ": " + stbError());
@@ -176,11 +177,11 @@ void checkDecodable(std::span<const uint8_t> bytes, const std::string& name) {
 } // namespace
 
 void probeImage(std::span<const uint8_t> bytes, const std::string& name) {
-    checkDecodable(bytes, name);
+    checkDecodable(bytes, bytes.size(), name);
 }
 
 Image decodeImage(std::span<const uint8_t> bytes, const std::string& name) {
-    checkDecodable(bytes, name);
+    checkDecodable(bytes, bytes.size(), name);
     // Straight (unassociated) alpha, 8 bits per channel, expanded to RGBA: grey becomes R = G = B, a
     // missing alpha 255, 16-bit PNGs are reduced to 8 bits.
     int width = 0, height = 0, channels = 0;
@@ -209,6 +210,17 @@ std::optional<std::string> findTexture(const FileSystem& fs, const std::string& 
 bool probeTexture(const FileSystem& fs, const std::string& name) {
     const std::optional<std::string> file = findTexture(fs, name);
     if (!file) return false;
+    // The first 64 KiB hold the header of any image the engine loads (a JPEG's frame header may come
+    // after large metadata: then, and wherever the prefix does not pass, the whole file decides).
+    constexpr size_t kHeaderBytes = size_t(64) << 10;
+    const std::optional<FilePrefix> prefix = fs.readPrefix(*file, kHeaderBytes);
+    if (!prefix) return false;
+    try {
+        checkDecodable(prefix->bytes, prefix->size, fs.describe(*file));
+        return true;
+    } catch (const FormatError&) {
+        if (prefix->bytes.size() >= prefix->size) throw;
+    }
     const std::optional<std::vector<uint8_t>> bytes = fs.read(*file);
     if (!bytes) return false;
     probeImage(*bytes, fs.describe(*file));

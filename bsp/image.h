@@ -32,13 +32,13 @@ Image decodeImage(std::span<const uint8_t> bytes, const std::string& name);
 std::optional<Image> loadTexture(const FileSystem& fs, const std::string& name);
 // The file loadTexture would read for `name` (nullopt: none exists), without reading it.
 std::optional<std::string> findTexture(const FileSystem& fs, const std::string& name);
-// Whether loadTexture would find an image for `name`, reading only the file's header, not its pixels;
-// throws FormatError as decodeImage does when the header is not an image's.
+// Whether loadTexture would find an image for `name`, reading only the file's first 64 KiB (its header),
+// not its pixels; throws FormatError as decodeImage does when the header is not an image's.
 bool probeTexture(const FileSystem& fs, const std::string& name);
 // The header part of decodeImage: throws its FormatError when the bytes' header is not an image's.
 void probeImage(std::span<const uint8_t> bytes, const std::string& name);
 
-// Writes an 8-bit image (PNG/TGA by extension) through OpenImageIO; throws FormatError.
+// Writes an 8-bit image (PNG, TGA or BMP by extension) through stb_image_write; throws FormatError.
 void writeImage(const std::string& path, int width, int height, int channels,
                 std::span<const uint8_t> pixels);
 

@@ -279,9 +279,12 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
                              });
         }
     }
-    if (!lights_.skies.empty())
+    if (!lights_.skies.empty()) {
+        const std::vector<float> visible = skyVisibility(points, receiveShadows, stats);
+        const glm::vec3 sky = skyColor();
         for (size_t k = 0; k < points.size(); ++k)
-            out[k] += skyAt(points[k].position, points[k].normal, receiveShadows, stats);
+            out[k] += sky * visible[k];
+    }
     batch.flush();
 }
 
@@ -332,10 +335,16 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
                                 }));
         }
     }
-    if (!lights_.skies.empty())
+    if (!lights_.skies.empty()) {
+        // The grid's receiver faces up into the dome.
+        std::vector<SamplePoint> facingUp(points.size());
         for (size_t k = 0; k < points.size(); ++k)
-            arrive(k, glm::vec3(0.0f, 0.0f, 1.0f),
-                   skyAt(points[k], glm::vec3(0.0f, 0.0f, 1.0f), true, stats));
+            facingUp[k] = {points[k], glm::vec3(0.0f, 0.0f, 1.0f)};
+        const std::vector<float> visible = skyVisibility(facingUp, true, stats);
+        const glm::vec3 sky = skyColor();
+        for (size_t k = 0; k < points.size(); ++k)
+            arrive(k, glm::vec3(0.0f, 0.0f, 1.0f), sky * visible[k]);
+    }
     batch.flush();
     return out;
 }
@@ -537,39 +546,75 @@ uint32_t hashPoint(const glm::vec3& p) {
 
 } // namespace
 
-glm::vec3 DirectLighting::skyAt(const glm::vec3& point, const glm::vec3& normal, bool receiveShadows,
-                                DirectStats& stats) const {
+std::vector<float> DirectLighting::skyVisibility(std::span<const SamplePoint> points, bool receiveShadows,
+                                                 DirectStats& stats) const {
+    // Cosine-weighted directions, jittered within rows × columns strata of the unit square that tile it
+    // exactly (32 = 8 × 4: a partly filled last row would under-sample the directions near the horizon).
+    // The jitter is per point and stratum; the rays go out stratum by stratum over the points, so that a
+    // packet holds neighbouring points' rays within one stratum.
     const int n = std::max(lights_.skySamples, 1);
-    const int columns = std::max(1, int(std::sqrt(float(n))));
-    const int rows = (n + columns - 1) / columns;
-    const glm::vec3 up = std::abs(normal.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0);
-    const glm::vec3 tu = glm::normalize(glm::cross(up, normal));
-    const glm::vec3 tv = glm::cross(normal, tu);
-    const uint32_t h = hashPoint(point);
-    const float rotation = float(h & 0xFFFFu) / 65536.0f * 6.2831853f;
-    const float shift = float(h >> 16) / 65536.0f;
-    float visible = 0.0f;
-    int total = 0;
-    for (int r = 0; r < rows; ++r)
-        for (int c = 0; c < columns && total < n; ++c, ++total) {
-            const float u1 = (float(r) + shift) / float(rows);
-            const float u2 = (float(c) + 0.5f) / float(columns);
+    int columns = std::max(1, int(std::sqrt(float(n))));
+    while (n % columns != 0)
+        --columns;
+    const int rows = n / columns;
+    struct Frame {
+        glm::vec3 tu, tv;
+        uint32_t hash;
+    };
+    std::vector<Frame> frames(points.size());
+    for (size_t k = 0; k < points.size(); ++k) {
+        const glm::vec3& normal = points[k].normal;
+        const glm::vec3 up = std::abs(normal.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0);
+        frames[k].tu = glm::normalize(glm::cross(up, normal));
+        frames[k].tv = glm::cross(normal, frames[k].tu);
+        frames[k].hash = hashPoint(points[k].position);
+    }
+    std::vector<float> visible(points.size(), 0.0f);
+    ShadowRay rays[RayTracer::kPacketSize];
+    size_t slots[RayTracer::kPacketSize];
+    int count = 0;
+    auto flush = [&] {
+        glm::vec3 t[RayTracer::kPacketSize];
+        tracer_.skyTransmission(rays, count, t);
+        for (int i = 0; i < count; ++i)
+            visible[slots[i]] += (t[i].x + t[i].y + t[i].z) / 3.0f;
+        count = 0;
+    };
+    for (int stratum = 0; stratum < n; ++stratum) {
+        const int r = stratum / columns, c = stratum % columns;
+        for (size_t k = 0; k < points.size(); ++k) {
+            uint32_t h = frames[k].hash ^ (uint32_t(stratum + 1) * 0x9E3779B9u);
+            h ^= h >> 16;
+            h *= 0x7feb352du;
+            h ^= h >> 15;
+            const float u1 = (float(r) + float(h & 0xFFFFu) / 65536.0f) / float(rows);
+            const float u2 = (float(c) + float(h >> 16) / 65536.0f) / float(columns);
             const float sinTheta = std::sqrt(u1), cosTheta = std::sqrt(std::max(0.0f, 1.0f - u1));
-            const float phi = 6.2831853f * u2 + rotation;
-            const glm::vec3 d =
-                tu * (sinTheta * std::cos(phi)) + tv * (sinTheta * std::sin(phi)) + normal * cosTheta;
+            const float phi = 6.2831853f * u2;
+            const glm::vec3& normal = points[k].normal;
+            const glm::vec3 d = frames[k].tu * (sinTheta * std::cos(phi)) +
+                                frames[k].tv * (sinTheta * std::sin(phi)) + normal * cosTheta;
             if (d.z <= 0.0f) continue; // the sky is the upper hemisphere
             if (!receiveShadows) {
-                visible += 1.0f;
+                visible[k] += 1.0f;
                 continue;
             }
             ++stats.shadowRays;
-            const glm::vec3 t = tracer_.skyTransmission(point, d);
-            visible += (t.x + t.y + t.z) / 3.0f;
+            rays[count] = {points[k].position, d, RayTracer::kSkyDistance};
+            slots[count] = k;
+            if (++count == RayTracer::kPacketSize) flush();
         }
+    }
+    if (count > 0) flush();
+    for (float& v : visible)
+        v /= float(n);
+    return visible;
+}
+
+glm::vec3 DirectLighting::skyColor() const {
     glm::vec3 sum(0.0f);
     for (const SkyDome& sky : lights_.skies)
-        sum += sky.color * sky.value * visible / float(n);
+        sum += sky.color * sky.value;
     return sum;
 }
 

@@ -99,9 +99,12 @@ class DirectLighting {
     // Per surface: the PVS clusters of the leafs that hold it.
     const std::vector<int>& surfaceClusters(int surface) const { return surfaceClusters_[size_t(surface)]; }
 
-    // Sky domes at a surface point: stratified cosine-weighted rays that must reach the sky.
-    glm::vec3 skyAt(const glm::vec3& point, const glm::vec3& normal, bool receiveShadows,
-                    DirectStats& stats) const;
+    // The sky domes: the cosine-weighted share of the sky in view at each point (stratified rays that
+    // must reach a sky surface, traced in packets), to be multiplied by skyColor().
+    std::vector<float> skyVisibility(std::span<const SamplePoint> points, bool receiveShadows,
+                                     DirectStats& stats) const;
+    // The sum of the sky domes' colour × value: what a point that sees the whole sky receives.
+    glm::vec3 skyColor() const;
 
     // Point light, spot and linear falloff, without shadow: 0–255 units for a surface with cosθ = `cosTheta`.
     static float pointLightValue(const PointLight& light, const glm::vec3& point, float cosTheta,

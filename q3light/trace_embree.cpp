@@ -260,8 +260,7 @@ RayHit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& dir, float
 
 glm::vec3 RayTracer::skyTransmission(const glm::vec3& origin, const glm::vec3& dir) const {
     const Impl& s = *impl_;
-    // Far enough to leave any map (coordinates are bounded by ±65536 and a little).
-    constexpr float kFar = 4.0e5f;
+    constexpr float kFar = kSkyDistance;
     const RayHit hit = intersect(origin, dir, kFar);
     if (hit.hit && !hit.sky) return glm::vec3(0.0f);
     // A map with sky surfaces is sealed: a ray that hits nothing has left through a leak or a gap.
@@ -271,6 +270,44 @@ glm::vec3 RayTracer::skyTransmission(const glm::vec3& origin, const glm::vec3& d
     RTCRay filterRay = makeRay(origin, dir, hit.hit ? hit.t : kFar);
     rtcOccluded1(s.filtering, &filter.base, &filterRay);
     return filterRay.tfar < 0.0f ? glm::vec3(0.0f) : filter.transmission[0];
+}
+
+void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out) const {
+    const Impl& s = *impl_;
+    count = std::clamp(count, 0, kPacketSize);
+    s.rays.local() += uint64_t(count);
+    RTCRayHit16 packet;
+    alignas(64) int valid[kPacketSize];
+    RTCRay16& ray = packet.ray;
+    for (int i = 0; i < kPacketSize; ++i) {
+        setLane(ray, i, {rays[i < count ? i : 0].origin, rays[i < count ? i : 0].dir, kSkyDistance});
+        packet.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        packet.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+        valid[i] = i < count ? -1 : 0;
+    }
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    rtcIntersect16(valid, s.blockers, &context, &packet);
+    // As the single ray: the nearest blocker must be sky, or (a map without sky) there must be none.
+    bool anyOpen = false;
+    for (int i = 0; i < count; ++i) {
+        const unsigned geometry = packet.hit.geomID[i];
+        const bool open = geometry == RTC_INVALID_GEOMETRY_ID ? !s.hasSky : geometry == kSkyGeometry;
+        out[i] = glm::vec3(open ? 1.0f : 0.0f);
+        valid[i] = open && s.filtering ? -1 : 0;
+        anyOpen = anyOpen || valid[i] != 0;
+    }
+    if (!anyOpen) return;
+    TransmissionContext filter = makeTransmissionContext();
+    RTCRay16 filterPacket;
+    for (int i = 0; i < kPacketSize; ++i) {
+        const ShadowRay& r = rays[i < count ? i : 0];
+        const bool hit = i < count && packet.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+        setLane(filterPacket, i, {r.origin, r.dir, hit ? ray.tfar[i] : kSkyDistance});
+    }
+    rtcOccluded16(valid, s.filtering, &filter.base, &filterPacket);
+    for (int i = 0; i < count; ++i)
+        if (valid[i] != 0) out[i] = filterPacket.tfar[i] < 0.0f ? glm::vec3(0.0f) : filter.transmission[i];
 }
 
 uint64_t RayTracer::raysTraced() const {

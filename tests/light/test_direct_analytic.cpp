@@ -3,6 +3,10 @@
 // independent visibility test, not taken from the compiler.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
 
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
@@ -131,6 +135,67 @@ TEST(DirectAnalytic, SpotlightConeIsLitInsideAndDarkOutside) {
     const float spotOnAxis = pointLightAt(spot, {256, 256, 0}, {0, 0, 1}).x;
     EXPECT_NEAR(spotOnAxis, 73.24f, 0.05f);
     EXPECT_GT(onAxis->x - outside->x, spotOnAxis * 0.7f);
+}
+
+// The sun court lit by a sky dome instead of its sun: the sky shader's q3map_sun replaced with
+// q3map_skylight 100. A floor point sees the sky through the court's open top, the 1024² square at the
+// walls' height 512, so it gets 100 · F(point → that square), the cosine-weighted share of the sky in view.
+TEST(DirectAnalytic, SkyDomeLightsTheCourtByTheOpeningsFormFactor) {
+    namespace fs = std::filesystem;
+    const fs::path dir = q3test::tempDir("map_skydome");
+    fs::copy(q3test::testMapsBase(), dir, fs::copy_options::recursive);
+    const fs::path script = dir / "baseq3" / "scripts" / "q3light_test.shader";
+    std::string text;
+    {
+        std::ifstream in(script);
+        text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    const std::string sun = "q3map_sun 1 1 1 200 45 60";
+    ASSERT_NE(text.find(sun), std::string::npos);
+    text.replace(text.find(sun), sun.size(), "q3map_skylight 100 3");
+    std::ofstream(script) << text;
+    const fs::path map = dir / "baseq3" / "maps" / "sun.map";
+    std::string output;
+    ASSERT_EQ(q3test::run(q3test::q3lightBinary() + " -light -fs_basepath " + dir.string() + " " + map.string(),
+                          &output),
+              0)
+        << output;
+    const bsp::Bsp lit = bsp::readBsp((dir / "baseq3" / "maps" / "sun.bsp").string());
+
+    // F from a point on the floor (normal +z) to the square [-512, 512]² at height 512: the sum over its
+    // four corner rectangles of the point-to-corner-rectangle formula, in double precision.
+    auto corner = [](double X, double Y) {
+        const double sx = std::sqrt(1 + X * X), sy = std::sqrt(1 + Y * Y);
+        return (X / sx * std::atan(Y / sx) + Y / sy * std::atan(X / sy)) / (2 * 3.14159265358979);
+    };
+    auto opening = [&](double x, double y) {
+        const double h = 512;
+        return corner((512 - x) / h, (512 - y) / h) + corner((512 + x) / h, (512 - y) / h) +
+               corner((512 - x) / h, (512 + y) / h) + corner((512 + x) / h, (512 + y) / h);
+    };
+    EXPECT_NEAR(opening(0, 0), 0.5541, 1e-3); // 4/π · atan(1/√2)/√2
+    double sumError = 0, sumSquared = 0, sumWant = 0;
+    int samples = 0;
+    for (int i = -7; i <= 7; ++i)
+        for (int j = -7; j <= 7; ++j) {
+            const glm::vec3 p(float(i) * 64.0f + 5.0f, float(j) * 64.0f - 3.0f, 0.0f);
+            const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
+            ASSERT_TRUE(got);
+            const double want = 100.0 * opening(p.x, p.y);
+            // 32 jittered stratified rays per luxel: about 7 % noise where the walls cut the view (the
+            // sky's edge crosses some 6 of the 32 strata), so each luxel within 25 %, the RMS within 10 %,
+            // and the mean, where the noise averages out and a bias would not, within 1.5 %.
+            EXPECT_NEAR(got->x, want, 0.25 * want) << "at " << p.x << " " << p.y;
+            sumError += got->x - want;
+            sumSquared += (got->x - want) * (got->x - want) / (want * want);
+            sumWant += want;
+            ++samples;
+        }
+    const double rms = std::sqrt(sumSquared / samples);
+    EXPECT_LT(std::abs(sumError) / sumWant, 0.015) << samples << " luxels";
+    EXPECT_LT(rms, 0.10);
+    std::printf("sky dome court: %d floor luxels, mean error %+.2f %%, RMS %.1f %%\n", samples,
+                100.0 * sumError / sumWant, 100.0 * rms);
 }
 
 TEST(DirectAnalytic, SunLightsTheCourtAndTheWallsFacingIt) {
