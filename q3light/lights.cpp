@@ -242,15 +242,60 @@ float contourEdgeTerm(const glm::vec3& r0, const glm::vec3& r1, const glm::vec3&
     return fastAtan2(sinGammaScaled, glm::dot(r0, r1)) * glm::dot(n, c) / sinGammaScaled;
 }
 
-float pointToOutlineFormFactor(const glm::vec3& p, const glm::vec3& n, const std::array<glm::vec3, 2>* edges,
-                               int count) {
-    float sum = 0.0f;
-    for (int k = 0; k < count; ++k)
-        sum += contourEdgeTerm(edges[k][0] - p, edges[k][1] - p, edges[k][1] - edges[k][0], n);
-    return std::abs(sum) / (2.0f * kPi);
+void ContourSum::add(const glm::vec3& r0, const glm::vec3& edge) {
+    x_[count_] = r0.x;
+    y_[count_] = r0.y;
+    z_[count_] = r0.z;
+    ex_[count_] = edge.x;
+    ey_[count_] = edge.y;
+    ez_[count_] = edge.z;
+    if (++count_ == kChunk) flush();
 }
 
-float signedContourIntegral(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count) {
+void ContourSum::flush() {
+    // contourEdgeTerm over the chunk, written without branches so that the compiler runs it on several
+    // edges at once (SIMD); the same arithmetic, so the same terms.
+    const float nx = n_.x, ny = n_.y, nz = n_.z;
+    float sum = 0.0f;
+    const int count = count_;
+#pragma omp simd reduction(+ : sum)
+    for (int k = 0; k < count; ++k) {
+        const float x = x_[k], y = y_[k], z = z_[k], ex = ex_[k], ey = ey_[k], ez = ez_[k];
+        const float cx = y * ez - z * ey, cy = z * ex - x * ez, cz = x * ey - y * ex;
+        const float s = std::sqrt(cx * cx + cy * cy + cz * cz);
+        const float d = x * (x + ex) + y * (y + ey) + z * (z + ez);
+        // fastAtan2(s, d) for s ≥ 0.
+        const float ad = std::abs(d);
+        const float lo = std::min(ad, s), hi = std::max(ad, s);
+        const float t = lo / std::max(hi, 1e-30f);
+        const float t2 = t * t;
+        float a = t * (0.99997726f +
+                       t2 * (-0.33262347f + t2 * (0.19354346f + t2 * (-0.11643287f + t2 * (0.05265332f -
+                                                                                          t2 * 0.01172120f)))));
+        a = s > ad ? 1.57079637f - a : a;
+        a = d < 0.0f ? 3.14159274f - a : a;
+        const float term = a * (nx * cx + ny * cy + nz * cz) / std::max(s, 1e-30f);
+        sum += s > 0.0f ? term : 0.0f;
+    }
+    sum_ += sum;
+    count_ = 0;
+}
+
+float ContourSum::total() {
+    if (count_ > 0) flush();
+    return sum_;
+}
+
+float pointToOutlineFormFactor(const glm::vec3& p, const glm::vec3& n, const std::array<glm::vec3, 2>* edges,
+                               int count) {
+    ContourSum sum(n);
+    for (int k = 0; k < count; ++k)
+        sum.add(edges[k][0] - p, edges[k][1] - edges[k][0]);
+    return std::abs(sum.total()) / (2.0f * kPi);
+}
+
+void addClippedPolygon(ContourSum& sum, const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon,
+                       int count) {
     // Clip to the receiver's front half-space (a little above the tangent plane).
     glm::vec3 clipped[16];
     int m = 0;
@@ -261,14 +306,18 @@ float signedContourIntegral(const glm::vec3& p, const glm::vec3& n, const glm::v
         if (da >= 0.0f) clipped[m++] = a;
         if ((da >= 0.0f) != (db >= 0.0f)) clipped[m++] = a + (b - a) * (da / (da - db));
     }
-    if (m < 3) return 0.0f;
-    float sum = 0.0f;
+    if (m < 3) return;
     for (int k = 0; k < m; ++k) {
         const glm::vec3& a = clipped[k];
         const glm::vec3& b = clipped[(k + 1) % m];
-        sum += contourEdgeTerm(a - p, b - p, b - a, n);
+        sum.add(a - p, b - a);
     }
-    return sum;
+}
+
+float signedContourIntegral(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count) {
+    ContourSum sum(n);
+    addClippedPolygon(sum, p, n, polygon, count);
+    return sum.total();
 }
 
 float pointToPolygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count) {
@@ -312,7 +361,7 @@ float pointToFacingTrianglesFormFactor(const glm::vec3& p, const glm::vec3& n, c
     const auto* triangles = &set.emitterTriangles[e.firstTriangle];
     const auto* planes = &set.emitterTrianglePlanes[e.firstTriangle];
     const float pn = glm::dot(p, n);
-    float sum = 0.0f;
+    ContourSum sum(n);
     for (uint32_t t = 0; t < e.triangleCount; ++t) {
         const glm::vec4& plane = planes[t];
         uint8_t cls = kNone;
@@ -323,7 +372,7 @@ float pointToFacingTrianglesFormFactor(const glm::vec3& p, const glm::vec3& n, c
             cls = inFront == 3 ? kWhole : inFront > 0 ? kClipped : kNone;
         }
         triangleClass[t] = cls;
-        if (cls == kClipped) sum += signedContourIntegral(p, n, triangles[t].data(), 3);
+        if (cls == kClipped) addClippedPolygon(sum, p, n, triangles[t].data(), 3);
     }
     for (uint32_t t = 0; t < e.triangleCount; ++t) {
         if (triangleClass[t] != kWhole) continue;
@@ -333,10 +382,10 @@ float pointToFacingTrianglesFormFactor(const glm::vec3& p, const glm::vec3& n, c
             if (other >= 0 && triangleClass[uint32_t(other) - e.firstTriangle] == kWhole) continue;
             const glm::vec3& a = triangles[t][k];
             const glm::vec3& b = triangles[t][(k + 1) % 3];
-            sum += contourEdgeTerm(a - p, b - p, b - a, n);
+            sum.add(a - p, b - a);
         }
     }
-    return std::abs(sum) / (2.0f * kPi);
+    return std::abs(sum.total()) / (2.0f * kPi);
 }
 
 LightSet createLights(const Scene& scene, const LightOptions& options) {

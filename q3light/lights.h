@@ -144,6 +144,27 @@ float pointToPolygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm
 // half-space, not yet |·|/2π: its sign says which way the polygon is wound as seen from p.
 float signedContourIntegral(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count);
 
+// The contour integral's terms, summed: add(r0, edge) per edge (r0 from the point to the edge's start,
+// edge = end − start), evaluated in chunks without branches so that they run several at a time.
+class ContourSum {
+  public:
+    explicit ContourSum(const glm::vec3& n) : n_(n) {}
+    void add(const glm::vec3& r0, const glm::vec3& edge);
+    float total();
+
+  private:
+    static constexpr int kChunk = 32;
+    void flush();
+    glm::vec3 n_;
+    float sum_ = 0.0f;
+    int count_ = 0;
+    alignas(32) float x_[kChunk], y_[kChunk], z_[kChunk], ex_[kChunk], ey_[kChunk], ez_[kChunk];
+};
+
+// The same clipped polygon's terms added to `sum`.
+void addClippedPolygon(ContourSum& sum, const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon,
+                       int count);
+
 // One edge's term of that integral: r0, r1 from the point to the edge's ends (any length), edge = r1 − r0
 // (taken from the vertices, for precision).
 float contourEdgeTerm(const glm::vec3& r0, const glm::vec3& r1, const glm::vec3& edge, const glm::vec3& n);
