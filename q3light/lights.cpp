@@ -481,17 +481,19 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
         set.points.push_back(light);
     }
 
-    // Sky shaders used by the map give suns and sky light, once per shader.
-    std::set<const bsp::ShaderDef*> skyShaders;
+    // Sky shaders used by the map give suns and sky light, once per shader. A sky dome takes the shader's
+    // colour, as a surface light does: q3map_lightRGB, else the average of its image.
+    std::map<const bsp::ShaderDef*, glm::vec3> skyShaders;
     for (const SurfaceMaterial& m : scene.materials)
-        if (m.sky && m.shader) skyShaders.insert(m.shader);
-    for (const bsp::ShaderDef* shader : skyShaders) {
+        if (m.sky && m.shader) skyShaders.emplace(m.shader, m.reflectance);
+    for (const auto& [shader, average] : skyShaders) {
         for (const bsp::SunParams& sun : shader->suns)
             addSun(set, sunDirection(sun.degrees, sun.elevation), normalizeColor(sun.color),
                    sun.intensity * options.skyScale * options.scale, sun.deviance, sun.samples,
                    "shader " + shader->name + ": q3map_sun(Ext) samples");
         if (shader->skyLight && shader->skyLight->value > 0.0f)
-            set.skies.push_back({shader->skyLight->value * options.skyScale * options.scale, glm::vec3(1.0f)});
+            set.skies.push_back({shader->skyLight->value * options.skyScale * options.scale,
+                                 normalizeColor(shader->lightRGB ? *shader->lightRGB : average)});
     }
     set.skySamples = options.faster ? 8 : options.fast ? 16 : 32;
     set.nearFieldSplit = options.faster ? 1.0f : options.fast ? 1.0f : 2.0f;

@@ -175,7 +175,7 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
             surfaceModel[size_t(bsp.models[m].firstSurface + k)] = int(m);
 
     // Average colours of the distinct colour images that are used, decoded in parallel (the slow part of
-    // this phase): every surface's for bounce (its reflectance), else only emitters' without
+    // this phase): every surface's for bounce (its reflectance), else only emitters' and sky domes' without
     // q3map_lightRGB. The others' headers are only probed, for the missing- and broken-image warnings.
     std::map<std::string, ImageColor> colorCache;
     {
@@ -184,7 +184,8 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         for (const bsp::Surface& surface : bsp.surfaces) {
             const std::string shaderName = bsp.shaders[size_t(surface.shaderNum)].nameString();
             const bsp::ShaderDef* def = shaders.find(shaderName);
-            const bool colorsLight = def && def->surfaceLight && *def->surfaceLight > 0.0f && !def->lightRGB;
+            const bool colorsLight =
+                def && ((def->surfaceLight && *def->surfaceLight > 0.0f) || def->skyLight) && !def->lightRGB;
             (needReflectance || colorsLight ? names : lookedUp).push_back(def ? def->colorImage() : shaderName);
         }
         for (std::vector<std::string>* list : {&names, &lookedUp}) {

@@ -137,12 +137,10 @@ TEST(DirectAnalytic, SpotlightConeIsLitInsideAndDarkOutside) {
     EXPECT_GT(onAxis->x - outside->x, spotOnAxis * 0.7f);
 }
 
-// The sun court lit by a sky dome instead of its sun: the sky shader's q3map_sun replaced with
-// q3map_skylight 100. A floor point sees the sky through the court's open top, the 1024² square at the
-// walls' height 512, so it gets 100 · F(point → that square), the cosine-weighted share of the sky in view.
-TEST(DirectAnalytic, SkyDomeLightsTheCourtByTheOpeningsFormFactor) {
+// The sun court with the sky shader's q3map_sun replaced by `skyLines` (a q3map_skylight), lit.
+bsp::Bsp compileSkyCourt(const std::string& tag, const std::string& skyLines) {
     namespace fs = std::filesystem;
-    const fs::path dir = q3test::tempDir("map_skydome");
+    const fs::path dir = q3test::tempDir(tag);
     fs::copy(q3test::testMapsBase(), dir, fs::copy_options::recursive);
     const fs::path script = dir / "baseq3" / "scripts" / "q3light_test.shader";
     std::string text;
@@ -151,16 +149,23 @@ TEST(DirectAnalytic, SkyDomeLightsTheCourtByTheOpeningsFormFactor) {
         text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     }
     const std::string sun = "q3map_sun 1 1 1 200 45 60";
-    ASSERT_NE(text.find(sun), std::string::npos);
-    text.replace(text.find(sun), sun.size(), "q3map_skylight 100 3");
+    EXPECT_NE(text.find(sun), std::string::npos);
+    if (text.find(sun) != std::string::npos) text.replace(text.find(sun), sun.size(), skyLines);
     std::ofstream(script) << text;
     const fs::path map = dir / "baseq3" / "maps" / "sun.map";
     std::string output;
-    ASSERT_EQ(q3test::run(q3test::q3lightBinary() + " -light -fs_basepath " + dir.string() + " " + map.string(),
+    EXPECT_EQ(q3test::run(q3test::q3lightBinary() + " -light -fs_basepath " + dir.string() + " " + map.string(),
                           &output),
               0)
         << output;
-    const bsp::Bsp lit = bsp::readBsp((dir / "baseq3" / "maps" / "sun.bsp").string());
+    return bsp::readBsp((dir / "baseq3" / "maps" / "sun.bsp").string());
+}
+
+// The sun court lit by a white sky dome (q3map_skylight 100) instead of its sun. A floor point sees the sky
+// through the court's open top, the 1024² square at the walls' height 512, so it gets 100 · F(point → that
+// square), the cosine-weighted share of the sky in view.
+TEST(DirectAnalytic, SkyDomeLightsTheCourtByTheOpeningsFormFactor) {
+    const bsp::Bsp lit = compileSkyCourt("map_skydome", "q3map_skylight 100 3\n\tq3map_lightRGB 1 1 1");
 
     // F from a point on the floor (normal +z) to the square [-512, 512]² at height 512: the sum over its
     // four corner rectangles of the point-to-corner-rectangle formula, in double precision.
@@ -196,6 +201,19 @@ TEST(DirectAnalytic, SkyDomeLightsTheCourtByTheOpeningsFormFactor) {
     EXPECT_LT(rms, 0.10);
     std::printf("sky dome court: %d floor luxels, mean error %+.2f %%, RMS %.1f %%\n", samples,
                 100.0 * sumError / sumWant, 100.0 * rms);
+}
+
+// Without q3map_lightRGB a sky dome takes the colour of the sky shader's image (q3map_lightimage
+// sky.tga, (128, 160, 255)) normalised to a largest channel of 1, as surface lights do.
+TEST(DirectAnalytic, SkyDomeTakesTheSkyImagesColour) {
+    const bsp::Bsp lit = compileSkyCourt("map_skydome_colour", "q3map_skylight 100 3");
+    for (glm::vec3 p : {glm::vec3(0, 0, 0), glm::vec3(-256, 128, 0), glm::vec3(300, -300, 0)}) {
+        const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
+        ASSERT_TRUE(got);
+        ASSERT_GT(got->z, 20.0f);
+        EXPECT_NEAR(got->x / got->z, 128.0f / 255.0f, 0.02f);
+        EXPECT_NEAR(got->y / got->z, 160.0f / 255.0f, 0.02f);
+    }
 }
 
 TEST(DirectAnalytic, SunLightsTheCourtAndTheWallsFacingIt) {

@@ -1,0 +1,63 @@
+// Parity with the lighting OpenArena shipped: oacmpdm5 (224 point lights) relit from its .map source and
+// compared with the q3map2-lit BSP of z_oacmp-volume1-v3.pk3. The shipped lightmaps, vertex colours and
+// grid never exceed 127 and follow ours through 127.5 · (x / 255)^(1 / 1.22): they were lit with a gamma of
+// about 1.2 and a compensate of 2. With those settings our lightmaps match theirs on the mean; without
+// them they are brighter.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "q3light/diff/lighting_diff.h"
+#include "support/test_support.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+bsp::Bsp relight(const std::string& tag, const std::string& options) {
+    const fs::path dir = q3test::tempDir(tag) / "maps";
+    fs::create_directories(dir);
+    bsp::Bsp unlit = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm5.bsp"), "oacmpdm5");
+    q3test::makeUnlit(unlit);
+    bsp::writeBspAtomic(unlit, (dir / "oacmpdm5.bsp").string());
+    {
+        const std::vector<uint8_t> source = q3test::readOpenArena("sources/maps/oacmpdm5.map");
+        std::ofstream out(dir / "oacmpdm5.map", std::ios::binary);
+        out.write(reinterpret_cast<const char*>(source.data()), std::streamsize(source.size()));
+    }
+    std::string output;
+    const std::string command = q3test::q3lightBinary() + " -light " + options + " -fs_basepath " +
+                                q3test::openArenaBase() + " -fs_basegame baseoa " +
+                                (dir / "oacmpdm5.map").string();
+    EXPECT_EQ(q3test::run(command, &output), 0) << command << "\n" << output;
+    return bsp::readBsp((dir / "oacmpdm5.bsp").string());
+}
+
+TEST(ShippedParity, Oacmpdm5MatchesQ3map2WithItsColourSettings) {
+    const bsp::Bsp shipped = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm5.bsp"), "oacmpdm5 (shipped)");
+    int brightest = 0;
+    for (uint8_t b : shipped.lightmaps)
+        brightest = std::max(brightest, int(b));
+    EXPECT_EQ(brightest, 127); // clamped at 255, then halved: compensate 2
+
+    const q3l::diff::DiffReport matched =
+        q3l::diff::compareLighting(shipped, relight("parity_matched", "-fast -gamma 1.22 -compensate 2"));
+    const q3l::diff::DiffReport plain = q3l::diff::compareLighting(shipped, relight("parity_plain", "-fast"));
+    std::printf("oacmpdm5 against the shipped lightmaps: mean %+.2f RMSE %.2f (-gamma 1.22 -compensate 2), "
+                "mean %+.2f RMSE %.2f (defaults)\n",
+                matched.lightmap.mean, matched.lightmap.rmse, plain.lightmap.mean, plain.lightmap.rmse);
+    // Measured: mean -0.03, RMSE 8.4 (what is left: sample placement, -fast's cut-off, shadows at edges).
+    EXPECT_LT(std::abs(matched.lightmap.mean), 2.0);
+    EXPECT_LT(matched.lightmap.rmse, 11.0);
+    // The grid follows the same curve.
+    EXPECT_LT(std::abs(matched.grid.ambient.mean), 3.0);
+    EXPECT_LT(std::abs(matched.grid.directed.mean), 8.0);
+    // Without the settings the difference is there, and larger.
+    EXPECT_GT(plain.lightmap.mean, 5.0);
+    EXPECT_GT(plain.lightmap.rmse, matched.lightmap.rmse + 5.0);
+}
+
+} // namespace
