@@ -273,8 +273,8 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
             const SamplePoint& s = points[k];
             ++stats.lightTests;
             out[k] +=
-                emitterTerms(emitter, s.position, &s.normal, clusters[k], receiveShadows, stats, true, scratch,
-                             [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                emitterTerms(emitter, s.position, &s.normal, clusters[k], receiveShadows, stats, true,
+                             scratch, [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                  batch.add(s.position, dir, distance, {k, weight, dir});
                              });
         }

@@ -12,8 +12,8 @@
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
-#include <glm/trigonometric.hpp>
 #include <glm/gtc/constants.hpp>
+#include <glm/trigonometric.hpp>
 #include <spdlog/spdlog.h>
 
 #include "q3light/patch.h"
@@ -24,7 +24,9 @@ namespace {
 
 constexpr float kPi = glm::pi<float>();
 
-bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite(const glm::vec3& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 glm::vec3 normalizeColor(glm::vec3 c) {
     const float m = std::max({c.x, c.y, c.z});
@@ -47,7 +49,8 @@ std::vector<glm::vec3> jitteredDirections(const glm::vec3& axis, float devianceD
     for (int k = 0; k < count; ++k) {
         const float r = maxAngle * std::sqrt((float(k) + 0.5f) / float(count));
         const float phi = float(k) * 2.39996323f;
-        out.push_back(glm::normalize(axis * std::cos(r) + (u * std::cos(phi) + v * std::sin(phi)) * std::sin(r)));
+        out.push_back(
+            glm::normalize(axis * std::cos(r) + (u * std::cos(phi) + v * std::sin(phi)) * std::sin(r)));
     }
     return out;
 }
@@ -171,7 +174,6 @@ void addAreaEmitter(LightSet& set, const Scene& scene, int surface, const glm::v
     set.emitters.push_back(emitter);
 }
 
-
 // The piece trees of the triangles [first, emitterTriangles.size()) of one emitter: each root, then,
 // breadth first, the halves of every piece whose longest edge exceeds `finestEdge`, up to
 // kPrecomputedPiecesPerTriangle pieces per triangle.
@@ -226,8 +228,9 @@ float fastAtan2(float y, float x) {
     if (hi == 0.0f) return 0.0f;
     const float t = lo / hi;
     const float t2 = t * t;
-    float a = t * (0.99997726f + t2 * (-0.33262347f + t2 * (0.19354346f + t2 * (-0.11643287f +
-                                                                                t2 * (0.05265332f - t2 * 0.01172120f)))));
+    float a = t * (0.99997726f +
+                   t2 * (-0.33262347f +
+                         t2 * (0.19354346f + t2 * (-0.11643287f + t2 * (0.05265332f - t2 * 0.01172120f)))));
     if (ay > ax) a = 1.57079637f - a;
     if (x < 0.0f) a = 3.14159274f - a;
     return y < 0.0f ? -a : a;
@@ -269,9 +272,10 @@ void ContourSum::flush() {
         const float lo = std::min(ad, s), hi = std::max(ad, s);
         const float t = lo / std::max(hi, 1e-30f);
         const float t2 = t * t;
-        float a = t * (0.99997726f +
-                       t2 * (-0.33262347f + t2 * (0.19354346f + t2 * (-0.11643287f + t2 * (0.05265332f -
-                                                                                          t2 * 0.01172120f)))));
+        float a =
+            t * (0.99997726f +
+                 t2 * (-0.33262347f +
+                       t2 * (0.19354346f + t2 * (-0.11643287f + t2 * (0.05265332f - t2 * 0.01172120f)))));
         a = s > ad ? 1.57079637f - a : a;
         a = d < 0.0f ? 3.14159274f - a : a;
         const float term = a * (nx * cx + ny * cy + nz * cz) / std::max(s, 1e-30f);
@@ -422,13 +426,15 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
         float intensity = e.getFloat("_light").value_or(e.getFloat("light").value_or(300.0f));
         const glm::vec3 rawColor = e.getColor("_color").value_or(glm::vec3(1.0f));
         const float entityScale = e.getFloat("scale").value_or(1.0f);
-        if (!finite(origin) || !std::isfinite(intensity) || !finite(rawColor) || !std::isfinite(entityScale)) {
-            spdlog::warn("{}: light at ({}) has a non-finite origin, value or colour; skipped", options.mapPath,
-                         e.get("origin"));
+        if (!finite(origin) || !std::isfinite(intensity) || !finite(rawColor) ||
+            !std::isfinite(entityScale)) {
+            spdlog::warn("{}: light at ({}) has a non-finite origin, value or colour; skipped",
+                         options.mapPath, e.get("origin"));
             continue;
         }
         if (rawColor.x < 0 || rawColor.y < 0 || rawColor.z < 0) {
-            spdlog::warn("{}: light at ({}) has a negative colour; skipped", options.mapPath, e.get("origin"));
+            spdlog::warn("{}: light at ({}) has a negative colour; skipped", options.mapPath,
+                         e.get("origin"));
             continue;
         }
         const glm::vec3 color = normalizeColor(rawColor);
@@ -440,7 +446,8 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
         // Sun entity: a light with _sun 1 shines along light → target, from infinitely far.
         if (e.getInt("_sun").value_or(0) != 0) {
             glm::vec3 dir(0.0f, 0.0f, 1.0f);
-            if (auto t = findTarget(target); t && glm::length(origin - *t) > 0.0f) dir = glm::normalize(origin - *t);
+            if (auto t = findTarget(target); t && glm::length(origin - *t) > 0.0f)
+                dir = glm::normalize(origin - *t);
             addSun(set, dir, color, intensity * options.skyScale * options.scale,
                    e.getFloat("_deviance").value_or(0.0f), e.getInt("_samples").value_or(1),
                    options.mapPath + ": _sun light at (" + e.get("origin") + ") _samples");
@@ -475,8 +482,8 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
             spdlog::warn("{}: light at ({}) has a negative value; skipped", options.mapPath, e.get("origin"));
             continue;
         }
-        light.envelope = light.linear ? light.photons / 8000.0f / light.fade
-                                      : std::sqrt(light.photons / set.cutoff);
+        light.envelope =
+            light.linear ? light.photons / 8000.0f / light.fade : std::sqrt(light.photons / set.cutoff);
         light.cluster = scene.clusterAt(origin);
         set.points.push_back(light);
     }
@@ -531,7 +538,8 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
         } else if (s.surfaceType == bsp::SurfacePlanar || s.surfaceType == bsp::SurfaceTriangles) {
             for (int k = 0; k + 2 < s.numIndexes; k += 3) {
                 const int* idx = &bsp.drawIndexes[size_t(s.firstIndex + k)];
-                const bsp::DrawVert &a = verts[size_t(idx[0])], &b = verts[size_t(idx[1])], &c = verts[size_t(idx[2])];
+                const bsp::DrawVert &a = verts[size_t(idx[0])], &b = verts[size_t(idx[1])],
+                                    &c = verts[size_t(idx[2])];
                 const glm::vec3 shading = glm::vec3(a.normal[0] + b.normal[0] + c.normal[0],
                                                     a.normal[1] + b.normal[1] + c.normal[1],
                                                     a.normal[2] + b.normal[2] + c.normal[2]);
@@ -540,8 +548,8 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
             }
         }
         if (triangles.empty()) continue;
-        addAreaEmitter(set, scene, int(i), m.emitColor, areaFactor * m.surfaceLight, m.lightSubdivide, triangles,
-                       triangleNormals, coarse);
+        addAreaEmitter(set, scene, int(i), m.emitColor, areaFactor * m.surfaceLight, m.lightSubdivide,
+                       triangles, triangleNormals, coarse);
 
         // Backsplash (as q3map2 does it): a copy of the emitter `distance` in front of it, facing back at it,
         // emitting 7 × fraction of its value. It lights the emitting surface and what stands around it.

@@ -22,17 +22,17 @@
 namespace q3l {
 
 struct PointLight {
-    glm::vec3 origin{0.0f};  // map units
-    glm::vec3 color{1.0f};   // largest channel 1
-    float photons = 0.0f;    // light · pointScale · scale
-    bool linear = false;     // spawnflags 1
-    bool noAngle = false;    // spawnflags 2: no cosθ term
-    float fade = 1.0f;       // linear falloff per map unit
+    glm::vec3 origin{0.0f}; // map units
+    glm::vec3 color{1.0f};  // largest channel 1
+    float photons = 0.0f;   // light · pointScale · scale
+    bool linear = false;    // spawnflags 1
+    bool noAngle = false;   // spawnflags 2: no cosθ term
+    float fade = 1.0f;      // linear falloff per map unit
     bool spot = false;
     glm::vec3 spotDirection{0.0f, 0.0f, -1.0f}; // unit, from the light toward its target
     float spotRadiusByDistance = 0.0f;          // cone radius per unit of distance along the axis
-    float envelope = 0.0f;   // beyond this distance the contribution is under the cut-off
-    int cluster = -1;        // PVS cluster of the origin (-1: outside or in solid: never culled)
+    float envelope = 0.0f;                      // beyond this distance the contribution is under the cut-off
+    int cluster = -1; // PVS cluster of the origin (-1: outside or in solid: never culled)
 };
 
 struct SunLight {
@@ -42,14 +42,14 @@ struct SunLight {
 };
 
 struct AreaLight {
-    glm::vec3 vertices[3];   // a triangle of the emitting surface, map units
-    glm::vec3 normal{0.0f};  // unit, the side it emits to
+    glm::vec3 vertices[3];  // a triangle of the emitting surface, map units
+    glm::vec3 normal{0.0f}; // unit, the side it emits to
     glm::vec3 centroid{0.0f};
-    float area = 0.0f;       // square map units
-    float radius = 0.0f;     // largest distance from the centroid to a vertex
-    glm::vec3 color{1.0f};   // largest channel 1
-    float value = 0.0f;      // 3 · areaScale · V · scale: E = value · F
-    float envelope = 0.0f;   // beyond this distance from the centroid, under the cut-off
+    float area = 0.0f;     // square map units
+    float radius = 0.0f;   // largest distance from the centroid to a vertex
+    glm::vec3 color{1.0f}; // largest channel 1
+    float value = 0.0f;    // 3 · areaScale · V · scale: E = value · F
+    float envelope = 0.0f; // beyond this distance from the centroid, under the cut-off
     // The cut-off applies to the whole emitting surface, not to each piece: a piece is skipped where its
     // value is under cutoff · area / surfaceArea, so the pieces of one surface drop at most `cutoff`.
     float cutoffShare = 1.0f; // area / surfaceArea
@@ -64,13 +64,13 @@ struct AreaLight {
 struct AreaEmitter {
     int surface = -1;
     glm::vec3 centroid{0.0f};
-    glm::vec3 normal{0.0f};   // area-weighted mean normal (unit; planar: the plane's)
+    glm::vec3 normal{0.0f}; // area-weighted mean normal (unit; planar: the plane's)
     glm::vec3 mins{0.0f}, maxs{0.0f};
     float area = 0.0f;
-    float radius = 0.0f;      // bounding sphere about the centroid
+    float radius = 0.0f; // bounding sphere about the centroid
     glm::vec3 color{1.0f};
-    float value = 0.0f;       // as AreaLight::value
-    float envelope = 0.0f;    // distance from the bounding box beyond which E < cut-off
+    float value = 0.0f;    // as AreaLight::value
+    float envelope = 0.0f; // distance from the bounding box beyond which E < cut-off
     int cluster = -1;
     bool planar = true;
     uint32_t firstPiece = 0, pieceCount = 0;       // in LightSet::areas
@@ -106,7 +106,7 @@ struct SkyDome {
 struct LightSet {
     std::vector<PointLight> points;
     std::vector<SunLight> suns;
-    std::vector<AreaLight> areas;          // pieces, grouped by emitter
+    std::vector<AreaLight> areas; // pieces, grouped by emitter
     std::vector<AreaEmitter> emitters;
     std::vector<std::array<glm::vec3, 3>> emitterTriangles;
     std::vector<glm::vec4> emitterTrianglePlanes; // per emitterTriangles entry: unit front normal, distance
@@ -118,13 +118,13 @@ struct LightSet {
     // index) with the same edge reversed, or -1 (the outline, and non-manifold edges). Symmetric.
     std::vector<std::array<int32_t, 3>> emitterTriangleNeighbours;
     std::vector<SkyDome> skies;
-    int skySamples = 32;                   // rays per sample point for sky domes
-    float nearFieldSplit = 2.0f;           // area-light pieces split while nearer than this many radii
-    glm::vec3 ambient{0.0f};  // worldspawn _ambient × _color, added everywhere
-    glm::vec3 minLight{0.0f}; // worldspawn _minlight × _color: the floor of every luxel
+    int skySamples = 32;         // rays per sample point for sky domes
+    float nearFieldSplit = 2.0f; // area-light pieces split while nearer than this many radii
+    glm::vec3 ambient{0.0f};     // worldspawn _ambient × _color, added everywhere
+    glm::vec3 minLight{0.0f};    // worldspawn _minlight × _color: the floor of every luxel
     glm::vec3 minVertexLight{0.0f};
     glm::vec3 minGridLight{0.0f};
-    float cutoff = 0.05f;     // contributions under this (0–255 units) are skipped; see envelopes
+    float cutoff = 0.05f; // contributions under this (0–255 units) are skipped; see envelopes
 };
 
 // Pieces precomputed per emitter triangle (breadth first, the rest split on the fly).

@@ -58,7 +58,9 @@ void appendTriangle(OccluderMesh& mesh, const glm::vec3& a, const glm::vec3& b, 
     mesh.triangleSurface.push_back(surface);
 }
 
-glm::vec3 toVec3(const float* v) { return {v[0], v[1], v[2]}; }
+glm::vec3 toVec3(const float* v) {
+    return {v[0], v[1], v[2]};
+}
 
 } // namespace
 
@@ -186,7 +188,8 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
             const bsp::ShaderDef* def = shaders.find(shaderName);
             const bool colorsLight =
                 def && ((def->surfaceLight && *def->surfaceLight > 0.0f) || def->skyLight) && !def->lightRGB;
-            (needReflectance || colorsLight ? names : lookedUp).push_back(def ? def->colorImage() : shaderName);
+            (needReflectance || colorsLight ? names : lookedUp)
+                .push_back(def ? def->colorImage() : shaderName);
         }
         for (std::vector<std::string>* list : {&names, &lookedUp}) {
             std::sort(list->begin(), list->end());
@@ -314,21 +317,24 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         const bsp::Surface& surface = bsp.surfaces[i];
         const SurfaceMaterial& m = scene.materials[i];
         if (!m.castShadows && !m.sky) continue;
-        if (m.translucent && !((m.alphaShadow || m.lightFilter) && scene.filterTextureOfSurface[i] >= 0)) continue;
+        if (m.translucent && !((m.alphaShadow || m.lightFilter) && scene.filterTextureOfSurface[i] >= 0))
+            continue;
         if ((m.surfaceFlags & flags::SurfNoDraw) && !m.sky) continue;
         OccluderMesh& target = m.sky ? scene.sky : (m.translucent ? scene.filtered : scene.opaque);
-        std::span<const bsp::DrawVert> verts(bsp.drawVerts.data() + surface.firstVert, size_t(surface.numVerts));
+        std::span<const bsp::DrawVert> verts(bsp.drawVerts.data() + surface.firstVert,
+                                             size_t(surface.numVerts));
         if (surface.surfaceType == bsp::SurfacePlanar || surface.surfaceType == bsp::SurfaceTriangles) {
             for (int k = 0; k + 2 < surface.numIndexes; k += 3) {
                 const int* idx = &bsp.drawIndexes[size_t(surface.firstIndex + k)];
-                const bsp::DrawVert &a = verts[size_t(idx[0])], &b = verts[size_t(idx[1])], &c = verts[size_t(idx[2])];
+                const bsp::DrawVert &a = verts[size_t(idx[0])], &b = verts[size_t(idx[1])],
+                                    &c = verts[size_t(idx[2])];
                 appendTriangle(target, toVec3(a.xyz), toVec3(b.xyz), toVec3(c.xyz), {a.st[0], a.st[1]},
                                {b.st[0], b.st[1]}, {c.st[0], c.st[1]}, int(i));
             }
         } else if (surface.surfaceType == bsp::SurfacePatch && (options.patchShadows || m.sky) &&
                    surface.patchWidth >= 3 && surface.patchHeight >= 3) {
-            const PatchMesh mesh = tessellatePatch(verts, surface.patchWidth, surface.patchHeight,
-                                                   scene.patchSubdivisions);
+            const PatchMesh mesh =
+                tessellatePatch(verts, surface.patchWidth, surface.patchHeight, scene.patchSubdivisions);
             for (size_t k = 0; k + 2 < mesh.indices.size(); k += 3) {
                 const PatchPoint &a = mesh.vertices[mesh.indices[k]], &b = mesh.vertices[mesh.indices[k + 1]],
                                  &c = mesh.vertices[mesh.indices[k + 2]];
@@ -349,10 +355,12 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
                 const auto& w = faces[size_t(s)];
                 if (w.size() < 3) continue;
                 const int32_t sideShader = bsp.brushSides[size_t(brush.firstSide + s)].shaderNum;
-                const bool skySide = sideShader >= 0 && (bsp.shaders[size_t(sideShader)].surfaceFlags & flags::SurfSky);
+                const bool skySide =
+                    sideShader >= 0 && (bsp.shaders[size_t(sideShader)].surfaceFlags & flags::SurfSky);
                 OccluderMesh& target = skySide ? scene.sky : scene.opaque;
                 for (size_t k = 1; k + 1 < w.size(); ++k)
-                    appendTriangle(target, glm::vec3(w[0]), glm::vec3(w[k]), glm::vec3(w[k + 1]), {}, {}, {}, -1);
+                    appendTriangle(target, glm::vec3(w[0]), glm::vec3(w[k]), glm::vec3(w[k + 1]), {}, {}, {},
+                                   -1);
             }
         }
     }

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
 
 #include <glm/geometric.hpp>
 #include <tbb/blocked_range.h>
@@ -62,21 +61,29 @@ glm::vec3 seamPoint(const LuxelGrid& g, int i, int j) {
 SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm::vec3>>& light,
                       const SeamConnected& connected) {
     SeamStats stats;
+    // The border luxels, grid by grid in parallel, then in grid order.
+    std::vector<std::vector<SeamLuxel>> perGrid(layout.grids.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, layout.grids.size(), 8), [&](const tbb::blocked_range<
+                                                                                 size_t>& r) {
+        for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+            const LuxelGrid& g = layout.grids[gi];
+            for (int j = 0; j < g.height; ++j)
+                for (int i = 0; i < g.width; ++i)
+                    if (g.mapped[g.index(i, j)] && nearBorder(g, i, j))
+                        perGrid[gi].push_back({seamPoint(g, i, j), uint32_t(gi), uint32_t(g.index(i, j))});
+        }
+    });
     std::vector<SeamLuxel> luxels;
-    for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
-        const LuxelGrid& g = layout.grids[gi];
-        for (int j = 0; j < g.height; ++j)
-            for (int i = 0; i < g.width; ++i)
-                if (g.mapped[g.index(i, j)] && nearBorder(g, i, j))
-                    luxels.push_back({seamPoint(g, i, j), uint32_t(gi), uint32_t(g.index(i, j))});
-    }
+    for (const auto& list : perGrid)
+        luxels.insert(luxels.end(), list.begin(), list.end());
     stats.candidates = luxels.size();
-    std::unordered_map<uint64_t, std::vector<uint32_t>> cells;
-    cells.reserve(luxels.size());
+    // The spatial hash as a sorted list of (cell, luxel): a cell's luxels are one equal range.
+    std::vector<std::pair<uint64_t, uint32_t>> cells(luxels.size());
     for (uint32_t n = 0; n < luxels.size(); ++n) {
         const glm::vec3& p = luxels[n].point;
-        cells[cellKey(cellCoordinate(p.x), cellCoordinate(p.y), cellCoordinate(p.z))].push_back(n);
+        cells[n] = {cellKey(cellCoordinate(p.x), cellCoordinate(p.y), cellCoordinate(p.z)), n};
     }
+    std::sort(cells.begin(), cells.end());
     // New values from the old ones, one slot per luxel: the order of visits (and threads) does not matter.
     std::vector<glm::vec3> stitched(luxels.size());
     std::vector<uint8_t> changed(luxels.size(), 0);
@@ -96,9 +103,11 @@ SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm:
                 for (int64_t z = cellCoordinate(lo.z); z <= cellCoordinate(hi.z); ++z)
                     for (int64_t y = cellCoordinate(lo.y); y <= cellCoordinate(hi.y); ++y)
                         for (int64_t x = cellCoordinate(lo.x); x <= cellCoordinate(hi.x); ++x) {
-                            const auto found = cells.find(cellKey(x, y, z));
-                            if (found == cells.end()) continue;
-                            for (uint32_t m : found->second) {
+                            const uint64_t key = cellKey(x, y, z);
+                            auto it = std::lower_bound(cells.begin(), cells.end(),
+                                                       std::pair<uint64_t, uint32_t>(key, 0));
+                            for (; it != cells.end() && it->first == key; ++it) {
+                                const uint32_t m = it->second;
                                 const SeamLuxel& b = luxels[m];
                                 if (b.grid == a.grid) continue;
                                 const LuxelGrid& gb = layout.grids[b.grid];

@@ -154,9 +154,10 @@ bsp::Bsp compileSkyCourt(const std::string& tag, const std::string& skyLines) {
     std::ofstream(script) << text;
     const fs::path map = dir / "baseq3" / "maps" / "sun.map";
     std::string output;
-    EXPECT_EQ(q3test::run(q3test::q3lightBinary() + " -light -fs_basepath " + dir.string() + " " + map.string(),
-                          &output),
-              0)
+    EXPECT_EQ(
+        q3test::run(q3test::q3lightBinary() + " -light -fs_basepath " + dir.string() + " " + map.string(),
+                    &output),
+        0)
         << output;
     return bsp::readBsp((dir / "baseq3" / "maps" / "sun.bsp").string());
 }
@@ -220,7 +221,8 @@ TEST(DirectAnalytic, SunLightsTheCourtAndTheWallsFacingIt) {
     const bsp::Bsp lit = q3test::compileTestMap("sun", "");
     // Floor: 200 · sin 60° where the sky is in view along the sun direction.
     const float floorWant = 200.0f * std::sin(60.0f * kPi / 180.0f);
-    for (glm::vec3 p : {glm::vec3(0, 0, 0), glm::vec3(-256, -256, 0), glm::vec3(128, -64, 0), glm::vec3(-400, 96, 0)}) {
+    for (glm::vec3 p :
+         {glm::vec3(0, 0, 0), glm::vec3(-256, -256, 0), glm::vec3(128, -64, 0), glm::vec3(-400, 96, 0)}) {
         const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
         ASSERT_TRUE(got);
         expectNear(*got, glm::vec3(floorWant), 1.5f, "sun floor");
@@ -278,7 +280,8 @@ TEST(DirectAnalytic, BacksplashLightsTheEmitterAndNotTheFloor) {
             const double floorF = parallelRectFormFactor(x, y, -128, 128, -128, 128, 256);
             const auto floor = q3test::lightmapAt(lit, glm::vec3(float(x), float(y), 0.0f), {0, 0, 1});
             ASSERT_TRUE(floor);
-            EXPECT_NEAR(floor->x, 0.75 * 100 * floorF, 0.75 + 0.01 * 0.75 * 100 * floorF) << "floor at " << x << " " << y;
+            EXPECT_NEAR(floor->x, 0.75 * 100 * floorF, 0.75 + 0.01 * 0.75 * 100 * floorF)
+                << "floor at " << x << " " << y;
             ++checked;
         }
     EXPECT_EQ(checked, 64);
@@ -295,7 +298,8 @@ TEST(DirectAnalytic, FurnaceDirectLightIsUniformUpToTheEdges) {
         for (int a = -256; a <= 256; a += 32) {
             const auto got = q3test::lightmapAt(lit, glm::vec3(float(a), float(b), 0.0f), {0, 0, 1});
             if (!got) continue;
-            expectNear(*got, glm::vec3(37.5f), 1.0f, "furnace floor " + std::to_string(a) + " " + std::to_string(b));
+            expectNear(*got, glm::vec3(37.5f), 1.0f,
+                       "furnace floor " + std::to_string(a) + " " + std::to_string(b));
             ++checked;
         }
     EXPECT_GT(checked, 200);
