@@ -140,15 +140,16 @@ void addAreaEmitter(LightSet& set, const Scene& scene, int surface, const glm::v
     }
     // The outline: the edges no other triangle shares (reversed).
     emitter.firstEdge = uint32_t(set.emitterEdges.size());
-    for (std::array<int32_t, 3> neighbours : triangleNeighbours(coarse)) {
-        const size_t t = set.emitterTriangleNeighbours.size() - emitter.firstTriangle;
-        for (int k = 0; k < 3; ++k) {
-            if (neighbours[size_t(k)] >= 0)
-                neighbours[size_t(k)] += int32_t(emitter.firstTriangle);
+    const std::vector<std::array<int32_t, 3>> neighbours = triangleNeighbours(coarse);
+    for (size_t t = 0; t < coarse.size(); ++t) {
+        std::array<int32_t, 3> global = neighbours[t];
+        for (size_t k = 0; k < 3; ++k) {
+            if (global[k] >= 0)
+                global[k] += int32_t(emitter.firstTriangle);
             else
-                set.emitterEdges.push_back({coarse[t][size_t(k)], coarse[t][size_t((k + 1) % 3)]});
+                set.emitterEdges.push_back({coarse[t][k], coarse[t][(k + 1) % 3]});
         }
-        set.emitterTriangleNeighbours.push_back(neighbours);
+        set.emitterTriangleNeighbours.push_back(global);
     }
     emitter.edgeCount = uint32_t(set.emitterEdges.size()) - emitter.firstEdge;
 
@@ -222,27 +223,18 @@ EmitterPiece makeEmitterPiece(const glm::vec3& a, const glm::vec3& b, const glm:
 }
 
 float fastAtan2(float y, float x) {
-    // Octant reduction and a minimax polynomial for atan on [0, 1]: |error| < 1e-5 rad.
+    // Octant reduction and a minimax polynomial for atan on [0, 1]: |error| < 1e-5 rad. Selects, not
+    // branches, so that ContourSum's loop vectorises with it inlined; atan2(0, 0) = 0.
     const float ax = std::abs(x), ay = std::abs(y);
     const float lo = std::min(ax, ay), hi = std::max(ax, ay);
-    if (hi == 0.0f) return 0.0f;
-    const float t = lo / hi;
+    const float t = lo / std::max(hi, 1e-30f);
     const float t2 = t * t;
     float a = t * (0.99997726f +
                    t2 * (-0.33262347f +
                          t2 * (0.19354346f + t2 * (-0.11643287f + t2 * (0.05265332f - t2 * 0.01172120f)))));
-    if (ay > ax) a = 1.57079637f - a;
-    if (x < 0.0f) a = 3.14159274f - a;
+    a = ay > ax ? 1.57079637f - a : a;
+    a = x < 0.0f ? 3.14159274f - a : a;
     return y < 0.0f ? -a : a;
-}
-
-float contourEdgeTerm(const glm::vec3& r0, const glm::vec3& r1, const glm::vec3& edge, const glm::vec3& n) {
-    // r0 × edge is r0 × r1 without the cancellation of two nearly parallel long vectors (a small or far
-    // edge), so no normalisation is needed: γ = atan2(|r0 × r1|, r0·r1) for any lengths.
-    const glm::vec3 c = glm::cross(r0, edge);
-    const float sinGammaScaled = glm::length(c);
-    if (sinGammaScaled <= 0.0f) return 0.0f;
-    return fastAtan2(sinGammaScaled, glm::dot(r0, r1)) * glm::dot(n, c) / sinGammaScaled;
 }
 
 void ContourSum::add(const glm::vec3& r0, const glm::vec3& edge) {
@@ -256,8 +248,10 @@ void ContourSum::add(const glm::vec3& r0, const glm::vec3& edge) {
 }
 
 void ContourSum::flush() {
-    // contourEdgeTerm over the chunk, written without branches so that the compiler runs it on several
-    // edges at once (SIMD); the same arithmetic, so the same terms.
+    // Each edge's term γ · n·c / |c| with c = r0 × edge, which is r0 × r1 without the cancellation of two
+    // nearly parallel long vectors (a small or far edge), so no normalisation is needed:
+    // γ = atan2(|r0 × r1|, r0·r1) for any lengths. Written without branches so that the compiler runs it
+    // on several edges at once (SIMD).
     const float nx = n_.x, ny = n_.y, nz = n_.z;
     float sum = 0.0f;
     const int count = count_;
@@ -267,18 +261,7 @@ void ContourSum::flush() {
         const float cx = y * ez - z * ey, cy = z * ex - x * ez, cz = x * ey - y * ex;
         const float s = std::sqrt(cx * cx + cy * cy + cz * cz);
         const float d = x * (x + ex) + y * (y + ey) + z * (z + ez);
-        // fastAtan2(s, d) for s ≥ 0.
-        const float ad = std::abs(d);
-        const float lo = std::min(ad, s), hi = std::max(ad, s);
-        const float t = lo / std::max(hi, 1e-30f);
-        const float t2 = t * t;
-        float a =
-            t * (0.99997726f +
-                 t2 * (-0.33262347f +
-                       t2 * (0.19354346f + t2 * (-0.11643287f + t2 * (0.05265332f - t2 * 0.01172120f)))));
-        a = s > ad ? 1.57079637f - a : a;
-        a = d < 0.0f ? 3.14159274f - a : a;
-        const float term = a * (nx * cx + ny * cy + nz * cz) / std::max(s, 1e-30f);
+        const float term = fastAtan2(s, d) * (nx * cx + ny * cy + nz * cz) / std::max(s, 1e-30f);
         sum += s > 0.0f ? term : 0.0f;
     }
     sum_ += sum;
@@ -348,7 +331,8 @@ std::vector<std::array<int32_t, 3>> triangleNeighbours(std::span<const std::arra
             const glm::vec3& a = triangles[t][k];
             const glm::vec3& b = triangles[t][(k + 1) % 3];
             const auto reverse = directed.find(key(b, a));
-            if (directed[key(a, b)].size() == 1 && reverse != directed.end() && reverse->second.size() == 1)
+            if (directed.at(key(a, b)).size() == 1 && reverse != directed.end() &&
+                reverse->second.size() == 1)
                 out[t][k] = reverse->second[0];
         }
     return out;

@@ -165,10 +165,6 @@ class ContourSum {
 void addClippedPolygon(ContourSum& sum, const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon,
                        int count);
 
-// One edge's term of that integral: r0, r1 from the point to the edge's ends (any length), edge = r1 − r0
-// (taken from the vertices, for precision).
-float contourEdgeTerm(const glm::vec3& r0, const glm::vec3& r1, const glm::vec3& edge, const glm::vec3& n);
-
 // Form factor from a point with unit normal n to a planar polygon given by its outline edges (the
 // polygon wholly in front of the point: no clipping).
 float pointToOutlineFormFactor(const glm::vec3& p, const glm::vec3& n, const std::array<glm::vec3, 2>* edges,

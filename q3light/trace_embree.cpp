@@ -124,6 +124,18 @@ void setLane(RTCRay16& packet, int i, const ShadowRay& ray) {
     packet.id[i] = unsigned(i);
 }
 
+// The packet's open lanes (valid[i] set) through the filtering surfaces: out[i] becomes the colour
+// that passes, 0 where they block. Lanes past `count` repeat lane 0, masked off.
+void filterLanes(RTCScene filtering, const ShadowRay* rays, int count, int* valid, glm::vec3* out) {
+    TransmissionContext filter = makeTransmissionContext();
+    RTCRay16 packet;
+    for (int i = 0; i < RayTracer::kPacketSize; ++i)
+        setLane(packet, i, rays[i < count ? i : 0]);
+    rtcOccluded16(valid, filtering, &filter.base, &packet);
+    for (int i = 0; i < count; ++i)
+        if (valid[i] != 0) out[i] = packet.tfar[i] < 0.0f ? glm::vec3(0.0f) : filter.transmission[i];
+}
+
 } // namespace
 
 struct RayTracer::Impl {
@@ -223,14 +235,7 @@ void RayTracer::transmission(const ShadowRay* rays, int count, glm::vec3* out) c
         valid[i] = blocked || !s.filtering ? 0 : -1;
         anyOpen = anyOpen || valid[i] != 0;
     }
-    if (!anyOpen) return;
-    TransmissionContext filter = makeTransmissionContext();
-    RTCRay16 filterPacket;
-    for (int i = 0; i < kPacketSize; ++i)
-        setLane(filterPacket, i, rays[i < count ? i : 0]);
-    rtcOccluded16(valid, s.filtering, &filter.base, &filterPacket);
-    for (int i = 0; i < count; ++i)
-        if (valid[i] != 0) out[i] = filterPacket.tfar[i] < 0.0f ? glm::vec3(0.0f) : filter.transmission[i];
+    if (anyOpen) filterLanes(s.filtering, rays, count, valid, out);
 }
 
 RayHit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& dir, float distance) const {
@@ -298,16 +303,13 @@ void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out
         anyOpen = anyOpen || valid[i] != 0;
     }
     if (!anyOpen) return;
-    TransmissionContext filter = makeTransmissionContext();
-    RTCRay16 filterPacket;
-    for (int i = 0; i < kPacketSize; ++i) {
-        const ShadowRay& r = rays[i < count ? i : 0];
-        const bool hit = i < count && packet.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
-        setLane(filterPacket, i, {r.origin, r.dir, hit ? ray.tfar[i] : kSkyDistance});
+    // Through the filters up to the sky surface hit (or out of the map).
+    ShadowRay toSky[kPacketSize];
+    for (int i = 0; i < count; ++i) {
+        const bool hit = packet.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+        toSky[i] = {rays[i].origin, rays[i].dir, hit ? ray.tfar[i] : kSkyDistance};
     }
-    rtcOccluded16(valid, s.filtering, &filter.base, &filterPacket);
-    for (int i = 0; i < count; ++i)
-        if (valid[i] != 0) out[i] = filterPacket.tfar[i] < 0.0f ? glm::vec3(0.0f) : filter.transmission[i];
+    filterLanes(s.filtering, toSky, count, valid, out);
 }
 
 uint64_t RayTracer::raysTraced() const {

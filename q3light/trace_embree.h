@@ -28,7 +28,7 @@ struct ShadowRay {
 
 class RayTracer {
   public:
-    // Rays per packet in transmission(std::span...).
+    // Rays per packet in transmission(rays, count, out) and skyTransmission(rays, count, out).
     static constexpr int kPacketSize = 16;
 
     explicit RayTracer(const Scene& scene);
