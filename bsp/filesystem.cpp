@@ -142,8 +142,9 @@ std::vector<uint8_t> readLoose(const Source& source, const std::string& key, siz
                                uint64_t* size = nullptr) {
     const fs::path path = fs::path(source.path) / source.looseFiles.at(key);
     std::error_code ec;
-    if (const uintmax_t size = fs::file_size(path, ec); !ec && size > kMaxMemberBytes)
-        throw FormatError(path.string(), "file of " + std::to_string(size) + " bytes is too large");
+    const uintmax_t fileSize = fs::file_size(path, ec);
+    if (!ec && fileSize > kMaxMemberBytes)
+        throw FormatError(path.string(), "file of " + std::to_string(fileSize) + " bytes is too large");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw FormatError(path.string(), std::string("cannot open: ") + std::strerror(errno));
     std::vector<uint8_t> bytes;
@@ -152,14 +153,10 @@ std::vector<uint8_t> readLoose(const Source& source, const std::string& key, siz
     } else {
         bytes.resize(limit);
         in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(limit));
-        bytes.resize(size_t(in.gcount()));
-        if (!in.eof()) in.clear();
+        bytes.resize(size_t(in.gcount())); // a shorter file sets eof, not bad
     }
     if (in.bad()) throw FormatError(path.string(), "read error");
-    if (size) {
-        const uintmax_t whole = fs::file_size(path, ec);
-        *size = ec ? bytes.size() : uint64_t(whole);
-    }
+    if (size) *size = ec ? bytes.size() : uint64_t(fileSize);
     return bytes;
 }
 

@@ -133,6 +133,28 @@ TEST(FileSystem, SearchOrderWithModsLooseFilesAndCase) {
     EXPECT_EQ(readText(two, "scripts/b.shader"), "pak0");
 }
 
+// readPrefix: the first bytes and the whole size, from a pk3 member (compressed) and from a loose file.
+TEST(FileSystem, ReadPrefixGivesTheFirstBytesAndTheWholeSize) {
+    const fs::path base = q3test::tempDir("fs_prefix") / "base";
+    const std::string long1(100000, 'a'), long2 = std::string(70000, 'b') + "tail";
+    writeZip(base / "baseq3" / "pak0.pk3", {{"textures/packed.tga", long1}, {"short.txt", "tiny"}});
+    writeFile(base / "baseq3" / "textures" / "loose.tga", long2);
+    const bsp::FileSystem files(bsp::FileSystemOptions{{base.string()}, "baseq3", ""});
+    for (const auto& [path, content] :
+         {std::pair{"textures/packed.tga", long1}, {"textures/loose.tga", long2}}) {
+        const auto prefix = files.readPrefix(path, 1024);
+        ASSERT_TRUE(prefix) << path;
+        EXPECT_EQ(prefix->size, content.size()) << path;
+        EXPECT_EQ(std::string(prefix->bytes.begin(), prefix->bytes.end()), content.substr(0, 1024)) << path;
+    }
+    // A limit past the end: the whole file.
+    const auto whole = files.readPrefix("short.txt", 1024);
+    ASSERT_TRUE(whole);
+    EXPECT_EQ(whole->size, 4u);
+    EXPECT_EQ(std::string(whole->bytes.begin(), whole->bytes.end()), "tiny");
+    EXPECT_FALSE(files.readPrefix("missing.txt", 16));
+}
+
 TEST(FileSystem, BadPk3IsAnErrorNamingIt) {
     const fs::path root = q3test::tempDir("fs_bad");
     const fs::path pk3 = root / "baseq3" / "broken.pk3";
