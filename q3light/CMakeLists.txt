@@ -6,11 +6,8 @@ add_library(q3lightcore STATIC ${Q3LIGHT_CORE_SOURCES})
 target_link_libraries(q3lightcore PUBLIC q3bsp glm::glm embree TBB::tbb spdlog::spdlog nlohmann_json::nlohmann_json
                                   CLI11::CLI11)
 target_compile_definitions(q3lightcore PUBLIC Q3LIGHT_VERSION="${PROJECT_VERSION}")
-# `#pragma omp simd` loops (the form factor's edge terms) without the OpenMP runtime; sqrt without errno so
-# that it vectorises.
-target_compile_options(q3lightcore PRIVATE -fopenmp-simd -fno-math-errno)
-# The edge-term loop (ContourSum::flush) vectorises only with the loop vectoriser's full cost model.
-set_source_files_properties(lights.cpp PROPERTIES COMPILE_OPTIONS "-ftree-loop-vectorize;-fvect-cost-model=dynamic")
+# sqrt without errno: a single instruction, no library call.
+target_compile_options(q3lightcore PRIVATE -fno-math-errno)
 
 file(GLOB Q3DIFF_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/diff/*.cpp)
 if(Q3DIFF_SOURCES)

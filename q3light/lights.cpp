@@ -6,6 +6,10 @@
 #include <map>
 #include <set>
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
 #include <array>
 #include <optional>
 #include <span>
@@ -237,6 +241,33 @@ float fastAtan2(float y, float x) {
     return y < 0.0f ? -a : a;
 }
 
+#if defined(__SSE2__)
+namespace {
+
+// fastAtan2 (lights.h) on four lanes: the same octant reduction and polynomial, selects as bit masks.
+__m128 fastAtan2(__m128 y, __m128 x) {
+    const __m128 signBit = _mm_set1_ps(-0.0f);
+    const __m128 ax = _mm_andnot_ps(signBit, x), ay = _mm_andnot_ps(signBit, y);
+    const __m128 lo = _mm_min_ps(ax, ay), hi = _mm_max_ps(ax, ay);
+    const __m128 t = _mm_div_ps(lo, _mm_max_ps(hi, _mm_set1_ps(1e-30f)));
+    const __m128 t2 = _mm_mul_ps(t, t);
+    __m128 p = _mm_sub_ps(_mm_set1_ps(0.05265332f), _mm_mul_ps(t2, _mm_set1_ps(0.01172120f)));
+    p = _mm_add_ps(_mm_set1_ps(-0.11643287f), _mm_mul_ps(t2, p));
+    p = _mm_add_ps(_mm_set1_ps(0.19354346f), _mm_mul_ps(t2, p));
+    p = _mm_add_ps(_mm_set1_ps(-0.33262347f), _mm_mul_ps(t2, p));
+    p = _mm_add_ps(_mm_set1_ps(0.99997726f), _mm_mul_ps(t2, p));
+    __m128 a = _mm_mul_ps(t, p);
+    auto select = [](__m128 mask, __m128 yes, __m128 no) {
+        return _mm_or_ps(_mm_and_ps(mask, yes), _mm_andnot_ps(mask, no));
+    };
+    a = select(_mm_cmpgt_ps(ay, ax), _mm_sub_ps(_mm_set1_ps(1.57079637f), a), a);
+    a = select(_mm_cmplt_ps(x, _mm_setzero_ps()), _mm_sub_ps(_mm_set1_ps(3.14159274f), a), a);
+    return _mm_xor_ps(a, _mm_and_ps(_mm_cmplt_ps(y, _mm_setzero_ps()), signBit));
+}
+
+} // namespace
+#endif
+
 void ContourSum::add(const glm::vec3& r0, const glm::vec3& edge) {
     x_[count_] = r0.x;
     y_[count_] = r0.y;
@@ -250,12 +281,37 @@ void ContourSum::add(const glm::vec3& r0, const glm::vec3& edge) {
 void ContourSum::flush() {
     // Each edge's term γ · n·c / |c| with c = r0 × edge, which is r0 × r1 without the cancellation of two
     // nearly parallel long vectors (a small or far edge), so no normalisation is needed:
-    // γ = atan2(|r0 × r1|, r0·r1) for any lengths. Written without branches so that the compiler runs it
-    // on several edges at once (SIMD).
-    const float nx = n_.x, ny = n_.y, nz = n_.z;
+    // γ = atan2(|r0 × r1|, r0·r1) for any lengths.
+    // Padded with zero edges (c = 0: no term) to whole groups of kLanes.
+    const int count = (count_ + kLanes - 1) / kLanes * kLanes;
+    for (int k = count_; k < count; ++k)
+        x_[k] = y_[k] = z_[k] = ex_[k] = ey_[k] = ez_[k] = 0.0f;
     float sum = 0.0f;
-    const int count = count_;
-#pragma omp simd reduction(+ : sum)
+#if defined(__SSE2__)
+    // Four edges at a time in SSE: written out, since GCC keeps the plain loop scalar for the 4–8 edges of
+    // a typical outline.
+    const __m128 nx = _mm_set1_ps(n_.x), ny = _mm_set1_ps(n_.y), nz = _mm_set1_ps(n_.z);
+    __m128 lanes = _mm_setzero_ps();
+    for (int k = 0; k < count; k += kLanes) {
+        const __m128 x = _mm_load_ps(x_ + k), y = _mm_load_ps(y_ + k), z = _mm_load_ps(z_ + k);
+        const __m128 ex = _mm_load_ps(ex_ + k), ey = _mm_load_ps(ey_ + k), ez = _mm_load_ps(ez_ + k);
+        const __m128 cx = _mm_sub_ps(_mm_mul_ps(y, ez), _mm_mul_ps(z, ey));
+        const __m128 cy = _mm_sub_ps(_mm_mul_ps(z, ex), _mm_mul_ps(x, ez));
+        const __m128 cz = _mm_sub_ps(_mm_mul_ps(x, ey), _mm_mul_ps(y, ex));
+        const __m128 s =
+            _mm_sqrt_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(cx, cx), _mm_mul_ps(cy, cy)), _mm_mul_ps(cz, cz)));
+        const __m128 d =
+            _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, _mm_add_ps(x, ex)), _mm_mul_ps(y, _mm_add_ps(y, ey))),
+                       _mm_mul_ps(z, _mm_add_ps(z, ez)));
+        const __m128 nc = _mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, cx), _mm_mul_ps(ny, cy)), _mm_mul_ps(nz, cz));
+        const __m128 term = _mm_div_ps(_mm_mul_ps(fastAtan2(s, d), nc), _mm_max_ps(s, _mm_set1_ps(1e-30f)));
+        lanes = _mm_add_ps(lanes, _mm_and_ps(_mm_cmpgt_ps(s, _mm_setzero_ps()), term));
+    }
+    alignas(16) float lane[kLanes];
+    _mm_store_ps(lane, lanes);
+    sum = (lane[0] + lane[1]) + (lane[2] + lane[3]);
+#else
+    const float nx = n_.x, ny = n_.y, nz = n_.z;
     for (int k = 0; k < count; ++k) {
         const float x = x_[k], y = y_[k], z = z_[k], ex = ex_[k], ey = ey_[k], ez = ez_[k];
         const float cx = y * ez - z * ey, cy = z * ex - x * ez, cz = x * ey - y * ex;
@@ -264,6 +320,7 @@ void ContourSum::flush() {
         const float term = fastAtan2(s, d) * (nx * cx + ny * cy + nz * cz) / std::max(s, 1e-30f);
         sum += s > 0.0f ? term : 0.0f;
     }
+#endif
     sum_ += sum;
     count_ = 0;
 }

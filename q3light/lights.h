@@ -153,7 +153,8 @@ class ContourSum {
     float total();
 
   private:
-    static constexpr int kChunk = 32;
+    static constexpr int kChunk = 32; // a multiple of kLanes
+    static constexpr int kLanes = 4;  // one SSE register of floats
     void flush();
     glm::vec3 n_;
     float sum_ = 0.0f;
