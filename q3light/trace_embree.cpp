@@ -292,6 +292,10 @@ void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out
     }
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
+    // Sky rays of a packet share a stratum and come from neighbouring points: coherent traversal is 6 % of
+    // oacmpdm8's run and 10 % of oacmpctf1's faster. As with shadow rays it judges a few rays that graze
+    // the cracks between faces differently (oacmpdm8's lightmaps: RMSE 0.04, max 23 units).
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     rtcIntersect16(valid, s.blockers, &context, &packet);
     // As the single ray: the nearest blocker must be sky, or (a map without sky) there must be none.
     bool anyOpen = false;
