@@ -6,6 +6,7 @@
 #include <exception>
 
 #include "q3light/compile.h"
+#include "q3light/heap.h"
 #include "q3light/info.h"
 #ifdef Q3LIGHT_HAVE_DIFF
 #include "q3light/diff/diff_cli.h"
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
     // Past a file-size limit (ulimit -f) write(2) then fails with EFBIG, which the atomic writer reports
     // and cleans up after, instead of the default SIGXFSZ killing the process mid-write.
     std::signal(SIGXFSZ, SIG_IGN);
+    q3l::prepareHeap();
     try {
         if (argc >= 2 && std::strcmp(argv[1], "info") == 0) return q3l::runInfo(argc - 1, argv + 1);
 #ifdef Q3LIGHT_HAVE_DIFF
