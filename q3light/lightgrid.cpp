@@ -46,21 +46,25 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
                           float(z) * dims.size.z) +
                 glm::vec3(32.0f);
             const LightCandidates all = lighting.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, st);
-            // The cells of the slice that stand in open space (nudged out of brushes where one is close).
-            // A cell left inside a brush keeps no light: the engine skips all-black cells when it
-            // interpolates, so they do not darken the models beside a wall.
+            // The cells of the slice that stand in open space (nudged out of brushes and out of the solid
+            // structure or the void beyond the hull where one of them is close). A cell left there keeps
+            // no light: the engine skips all-black cells when it interpolates, so they do not darken
+            // the models beside a wall.
+            auto closed = [&](const glm::vec3& p) {
+                return scene.insideSolid(p) || scene.outsideClusters(p);
+            };
             std::vector<glm::vec3> points;
             std::vector<size_t> cellOfPoint;
             for (int y = 0; y < dims.counts[1]; ++y)
                 for (int x = 0; x < dims.counts[0]; ++x) {
                     glm::vec3 p = dims.origin + glm::vec3(float(x), float(y), float(z)) * dims.size;
-                    if (scene.insideSolid(p)) {
+                    if (closed(p)) {
                         static constexpr float kNudge[6][3] = {{0, 0, 8},  {0, 0, -8}, {8, 0, 0},
                                                                {-8, 0, 0}, {0, 8, 0},  {0, -8, 0}};
                         bool open = false;
                         for (const auto& n : kNudge) {
                             const glm::vec3 q = p + glm::vec3(n[0], n[1], n[2]) * 2.0f;
-                            if (!scene.insideSolid(q)) {
+                            if (!closed(q)) {
                                 p = q;
                                 open = true;
                                 break;

@@ -118,6 +118,10 @@ int Scene::clusterAt(const glm::vec3& point) const {
     return leaf < 0 ? -1 : bsp->leafs[size_t(leaf)].cluster;
 }
 
+bool Scene::outsideClusters(const glm::vec3& point) const {
+    return hasClusters && clusterAt(point) < 0;
+}
+
 bool Scene::insideSolid(const glm::vec3& point) const {
     const int leaf = leafAt(point);
     if (leaf < 0) return false;
@@ -146,6 +150,8 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         scene.worldMins = toVec3(bsp.models[0].mins);
         scene.worldMaxs = toVec3(bsp.models[0].maxs);
     }
+    scene.hasClusters = std::any_of(bsp.leafs.begin(), bsp.leafs.end(),
+                                    [](const bsp::Leaf& leaf) { return leaf.cluster >= 0; });
 
     // Entity keys that apply per model: _castShadows / _receiveShadows, _lightmapscale.
     struct ModelKeys {

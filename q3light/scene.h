@@ -104,6 +104,10 @@ struct Scene {
     int clusterAt(const glm::vec3& point) const;
     // True when the point lies inside a solid brush of the world model.
     bool insideSolid(const glm::vec3& point) const;
+    // True when the point lies in no PVS cluster of a BSP that has clusters: inside the solid structure
+    // or in the void outside the hull, where no model can stand. q3map2's grid takes such points as solid.
+    bool outsideClusters(const glm::vec3& point) const;
+    bool hasClusters = false; // some leaf has a cluster
 };
 
 // Builds the scene: materials from shader scripts, surface flags and the .srf; occluders from the

@@ -52,9 +52,13 @@ TEST(ShippedParity, Oacmpdm5MatchesQ3map2WithItsColourSettings) {
     // Measured: mean -0.03, RMSE 8.4 (what is left: sample placement, -fast's cut-off, shadows at edges).
     EXPECT_LT(std::abs(matched.lightmap.mean), 2.0);
     EXPECT_LT(matched.lightmap.rmse, 11.0);
-    // The grid follows the same curve.
-    EXPECT_LT(std::abs(matched.grid.ambient.mean), 3.0);
-    EXPECT_LT(std::abs(matched.grid.directed.mean), 8.0);
+    // The grid follows the same curve. Measured: ambient mean -0.37 RMSE 1.4, directed mean -0.49 RMSE 4.8,
+    // with the cells beyond the hull left black as q3map2 leaves them (lit, they read -1.4 / 4.6 and
+    // -5.5 / 19.6).
+    EXPECT_LT(std::abs(matched.grid.ambient.mean), 1.0);
+    EXPECT_LT(matched.grid.ambient.rmse, 3.0);
+    EXPECT_LT(std::abs(matched.grid.directed.mean), 2.0);
+    EXPECT_LT(matched.grid.directed.rmse, 9.0);
     // Without the settings the difference is there, and larger.
     EXPECT_GT(plain.lightmap.mean, 5.0);
     EXPECT_GT(plain.lightmap.rmse, matched.lightmap.rmse + 5.0);

@@ -185,7 +185,7 @@ namespace {
 // The light grid of a real map, computed slice by slice in packets: cells that stand in open space get
 // the light their point gets from each light (forEachLight, one at a time), and cells left inside a
 // brush after the nudges get none, so that the engine, which skips all-black cells, ignores them.
-TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidAreBlack) {
+TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidOrBeyondTheHullAreBlack) {
     const std::filesystem::path dir = q3test::tempDir("packets_grid");
     const std::string bspPath = (dir / "oacmpdm5.bsp").string();
     for (const char* name : {"maps/oacmpdm5.bsp", "sources/maps/oacmpdm5.map"}) {
@@ -201,7 +201,9 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidAreBlack) {
     q3l::DirectStats stats;
     const std::vector<q3l::GridCellLight> cells = q3l::computeLightGrid(lighting, dims, stats);
     ASSERT_EQ(cells.size(), dims.total());
-    size_t inSolid = 0, open = 0, openLit = 0, checked = 0;
+    // Closed: inside a brush, or in no cluster (the solid structure, or the void beyond the hull).
+    auto closed = [&](const glm::vec3& p) { return m.scene->insideSolid(p) || m.scene->clusterAt(p) < 0; };
+    size_t inSolid = 0, inVoid = 0, open = 0, openLit = 0, checked = 0;
     for (int z = 0; z < dims.counts[2]; ++z)
         for (int y = 0; y < dims.counts[1]; ++y)
             for (int x = 0; x < dims.counts[0]; ++x) {
@@ -209,19 +211,21 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidAreBlack) {
                 const q3l::GridCellLight& cell = cells[(size_t(z) * dims.counts[1] + y) * dims.counts[0] + x];
                 const float total = cell.ambient.x + cell.ambient.y + cell.ambient.z + cell.directed.x +
                                     cell.directed.y + cell.directed.z;
-                bool solid = m.scene->insideSolid(p);
+                bool solid = closed(p), brushOnly = m.scene->insideSolid(p);
                 for (glm::vec3 nudge : {glm::vec3(0, 0, 16), glm::vec3(0, 0, -16), glm::vec3(16, 0, 0),
-                                        glm::vec3(-16, 0, 0), glm::vec3(0, 16, 0), glm::vec3(0, -16, 0)})
-                    solid = solid && m.scene->insideSolid(p + nudge);
+                                        glm::vec3(-16, 0, 0), glm::vec3(0, 16, 0), glm::vec3(0, -16, 0)}) {
+                    solid = solid && closed(p + nudge);
+                    brushOnly = brushOnly && m.scene->insideSolid(p + nudge);
+                }
                 if (solid) {
-                    ++inSolid;
-                    EXPECT_EQ(total, 0.0f) << "cell in solid at " << p.x << " " << p.y << " " << p.z;
+                    ++(brushOnly ? inSolid : inVoid);
+                    EXPECT_EQ(total, 0.0f) << "closed cell at " << p.x << " " << p.y << " " << p.z;
                     continue;
                 }
                 ++open;
                 if (total > 0.0f) ++openLit;
                 // Every 23rd open cell whose point was not nudged: its total against forEachLight's.
-                if (m.scene->insideSolid(p) || open % 23 != 0) continue;
+                if (closed(p) || open % 23 != 0) continue;
                 glm::vec3 directed(0.0f);
                 lighting.forEachLight(
                     p, lighting.allLights(), stats,
@@ -234,9 +238,11 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidAreBlack) {
                 EXPECT_LE(total, 1.125f * want + 1e-3f);
                 ++checked;
             }
-    std::printf("grid %zu cells: %zu in solid, %zu open (%zu lit), %zu checked against forEachLight\n",
-                cells.size(), inSolid, open, openLit, checked);
+    std::printf("grid %zu cells: %zu in solid, %zu in no cluster, %zu open (%zu lit), %zu checked against "
+                "forEachLight\n",
+                cells.size(), inSolid, inVoid, open, openLit, checked);
     EXPECT_GT(inSolid, 100u);
+    EXPECT_GT(inVoid, 1000u); // oacmpdm5: 8 628 cells beyond the hull, which q3map2 leaves black too
     EXPECT_GT(openLit, open / 2);
     EXPECT_GT(checked, 50u);
 }
