@@ -280,10 +280,9 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
         }
     }
     if (!lights_.skies.empty()) {
-        const std::vector<float> visible = skyVisibility(points, receiveShadows, stats);
-        const glm::vec3 sky = skyColor();
+        const std::vector<glm::vec3> sky = skyLight(points, receiveShadows, stats);
         for (size_t k = 0; k < points.size(); ++k)
-            out[k] += sky * visible[k];
+            out[k] += sky[k];
     }
     batch.flush();
 }
@@ -336,14 +335,12 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
         }
     }
     if (!lights_.skies.empty()) {
-        // The grid's receiver faces up into the dome.
-        std::vector<SamplePoint> facingUp(points.size());
+        // Each sky direction in view arrives whole, as q3map2's grid takes each of a dome's suns.
+        std::vector<SamplePoint> cells(points.size());
         for (size_t k = 0; k < points.size(); ++k)
-            facingUp[k] = {points[k], glm::vec3(0.0f, 0.0f, 1.0f)};
-        const std::vector<float> visible = skyVisibility(facingUp, true, stats);
-        const glm::vec3 sky = skyColor();
-        for (size_t k = 0; k < points.size(); ++k)
-            arrive(k, glm::vec3(0.0f, 0.0f, 1.0f), sky * visible[k]);
+            cells[k] = {points[k], glm::vec3(0.0f, 0.0f, 1.0f)};
+        traceSky(cells, true, SkyReceiver::GridCell, stats,
+                 [&](size_t k, const glm::vec3& dir, const glm::vec3& colour) { arrive(k, dir, colour); });
     }
     batch.flush();
     return out;
@@ -546,76 +543,113 @@ uint32_t hashPoint(const glm::vec3& p) {
 
 } // namespace
 
-std::vector<float> DirectLighting::skyVisibility(std::span<const SamplePoint> points, bool receiveShadows,
-                                                 DirectStats& stats) const {
-    // Cosine-weighted directions, jittered within rows × columns strata of the unit square that tile it
-    // exactly (32 = 8 × 4: a partly filled last row would under-sample the directions near the horizon).
-    // The jitter is per point and stratum; the rays go out stratum by stratum over the points, so that a
-    // packet holds neighbouring points' rays within one stratum.
+template <typename Sink>
+void DirectLighting::traceSky(std::span<const SamplePoint> points, bool receiveShadows, SkyReceiver receiver,
+                              DirectStats& stats, Sink&& sink) const {
+    // q3map2's N suns of a dome, in their continuous form: E(n) = V · [(N − 1)/N · mean over elevation
+    // e ∈ [0, e_top] and azimuth φ ∈ [0, 2π) of max(0, n·ω) · visible(ω) + 1/N · max(0, n_z) · visible(+z)]
+    // on a surface; in the grid, which takes each sun whole, without the cosines. The mean is sampled on
+    // rows × columns strata of (e, φ) that tile the rectangle exactly (16 = 4 × 4, 32 = 8 × 4), over the
+    // highest e_top of the domes (a lower dome counts the samples below its own): on a surface jittered
+    // per point and stratum; in the grid at the strata's centres, a fixed rule like q3map2's own suns, so
+    // that the dominant direction of neighbouring cells does not jitter (against the shipped oacmpdm8
+    // grid, 7.7° mean direction error; jittered, 12.7°). Directions with n·ω ≤ 0 carry nothing and are
+    // not traced. The rays go out stratum by
+    // stratum over the points, so that a packet holds neighbouring points' rays within one stratum; the
+    // zenith's rays go last.
+    const bool surface = receiver == SkyReceiver::Surface;
     const int n = std::max(lights_.skySamples, 1);
     int columns = std::max(1, int(std::sqrt(float(n))));
     while (n % columns != 0)
         --columns;
     const int rows = n / columns;
-    struct Frame {
-        glm::vec3 tu, tv;
-        uint32_t hash;
-    };
-    std::vector<Frame> frames(points.size());
-    for (size_t k = 0; k < points.size(); ++k) {
-        const glm::vec3& normal = points[k].normal;
-        const glm::vec3 up = std::abs(normal.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0);
-        frames[k].tu = glm::normalize(glm::cross(up, normal));
-        frames[k].tv = glm::cross(normal, frames[k].tu);
-        frames[k].hash = hashPoint(points[k].position);
+    float top = 0.0f;
+    for (const SkyDome& sky : lights_.skies)
+        top = std::max(top, sky.topElevation());
+    // The colour a sample of weight 1 carries, at an elevation below every dome's top (`full`), and per
+    // dome (a sample above a dome's top carries nothing of it); the zenith's.
+    glm::vec3 full(0.0f), zenithColour(0.0f);
+    for (const SkyDome& sky : lights_.skies) {
+        const float suns = float(sky.sunCount());
+        // The samples below this dome's top stand for its rings: n · e_top / top of them on average.
+        full += sky.color * sky.value * ((suns - 1.0f) / suns * top / (sky.topElevation() * float(n)));
+        zenithColour += sky.color * sky.value / suns;
     }
-    std::vector<float> visible(points.size(), 0.0f);
+    auto ringColour = [&](float elevation) {
+        glm::vec3 sum(0.0f);
+        for (const SkyDome& sky : lights_.skies) {
+            if (elevation >= sky.topElevation()) continue;
+            const float suns = float(sky.sunCount());
+            sum += sky.color * sky.value * ((suns - 1.0f) / suns * top / (sky.topElevation() * float(n)));
+        }
+        return sum;
+    };
+    const bool allTopsEqual = std::all_of(lights_.skies.begin(), lights_.skies.end(),
+                                          [&](const SkyDome& s) { return s.topElevation() == top; });
+    struct Pending {
+        size_t point;
+        glm::vec3 dir;
+        glm::vec3 colour; // what the sample carries when the sky is in view
+    };
     ShadowRay rays[RayTracer::kPacketSize];
-    size_t slots[RayTracer::kPacketSize];
+    Pending pending[RayTracer::kPacketSize];
     int count = 0;
     auto flush = [&] {
         glm::vec3 t[RayTracer::kPacketSize];
         tracer_.skyTransmission(rays, count, t);
-        for (int i = 0; i < count; ++i)
-            visible[slots[i]] += (t[i].x + t[i].y + t[i].z) / 3.0f;
+        for (int i = 0; i < count; ++i) {
+            const float visible = (t[i].x + t[i].y + t[i].z) / 3.0f;
+            if (visible > 0.0f) sink(pending[i].point, pending[i].dir, pending[i].colour * visible);
+        }
         count = 0;
     };
+    auto trace = [&](const glm::vec3& origin, const Pending& p) {
+        if (!receiveShadows) {
+            sink(p.point, p.dir, p.colour);
+            return;
+        }
+        ++stats.shadowRays;
+        rays[count] = {origin, p.dir, RayTracer::kSkyDistance};
+        pending[count] = p;
+        if (++count == RayTracer::kPacketSize) flush();
+    };
+    std::vector<uint32_t> hashes(points.size());
+    for (size_t k = 0; k < points.size(); ++k)
+        hashes[k] = hashPoint(points[k].position);
     for (int stratum = 0; stratum < n; ++stratum) {
         const int r = stratum / columns, c = stratum % columns;
         for (size_t k = 0; k < points.size(); ++k) {
-            uint32_t h = frames[k].hash ^ (uint32_t(stratum + 1) * 0x9E3779B9u);
+            uint32_t h = hashes[k] ^ (uint32_t(stratum + 1) * 0x9E3779B9u);
             h ^= h >> 16;
             h *= 0x7feb352du;
             h ^= h >> 15;
-            const float u1 = (float(r) + float(h & 0xFFFFu) / 65536.0f) / float(rows);
-            const float u2 = (float(c) + float(h >> 16) / 65536.0f) / float(columns);
-            const float sinTheta = std::sqrt(u1), cosTheta = std::sqrt(std::max(0.0f, 1.0f - u1));
-            const float phi = 6.2831853f * u2;
-            const glm::vec3& normal = points[k].normal;
-            const glm::vec3 d = frames[k].tu * (sinTheta * std::cos(phi)) +
-                                frames[k].tv * (sinTheta * std::sin(phi)) + normal * cosTheta;
-            if (d.z <= 0.0f) continue; // the sky is the upper hemisphere
-            if (!receiveShadows) {
-                visible[k] += 1.0f;
-                continue;
-            }
-            ++stats.shadowRays;
-            rays[count] = {points[k].position, d, RayTracer::kSkyDistance};
-            slots[count] = k;
-            if (++count == RayTracer::kPacketSize) flush();
+            const float ju = surface ? float(h & 0xFFFFu) / 65536.0f : 0.5f;
+            const float jv = surface ? float(h >> 16) / 65536.0f : 0.5f;
+            const float elevation = top * (float(r) + ju) / float(rows);
+            const float azimuth = 6.2831853f * (float(c) + jv) / float(columns);
+            const float cosE = std::cos(elevation);
+            const glm::vec3 d(cosE * std::cos(azimuth), cosE * std::sin(azimuth), std::sin(elevation));
+            const float weight = surface ? glm::dot(points[k].normal, d) : 1.0f;
+            if (weight <= 0.0f) continue;
+            trace(points[k].position, {k, d, weight * (allTopsEqual ? full : ringColour(elevation))});
         }
     }
+    // The zenith's ray leans by 0.1°: a ray exactly along an axis can slip through the cracks between BSP
+    // faces one way in a packet and the other alone (trace_embree.cpp).
+    const glm::vec3 zenith = glm::normalize(glm::vec3(0.0012f, 0.0021f, 1.0f));
+    for (size_t k = 0; k < points.size(); ++k) {
+        const float weight = surface ? glm::dot(points[k].normal, zenith) : 1.0f;
+        if (weight > 0.0f) trace(points[k].position, {k, zenith, weight * zenithColour});
+    }
     if (count > 0) flush();
-    for (float& v : visible)
-        v /= float(n);
-    return visible;
 }
 
-glm::vec3 DirectLighting::skyColor() const {
-    glm::vec3 sum(0.0f);
-    for (const SkyDome& sky : lights_.skies)
-        sum += sky.color * sky.value;
-    return sum;
+std::vector<glm::vec3> DirectLighting::skyLight(std::span<const SamplePoint> points, bool receiveShadows,
+                                                DirectStats& stats) const {
+    std::vector<glm::vec3> out(points.size(), glm::vec3(0.0f));
+    traceSky(points, receiveShadows, SkyReceiver::Surface, stats,
+             [&](size_t k, const glm::vec3&, const glm::vec3& colour) { out[k] += colour; });
+    return out;
 }
 
 glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const glm::vec3& normal) {

@@ -99,18 +99,22 @@ class DirectLighting {
     // Per surface: the PVS clusters of the leafs that hold it.
     const std::vector<int>& surfaceClusters(int surface) const { return surfaceClusters_[size_t(surface)]; }
 
-    // The sky domes: the cosine-weighted share of the sky in view at each point (stratified rays that
-    // must reach a sky surface, traced in packets), to be multiplied by skyColor().
-    std::vector<float> skyVisibility(std::span<const SamplePoint> points, bool receiveShadows,
-                                     DirectStats& stats) const;
-    // The sum of the sky domes' colour × value: what a point that sees the whole sky receives.
-    glm::vec3 skyColor() const;
+    // The sky domes' light at each point, 0–255 units: stratified rays over q3map2's sky directions that
+    // must reach a sky surface, traced in packets (see SkyDome).
+    std::vector<glm::vec3> skyLight(std::span<const SamplePoint> points, bool receiveShadows,
+                                    DirectStats& stats) const;
 
     // Point light, spot and linear falloff, without shadow: 0–255 units for a surface with cosθ = `cosTheta`.
     static float pointLightValue(const PointLight& light, const glm::vec3& point, float cosTheta,
                                  float distance, DirectStats* stats);
 
   private:
+    // The sky's samples at each point: sink(point index, direction, colour) for each one in view. A surface
+    // takes them with its normal's cosine; a grid cell takes each direction whole.
+    enum class SkyReceiver { Surface, GridCell };
+    template <typename Sink>
+    void traceSky(std::span<const SamplePoint> points, bool receiveShadows, SkyReceiver receiver,
+                  DirectStats& stats, Sink&& sink) const;
     // A near-field piece of an emitter: where its shadow ray goes and its share of the form factor.
     struct NearFieldPiece {
         glm::vec3 centre;
@@ -131,7 +135,6 @@ class DirectLighting {
     glm::vec3 emitterTerms(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3* normal,
                            int cluster, bool receiveShadows, DirectStats& stats, bool nearField,
                            EmitterScratch& scratch, Shadow&& shadow) const;
-
 
     const Scene& scene_;
     const LightSet& lights_;

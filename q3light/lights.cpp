@@ -541,7 +541,8 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
                    "shader " + shader->name + ": q3map_sun(Ext) samples");
         if (shader->skyLight && shader->skyLight->value > 0.0f)
             set.skies.push_back({shader->skyLight->value * options.skyScale * options.scale,
-                                 normalizeColor(shader->lightRGB ? *shader->lightRGB : average)});
+                                 normalizeColor(shader->lightRGB ? *shader->lightRGB : average),
+                                 std::max(shader->skyLight->iterations, 2)});
     }
     set.skySamples = options.faster ? 8 : options.fast ? 16 : 32;
     set.nearFieldSplit = options.faster ? 1.0f : options.fast ? 1.0f : 2.0f;

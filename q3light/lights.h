@@ -96,11 +96,17 @@ struct EmitterPiece {
     int32_t child = -1;
 };
 
-// A uniform sky (q3map_skylight): an open horizontal floor receives `value`. Sampled with stratified
-// cosine-weighted rays that must reach a sky surface.
+// A sky dome (q3map_skylight V iterations), in q3map2's units: its 4(it−1)² + 1 suns of V/N each, rings of
+// directions uniform in elevation up to (it − 1)/it · 90° plus one at the zenith, so an open floor
+// receives ≈ 0.59 V (it = 8) and an open wall ≈ 0.23 V. docs/lighting.md gives the continuous form that
+// is sampled.
 struct SkyDome {
-    float value = 0.0f; // 0–255 units
+    float value = 0.0f; // V, 0–255 units
     glm::vec3 color{1.0f};
+    int iterations = 2; // at least 2, as q3map2 clamps it
+
+    int sunCount() const { return 4 * (iterations - 1) * (iterations - 1) + 1; }
+    float topElevation() const { return 1.57079633f * float(iterations - 1) / float(iterations); } // radians
 };
 
 struct LightSet {

@@ -17,23 +17,23 @@ namespace {
 
 namespace fs = std::filesystem;
 
-bsp::Bsp relight(const std::string& tag, const std::string& options) {
+bsp::Bsp relight(const std::string& tag, const std::string& options, const std::string& map = "oacmpdm5") {
     const fs::path dir = q3test::tempDir(tag) / "maps";
     fs::create_directories(dir);
-    bsp::Bsp unlit = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm5.bsp"), "oacmpdm5");
+    bsp::Bsp unlit = bsp::parseBsp(q3test::readOpenArena("maps/" + map + ".bsp"), map);
     q3test::makeUnlit(unlit);
-    bsp::writeBspAtomic(unlit, (dir / "oacmpdm5.bsp").string());
+    bsp::writeBspAtomic(unlit, (dir / (map + ".bsp")).string());
     {
-        const std::vector<uint8_t> source = q3test::readOpenArena("sources/maps/oacmpdm5.map");
-        std::ofstream out(dir / "oacmpdm5.map", std::ios::binary);
+        const std::vector<uint8_t> source = q3test::readOpenArena("sources/maps/" + map + ".map");
+        std::ofstream out(dir / (map + ".map"), std::ios::binary);
         out.write(reinterpret_cast<const char*>(source.data()), std::streamsize(source.size()));
     }
     std::string output;
     const std::string command = q3test::q3lightBinary() + " -light " + options + " -fs_basepath " +
                                 q3test::openArenaBase() + " -fs_basegame baseoa " +
-                                (dir / "oacmpdm5.map").string();
+                                (dir / (map + ".map")).string();
     EXPECT_EQ(q3test::run(command, &output), 0) << command << "\n" << output;
-    return bsp::readBsp((dir / "oacmpdm5.bsp").string());
+    return bsp::readBsp((dir / (map + ".bsp")).string());
 }
 
 TEST(ShippedParity, Oacmpdm5MatchesQ3map2WithItsColourSettings) {
@@ -62,6 +62,23 @@ TEST(ShippedParity, Oacmpdm5MatchesQ3map2WithItsColourSettings) {
     // Without the settings the difference is there, and larger.
     EXPECT_GT(plain.lightmap.mean, 5.0);
     EXPECT_GT(plain.lightmap.rmse, matched.lightmap.rmse + 5.0);
+}
+
+// oacmpdm8's sky shader has `q3map_skyLight 220 8`: in q3map2's units (197 suns, an open floor gets
+// 0.59 · 220) its grid matches the shipped one on the mean; a uniform sky of radiance V/π (an open floor
+// getting 220) read +37.7 on the directed colour and -4.5 on the ambient.
+TEST(ShippedParity, Oacmpdm8sSkyDomeIsInQ3map2sUnits) {
+    const bsp::Bsp shipped = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm8.bsp"), "oacmpdm8 (shipped)");
+    const q3l::diff::DiffReport matched = q3l::diff::compareLighting(
+        shipped, relight("parity_dm8", "-fast -gamma 1.22 -compensate 2", "oacmpdm8"));
+    std::printf(
+        "oacmpdm8 against the shipped BSP: lightmaps mean %+.2f RMSE %.2f; grid ambient %+.2f, directed "
+        "%+.2f\n",
+        matched.lightmap.mean, matched.lightmap.rmse, matched.grid.ambient.mean, matched.grid.directed.mean);
+    // Measured: grid ambient +0.49, directed +3.5; lightmaps +11.8 (its area lights read brighter still).
+    EXPECT_LT(std::abs(matched.grid.ambient.mean), 3.0);
+    EXPECT_LT(std::abs(matched.grid.directed.mean), 8.0);
+    EXPECT_LT(matched.lightmap.mean, 16.0);
 }
 
 } // namespace

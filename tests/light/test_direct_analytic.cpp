@@ -162,24 +162,28 @@ bsp::Bsp compileSkyCourt(const std::string& tag, const std::string& skyLines) {
     return bsp::readBsp((dir / "baseq3" / "maps" / "sun.bsp").string());
 }
 
-// The sun court lit by a white sky dome (q3map_skylight 100) instead of its sun. A floor point sees the sky
-// through the court's open top, the 1024² square at the walls' height 512, so it gets 100 · F(point → that
-// square), the cosine-weighted share of the sky in view.
-TEST(DirectAnalytic, SkyDomeLightsTheCourtByTheOpeningsFormFactor) {
+// The sun court lit by a white sky dome (q3map_skylight 100 3) instead of its sun. A floor point sees the
+// sky through the court's open top, the 1024² square at the walls' height 512. In q3map2's units (its 17
+// suns in their continuous form, test_sky_dome.cpp) it gets
+//   100 · [16/17 · mean over e ∈ [0, 60°], φ of sin e · open(e, φ) + 1/17],
+// here integrated on a fine (e, φ) grid in double precision.
+TEST(DirectAnalytic, SkyDomeLightsTheCourtThroughItsOpening) {
     const bsp::Bsp lit = compileSkyCourt("map_skydome", "q3map_skylight 100 3\n\tq3map_lightRGB 1 1 1");
-
-    // F from a point on the floor (normal +z) to the square [-512, 512]² at height 512: the sum over its
-    // four corner rectangles of the point-to-corner-rectangle formula, in double precision.
-    auto corner = [](double X, double Y) {
-        const double sx = std::sqrt(1 + X * X), sy = std::sqrt(1 + Y * Y);
-        return (X / sx * std::atan(Y / sx) + Y / sy * std::atan(X / sy)) / (2 * 3.14159265358979);
+    const double pi = 3.14159265358979, top = pi / 3;
+    auto want = [&](double x, double y) {
+        constexpr int kRows = 300, kColumns = 720;
+        double sum = 0;
+        for (int i = 0; i < kRows; ++i) {
+            const double e = top * (i + 0.5) / kRows;
+            const double reach = 512 / std::tan(e); // horizontal run to the opening's height
+            for (int j = 0; j < kColumns; ++j) {
+                const double phi = 2 * pi * (j + 0.5) / kColumns;
+                const double hx = x + reach * std::cos(phi), hy = y + reach * std::sin(phi);
+                if (std::abs(hx) < 512 && std::abs(hy) < 512) sum += std::sin(e);
+            }
+        }
+        return 100 * (16.0 / 17 * sum / (kRows * kColumns) + 1.0 / 17);
     };
-    auto opening = [&](double x, double y) {
-        const double h = 512;
-        return corner((512 - x) / h, (512 - y) / h) + corner((512 + x) / h, (512 - y) / h) +
-               corner((512 - x) / h, (512 + y) / h) + corner((512 + x) / h, (512 + y) / h);
-    };
-    EXPECT_NEAR(opening(0, 0), 0.5541, 1e-3); // 4/π · atan(1/√2)/√2
     double sumError = 0, sumSquared = 0, sumWant = 0;
     int samples = 0;
     for (int i = -7; i <= 7; ++i)
@@ -187,14 +191,14 @@ TEST(DirectAnalytic, SkyDomeLightsTheCourtByTheOpeningsFormFactor) {
             const glm::vec3 p(float(i) * 64.0f + 5.0f, float(j) * 64.0f - 3.0f, 0.0f);
             const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
             ASSERT_TRUE(got);
-            const double want = 100.0 * opening(p.x, p.y);
-            // 32 jittered stratified rays per luxel: about 7 % noise where the walls cut the view (the
-            // sky's edge crosses some 6 of the 32 strata), so each luxel within 25 %, the RMS within 10 %,
-            // and the mean, where the noise averages out and a bias would not, within 1.5 %.
-            EXPECT_NEAR(got->x, want, 0.25 * want) << "at " << p.x << " " << p.y;
-            sumError += got->x - want;
-            sumSquared += (got->x - want) * (got->x - want) / (want * want);
-            sumWant += want;
+            const double w = want(p.x, p.y);
+            // 32 jittered stratified rays per luxel: noise where the walls cut the view (RMS 7.7 %, the
+            // worst luxel 25 % off), so each luxel within 30 %, the RMS within 10 %, and the mean, where
+            // the noise averages out and a bias would not, within 1.5 %.
+            EXPECT_NEAR(got->x, w, 0.3 * w) << "at " << p.x << " " << p.y;
+            sumError += got->x - w;
+            sumSquared += (got->x - w) * (got->x - w) / (w * w);
+            sumWant += w;
             ++samples;
         }
     const double rms = std::sqrt(sumSquared / samples);
@@ -211,7 +215,7 @@ TEST(DirectAnalytic, SkyDomeTakesTheSkyImagesColour) {
     for (glm::vec3 p : {glm::vec3(0, 0, 0), glm::vec3(-256, 128, 0), glm::vec3(300, -300, 0)}) {
         const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
         ASSERT_TRUE(got);
-        ASSERT_GT(got->z, 20.0f);
+        ASSERT_GT(got->z, 10.0f);
         EXPECT_NEAR(got->x / got->z, 128.0f / 255.0f, 0.02f);
         EXPECT_NEAR(got->y / got->z, 160.0f / 255.0f, 0.02f);
     }
