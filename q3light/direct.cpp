@@ -554,9 +554,8 @@ void DirectLighting::traceSky(std::span<const SamplePoint> points, bool receiveS
     // per point and stratum; in the grid at the strata's centres, a fixed rule like q3map2's own suns, so
     // that the dominant direction of neighbouring cells does not jitter (against the shipped oacmpdm8
     // grid, 7.7° mean direction error; jittered, 12.7°). Directions with n·ω ≤ 0 carry nothing and are
-    // not traced. The rays go out stratum by
-    // stratum over the points, so that a packet holds neighbouring points' rays within one stratum; the
-    // zenith's rays go last.
+    // not traced. The rays go out stratum by stratum over the points, so that a packet holds neighbouring
+    // points' rays within one stratum; the zenith's rays go last.
     const bool surface = receiver == SkyReceiver::Surface;
     const int n = std::max(lights_.skySamples, 1);
     int columns = std::max(1, int(std::sqrt(float(n))));
@@ -566,26 +565,23 @@ void DirectLighting::traceSky(std::span<const SamplePoint> points, bool receiveS
     float top = 0.0f;
     for (const SkyDome& sky : lights_.skies)
         top = std::max(top, sky.topElevation());
-    // The colour a sample of weight 1 carries, at an elevation below every dome's top (`full`), and per
-    // dome (a sample above a dome's top carries nothing of it); the zenith's.
-    glm::vec3 full(0.0f), zenithColour(0.0f);
-    for (const SkyDome& sky : lights_.skies) {
+    // What a ring sample of weight 1 carries of each dome below that dome's top (the samples below it stand
+    // for its rings: n · e_top / top of them on average), and what the zenith's carries of all domes.
+    std::vector<glm::vec3> ringSample(lights_.skies.size());
+    glm::vec3 zenithColour(0.0f);
+    for (size_t d = 0; d < lights_.skies.size(); ++d) {
+        const SkyDome& sky = lights_.skies[d];
         const float suns = float(sky.sunCount());
-        // The samples below this dome's top stand for its rings: n · e_top / top of them on average.
-        full += sky.color * sky.value * ((suns - 1.0f) / suns * top / (sky.topElevation() * float(n)));
+        ringSample[d] =
+            sky.color * sky.value * ((suns - 1.0f) / suns * top / (sky.topElevation() * float(n)));
         zenithColour += sky.color * sky.value / suns;
     }
     auto ringColour = [&](float elevation) {
         glm::vec3 sum(0.0f);
-        for (const SkyDome& sky : lights_.skies) {
-            if (elevation >= sky.topElevation()) continue;
-            const float suns = float(sky.sunCount());
-            sum += sky.color * sky.value * ((suns - 1.0f) / suns * top / (sky.topElevation() * float(n)));
-        }
+        for (size_t d = 0; d < lights_.skies.size(); ++d)
+            if (elevation < lights_.skies[d].topElevation()) sum += ringSample[d];
         return sum;
     };
-    const bool allTopsEqual = std::all_of(lights_.skies.begin(), lights_.skies.end(),
-                                          [&](const SkyDome& s) { return s.topElevation() == top; });
     struct Pending {
         size_t point;
         glm::vec3 dir;
@@ -631,7 +627,7 @@ void DirectLighting::traceSky(std::span<const SamplePoint> points, bool receiveS
             const glm::vec3 d(cosE * std::cos(azimuth), cosE * std::sin(azimuth), std::sin(elevation));
             const float weight = surface ? glm::dot(points[k].normal, d) : 1.0f;
             if (weight <= 0.0f) continue;
-            trace(points[k].position, {k, d, weight * (allTopsEqual ? full : ringColour(elevation))});
+            trace(points[k].position, {k, d, weight * ringColour(elevation)});
         }
     }
     // The zenith's ray leans by 0.1°: a ray exactly along an axis can slip through the cracks between BSP

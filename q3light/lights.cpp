@@ -227,8 +227,8 @@ EmitterPiece makeEmitterPiece(const glm::vec3& a, const glm::vec3& b, const glm:
 }
 
 float fastAtan2(float y, float x) {
-    // Octant reduction and a minimax polynomial for atan on [0, 1]: |error| < 1e-5 rad. Selects, not
-    // branches, so that ContourSum's loop vectorises with it inlined; atan2(0, 0) = 0.
+    // Octant reduction and a minimax polynomial for atan on [0, 1]: |error| < 1e-5 rad; atan2(0, 0) = 0.
+    // ContourSum uses its four-lane twin below (the same polynomial and selects) where SSE is there.
     const float ax = std::abs(x), ay = std::abs(y);
     const float lo = std::min(ax, ay), hi = std::max(ax, ay);
     const float t = lo / std::max(hi, 1e-30f);

@@ -188,7 +188,8 @@ std::vector<std::array<int32_t, 3>> triangleNeighbours(std::span<const std::arra
 float pointToFacingTrianglesFormFactor(const glm::vec3& p, const glm::vec3& n, const LightSet& set,
                                        const AreaEmitter& e, std::vector<uint8_t>& triangleClass);
 
-// atan2 to within 1e-5 rad, several times faster than the library's (the form factor's inner loop).
+// atan2 to within 1e-5 rad, several times faster than the library's (the form factor's edge terms where
+// SSE is missing; lights.cpp has its four-lane twin).
 float fastAtan2(float y, float x);
 
 } // namespace q3l
