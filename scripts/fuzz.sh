@@ -19,7 +19,8 @@ shift || true
 all_targets=(bsp entities map srf shader pk3 image)
 targets=("$@")
 ((${#targets[@]})) || targets=("${all_targets[@]}")
-build=${FUZZ_BUILD:-build-fuzz}
+top=$PWD
+build=$(realpath -m "${FUZZ_BUILD:-build-fuzz}")
 jobs=${FUZZ_JOBS:-1}
 oa_base=${OPENARENA_BASE:-/usr/share/games/openarena}
 
@@ -50,23 +51,26 @@ for t in "${targets[@]}"; do
   mkdir -p "$build/corpus/$t" "$build/artifacts/$t"
   log="$build/artifacts/$t/last.log"
   dict=()
-  [ -f "fuzz/dict/$t.dict" ] && dict=(-dict="fuzz/dict/$t.dict")
+  [ -f "fuzz/dict/$t.dict" ] && dict=(-dict="$top/fuzz/dict/$t.dict")
   echo "fuzz: $t for ${seconds}s ..."
   # rss_limit/malloc_limit: an input that makes a parser allocate more than 1 GiB is a finding.
   # timeout: one input taking more than 10 s is a finding (a hang).
   rc=0
-  ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 UBSAN_OPTIONS=print_stacktrace=1 \
-    LSAN_OPTIONS=suppressions="$PWD/fuzz/lsan.supp" \
+  # Run from the artifacts folder: with -jobs, libFuzzer writes a fuzz-N.log per job into the current
+  # directory, which must not be the repository.
+  (cd "$build/artifacts/$t" &&
+    ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 UBSAN_OPTIONS=print_stacktrace=1 \
+    LSAN_OPTIONS=suppressions="$top/fuzz/lsan.supp" \
     "$bin" "$build/corpus/$t" "${dict[@]}" -max_total_time="$seconds" -max_len="$(max_len "$t")" \
     -rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=10 -print_final_stats=1 \
-    -jobs="$jobs" -workers="$jobs" -artifact_prefix="$build/artifacts/$t/" >"$log" 2>&1 || rc=$?
-  if ((jobs > 1)); then cat fuzz-*.log >>"$log" 2>/dev/null && rm -f fuzz-*.log; fi
+    -jobs="$jobs" -workers="$jobs" -artifact_prefix="$build/artifacts/$t/" >"$log" 2>&1) || rc=$?
+  if ((jobs > 1)); then cat "$build/artifacts/$t"/fuzz-*.log >>"$log" 2>/dev/null && rm -f "$build/artifacts/$t"/fuzz-*.log; fi
   execs=$(grep -E '^stat::number_of_executed_units' "$log" | awk '{s += $2} END {print s + 0}')
   last=$(grep -E '^#[0-9]+' "$log" | tail -n 1 || true)
   cov=$(sed -nE 's/.* cov: ([0-9]+).*/\1/p' <<<"$last")
   ft=$(sed -nE 's/.* ft: ([0-9]+).*/\1/p' <<<"$last")
   corpus=$(find "$build/corpus/$t" -type f | wc -l)
-  findings=$(find "$build/artifacts/$t" -type f ! -name last.log | wc -l)
+  findings=$(find "$build/artifacts/$t" -type f ! -name last.log ! -name 'fuzz-*.log' | wc -l)
   result=ok
   if ((rc != 0)) || ((findings > 0)); then
     result="FINDING (exit $rc, $findings artifact(s) in $build/artifacts/$t; log $log)"

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 PACKAGES=(
   build-essential cmake ninja-build pkg-config unzip time strace
   libembree-dev libglm-dev libopenimageio-dev libosmesa6-dev libtbb-dev googletest libgtest-dev
-  libglfw3-dev libgl-dev libzip-dev libstb-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
+  libglfw3-dev libgl-dev libzip-dev libstb-dev openimageio-tools libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   openarena-oacmp1 openarena-data
 )
 
