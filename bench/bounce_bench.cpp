@@ -30,16 +30,10 @@
 
 #include "bsp/bsp.h"
 #include "bsp/filesystem.h"
-#include "bsp/map_file.h"
-#include "bsp/shader_script.h"
-#include "bsp/srf.h"
 #include "q3light/bounce.h"
-#include "q3light/direct.h"
 #include "q3light/lightmap_alloc.h"
-#include "q3light/lights.h"
 #include "q3light/options.h"
-#include "q3light/scene.h"
-#include "q3light/trace_embree.h"
+#include "q3light/pipeline.h"
 
 namespace fs = std::filesystem;
 
@@ -47,23 +41,20 @@ namespace {
 
 constexpr const char* kOpenArena = "/usr/share/games/openarena";
 
+// A map run through q3light's stages up to the direct light (q3l::LightCompile, as q3light runs it with
+// -bounce), ready for the bounce stage with each configuration's settings.
 struct Map {
     std::string name;
-    q3l::LightOptions options;
-    std::unique_ptr<bsp::FileSystem> files;
-    std::unique_ptr<bsp::ShaderLibrary> shaders; // the materials point into it
-    std::unique_ptr<bsp::Bsp> bsp;
-    std::unique_ptr<q3l::Scene> scene;
-    std::unique_ptr<q3l::RayTracer> tracer;
-    q3l::LightmapLayout layout;
-    q3l::LuxelLight direct;
+    std::unique_ptr<q3l::LightCompile> compile;
     double directSeconds = 0;
+    const q3l::Scene& scene() const { return compile->scene(); }
+    const q3l::LightmapLayout& layout() const { return compile->result().layout; }
+    const q3l::LuxelLight& direct() const { return compile->result().luxels; }
 };
 
 double secondsSince(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
-
 
 // Writes maps/NAME.bsp (unlit) and maps/NAME.map from the OpenArena pk3s into `dir`; returns the .map path.
 std::string extractOpenArenaMap(const std::string& name, const fs::path& dir) {
@@ -81,8 +72,8 @@ std::string extractOpenArenaMap(const std::string& name, const fs::path& dir) {
     return (dir / "maps" / (name + ".map")).string();
 }
 
-Map loadMap(const std::string& name, const fs::path& work) {
-    std::vector<std::string> argv = {"bounce_bench", "-light"};
+Map loadMap(const std::string& name, const fs::path& work, int bounces) {
+    std::vector<std::string> argv = {"bounce_bench", "-light", "-bounce", std::to_string(bounces)};
     if (name == "cornell_bright") {
         argv.insert(argv.end(),
                     {"-fs_basepath", std::string(Q3LIGHT_SOURCE_DIR) + "/maps/testmaps",
@@ -96,29 +87,11 @@ Map loadMap(const std::string& name, const fs::path& work) {
         pointers.push_back(a.data());
     Map m;
     m.name = name;
-    m.options = *q3l::parseLightOptions(int(pointers.size()), pointers.data());
-    m.bsp = std::make_unique<bsp::Bsp>(bsp::readBsp(m.options.bspPath));
-    std::vector<bsp::Entity> lightEntities;
-    for (const bsp::MapEntity& e : bsp::readMap(m.options.mapPath).entities)
-        lightEntities.push_back(e.entity);
-    const auto srf = bsp::readSrfIfPresent(fs::path(m.options.bspPath).replace_extension(".srf").string());
-    m.files = std::make_unique<bsp::FileSystem>(
-        bsp::FileSystemOptions{m.options.basePaths, m.options.baseGame, m.options.game});
-    m.shaders = std::make_unique<bsp::ShaderLibrary>(bsp::ShaderLibrary::loadAll(*m.files));
-    m.scene = std::make_unique<q3l::Scene>(
-        q3l::buildScene(*m.bsp, *m.shaders, *m.files, srf, std::move(lightEntities), m.options));
-    m.tracer = std::make_unique<q3l::RayTracer>(*m.scene);
-    const q3l::LightSet lights = q3l::createLights(*m.scene, m.options);
-    std::vector<q3l::LightmapRequest> requests;
-    for (size_t i = 0; i < m.bsp->surfaces.size(); ++i)
-        if (m.scene->materials[i].mode == q3l::LightingMode::Lightmap)
-            requests.push_back(
-                {int(i), m.scene->materials[i].sampleSize, m.scene->materials[i].lightmapAxis});
-    m.layout = q3l::allocateLightmaps(*m.bsp, requests, m.options.lightmapSize);
+    m.compile =
+        std::make_unique<q3l::LightCompile>(*q3l::parseLightOptions(int(pointers.size()), pointers.data()));
+    m.compile->runThrough(q3l::Stage::Layout);
     const auto start = std::chrono::steady_clock::now();
-    const q3l::DirectLighting direct(*m.scene, lights, *m.tracer);
-    q3l::LightmapDirectStats stats;
-    m.direct = q3l::lightLuxels(direct, m.layout, m.options, stats);
+    m.compile->runThrough(q3l::Stage::Direct);
     m.directSeconds = secondsSince(start);
     return m;
 }
@@ -140,15 +113,17 @@ struct Run {
     double cpuSeconds = 0; // this process's CPU time over all its threads (less sensitive to other load)
 };
 
+// The bounce stage with `settings` on a copy of the map's direct light.
 Run solve(const Map& m, const q3l::BounceSettings& settings) {
-    q3l::LuxelLight light = m.direct;
+    q3l::LuxelLight light = m.direct();
     Run run;
     const auto start = std::chrono::steady_clock::now();
     const std::clock_t cpuStart = std::clock();
-    q3l::solveBounce(*m.scene, *m.tracer, m.layout, light, settings, run.stats);
+    q3l::lightBounce(m.scene(), m.compile->tracer(), m.layout(), settings, m.compile->dirt(), light,
+                     run.stats);
     run.seconds = secondsSince(start);
     run.cpuSeconds = double(std::clock() - cpuStart) / CLOCKS_PER_SEC;
-    run.light = flatten(m.layout, light);
+    run.light = flatten(m.layout(), light);
     return run;
 }
 
@@ -169,11 +144,11 @@ void writeCache(const fs::path& path, const std::vector<float>& values) {
 // Per flattened value: the weight of its luxel in the error, the area of the surface it covers, 0 where
 // it is buried (inside a brush: no one sees it).
 std::vector<double> luxelWeights(const Map& m) {
-    const q3l::PatchSet patches(*m.scene, m.layout);
+    const q3l::PatchSet patches(m.scene(), m.layout());
     std::vector<double> out;
-    for (size_t g = 0; g < m.layout.grids.size(); ++g)
-        for (size_t k = 0; k < m.direct.grids[g].size(); ++k)
-            if (m.layout.grids[g].mapped[k]) {
+    for (size_t g = 0; g < m.layout().grids.size(); ++g)
+        for (size_t k = 0; k < m.direct().grids[g].size(); ++k)
+            if (m.layout().grids[g].mapped[k]) {
                 const double w = patches.luxelBuried(g, k) ? 0.0 : double(patches.luxelArea(g)[k]);
                 out.insert(out.end(), {w, w, w});
             }
@@ -234,8 +209,8 @@ int main(int argc, char** argv) {
            "relative_error_percent\n";
 
     for (const std::string& name : maps) {
-        const Map m = loadMap(name, out / "work");
-        const std::vector<float> direct = flatten(m.layout, m.direct);
+        const Map m = loadMap(name, out / "work", bounces);
+        const std::vector<float> direct = flatten(m.layout(), m.direct());
         const std::vector<double> weight = luxelWeights(m);
         std::printf("%s: %zu mapped luxels, direct light %.2f s\n", name.c_str(), direct.size() / 3,
                     m.directSeconds);
@@ -285,7 +260,7 @@ int main(int argc, char** argv) {
                 settings.maxBounces = bounces;
                 settings.patchSize = patchSize;
                 settings.raysPerPatch = n;
-                const q3l::PatchSet probe(*m.scene, m.layout, q3l::PatchOptions{patchSize});
+                const q3l::PatchSet probe(m.scene(), m.layout(), q3l::PatchOptions{patchSize});
                 if (double(n) * double(probe.size()) > rayBudget) continue;
                 const Run run = solve(m, settings);
                 const double mse = meanSquare(run.light, ref, weight);

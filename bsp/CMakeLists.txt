@@ -7,5 +7,6 @@ add_library(q3bsp STATIC
   shader_script.cpp
   filesystem.cpp
   image.cpp
+  text.cpp
 )
 target_link_libraries(q3bsp PUBLIC glm::glm PRIVATE PkgConfig::LIBZIP PkgConfig::STB)

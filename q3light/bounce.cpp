@@ -70,16 +70,13 @@ std::string BounceStats::summary() const {
 
 BounceSettings bounceSettings(const LightOptions& options) {
     BounceSettings settings;
-    settings.maxBounces = std::max(options.bounce, 0);
-    settings.bounceScale = options.bounceScale;
-    // -fast halves the rays: docs/performance.md measures 23.8 % of the mean indirect light as RMS error
-    // at 32 rays against 17.5 % at 64 on oacmpdm5 (0.47 against 0.35 lightmap units), for 56 % of the time.
-    const bool fast = options.fast || options.faster;
-    if (options.bounceRays > 0)
-        settings.raysPerPatch = options.bounceRays;
-    else if (fast)
-        settings.raysPerPatch = 32;
-    if (fast) settings.gatherRays = 32;
+    settings.maxBounces = std::max(options.bounce.value(), 0);
+    settings.bounceScale = effectiveBounceScale(options);
+    // -fast halves the rays (options.cpp): docs/performance.md measures 23.8 % of the mean indirect light as
+    // RMS error at 32 rays against 17.5 % at 64 on oacmpdm5 (0.47 against 0.35 lightmap units), for 56 %
+    // of the time.
+    settings.raysPerPatch = options.bounceRays;
+    settings.gatherRays = qualityTier(options).gatherRays;
     settings.patchSize = options.bouncePatch;
     return settings;
 }
@@ -89,7 +86,7 @@ glm::vec3 effectiveReflectance(const SurfaceMaterial& material, float bounceScal
 }
 
 glm::vec3 effectiveReflectance(const SurfaceMaterial& material, const LightOptions& options) {
-    return effectiveReflectance(material, options.bounceScale);
+    return effectiveReflectance(material, effectiveBounceScale(options));
 }
 
 bool reflectsLight(const SurfaceMaterial& material) {

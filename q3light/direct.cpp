@@ -734,8 +734,12 @@ void gaussianFilter(const LuxelGrid& g, std::vector<glm::vec3>& light) {
 
 } // namespace
 
+LuxelSettings luxelSettings(const LightOptions& options) {
+    return {options.super, options.samples, options.filter};
+}
+
 LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& layout,
-                       const LightOptions& options, LightmapDirectStats& stats) {
+                       const LuxelSettings& settings, LightmapDirectStats& stats) {
     const Scene& scene = lighting.scene();
     LuxelLight out;
     out.grids.resize(layout.grids.size());
@@ -752,7 +756,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
 
                               const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
 
-                              const int super = std::max(options.super, 1);
+                              const int super = std::max(settings.super, 1);
                               std::vector<size_t> mapped;
                               for (size_t index = 0; index < light.size(); ++index)
                                   if (g.mapped[index]) mapped.push_back(index);
@@ -762,7 +766,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
 
                               // Adaptive subsampling where a luxel differs from a neighbour by more than 2
                               // units (shadow edges).
-                              if (options.samples > 1) {
+                              if (settings.samples > 1) {
                                   std::vector<uint8_t> refine(light.size(), 0);
                                   for (int j = 0; j < g.height; ++j)
                                       for (int i = 0; i < g.width; ++i) {
@@ -777,7 +781,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
                                                   refine[g.index(i, j)] = refine[g.index(x, y)] = 1;
                                           }
                                       }
-                                  const int n = std::max(options.samples, super);
+                                  const int n = std::max(settings.samples, super);
                                   std::vector<size_t> refined;
                                   for (size_t index = 0; index < refine.size(); ++index)
                                       if (refine[index]) refined.push_back(index);
@@ -785,7 +789,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
                                   lightLuxelSet(lighting, g, refined, n == super ? n + 1 : n, candidates,
                                                 material.receiveShadows, light, st.direct);
                               }
-                              if (options.filter) gaussianFilter(g, light);
+                              if (settings.filter) gaussianFilter(g, light);
                               progress.advance();
                           }
                       });

@@ -154,9 +154,17 @@ struct LightmapDirectStats {
     uint64_t adaptiveLuxels = 0; // luxels resampled by -samples
 };
 
+// How luxels are sampled.
+struct LuxelSettings {
+    int super = 1;       // -super N: N×N ordered supersamples per luxel
+    int samples = 1;     // -samples N: N×N adaptive subsamples where neighbouring luxels differ
+    bool filter = false; // -filter: 3×3 Gaussian blur of each lightmap
+};
+LuxelSettings luxelSettings(const LightOptions& options);
+
 // Lights every luxel of every grid. Deterministic for any thread count.
 LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& layout,
-                       const LightOptions& options, LightmapDirectStats& stats);
+                       const LuxelSettings& settings, LightmapDirectStats& stats);
 
 // The offset of sample points from their surface along the normal, map units.
 constexpr float kSampleOffset = 0.5f;

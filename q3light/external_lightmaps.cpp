@@ -68,13 +68,13 @@ std::string ExternalLightmapPaths::imageName(int page) const {
     return lightmapFolder + "/" + file;
 }
 
-ExternalLightmapPaths externalLightmapPaths(const LightOptions& options) {
+ExternalLightmapPaths externalLightmapPaths(const std::string& outputPath, const std::string& lightmapDir) {
     ExternalLightmapPaths p;
-    const fs::path output = fs::absolute(options.outputPath);
+    const fs::path output = fs::absolute(outputPath);
     p.mapName = output.stem().string();
     const fs::path folder = output.parent_path();
     p.gameFolder = folder.filename() == "maps" ? folder.parent_path() : folder;
-    std::string dir = options.lightmapDir.empty() ? "maps/" + p.mapName : options.lightmapDir;
+    std::string dir = lightmapDir.empty() ? "maps/" + p.mapName : lightmapDir;
     std::replace(dir.begin(), dir.end(), '\\', '/');
     while (!dir.empty() && dir.back() == '/')
         dir.pop_back();
@@ -147,9 +147,8 @@ std::string externalShaderText(const bsp::ShaderDef* shader, const std::string& 
 ExternalLightmapStats storeExternalLightmaps(bsp::Bsp& bsp, const Scene& scene, int side,
                                              const std::vector<std::vector<uint8_t>>& pages,
                                              const std::vector<int>& lightPageOfSurface,
-                                             const LightOptions& options) {
+                                             const ExternalLightmapPaths& paths) {
     ExternalLightmapStats stats;
-    const ExternalLightmapPaths paths = externalLightmapPaths(options);
     const fs::path imageFolder = paths.gameFolder / paths.lightmapFolder;
     std::error_code ec;
     fs::create_directories(imageFolder, ec);
@@ -195,7 +194,7 @@ ExternalLightmapStats storeExternalLightmaps(bsp::Bsp& bsp, const Scene& scene, 
             if (usesLightmap) {
                 const std::string name = paths.mapName + "/" + shaderTextHash(probe);
                 if (name.size() >= sizeof(original.name))
-                    throw bsp::FormatError(options.outputPath, "generated shader name too long: " + name);
+                    throw bsp::FormatError(paths.scriptPath.string(), "generated shader name too long: " + name);
                 bool unused = false;
                 const std::string text = externalShaderText(scene.materials[i].shader, originalName, name,
                                                             paths.imageName(page), unused);

@@ -24,7 +24,6 @@
 
 #include "bsp/bsp.h"
 #include "bsp/shader_script.h"
-#include "q3light/options.h"
 #include "q3light/scene.h"
 
 namespace q3l {
@@ -37,7 +36,9 @@ struct ExternalLightmapPaths {
     std::string imageName(int page) const; // lightmapFolder/lm_NNNN.tga
 };
 
-ExternalLightmapPaths externalLightmapPaths(const LightOptions& options);
+// Where the output BSP is written and where its external pages go (-lightmapdir, relative to the game
+// folder; empty: maps/<map>).
+ExternalLightmapPaths externalLightmapPaths(const std::string& outputPath, const std::string& lightmapDir);
 
 struct ExternalLightmapStats {
     int images = 0;
@@ -49,7 +50,7 @@ struct ExternalLightmapStats {
 ExternalLightmapStats storeExternalLightmaps(bsp::Bsp& bsp, const Scene& scene, int side,
                                              const std::vector<std::vector<uint8_t>>& pages,
                                              const std::vector<int>& lightPageOfSurface,
-                                             const LightOptions& options);
+                                             const ExternalLightmapPaths& paths);
 
 // The generated shader text (name line to closing brace) for `shader` (nullptr: implicit shader named
 // `shaderName`) with its $lightmap stages reading `lightmapImage`. `usesLightmap` says whether any stage did.

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
@@ -27,32 +26,14 @@ glm::vec3 normalizedColor(glm::vec3 c) {
 
 } // namespace
 
-std::optional<FloodlightSettings> floodlightSettings(const LightOptions& options,
-                                                     const std::vector<bsp::Entity>& entities) {
+std::optional<FloodlightSettings> floodlightSettings(const LightOptions& options) {
+    const std::array<float, 5>& v = options.floodlightParameters.value();
+    const bool fromWorldspawn = options.floodlightParameters.source() == settings::Source::Worldspawn;
+    if (!options.floodlight && !fromWorldspawn) return std::nullopt;
     FloodlightSettings s;
-    s.color = normalizedColor(
-        glm::vec3(options.floodlightColor[0], options.floodlightColor[1], options.floodlightColor[2]));
-    s.distance = options.floodlightDistance;
-    s.intensity = options.floodlightIntensity;
-    bool enabled = options.floodlight;
-    const int world = bsp::findEntity(entities, "worldspawn");
-    if (world >= 0) {
-        if (const std::string* value = entities[size_t(world)].find("_floodlight")) {
-            std::istringstream in(*value);
-            float r = 0, g = 0, b = 0, distance = 0, intensity = 0;
-            if (in >> r >> g >> b >> distance >> intensity && r >= 0 && g >= 0 && b >= 0 && r + g + b > 0 &&
-                distance > 0 && intensity >= 0 && std::isfinite(distance) && std::isfinite(intensity)) {
-                s.color = normalizedColor(glm::vec3(r, g, b));
-                s.distance = distance;
-                s.intensity = intensity;
-                enabled = true;
-            } else {
-                spdlog::warn("worldspawn _floodlight \"{}\": expected \"r g b distance intensity\"; ignored",
-                             *value);
-            }
-        }
-    }
-    if (!enabled) return std::nullopt;
+    s.color = normalizedColor(glm::vec3(v[0], v[1], v[2]));
+    s.distance = v[3];
+    s.intensity = v[4];
     return s;
 }
 

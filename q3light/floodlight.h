@@ -16,7 +16,6 @@
 
 #include <glm/vec3.hpp>
 
-#include "bsp/entities.h"
 #include "q3light/lightmap_alloc.h"
 #include "q3light/options.h"
 #include "q3light/scene.h"
@@ -30,10 +29,10 @@ struct FloodlightSettings {
     float intensity = 128.0f; // 0–255 units
 };
 
-// The floodlight in effect: worldspawn _floodlight (which enables it) over the command line's -floodlight
-// values; nullopt when neither asks for it. A malformed _floodlight is warned about and ignored.
-std::optional<FloodlightSettings> floodlightSettings(const LightOptions& options,
-                                                     const std::vector<bsp::Entity>& entities);
+// The floodlight in effect: worldspawn _floodlight (which enables it and sets its values) or -floodlight
+// (the default values); nullopt when neither asks for it. (A _floodlight that does not parse, or of no
+// colour, was warned about and dropped when worldspawn's keys were read.)
+std::optional<FloodlightSettings> floodlightSettings(const LightOptions& options);
 
 // F at a lifted sample point; `seed` picks the jitter.
 float floodlightVisibility(const RayTracer& tracer, const glm::vec3& point, const glm::vec3& normal,

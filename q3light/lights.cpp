@@ -433,23 +433,38 @@ float pointToFacingTrianglesFormFactor(const glm::vec3& p, const glm::vec3& n, c
     return std::abs(sum.total()) / (2.0f * kPi);
 }
 
-LightSet createLights(const Scene& scene, const LightOptions& options) {
+LightSettings lightSettings(const LightOptions& options) {
+    LightSettings s;
+    s.mapPath = options.mapPath;
+    s.photonsPerLightUnit = photonsPerLightUnit(options);
+    s.areaLightScale = areaLightScale(options);
+    s.skyScale = options.skyScale;
+    s.scale = options.scale;
+    const QualityTier tier = qualityTier(options);
+    s.cutoff = tier.cutoff;
+    s.skySamples = tier.skySamples;
+    s.nearFieldSplit = tier.nearFieldSplit;
+    s.worldColor = options.worldColor;
+    s.ambient = options.ambient;
+    s.minLight = options.minLight;
+    s.minVertexLight = options.minVertexLight;
+    s.minGridLight = options.minGridLight;
+    return s;
+}
+
+LightSet createLights(const Scene& scene, const LightSettings& settings) {
     LightSet set;
-    set.cutoff = options.faster ? 0.5f : options.fast ? 0.25f : 0.05f;
+    set.cutoff = settings.cutoff;
     const bsp::Bsp& bsp = *scene.bsp;
 
-    // Worldspawn ambient and minimum light.
-    const bsp::Entity* world = nullptr;
-    for (const bsp::Entity& e : scene.entities)
-        if (e.classname() == "worldspawn") world = &e;
-    if (world) {
-        const glm::vec3 color = world->getColor("_color").value_or(glm::vec3(1.0f));
-        const float ambient = world->getFloat("_ambient").value_or(world->getFloat("ambient").value_or(0.0f));
-        set.ambient = normalizeColor(color) * ambient;
-        set.minLight = normalizeColor(color) * world->getFloat("_minlight").value_or(0.0f);
-        set.minVertexLight = normalizeColor(color) * world->getFloat("_minvertexlight").value_or(0.0f);
-        set.minGridLight = normalizeColor(color) * world->getFloat("_mingridlight").value_or(0.0f);
-    }
+    // Worldspawn ambient and minimum light (the option table reads the keys). _color is 0–1, or 0–255
+    // where a channel is above 1.
+    glm::vec3 color = settings.worldColor;
+    if (std::max({color.x, color.y, color.z}) > 1.0f) color /= 255.0f;
+    set.ambient = normalizeColor(color) * settings.ambient;
+    set.minLight = normalizeColor(color) * settings.minLight;
+    set.minVertexLight = normalizeColor(color) * settings.minVertexLight;
+    set.minGridLight = normalizeColor(color) * settings.minGridLight;
 
     // Target lookup for spotlights and suns: entities of the BSP and of the .map.
     auto findTarget = [&](const std::string& name) -> std::optional<glm::vec3> {
@@ -470,11 +485,11 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
         if (!finite(origin) || !std::isfinite(intensity) || !finite(rawColor) ||
             !std::isfinite(entityScale)) {
             spdlog::warn("{}: light at ({}) has a non-finite origin, value or colour; skipped",
-                         options.mapPath, e.get("origin"));
+                         settings.mapPath, e.get("origin"));
             continue;
         }
         if (rawColor.x < 0 || rawColor.y < 0 || rawColor.z < 0) {
-            spdlog::warn("{}: light at ({}) has a negative colour; skipped", options.mapPath,
+            spdlog::warn("{}: light at ({}) has a negative colour; skipped", settings.mapPath,
                          e.get("origin"));
             continue;
         }
@@ -489,16 +504,16 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
             glm::vec3 dir(0.0f, 0.0f, 1.0f);
             if (auto t = findTarget(target); t && glm::length(origin - *t) > 0.0f)
                 dir = glm::normalize(origin - *t);
-            addSun(set, dir, color, intensity * options.skyScale * options.scale,
+            addSun(set, dir, color, intensity * settings.skyScale * settings.scale,
                    e.getFloat("_deviance").value_or(0.0f), e.getInt("_samples").value_or(1),
-                   options.mapPath + ": _sun light at (" + e.get("origin") + ") _samples");
+                   settings.mapPath + ": _sun light at (" + e.get("origin") + ") _samples");
             continue;
         }
 
         PointLight light;
         light.origin = origin;
         light.color = color;
-        light.photons = intensity * options.pointScale * options.scale;
+        light.photons = intensity * settings.photonsPerLightUnit * settings.scale;
         light.linear = spawnflags & 1;
         light.noAngle = spawnflags & 2;
         light.fade = std::max(e.getFloat("fade").value_or(1.0f), 0.001f);
@@ -509,7 +524,7 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
                 float radius = e.getFloat("radius").value_or(64.0f);
                 if (!std::isfinite(radius) || radius < 0.0f) {
                     spdlog::warn("{}: spotlight at ({}) has a negative or non-finite radius; using 64",
-                                 options.mapPath, e.get("origin"));
+                                 settings.mapPath, e.get("origin"));
                     radius = 64.0f;
                 }
                 if (distance > 0.0f) {
@@ -520,7 +535,7 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
             }
         }
         if (light.photons < 0.0f) {
-            spdlog::warn("{}: light at ({}) has a negative value; skipped", options.mapPath, e.get("origin"));
+            spdlog::warn("{}: light at ({}) has a negative value; skipped", settings.mapPath, e.get("origin"));
             continue;
         }
         light.envelope =
@@ -537,18 +552,18 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
     for (const auto& [shader, average] : skyShaders) {
         for (const bsp::SunParams& sun : shader->suns)
             addSun(set, sunDirection(sun.degrees, sun.elevation), normalizeColor(sun.color),
-                   sun.intensity * options.skyScale * options.scale, sun.deviance, sun.samples,
+                   sun.intensity * settings.skyScale * settings.scale, sun.deviance, sun.samples,
                    "shader " + shader->name + ": q3map_sun(Ext) samples");
         if (shader->skyLight && shader->skyLight->value > 0.0f)
-            set.skies.push_back({shader->skyLight->value * options.skyScale * options.scale,
+            set.skies.push_back({shader->skyLight->value * settings.skyScale * settings.scale,
                                  normalizeColor(shader->lightRGB ? *shader->lightRGB : average),
                                  std::max(shader->skyLight->iterations, 2)});
     }
-    set.skySamples = options.faster ? 8 : options.fast ? 16 : 32;
-    set.nearFieldSplit = options.faster ? 1.0f : options.fast ? 1.0f : 2.0f;
+    set.skySamples = settings.skySamples;
+    set.nearFieldSplit = settings.nearFieldSplit;
 
     // Emitting surfaces become area lights: their triangles, subdivided.
-    const float areaFactor = 3.0f * options.areaScale * options.scale;
+    const float areaFactor = 3.0f * settings.areaLightScale * settings.scale;
     for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
         const SurfaceMaterial& m = scene.materials[i];
         if (m.surfaceLight <= 0.0f) continue;

@@ -139,8 +139,24 @@ constexpr int kPrecomputedPiecesPerTriangle = 1024;
 // A piece's geometry from its corners.
 EmitterPiece makeEmitterPiece(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c);
 
+// What createLights takes from the options (scales resolved: products with q3map2's defaults).
+struct LightSettings {
+    std::string mapPath;               // for messages
+    float photonsPerLightUnit = 7500.0f; // point lights: photons per unit of "light" (× -pointscale)
+    float areaLightScale = 0.25f;      // × -areascale
+    float skyScale = 1.0f;             // -skyscale
+    float scale = 1.0f;                // -scale: every light
+    float cutoff = 0.05f;              // see QualityTier
+    int skySamples = 32;
+    float nearFieldSplit = 2.0f;
+    glm::vec3 worldColor{1.0f};        // worldspawn _color, as written (0–1, or 0–255)
+    float ambient = 0.0f;              // worldspawn _ambient, 0–255 units
+    float minLight = 0.0f, minVertexLight = 0.0f, minGridLight = 0.0f;
+};
+LightSettings lightSettings(const LightOptions& options);
+
 // Builds all lights. Warns (spdlog) about lights that are malformed (NaN, negative radius) and skips them.
-LightSet createLights(const Scene& scene, const LightOptions& options);
+LightSet createLights(const Scene& scene, const LightSettings& settings);
 
 // Exact form factor from a point with unit normal n to a polygon (any winding), the polygon first
 // clipped to the half-space in front of the point: F = 1/2π · Σ γ_k · n·(r_k × r_k+1)/|r_k × r_k+1|.

@@ -1,5 +1,5 @@
 // q3light: `q3light [-light] [options] maps/foo.map` lights a map; `q3light info` and `q3light diff` are
-// the inspection tools.
+// the inspection tools; `q3light options` lists the option table.
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
     q3l::prepareHeap();
     try {
         if (argc >= 2 && std::strcmp(argv[1], "info") == 0) return q3l::runInfo(argc - 1, argv + 1);
+        if (argc >= 2 && std::strcmp(argv[1], "options") == 0) return q3l::runOptions(argc - 1, argv + 1);
 #ifdef Q3LIGHT_HAVE_DIFF
         if (argc >= 2 && std::strcmp(argv[1], "diff") == 0) return q3l::diff::runDiff(argc - 1, argv + 1);
 #endif

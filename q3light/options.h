@@ -1,106 +1,535 @@
-// Every option of the light stage, in one struct passed down the phases. The command line takes
-// q3map2's spelling (`-light -fast -bounce 4 -fs_basepath P maps/foo.map`), and --double-dash too.
+// Every option of the light stage, declared once (settings.h): q3map2's light options and common options,
+// q3light's own, and the worldspawn keys that set the same values. The command line takes q3map2's
+// spelling (`-light -fast -bounce 4 -fs_basepath P maps/foo.map`), and --double-dash too.
+//
+// Units: map units for distances and sample sizes; 0–255 lightmap units for light values; scales are
+// factors on q3map2's defaults (e.g. -pointscale 2: 15000 photons per unit of a light's "light").
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include <glm/vec3.hpp>
+
+#include "bsp/entities.h"
+#include "q3light/settings.h"
+
 namespace q3l {
 
-struct LightOptions {
-    std::string input;               // the .bsp or .map named on the command line
-    std::string bspPath;             // the .bsp that is read (input with its extension replaced)
-    std::string mapPath;             // the .map beside it, for light entities (may not exist)
-    std::string outputPath;          // --output; default: bspPath (rewritten in place)
-    std::string commandLine;         // as given, recorded in worldspawn
+namespace group {
+constexpr std::string_view Files = "Files and game";
+constexpr std::string_view Quality = "Quality";
+constexpr std::string_view Lightmaps = "Lightmaps and outputs";
+constexpr std::string_view Scales = "Light scales";
+constexpr std::string_view Colour = "Colour and bytes";
+constexpr std::string_view Dirt = "Dirt mapping";
+constexpr std::string_view Floodlight = "Floodlight";
+constexpr std::string_view Bounce = "Radiosity";
+constexpr std::string_view Grid = "Light grid";
+constexpr std::string_view World = "Worldspawn";
+constexpr std::string_view Run = "Running";
+constexpr std::string_view Pending = "q3map2 options not implemented yet (accepted, no effect)";
+constexpr std::string_view Debug = "Debugging and memory (accepted, no effect)";
+} // namespace group
 
-    // File system
-    std::vector<std::string> basePaths; // -fs_basepath (repeatable); default: the input's game root
-    std::string baseGame = "baseq3";    // -fs_basegame; -game quake3 → baseq3; -game oa → baseoa
-    std::string game;                   // -fs_game
+class LightOptions : public settings::Container {
+  public:
+    template <typename T> using Setting = settings::Setting<T>;
+    using Status = settings::Status;
 
-    // Quality
-    bool fast = false;     // -fast: looser light envelopes (see docs/lighting.md), q3map2's cut-off not copied
-    bool faster = false;   // -faster: also coarser area-light sampling
-    int super = 1;         // -super N: N×N ordered supersamples per luxel
-    int samples = 1;       // -samples N: N×N adaptive subsamples where neighbouring luxels differ
-    bool filter = false;   // -filter: 3×3 Gaussian blur of each lightmap
-    bool patchShadows = false; // -patchshadows: patches cast shadows (q3map2 default: they don't)
-    float sampleSize = 16.0f;  // -samplesize: map units per luxel (default for surfaces without one)
-    float minSampleSize = 1.0f; // -minsamplesize: no surface gets a smaller luxel, map units
-    float sampleScale = 1.0f;   // -samplescale: multiplies every surface's sample size
-    // -lightmapsize N: page side, texels (a power of two >= 128; > 128 implies -external)
-    int lightmapSize = 128;
-    // -nocollapse: q3light never shares identical lightmaps between surfaces, so this changes nothing
-    bool noCollapse = false;
-    // -approx N: planar surfaces whose lightmap their vertex light matches within N bytes become vertex lit
-    int approx = 0;
+    LightOptions() = default;
+    LightOptions(const LightOptions& other);
+    LightOptions& operator=(const LightOptions& other);
 
-    // Dirt mapping (docs/light-options.md)
-    bool dirty = false;       // -dirty
-    float dirtDepth = 128.0f; // -dirtdepth: map units
-    float dirtScale = 1.0f;   // -dirtscale
-    float dirtGain = 1.0f;    // -dirtgain: exponent of the occlusion
-    int dirtMode = 0;         // -dirtmode 0: ordered cone, 1: jittered
+    // ---- derived from the command line, not options ----
+    std::string input;       // the .bsp or .map named on the command line
+    std::string bspPath;     // the .bsp that is read (input with its extension replaced)
+    std::string mapPath;     // the .map beside it, for light entities (may not exist)
+    std::string outputPath;  // --output, else bspPath (rewritten in place)
+    std::string commandLine; // as given (without -threads, which changes no byte), recorded in worldspawn
 
-    // Floodlight: a uniform, occluded sky-like light from every direction (-floodlight; worldspawn
-    // _floodlight "r g b distance intensity" enables it too and overrides these)
-    bool floodlight = false;
-    float floodlightColor[3] = {240.0f, 240.0f, 255.0f}; // normalised so the largest channel is 1
-    float floodlightDistance = 1024.0f;                  // map units: rays longer than this are open
-    float floodlightIntensity = 128.0f;                  // 0-255 units on an open surface
+    // ---- files and game ----
+    Setting<bool> lightStage{
+        *this, {{"light"}, {}, group::Files, "The light stage (always on; q3map2's stage switch)"}, false};
+    Setting<std::string> output{
+        *this,
+        {{"output"}, {}, group::Files, "Write the lit BSP here instead of over the input", "PATH"},
+        ""};
+    Setting<std::vector<std::string>> basePaths{
+        *this,
+        {{"fs_basepath"},
+         {},
+         group::Files,
+         "Game base path (repeatable); default: two folders above the map",
+         "PATH"},
+        {}};
+    Setting<std::string> baseGame{
+        *this, {{"fs_basegame"}, {}, group::Files, "Base game folder (baseq3, baseoa)", "DIR"}, "baseq3"};
+    Setting<std::string> game{
+        *this, {{"fs_game"}, {}, group::Files, "Mod folder searched before the base game", "DIR"}, ""};
+    Setting<std::string> gameName{
+        *this, {{"game"}, {}, group::Files, "quake3 (baseq3) or openarena / oa (baseoa)", "NAME"}, ""};
+    Setting<bool> noBackup{
+        *this, {{"no-backup"}, {}, group::Files, "Do not keep the overwritten BSP as FILE.bsp.bak"}, false};
 
-    // Lightmap storage
-    bool external = false;   // -external: pages as maps/<map>/lm_NNNN.tga plus scripts/q3map2_<map>.shader
-    std::string lightmapDir; // -lightmapdir: where external pages go, relative to the game folder (default
-                             // maps/<map>)
-    bool seams = true;       // stitch luxels shared across surface edges (seams.h); --no-seams: don't
-    bool deluxe = false;     // -deluxe: a direction page after each lightmap page
-    int deluxeMode = 0;      // -deluxemode 0: world space, 1: tangent space
+    // ---- quality ----
+    Setting<bool> fast{
+        *this,
+        {{"fast"},
+         {},
+         group::Quality,
+         "Skip contributions under 0.25 (instead of 0.05), 16 sky rays, 32 bounce rays: faster, "
+         "slightly darker far from lights"},
+        false};
+    Setting<bool> faster{*this,
+                         {{"faster"},
+                          {},
+                          group::Quality,
+                          "As -fast, with a 0.5 cut-off, 8 sky rays and coarser area-light sampling"},
+                         false};
+    Setting<int> super{
+        *this,
+        {{"super", "supersample"}, {}, group::Quality, "N×N ordered supersamples per luxel", "N"},
+        1,
+        1,
+        16};
+    Setting<int> samples{
+        *this,
+        {{"samples"}, {}, group::Quality, "N×N adaptive subsamples where neighbouring luxels differ", "N"},
+        1,
+        1,
+        16};
+    Setting<bool> filter{
+        *this, {{"filter"}, {}, group::Quality, "3×3 Gaussian blur of each lightmap"}, false};
+    Setting<bool> patchShadows{
+        *this, {{"patchshadows"}, {}, group::Quality, "Curved patches cast shadows"}, false};
+    Setting<float> sampleSize{*this,
+                              {{"samplesize"},
+                               {},
+                               group::Quality,
+                               "Default luxel size, map units (surfaces without their own)",
+                               "U"},
+                              16.0f,
+                              1.0f,
+                              1024.0f};
+    Setting<float> minSampleSize{
+        *this,
+        {{"minsamplesize"}, {}, group::Quality, "No surface gets a smaller luxel, map units", "U"},
+        1.0f,
+        0.125f,
+        1024.0f};
+    Setting<float> sampleScale{
+        *this,
+        {{"samplescale"}, {}, group::Quality, "Multiplies every surface's luxel size", "F"},
+        1.0f,
+        0.01f,
+        1024.0f};
+    Setting<int> approx{
+        *this,
+        {{"approx"},
+         {},
+         group::Quality,
+         "Planar surfaces whose lightmap their vertex light matches within N bytes become vertex lit",
+         "N"},
+        0,
+        0,
+        255};
+    Setting<bool> shade{
+        *this,
+        {{"shade"}, {}, group::Quality, "Smooth the normals of every surface (as -shadeangle 179)"},
+        false};
+    Setting<float> shadeAngle{
+        *this,
+        {{"shadeangle"},
+         {},
+         group::Quality,
+         "Smooth normals across edges under this angle on every surface, degrees (0: by shader)",
+         "A"},
+        0.0f,
+        0.0f,
+        180.0f};
 
-    // Scales (q3map2 semantics)
-    // The command line's -pointscale, -areascale, -skyscale, -scale and -bouncescale multiply these
-    // defaults, as in q3map2.
-    float pointScale = 7500.0f; // photons per unit of a light entity's "light" value
-    float areaScale = 0.25f;    // q3map2's area-light scale
-    float skyScale = 1.0f;      // sun and sky
-    float scale = 1.0f;         // all direct light (-scale; it multiplies bounceScale too)
-    float backsplashFraction = 0.05f; // -backsplash F D
-    float backsplashDistance = 23.0f;
+    // ---- lightmaps and outputs ----
+    Setting<int> lightmapSize{
+        *this,
+        {{"lightmapsize"},
+         {},
+         group::Lightmaps,
+         "Lightmap page side, a power of two from 128 to 8192 (above 128: stored as external images)",
+         "N"},
+        128,
+        128,
+        8192};
+    Setting<bool> external{*this,
+                           {{"external"},
+                            {},
+                            group::Lightmaps,
+                            "Lightmap pages as maps/<map>/lm_NNNN.tga with a generated shader"},
+                           false};
+    Setting<std::string> lightmapDir{*this,
+                                     {{"lightmapdir"},
+                                      {},
+                                      group::Lightmaps,
+                                      "External lightmap folder, relative to the game folder (maps/<map>)",
+                                      "DIR"},
+                                     ""};
+    Setting<bool> noSeams{
+        *this,
+        {{"no-seams"}, {}, group::Lightmaps, "Do not stitch the luxels surfaces share along their edges"},
+        false};
+    Setting<bool> deluxe{*this,
+                         {{"deluxe", "deluxemap"},
+                          {},
+                          group::Lightmaps,
+                          "Deluxe maps: the dominant light direction after each page"},
+                         false};
+    Setting<bool> noDeluxe{
+        *this,
+        {{"nodeluxe", "nodeluxemap"}, {}, group::Lightmaps, "No deluxe maps (overrides -deluxe)"},
+        false};
+    Setting<int> deluxeMode{
+        *this,
+        {{"deluxemode"}, {}, group::Lightmaps, "Deluxe directions: 0 world space, 1 tangent space", "0|1"},
+        0,
+        0,
+        1};
+    Setting<bool> noCollapse{*this,
+                             {{"nocollapse"},
+                              {},
+                              group::Lightmaps,
+                              "Never share identical lightmaps (q3light never does: no effect)"},
+                             false};
+    Setting<bool> noLightmaps{*this, {{"nolm"}, {}, group::Lightmaps, "Do not compute lightmaps"}, false};
+    Setting<bool> noVertex{*this, {{"novertex"}, {}, group::Lightmaps, "Do not compute vertex light"}, false};
+    Setting<bool> noGrid{*this, {{"nogrid"}, {}, group::Lightmaps, "Do not compute the light grid"}, false};
+    Setting<bool> keepLights{
+        *this,
+        {{"keeplights"}, {"_keepLights"}, group::Lightmaps, "Keep the light entities in the BSP"},
+        false};
 
-    // Bounce (radiosity)
-    int bounce = 0;             // -bounce N: 0 = none
-    float bounceScale = 0.25f;  // 0.25 × -bouncescale × -scale
-    int bounceRays = 0;         // -bouncerays N: first-bounce rays per patch (our extension); 0: 64, 32 with -fast
-    float bouncePatch = 16.0f;  // -bouncepatch U: patch side, map units (our extension)
-    bool bounceGrid = false;    // -bouncegrid: the light grid gets bounced light too
-    float shadeAngle = 0.0f;    // -shade (179°) / -shadeangle A: smooth normals of every surface; 0: by shader
+    // ---- scales (factors on q3map2's defaults) ----
+    Setting<float> pointScale{*this,
+                              {{"pointscale", "point"},
+                               {},
+                               group::Scales,
+                               "Multiplies point lights' photons (7500 per unit of 'light')",
+                               "F"},
+                              1.0f};
+    Setting<float> areaScale{
+        *this,
+        {{"areascale", "area"}, {}, group::Scales, "Multiplies area lights' scale (q3map2's 0.25)", "F"},
+        1.0f};
+    Setting<float> skyScale{
+        *this, {{"skyscale", "sky"}, {}, group::Scales, "Multiplies sun and sky light", "F"}, 1.0f};
+    Setting<float> scale{
+        *this,
+        {{"scale"}, {}, group::Scales, "Multiplies all light: point, area, sky and bounce", "F"},
+        1.0f};
+    Setting<std::array<float, 2>> backsplash{
+        *this,
+        {{"backsplash"},
+         {},
+         group::Scales,
+         "Area lights' backsplash fraction and distance, map units (shaders' q3map_backsplash win)",
+         "F D"},
+        {0.05f, 23.0f}};
 
-    // Byte conversion
-    float gamma = 1.0f;      // -gamma
-    float compensate = 1.0f; // -compensate
-    float exposure = 0.0f;   // -exposure (0: off, clamp instead)
+    // ---- colour and bytes ----
+    Setting<float> gamma{*this, {{"gamma"}, {}, group::Colour, "Lightmap gamma", "F"}, 1.0f, 1e-6f, 1e6f};
+    Setting<float> compensate{
+        *this,
+        {{"compensate"}, {}, group::Colour, "Divides the light by this after gamma", "F"},
+        1.0f,
+        1e-6f,
+        1e6f};
+    Setting<float> exposure{
+        *this, {{"exposure"}, {}, group::Colour, "Exposure curve instead of clamping (0: off)", "F"}, 0.0f};
 
-    // Outputs
-    bool noGrid = false;    // -nogrid
-    bool noVertex = false;  // -novertex
-    bool noLightmaps = false; // -nolm
-    bool keepLights = false;  // worldspawn _keepLights; also --keeplights
-    bool backup = true;       // keep the overwritten BSP as foo.bsp.bak (--no-backup: don't)
+    // ---- dirt mapping ----
+    Setting<bool> dirty{
+        *this, {{"dirty"}, {}, group::Dirt, "Dirt mapping: darken light in corners and crevices"}, false};
+    Setting<float> dirtDepth{
+        *this, {{"dirtdepth"}, {}, group::Dirt, "Dirt ray length, map units", "U"}, 128.0f, 1.0f, 1e5f};
+    Setting<float> dirtScale{
+        *this, {{"dirtscale"}, {}, group::Dirt, "Dirt amount scale", "F"}, 1.0f, 0.0f, 100.0f};
+    Setting<float> dirtGain{
+        *this, {{"dirtgain"}, {}, group::Dirt, "Dirt exponent; lower is stronger", "F"}, 1.0f, 0.01f, 100.0f};
+    Setting<int> dirtMode{
+        *this, {{"dirtmode"}, {}, group::Dirt, "Dirt rays: 0 ordered, 1 jittered", "0|1"}, 0, 0, 1};
 
-    int threads = 0;        // -threads N (0: all cores)
-    bool verbose = false;   // -v
+    // ---- floodlight ----
+    Setting<bool> floodlight{
+        *this,
+        {{"floodlight"},
+         {},
+         group::Floodlight,
+         "Floodlight: occluded uniform light from every direction (worldspawn _floodlight enables it too)"},
+        false};
+    Setting<std::array<float, 5>> floodlightParameters{
+        *this,
+        {{},
+         {"_floodlight"},
+         group::Floodlight,
+         "Floodlight colour (r g b), ray distance (map units) and intensity (0–255 units)",
+         "R G B D I"},
+        {240.0f, 240.0f, 255.0f, 1024.0f, 128.0f},
+        {0.0f, 0.0f, 0.0f, 1e-6f, 0.0f},
+        {1e9f, 1e9f, 1e9f, 1e9f, 1e9f}};
 
-    // Options accepted for compatibility whose effect is not implemented; warned about by name.
-    std::vector<std::string> unimplemented;
+    // ---- radiosity ----
+    Setting<int> bounce{
+        *this, {{"bounce"}, {}, group::Bounce, "Radiosity bounces (0: none)", "N"}, 0, 0, 1000};
+    Setting<float> bounceScale{*this,
+                               {{"bouncescale"},
+                                {},
+                                group::Bounce,
+                                "Multiplies q3map2's bounce scale 0.25 (1.81333 makes r = ρ)",
+                                "F"},
+                               1.0f};
+    Setting<int> bounceRays{
+        *this,
+        {{"bouncerays"}, {}, group::Bounce, "First-bounce rays per patch (q3light; 32 with -fast)", "N"},
+        64,
+        1,
+        1 << 20};
+    Setting<float> bouncePatch{
+        *this,
+        {{"bouncepatch"}, {}, group::Bounce, "Radiosity patch side, map units (q3light)", "U"},
+        16.0f,
+        1.0f,
+        4096.0f};
+    Setting<bool> bounceGrid{
+        *this, {{"bouncegrid"}, {}, group::Bounce, "Add bounced light to the light grid"}, false};
+
+    // ---- light grid ----
+    Setting<glm::vec3> gridSize{*this,
+                                {{}, {"gridsize"}, group::Grid, "Light grid cell size, map units", "X Y Z"},
+                                glm::vec3(64.0f, 64.0f, 128.0f),
+                                glm::vec3(1e-6f),
+                                glm::vec3(1e9f)};
+
+    // ---- worldspawn lighting ----
+    Setting<float> ambient{
+        *this,
+        {{}, {"_ambient", "ambient"}, group::World, "Ambient light added everywhere, 0–255 units", "V"},
+        0.0f};
+    Setting<glm::vec3> worldColor{*this,
+                                  {{},
+                                   {"_color"},
+                                   group::World,
+                                   "Colour of the ambient and minimum light (0–1, or 0–255 when above 1)",
+                                   "R G B"},
+                                  glm::vec3(1.0f)};
+    Setting<float> minLight{
+        *this, {{}, {"_minlight"}, group::World, "Floor of every luxel, 0–255 units", "V"}, 0.0f};
+    Setting<float> minVertexLight{
+        *this,
+        {{}, {"_minvertexlight"}, group::World, "Floor of every vertex colour, 0–255 units", "V"},
+        0.0f};
+    Setting<float> minGridLight{
+        *this,
+        {{}, {"_mingridlight"}, group::World, "Floor of every light grid cell, 0–255 units", "V"},
+        0.0f};
+
+    // ---- running ----
+    Setting<int> threads{*this,
+                         {{"threads"}, {}, group::Run, "Worker threads (0: all cores); changes no byte", "N"},
+                         0,
+                         0,
+                         1024};
+    Setting<bool> verbose{
+        *this, {{"v"}, {}, group::Run, "Verbose: counts of skipped work, per-phase details"}, false};
+
+    // ---- q3map2 options not implemented, or with no effect in this version ----
+    // Accepted so that build menus keep working; each is named in a one-line note when given.
+    Setting<float> noVertexLight{*this,
+                                 {{},
+                                  {},
+                                  group::Pending,
+                                  "-novertex V: the constant vertex light (0–1) q3map2 writes instead",
+                                  "V",
+                                  Status::Pending,
+                                  "not implemented yet: no effect"},
+                                 0.0f};
+    // Common options of q3map2 that a light compile does not use.
+    Setting<std::string> connect{*this, noEffect("connect", "q3light reports to no editor", "ADDRESS"), ""};
+    Setting<bool> force{*this, noEffect("force", "a broken BSP is an error"), false};
+    Setting<std::vector<std::string>> forbiddenPaths{
+        *this, pending("fs_forbiddenpath", "PATTERN", "Pak or folder pattern to ignore (repeatable)"), {}};
+    Setting<std::string> home{*this, noEffect("fs_home", "the game is read from -fs_basepath", "DIR"), ""};
+    Setting<std::string> homeBase{*this, noEffect("fs_homebase", "the game is read from -fs_basepath", "DIR"),
+                                  ""};
+    Setting<std::string> homePath{*this,
+                                  noEffect("fs_homepath", "the game is read from -fs_basepath", "PATH"), ""};
+    Setting<std::string> pakPath{*this, noEffect("fs_pakpath", "the game is read from -fs_basepath", "PATH"),
+                                 ""};
+    Setting<std::string> maxMapDrawSurfs{*this, noEffect("maxmapdrawsurfs", "a BSP-stage limit", "N"), ""};
+    Setting<float> subdivisions{*this, pending("subdivisions", "F", "Multiplier of patch subdivisions"),
+                                1.0f};
+    // Light-stage options of q3map2 that change the lighting: not implemented yet.
+    Setting<bool> border{*this, pending("border", "", "Red border on lightmaps (debugging)"), false};
+    Setting<float> bounceColorRatio{
+        *this, pending("bouncecolorratio", "F", "0–1: how much bounced light takes the texture's colour"),
+        1.0f};
+    Setting<bool> bounceOnly{*this, pending("bounceonly", "", "Only compute radiosity"), false};
+    Setting<float> brightness{*this, pending("brightness", "F", "Scales the lightmaps' brightness"), 1.0f};
+    Setting<float> contrast{*this, pending("contrast", "F", "Lighting contrast, −255 to 255"), 0.0f};
+    Setting<float> saturation{*this, pending("saturation", "F", "Lighting saturation (0: grey)"), 1.0f};
+    Setting<bool> cheap{*this, pending("cheap", "", "Stop vertex light at white"), false};
+    Setting<bool> cheapGrid{*this, pending("cheapgrid", "", "Stop grid light at white"), false};
+    Setting<bool> cpma{*this, pending("cpma", "", "CPMA vertex lighting mode"), false};
+    Setting<bool> dark{*this, pending("dark", "", "Darken lightmap seams"), false};
+    Setting<std::string> extLmHackSize{
+        *this, pending("extlmhacksize", "N", "External lightmaps referenced by generated shaders"), ""};
+    Setting<float> extraDist{*this, pending("extradist", "F", "Extra distance for lights, map units"), 0.0f};
+    Setting<bool> fastBounce{*this, pending("fastbounce", "", "-fast style light for radiosity"), false};
+    Setting<bool> fastGrid{*this, pending("fastgrid", "", "-fast style light for the grid"), false};
+    Setting<float> gridAmbientDirectionality{
+        *this, pending("gridambientdirectionality", "F", "Ambient light the grid takes as directed"), 0.0f};
+    Setting<float> gridAmbientScale{
+        *this, pending("gridambientscale", "F", "Scales the grid's ambient parts only"), 1.0f};
+    Setting<float> gridDirectionality{*this, pending("griddirectionality", "F", "Directed light of the grid"),
+                                      1.0f};
+    Setting<float> gridScale{*this, pending("gridscale", "F", "Scales the light grid only"), 1.0f};
+    Setting<std::string> lightAngleHl{*this, pending("lightanglehl", "0|1", "Half-Lambert angle attenuation"),
+                                      ""};
+    Setting<bool> lowQuality{*this, pending("lowquality", "", "Low quality floodlight"), false};
+    Setting<bool> noFastPoint{*this, pending("nofastpoint", "", "No fast point-light model"), false};
+    Setting<bool> noStyles{*this, pending({"nostyle", "nostyles"}, "", "No light styles"), false};
+    Setting<bool> styles{*this, pending({"style", "styles"}, "", "Light styles"), false};
+    Setting<bool> noSurf{*this, pending("nosurf", "", "Trace against BSP nodes only"), false};
+    Setting<bool> noTrace{*this, pending("notrace", "", "No shadows"), false};
+    Setting<bool> oneSky{*this, pending("onesky", "", "Every sky emits all suns and sky lights"), false};
+    Setting<bool> q3Falloff{*this, pending("q3", "", "Non-linear falloff by default (Quake 3)"), false};
+    Setting<bool> wolfFalloff{*this, pending("wolf", "", "Linear falloff by default (W:ET)"), false};
+    Setting<bool> randomSamples{*this, pending("randomsamples", "", "Random supersamples"), false};
+    Setting<int> rawLightmapSizeLimit{
+        *this, pending("rawlightmapsizelimit", "N", "Largest lightmap of a surface, luxels"), 0};
+    Setting<int> samplesSearchBoxSize{
+        *this, pending("samplessearchboxsize", "N", "Search box (1–4) of -samples"), 0};
+    Setting<float> sphericalScale{
+        *this, pending({"sphericalscale", "spherical"}, "F", "Scales spherical point lights"), 1.0f};
+    Setting<float> spotScale{*this, pending({"spotscale", "spot"}, "F", "Scales spotlights"), 1.0f};
+    Setting<bool> srgb{*this, pending("sRGB", "", "Colours, textures and lightmaps in sRGB"), false};
+    Setting<bool> srgbColor{*this, pending("sRGBcolor", "", "Shader and light colours in sRGB"), false};
+    Setting<bool> srgbLight{*this, pending("sRGBlight", "", "Lightmaps written in sRGB"), false};
+    Setting<bool> srgbTex{*this, pending("sRGBtex", "", "Textures in sRGB"), false};
+    Setting<bool> noSrgb{*this, pending("nosRGB", "", "Colours, textures and lightmaps linear"), false};
+    Setting<bool> noSrgbColor{*this, pending("nosRGBcolor", "", "Shader and light colours linear"), false};
+    Setting<bool> noSrgbLight{*this, pending("nosRGBlight", "", "Lightmaps written linear"), false};
+    Setting<bool> noSrgbTex{*this, pending("nosRGBtex", "", "Textures linear"), false};
+    Setting<bool> sunOnly{*this, pending("sunonly", "", "Only sun light"), false};
+    Setting<float> thresh{*this, pending("thresh", "F", "Triangle subdivision threshold"), 0.0f};
+    Setting<float> vertexScale{*this, pending("vertexscale", "F", "Scales vertex light"), 1.0f};
+    Setting<bool> triSoup{*this, pending("trisoup", "", "Brush faces as triangle soup"), false};
+    Setting<bool> custInfoParms{*this, pending("custinfoparms", "", "Read scripts/custinfoparms.txt"), false};
+    // Debugging and memory switches: accepted with a note.
+    Setting<bool> debug{*this, noEffect("debug", "a debug colouring"), false};
+    Setting<bool> debugAxis{*this, noEffect("debugaxis", "a debug colouring"), false};
+    Setting<bool> debugCluster{*this, noEffect("debugcluster", "a debug colouring"), false};
+    Setting<bool> debugDeluxe{*this, noEffect("debugdeluxe", "a debug colouring"), false};
+    Setting<bool> debugNormals{*this, noEffect("debugnormals", "a debug colouring"), false};
+    Setting<bool> debugOrigin{*this, noEffect("debugorigin", "a debug colouring"), false};
+    Setting<bool> debugSurfaces{*this, noEffect({"debugsurfaces", "debugsurface"}, "a debug colouring"),
+                                false};
+    Setting<bool> debugDirt{*this, noEffect({"dirtdebug", "debugdirt"}, "a debug colouring"), false};
+    Setting<bool> normalMap{*this, noEffect("normalmap", "a debug colouring"), false};
+    Setting<bool> debugSampleSize{*this, noEffect("debugsamplesize", "a debug listing"), false};
+    Setting<bool> fillPink{*this, noEffect("fillpink", "a debug colouring of unused texels"), false};
+    Setting<bool> fill{*this, noEffect("fill", "unused texels already repeat their neighbours"), false};
+    Setting<bool> dump{*this, noEffect("dump", "radiosity prefabs are not written"), false};
+    Setting<bool> exportLightmaps{*this, noEffect("export", "use -external for lightmap images"), false};
+    Setting<bool> extraVisNudge{*this, noEffect("extravisnudge", "a broken q3map2 feature"), false};
+    Setting<bool> triangleCheck{*this, noEffect("trianglecheck", "a broken q3map2 check"), false};
+    Setting<bool> loMem{*this, noEffect("lomem", "a memory switch"), false};
+    Setting<bool> noBounceStore{*this, noEffect("nobouncestore", "the BSP is written once, at the end"),
+                                false};
+    Setting<std::string> lightmapSearchBlockSize{
+        *this, noEffect("lightmapsearchblocksize", "a packing heuristic of q3map2", "N"), ""};
+    Setting<std::string> lightmapSearchPower{
+        *this, noEffect("lightmapsearchpower", "a packing heuristic of q3map2", "N"), ""};
+    Setting<bool> noLightmapSearch{*this, noEffect("nolightmapsearch", "a packing heuristic of q3map2"),
+                                   false};
+    Setting<bool> slowAllocate{*this, noEffect("slowallocate", "a packing heuristic of q3map2"), false};
+    Setting<bool> smooth{*this, noEffect("smooth", "an old q3map2 switch"), false};
+
+  private:
+    static settings::Declaration noEffect(std::vector<std::string> names, std::string_view note,
+                                          std::string_view argument = "") {
+        return {std::move(names), {},  group::Debug, "Accepted for q3map2 compatibility", argument,
+                Status::NoEffect, note};
+    }
+    static settings::Declaration noEffect(const char* name, std::string_view note,
+                                          std::string_view argument = "") {
+        return noEffect(std::vector<std::string>{name}, note, argument);
+    }
+    static settings::Declaration pending(std::vector<std::string> names, std::string_view argument,
+                                         std::string_view help) {
+        return {std::move(names),
+                {},
+                group::Pending,
+                help,
+                argument,
+                Status::Pending,
+                "not implemented yet: no effect"};
+    }
+    static settings::Declaration pending(const char* name, std::string_view argument, std::string_view help) {
+        return pending(std::vector<std::string>{name}, argument, help);
+    }
 };
+
+// ---- values the options resolve to ----
+
+// q3map2's photons per unit of a light entity's "light", times -pointscale.
+inline float photonsPerLightUnit(const LightOptions& o) {
+    return 7500.0f * o.pointScale.value();
+}
+// q3map2's area-light scale 0.25, times -areascale.
+inline float areaLightScale(const LightOptions& o) {
+    return 0.25f * o.areaScale.value();
+}
+// q3map2's bounce scale 0.25, times -bouncescale and -scale (q3map2's -scale scales bounced light too).
+inline float effectiveBounceScale(const LightOptions& o) {
+    return 0.25f * (o.bounceScale.value() * o.scale.value());
+}
+// -shadeangle, else 179° with -shade, else 0 (by shader).
+inline float shadeAngleDegrees(const LightOptions& o) {
+    return o.shadeAngle > 0.0f ? o.shadeAngle.value() : o.shade ? 179.0f : 0.0f;
+}
+inline bool deluxeMaps(const LightOptions& o) {
+    return o.deluxe && !o.noDeluxe;
+}
+// Pages larger than the BSP's 128 only exist as external images (as in q3map2).
+inline bool externalLightmaps(const LightOptions& o) {
+    return o.external || o.lightmapSize != 128;
+}
+
+// What -fast and -faster change beyond the option defaults they set (resolved here only).
+struct QualityTier {
+    float cutoff = 0.05f;        // contributions under this (0–255 units) are skipped
+    int skySamples = 32;         // rays per sample point for sky domes
+    float nearFieldSplit = 2.0f; // area-light pieces split while nearer than this many radii
+    int gatherRays = 64;         // radiosity gather rays per patch
+};
+QualityTier qualityTier(const LightOptions& options);
 
 // Parses argv (argv[0] is the program). Throws std::runtime_error with a one-line message on bad usage.
 // Returns nullopt when --help was printed.
 std::optional<LightOptions> parseLightOptions(int argc, char** argv);
 
-// The usage text for `q3light --help`.
+// Applies worldspawn's keys to the settings the command line did not set (keys are case-insensitive, as
+// the engine's). Returns a warning naming `where` per value that does not parse (its setting keeps its
+// value).
+std::vector<std::string> applyWorldspawnKeys(LightOptions& options, const bsp::Entity& worldspawn,
+                                             const std::string& where);
+
+// The usage text for `q3light --help`, from the option table.
 std::string lightUsage();
+// The option table as Markdown (docs/light-options.md), one table per group.
+std::string lightOptionsMarkdown();
+// One line per setting that is not at its default: "name value (source)", for -v.
+std::vector<std::string> describeNonDefaultSettings(const LightOptions& options);
 
 } // namespace q3l

@@ -139,12 +139,25 @@ bool Scene::insideSolid(const glm::vec3& point) const {
     return false;
 }
 
+SceneSettings sceneSettings(const LightOptions& options) {
+    SceneSettings s;
+    s.bspPath = options.bspPath;
+    s.sampleSize = options.sampleSize;
+    s.minSampleSize = options.minSampleSize;
+    s.patchShadows = options.patchShadows;
+    s.noLightmaps = options.noLightmaps;
+    s.decodeReflectance = options.bounce > 0;
+    s.backsplashFraction = options.backsplash.value()[0];
+    s.backsplashDistance = options.backsplash.value()[1];
+    return s;
+}
+
 Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const bsp::FileSystem& fs,
                  const std::optional<bsp::SrfFile>& srf, std::vector<bsp::Entity> lightEntities,
-                 const LightOptions& options) {
+                 const SceneSettings& settings) {
     Scene scene;
     scene.bsp = &bsp;
-    scene.entities = bsp::parseEntities(bsp.entities, options.bspPath + " (entity lump)");
+    scene.entities = bsp::parseEntities(bsp.entities, settings.bspPath + " (entity lump)");
     scene.lightEntities = std::move(lightEntities);
     if (!bsp.models.empty()) {
         scene.worldMins = toVec3(bsp.models[0].mins);
@@ -187,7 +200,7 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
     // q3map_lightRGB. The others' headers are only probed, for the missing- and broken-image warnings.
     std::map<std::string, ImageColor> colorCache;
     {
-        const bool needReflectance = options.bounce > 0;
+        const bool needReflectance = settings.decodeReflectance;
         std::vector<std::string> names, lookedUp;
         for (const bsp::Surface& surface : bsp.surfaces) {
             const std::string shaderName = bsp.shaders[size_t(surface.shaderNum)].nameString();
@@ -249,16 +262,16 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
             m.mode = LightingMode::Vertex;
         else
             m.mode = LightingMode::Lightmap;
-        if (options.noLightmaps && m.mode == LightingMode::Lightmap) m.mode = LightingMode::Vertex;
+        if (settings.noLightmaps && m.mode == LightingMode::Lightmap) m.mode = LightingMode::Vertex;
 
         // Sample size: -samplesize, then _lightmapscale of the entity, then the shader, then the .srf.
-        float sampleSize = options.sampleSize;
+        float sampleSize = settings.sampleSize;
         if (auto s = modelKeys[size_t(m.model)].lightmapScale; s && *s > 0.0f) sampleSize *= *s;
         if (m.shader && m.shader->lightmapSampleSize) sampleSize = float(*m.shader->lightmapSampleSize);
         std::optional<bsp::SurfaceExtra> extra;
         if (srf) extra = srf->resolved(int(i));
         if (extra && extra->sampleSize && *extra->sampleSize > 0) sampleSize = float(*extra->sampleSize);
-        m.sampleSize = std::max(sampleSize, options.minSampleSize);
+        m.sampleSize = std::max(sampleSize, settings.minSampleSize);
         if (extra && extra->lightmapAxis && glm::length(*extra->lightmapAxis) > 0.5f)
             m.lightmapAxis = *extra->lightmapAxis;
         if (extra && extra->ambientColor) m.ambient = *extra->ambientColor;
@@ -277,7 +290,7 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         if (!color.found && firstLook && m.mode != LightingMode::None && !(sf & flags::SurfNoDraw))
             spdlog::warn("{}: shader {}: image {} not found in the game's files; using 50 % grey for its "
                          "reflectance{}",
-                         options.bspPath, m.shaderName, colorImage,
+                         settings.bspPath, m.shaderName, colorImage,
                          m.shader && m.shader->surfaceLight ? " and white for its light" : "");
         if (m.shader) {
             if (m.shader->bounceScale) m.bounceScale = *m.shader->bounceScale;
@@ -289,8 +302,8 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
             if (m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f)
                 m.lightSubdivide = *m.shader->lightSubdivide;
         }
-        m.backsplashFraction = options.backsplashFraction;
-        m.backsplashDistance = options.backsplashDistance;
+        m.backsplashFraction = settings.backsplashFraction;
+        m.backsplashDistance = settings.backsplashDistance;
         if (m.shader && m.shader->backsplashFraction) {
             m.backsplashFraction = *m.shader->backsplashFraction;
             m.backsplashDistance = m.shader->backsplashDistance.value_or(m.backsplashDistance);
@@ -307,7 +320,7 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
                         index = int(scene.filterTextures.size()) - 1;
                     } else {
                         spdlog::warn("{}: texture {} of filtering shader {} not found; it casts no shadow",
-                                     options.bspPath, colorImage, m.shaderName);
+                                     settings.bspPath, colorImage, m.shaderName);
                     }
                 } catch (const bsp::FormatError& e) {
                     spdlog::warn("{}", e.what());
@@ -337,7 +350,7 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
                 appendTriangle(target, toVec3(a.xyz), toVec3(b.xyz), toVec3(c.xyz), {a.st[0], a.st[1]},
                                {b.st[0], b.st[1]}, {c.st[0], c.st[1]}, int(i));
             }
-        } else if (surface.surfaceType == bsp::SurfacePatch && (options.patchShadows || m.sky) &&
+        } else if (surface.surfaceType == bsp::SurfacePatch && (settings.patchShadows || m.sky) &&
                    surface.patchWidth >= 3 && surface.patchHeight >= 3) {
             const PatchMesh mesh =
                 tessellatePatch(verts, surface.patchWidth, surface.patchHeight, scene.patchSubdivisions);

@@ -110,11 +110,24 @@ struct Scene {
     bool hasClusters = false; // some leaf has a cluster
 };
 
+// What buildScene takes from the options.
+struct SceneSettings {
+    std::string bspPath;              // for messages
+    float sampleSize = 16.0f;         // -samplesize: map units per luxel where nothing else says
+    float minSampleSize = 1.0f;       // -minsamplesize
+    bool patchShadows = false;        // -patchshadows
+    bool noLightmaps = false;         // -nolm: lightmapped surfaces become vertex lit
+    bool decodeReflectance = false;   // -bounce: every surface's colour image is averaged
+    float backsplashFraction = 0.05f; // -backsplash F D (shaders' q3map_backsplash win)
+    float backsplashDistance = 23.0f; // map units
+};
+SceneSettings sceneSettings(const LightOptions& options);
+
 // Builds the scene: materials from shader scripts, surface flags and the .srf; occluders from the
 // drawn surfaces (patches tessellated) and the solid brushes' faces. Throws FormatError on bad input.
 Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const bsp::FileSystem& fs,
                  const std::optional<bsp::SrfFile>& srf, std::vector<bsp::Entity> lightEntities,
-                 const LightOptions& options);
+                 const SceneSettings& settings);
 
 // The polygon of each face of a convex brush (planes pointing out), clipped from a large square.
 // Faces that clip away are returned empty.

@@ -18,6 +18,19 @@ ColourPipeline colourPipeline(const LightOptions& options) {
     return ColourPipeline{options.gamma, options.exposure, options.compensate};
 }
 
+OutputSettings outputSettings(const LightOptions& options) {
+    OutputSettings s;
+    s.colour = colourPipeline(options);
+    s.external = externalLightmaps(options);
+    s.outputPath = options.outputPath;
+    s.lightmapDir = options.lightmapDir;
+    s.vertexColours = !options.noVertex;
+    s.keepLights = options.keepLights;
+    s.commandLine = options.commandLine;
+    s.backup = !options.noBackup;
+    return s;
+}
+
 void dilateUnmapped(const LuxelGrid& g, std::vector<glm::vec3>& light) {
     std::vector<uint8_t> known(g.mapped.begin(), g.mapped.end());
     for (int ring = 0; ring < 2; ++ring) {
@@ -59,15 +72,15 @@ float lightmapBrightness(const SurfaceMaterial& m) {
 } // namespace
 
 StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
-                           const LightingResult& result, const LightOptions& options) {
-    const ColourPipeline colour = colourPipeline(options);
+                           const LightingResult& result, const OutputSettings& settings) {
+    const ColourPipeline& colour = settings.colour;
     const LightmapLayout& layout = result.layout;
     const int side = layout.pageSize;
     const bool deluxe = !result.deluxe.empty();
     StoreSummary summary;
     summary.pageSize = side;
     summary.lightmapPages = layout.numPages;
-    summary.external = options.external || side != bsp::kLightmapSize;
+    summary.external = settings.external || side != bsp::kLightmapSize;
 
     // Surfaces not in the layout: vertex lit, or no light at all. Old lightmap references are dropped.
     for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
@@ -133,7 +146,8 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
         for (const LuxelGrid& g : layout.grids)
             lightPageOfSurface[size_t(g.surface)] = g.page * pagesPerLightmap;
         const ExternalLightmapStats external =
-            storeExternalLightmaps(bsp, scene, side, pages, lightPageOfSurface, options);
+            storeExternalLightmaps(bsp, scene, side, pages, lightPageOfSurface,
+                                   externalLightmapPaths(settings.outputPath, settings.lightmapDir));
         summary.externalImages = external.images;
         summary.externalShaders = external.shaders;
     } else {
@@ -144,7 +158,7 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
     }
 
     // Vertex colours.
-    if (!options.noVertex) {
+    if (settings.vertexColours) {
         for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
             const SurfaceMaterial& m = scene.materials[i];
             if (m.mode == LightingMode::None) continue;
@@ -168,15 +182,12 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
 
     // Entities: lights go unless _keepLights; record who lit the map and how.
     std::vector<bsp::Entity> entities = scene.entities;
-    bool keepLights = options.keepLights;
-    for (const bsp::Entity& e : entities)
-        if (e.classname() == "worldspawn" && e.getInt("_keepLights").value_or(0) != 0) keepLights = true;
-    if (!keepLights)
+    if (!settings.keepLights)
         std::erase_if(entities, [](const bsp::Entity& e) { return e.classname().rfind("light", 0) == 0; });
     for (bsp::Entity& e : entities) {
         if (e.classname() != "worldspawn") continue;
         e.set("_q3light_version", Q3LIGHT_VERSION);
-        e.set("_q3light_cmdline", options.commandLine);
+        e.set("_q3light_cmdline", settings.commandLine);
         // Engines with deluxe mapping (ioquake3) look for this key to pair the pages.
         if (deluxe) e.set("deluxeMapping", "1");
         if (result.hasGrid && result.gridDimensions.grown) {
@@ -192,12 +203,11 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
 
 std::vector<uint8_t> approximableSurfaces(const bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
                                           const LightmapLayout& layout, const LuxelLight& luxels,
-                                          const std::vector<glm::vec3>& vertexLight,
-                                          const LightOptions& options) {
+                                          const std::vector<glm::vec3>& vertexLight, int approx,
+                                          const ColourPipeline& colour) {
     std::vector<uint8_t> out(bsp.surfaces.size(), 0);
-    if (options.approx <= 0) return out;
-    const ColourPipeline colour = colourPipeline(options);
-    const float tolerance = float(options.approx);
+    if (approx <= 0) return out;
+    const float tolerance = float(approx);
     for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
         const LuxelGrid& g = layout.grids[gi];
         const bsp::Surface& s = bsp.surfaces[size_t(g.surface)];

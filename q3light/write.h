@@ -43,20 +43,33 @@ struct StoreSummary {
 
 ColourPipeline colourPipeline(const LightOptions& options);
 
+// What the write stage takes from the options.
+struct OutputSettings {
+    ColourPipeline colour;    // -gamma, -exposure, -compensate
+    bool external = false;    // -external, or -lightmapsize above 128
+    std::string outputPath;   // where the BSP goes
+    std::string lightmapDir;  // -lightmapdir (empty: maps/<map>)
+    bool vertexColours = true; // not -novertex
+    bool keepLights = false;  // -keeplights / worldspawn _keepLights
+    std::string commandLine;  // recorded in worldspawn
+    bool backup = true;       // keep the overwritten BSP as .bak
+};
+OutputSettings outputSettings(const LightOptions& options);
+
 // Rewrites `bsp`'s lighting from `result` (the input geometry is not touched, except that external
 // lightmaps point surfaces at generated shaders: external_lightmaps.h). Pages of lightmaps (and with
 // -deluxe their direction pages, interleaved: page 2k light, 2k + 1 directions, lightmapNum doubled) go to
 // the lightmaps lump when they are 128 × 128 and not -external, else to external images.
 StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
-                           const LightingResult& result, const LightOptions& options);
+                           const LightingResult& result, const OutputSettings& settings);
 
 // -approx N: marks the planar and soup surfaces whose every mapped luxel, after the byte conversion, is
 // within N (per channel) of the light interpolated from their vertices over their triangles; they become
 // vertex lit. Returns per surface 1 for those. `vertexLight` per draw vertex, as computeVertexLight gives it.
 std::vector<uint8_t> approximableSurfaces(const bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
                                           const LightmapLayout& layout, const LuxelLight& luxels,
-                                          const std::vector<glm::vec3>& vertexLight,
-                                          const LightOptions& options);
+                                          const std::vector<glm::vec3>& vertexLight, int approx,
+                                          const ColourPipeline& colour);
 
 // Removes the marked surfaces' grids from the layout and the per-grid data, re-packing the rest (which keep
 // their luxels): allocateLightmaps runs again on the remaining `requests` (those the layout was made from, in

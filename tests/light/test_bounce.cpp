@@ -35,6 +35,13 @@ double geometricSum(double r, int n) {
     return sum;
 }
 
+// A test map as `q3light -bounce 1 ARGS` loads it: with -bounce every surface's reflectance is decoded from
+// its colour image (each test runs the solver with its own BounceSettings).
+LoadedMap loadBounceMap(const std::string& name, std::vector<std::string> args = {}) {
+    args.insert(args.end(), {"-bounce", "1"});
+    return q3test::loadTestMap(name, std::move(args));
+}
+
 void setReflectance(LoadedMap& m, float rho) {
     for (q3l::SurfaceMaterial& material : m.scene->materials)
         material.reflectance = glm::vec3(rho);
@@ -84,7 +91,7 @@ double meanMappedLuxel(const q3l::LightmapLayout& layout, const LuxelLight& ligh
 }
 
 TEST(BounceFurnace, GeometricSeriesForSeveralReflectancesAndBounces) {
-    LoadedMap m = q3test::loadTestMap("furnace", {"-backsplash", "0", "0"});
+    LoadedMap m = loadBounceMap("furnace", {"-backsplash", "0", "0"});
     constexpr double E = 37.5;
     constexpr int kRays = 256;
     for (const float rho : {0.5f, 0.9f, 0.99f}) {
@@ -132,7 +139,7 @@ TEST(BounceFurnace, GeometricSeriesForSeveralReflectancesAndBounces) {
 }
 
 TEST(BounceFurnace, ErrorFallsLikeInverseSquareRootOfRays) {
-    LoadedMap m = q3test::loadTestMap("furnace", {"-backsplash", "0", "0"});
+    LoadedMap m = loadBounceMap("furnace", {"-backsplash", "0", "0"});
     setReflectance(m, 0.9f);
     const double r = kDefaultScale * 0.9, E = 37.5;
     constexpr int kBounces = 2;
@@ -172,7 +179,7 @@ TEST(BounceFurnace, ErrorFallsLikeInverseSquareRootOfRays) {
 
 // Σ_i A_i ΔL_i = Σ_j A_j r_j E_j for one bounce in a closed room: every ray lands.
 void checkEnergyConservation(const char* map, std::vector<std::string> args, double tolerance) {
-    LoadedMap m = q3test::loadTestMap(map, std::move(args));
+    LoadedMap m = loadBounceMap(map, std::move(args));
     m.lightDirect();
     BounceSettings settings;
     settings.maxBounces = 1;
@@ -210,7 +217,7 @@ TEST(BounceEnergy, ConservedInClosedRooms) {
 
 TEST(BounceStability, StressBrightConvergesTowardItsLimit) {
     // ρ = 252/255 = 0.988 with the bounce scale that makes r = ρ: the series converges slowly, to 7.5/(1−r).
-    LoadedMap m = q3test::loadTestMap("stress_bright", {"-backsplash", "0", "0"});
+    LoadedMap m = loadBounceMap("stress_bright", {"-backsplash", "0", "0"});
     BounceSettings settings;
     settings.bounceScale = float(0.25 / kDefaultScale);
     settings.maxBounces = 1000;
@@ -245,7 +252,7 @@ TEST(BounceStability, StressBrightConvergesTowardItsLimit) {
 }
 
 TEST(BounceStability, AlbedoNearOneStaysFinite) {
-    LoadedMap m = q3test::loadTestMap("furnace", {"-backsplash", "0", "0"});
+    LoadedMap m = loadBounceMap("furnace", {"-backsplash", "0", "0"});
     setReflectance(m, float(0.999 / kDefaultScale));
     BounceSettings settings;
     settings.maxBounces = 60;
@@ -265,7 +272,7 @@ TEST(BounceStability, AlbedoNearOneStaysFinite) {
 }
 
 TEST(BounceStability, RefusesReflectanceOfOneOrMore) {
-    LoadedMap m = q3test::loadTestMap("furnace", {"-backsplash", "0", "0"});
+    LoadedMap m = loadBounceMap("furnace", {"-backsplash", "0", "0"});
     setReflectance(m, float(1.0 / kDefaultScale));
     BounceSettings settings;
     settings.maxBounces = 2;
@@ -345,7 +352,7 @@ TEST(BounceStability, TinyHugeAndSliverPatchesStayFinite) {
 
 TEST(BounceStability, RealStressMapsStayFinite) {
     for (const char* map : {"stress_tiny", "stress_huge"}) {
-        LoadedMap m = q3test::loadTestMap(map);
+        LoadedMap m = loadBounceMap(map);
         m.lightDirect();
         BounceSettings settings;
         settings.maxBounces = 3;
@@ -367,7 +374,7 @@ TEST(BounceStability, RealStressMapsStayFinite) {
 }
 
 TEST(BounceCornell, RedAndGreenBleedOntoTheFloor) {
-    LoadedMap m = q3test::loadTestMap("cornell_bright");
+    LoadedMap m = loadBounceMap("cornell_bright");
     m.lightDirect();
     BounceSettings settings;
     settings.maxBounces = 2;
@@ -523,7 +530,7 @@ TEST(BounceCurved, BezierFloorTakesPartLikeAFlatOne) {
 }
 
 TEST(BounceDeterminism, SameLightForAnyThreadCount) {
-    LoadedMap m = q3test::loadTestMap("cornell_bright");
+    LoadedMap m = loadBounceMap("cornell_bright");
     m.lightDirect();
     BounceSettings settings;
     settings.maxBounces = 3;
@@ -551,7 +558,7 @@ TEST(BounceDeterminism, SameLightForAnyThreadCount) {
 }
 
 TEST(BounceDeterminism, ZeroBouncesLeaveTheLightAlone) {
-    LoadedMap m = q3test::loadTestMap("cornell_bright");
+    LoadedMap m = loadBounceMap("cornell_bright");
     m.lightDirect();
     BounceSettings settings;
     settings.maxBounces = 0;
@@ -565,7 +572,7 @@ TEST(BounceDeterminism, ZeroBouncesLeaveTheLightAlone) {
 TEST(BounceBinary, FurnaceLightmapsFollowTheSeries) {
     // The expected value uses the direct pass's own area-weighted mean light (its luxels on the faces'
     // edges read low, which lowers what is reflected), and the material's reflectance: 230/255 · 0.5515.
-    LoadedMap m = q3test::loadTestMap("furnace", {"-backsplash", "0", "0"});
+    LoadedMap m = loadBounceMap("furnace", {"-backsplash", "0", "0"});
     m.lightDirect();
     const q3l::PatchSet patches(*m.scene, m.layout);
     double weighted = 0, area = 0;

@@ -1,6 +1,6 @@
-// Helpers for the radiosity tests: a test map loaded into the library's phases the way compile.cpp runs
-// them (scene, tracer, lights, lightmaps, direct light), so that a test can change the materials or the
-// direct light before solving the bounces.
+// Helpers for the radiosity tests: a test map run through the pipeline's stages (q3l::LightCompile) up to
+// the lightmap layout, so that a test can change the materials or the direct light before solving the
+// bounces.
 #pragma once
 
 #include <algorithm>
@@ -14,35 +14,42 @@
 #include <gtest/gtest.h>
 
 #include "bsp/bsp.h"
-#include "bsp/map_file.h"
-#include "bsp/shader_script.h"
-#include "bsp/srf.h"
 #include "q3light/bounce.h"
 #include "q3light/direct.h"
 #include "q3light/lightmap_alloc.h"
 #include "q3light/lights.h"
 #include "q3light/options.h"
+#include "q3light/pipeline.h"
 #include "q3light/scene.h"
 #include "q3light/trace_embree.h"
 #include "support/test_support.h"
 
 namespace q3test {
 
+// A map run through the pipeline's stages up to the lightmap layout (q3l::LightCompile, as q3light runs
+// it), with short names for what the tests use. The references point into `compile`.
 struct LoadedMap {
-    q3l::LightOptions options;
-    std::unique_ptr<bsp::FileSystem> fs;
-    std::unique_ptr<bsp::ShaderLibrary> shaders; // the materials point into it
-    std::unique_ptr<bsp::Bsp> bsp;
-    std::unique_ptr<q3l::Scene> scene;
-    std::unique_ptr<q3l::RayTracer> tracer;
-    q3l::LightSet lights;
-    q3l::LightmapLayout layout;
+    explicit LoadedMap(q3l::LightOptions options)
+        : compile(std::make_unique<q3l::LightCompile>(std::move(options))), options(compile->options()),
+          lights(compile->lights()), layout(compile->result().layout) {
+        compile->runThrough(q3l::Stage::Layout);
+        scene = &compile->scene();
+        tracer = &compile->tracer();
+        bsp = &compile->bsp();
+    }
+    std::unique_ptr<q3l::LightCompile> compile;
+    q3l::LightOptions& options;
+    q3l::LightSet& lights;
+    q3l::LightmapLayout& layout;
+    q3l::Scene* scene = nullptr;
+    const q3l::RayTracer* tracer = nullptr;
+    bsp::Bsp* bsp = nullptr;
     q3l::LuxelLight direct; // filled by lightDirect()
 
+    // The direct stage's luxels (direct light, floodlight, dirt) with the map's options.
     void lightDirect() {
-        const q3l::DirectLighting direct(*scene, lights, *tracer);
-        q3l::LightmapDirectStats stats;
-        this->direct = q3l::lightLuxels(direct, layout, options, stats);
+        direct =
+            q3l::lightDirect(compile->direct(), *scene, *tracer, layout, q3l::directSettings(options)).luxels;
     }
 };
 
@@ -66,36 +73,12 @@ inline LoadedMap loadOpenArenaMap(const std::string& path, std::vector<std::stri
     return loadMapWith(std::move(argv));
 }
 
-// The phases up to the lightmap layout for a q3light command line.
+// The stages up to the lightmap layout for a q3light command line.
 inline LoadedMap loadMapWith(std::vector<std::string> argv) {
     std::vector<char*> pointers;
     for (std::string& a : argv)
         pointers.push_back(a.data());
-    LoadedMap out;
-    out.options = *q3l::parseLightOptions(int(pointers.size()), pointers.data());
-    // These scenes are for the bounce solver: their materials need the reflectance, which buildScene
-    // decodes only when bounce is on.
-    out.options.bounce = std::max(out.options.bounce, 1);
-    out.bsp = std::make_unique<bsp::Bsp>(bsp::readBsp(out.options.bspPath));
-    std::vector<bsp::Entity> lightEntities;
-    for (const bsp::MapEntity& e : bsp::readMap(out.options.mapPath).entities)
-        lightEntities.push_back(e.entity);
-    const auto srf =
-        bsp::readSrfIfPresent(std::filesystem::path(out.options.bspPath).replace_extension(".srf").string());
-    out.fs = std::make_unique<bsp::FileSystem>(
-        bsp::FileSystemOptions{out.options.basePaths, out.options.baseGame, out.options.game});
-    out.shaders = std::make_unique<bsp::ShaderLibrary>(bsp::ShaderLibrary::loadAll(*out.fs));
-    out.scene = std::make_unique<q3l::Scene>(
-        q3l::buildScene(*out.bsp, *out.shaders, *out.fs, srf, std::move(lightEntities), out.options));
-    out.tracer = std::make_unique<q3l::RayTracer>(*out.scene);
-    out.lights = q3l::createLights(*out.scene, out.options);
-    std::vector<q3l::LightmapRequest> requests;
-    for (size_t i = 0; i < out.bsp->surfaces.size(); ++i)
-        if (out.scene->materials[i].mode == q3l::LightingMode::Lightmap)
-            requests.push_back(
-                {int(i), out.scene->materials[i].sampleSize, out.scene->materials[i].lightmapAxis});
-    out.layout = q3l::allocateLightmaps(*out.bsp, requests, out.options.lightmapSize);
-    return out;
+    return LoadedMap(*q3l::parseLightOptions(int(pointers.size()), pointers.data()));
 }
 
 // Direct light of `value` on every luxel (what the furnace's direct pass gives, without its noise).

@@ -261,7 +261,7 @@ TEST(Packets, PrecomputedPieceTreesGiveThePiecesOfTheSplitPerPoint) {
     // A fine q3map_lightSubdivide: deep trees, and past their budget the split per point.
     for (q3l::SurfaceMaterial& material : m.scene->materials)
         material.lightSubdivide = 4.0f;
-    m.lights = q3l::createLights(*m.scene, m.options);
+    m.lights = q3l::createLights(*m.scene, q3l::lightSettings(m.options));
     ASSERT_FALSE(m.lights.emitters.empty());
     size_t precomputed = 0;
     for (const q3l::EmitterPiece& p : m.lights.emitterPieces)
@@ -274,7 +274,7 @@ TEST(Packets, PrecomputedPieceTreesGiveThePiecesOfTheSplitPerPoint) {
     auto light = [&](const q3l::LightSet& lights) {
         const q3l::DirectLighting direct(*m.scene, lights, *m.tracer);
         q3l::LightmapDirectStats stats;
-        return std::make_pair(q3l::lightLuxels(direct, m.layout, m.options, stats), stats.direct.shadowRays);
+        return std::make_pair(q3l::lightLuxels(direct, m.layout, q3l::luxelSettings(m.options), stats), stats.direct.shadowRays);
     };
     const auto [full, fullRays] = light(m.lights);
     const auto [cut, cutRays] = light(rootsOnly);

@@ -54,9 +54,8 @@ q3l::LuxelLight sunlit(const q3test::SyntheticScene& s) {
     sun.intensity = kSun;
     lights.suns.push_back(sun);
     const q3l::DirectLighting direct(*s.scene, lights, *s.tracer);
-    q3l::LightOptions options;
     q3l::LightmapDirectStats stats;
-    return q3l::lightLuxels(direct, s.layout, options, stats);
+    return q3l::lightLuxels(direct, s.layout, q3l::LuxelSettings{}, stats);
 }
 
 struct Shading {

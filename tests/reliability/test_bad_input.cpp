@@ -101,22 +101,22 @@ const std::vector<Case>& cases() {
          [](const Workspace& w) {
              return lightArgs(w, {"-threads", "100000"});
          },
-         2, "--threads: Value 100000 not in range 0 to 1024"},
+         2, "-threads: '100000' is outside 0 to 1024"},
         {"samplesize_zero",
          [](const Workspace& w) {
              return lightArgs(w, {"-samplesize", "0"});
          },
-         2, "--samplesize: Value 0 not in range"},
+         2, "-samplesize: '0' is outside 1 to 1024"},
         {"samplesize_nan",
          [](const Workspace& w) {
              return lightArgs(w, {"-samplesize", "nan"});
          },
-         2, "--samplesize"},
+         2, "-samplesize: 'nan' is not a finite number"},
         {"negative_bounce",
          [](const Workspace& w) {
              return lightArgs(w, {"-bounce", "-1"});
          },
-         2, "--bounce: Value -1 not in range"},
+         2, "-bounce: '-1' is outside 0 to 1000"},
         {"missing_map",
          [](const Workspace& w) {
              return std::vector<std::string>{"-light", (w.maps() / "missing.map").string()};

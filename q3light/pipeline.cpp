@@ -1,0 +1,349 @@
+#include "q3light/pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include <glm/geometric.hpp>
+#include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
+
+#include "bsp/error.h"
+#include "bsp/map_file.h"
+#include "q3light/deluxe.h"
+#include "q3light/external_lightmaps.h"
+#include "q3light/phong.h"
+#include "q3light/vertexlight.h"
+
+namespace q3l {
+
+namespace {
+
+std::vector<bsp::Entity> loadLightEntities(const LightOptions& options,
+                                           const std::vector<bsp::Entity>& bspEntities) {
+    std::vector<bsp::Entity> lights;
+    if (std::filesystem::exists(options.mapPath)) {
+        const bsp::MapFile map = bsp::readMap(options.mapPath);
+        for (const bsp::MapEntity& e : map.entities)
+            lights.push_back(e.entity); // all entities: lights plus their targets
+        return lights;
+    }
+    spdlog::warn("{}: no .map beside the BSP; using the light entities of the BSP itself", options.mapPath);
+    return bspEntities;
+}
+
+// `after` × dirt where the light was added after the dirt factors were taken: what a stage added to
+// `before` is darkened like the rest.
+void darkenAddedLight(const DirtMaps& dirt, const std::vector<std::vector<glm::vec3>>& before,
+                      LuxelLight& after) {
+    for (size_t gi = 0; gi < dirt.grids.size(); ++gi)
+        for (size_t k = 0; k < dirt.grids[gi].size(); ++k) {
+            glm::vec3& c = after.grids[gi][k];
+            c = before[gi][k] + (c - before[gi][k]) * dirt.grids[gi][k];
+        }
+}
+
+// Vertex-lit surfaces gather the solved radiosity at each vertex (lightmapped ones read their luxels).
+void addVertexBounce(const Scene& scene, const BounceSolution& bounce, std::vector<glm::vec3>& vertexLight) {
+    forEachVertexSample(
+        scene, [&](size_t si) { return scene.materials[si].mode == LightingMode::Vertex; },
+        [&](size_t v, const glm::vec3& p, const glm::vec3& n) {
+            vertexLight[v] += bounce.indirectAt(p, n, 64);
+        });
+}
+
+// -bouncegrid: each cell's incoming bounced light split into directed and ambient parts the way the
+// direct lights are (lightgrid.h), along the cell's existing dominant direction (without the extra eighth
+// of the directed colour, which q3map2 adds for direct light only).
+void addGridBounce(const BounceSolution& bounce, const GridDimensions& dims,
+                   std::vector<GridCellLight>& cells) {
+    tbb::parallel_for(size_t(0), cells.size(), [&](size_t index) {
+        const int x = int(index % size_t(dims.counts[0]));
+        const int y = int(index / size_t(dims.counts[0]) % size_t(dims.counts[1]));
+        const int z = int(index / (size_t(dims.counts[0]) * size_t(dims.counts[1])));
+        const glm::vec3 p = dims.origin + glm::vec3(float(x), float(y), float(z)) * dims.size;
+        GridCellLight& cell = cells[index];
+        bounce.forEachIncoming(p, 64, [&](const glm::vec3& dir, const glm::vec3& colour) {
+            const float along = std::max(glm::dot(dir, cell.direction), 0.0f);
+            cell.directed += colour * along;
+            cell.ambient += colour * (1.0f - along) * kGridAmbientShare;
+        });
+    });
+}
+
+void addVertexDirt(const bsp::Bsp& bsp, const Scene& scene, const RayTracer& tracer,
+                   const DirtSettings& settings, std::vector<glm::vec3>& vertexLight) {
+    const std::vector<float> vertexDirt = computeVertexDirt(scene, tracer, settings);
+    for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
+        if (scene.materials[i].mode != LightingMode::Vertex) continue;
+        const bsp::Surface& s = bsp.surfaces[i];
+        for (int k = 0; k < s.numVerts; ++k)
+            vertexLight[size_t(s.firstVert + k)] *= vertexDirt[size_t(s.firstVert + k)];
+    }
+}
+
+// Light may cross a seam only where nothing stands between the two luxels' sample points.
+SeamStats stitch(const Scene& scene, const RayTracer& tracer, LightingResult& result) {
+    const SeamConnected connected = [&](const glm::vec3& pa, const glm::vec3& na, const glm::vec3& pb,
+                                        const glm::vec3& nb) {
+        const glm::vec3 a = liftSamplePoint(scene, pa, na), b = liftSamplePoint(scene, pb, nb);
+        const float distance = glm::length(b - a);
+        if (distance <= RayTracer::startOffset(a)) return true;
+        return tracer.intersect(a, (b - a) / distance, distance).hit == false;
+    };
+    return stitchSeams(result.layout, result.luxels.grids, connected);
+}
+
+// The original stays as foo.bsp.bak when it is overwritten (a hard link when possible, else a copy), made
+// before the new file is renamed over it.
+void keepBackup(const std::string& path) {
+    if (!std::filesystem::exists(path)) return;
+    const std::string backupPath = path + ".bak";
+    std::error_code ec;
+    std::filesystem::remove(backupPath, ec);
+    std::filesystem::create_hard_link(path, backupPath, ec);
+    if (ec) std::filesystem::copy_file(path, backupPath, ec);
+    if (ec) throw bsp::FormatError(backupPath, "cannot write the backup: " + ec.message());
+}
+
+// Runs `work` and appends its wall time to `phases` under `name`.
+template <typename Work> void timed(PhaseTimes& phases, const char* name, Work&& work) {
+    const auto start = std::chrono::steady_clock::now();
+    work();
+    phases.emplace_back(name,
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+}
+
+} // namespace
+
+const char* stageName(Stage stage) {
+    switch (stage) {
+    case Stage::Load:
+        return "load";
+    case Stage::Scene:
+        return "scene";
+    case Stage::Lights:
+        return "lights";
+    case Stage::Layout:
+        return "lightmaps";
+    case Stage::Direct:
+        return "direct light";
+    case Stage::Bounce:
+        return "bounce";
+    case Stage::Finish:
+        return "finish";
+    case Stage::Write:
+        return "write";
+    }
+    return "?";
+}
+
+MapInput loadMapInput(LightOptions& options) {
+    MapInput in;
+    in.bsp = std::make_unique<bsp::Bsp>(bsp::readBsp(options.bspPath));
+    const std::vector<bsp::Entity> bspEntities = bsp::parseEntities(in.bsp->entities, options.bspPath);
+    if (const int world = bsp::findEntity(bspEntities, "worldspawn"); world >= 0)
+        in.worldspawnWarnings = applyWorldspawnKeys(options, bspEntities[size_t(world)], options.bspPath);
+    in.lightEntities = loadLightEntities(options, bspEntities);
+    in.srf = bsp::readSrfIfPresent(std::filesystem::path(options.bspPath).replace_extension(".srf").string());
+    in.files = std::make_unique<bsp::FileSystem>(
+        bsp::FileSystemOptions{options.basePaths, options.baseGame, options.game});
+    in.shaders = std::make_unique<bsp::ShaderLibrary>(bsp::ShaderLibrary::loadAll(*in.files));
+    // A BSP lit before with -external points at generated shaders: back to the shaders it was built with.
+    restoreBaseShaders(*in.bsp, *in.shaders);
+    return in;
+}
+
+LayoutSettings layoutSettings(const LightOptions& options) {
+    return {options.sampleScale, options.minSampleSize, options.lightmapSize, shadeAngleDegrees(options)};
+}
+
+LightmapLayout layoutLightmaps(bsp::Bsp& bsp, const Scene& scene, const LayoutSettings& settings,
+                               std::vector<LightmapRequest>& requests) {
+    // Phong shading: smoothed vertex normals (q3map_shadeAngle, -shade/-shadeangle) before the luxel
+    // normals are interpolated from them.
+    smoothNormals(bsp, scene, settings.shadeAngleDegrees);
+    requests.clear();
+    for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
+        const SurfaceMaterial& m = scene.materials[i];
+        if (m.mode != LightingMode::Lightmap) continue;
+        // -samplescale multiplies every surface's sample size; -minsamplesize stays the floor.
+        requests.push_back(
+            {int(i), std::max(m.sampleSize * settings.sampleScale, settings.minSampleSize), m.lightmapAxis});
+    }
+    return allocateLightmaps(bsp, requests, settings.pageSize);
+}
+
+DirectSettings directSettings(const LightOptions& options) {
+    DirectSettings s;
+    s.luxels = luxelSettings(options);
+    s.floodlight = floodlightSettings(options);
+    if (options.dirty) s.dirt = dirtSettings(options);
+    s.deluxe = deluxeMaps(options);
+    s.deluxeTangentSpace = options.deluxeMode == 1;
+    return s;
+}
+
+DirectResult lightDirect(const DirectLighting& direct, const Scene& scene, const RayTracer& tracer,
+                         const LightmapLayout& layout, const DirectSettings& settings) {
+    DirectResult out;
+    timed(out.phases, "direct light",
+          [&] { out.luxels = lightLuxels(direct, layout, settings.luxels, out.stats); });
+    // Floodlight adds to the direct light; dirt then darkens both (and, in the bounce stage, what bounces).
+    if (settings.floodlight)
+        timed(out.phases, "floodlight",
+              [&] { addLuxelFloodlight(scene, tracer, layout, *settings.floodlight, out.luxels.grids); });
+    if (settings.dirt)
+        timed(out.phases, "dirt", [&] {
+            out.dirt = computeLuxelDirt(scene, tracer, layout, *settings.dirt);
+            for (size_t gi = 0; gi < out.dirt.grids.size(); ++gi)
+                for (size_t k = 0; k < out.dirt.grids[gi].size(); ++k)
+                    out.luxels.grids[gi][k] *= out.dirt.grids[gi][k];
+        });
+    if (settings.deluxe)
+        timed(out.phases, "deluxe",
+              [&] { out.deluxe = computeDeluxeDirections(direct, layout, settings.deluxeTangentSpace); });
+    return out;
+}
+
+std::optional<BounceSolution> lightBounce(const Scene& scene, const RayTracer& tracer,
+                                          const LightmapLayout& layout, const BounceSettings& settings,
+                                          const DirtMaps& dirt, LuxelLight& luxels, BounceStats& stats) {
+    if (settings.maxBounces <= 0) return std::nullopt;
+    // Dirt applies to all light, bounced light too: what the bounce adds is darkened like the rest.
+    std::vector<std::vector<glm::vec3>> beforeBounce;
+    if (!dirt.grids.empty()) beforeBounce = luxels.grids;
+    std::optional<BounceSolution> solution(solveBounce(scene, tracer, layout, luxels, settings, stats));
+    if (!dirt.grids.empty()) darkenAddedLight(dirt, beforeBounce, luxels);
+    return solution;
+}
+
+FinishSettings finishSettings(const LightOptions& options) {
+    FinishSettings s;
+    s.seams = !options.noSeams;
+    s.dirtyVertices = options.dirty;
+    s.dirt = dirtSettings(options);
+    s.floodlight = floodlightSettings(options);
+    s.approx = options.approx;
+    s.colour = colourPipeline(options);
+    s.grid = !options.noGrid;
+    s.gridSize = options.gridSize;
+    s.bounceGrid = options.bounceGrid;
+    return s;
+}
+
+void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& scene, const RayTracer& tracer,
+                    const BounceSolution* bounce, const FinishSettings& settings,
+                    std::span<const LightmapRequest> requests, LightingResult& result, FinishStats& stats) {
+    if (settings.seams) timed(stats.phases, "seams", [&] { stats.seams = stitch(scene, tracer, result); });
+
+    timed(stats.phases, "vertex light", [&] {
+        result.vertexLight = computeVertexLight(direct, result.layout, result.luxels, stats.vertex);
+        if (bounce) addVertexBounce(scene, *bounce, result.vertexLight);
+        if (settings.floodlight) addVertexFloodlight(scene, tracer, *settings.floodlight, result.vertexLight);
+        if (settings.dirtyVertices) addVertexDirt(bsp, scene, tracer, settings.dirt, result.vertexLight);
+    });
+
+    if (settings.approx > 0) {
+        const std::vector<uint8_t> approximable =
+            approximableSurfaces(bsp, scene, direct.lights(), result.layout, result.luxels,
+                                 result.vertexLight, settings.approx, settings.colour);
+        stats.approximated = int(std::count(approximable.begin(), approximable.end(), uint8_t(1)));
+        dropApproximatedGrids(bsp, requests, approximable, result);
+    }
+
+    if (settings.grid)
+        timed(stats.phases, "light grid", [&] {
+            result.gridDimensions = gridDimensions(scene.worldMins, scene.worldMaxs, settings.gridSize);
+            result.grid = computeLightGrid(direct, result.gridDimensions, stats.grid);
+            if (bounce && settings.bounceGrid) addGridBounce(*bounce, result.gridDimensions, result.grid);
+            result.hasGrid = true;
+        });
+}
+
+StoreSummary writeLitMap(bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
+                         const LightingResult& result, const OutputSettings& settings) {
+    const StoreSummary stored = storeLighting(bsp, scene, lights, result, settings);
+    validateBsp(bsp, settings.outputPath);
+    if (settings.backup) keepBackup(settings.outputPath);
+    bsp::writeBspAtomic(bsp, settings.outputPath);
+    return stored;
+}
+
+LightCompile::LightCompile(LightOptions options) : options_(std::move(options)) {}
+
+LightCompile::~LightCompile() = default;
+
+void LightCompile::runThrough(Stage last) {
+    const int from = last_ ? int(*last_) + 1 : 0;
+    for (int s = from; s <= int(last); ++s)
+        run(Stage(s));
+}
+
+void LightCompile::run(Stage stage) {
+    spdlog::info("{} ...", stageName(stage));
+    PhaseTimes own;
+    timed(own, stageName(stage), [&] { runStage(stage); });
+    spdlog::info("{}: {:.2f} s", stageName(stage), own.back().second);
+    // The direct and finish stages are listed by their parts.
+    const PhaseTimes& parts = stage == Stage::Direct   ? directPhases_
+                              : stage == Stage::Finish ? report_.finish.phases
+                                                       : own;
+    report_.phases.insert(report_.phases.end(), parts.begin(), parts.end());
+    last_ = stage;
+}
+
+void LightCompile::runStage(Stage stage) {
+    switch (stage) {
+    case Stage::Load:
+        input_ = loadMapInput(options_);
+        for (const std::string& w : input_.worldspawnWarnings)
+            spdlog::warn("{}", w);
+        for (const auto& e : input_.shaders->errors())
+            spdlog::warn("{}:{}: {}", e.file, e.line, e.message);
+        break;
+    case Stage::Scene:
+        scene_ =
+            std::make_unique<Scene>(buildScene(*input_.bsp, *input_.shaders, *input_.files, input_.srf,
+                                               std::move(input_.lightEntities), sceneSettings(options_)));
+        tracer_ = std::make_unique<RayTracer>(*scene_);
+        break;
+    case Stage::Lights:
+        lights_ = createLights(*scene_, lightSettings(options_));
+        direct_ = std::make_unique<DirectLighting>(*scene_, lights_, *tracer_);
+        spdlog::info("{} surfaces, {} occluder triangles ({} sky, {} filtering); {} point lights, {} suns, "
+                     "{} area-light triangles",
+                     input_.bsp->surfaces.size(), scene_->opaque.triangleCount(), scene_->sky.triangleCount(),
+                     scene_->filtered.triangleCount(), lights_.points.size(), lights_.suns.size(),
+                     lights_.areas.size());
+        break;
+    case Stage::Layout:
+        result_.layout = layoutLightmaps(*input_.bsp, *scene_, layoutSettings(options_), requests_);
+        break;
+    case Stage::Direct: {
+        const DirectSettings settings = directSettings(options_);
+        DirectResult direct = lightDirect(*direct_, *scene_, *tracer_, result_.layout, settings);
+        result_.luxels = std::move(direct.luxels);
+        result_.deluxe = std::move(direct.deluxe);
+        dirt_ = std::move(direct.dirt);
+        report_.direct = direct.stats;
+        report_.floodlight = settings.floodlight;
+        directPhases_ = std::move(direct.phases);
+        break;
+    }
+    case Stage::Bounce:
+        bounce_ = lightBounce(*scene_, *tracer_, result_.layout, bounceSettings(options_), dirt_,
+                              result_.luxels, report_.bounce);
+        break;
+    case Stage::Finish:
+        finishLighting(*input_.bsp, *direct_, *scene_, *tracer_, bounce_ ? &*bounce_ : nullptr,
+                       finishSettings(options_), requests_, result_, report_.finish);
+        break;
+    case Stage::Write:
+        report_.stored = writeLitMap(*input_.bsp, *scene_, lights_, result_, outputSettings(options_));
+        break;
+    }
+}
+
+} // namespace q3l
