@@ -2,17 +2,9 @@
 // Combines texture (Od), baked light (Ia) and the dynamic terms per view mode, then applies the depth cue.
 #pragma include "lighting.glsl"
 
-in VertexData {
-    vec3 worldPosition;
-    vec3 normal;
-    vec2 st;
-    vec2 lightmapSt;
-    vec4 bakedColor;
-    flat float lightmapLayer;
-    flat vec3 heat;
-    SHADED vec3 diffuseLight;
-    SHADED vec3 specularLight;
-} fragmentIn;
+#define VERTEX_DATA_BLOCK in VertexData
+#define VERTEX_DATA_NAME fragmentIn
+#pragma include "vertex_data.glsl"
 
 // 0 engine (texture × baked), 1 baked light only, 2 texture only, 3 dynamic (Phong model),
 // 4 diff heat map, 5 solid colour (wireframe overlay).

@@ -6,29 +6,13 @@
 layout(triangles) in;
 layout(triangle_strip, max_vertices = 3) out;
 
-in VertexData {
-    vec3 worldPosition;
-    vec3 normal;
-    vec2 st;
-    vec2 lightmapSt;
-    vec4 bakedColor;
-    flat float lightmapLayer;
-    flat vec3 heat;
-    SHADED vec3 diffuseLight;
-    SHADED vec3 specularLight;
-} vertexIn[];
+#define VERTEX_DATA_BLOCK in VertexData
+#define VERTEX_DATA_NAME vertexIn[]
+#pragma include "vertex_data.glsl"
 
-out VertexData {
-    vec3 worldPosition;
-    vec3 normal;
-    vec2 st;
-    vec2 lightmapSt;
-    vec4 bakedColor;
-    flat float lightmapLayer;
-    flat vec3 heat;
-    SHADED vec3 diffuseLight;
-    SHADED vec3 specularLight;
-} vertexOut;
+#define VERTEX_DATA_BLOCK out VertexData
+#define VERTEX_DATA_NAME vertexOut
+#pragma include "vertex_data.glsl"
 
 void main() {
     vec3 p0 = vertexIn[0].worldPosition;

@@ -13,21 +13,15 @@ layout(location = 6) in vec3 aHeat;
 
 uniform mat4 uViewProjection;
 uniform int uShading; // 1: Gouraud (light here), 2: Phong (light per fragment), 0: none
+uniform bool uFollowEye; // positions are relative to the eye (the engine's sky box)
 
-out VertexData {
-    vec3 worldPosition;
-    vec3 normal;
-    vec2 st;
-    vec2 lightmapSt;
-    vec4 bakedColor;
-    flat float lightmapLayer;
-    flat vec3 heat;
-    SHADED vec3 diffuseLight;
-    SHADED vec3 specularLight;
-} vertexOut;
+#define VERTEX_DATA_BLOCK out VertexData
+#define VERTEX_DATA_NAME vertexOut
+#pragma include "vertex_data.glsl"
 
 void main() {
-    vertexOut.worldPosition = aPosition;
+    vec3 position = uFollowEye ? aPosition + uEye : aPosition;
+    vertexOut.worldPosition = position;
     vertexOut.normal = aNormal;
     vertexOut.st = aSt;
     vertexOut.lightmapSt = aLightmapSt;
@@ -37,8 +31,8 @@ void main() {
     vec3 diffuse = vec3(0.0);
     vec3 specular = vec3(0.0);
     if (uShading == 1)
-        dynamicLight(aPosition, normalize(aNormal), diffuse, specular);
+        dynamicLight(position, normalize(aNormal), diffuse, specular);
     vertexOut.diffuseLight = diffuse;
     vertexOut.specularLight = specular;
-    gl_Position = uViewProjection * vec4(aPosition, 1.0);
+    gl_Position = uViewProjection * vec4(position, 1.0);
 }

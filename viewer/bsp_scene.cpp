@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstring>
+#include <functional>
 #include <map>
+#include <set>
 #include <span>
+#include <tuple>
 
 #include <spdlog/spdlog.h>
 
@@ -12,7 +16,9 @@
 #include "bsp/filesystem.h"
 #include "bsp/image.h"
 #include "bsp/shader_script.h"
+#include "engine_shader.h"
 #include "lighting.h"
+#include "sky.h"
 
 namespace q3view {
 
@@ -65,28 +71,55 @@ Vertex toVertex(const PatchVertex& patchVertex, float lightmapLayer, int overbri
     return vertex;
 }
 
-// Textures by candidate list, each list loaded once: the first candidate that loads wins; none gives the
-// checker with one warning.
+// Textures by candidate list (and wrap mode), each list loaded once: the first candidate that loads wins.
 class TextureCache {
   public:
     TextureCache(const bsp::FileSystem* fileSystem, Scene& scene) : fileSystem_(fileSystem), scene_(scene) {}
 
+    // The texture, or the checker with one warning when none loads.
     int indexOf(const std::vector<std::string>& candidates) {
         if (candidates.empty() || meansWhite(candidates.front())) return -1;
-        std::string key;
-        for (const std::string& candidate : candidates)
-            key += lowerCase(candidate) + "\n";
+        if (const std::optional<int> index = tryIndex(candidates, false)) return *index;
+        const std::string key = "checker\n" + lowerCase(candidates.front());
         const auto found = indices_.find(key);
         if (found != indices_.end()) return found->second;
+        spdlog::warn("texture {} not found; using a checker", candidates.front());
+        return add(key, checkerTexture(candidates.front()));
+    }
+
+    // The texture, or nullopt when none of the candidates loads (remembered, so asked once).
+    std::optional<int> tryIndex(const std::vector<std::string>& candidates, bool clamp) {
+        std::string key = clamp ? "clamp\n" : "repeat\n";
+        for (const std::string& candidate : candidates)
+            key += lowerCase(candidate) + "\n";
+        if (const auto found = indices_.find(key); found != indices_.end()) return found->second;
+        if (missing_.count(key) > 0) return std::nullopt;
+        std::optional<TextureImage> texture = load(candidates);
+        if (!texture) {
+            missing_.insert(key);
+            return std::nullopt;
+        }
+        texture->clamp = clamp;
+        return add(key, std::move(*texture));
+    }
+
+    // A generated image, under its own name.
+    int indexOfGenerated(const std::string& name, const std::function<TextureImage()>& make) {
+        const std::string key = "generated\n" + name;
+        if (const auto found = indices_.find(key); found != indices_.end()) return found->second;
+        return add(key, make());
+    }
+
+  private:
+    int add(const std::string& key, TextureImage texture) {
         const int index = int(scene_.textures.size());
-        scene_.textures.push_back(load(candidates));
+        scene_.textures.push_back(std::move(texture));
         indices_[key] = index;
         return index;
     }
 
-  private:
-    TextureImage load(const std::vector<std::string>& candidates) const {
-        if (fileSystem_ == nullptr) return checkerTexture(candidates.front());
+    std::optional<TextureImage> load(const std::vector<std::string>& candidates) const {
+        if (fileSystem_ == nullptr) return std::nullopt;
         for (const std::string& name : candidates) {
             try {
                 if (std::optional<bsp::Image> image = bsp::loadTexture(*fileSystem_, name)) {
@@ -101,13 +134,13 @@ class TextureCache {
                 spdlog::warn("texture {} cannot be loaded ({})", name, error.what());
             }
         }
-        spdlog::warn("texture {} not found; using a checker", candidates.front());
-        return checkerTexture(candidates.front());
+        return std::nullopt;
     }
 
     const bsp::FileSystem* fileSystem_;
     Scene& scene_;
     std::map<std::string, int> indices_;
+    std::set<std::string> missing_;
 };
 
 // Where a surface's texture may come from, best first: the stage map (or the shader name), then the shader
@@ -124,6 +157,123 @@ std::vector<std::string> textureCandidates(const bsp::ShaderLibrary* shaders, co
     return candidates;
 }
 
+// The engine's shaders per (shader name, surface lighting), their images resolved through the texture cache.
+class MaterialCache {
+  public:
+    MaterialCache(const bsp::ShaderLibrary* shaders, const bsp::FileSystem* fileSystem,
+                  TextureCache& textures, Scene& scene)
+        : shaders_(shaders), fileSystem_(fileSystem), textures_(textures), scene_(scene) {}
+
+    int indexOf(const std::string& shaderName, SurfaceLighting lighting) {
+        const std::string key = lowerCase(shaderName) + "\n" + std::to_string(int(lighting));
+        if (const auto found = indices_.find(key); found != indices_.end()) return found->second;
+        const bsp::ShaderDef* script = shaders_ ? shaders_->find(shaderName) : nullptr;
+        const int index = int(scene_.materials.size());
+        scene_.materials.push_back(resolve(interpretShader(script, shaderName, lighting)));
+        indices_[key] = index;
+        return index;
+    }
+
+  private:
+    SceneShader resolve(EngineShader material) {
+        SceneShader resolved;
+        bool complete = true;
+        for (const EngineStage& stage : material.stages) {
+            std::vector<int> frames;
+            for (const StageImage& image : stage.frames) {
+                if (image.kind == StageImage::Kind::White) {
+                    frames.push_back(kTextureWhite);
+                } else if (image.kind == StageImage::Kind::Lightmap) {
+                    frames.push_back(kTextureLightmap);
+                } else if (const std::optional<int> index = textures_.tryIndex({image.name}, image.clamp)) {
+                    frames.push_back(*index);
+                } else {
+                    complete = false;
+                }
+            }
+            resolved.stageTextures.push_back(std::move(frames));
+        }
+        if (!complete) {
+            // As the engine: a shader with a missing image is replaced by the default shader.
+            spdlog::debug("shader {}: an image is missing; drawn with the default image", material.name);
+            EngineShader fallback;
+            fallback.name = material.name;
+            EngineStage stage;
+            stage.rgbGen = ColorGen::Identity;
+            stage.frames.push_back({StageImage::Kind::Texture, "*default", false});
+            fallback.stages.push_back(stage);
+            resolved.stageTextures = {{textures_.indexOfGenerated("*default", engineDefaultTexture)}};
+            material = fallback;
+        }
+        if (material.isSky) resolveSky(material, resolved);
+        resolved.material = std::move(material);
+        return resolved;
+    }
+
+    void resolveSky(const EngineShader& material, SceneShader& resolved) {
+        resolved.skyBoxComplete = !material.sky.farBox.empty();
+        for (size_t face = 0; face < 6; ++face) {
+            if (material.sky.farBox.empty()) break;
+            const std::string name = material.sky.farBox + "_" + kSkyFaceSuffixes[face];
+            const std::optional<int> index = textures_.tryIndex({name}, true);
+            resolved.skyBox[face] = index.value_or(-1);
+            if (!index) resolved.skyBoxComplete = false;
+        }
+        if (resolved.skyBoxComplete || fileSystem_ == nullptr) return;
+        // Faces without an image get one flat colour: the average of the sky's editor image.
+        const std::string image = !material.fallbackImage.empty() ? material.fallbackImage : material.name;
+        try {
+            if (const std::optional<bsp::Image> loaded = bsp::loadTexture(*fileSystem_, image)) {
+                const std::array<float, 4> average = loaded->average();
+                resolved.skyFlatColor = {average[0], average[1], average[2]};
+            }
+        } catch (const std::exception& error) {
+            spdlog::warn("sky image {} cannot be loaded ({})", image, error.what());
+        }
+        spdlog::warn("sky {}: far box images missing; drawn in the flat colour of {}", material.name, image);
+    }
+
+    const bsp::ShaderLibrary* shaders_;
+    const bsp::FileSystem* fileSystem_;
+    TextureCache& textures_;
+    Scene& scene_;
+    std::map<std::string, int> indices_;
+};
+
+SurfaceLighting surfaceLighting(const bsp::Surface& surface, int lightmapPageCount) {
+    if (surface.lightmapNum >= 0 && surface.lightmapNum < lightmapPageCount) return SurfaceLighting::Lightmap;
+    if (surface.lightmapNum == bsp::kLightmapByVertex) return SurfaceLighting::Vertex;
+    return SurfaceLighting::None;
+}
+
+// The fog volumes of the fog lump: each brush's shader gives the colour and opaque distance, its visible
+// side the plane the fog deepens below.
+std::vector<FogVolume> fogVolumes(const bsp::Bsp& map, const bsp::ShaderLibrary* shaders) {
+    std::vector<FogVolume> volumes;
+    for (const bsp::Fog& fog : map.fogs) {
+        FogVolume volume;
+        const std::string name(fog.shader, strnlen(fog.shader, sizeof fog.shader));
+        const EngineShader material =
+            interpretShader(shaders ? shaders->find(name) : nullptr, name, SurfaceLighting::None);
+        volume.color = material.fog.color;
+        volume.tcScale = 1.0f / (std::max(material.fog.depthForOpaque, 1.0f) * 8.0f);
+        if (fog.brushNum >= 0 && size_t(fog.brushNum) < map.brushes.size() && fog.visibleSide >= 0) {
+            const bsp::Brush& brush = map.brushes[size_t(fog.brushNum)];
+            const size_t side = size_t(brush.firstSide) + size_t(fog.visibleSide);
+            if (fog.visibleSide < brush.numSides && side < map.brushSides.size()) {
+                const int32_t planeNum = map.brushSides[side].planeNum;
+                if (planeNum >= 0 && size_t(planeNum) < map.planes.size()) {
+                    const bsp::Plane& plane = map.planes[size_t(planeNum)];
+                    volume.hasSurface = true;
+                    volume.plane = {-plane.normal[0], -plane.normal[1], -plane.normal[2], plane.dist};
+                }
+            }
+        }
+        volumes.push_back(volume);
+    }
+    return volumes;
+}
+
 } // namespace
 
 std::string surfaceTextureName(const bsp::ShaderLibrary* shaders, const std::string& shaderName) {
@@ -131,6 +281,10 @@ std::string surfaceTextureName(const bsp::ShaderLibrary* shaders, const std::str
         if (const bsp::ShaderDef* shader = shaders->find(shaderName))
             if (const bsp::ShaderStage* stage = firstTextureStage(*shader)) return stage->map;
     return shaderName;
+}
+
+int overbrightShift(int mapOverBrightBits, int overbrightBits) {
+    return std::max(0, mapOverBrightBits - overbrightBits);
 }
 
 std::optional<Camera> spawnCamera(const std::vector<bsp::Entity>& entities) {
@@ -148,6 +302,22 @@ std::optional<Camera> spawnCamera(const std::vector<bsp::Entity>& entities) {
         camera.pitch = -angles->x; // the engine's pitch is positive down
     }
     return camera;
+}
+
+TextureImage engineDefaultTexture() {
+    constexpr int kSize = 16; // the engine's DEFAULT_SIZE
+    TextureImage texture;
+    texture.name = "*default";
+    texture.width = texture.height = kSize;
+    texture.rgba.assign(size_t(kSize) * kSize * 4, 32);
+    for (int y = 0; y < kSize; ++y)
+        for (int x = 0; x < kSize; ++x) {
+            uint8_t* texel = &texture.rgba[(size_t(y) * kSize + size_t(x)) * 4];
+            const bool edge = x == 0 || y == 0 || x == kSize - 1 || y == kSize - 1;
+            std::fill(texel, texel + 3, edge ? uint8_t(255) : uint8_t(32));
+            texel[3] = 255;
+        }
+    return texture;
 }
 
 TextureImage checkerTexture(const std::string& name) {
@@ -187,8 +357,11 @@ Scene buildBspScene(const bsp::Bsp& map, const bsp::FileSystem* fileSystem, cons
     }
 
     TextureCache textures(fileSystem, scene);
-    // Triangles gathered per (texture, alpha test), so each becomes one draw batch.
-    std::map<std::pair<int, bool>, std::vector<uint32_t>> batchIndices;
+    MaterialCache materials(shaders, fileSystem, textures, scene);
+    scene.fogs = fogVolumes(map, shaders);
+    // Triangles gathered per (texture, alpha test, material, fog), so each becomes one draw batch.
+    std::map<std::tuple<int, bool, int, int>, std::vector<uint32_t>> batchIndices;
+    std::map<int, size_t> skyTriangles; // per sky material
     int skippedPatches = 0;
     for (size_t surfaceIndex = 0; surfaceIndex < map.surfaces.size(); ++surfaceIndex) {
         const bsp::Surface& surface = map.surfaces[surfaceIndex];
@@ -215,7 +388,11 @@ Scene buildBspScene(const bsp::Bsp& map, const bsp::FileSystem* fileSystem, cons
                                             [](const bsp::ShaderDirective& directive) {
                                                 return directive.keyword == "alphafunc";
                                             });
-        std::vector<uint32_t>& indices = batchIndices[{texture, alphaTest}];
+        const int material = materials.indexOf(shaderName, surfaceLighting(surface, scene.lightmapPageCount));
+        const int fog =
+            surface.fogNum >= 0 && size_t(surface.fogNum) < scene.fogs.size() ? surface.fogNum : -1;
+        std::vector<uint32_t>& indices = batchIndices[{texture, alphaTest, material, fog}];
+        const size_t indicesBefore = indices.size();
         const uint32_t base = uint32_t(scene.vertices.size());
         const std::span<const bsp::DrawVert> drawVerts(map.drawVerts.data() + surface.firstVert,
                                                        size_t(surface.numVerts));
@@ -250,15 +427,26 @@ Scene buildBspScene(const bsp::Bsp& map, const bsp::FileSystem* fileSystem, cons
             }
         }
         scene.surfaces.push_back({int(surfaceIndex), base, uint32_t(scene.vertices.size()) - base});
+        if (scene.materials[size_t(material)].material.isSky)
+            skyTriangles[material] += (indices.size() - indicesBefore) / 3;
     }
+    // The engine draws each sky shader's box where its surfaces are; q3view draws the most used one behind
+    // everything.
+    for (const auto& [material, triangles] : skyTriangles)
+        if (scene.skyMaterial < 0 || triangles > skyTriangles[scene.skyMaterial])
+            scene.skyMaterial = material;
+    if (scene.skyMaterial >= 0)
+        scene.sky = makeSkyGeometry(scene.materials[size_t(scene.skyMaterial)].material.sky.cloudHeight);
     if (skippedPatches > 0) spdlog::warn("{} patch surfaces with invalid sizes were skipped", skippedPatches);
 
     for (const auto& [key, indices] : batchIndices) {
         Batch batch;
         batch.firstIndex = uint32_t(scene.indices.size());
         batch.indexCount = uint32_t(indices.size());
-        batch.texture = key.first;
-        batch.alphaTest = key.second;
+        batch.texture = std::get<0>(key);
+        batch.alphaTest = std::get<1>(key);
+        batch.material = std::get<2>(key);
+        batch.fog = std::get<3>(key);
         scene.indices.insert(scene.indices.end(), indices.begin(), indices.end());
         scene.batches.push_back(batch);
     }

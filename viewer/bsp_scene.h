@@ -20,9 +20,9 @@ class ShaderLibrary;
 namespace q3view {
 
 struct BspSceneOptions {
-    // Bits the baked light is shifted left by (mapOverBrightBits 2 − r_overBrightBits 1), with the engine's
-    // colour-preserving clamp.
-    int overbrightShift = 1;
+    // Bits the baked light is shifted left by at load, with the engine's colour-preserving clamp:
+    // mapOverBrightBits (2) − the overbright bits the display applies (0 in a window; see overbrightShift()).
+    int overbrightShift = 2;
     int patchSegments = 8; // per 3×3 subpatch edge (about the engine's r_subdivisions 4 on typical patches)
 };
 
@@ -35,12 +35,18 @@ std::string surfaceTextureName(const bsp::ShaderLibrary* shaders, const std::str
 // 9 (the spawn lift) + 26 (the view height) units, its yaw from "angle" (or "angles" "pitch yaw roll").
 std::optional<Camera> spawnCamera(const std::vector<bsp::Entity>& entities);
 
+// The engine's load shift: mapOverBrightBits − overbrightBits, never negative.
+int overbrightShift(int mapOverBrightBits, int overbrightBits);
+
 // Builds the scene. `fileSystem` and `shaders` may be null: then every surface gets the checker texture.
 // Textures go through bsp::loadTexture (extension fallback), trying surfaceTextureName, then the shader
 // name, then the shader's qer_editorimage (what skies have); none loading gives the checker and a warning.
 // Surfaces skipped: flares, foliage, and shaders with surfaceparm nodraw.
 Scene buildBspScene(const bsp::Bsp& map, const bsp::FileSystem* fileSystem, const bsp::ShaderLibrary* shaders,
                     const BspSceneOptions& options = {});
+
+// The engine's default image (16 × 16 dark grey, white border): what a shader with a missing image shows.
+TextureImage engineDefaultTexture();
 
 // An 8 × 8-cell magenta/black checker, 64 × 64 texels: the stand-in for missing textures.
 TextureImage checkerTexture(const std::string& name);

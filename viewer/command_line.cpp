@@ -1,6 +1,7 @@
 #include "command_line.h"
 
 #include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
@@ -28,7 +29,42 @@ glm::vec3 parseColorTriple(const std::string& text, const char* what) {
     return {n[0], n[1], n[2]};
 }
 
+void validateDisplayOptions(const ViewerOptions& options) {
+    if (options.overbrightShift && (*options.overbrightShift < 0 || *options.overbrightShift > 4))
+        throw std::invalid_argument("--overbright-shift takes 0..4");
+    if (options.mapOverBrightBits < 0 || options.mapOverBrightBits > 4)
+        throw std::invalid_argument("--map-overbright-bits takes 0..4");
+    if (options.overbrightBits < 0 || options.overbrightBits > 2)
+        throw std::invalid_argument("--overbright-bits takes 0..2");
+    if (!(options.gamma >= 0.5f && options.gamma <= 3.0f))
+        throw std::invalid_argument("--gamma takes 0.5..3");
+    if (!std::isfinite(options.time)) throw std::invalid_argument("--time takes seconds");
+    if (!options.comparePath.empty() && options.screenshotPath.empty())
+        throw std::invalid_argument("--compare needs --screenshot");
+    if (options.relightOptions && options.watch)
+        throw std::invalid_argument("--relight watches the .map already; --watch is for a .bsp");
+}
+
 } // namespace
+
+Camera gameCamera(float x, float y, float z, float yaw, float pitch) {
+    Camera camera;
+    camera.position = {x, y, z};
+    camera.yaw = yaw;
+    camera.pitch = -pitch; // q3view's pitch is positive up
+    return camera;
+}
+
+Camera parseViewpos(const std::string& text) {
+    std::string numbersOnly;
+    for (char c : text)
+        numbersOnly += c == '(' || c == ')' || c == ':' || c == ',' ? ' ' : c;
+    const std::vector<float> n = parseNumbers(numbersOnly, "--viewpos");
+    if (n.size() != 4 && n.size() != 5)
+        throw std::invalid_argument("--viewpos takes what viewpos prints: \"(X Y Z) : YAW\" [PITCH], got '" +
+                                    text + "'");
+    return gameCamera(n[0], n[1], n[2], n[3], n.size() == 5 ? n[4] : 0.0f);
+}
 
 std::pair<int, int> parseImageSize(const std::string& text) {
     const size_t x = text.find_first_of("xX");
@@ -50,6 +86,9 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     CLI::App app{"q3view: Quake 3 BSP viewer with baked and dynamic (Phong) lighting", "q3view"};
     std::string mode, size, synthetic, ambient, objectColor, material, fogSpec, gameName;
     std::vector<float> camera;
+    std::string viewpos;
+    int overbrightShift = -1;
+    std::string relight;
     float fov = 0.0f;
     // A repeated option replaces the earlier value (scripts append overrides); --light and -fs_basepath
     // collect every occurrence instead.
@@ -59,7 +98,9 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     app.add_option("--mode", mode, "engine|lightmap|texture|flat|gouraud|phong|diff");
     app.add_option("--screenshot", options.screenshotPath, "render off screen (OSMesa) to this PNG and exit");
     app.add_option("--size", size, "image or window size WIDTHxHEIGHT (default 1280x720)");
-    app.add_option("--camera", camera, "camera X Y Z YAW PITCH (degrees; pitch positive up)")->expected(5);
+    app.add_option("--camera", camera, "camera X Y Z YAW PITCH (degrees; pitch as the game: positive down)")
+        ->expected(5);
+    app.add_option("--viewpos", viewpos, "camera as the game's viewpos prints it: \"(X Y Z) : YAW [PITCH]\"");
     app.add_option("--fov", fov, "horizontal field of view, degrees (default 90)");
     app.add_option("--light", options.lightSpecs, "dynamic light \"x y z [r g b [intensity [c1 c2 c3]]]\"")
         ->allow_extra_args(false)
@@ -82,8 +123,17 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     app.add_option("--fs_basegame", options.baseGame, "base game folder (default baseq3; OpenArena: baseoa)");
     app.add_option("--fs_game", options.game, "mod folder searched before the base game");
     app.add_option("--game", gameName, "quake3 (baseq3) or openarena (baseoa), as q3light");
-    app.add_option("--overbright-shift", options.overbrightShift,
-                   "mapOverBrightBits - r_overBrightBits (default 1)");
+    app.add_option("--map-overbright-bits", options.mapOverBrightBits, "r_mapOverBrightBits (default 2)");
+    app.add_option("--overbright-bits", options.overbrightBits,
+                   "the display's overbright bits: 0 a window (default), 1 hardware gamma");
+    app.add_option("--overbright-shift", overbrightShift, "explicit load shift of the baked light");
+    app.add_option("--gamma", options.gamma, "the display's gamma, r_gamma (default 1)");
+    app.add_option("--time", options.time, "shader time of a screenshot, seconds (default 0)");
+    app.add_option("--compare", options.comparePath, "with --screenshot: print the mean |difference| to REF");
+    app.add_flag("--watch", options.watch, "reload the BSP when it changes on disk");
+    app.add_option("--relight", relight,
+                   "\"OPTIONS\": the argument is a .map; run q3light -light OPTIONS on save");
+    app.add_option("--q3light", options.q3lightPath, "the q3light executable --relight runs");
     app.add_option("--patch-segments", options.patchSegments, "tessellation segments per subpatch edge");
     app.add_option("--shader-dir", options.shaderDir,
                    "load the GLSL from this folder instead of the built-in");
@@ -105,13 +155,12 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
         }
         options.baseGameGiven = app.count("--fs_basegame") > 0 || !gameName.empty();
         if (!size.empty()) std::tie(options.width, options.height) = parseImageSize(size);
-        if (!camera.empty()) {
-            Camera result;
-            result.position = {camera[0], camera[1], camera[2]};
-            result.yaw = camera[3];
-            result.pitch = camera[4];
-            options.camera = result;
-        }
+        if (!camera.empty())
+            options.camera = gameCamera(camera[0], camera[1], camera[2], camera[3], camera[4]);
+        if (!viewpos.empty()) options.camera = parseViewpos(viewpos);
+        if (app.count("--overbright-shift") > 0) options.overbrightShift = overbrightShift;
+        if (app.count("--relight") > 0) options.relightOptions = relight;
+        validateDisplayOptions(options);
         if (app.count("--fov") > 0) {
             if (!(fov > 1.0f && fov < 179.0f)) throw std::invalid_argument("--fov must be between 1 and 179");
             options.fovX = fov;
@@ -136,8 +185,6 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
             parseFogSpec(fogSpec);
             options.fogSpec = fogSpec;
         }
-        if (options.overbrightShift < 0 || options.overbrightShift > 4)
-            throw std::invalid_argument("--overbright-shift takes 0..4");
         if (options.patchSegments < 1 || options.patchSegments > 64)
             throw std::invalid_argument("--patch-segments takes 1..64");
         if (options.sphereSegments < 3 || options.sphereSegments > 1024)

@@ -20,7 +20,7 @@ struct ViewerOptions {
     float diffScale = 32.0f; // mean |difference| in lightmap bytes shown as full red
     std::string screenshotPath;
     int width = 1280, height = 720;
-    std::optional<Camera> camera; // --camera X Y Z YAW PITCH (+ --fov)
+    std::optional<Camera> camera; // --camera X Y Z YAW PITCH (game pitch: positive down) or --viewpos
     std::optional<float> fovX;
     std::optional<ViewMode> mode;
     std::vector<std::string> lightSpecs; // --light, in order
@@ -37,7 +37,15 @@ struct ViewerOptions {
     std::string baseGame = "baseq3";
     bool baseGameGiven = false; // -fs_basegame or -game was on the command line
     std::string game;
-    int overbrightShift = 1;
+    int mapOverBrightBits = 2;          // r_mapOverBrightBits
+    int overbrightBits = 0;             // the display's overbright bits (0: a window; 1: hardware gamma)
+    std::optional<int> overbrightShift; // explicit load shift instead of mapOverBrightBits − overbrightBits
+    float gamma = 1.0f;                 // r_gamma
+    double time = 0.0;                  // shader time of a screenshot, seconds
+    std::string comparePath;            // --compare REF: print the mean absolute difference to it
+    bool watch = false;                 // reload the BSP when it changes on disk
+    std::optional<std::string> relightOptions; // --relight "OPTIONS": bspPath is a .map to relight on save
+    std::string q3lightPath;                   // the light compiler --relight runs (default: beside q3view)
     int patchSegments = 8;
     int frames = 0; // window: quit after this many frames (smoke tests); 0 runs until closed
     bool verbose = false;
@@ -51,6 +59,12 @@ struct CommandLineExit {
 
 // Parses argv (argv[0] is the program). Throws CommandLineExit.
 ViewerOptions parseCommandLine(int argc, const char* const* argv);
+
+// What the game's `viewpos` console command prints, "(X Y Z) : YAW", optionally followed by a pitch (the
+// game's: positive looks down): the eye at X Y Z. Throws std::invalid_argument.
+Camera parseViewpos(const std::string& text);
+// The camera of --camera X Y Z YAW PITCH, pitch as the game signs it (positive looks down).
+Camera gameCamera(float x, float y, float z, float yaw, float pitch);
 
 // "1280x720" → {1280, 720}; throws std::invalid_argument.
 std::pair<int, int> parseImageSize(const std::string& text);

@@ -18,13 +18,17 @@ namespace q3view {
     X(BindRenderbuffer, BINDRENDERBUFFER)                                                                    \
     X(BindTexture, BINDTEXTURE)                                                                              \
     X(BindVertexArray, BINDVERTEXARRAY)                                                                      \
+    X(BlendFunc, BLENDFUNC)                                                                                  \
     X(BufferData, BUFFERDATA)                                                                                \
     X(CheckFramebufferStatus, CHECKFRAMEBUFFERSTATUS)                                                        \
     X(Clear, CLEAR)                                                                                          \
     X(ClearColor, CLEARCOLOR)                                                                                \
+    X(ColorMask, COLORMASK)                                                                                  \
     X(CompileShader, COMPILESHADER)                                                                          \
+    X(CopyTexSubImage2D, COPYTEXSUBIMAGE2D)                                                                  \
     X(CreateProgram, CREATEPROGRAM)                                                                          \
     X(CreateShader, CREATESHADER)                                                                            \
+    X(CullFace, CULLFACE)                                                                                    \
     X(DeleteBuffers, DELETEBUFFERS)                                                                          \
     X(DeleteFramebuffers, DELETEFRAMEBUFFERS)                                                                \
     X(DeleteProgram, DELETEPROGRAM)                                                                          \
@@ -33,7 +37,9 @@ namespace q3view {
     X(DeleteTextures, DELETETEXTURES)                                                                        \
     X(DeleteVertexArrays, DELETEVERTEXARRAYS)                                                                \
     X(DepthFunc, DEPTHFUNC)                                                                                  \
+    X(DepthMask, DEPTHMASK)                                                                                  \
     X(Disable, DISABLE)                                                                                      \
+    X(DrawArrays, DRAWARRAYS)                                                                                \
     X(DrawElements, DRAWELEMENTS)                                                                            \
     X(Enable, ENABLE)                                                                                        \
     X(EnableVertexAttribArray, ENABLEVERTEXATTRIBARRAY)                                                      \
@@ -64,9 +70,12 @@ namespace q3view {
     X(TexParameteri, TEXPARAMETERI)                                                                          \
     X(Uniform1f, UNIFORM1F)                                                                                  \
     X(Uniform1i, UNIFORM1I)                                                                                  \
+    X(Uniform1iv, UNIFORM1IV)                                                                                \
     X(Uniform2f, UNIFORM2F)                                                                                  \
+    X(Uniform2fv, UNIFORM2FV)                                                                                \
     X(Uniform3f, UNIFORM3F)                                                                                  \
     X(Uniform3fv, UNIFORM3FV)                                                                                \
+    X(Uniform4f, UNIFORM4F)                                                                                  \
     X(UniformMatrix4fv, UNIFORMMATRIX4FV)                                                                    \
     X(UseProgram, USEPROGRAM)                                                                                \
     X(VertexAttribIPointer, VERTEXATTRIBIPOINTER)                                                            \

@@ -2,6 +2,8 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <array>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "gl_api.h"
@@ -85,6 +87,20 @@ void writeRgbaImage(const std::string& path, const RgbaImage& image) {
     if (!output->open(path, spec) || !output->write_image(OIIO::TypeDesc::UINT8, rgb.data()) ||
         !output->close())
         throw std::runtime_error(path + ": cannot write image (" + output->geterror() + ")");
+}
+
+ImageDifference meanAbsoluteDifference(const RgbaImage& a, const RgbaImage& b) {
+    if (a.width != b.width || a.height != b.height)
+        throw std::invalid_argument("images of different sizes: " + std::to_string(a.width) + "x" +
+                                    std::to_string(a.height) + " and " + std::to_string(b.width) + "x" +
+                                    std::to_string(b.height));
+    std::array<double, 3> sums{};
+    const size_t pixels = size_t(a.width) * size_t(a.height);
+    for (size_t i = 0; i < pixels; ++i)
+        for (size_t c = 0; c < 3; ++c)
+            sums[c] += std::abs(int(a.pixels[i * 4 + c]) - int(b.pixels[i * 4 + c]));
+    const double count = double(std::max<size_t>(pixels, 1));
+    return {sums[0] / count, sums[1] / count, sums[2] / count};
 }
 
 RgbaImage readRgbaImage(const std::string& path) {

@@ -44,6 +44,14 @@ class HeadlessRenderer {
 // Writes an RGBA image as PNG (or any format OpenImageIO knows by the extension), dropping alpha;
 // throws std::runtime_error.
 void writeRgbaImage(const std::string& path, const RgbaImage& image);
+// The mean absolute difference per channel of two images of the same size, in 0..255 units; throws
+// std::invalid_argument when the sizes differ.
+struct ImageDifference {
+    double red = 0.0, green = 0.0, blue = 0.0;
+    double mean() const { return (red + green + blue) / 3.0; }
+};
+ImageDifference meanAbsoluteDifference(const RgbaImage& a, const RgbaImage& b);
+
 // Reads an image file back as RGBA (for tests and tools); throws std::runtime_error.
 RgbaImage readRgbaImage(const std::string& path);
 

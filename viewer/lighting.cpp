@@ -109,4 +109,14 @@ void colorShiftLightingBytes(uint8_t* bytes, size_t pixelCount, int stride, int 
     }
 }
 
+std::array<uint8_t, 256> gammaRamp(float gamma, int overbrightBits) {
+    std::array<uint8_t, 256> ramp{};
+    for (int i = 0; i < 256; ++i) {
+        int value = gamma == 1.0f ? i : int(255.0f * std::pow(float(i) / 255.0f, 1.0f / gamma) + 0.5f);
+        value <<= std::max(overbrightBits, 0);
+        ramp[size_t(i)] = uint8_t(std::clamp(value, 0, 255));
+    }
+    return ramp;
+}
+
 } // namespace q3view

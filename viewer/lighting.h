@@ -61,7 +61,15 @@ struct RenderSettings {
     bool wireframe = false;  // overlay the triangle edges
     glm::vec3 wireColor{1.0f, 1.0f, 1.0f};
     glm::vec3 clearColor{0.0f};
+    double time = 0.0; // shader time, seconds (tcMod, rgbGen wave, animMap)
+    int overbrightBits =
+        0;              // the display's overbright bits: identityLight = 1/2^bits, the ramp shifts by them
+    float gamma = 1.0f; // the display's gamma ramp (r_gamma)
 };
+
+// The display's gamma ramp as the engine builds it: 255·(i/255)^(1/gamma) + 0.5, shifted left by the
+// overbright bits, clamped to 255.
+std::array<uint8_t, 256> gammaRamp(float gamma, int overbrightBits);
 
 // fatt = min(1, 1/(c1 + c2·d + c3·d²)); a non-positive denominator gives 1.
 float attenuationFactor(const glm::vec3& c, float distance);

@@ -59,7 +59,10 @@ bsp::Bsp loadBsp(const std::string& path, const bsp::FileSystem& fileSystem) {
 
 int run(const ViewerOptions& options) {
     std::optional<Camera> sceneCamera;
-    const RenderSettings settings = resolveRenderSettings(options, &sceneCamera);
+    RenderSettings settings = resolveRenderSettings(options, &sceneCamera);
+    settings.overbrightBits = options.overbrightBits;
+    settings.gamma = options.gamma;
+    settings.time = options.time;
 
     Scene scene;
     std::optional<Camera> defaultCamera;
@@ -82,7 +85,8 @@ int run(const ViewerOptions& options) {
         spdlog::info("{}: {} surfaces, {} lightmap pages, {} shaders in the scripts", options.bspPath,
                      map.surfaces.size(), map.numLightmaps(), shaders.size());
         BspSceneOptions sceneOptions;
-        sceneOptions.overbrightShift = options.overbrightShift;
+        sceneOptions.overbrightShift = options.overbrightShift.value_or(
+            overbrightShift(options.mapOverBrightBits, options.overbrightBits));
         sceneOptions.patchSegments = options.patchSegments;
         scene = buildBspScene(map, &fileSystem, &shaders, sceneOptions);
         if (!options.diffPath.empty()) {
@@ -115,9 +119,18 @@ int run(const ViewerOptions& options) {
         HeadlessRenderer renderer(options.width, options.height, sources);
         spdlog::debug("OSMesa renderer: {}", renderer.rendererName());
         renderer.setScene(scene);
-        writeRgbaImage(options.screenshotPath, renderer.render(camera, settings));
+        const RgbaImage image = renderer.render(camera, settings);
+        writeRgbaImage(options.screenshotPath, image);
         spdlog::info("wrote {} ({}x{}, mode {})", options.screenshotPath, options.width, options.height,
                      viewModeName(settings.mode));
+        if (!options.comparePath.empty()) {
+            const ImageDifference difference =
+                meanAbsoluteDifference(image, readRgbaImage(options.comparePath));
+            // One line a script can read: the mean |difference| per channel, 0..255.
+            std::printf("mean absolute difference R %.2f G %.2f B %.2f mean %.2f (against %s)\n",
+                        difference.red, difference.green, difference.blue, difference.mean(),
+                        options.comparePath.c_str());
+        }
         return 0;
     }
     WindowOptions windowOptions;

@@ -12,6 +12,7 @@
 #include <glm/vec3.hpp>
 
 #include "camera.h"
+#include "engine_shader.h"
 
 namespace q3view {
 
@@ -47,6 +48,37 @@ struct TextureImage {
     std::string name;
     int width = 0, height = 0;
     std::vector<uint8_t> rgba;
+    bool clamp = false; // clamp to edge (clampMap, sky box faces) instead of repeating
+};
+
+// Stage image slots that are not in Scene::textures.
+constexpr int kTextureWhite = -1;
+constexpr int kTextureLightmap = -2;
+
+// A shader as the engine draws it, with its images resolved to Scene::textures indices.
+struct SceneShader {
+    EngineShader material;
+    std::vector<std::vector<int>> stageTextures;       // per stage, per animMap frame: index or kTexture*
+    std::array<int, 6> skyBox{-1, -1, -1, -1, -1, -1}; // far box faces rt, bk, lf, ft, up, dn (loaded)
+    bool skyBoxComplete = false;
+    glm::vec3 skyFlatColor{0.0f}; // sky without images: the average of its editor image
+};
+
+// A fog volume (BSP fog lump): the brush's fogParms and its visible side.
+struct FogVolume {
+    glm::vec3 color{0.0f}; // fogParms colour
+    float tcScale = 1.0f;  // 1 / (8 · depthForOpaque), per map unit
+    bool hasSurface = false;
+    glm::vec4 plane{0.0f}; // inward normal and distance: dot(p, n) + d ≥ 0 inside
+};
+
+// The engine's sky box around the eye (positions relative to it): the far box faces with their image
+// coordinates, and the cloud layer's faces (all but the bottom) with the cloud coordinates.
+struct SkyGeometry {
+    std::vector<Vertex> vertices;
+    std::vector<uint32_t> indices;
+    std::array<std::pair<uint32_t, uint32_t>, 6> boxFaces{}; // first index, count, per face rt..dn order
+    std::pair<uint32_t, uint32_t> clouds{0, 0};              // first index, count
 };
 
 struct Batch {
@@ -55,6 +87,8 @@ struct Batch {
     int texture = -1;       // index into Scene::textures; -1 = white
     glm::vec3 color{1.0f};  // multiplies the texture: Od = texture × color
     bool alphaTest = false; // discard texels with alpha < 0.5 (shader alphaFunc)
+    int material = -1;      // index into Scene::materials (mode engine); -1: texture × baked light
+    int fog = -1;           // index into Scene::fogs, -1: not fogged
 };
 
 // The vertices one BSP surface became, for the diff view's per-surface colours.
@@ -74,6 +108,10 @@ struct Scene {
     std::vector<uint8_t> lightmapPages; // RGB, lightmapSize² × 3 bytes per page, after the overbright shift
     std::vector<SurfaceSpan> surfaces;
     std::optional<Camera> spawn; // where the map's player starts
+    std::vector<SceneShader> materials;
+    std::vector<FogVolume> fogs;
+    int skyMaterial = -1; // the material of the sky drawn behind everything (mode engine), -1: none
+    SkyGeometry sky;
 
     // Appends a mesh as its own batch.
     void addMesh(const Mesh& mesh, int texture = -1, const glm::vec3& color = glm::vec3(1.0f));

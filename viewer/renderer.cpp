@@ -1,5 +1,7 @@
 #include "renderer.h"
 
+#include "renderer_internal.h"
+
 #include <algorithm>
 #include <cstddef>
 #include <stdexcept>
@@ -22,9 +24,6 @@ enum ShaderMode : int {
 // Values of uShading.
 enum ShaderShading : int { ShadingNone = 0, ShadingGouraud = 1, ShadingPhong = 2 };
 
-constexpr int kDiffuseUnit = 0;
-constexpr int kLightmapUnit = 1;
-
 GLuint compileStage(const GlApi& gl, GLenum stage, const std::string& source, const std::string& name) {
     const GLuint shader = gl.CreateShader(stage);
     const char* text = source.c_str();
@@ -43,19 +42,24 @@ GLuint compileStage(const GlApi& gl, GLenum stage, const std::string& source, co
     return shader;
 }
 
-GLuint linkProgram(const GlApi& gl, const ShaderSources& sources, bool flat) {
-    const std::string defines =
-        flat ? "#define FLAT_SHADING\n#define SHADED flat\n" : "#define SHADED smooth\n";
+// One program from its stage files (an empty name: no such stage), with `defines` after each #version.
+struct ProgramFiles {
+    const char* name;
+    const char* vertex;
+    const char* geometry;
+    const char* fragment;
+    const char* defines;
+};
+
+GLuint linkProgram(const GlApi& gl, const ShaderSources& sources, const ProgramFiles& files) {
     std::vector<GLuint> stages;
     try {
-        stages.push_back(compileStage(gl, GL_VERTEX_SHADER, expandShader(sources, "scene.vert.glsl", defines),
-                                      "scene.vert.glsl"));
-        if (flat)
-            stages.push_back(compileStage(gl, GL_GEOMETRY_SHADER,
-                                          expandShader(sources, "scene.geom.glsl", defines),
-                                          "scene.geom.glsl"));
-        stages.push_back(compileStage(gl, GL_FRAGMENT_SHADER,
-                                      expandShader(sources, "scene.frag.glsl", defines), "scene.frag.glsl"));
+        const std::pair<GLenum, const char*> parts[] = {{GL_VERTEX_SHADER, files.vertex},
+                                                        {GL_GEOMETRY_SHADER, files.geometry},
+                                                        {GL_FRAGMENT_SHADER, files.fragment}};
+        for (const auto& [kind, file] : parts)
+            if (file[0] != '\0')
+                stages.push_back(compileStage(gl, kind, expandShader(sources, file, files.defines), file));
     } catch (...) {
         for (GLuint stage : stages)
             gl.DeleteShader(stage);
@@ -75,39 +79,34 @@ GLuint linkProgram(const GlApi& gl, const ShaderSources& sources, bool flat) {
         std::string log(size_t(std::max(length, 1)), '\0');
         gl.GetProgramInfoLog(program, length, nullptr, log.data());
         gl.DeleteProgram(program);
-        throw std::runtime_error(std::string(flat ? "flat" : "smooth") + " program: GLSL link failed:\n" +
-                                 log);
+        throw std::runtime_error(std::string(files.name) + " program: GLSL link failed:\n" + log);
     }
     return program;
 }
 
-// Uniform setters by name; a name the compiler optimised away has location -1, which GL ignores.
-struct UniformWriter {
-    const GlApi& gl;
-    GLuint program;
-    GLint at(const char* name) const { return gl.GetUniformLocation(program, name); }
-    void set(const char* name, int value) const { gl.Uniform1i(at(name), value); }
-    void set(const char* name, float value) const { gl.Uniform1f(at(name), value); }
-    void set(const char* name, const glm::vec2& value) const { gl.Uniform2f(at(name), value.x, value.y); }
-    void set(const char* name, const glm::vec3& value) const {
-        gl.Uniform3f(at(name), value.x, value.y, value.z);
-    }
-    void set(const char* name, const glm::mat4& value) const {
-        gl.UniformMatrix4fv(at(name), 1, GL_FALSE, glm::value_ptr(value));
-    }
-    void set(const char* name, const std::vector<glm::vec3>& values) const {
-        if (!values.empty()) gl.Uniform3fv(at(name), GLsizei(values.size()), glm::value_ptr(values.front()));
-    }
-};
+constexpr ProgramFiles kSmoothProgram{"smooth", "scene.vert.glsl", "", "scene.frag.glsl",
+                                      "#define SHADED smooth\n"};
+constexpr ProgramFiles kFlatProgram{"flat", "scene.vert.glsl", "scene.geom.glsl", "scene.frag.glsl",
+                                    "#define FLAT_SHADING\n#define SHADED flat\n"};
+constexpr ProgramFiles kStageProgram{"stage", "scene.vert.glsl", "", "stage.frag.glsl",
+                                     "#define SHADED smooth\n"};
+constexpr ProgramFiles kRampProgram{"ramp", "screen.vert.glsl", "", "ramp.frag.glsl", ""};
 
-GLuint makeTexture2D(const GlApi& gl, int width, int height, const uint8_t* rgba, bool mipmaps) {
+void deletePrograms(const GlApi& gl, const Renderer::ProgramSet& programs) {
+    for (GLuint program : programs)
+        if (program != 0) gl.DeleteProgram(program);
+}
+
+GLuint makeTexture2D(const GlApi& gl, int width, int height, const uint8_t* rgba, bool mipmaps,
+                     bool clamp = false) {
     GLuint texture = 0;
     gl.GenTextures(1, &texture);
     gl.BindTexture(GL_TEXTURE_2D, texture);
     gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
     gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
-    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
-    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+    const GLint wrap = clamp ? GL_CLAMP_TO_EDGE : GL_REPEAT;
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, wrap);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, wrap);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     if (mipmaps) {
         gl.GenerateMipmap(GL_TEXTURE_2D);
@@ -120,18 +119,20 @@ GLuint makeTexture2D(const GlApi& gl, int width, int height, const uint8_t* rgba
 
 } // namespace
 
-struct Renderer::Programs {
-    GLuint smooth = 0; // engine, lightmap, texture, Gouraud, Phong, diff, wireframe
-    GLuint flat = 0;   // flat shading (with the geometry shader)
-};
-
-struct Renderer::GpuScene {
-    GLuint vertexArray = 0, vertexBuffer = 0, indexBuffer = 0;
-    GLuint whiteTexture = 0, lightmapArray = 0;
-    std::vector<GLuint> textures;
-    std::vector<Batch> batches;
-    size_t vertexCount = 0;
-};
+void bindVertexLayout(const GlApi& gl) {
+    const auto attribute = [&gl](GLuint location, GLint size, GLenum type, bool normalized, size_t offset) {
+        gl.EnableVertexAttribArray(location);
+        gl.VertexAttribPointer(location, size, type, normalized ? GL_TRUE : GL_FALSE, GLsizei(sizeof(Vertex)),
+                               reinterpret_cast<const void*>(offset));
+    };
+    attribute(0, 3, GL_FLOAT, false, offsetof(Vertex, position));
+    attribute(1, 3, GL_FLOAT, false, offsetof(Vertex, normal));
+    attribute(2, 2, GL_FLOAT, false, offsetof(Vertex, st));
+    attribute(3, 2, GL_FLOAT, false, offsetof(Vertex, lightmapSt));
+    attribute(4, 4, GL_UNSIGNED_BYTE, true, offsetof(Vertex, color));
+    attribute(5, 1, GL_FLOAT, false, offsetof(Vertex, lightmapLayer));
+    attribute(6, 3, GL_FLOAT, false, offsetof(Vertex, heat));
+}
 
 Renderer::Renderer(const GlApi& gl, const ShaderSources& sources) : gl_(gl) {
     setShaderSources(sources);
@@ -139,31 +140,31 @@ Renderer::Renderer(const GlApi& gl, const ShaderSources& sources) : gl_(gl) {
 
 Renderer::~Renderer() {
     releaseScene();
-    if (programs_) {
-        gl_.DeleteProgram(programs_->smooth);
-        gl_.DeleteProgram(programs_->flat);
-    }
+    if (programs_) deletePrograms(gl_, programs_->all());
+    if (rampTexture_ != 0) gl_.DeleteTextures(1, &rampTexture_);
+    if (frameCopy_ != 0) gl_.DeleteTextures(1, &frameCopy_);
+    if (emptyVertexArray_ != 0) gl_.DeleteVertexArrays(1, &emptyVertexArray_);
 }
 
 void Renderer::setShaderSources(const ShaderSources& sources) {
     auto programs = std::make_unique<Programs>();
-    programs->smooth = linkProgram(gl_, sources, false);
     try {
-        programs->flat = linkProgram(gl_, sources, true);
+        programs->smooth = linkProgram(gl_, sources, kSmoothProgram);
+        programs->flat = linkProgram(gl_, sources, kFlatProgram);
+        programs->stage = linkProgram(gl_, sources, kStageProgram);
+        programs->ramp = linkProgram(gl_, sources, kRampProgram);
     } catch (...) {
-        gl_.DeleteProgram(programs->smooth);
+        deletePrograms(gl_, programs->all());
         throw;
     }
-    if (programs_) {
-        gl_.DeleteProgram(programs_->smooth);
-        gl_.DeleteProgram(programs_->flat);
-    }
+    if (programs_) deletePrograms(gl_, programs_->all());
     programs_ = std::move(programs);
-    for (GLuint program : {programs_->smooth, programs_->flat}) {
+    for (GLuint program : programs_->all()) {
         gl_.UseProgram(program);
         const UniformWriter uniforms{gl_, program};
         uniforms.set("uDiffuseMap", kDiffuseUnit);
         uniforms.set("uLightmaps", kLightmapUnit);
+        uniforms.set("uRamp", kRampUnit);
     }
     gl_.UseProgram(0);
     checkGlError(gl_, "building the shader programs");
@@ -178,6 +179,9 @@ void Renderer::releaseScene() {
     gl_.DeleteTextures(1, &scene_->lightmapArray);
     if (!scene_->textures.empty())
         gl_.DeleteTextures(GLsizei(scene_->textures.size()), scene_->textures.data());
+    gl_.DeleteVertexArrays(1, &scene_->skyVertexArray);
+    gl_.DeleteBuffers(1, &scene_->skyVertexBuffer);
+    gl_.DeleteBuffers(1, &scene_->skyIndexBuffer);
     scene_.reset();
 }
 
@@ -198,24 +202,15 @@ void Renderer::upload(const Scene& scene) {
     gl_.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, gpu.indexBuffer);
     gl_.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(scene.indices.size() * sizeof(uint32_t)),
                    scene.indices.data(), GL_STATIC_DRAW);
-    const auto attribute = [this](GLuint location, GLint size, GLenum type, bool normalized, size_t offset) {
-        gl_.EnableVertexAttribArray(location);
-        gl_.VertexAttribPointer(location, size, type, normalized ? GL_TRUE : GL_FALSE,
-                                GLsizei(sizeof(Vertex)), reinterpret_cast<const void*>(offset));
-    };
-    attribute(0, 3, GL_FLOAT, false, offsetof(Vertex, position));
-    attribute(1, 3, GL_FLOAT, false, offsetof(Vertex, normal));
-    attribute(2, 2, GL_FLOAT, false, offsetof(Vertex, st));
-    attribute(3, 2, GL_FLOAT, false, offsetof(Vertex, lightmapSt));
-    attribute(4, 4, GL_UNSIGNED_BYTE, true, offsetof(Vertex, color));
-    attribute(5, 1, GL_FLOAT, false, offsetof(Vertex, lightmapLayer));
-    attribute(6, 3, GL_FLOAT, false, offsetof(Vertex, heat));
+    bindVertexLayout(gl_);
     gl_.BindVertexArray(0);
 
     const uint8_t white[4] = {255, 255, 255, 255};
     gpu.whiteTexture = makeTexture2D(gl_, 1, 1, white, false);
     for (const TextureImage& image : scene.textures)
-        gpu.textures.push_back(makeTexture2D(gl_, image.width, image.height, image.rgba.data(), true));
+        gpu.textures.push_back(
+            makeTexture2D(gl_, image.width, image.height, image.rgba.data(), true, image.clamp));
+    uploadEngineData(scene);
 
     // All lightmap pages in one array texture; an empty scene still gets one white layer to sample.
     gl_.GenTextures(1, &gpu.lightmapArray);
@@ -285,6 +280,7 @@ void Renderer::render(const Camera& camera, const RenderSettings& settings, int 
     uniforms.set("uEye", camera.position);
     uniforms.set("uMode", mode);
     uniforms.set("uShading", shading);
+    uniforms.set("uFollowEye", 0);
 
     const size_t lightCount = std::min(settings.lights.size(), size_t(kMaxLights)); // the shader array size
     std::vector<glm::vec3> positions, intensities, attenuations;
@@ -318,9 +314,11 @@ void Renderer::render(const Camera& camera, const RenderSettings& settings, int 
     gl_.BindTexture(GL_TEXTURE_2D_ARRAY, scene_->lightmapArray);
     gl_.BindVertexArray(scene_->vertexArray);
 
+    // Mode engine draws the batches that have a material through their shader stages (renderEngine).
+    const bool engine = settings.mode == ViewMode::Engine;
     const auto drawBatches = [&](bool useTextures) {
         for (const Batch& batch : scene_->batches) {
-            if (batch.indexCount == 0) continue;
+            if (batch.indexCount == 0 || (engine && useTextures && batch.material >= 0)) continue;
             if (useTextures) {
                 const bool hasTexture = batch.texture >= 0 && size_t(batch.texture) < scene_->textures.size();
                 gl_.ActiveTexture(GL_TEXTURE0 + kDiffuseUnit);
@@ -340,6 +338,11 @@ void Renderer::render(const Camera& camera, const RenderSettings& settings, int 
         gl_.PolygonOffset(1.0f, 1.0f);
     }
     drawBatches(true);
+    if (engine) {
+        renderEngine(camera, settings, camera.projection(aspect) * camera.view());
+        gl_.UseProgram(program);
+        gl_.BindVertexArray(scene_->vertexArray);
+    }
     if (settings.wireframe) {
         gl_.Disable(GL_POLYGON_OFFSET_FILL);
         const GLuint wireProgram = programs_->smooth;
@@ -364,6 +367,7 @@ void Renderer::render(const Camera& camera, const RenderSettings& settings, int 
     }
     gl_.BindVertexArray(0);
     gl_.UseProgram(0);
+    applyDisplayRamp(settings, width, height);
     checkGlError(gl_, "rendering");
 }
 

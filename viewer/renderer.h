@@ -2,6 +2,7 @@
 // OpenGL 3.3 core context whose functions were loaded into a GlApi (GLFW window or OSMesa).
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -13,6 +14,8 @@
 #include "shader_sources.h"
 
 namespace q3view {
+
+struct UniformWriter;
 
 class Renderer {
   public:
@@ -33,14 +36,29 @@ class Renderer {
     // Clears and draws the uploaded scene into the bound framebuffer's (0, 0, width, height) viewport.
     void render(const Camera& camera, const RenderSettings& settings, int width, int height) const;
 
+    using ProgramSet = std::array<GLuint, 4>;
+
   private:
     struct Programs;
     struct GpuScene;
     void releaseScene();
+    // Mode engine (renderer_engine.cpp): the materials' sort order and the sky box buffers; drawing.
+    void uploadEngineData(const Scene& scene);
+    void renderEngine(const Camera& camera, const RenderSettings& settings,
+                      const glm::mat4& viewProjection) const;
+    void drawSky(const SceneShader& sky, const RenderSettings& settings, const UniformWriter& uniforms) const;
+    void drawEngineBatch(const Batch& batch, const RenderSettings& settings,
+                         const UniformWriter& uniforms) const;
+    // The display's gamma and overbright ramp over the finished frame (no-op for gamma 1, 0 bits).
+    void applyDisplayRamp(const RenderSettings& settings, int width, int height) const;
 
     const GlApi& gl_;
     std::unique_ptr<Programs> programs_;
     std::unique_ptr<GpuScene> scene_;
+    mutable GLuint rampTexture_ = 0, frameCopy_ = 0, emptyVertexArray_ = 0;
+    mutable int frameCopyWidth_ = 0, frameCopyHeight_ = 0;
+    mutable float rampGamma_ = 0.0f;
+    mutable int rampBits_ = -1;
 };
 
 // An RGBA8 + 24-bit depth framebuffer object, for rendering off screen and reading the pixels back.

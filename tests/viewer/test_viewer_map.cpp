@@ -139,15 +139,15 @@ TEST(ViewerMap, RealLightmapsAreDarkerThanAUniformFullLightmap) {
 }
 
 TEST(ViewerMap, DynamicModesAddToTheBakedLight) {
-    // Ka = 1 keeps the baked term Ia·Od of the engine view; the camera light's terms are ≥ 0.
+    // Ka = 1 and no light give the baked term Ia·Od alone; the camera light's terms are ≥ 0.
     RenderSettings settings;
     settings.material = {1.0f, 0.6f, 0.3f, 32.0f, glm::vec3(1.0f)};
+    settings.mode = ViewMode::Phong;
+    const RgbaImage engine = renderFromSpawn(oacmpdm5().scene, settings);
     PointLight light;
     light.followCamera = true;
     light.attenuation = {1.0f, 0.0f, 1.0f / (512.0f * 512.0f)};
     settings.lights = {light};
-    settings.mode = ViewMode::Engine;
-    const RgbaImage engine = renderFromSpawn(oacmpdm5().scene, settings);
     for (ViewMode mode : {ViewMode::Flat, ViewMode::Gouraud, ViewMode::Phong}) {
         settings.mode = mode;
         const RgbaImage lit = renderFromSpawn(oacmpdm5().scene, settings);

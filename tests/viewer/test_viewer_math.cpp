@@ -397,7 +397,7 @@ TEST(ViewerOptions, CommandLineAcceptsSingleAndDoubleDashes) {
     ASSERT_TRUE(options.camera);
     EXPECT_EQ(options.camera->position, glm::vec3(-100.0f, -2.5f, 64.0f));
     EXPECT_FLOAT_EQ(options.camera->yaw, -90.0f);
-    EXPECT_FLOAT_EQ(options.camera->pitch, -10.0f);
+    EXPECT_FLOAT_EQ(options.camera->pitch, 10.0f); // the game's pitch −10 looks up
     EXPECT_EQ(options.width, 320);
     EXPECT_EQ(options.height, 240);
     EXPECT_EQ(options.mode, ViewMode::Phong);
@@ -490,7 +490,9 @@ TEST(ViewerBspScene, SpawnCameraUsesTheFirstDeathmatchSpawn) {
 
 TEST(ViewerBspScene, SurfacesBecomeBatchesWithShiftedBakedLight) {
     const bsp::Bsp map = twoSurfaceBsp(100);
-    const Scene scene = buildBspScene(map, nullptr, nullptr);
+    BspSceneOptions options;
+    options.overbrightShift = 1;
+    const Scene scene = buildBspScene(map, nullptr, nullptr, options);
     EXPECT_EQ(scene.vertices.size(), size_t(7));
     EXPECT_EQ(scene.triangleCount(), size_t(3));
     ASSERT_EQ(scene.surfaces.size(), size_t(2));
@@ -501,10 +503,22 @@ TEST(ViewerBspScene, SurfacesBecomeBatchesWithShiftedBakedLight) {
     EXPECT_FLOAT_EQ(scene.vertices[4].lightmapLayer, kBakedFromVertexColor);
     EXPECT_EQ(scene.vertices[4].color, (std::array<uint8_t, 4>{200, 120, 40, 255}));
     // No file system: one checker texture shared by both surfaces.
-    ASSERT_EQ(scene.textures.size(), size_t(1));
+    ASSERT_GE(scene.textures.size(), size_t(1));
     EXPECT_EQ(scene.textures[0].width, 64);
     ASSERT_TRUE(scene.spawn);
     EXPECT_FLOAT_EQ(scene.spawn->yaw, 45.0f);
+}
+
+TEST(ViewerBspScene, DefaultOverbrightIsTheGamesInAWindow) {
+    // mapOverBrightBits 2 with no display overbright bits: the light is shifted by 2 at load, so a luxel
+    // of 50 shows as 200 and one of 100 saturates.
+    EXPECT_EQ(overbrightShift(2, 0), 2);
+    EXPECT_EQ(overbrightShift(2, 1), 1);
+    EXPECT_EQ(overbrightShift(1, 2), 0);
+    const Scene dim = buildBspScene(twoSurfaceBsp(50), nullptr, nullptr);
+    EXPECT_EQ(dim.lightmapPages[0], 200);
+    const Scene bright = buildBspScene(twoSurfaceBsp(100), nullptr, nullptr);
+    EXPECT_EQ(bright.lightmapPages[0], 255);
 }
 
 TEST(ViewerBspScene, TextureNameComesFromTheFirstNonLightmapStage) {

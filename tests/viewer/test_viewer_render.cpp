@@ -362,7 +362,7 @@ TEST(ViewerRender, BakedLightModesShowTheShiftedLightmapAndVertexColours) {
         std::memcpy(vertex.xyz, corners[i], sizeof vertex.xyz);
         vertex.normal[0] = -1.0f;
         vertex.lightmap[0] = vertex.lightmap[1] = 0.1f;
-        vertex.st[0] = vertex.st[1] = 4.0f / 64.0f; // the middle of the checker's first cell
+        vertex.st[0] = vertex.st[1] = 0.1f; // in the checker's first cell, inside the default image
         if (i >= 4) {
             vertex.color[0] = 100;
             vertex.color[1] = 60;
@@ -385,7 +385,9 @@ TEST(ViewerRender, BakedLightModesShowTheShiftedLightmapAndVertexColours) {
     map.surfaces = {quad, triangle};
     for (int i = 0; i < bsp::kLightmapSize * bsp::kLightmapSize; ++i)
         map.lightmaps.insert(map.lightmaps.end(), {200, 100, 50});
-    const Scene scene = buildBspScene(map, nullptr, nullptr);
+    BspSceneOptions options;
+    options.overbrightShift = 1;
+    const Scene scene = buildBspScene(map, nullptr, nullptr, options);
 
     HeadlessRenderer renderer(kWidth, kHeight);
     renderer.setScene(scene);
@@ -406,10 +408,13 @@ TEST(ViewerRender, BakedLightModesShowTheShiftedLightmapAndVertexColours) {
     settings.mode = ViewMode::Texture;
     const RgbaImage texture = renderer.render(camera, settings);
     EXPECT_LE(maxChannelDifference(pixelOf(texture, quadPixel.x, quadPixel.y), {255, 0, 255}), 1.0f);
+    // The engine replaces a shader whose image is missing by its default shader: the dark grey default
+    // image, unlit, on both the lightmapped and the vertex-lit surface.
     settings.mode = ViewMode::Engine;
     const RgbaImage engine = renderer.render(camera, settings);
-    EXPECT_LE(maxChannelDifference(pixelOf(engine, quadPixel.x, quadPixel.y), {255, 0, 63}), 1.0f);
-    EXPECT_LE(maxChannelDifference(pixelOf(engine, trianglePixel.x, trianglePixel.y), {200, 0, 40}), 1.0f);
+    const glm::vec3 seen = pixelOf(engine, quadPixel.x, quadPixel.y);
+    EXPECT_LE(maxChannelDifference(seen, {32, 32, 32}), 1.0f) << seen.r << " " << seen.g << " " << seen.b;
+    EXPECT_LE(maxChannelDifference(pixelOf(engine, trianglePixel.x, trianglePixel.y), {32, 32, 32}), 1.0f);
     // Outside the geometry: the clear colour.
     EXPECT_EQ(pixelOf(engine, 5, 5), glm::vec3(0.0f));
 }
