@@ -37,6 +37,7 @@ add_library(q3viewcore STATIC
   osmesa_context.cpp
   lighting.cpp
   lighting_diff.cpp
+  live_preview.cpp
   engine_shader.cpp
   mesh.cpp
   renderer.cpp

@@ -41,6 +41,9 @@ void validateDisplayOptions(const ViewerOptions& options) {
     if (!std::isfinite(options.time)) throw std::invalid_argument("--time takes seconds");
     if (!options.comparePath.empty() && options.screenshotPath.empty())
         throw std::invalid_argument("--compare needs --screenshot");
+    if (options.reloads < 0) throw std::invalid_argument("--reloads takes a count >= 0");
+    if (options.relightOptions && options.synthetic != SyntheticScene::None)
+        throw std::invalid_argument("--relight needs a .map, not a synthetic scene");
     if (options.relightOptions && options.watch)
         throw std::invalid_argument("--relight watches the .map already; --watch is for a .bsp");
 }
@@ -134,6 +137,8 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     app.add_option("--relight", relight,
                    "\"OPTIONS\": the argument is a .map; run q3light -light OPTIONS on save");
     app.add_option("--q3light", options.q3lightPath, "the q3light executable --relight runs");
+    app.add_option("--reloads", options.reloads,
+                   "with --screenshot and --watch/--relight: exit after this many reloads (0: never)");
     app.add_option("--patch-segments", options.patchSegments, "tessellation segments per subpatch edge");
     app.add_option("--shader-dir", options.shaderDir,
                    "load the GLSL from this folder instead of the built-in");

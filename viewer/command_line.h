@@ -46,6 +46,7 @@ struct ViewerOptions {
     bool watch = false;                 // reload the BSP when it changes on disk
     std::optional<std::string> relightOptions; // --relight "OPTIONS": bspPath is a .map to relight on save
     std::string q3lightPath;                   // the light compiler --relight runs (default: beside q3view)
+    int reloads = 0; // headless --watch/--relight: exit after this many reloads (0: run until interrupted)
     int patchSegments = 8;
     int frames = 0; // window: quit after this many frames (smoke tests); 0 runs until closed
     bool verbose = false;

@@ -14,6 +14,7 @@
 #include "command_line.h"
 #include "gl_api.h"
 #include "headless.h"
+#include "live_preview.h"
 #include "renderer.h"
 
 namespace q3view {
@@ -235,8 +236,8 @@ const char* windowKeyHelp() {
            "the last light, [ ] halve/double n, F5 reload shaders (--shader-dir), F12 screenshot, H keys.\n";
 }
 
-int runWindow(const Scene& scene, RenderSettings settings, Camera camera, const ShaderSources& sources,
-              const WindowOptions& options) {
+int runWindow(Scene scene, RenderSettings settings, Camera camera, const ShaderSources& sources,
+              const WindowOptions& options, LivePreview* preview) {
     const GlfwSession session;
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
@@ -267,7 +268,8 @@ int runWindow(const Scene& scene, RenderSettings settings, Camera camera, const 
         glfwSetCursorPosCallback(window, onCursor);
         std::fputs(windowKeyHelp(), stdout);
 
-        auto previous = std::chrono::steady_clock::now();
+        const auto start = std::chrono::steady_clock::now();
+        auto previous = start;
         double titleTimer = 0.0;
         int frames = 0;      // since the title was last updated
         int framesDrawn = 0; // in all
@@ -277,6 +279,14 @@ int runWindow(const Scene& scene, RenderSettings settings, Camera camera, const 
             const float seconds = std::min(std::chrono::duration<float>(now - previous).count(), 0.1f);
             previous = now;
             move(window, state.camera, seconds);
+            if (options.animate) state.settings.time = std::chrono::duration<double>(now - start).count();
+            if (preview != nullptr) {
+                if (std::optional<Scene> next = preview->poll(now)) {
+                    scene = std::move(*next);
+                    renderer.upload(scene);
+                    titleTimer = 1.0; // show the new status now
+                }
+            }
             int width = 0, height = 0;
             glfwGetFramebufferSize(window, &width, &height);
             gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
@@ -295,11 +305,14 @@ int runWindow(const Scene& scene, RenderSettings settings, Camera camera, const 
                 glfwSetWindowShouldClose(window, GLFW_TRUE);
             titleTimer += seconds;
             if (titleTimer >= 1.0) {
-                char title[160];
-                std::snprintf(
-                    title, sizeof title, "q3view — %s — %.0f fps — (%.0f %.0f %.0f) yaw %.0f pitch %.0f",
-                    viewModeName(state.settings.mode), frames / titleTimer, state.camera.position.x,
-                    state.camera.position.y, state.camera.position.z, state.camera.yaw, state.camera.pitch);
+                // The camera as --camera takes it (the game's pitch sign), and what the preview is doing.
+                char title[320];
+                std::snprintf(title, sizeof title,
+                              "q3view — %s — %.0f fps — --camera %.0f %.0f %.0f %.0f %.0f%s%s",
+                              viewModeName(state.settings.mode), frames / std::max(titleTimer, 1e-3),
+                              state.camera.position.x, state.camera.position.y, state.camera.position.z,
+                              state.camera.yaw, -state.camera.pitch, preview ? " — " : "",
+                              preview ? preview->status().c_str() : "");
                 glfwSetWindowTitle(window, title);
                 titleTimer = 0.0;
                 frames = 0;

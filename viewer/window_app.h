@@ -13,12 +13,16 @@ struct WindowOptions {
     bool diffAvailable = false; // the diff mode key works only with --diff
     std::string shaderDir;      // non-empty: F5 reloads the GLSL from here
     int frames = 0;             // > 0: close after this many frames
+    bool animate = true;        // shader time follows the clock (tcMod, animMap, rgbGen wave)
 };
 
+class LivePreview;
+
 // Runs until the window closes; returns the process exit status. Throws std::runtime_error when no window
-// or context can be created (for example without a display).
-int runWindow(const Scene& scene, RenderSettings settings, Camera camera, const ShaderSources& sources,
-              const WindowOptions& options);
+// or context can be created (for example without a display). With a preview, each scene it delivers
+// replaces the shown one (camera, mode and dynamic lights kept) and its status is in the title.
+int runWindow(Scene scene, RenderSettings settings, Camera camera, const ShaderSources& sources,
+              const WindowOptions& options, LivePreview* preview = nullptr);
 
 // One line per key, for --help and the H key.
 const char* windowKeyHelp();
