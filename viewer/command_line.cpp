@@ -82,8 +82,11 @@ std::pair<int, int> parseImageSize(const std::string& text) {
 
 ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     std::vector<std::string> arguments;
-    for (int i = 1; i < argc; ++i)
-        arguments.push_back(normaliseDashes(argv[i]));
+    for (int i = 1; i < argc; ++i) {
+        // The value of --relight is q3light's own command line: passed on as written.
+        const bool relightValue = !arguments.empty() && arguments.back() == "--relight";
+        arguments.push_back(relightValue ? std::string(argv[i]) : normaliseDashes(argv[i]));
+    }
 
     ViewerOptions options;
     CLI::App app{"q3view: Quake 3 BSP viewer with baked and dynamic (Phong) lighting", "q3view"};

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
+#include <optional>
 
 #include "bsp/shader_script.h"
 
@@ -37,14 +38,23 @@ std::vector<float> numbers(const std::vector<std::string>& args, size_t first) {
     return values;
 }
 
-WaveFunc waveFuncNamed(const std::string& name) {
+// The value a lower-case keyword table gives `name` (case-insensitive), else `fallback`.
+template <typename Value, size_t N>
+Value namedIn(const std::pair<const char*, Value> (&table)[N], const std::string& name, Value fallback) {
     const std::string n = lowerCase(name);
-    if (n == "triangle") return WaveFunc::Triangle;
-    if (n == "square") return WaveFunc::Square;
-    if (n == "sawtooth") return WaveFunc::Sawtooth;
-    if (n == "inversesawtooth") return WaveFunc::InverseSawtooth;
-    if (n == "noise") return WaveFunc::Noise;
-    return WaveFunc::Sin;
+    for (const auto& [text, value] : table)
+        if (n == text) return value;
+    return fallback;
+}
+
+WaveFunc waveFuncNamed(const std::string& name) {
+    static const std::pair<const char*, WaveFunc> kNames[] = {{"sin", WaveFunc::Sin},
+                                                              {"triangle", WaveFunc::Triangle},
+                                                              {"square", WaveFunc::Square},
+                                                              {"sawtooth", WaveFunc::Sawtooth},
+                                                              {"inversesawtooth", WaveFunc::InverseSawtooth},
+                                                              {"noise", WaveFunc::Noise}};
+    return namedIn(kNames, name, WaveFunc::Sin);
 }
 
 // "FUNC base amplitude phase frequency" starting at args[first].
@@ -61,7 +71,7 @@ WaveForm parseWave(const std::vector<std::string>& args, size_t first) {
 }
 
 bool blendFactorNamed(const std::string& name, BlendFactor& factor) {
-    static const std::pair<const char*, BlendFactor> kNames[] = {
+    static const std::pair<const char*, std::optional<BlendFactor>> kNames[] = {
         {"gl_zero", BlendFactor::Zero},
         {"gl_one", BlendFactor::One},
         {"gl_src_color", BlendFactor::SrcColor},
@@ -74,13 +84,9 @@ bool blendFactorNamed(const std::string& name, BlendFactor& factor) {
         {"gl_one_minus_dst_alpha", BlendFactor::OneMinusDstAlpha},
         {"gl_src_alpha_saturate", BlendFactor::SrcAlphaSaturate},
     };
-    const std::string n = lowerCase(name);
-    for (const auto& [text, value] : kNames)
-        if (n == text) {
-            factor = value;
-            return true;
-        }
-    return false;
+    const std::optional<BlendFactor> found = namedIn(kNames, name, std::optional<BlendFactor>());
+    if (found) factor = *found;
+    return found.has_value();
 }
 
 StageImage imageNamed(const std::string& name, bool clamp, SurfaceLighting lighting) {
@@ -256,25 +262,16 @@ StageParse parseStage(const bsp::ShaderStage& source, SurfaceLighting lighting) 
         stage.blend = false;
         stage.depthWrite = true;
     }
-    if (!tcGenGiven && !stage.frames.empty() && stage.frames.front().kind == StageImage::Kind::Lightmap)
-        stage.tcGen = TexCoordGen::Lightmap;
-    if (!tcGenGiven && !stage.frames.empty() && lowerCase(source.map) == "$lightmap")
-        stage.tcGen = TexCoordGen::Lightmap;
+    if (!tcGenGiven && source.isLightmap()) stage.tcGen = TexCoordGen::Lightmap;
     return result;
 }
 
 float sortNamed(const std::string& value) {
-    const std::string n = lowerCase(value);
-    if (n == "portal") return sort::kPortal;
-    if (n == "sky") return sort::kEnvironment;
-    if (n == "opaque") return sort::kOpaque;
-    if (n == "decal") return sort::kDecal;
-    if (n == "seethrough") return sort::kSeeThrough;
-    if (n == "banner") return sort::kBanner;
-    if (n == "additive") return sort::kBlend1;
-    if (n == "nearest") return sort::kNearest;
-    if (n == "underwater") return sort::kUnderwater;
-    return number(value);
+    static const std::pair<const char*, float> kNames[] = {
+        {"portal", sort::kPortal},   {"sky", sort::kEnvironment},       {"opaque", sort::kOpaque},
+        {"decal", sort::kDecal},     {"seethrough", sort::kSeeThrough}, {"banner", sort::kBanner},
+        {"additive", sort::kBlend1}, {"nearest", sort::kNearest},       {"underwater", sort::kUnderwater}};
+    return namedIn(kNames, value, number(value));
 }
 
 void applyGlobalDirectives(const bsp::ShaderDef& script, EngineShader& material, float& explicitSort) {

@@ -408,6 +408,17 @@ TEST(EngineCamera, ViewposAndCameraTakeTheGamesPitch) {
     EXPECT_THROW(parseViewpos("(1 2) : 3"), std::invalid_argument);
 }
 
+TEST(EngineCamera, LivePreviewOptionsParse) {
+    const char* argv[] = {"q3view",           "maps/x.map", "--relight",
+                          "-fast -samples 2", "-q3light",   "/bin/q3light"};
+    const ViewerOptions options = parseCommandLine(6, argv);
+    ASSERT_TRUE(options.relightOptions);
+    EXPECT_EQ(*options.relightOptions, "-fast -samples 2"); // q3light's options as written
+    EXPECT_EQ(options.q3lightPath, "/bin/q3light");
+    const char* both[] = {"q3view", "maps/x.map", "--relight", "-fast", "--watch"};
+    EXPECT_THROW(parseCommandLine(5, both), CommandLineExit);
+}
+
 TEST(EngineCamera, CameraMapHasOneIntermissionAtTheViewAndNoPickups) {
     const std::vector<bsp::Entity> entities = bsp::parseEntities(
         "{\n\"classname\" \"worldspawn\"\n}\n{\n\"classname\" \"weapon_rocketlauncher\"\n}\n"
