@@ -4,7 +4,9 @@
 # absolute difference per channel (0..255) for each camera. Not part of the test suite: it needs the game.
 #
 #   scripts/engine-compare.sh [--build DIR] [--out DIR] [--size WxH] [--renderer opengl1|opengl2]
-#                             [--only NAME] [--install] [--reference]
+#                             [--only NAME] [--camera "NAME MAP X Y Z YAW PITCH"]... [--install] [--reference]
+#
+# --camera replaces the built-in cameras (repeatable; any map in the OpenArena pk3s; pitch as the game's).
 #
 # --reference also takes the game's 320x240 picture of the first camera into
 # tests/viewer/data/engine_reference.png (what the viewer_engine test compares q3view with).
@@ -28,6 +30,7 @@ renderer="opengl1"
 only=""
 install=0
 reference=0
+custom=()
 while [[ $# -gt 0 ]]; do
     case "$1" in
     --build) build="$2"; shift 2 ;;
@@ -35,9 +38,10 @@ while [[ $# -gt 0 ]]; do
     --size) size="$2"; shift 2 ;;
     --renderer) renderer="$2"; shift 2 ;;
     --only) only="$2"; shift 2 ;;
+    --camera) custom+=("$2"); shift 2 ;;
     --install) install=1; shift ;;
     --reference) reference=1; shift ;;
-    -h | --help) sed -n '2,17p' "$0"; exit 0 ;;
+    -h | --help) sed -n '2,24p' "$0"; exit 0 ;;
     *) echo "engine-compare.sh: unknown option $1" >&2; exit 2 ;;
     esac
 done
@@ -76,6 +80,8 @@ cameras=(
     "ctf1-mid oacmpctf1 16 328 195 270 5"
 )
 
+[[ ${#custom[@]} -gt 0 ]] && cameras=("${custom[@]}")
+
 mkdir -p "$out"
 work="$(mktemp -d)"
 xvfb_pid=""
@@ -102,7 +108,12 @@ mkdir -p "$home/baseoa/maps"
 # game_shot NAME MAP X Y Z YAW PITCH WIDTH HEIGHT OUT.tga
 game_shot() {
     local name="$1" map="$2" x="$3" y="$4" z="$5" yaw="$6" pitch="$7" width="$8" height="$9" result="${10}"
-    unzip -p "$pk3" "maps/$map.bsp" >"$work/$map.bsp"
+    local source=""
+    for archive in "$basepath"/baseoa/*.pk3; do
+        unzip -l "$archive" "maps/$map.bsp" >/dev/null 2>&1 && source="$archive"
+    done
+    [[ -n "$source" ]] || { echo "engine-compare.sh: no maps/$map.bsp in $basepath/baseoa" >&2; return 1; }
+    unzip -p "$source" "maps/$map.bsp" >"$work/$map.bsp"
     "$camera_map" "$work/$map.bsp" "$home/baseoa/maps/q3cmp_$name.bsp" "$x" "$y" "$z" "$yaw" "$pitch"
     cat >"$home/baseoa/q3cmp.cfg" <<EOF
 devmap q3cmp_$name
