@@ -140,7 +140,11 @@ int renderHeadless(const ViewerOptions& options, Scene scene, const Camera& came
     spdlog::info("wrote {} ({}x{}, mode {})", options.screenshotPath, options.width, options.height,
                  viewModeName(settings.mode));
     if (!options.comparePath.empty()) {
-        const ImageDifference difference = meanAbsoluteDifference(image, readRgbaImage(options.comparePath));
+        const RgbaImage reference = readRgbaImage(options.comparePath);
+        if (reference.width != image.width || reference.height != image.height)
+            throw std::runtime_error(options.comparePath + ": " + std::to_string(reference.width) + "x" +
+                                     std::to_string(reference.height) + ", not the screenshot's size");
+        const ImageDifference difference = meanAbsoluteDifference(image, reference);
         // One line a script can read: the mean |difference| per channel, 0..255.
         std::printf("mean absolute difference R %.2f G %.2f B %.2f mean %.2f (against %s)\n", difference.red,
                     difference.green, difference.blue, difference.mean(), options.comparePath.c_str());
@@ -176,6 +180,8 @@ int run(const ViewerOptions& options, const char* executable) {
     } else {
         loader = std::make_unique<MapLoader>(options);
         const std::string bspPath = shownBspPath(options);
+        if (options.relightOptions && !std::filesystem::is_regular_file(options.bspPath))
+            throw bsp::FormatError(options.bspPath, "no such .map to relight");
         if (options.relightOptions && !std::filesystem::exists(bspPath))
             throw bsp::FormatError(bspPath,
                                    "no BSP beside the .map (compile it first; --relight runs -light only)");

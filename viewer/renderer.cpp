@@ -117,6 +117,28 @@ GLuint makeTexture2D(const GlApi& gl, int width, int height, const uint8_t* rgba
     return texture;
 }
 
+// The dynamic lights (at most the shader's kMaxLights) and the material of the Phong model.
+void setLightingUniforms(const UniformWriter& uniforms, const RenderSettings& settings, const Camera& camera) {
+    const size_t lightCount = std::min(settings.lights.size(), size_t(kMaxLights));
+    std::vector<glm::vec3> positions, intensities, attenuations;
+    for (size_t i = 0; i < lightCount; ++i) {
+        const PointLight& light = settings.lights[i];
+        positions.push_back(light.followCamera ? camera.position : light.position);
+        intensities.push_back(light.color * light.intensity);
+        attenuations.push_back(light.attenuation);
+    }
+    uniforms.set("uLightCount", int(lightCount));
+    uniforms.set("uLightPosition", positions);
+    uniforms.set("uLightIntensity", intensities);
+    uniforms.set("uLightAttenuation", attenuations);
+    const Material& material = settings.material;
+    uniforms.set("uKa", material.ka);
+    uniforms.set("uKd", material.kd);
+    uniforms.set("uKs", material.ks);
+    uniforms.set("uShininess", std::max(material.shininess, 1e-3f));
+    uniforms.set("uSpecularColor", material.specularColor);
+}
+
 } // namespace
 
 void bindVertexLayout(const GlApi& gl) {
@@ -282,24 +304,7 @@ void Renderer::render(const Camera& camera, const RenderSettings& settings, int 
     uniforms.set("uShading", shading);
     uniforms.set("uFollowEye", 0);
 
-    const size_t lightCount = std::min(settings.lights.size(), size_t(kMaxLights)); // the shader array size
-    std::vector<glm::vec3> positions, intensities, attenuations;
-    for (size_t i = 0; i < lightCount; ++i) {
-        const PointLight& light = settings.lights[i];
-        positions.push_back(light.followCamera ? camera.position : light.position);
-        intensities.push_back(light.color * light.intensity);
-        attenuations.push_back(light.attenuation);
-    }
-    uniforms.set("uLightCount", int(lightCount));
-    uniforms.set("uLightPosition", positions);
-    uniforms.set("uLightIntensity", intensities);
-    uniforms.set("uLightAttenuation", attenuations);
-    const Material& material = settings.material;
-    uniforms.set("uKa", material.ka);
-    uniforms.set("uKd", material.kd);
-    uniforms.set("uKs", material.ks);
-    uniforms.set("uShininess", std::max(material.shininess, 1e-3f));
-    uniforms.set("uSpecularColor", material.specularColor);
+    setLightingUniforms(uniforms, settings, camera);
     uniforms.set("uAmbient", settings.ambient);
     uniforms.set("uFogEnabled", settings.fog.enabled ? 1 : 0);
     uniforms.set("uFogColor", settings.fog.color);

@@ -77,13 +77,17 @@ void expectColor(const glm::vec3& seen, const glm::vec3& expected, float toleran
     EXPECT_NEAR(seen.b, expected.b, tolerance) << what;
 }
 
-RgbaImage renderEngine(const Scene& scene, const Camera& camera, double time = 0.0) {
-    HeadlessRenderer renderer(kSize, kSize);
-    renderer.setScene(scene);
+RgbaImage renderEngine(HeadlessRenderer& renderer, const Camera& camera, double time = 0.0) {
     RenderSettings settings;
     settings.mode = ViewMode::Engine;
     settings.time = time;
     return renderer.render(camera, settings);
+}
+
+RgbaImage renderEngine(const Scene& scene, const Camera& camera, double time = 0.0) {
+    HeadlessRenderer renderer(kSize, kSize);
+    renderer.setScene(scene);
+    return renderEngine(renderer, camera, time);
 }
 
 // A game folder with generated images (TGA), for the texture and sky tests.
@@ -315,12 +319,13 @@ textures/test/scroll
     expectColor(pixel(cut, kSize / 4, kSize / 2), glm::vec3(0.0f), 1.0f, "transparent half discarded");
     expectColor(pixel(cut, 3 * kSize / 4, kSize / 2), {0.0f, 255.0f, 0.0f}, kMix, "opaque half drawn");
 
-    const Scene scroll = buildBspScene(quadBsp("textures/test/scroll", 0), &fileSystem, &library);
-    expectColor(pixel(renderEngine(scroll, Camera{}, 0.0), kSize / 4, kSize / 2), {255.0f, 0.0f, 0.0f}, kMix,
-                "time 0");
+    HeadlessRenderer renderer(kSize, kSize);
+    renderer.setScene(buildBspScene(quadBsp("textures/test/scroll", 0), &fileSystem, &library));
+    expectColor(pixel(renderEngine(renderer, Camera{}, 0.0), kSize / 4, kSize / 2), {255.0f, 0.0f, 0.0f},
+                kMix, "time 0");
     // After 1 s the texture has moved by half its width: the halves swap.
-    expectColor(pixel(renderEngine(scroll, Camera{}, 1.0), kSize / 4, kSize / 2), {0.0f, 255.0f, 0.0f}, kMix,
-                "time 1 s");
+    expectColor(pixel(renderEngine(renderer, Camera{}, 1.0), kSize / 4, kSize / 2), {0.0f, 255.0f, 0.0f},
+                kMix, "time 1 s");
 }
 
 TEST(EngineRender, FogVolumeThickensWithDistanceAsTheEnginesFogTable) {
@@ -380,20 +385,22 @@ textures/test/nosky
 })",
                       "scripts/test.shader");
     // A small sky quad behind the eye: the box is drawn wherever nothing else is.
-    Scene scene = buildBspScene(quadBsp("textures/test/sky", 0), &fileSystem, &library);
+    const Scene scene = buildBspScene(quadBsp("textures/test/sky", 0), &fileSystem, &library);
     ASSERT_GE(scene.skyMaterial, 0);
+    HeadlessRenderer renderer(kSize, kSize);
+    renderer.setScene(scene);
     const std::pair<float, float> views[6] = {{0, 0}, {180, 0}, {90, 0}, {270, 0}, {0, 89.9f}, {0, -89.9f}};
     for (int face = 0; face < 6; ++face) {
         Camera camera;
         camera.yaw = views[face].first;
         camera.pitch = views[face].second;
-        expectColor(pixel(renderEngine(scene, camera), kSize / 2, kSize / 2), colors[face], 1.0f,
+        expectColor(pixel(renderEngine(renderer, camera), kSize / 2, kSize / 2), colors[face], 1.0f,
                     kSkyFaceSuffixes[face]);
     }
-    const Scene flat = buildBspScene(quadBsp("textures/test/nosky", 0), &fileSystem, &library);
+    renderer.setScene(buildBspScene(quadBsp("textures/test/nosky", 0), &fileSystem, &library));
     Camera up;
     up.pitch = 89.9f;
-    expectColor(pixel(renderEngine(flat, up), kSize / 2, kSize / 2), {40, 80, 120}, 1.0f, "flat colour");
+    expectColor(pixel(renderEngine(renderer, up), kSize / 2, kSize / 2), {40, 80, 120}, 1.0f, "flat colour");
 }
 
 TEST(EngineCamera, ViewposAndCameraTakeTheGamesPitch) {
