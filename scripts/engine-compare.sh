@@ -4,9 +4,11 @@
 # absolute difference per channel (0..255) for each camera. Not part of the test suite: it needs the game.
 #
 #   scripts/engine-compare.sh [--build DIR] [--out DIR] [--size WxH] [--renderer opengl1|opengl2]
-#                             [--only NAME] [--camera "NAME MAP X Y Z YAW PITCH"]... [--install] [--reference]
+#                             [--only NAME] [--camera "NAME MAP X Y Z YAW PITCH"]... [--picmip N]
+#                             [--install] [--reference]
 #
 # --camera replaces the built-in cameras (repeatable; any map in the OpenArena pk3s; pitch as the game's).
+# --picmip N runs both with r_picmip N (the game's default is 1; 0 here unless given).
 #
 # --reference also takes the game's 320x240 picture of the first camera into
 # tests/viewer/data/engine_reference.png (what the viewer_engine test compares q3view with).
@@ -30,6 +32,7 @@ renderer="opengl1"
 only=""
 install=0
 reference=0
+picmip=0
 custom=()
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -39,9 +42,10 @@ while [[ $# -gt 0 ]]; do
     --renderer) renderer="$2"; shift 2 ;;
     --only) only="$2"; shift 2 ;;
     --camera) custom+=("$2"); shift 2 ;;
+    --picmip) picmip="$2"; shift 2 ;;
     --install) install=1; shift ;;
     --reference) reference=1; shift ;;
-    -h | --help) sed -n '2,24p' "$0"; exit 0 ;;
+    -h | --help) sed -n '2,26p' "$0"; exit 0 ;;
     *) echo "engine-compare.sh: unknown option $1" >&2; exit 2 ;;
     esac
 done
@@ -126,7 +130,7 @@ quit
 EOF
     rm -rf "$home/baseoa/screenshots"
     local cvars=(+set fs_homepath "$home" +set r_fullscreen 0 +set r_mode -1 +set r_customwidth "$width"
-        +set r_customheight "$height" +set r_picmip 0 +set cg_draw2D 0 +set cg_drawGun 0 +set com_introplayed 1
+        +set r_customheight "$height" +set r_picmip "$picmip" +set cg_draw2D 0 +set cg_drawGun 0 +set com_introplayed 1
         +set s_initsound 0 +set sv_pure 0 +set bot_enable 0 +set in_nograb 1)
     cvars+=(+set cl_renderer "$renderer")
     timeout 240 /usr/games/openarena "${cvars[@]}" +exec q3cmp.cfg >"$out/$name-game.log" 2>&1 || true
@@ -143,7 +147,7 @@ for camera in "${cameras[@]}"; do
     width="${size%x*}" height="${size#*x}"
     game_shot "$name" "$map" "$x" "$y" "$z" "$yaw" "$pitch" "$width" "$height" "$out/$name-game.tga"
     line="$("$q3view" "maps/$map.bsp" -fs_basepath "$basepath" -fs_basegame baseoa --camera "$x" "$y" "$z" "$yaw" "$pitch" \
-        --size "$size" --screenshot "$out/$name-q3view.png" --compare "$out/$name-game.tga" 2>"$out/$name-q3view.log" |
+        --size "$size" --picmip "$picmip" --screenshot "$out/$name-q3view.png" --compare "$out/$name-game.tga" 2>"$out/$name-q3view.log" |
         grep '^mean absolute difference')"
     read -r r g b m <<<"$(sed -E 's/.*R ([0-9.]+) G ([0-9.]+) B ([0-9.]+) mean ([0-9.]+).*/\1 \2 \3 \4/' <<<"$line")"
     printf '%-10s %-10s %7s %7s %7s %7s\n' "$name" "$map" "$r" "$g" "$b" "$m"

@@ -71,6 +71,32 @@ Vertex toVertex(const PatchVertex& patchVertex, float lightmapLayer, int overbri
     return vertex;
 }
 
+// One step of the engine's r_picmip: each 2 × 2 block of texels averaged (its R_MipMap, truncating), a
+// dimension of 1 kept.
+void halveTexture(TextureImage& texture) {
+    if (texture.width <= 1 && texture.height <= 1) return;
+    const int width = std::max(texture.width / 2, 1), height = std::max(texture.height / 2, 1);
+    std::vector<uint8_t> halved(size_t(width) * size_t(height) * 4);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x)
+            for (int c = 0; c < 4; ++c) {
+                int sum = 0, count = 0;
+                for (int dy = 0; dy < 2; ++dy)
+                    for (int dx = 0; dx < 2; ++dx) {
+                        const int sx = std::min(2 * x + dx, texture.width - 1);
+                        const int sy = std::min(2 * y + dy, texture.height - 1);
+                        if ((texture.width == 1 && dx == 1) || (texture.height == 1 && dy == 1)) continue;
+                        sum +=
+                            texture.rgba[(size_t(sy) * size_t(texture.width) + size_t(sx)) * 4 + size_t(c)];
+                        ++count;
+                    }
+                halved[(size_t(y) * size_t(width) + size_t(x)) * 4 + size_t(c)] = uint8_t(sum / count);
+            }
+    texture.width = width;
+    texture.height = height;
+    texture.rgba = std::move(halved);
+}
+
 // Textures by candidate list (and wrap mode), each list loaded once: the first candidate that loads wins.
 class TextureCache {
   public:
@@ -88,8 +114,9 @@ class TextureCache {
     }
 
     // The texture, or nullopt when none of the candidates loads (remembered, so asked once).
-    std::optional<int> tryIndex(const std::vector<std::string>& candidates, bool clamp) {
-        std::string key = clamp ? "clamp\n" : "repeat\n";
+    // `picmip`: halve the image that many times, as the engine's r_picmip does.
+    std::optional<int> tryIndex(const std::vector<std::string>& candidates, bool clamp, int picmip = 0) {
+        std::string key = (clamp ? "clamp\n" : "repeat\n") + std::to_string(picmip) + "\n";
         for (const std::string& candidate : candidates)
             key += lowerCase(candidate) + "\n";
         if (const auto found = indices_.find(key); found != indices_.end()) return found->second;
@@ -100,6 +127,8 @@ class TextureCache {
             return std::nullopt;
         }
         texture->clamp = clamp;
+        for (int level = 0; level < picmip; ++level)
+            halveTexture(*texture);
         return add(key, std::move(*texture));
     }
 
@@ -161,21 +190,22 @@ std::vector<std::string> textureCandidates(const bsp::ShaderLibrary* shaders, co
 class MaterialCache {
   public:
     MaterialCache(const bsp::ShaderLibrary* shaders, const bsp::FileSystem* fileSystem,
-                  TextureCache& textures, Scene& scene)
-        : shaders_(shaders), fileSystem_(fileSystem), textures_(textures), scene_(scene) {}
+                  TextureCache& textures, Scene& scene, int picmip)
+        : shaders_(shaders), fileSystem_(fileSystem), textures_(textures), scene_(scene), picmip_(picmip) {}
 
     int indexOf(const std::string& shaderName, SurfaceLighting lighting) {
         const std::string key = lowerCase(shaderName) + "\n" + std::to_string(int(lighting));
         if (const auto found = indices_.find(key); found != indices_.end()) return found->second;
         const bsp::ShaderDef* script = shaders_ ? shaders_->find(shaderName) : nullptr;
         const int index = int(scene_.materials.size());
-        scene_.materials.push_back(resolve(interpretShader(script, shaderName, lighting)));
+        const int picmip = script != nullptr && script->find("nopicmip") != nullptr ? 0 : picmip_;
+        scene_.materials.push_back(resolve(interpretShader(script, shaderName, lighting), picmip));
         indices_[key] = index;
         return index;
     }
 
   private:
-    SceneShader resolve(EngineShader material) {
+    SceneShader resolve(EngineShader material, int picmip) {
         SceneShader resolved;
         bool complete = true;
         for (const EngineStage& stage : material.stages) {
@@ -185,7 +215,8 @@ class MaterialCache {
                     frames.push_back(kTextureWhite);
                 } else if (image.kind == StageImage::Kind::Lightmap) {
                     frames.push_back(kTextureLightmap);
-                } else if (const std::optional<int> index = textures_.tryIndex({image.name}, image.clamp)) {
+                } else if (const std::optional<int> index =
+                               textures_.tryIndex({image.name}, image.clamp, picmip)) {
                     frames.push_back(*index);
                 } else {
                     complete = false;
@@ -205,17 +236,17 @@ class MaterialCache {
             resolved.stageTextures = {{textures_.indexOfGenerated("*default", engineDefaultTexture)}};
             material = fallback;
         }
-        if (material.isSky) resolveSky(material, resolved);
+        if (material.isSky) resolveSky(material, resolved, picmip);
         resolved.material = std::move(material);
         return resolved;
     }
 
-    void resolveSky(const EngineShader& material, SceneShader& resolved) {
+    void resolveSky(const EngineShader& material, SceneShader& resolved, int picmip) {
         resolved.skyBoxComplete = !material.sky.farBox.empty();
         for (size_t face = 0; face < 6; ++face) {
             if (material.sky.farBox.empty()) break;
             const std::string name = material.sky.farBox + "_" + kSkyFaceSuffixes[face];
-            const std::optional<int> index = textures_.tryIndex({name}, true);
+            const std::optional<int> index = textures_.tryIndex({name}, true, picmip);
             resolved.skyBox[face] = index.value_or(-1);
             if (!index) resolved.skyBoxComplete = false;
         }
@@ -237,6 +268,7 @@ class MaterialCache {
     const bsp::FileSystem* fileSystem_;
     TextureCache& textures_;
     Scene& scene_;
+    int picmip_;
     std::map<std::string, int> indices_;
 };
 
@@ -357,7 +389,7 @@ Scene buildBspScene(const bsp::Bsp& map, const bsp::FileSystem* fileSystem, cons
     }
 
     TextureCache textures(fileSystem, scene);
-    MaterialCache materials(shaders, fileSystem, textures, scene);
+    MaterialCache materials(shaders, fileSystem, textures, scene, options.picmip);
     scene.fogs = fogVolumes(map, shaders);
     // Triangles gathered per (texture, alpha test, material, fog), so each becomes one draw batch.
     std::map<std::tuple<int, bool, int, int>, std::vector<uint32_t>> batchIndices;

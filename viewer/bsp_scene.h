@@ -24,6 +24,7 @@ struct BspSceneOptions {
     // mapOverBrightBits (2) − the overbright bits the display applies (0 in a window; see overbrightShift()).
     int overbrightShift = 2;
     int patchSegments = 8; // per 3×3 subpatch edge (about the engine's r_subdivisions 4 on typical patches)
+    int picmip = 0;        // mode engine's images halved this many times, as r_picmip (not nopicmip shaders)
 };
 
 // The texture the viewer shows for a shader: its first non-$lightmap stage map, or (no shader, or no such

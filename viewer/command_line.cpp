@@ -134,6 +134,8 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
                    "the display's overbright bits: 0 a window (default), 1 hardware gamma");
     app.add_option("--overbright-shift", overbrightShift, "explicit load shift of the baked light");
     app.add_option("--gamma", options.gamma, "the display's gamma, r_gamma (default 1)");
+    app.add_option("--picmip", options.picmip,
+                   "halve the engine mode's textures N times, as r_picmip (default 0)");
     app.add_option("--time", options.time, "shader time of a screenshot, seconds (default 0)");
     app.add_option("--compare", options.comparePath, "with --screenshot: print the mean |difference| to REF");
     app.add_flag("--watch", options.watch, "reload the BSP when it changes on disk");

@@ -41,6 +41,7 @@ struct ViewerOptions {
     int overbrightBits = 0;             // the display's overbright bits (0: a window; 1: hardware gamma)
     std::optional<int> overbrightShift; // explicit load shift instead of mapOverBrightBits − overbrightBits
     float gamma = 1.0f;                 // r_gamma
+    int picmip = 0;                     // r_picmip: the engine mode's images halved this many times
     double time = 0.0;                  // shader time of a screenshot, seconds
     std::string comparePath;            // --compare REF: print the mean absolute difference to it
     bool watch = false;                 // reload the BSP when it changes on disk

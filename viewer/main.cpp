@@ -91,6 +91,7 @@ class MapLoader {
         sceneOptions.overbrightShift = options_.overbrightShift.value_or(
             overbrightShift(options_.mapOverBrightBits, options_.overbrightBits));
         sceneOptions.patchSegments = options_.patchSegments;
+        sceneOptions.picmip = options_.picmip;
         Scene scene = buildBspScene(map, &*fileSystem_, &shaders_, sceneOptions);
         if (!options_.diffPath.empty()) {
             const bsp::Bsp other = loadBsp(options_.diffPath, *fileSystem_);

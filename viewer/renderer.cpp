@@ -118,7 +118,8 @@ GLuint makeTexture2D(const GlApi& gl, int width, int height, const uint8_t* rgba
 }
 
 // The dynamic lights (at most the shader's kMaxLights) and the material of the Phong model.
-void setLightingUniforms(const UniformWriter& uniforms, const RenderSettings& settings, const Camera& camera) {
+void setLightingUniforms(const UniformWriter& uniforms, const RenderSettings& settings,
+                         const Camera& camera) {
     const size_t lightCount = std::min(settings.lights.size(), size_t(kMaxLights));
     std::vector<glm::vec3> positions, intensities, attenuations;
     for (size_t i = 0; i < lightCount; ++i) {

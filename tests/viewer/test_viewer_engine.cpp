@@ -328,6 +328,39 @@ textures/test/scroll
                 kMix, "time 1 s");
 }
 
+TEST(EngineRender, PicmipHalvesTheImagesAsTheEngine) {
+    // 4 × 2 texels: the left 2 × 2 block (10, 20, 30, 40 in red), the right one all 200. r_picmip 1 averages
+    // each 2 × 2 block, truncating: (25, 200); a nopicmip shader keeps its image whole.
+    ImageFolder folder;
+    std::vector<uint8_t> rgba;
+    for (int value : {10, 20, 200, 200, 30, 40, 200, 200})
+        rgba.insert(rgba.end(), {uint8_t(value), 0, 0, 255});
+    folder.add("textures/test/blocks", 4, 2, rgba);
+    const bsp::FileSystem fileSystem = folder.fileSystem();
+    bsp::ShaderLibrary library;
+    library.addScript(R"(textures/test/sharp
+{
+    nopicmip
+    {
+        map textures/test/blocks
+    }
+})",
+                      "scripts/test.shader");
+    BspSceneOptions options;
+    options.picmip = 1;
+    const auto stageImage = [&](const std::string& shader) {
+        const Scene scene = buildBspScene(quadBsp(shader, 0), &fileSystem, &library, options);
+        const SceneShader& material = scene.materials.back();
+        return scene.textures[size_t(material.stageTextures.back().front())];
+    };
+    const TextureImage halved = stageImage("textures/test/blocks"); // no script: lightmap, then the image
+    ASSERT_EQ(halved.width, 2);
+    ASSERT_EQ(halved.height, 1);
+    EXPECT_EQ(halved.rgba[0], 25);
+    EXPECT_EQ(halved.rgba[4], 200);
+    EXPECT_EQ(stageImage("textures/test/sharp").width, 4);
+}
+
 TEST(EngineRender, FogVolumeThickensWithDistanceAsTheEnginesFogTable) {
     bsp::ShaderLibrary library;
     library.addScript(R"(textures/test/black
