@@ -48,6 +48,41 @@ void validateDisplayOptions(const ViewerOptions& options) {
         throw std::invalid_argument("--relight watches the .map already; --watch is for a .bsp");
 }
 
+// The options of the game's look (camera convention, overbright, gamma, picmip, time, comparison) and of
+// the live preview, and the text of those that need converting after parsing.
+struct EngineOptionText {
+    std::string viewpos;
+    int overbrightShift = -1;
+    std::string relight;
+};
+
+void addEngineOptions(CLI::App& app, ViewerOptions& options, EngineOptionText& text) {
+    app.add_option("--viewpos", text.viewpos,
+                   "camera as the game's viewpos prints it: \"(X Y Z) : YAW [PITCH]\"");
+    app.add_option("--map-overbright-bits", options.mapOverBrightBits, "r_mapOverBrightBits (default 2)");
+    app.add_option("--overbright-bits", options.overbrightBits,
+                   "the display's overbright bits: 0 a window (default), 1 hardware gamma");
+    app.add_option("--overbright-shift", text.overbrightShift, "explicit load shift of the baked light");
+    app.add_option("--gamma", options.gamma, "the display's gamma, r_gamma (default 1)");
+    app.add_option("--picmip", options.picmip,
+                   "halve the engine mode's textures N times, as r_picmip (default 0)");
+    app.add_option("--time", options.time, "shader time of a screenshot, seconds (default 0)");
+    app.add_option("--compare", options.comparePath, "with --screenshot: print the mean |difference| to REF");
+    app.add_flag("--watch", options.watch, "reload the BSP when it changes on disk");
+    app.add_option("--relight", text.relight,
+                   "\"OPTIONS\": the argument is a .map; run q3light -light OPTIONS on save");
+    app.add_option("--q3light", options.q3lightPath, "the q3light executable --relight runs");
+    app.add_option("--reloads", options.reloads,
+                   "with --screenshot and --watch/--relight: exit after this many reloads (0: never)");
+}
+
+void applyEngineOptions(const CLI::App& app, const EngineOptionText& text, ViewerOptions& options) {
+    if (!text.viewpos.empty()) options.camera = parseViewpos(text.viewpos);
+    if (app.count("--overbright-shift") > 0) options.overbrightShift = text.overbrightShift;
+    if (app.count("--relight") > 0) options.relightOptions = text.relight;
+    validateDisplayOptions(options);
+}
+
 } // namespace
 
 Camera gameCamera(float x, float y, float z, float yaw, float pitch) {
@@ -92,9 +127,7 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     CLI::App app{"q3view: Quake 3 BSP viewer with baked and dynamic (Phong) lighting", "q3view"};
     std::string mode, size, synthetic, ambient, objectColor, material, fogSpec, gameName;
     std::vector<float> camera;
-    std::string viewpos;
-    int overbrightShift = -1;
-    std::string relight;
+    EngineOptionText engineText;
     float fov = 0.0f;
     // A repeated option replaces the earlier value (scripts append overrides); --light and -fs_basepath
     // collect every occurrence instead.
@@ -106,7 +139,6 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     app.add_option("--size", size, "image or window size WIDTHxHEIGHT (default 1280x720)");
     app.add_option("--camera", camera, "camera X Y Z YAW PITCH (degrees; pitch as the game: positive down)")
         ->expected(5);
-    app.add_option("--viewpos", viewpos, "camera as the game's viewpos prints it: \"(X Y Z) : YAW [PITCH]\"");
     app.add_option("--fov", fov, "horizontal field of view, degrees (default 90)");
     app.add_option("--light", options.lightSpecs, "dynamic light \"x y z [r g b [intensity [c1 c2 c3]]]\"")
         ->allow_extra_args(false)
@@ -129,21 +161,7 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     app.add_option("--fs_basegame", options.baseGame, "base game folder (default baseq3; OpenArena: baseoa)");
     app.add_option("--fs_game", options.game, "mod folder searched before the base game");
     app.add_option("--game", gameName, "quake3 (baseq3) or openarena (baseoa), as q3light");
-    app.add_option("--map-overbright-bits", options.mapOverBrightBits, "r_mapOverBrightBits (default 2)");
-    app.add_option("--overbright-bits", options.overbrightBits,
-                   "the display's overbright bits: 0 a window (default), 1 hardware gamma");
-    app.add_option("--overbright-shift", overbrightShift, "explicit load shift of the baked light");
-    app.add_option("--gamma", options.gamma, "the display's gamma, r_gamma (default 1)");
-    app.add_option("--picmip", options.picmip,
-                   "halve the engine mode's textures N times, as r_picmip (default 0)");
-    app.add_option("--time", options.time, "shader time of a screenshot, seconds (default 0)");
-    app.add_option("--compare", options.comparePath, "with --screenshot: print the mean |difference| to REF");
-    app.add_flag("--watch", options.watch, "reload the BSP when it changes on disk");
-    app.add_option("--relight", relight,
-                   "\"OPTIONS\": the argument is a .map; run q3light -light OPTIONS on save");
-    app.add_option("--q3light", options.q3lightPath, "the q3light executable --relight runs");
-    app.add_option("--reloads", options.reloads,
-                   "with --screenshot and --watch/--relight: exit after this many reloads (0: never)");
+    addEngineOptions(app, options, engineText);
     app.add_option("--patch-segments", options.patchSegments, "tessellation segments per subpatch edge");
     app.add_option("--shader-dir", options.shaderDir,
                    "load the GLSL from this folder instead of the built-in");
@@ -167,10 +185,7 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
         if (!size.empty()) std::tie(options.width, options.height) = parseImageSize(size);
         if (!camera.empty())
             options.camera = gameCamera(camera[0], camera[1], camera[2], camera[3], camera[4]);
-        if (!viewpos.empty()) options.camera = parseViewpos(viewpos);
-        if (app.count("--overbright-shift") > 0) options.overbrightShift = overbrightShift;
-        if (app.count("--relight") > 0) options.relightOptions = relight;
-        validateDisplayOptions(options);
+        applyEngineOptions(app, engineText, options);
         if (app.count("--fov") > 0) {
             if (!(fov > 1.0f && fov < 179.0f)) throw std::invalid_argument("--fov must be between 1 and 179");
             options.fovX = fov;
