@@ -100,7 +100,7 @@ exec {display_fd}<> <(:)
 Xvfb -displayfd "$display_fd" -screen 0 1024x768x24 -nolisten tcp >"$work/xvfb.log" 2>&1 &
 xvfb_pid=$!
 display=""
-for _ in $(seq 50); do
+for _ in $(seq 150); do
     read -r -t 0.2 display <&"$display_fd" && break || true
 done
 [[ -n "$display" ]] || { echo "engine-compare.sh: Xvfb did not start" >&2; exit 1; }

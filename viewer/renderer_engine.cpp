@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <glm/geometric.hpp>
+
 #include "renderer.h"
 #include "renderer_internal.h"
 
@@ -152,6 +154,7 @@ void Renderer::uploadEngineData(const Scene& scene) {
     gpu.fogs = scene.fogs;
     gpu.skyMaterial = scene.skyMaterial;
     gpu.sky = scene.sky;
+    gpu.bounds = scene.bounds();
     // The engine draws by sort key; equal keys keep the order the shaders were first met.
     for (size_t i = 0; i < gpu.batches.size(); ++i)
         if (gpu.batches[i].material >= 0) gpu.engineOrder.push_back(i);
@@ -222,6 +225,7 @@ void Renderer::drawEngineBatch(const Batch& batch, const RenderSettings& setting
         gl_.DrawElements(GL_TRIANGLES, GLsizei(batch.indexCount), GL_UNSIGNED_INT,
                          reinterpret_cast<const void*>(size_t(batch.firstIndex) * sizeof(uint32_t)));
     };
+    const bool fogged = batch.fog >= 0 && size_t(batch.fog) < gpu.fogs.size();
     if (shader.isSky) {
         // The box is already drawn; the sky surfaces only hide what lies beyond them.
         gl_.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
@@ -230,9 +234,20 @@ void Renderer::drawEngineBatch(const Batch& batch, const RenderSettings& setting
         gl_.Disable(GL_CULL_FACE);
         draw();
         gl_.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+        // Sky surfaces in a fog volume: the engine fogs the cloud layers drawn over them, at the box's
+        // distance (a sky without cloud stages gets none).
+        if (fogged && !shader.stages.empty()) {
+            setFogVolume(uniforms, gpu.fogs[size_t(batch.fog)], identityLightOf(settings));
+            gl_.Enable(GL_BLEND);
+            gl_.BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+            gl_.DepthMask(GL_FALSE);
+            uniforms.set("uFogMode", 5);
+            draw();
+            gl_.Disable(GL_BLEND);
+            gl_.DepthMask(GL_TRUE);
+        }
         return;
     }
-    const bool fogged = batch.fog >= 0 && size_t(batch.fog) < gpu.fogs.size();
     if (fogged) setFogVolume(uniforms, gpu.fogs[size_t(batch.fog)], identityLightOf(settings));
     setCull(gl_, shader.cull);
     if (shader.polygonOffset) {
@@ -268,6 +283,15 @@ void Renderer::renderEngine(const Camera& camera, const RenderSettings& settings
     uniforms.set("uViewForward", camera.forward());
     uniforms.set("uShading", 0);
     uniforms.set("uFollowEye", 0);
+    // The engine's sky box distance: its far clip (the farthest corner of the world from the eye) / 1.75.
+    float farthest = 0.0f;
+    for (int corner = 0; corner < 8; ++corner) {
+        const glm::vec3 point((corner & 1) ? gpu.bounds.second.x : gpu.bounds.first.x,
+                              (corner & 2) ? gpu.bounds.second.y : gpu.bounds.first.y,
+                              (corner & 4) ? gpu.bounds.second.z : gpu.bounds.first.z);
+        farthest = std::max(farthest, glm::distance(point, camera.position));
+    }
+    uniforms.set("uSkyDistance", farthest / 1.75f);
     gl_.ActiveTexture(GL_TEXTURE0 + kLightmapUnit);
     gl_.BindTexture(GL_TEXTURE_2D_ARRAY, gpu.lightmapArray);
 

@@ -63,6 +63,7 @@ struct Renderer::GpuScene {
     int skyMaterial = -1;
     GLuint skyVertexArray = 0, skyVertexBuffer = 0, skyIndexBuffer = 0;
     SkyGeometry sky; // index ranges (the vertices are on the GPU)
+    std::pair<glm::vec3, glm::vec3> bounds{glm::vec3(0.0f), glm::vec3(0.0f)}; // of the world, map units
     size_t vertexCount = 0;
 };
 
