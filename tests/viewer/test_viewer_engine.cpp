@@ -436,6 +436,46 @@ textures/test/nosky
     expectColor(pixel(renderEngine(renderer, up), kSize / 2, kSize / 2), {40, 80, 120}, 1.0f, "flat colour");
 }
 
+TEST(EngineRender, SkyInAFogVolumeTakesTheFogColour) {
+    // The eye inside a fog volume (its visible side, the plane z = 1000, above everything) whose fog is
+    // opaque after 16 units: the sky box, 126 units away, shows the fog colour where the sky surfaces are
+    // fogged, and its own image where they are not.
+    ImageFolder folder;
+    for (const char* suffix : kSkyFaceSuffixes)
+        folder.add(std::string("env/fogged_") + suffix, 1, 1, {0, 0, 200, 255});
+    const bsp::FileSystem fileSystem = folder.fileSystem();
+    bsp::ShaderLibrary library;
+    library.addScript(R"(textures/test/fogsky
+{
+    skyparms env/fogged 512 -
+    surfaceparm sky
+    {
+        map $whiteimage
+        blendFunc filter
+    }
+}
+textures/test/thickfog
+{
+    fogparms ( 1 0.5 0 ) 16
+    surfaceparm fog
+})",
+                      "scripts/test.shader");
+    const auto render = [&](int fogNum) {
+        bsp::Bsp map = quadBsp("textures/test/fogsky", 0, fogNum);
+        bsp::Fog fog{};
+        std::strncpy(fog.shader, "textures/test/thickfog", sizeof fog.shader - 1);
+        fog.brushNum = 0;
+        fog.visibleSide = 0;
+        map.fogs = {fog};
+        map.brushes = {bsp::Brush{0, 1, 0}};
+        map.brushSides = {bsp::BrushSide{0, 0}};
+        map.planes = {bsp::Plane{{0.0f, 0.0f, 1.0f}, 1000.0f}};
+        return pixel(renderEngine(buildBspScene(map, &fileSystem, &library), Camera{}), kSize / 2, kSize / 2);
+    };
+    expectColor(render(0), {255.0f, 127.5f, 0.0f}, 2.0f, "fogged sky");
+    expectColor(render(-1), {0.0f, 0.0f, 200.0f}, 1.0f, "sky outside the fog");
+}
+
 TEST(EngineCamera, ViewposAndCameraTakeTheGamesPitch) {
     const Camera fromViewpos = parseViewpos("(-130 -620 436) : 79");
     EXPECT_EQ(fromViewpos.position, glm::vec3(-130.0f, -620.0f, 436.0f));
