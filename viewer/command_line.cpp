@@ -1,6 +1,7 @@
 #include "command_line.h"
 
 #include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
@@ -28,7 +29,80 @@ glm::vec3 parseColorTriple(const std::string& text, const char* what) {
     return {n[0], n[1], n[2]};
 }
 
+void validateDisplayOptions(const ViewerOptions& options) {
+    if (options.overbrightShift && (*options.overbrightShift < 0 || *options.overbrightShift > 4))
+        throw std::invalid_argument("--overbright-shift takes 0..4");
+    if (options.mapOverBrightBits < 0 || options.mapOverBrightBits > 4)
+        throw std::invalid_argument("--map-overbright-bits takes 0..4");
+    if (options.overbrightBits < 0 || options.overbrightBits > 2)
+        throw std::invalid_argument("--overbright-bits takes 0..2");
+    if (!(options.gamma >= 0.5f && options.gamma <= 3.0f))
+        throw std::invalid_argument("--gamma takes 0.5..3");
+    if (!std::isfinite(options.time)) throw std::invalid_argument("--time takes seconds");
+    if (!options.comparePath.empty() && options.screenshotPath.empty())
+        throw std::invalid_argument("--compare needs --screenshot");
+    if (options.reloads < 0) throw std::invalid_argument("--reloads takes a count >= 0");
+    if (options.relightOptions && options.synthetic != SyntheticScene::None)
+        throw std::invalid_argument("--relight needs a .map, not a synthetic scene");
+    if (options.relightOptions && options.watch)
+        throw std::invalid_argument("--relight watches the .map already; --watch is for a .bsp");
+}
+
+// The options of the game's look (camera convention, overbright, gamma, picmip, time, comparison) and of
+// the live preview, and the text of those that need converting after parsing.
+struct EngineOptionText {
+    std::string viewpos;
+    int overbrightShift = -1;
+    std::string relight;
+};
+
+void addEngineOptions(CLI::App& app, ViewerOptions& options, EngineOptionText& text) {
+    app.add_option("--viewpos", text.viewpos,
+                   "camera as the game's viewpos prints it: \"(X Y Z) : YAW [PITCH]\"");
+    app.add_option("--map-overbright-bits", options.mapOverBrightBits, "r_mapOverBrightBits (default 2)");
+    app.add_option("--overbright-bits", options.overbrightBits,
+                   "the display's overbright bits: 0 a window (default), 1 hardware gamma");
+    app.add_option("--overbright-shift", text.overbrightShift, "explicit load shift of the baked light");
+    app.add_option("--gamma", options.gamma, "the display's gamma, r_gamma (default 1)");
+    app.add_option("--picmip", options.picmip,
+                   "halve the engine mode's textures N times, as r_picmip (default 0)");
+    app.add_option("--time", options.time, "shader time of a screenshot, seconds (default 0)");
+    app.add_option("--compare", options.comparePath, "with --screenshot: print the mean |difference| to REF");
+    app.add_flag("--watch", options.watch, "reload the BSP when it changes on disk");
+    app.add_option("--relight", text.relight,
+                   "\"OPTIONS\": the argument is a .map; run q3light -light OPTIONS on save");
+    app.add_option("--q3light", options.q3lightPath, "the q3light executable --relight runs");
+    app.add_option("--reloads", options.reloads,
+                   "with --screenshot and --watch/--relight: exit after this many reloads (0: never)");
+}
+
+void applyEngineOptions(const CLI::App& app, const EngineOptionText& text, ViewerOptions& options) {
+    if (!text.viewpos.empty()) options.camera = parseViewpos(text.viewpos);
+    if (app.count("--overbright-shift") > 0) options.overbrightShift = text.overbrightShift;
+    if (app.count("--relight") > 0) options.relightOptions = text.relight;
+    validateDisplayOptions(options);
+}
+
 } // namespace
+
+Camera gameCamera(float x, float y, float z, float yaw, float pitch) {
+    Camera camera;
+    camera.position = {x, y, z};
+    camera.yaw = yaw;
+    camera.pitch = -pitch; // q3view's pitch is positive up
+    return camera;
+}
+
+Camera parseViewpos(const std::string& text) {
+    std::string numbersOnly;
+    for (char c : text)
+        numbersOnly += c == '(' || c == ')' || c == ':' || c == ',' ? ' ' : c;
+    const std::vector<float> n = parseNumbers(numbersOnly, "--viewpos");
+    if (n.size() != 4 && n.size() != 5)
+        throw std::invalid_argument("--viewpos takes what viewpos prints: \"(X Y Z) : YAW\" [PITCH], got '" +
+                                    text + "'");
+    return gameCamera(n[0], n[1], n[2], n[3], n.size() == 5 ? n[4] : 0.0f);
+}
 
 std::pair<int, int> parseImageSize(const std::string& text) {
     const size_t x = text.find_first_of("xX");
@@ -43,13 +117,17 @@ std::pair<int, int> parseImageSize(const std::string& text) {
 
 ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     std::vector<std::string> arguments;
-    for (int i = 1; i < argc; ++i)
-        arguments.push_back(normaliseDashes(argv[i]));
+    for (int i = 1; i < argc; ++i) {
+        // The value of --relight is q3light's own command line: passed on as written.
+        const bool relightValue = !arguments.empty() && arguments.back() == "--relight";
+        arguments.push_back(relightValue ? std::string(argv[i]) : normaliseDashes(argv[i]));
+    }
 
     ViewerOptions options;
     CLI::App app{"q3view: Quake 3 BSP viewer with baked and dynamic (Phong) lighting", "q3view"};
     std::string mode, size, synthetic, ambient, objectColor, material, fogSpec, gameName;
     std::vector<float> camera;
+    EngineOptionText engineText;
     float fov = 0.0f;
     // A repeated option replaces the earlier value (scripts append overrides); --light and -fs_basepath
     // collect every occurrence instead.
@@ -59,7 +137,8 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     app.add_option("--mode", mode, "engine|lightmap|texture|flat|gouraud|phong|diff");
     app.add_option("--screenshot", options.screenshotPath, "render off screen (OSMesa) to this PNG and exit");
     app.add_option("--size", size, "image or window size WIDTHxHEIGHT (default 1280x720)");
-    app.add_option("--camera", camera, "camera X Y Z YAW PITCH (degrees; pitch positive up)")->expected(5);
+    app.add_option("--camera", camera, "camera X Y Z YAW PITCH (degrees; pitch as the game: positive down)")
+        ->expected(5);
     app.add_option("--fov", fov, "horizontal field of view, degrees (default 90)");
     app.add_option("--light", options.lightSpecs, "dynamic light \"x y z [r g b [intensity [c1 c2 c3]]]\"")
         ->allow_extra_args(false)
@@ -82,8 +161,7 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
     app.add_option("--fs_basegame", options.baseGame, "base game folder (default baseq3; OpenArena: baseoa)");
     app.add_option("--fs_game", options.game, "mod folder searched before the base game");
     app.add_option("--game", gameName, "quake3 (baseq3) or openarena (baseoa), as q3light");
-    app.add_option("--overbright-shift", options.overbrightShift,
-                   "mapOverBrightBits - r_overBrightBits (default 1)");
+    addEngineOptions(app, options, engineText);
     app.add_option("--patch-segments", options.patchSegments, "tessellation segments per subpatch edge");
     app.add_option("--shader-dir", options.shaderDir,
                    "load the GLSL from this folder instead of the built-in");
@@ -105,13 +183,9 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
         }
         options.baseGameGiven = app.count("--fs_basegame") > 0 || !gameName.empty();
         if (!size.empty()) std::tie(options.width, options.height) = parseImageSize(size);
-        if (!camera.empty()) {
-            Camera result;
-            result.position = {camera[0], camera[1], camera[2]};
-            result.yaw = camera[3];
-            result.pitch = camera[4];
-            options.camera = result;
-        }
+        if (!camera.empty())
+            options.camera = gameCamera(camera[0], camera[1], camera[2], camera[3], camera[4]);
+        applyEngineOptions(app, engineText, options);
         if (app.count("--fov") > 0) {
             if (!(fov > 1.0f && fov < 179.0f)) throw std::invalid_argument("--fov must be between 1 and 179");
             options.fovX = fov;
@@ -136,8 +210,6 @@ ViewerOptions parseCommandLine(int argc, const char* const* argv) {
             parseFogSpec(fogSpec);
             options.fogSpec = fogSpec;
         }
-        if (options.overbrightShift < 0 || options.overbrightShift > 4)
-            throw std::invalid_argument("--overbright-shift takes 0..4");
         if (options.patchSegments < 1 || options.patchSegments > 64)
             throw std::invalid_argument("--patch-segments takes 1..64");
         if (options.sphereSegments < 3 || options.sphereSegments > 1024)
