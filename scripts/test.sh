@@ -16,10 +16,7 @@ ctest --test-dir build --output-on-failure -j"$(nproc)" --timeout 900
 
 if [ "${Q3LIGHT_TEST_SANITIZE:-1}" != 0 ]; then
   echo "== the format library and reliability tests under ASan + UBSan (build-asan)"
-  sanitized="q3light"
-  for t in tests/bsp/test_*.cpp; do sanitized+=" bsp_$(basename "$t" .cpp)"; done
-  sanitized+=" reliability_fuzz_regressions reliability_parser_hardening reliability_bad_input"
-  sanitized+=" reliability_atomic_write reliability_direct_numerics"
-  # The tests are labelled by folder; those of executables not built here (determinism) carry no label.
-  SANITIZE_TARGETS="$sanitized" scripts/sanitize.sh -L '^(bsp|reliability)$'
+  # The determinism tests light a real map with bounces several times: too slow under ASan, and they
+  # check the output, not memory safety.
+  SANITIZE_TARGETS="q3light bsp_tests reliability_tests" scripts/sanitize.sh -L '^(bsp|reliability)$' -E '^Determinism\.'
 fi

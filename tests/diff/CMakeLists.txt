@@ -1,7 +1,4 @@
-# Each test_*.cpp here is its own GoogleTest executable.
+# q3light diff's tests: one executable (every test_*.cpp here), its tests registered with ctest.
 file(GLOB DIFF_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-foreach(src ${DIFF_TESTS})
-  get_filename_component(name ${src} NAME_WE)
-  q3_test(diff_${name} SOURCES ${src} LIBS q3diff q3lightcore)
-  add_dependencies(diff_${name} q3light)
-endforeach()
+q3_test(diff_tests SOURCES ${DIFF_TESTS} LIBS q3diff q3lightcore)
+add_dependencies(diff_tests q3light)

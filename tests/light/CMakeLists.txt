@@ -1,7 +1,4 @@
-# Each test_*.cpp here is its own GoogleTest executable.
+# The light compiler's tests: one executable (every test_*.cpp here), its tests registered with ctest.
 file(GLOB LIGHT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-foreach(src ${LIGHT_TESTS})
-  get_filename_component(name ${src} NAME_WE)
-  q3_test(light_${name} SOURCES ${src} LIBS q3lightcore)
-  add_dependencies(light_${name} q3light)
-endforeach()
+q3_test(light_tests SOURCES ${LIGHT_TESTS} LIBS q3lightcore)
+add_dependencies(light_tests q3light)

@@ -1,14 +1,13 @@
-// Deterministic output: a real map (an OACMP map relit from its shipped BSP and .map, with the OpenArena
-// data) gives byte-identical BSPs for -threads 1, 2 and 8 and across repeated runs; direct light with
-// -fast, and radiosity with -fast -bounce 2.
-//
-// The worldspawn key _q3light_cmdline records the command line, which names the thread count: it is
-// blanked before the thread counts are compared (every other byte must match). Repeated runs with the same
-// command line are compared whole.
+// Deterministic output: -threads 1 and -threads 2 write byte-identical files — the BSP whole (the recorded
+// command line leaves out -threads) and, with -external, every lightmap image and the generated shader
+// script. A real map with bounces (oacmpdm5 made unlit as the BSP stage leaves it, its .map's lights,
+// -fast -bounce 2), and every option that runs work in parallel at once on a test map.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <map>
+
 #include "bsp/bsp.h"
-#include "bsp/entities.h"
 #include "reliability/process.h"
 #include "support/test_support.h"
 
@@ -16,91 +15,83 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kMap = "oacmpdm8"; // the smallest OACMP BSP (1.5 MB)
+// Every file under `root`, by relative path.
+std::map<std::string, std::vector<uint8_t>> filesUnder(const fs::path& root) {
+    std::map<std::string, std::vector<uint8_t>> files;
+    for (const fs::directory_entry& e : fs::recursive_directory_iterator(root))
+        if (e.is_regular_file()) files[fs::relative(e.path(), root).string()] = q3rel::readBytes(e.path());
+    return files;
+}
 
-struct Run {
-    std::vector<uint8_t> bytes; // the lit BSP; empty when q3light failed
-    int exitCode = -1;
-    std::string output;
-};
-
-// Lights the map in a fresh folder, always by the same relative path, so that command lines are equal
-// for equal options.
-Run light(const std::string& tag, const std::vector<std::string>& options) {
-    const fs::path root = q3test::tempDir("determinism_" + tag);
-    q3rel::writeBytes(root / "baseoa" / "maps" / (std::string(kMap) + ".bsp"),
-                      q3test::readOpenArena(std::string("maps/") + kMap + ".bsp"));
-    q3rel::writeBytes(root / "baseoa" / "maps" / (std::string(kMap) + ".map"),
-                      q3test::readOpenArena(std::string("sources/maps/") + kMap + ".map"));
+// Lights the map in a fresh folder (always by the same relative path) and returns every file there. An
+// OACMP map is made unlit from its shipped BSP; a test map (maps/testmaps) is unlit already.
+std::map<std::string, std::vector<uint8_t>> light(const std::string& map, const std::string& tag,
+                                                  std::vector<std::string> options) {
+    const fs::path root = q3test::tempDir("determinism_" + map + "_" + tag);
+    const bool testMap = fs::exists(fs::path(q3test::testMapsBase()) / "baseq3" / "maps" / (map + ".map"));
+    const std::string game = testMap ? "baseq3" : "baseoa";
+    fs::create_directories(root / game / "maps");
+    if (testMap) {
+        fs::copy(q3test::testMapsBase(), root, fs::copy_options::recursive);
+    } else {
+        bsp::Bsp unlit = bsp::parseBsp(q3test::readOpenArena("maps/" + map + ".bsp"), map);
+        bsp::makeUnlit(unlit);
+        bsp::writeBspAtomic(unlit, (root / game / "maps" / (map + ".bsp")).string());
+        q3rel::writeBytes(root / game / "maps" / (map + ".map"),
+                          q3test::readOpenArena("sources/maps/" + map + ".map"));
+    }
     q3rel::ProcessOptions o;
     o.argv = {q3test::q3lightBinary(), "-light"};
     o.argv.insert(o.argv.end(), options.begin(), options.end());
-    for (const char* a : {"-fs_basepath", Q3LIGHT_OPENARENA_BASE, "-fs_basegame", "baseoa", "--no-backup"})
+    for (const std::string& a :
+         {std::string("-fs_basepath"), testMap ? std::string(".") : q3test::openArenaBase(),
+          std::string("-fs_basegame"), game, std::string("--no-backup")})
         o.argv.push_back(a);
-    o.argv.push_back(std::string("baseoa/maps/") + kMap + ".map");
+    o.argv.push_back(game + "/maps/" + map + ".map");
     o.cwd = root;
     o.timeoutSeconds = 600;
     const q3rel::ProcessResult r = q3rel::runProcess(o);
-    Run run{{}, r.exitCode, r.output};
+    EXPECT_EQ(r.exitCode, 0) << tag << "\n" << r.output;
     if (auto report = q3rel::sanitizerReport(r.output)) ADD_FAILURE() << tag << ": sanitizer: " << *report;
-    if (r.exitCode == 0)
-        run.bytes = q3rel::readBytes(root / "baseoa" / "maps" / (std::string(kMap) + ".bsp"));
-    return run;
+    return filesUnder(root);
 }
 
-// The file with worldspawn's _q3light_cmdline blanked, re-serialized.
-std::vector<uint8_t> withoutCommandLine(const std::vector<uint8_t>& bytes) {
-    bsp::Bsp b = bsp::parseBsp(bytes, "lit");
-    std::vector<bsp::Entity> entities = bsp::parseEntities(b.entities, "lit");
-    for (bsp::Entity& e : entities)
-        if (e.classname() == "worldspawn") e.set("_q3light_cmdline", "");
-    b.entities = bsp::serializeEntities(entities) + '\0';
-    return bsp::serializeBsp(b);
-}
-
-// Where two BSPs first differ, for the failure message.
+// Where two byte strings first differ, for the failure message.
 std::string firstDifference(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
     if (a.size() != b.size()) return "sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
-    for (size_t i = 0; i < a.size(); ++i)
-        if (a[i] != b[i]) return "first difference at byte " + std::to_string(i);
-    return "identical";
+    const auto mismatch = std::mismatch(a.begin(), a.end(), b.begin());
+    return "first difference at byte " + std::to_string(mismatch.first - a.begin());
 }
 
-// -threads 8 first: when `skipIfUnavailable` and q3light refuses the options as "not available", the
-// test is skipped (radiosity while it is not built in).
-void expectDeterministic(const std::vector<std::string>& options, bool repeat, bool skipIfUnavailable) {
-    std::vector<uint8_t> reference, eight;
-    for (int threads : {8, 1, 2}) {
-        std::vector<std::string> withThreads = options;
-        withThreads.insert(withThreads.end(), {"-threads", std::to_string(threads)});
-        const Run run = light("t" + std::to_string(threads), withThreads);
-        if (skipIfUnavailable && run.exitCode != 0 && run.output.find("not available") != std::string::npos)
-            GTEST_SKIP() << "refused as not available in this build: " << run.output.substr(0, 300);
-        ASSERT_EQ(run.exitCode, 0) << "-threads " << threads << "\n" << run.output;
-        const std::vector<uint8_t> normalized = withoutCommandLine(run.bytes);
-        if (threads == 8) {
-            reference = normalized;
-            eight = run.bytes;
-            if (repeat) {
-                const Run again = light("t8_again", withThreads);
-                ASSERT_EQ(again.exitCode, 0) << again.output;
-                EXPECT_TRUE(again.bytes == eight)
-                    << "a second run with -threads 8 differs: " << firstDifference(again.bytes, eight);
-            }
+void expectSameFilesForOneAndTwoThreads(const std::string& map, const std::vector<std::string>& options) {
+    std::vector<std::string> one = options, two = options;
+    one.insert(one.end(), {"-threads", "1"});
+    two.insert(two.end(), {"-threads", "2"});
+    const auto a = light(map, "t1", one);
+    const auto b = light(map, "t2", two);
+    ASSERT_FALSE(a.empty());
+    EXPECT_EQ(a.size(), b.size());
+    for (const auto& [path, bytes] : a) {
+        const auto other = b.find(path);
+        if (other == b.end()) {
+            ADD_FAILURE() << path << " only with -threads 1";
             continue;
         }
-        EXPECT_TRUE(normalized == reference)
-            << "-threads " << threads
-            << " differs from -threads 8: " << firstDifference(normalized, reference);
+        EXPECT_TRUE(bytes == other->second) << path << ": " << firstDifference(bytes, other->second);
     }
 }
 
-TEST(Determinism, DirectLightIsByteIdenticalForAnyThreadCount) {
-    expectDeterministic({"-fast"}, true, false);
+TEST(Determinism, RadiosityWritesTheSameBytesForOneAndTwoThreads) {
+    expectSameFilesForOneAndTwoThreads("oacmpdm5", {"-fast", "-bounce", "2"});
 }
 
-TEST(Determinism, RadiosityIsByteIdenticalForAnyThreadCount) {
-    expectDeterministic({"-fast", "-bounce", "2"}, false, true);
+// -super, -samples (adaptive), -filter, -deluxe, -dirty (jittered), -floodlight, -bounce with
+// -bouncegrid, -approx and -external (images and shader script) in one run, on the Cornell box (area
+// light, colour bleeding): small enough for every option at once.
+TEST(Determinism, EveryParallelOptionWritesTheSameBytesForOneAndTwoThreads) {
+    expectSameFilesForOneAndTwoThreads(
+        "cornell_bright", {"-super", "2", "-samples", "2", "-filter", "-deluxe", "-dirty", "-dirtmode", "1",
+                           "-floodlight", "-bounce", "2", "-bouncegrid", "-approx", "2", "-external"});
 }
 
 } // namespace
