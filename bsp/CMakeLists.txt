@@ -8,5 +8,6 @@ add_library(q3bsp STATIC
   filesystem.cpp
   image.cpp
   text.cpp
+  lexer.cpp
 )
 target_link_libraries(q3bsp PUBLIC glm::glm PRIVATE PkgConfig::LIBZIP PkgConfig::STB)
