@@ -1,26 +1,15 @@
 #include "bsp/entities.h"
 
 #include <algorithm>
-#include <cctype>
 #include <charconv>
-#include <cstdlib>
 
 #include "bsp/error.h"
+#include "bsp/lexer.h"
+#include "bsp/text.h"
 
 namespace bsp {
 
 namespace {
-
-bool equalsIgnoreCase(std::string_view a, std::string_view b) {
-    return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
-               return std::tolower(static_cast<unsigned char>(x)) ==
-                      std::tolower(static_cast<unsigned char>(y));
-           });
-}
-
-bool isSpace(char c) {
-    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
-}
 
 // Parses leading whitespace and a number the way atof/atoi would, but reports when there is none.
 // As with atof, "nan" and "inf" (and so "info_null") read as NaN and infinity: callers check.
@@ -42,77 +31,12 @@ template <typename T> std::optional<T> parseLeadingNumber(std::string_view text,
     return value;
 }
 
-// Tokens of the entity text: braces and (usually quoted) strings.
-class EntityLexer {
-  public:
-    EntityLexer(std::string_view text, const std::string& name) : text_(text), name_(name) {
-        // The engine reads the lump as a C string: anything after a NUL is not part of it.
-        if (const size_t nul = text_.find('\0'); nul != std::string_view::npos) text_ = text_.substr(0, nul);
-    }
-
-    struct Token {
-        enum class Kind { End, OpenBrace, CloseBrace, String } kind = Kind::End;
-        std::string_view text;
-        int line = 0;
-    };
-
-    Token next() {
-        skipSpaceAndComments();
-        Token token;
-        token.line = line_;
-        if (pos_ >= text_.size()) return token;
-        const char c = text_[pos_];
-        if (c == '{' || c == '}') {
-            token.kind = c == '{' ? Token::Kind::OpenBrace : Token::Kind::CloseBrace;
-            token.text = text_.substr(pos_, 1);
-            ++pos_;
-            return token;
-        }
-        token.kind = Token::Kind::String;
-        if (c == '"') {
-            const size_t start = ++pos_;
-            const size_t close = text_.find('"', start);
-            if (close == std::string_view::npos)
-                throw FormatError(name_,
-                                  "line " + std::to_string(token.line) + ": unterminated quoted string");
-            token.text = text_.substr(start, close - start);
-            line_ += int(std::count(token.text.begin(), token.text.end(), '\n'));
-            pos_ = close + 1;
-            return token;
-        }
-        const size_t start = pos_;
-        while (pos_ < text_.size() && !isSpace(text_[pos_]) && text_[pos_] != '"' && text_[pos_] != '{' &&
-               text_[pos_] != '}')
-            ++pos_;
-        token.text = text_.substr(start, pos_ - start);
-        return token;
-    }
-
-    int line() const { return line_; }
-
-  private:
-    void skipSpaceAndComments() {
-        while (pos_ < text_.size()) {
-            const char c = text_[pos_];
-            if (c == '\n') {
-                ++line_;
-                ++pos_;
-            } else if (isSpace(c)) {
-                ++pos_;
-            } else if (c == '/' && pos_ + 1 < text_.size() && text_[pos_ + 1] == '/') {
-                const size_t eol = text_.find('\n', pos_);
-                pos_ = eol == std::string_view::npos ? text_.size() : eol;
-            } else {
-                break;
-            }
-        }
-    }
-
-    std::string_view text_;
-    const std::string& name_;
-    size_t pos_ = 0;
-    int line_ = 1;
-};
+// The engine's entity text: braces split from words, quoted strings that may span lines and must be
+// closed, // comments; the lump is read as a C string, so a NUL ends it.
+constexpr LexerRules kEntityRules{.splitBraces = true,
+                                  .quotes = LexerRules::Quotes::ToQuote,
+                                  .quoteEndsWord = true,
+                                  .nul = LexerRules::Nul::EndsText};
 
 } // namespace
 
@@ -175,27 +99,23 @@ std::optional<glm::vec3> Entity::getColor(std::string_view key) const {
 }
 
 std::vector<Entity> parseEntities(std::string_view text, const std::string& name) {
-    using Kind = EntityLexer::Token::Kind;
-    EntityLexer lexer(text, name);
+    Lexer lexer(text, name, kEntityRules);
     std::vector<Entity> entities;
-    auto fail = [&](int line, const std::string& problem) {
-        throw FormatError(name, "line " + std::to_string(line) + ": " + problem);
-    };
     for (;;) {
-        const EntityLexer::Token open = lexer.next();
-        if (open.kind == Kind::End) break;
-        if (open.kind != Kind::OpenBrace)
-            fail(open.line, "expected '{' to start an entity, found " + quotedForMessage(open.text));
+        const Token open = lexer.take();
+        if (open.end) break;
+        if (!open.is("{"))
+            lexer.fail(open.line, "expected '{' to start an entity, found " + Lexer::describe(open));
         Entity& entity = entities.emplace_back();
         for (;;) {
-            const EntityLexer::Token key = lexer.next();
-            if (key.kind == Kind::CloseBrace) break;
-            if (key.kind == Kind::End)
-                fail(open.line, "unterminated entity (no closing '}' for the '{' on this line)");
-            if (key.kind == Kind::OpenBrace) fail(key.line, "unexpected '{' inside an entity");
-            const EntityLexer::Token value = lexer.next();
-            if (value.kind != Kind::String)
-                fail(key.line, "key " + quotedForMessage(key.text) + " has no value");
+            const Token key = lexer.take();
+            if (key.is("}")) break;
+            if (key.end)
+                lexer.fail(open.line, "unterminated entity (no closing '}' for the '{' on this line)");
+            if (key.is("{")) lexer.fail(key.line, "unexpected '{' inside an entity");
+            const Token value = lexer.take();
+            if (value.end || value.isBrace())
+                lexer.fail(key.line, "key " + quotedForMessage(key.text) + " has no value");
             entity.pairs.emplace_back(std::string(key.text), std::string(value.text));
         }
     }
