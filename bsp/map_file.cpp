@@ -1,8 +1,6 @@
 #include "bsp/map_file.h"
 
 #include <algorithm>
-#include <cctype>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,26 +10,12 @@
 #include <glm/geometric.hpp>
 
 #include "bsp/error.h"
+#include "bsp/lexer.h"
+#include "bsp/text.h"
 
 namespace bsp {
 
 namespace {
-
-bool isSpace(char c) {
-    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
-}
-
-bool startsWithIgnoreCase(std::string_view text, std::string_view prefix) {
-    return text.size() >= prefix.size() &&
-           std::equal(prefix.begin(), prefix.end(), text.begin(), [](char a, char b) {
-               return std::tolower(static_cast<unsigned char>(a)) ==
-                      std::tolower(static_cast<unsigned char>(b));
-           });
-}
-
-bool equalsIgnoreCase(std::string_view a, std::string_view b) {
-    return a.size() == b.size() && startsWithIgnoreCase(a, b);
-}
 
 std::string formatNumber(double value) {
     std::ostringstream out;
@@ -39,157 +23,61 @@ std::string formatNumber(double value) {
     return out.str();
 }
 
-struct Token {
-    std::string_view text;
-    int line = 0;
-    bool quoted = false;
-    bool end = false;
-    bool is(std::string_view s) const { return !end && !quoted && text == s; }
-};
+// Radiant's tokens: words split at whitespace only (braces and parentheses are words), quoted strings
+// that may span lines and must be closed, // comments. The next token is read as soon as one is taken.
+constexpr LexerRules kMapRules{.quotes = LexerRules::Quotes::ToQuote, .readAhead = true};
 
-// Whitespace-separated tokens and quoted strings, with // comments; one token of look-ahead.
-class MapLexer {
-  public:
-    MapLexer(std::string_view text, const std::string& name) : text_(text), name_(name) { advance(); }
+// A whole finite number ("nan", "inf" and overflowing values are not numbers here).
+double number(Lexer& lexer, const char* what) {
+    const Token token = lexer.take();
+    if (const std::optional<double> value = token.number<double>()) return *value;
+    lexer.fail(token.line, std::string("expected a number (") + what + "), found " + Lexer::describe(token));
+}
 
-    const Token& peek() const { return next_; }
-    Token take() {
-        Token token = next_;
-        advance();
-        return token;
-    }
+// A number stored as float (patch points): beyond the float range is an error, not infinity.
+float floatNumber(Lexer& lexer, const char* what) {
+    const int line = lexer.peek().line;
+    const double value = number(lexer, what);
+    if (std::abs(value) > double(std::numeric_limits<float>::max()))
+        lexer.fail(line, std::string("number out of range (") + what + "): " + formatNumber(value));
+    return float(value);
+}
 
-    [[noreturn]] void fail(int line, const std::string& problem) const {
-        throw FormatError(name_, "line " + std::to_string(line) + ": " + problem);
-    }
-
-    Token expect(std::string_view what) {
-        Token token = take();
-        if (!token.is(what))
-            fail(token.line, "expected '" + std::string(what) + "', found " + describe(token));
-        return token;
-    }
-
-    Token expectWord(const char* what) {
-        Token token = take();
-        if (token.end) fail(token.line, std::string("unexpected end of file, expected ") + what);
-        return token;
-    }
-
-    double number(const char* what) {
-        const Token token = take();
-        double value = 0.0;
-        if (!token.end && !token.quoted && parseNumber(token.text, value)) return value;
-        fail(token.line, std::string("expected a number (") + what + "), found " + describe(token));
-    }
-
-    // A number stored as float (patch points): beyond the float range is an error, not infinity.
-    float floatNumber(const char* what) {
-        const int line = next_.line;
-        const double value = number(what);
-        if (std::abs(value) > double(std::numeric_limits<float>::max()))
-            fail(line, std::string("number out of range (") + what + "): " + formatNumber(value));
-        return float(value);
-    }
-
-    bool nextIsNumber() const {
-        double ignored;
-        return !next_.end && !next_.quoted && parseNumber(next_.text, ignored);
-    }
-
-    // A token as error messages quote it; long ones are cut so that the message stays one line.
-    static std::string describe(const Token& token) {
-        if (token.end) return "end of file";
-        return quotedForMessage(token.text);
-    }
-
-  private:
-    // A whole token that is a finite number ("nan", "inf" and overflowing values are not numbers here).
-    static bool parseNumber(std::string_view text, double& value) {
-        const char* begin = text.data();
-        const char* end = text.data() + text.size();
-        if (begin != end && *begin == '+') ++begin;
-        const auto result = std::from_chars(begin, end, value);
-        return result.ec == std::errc() && result.ptr == end && std::isfinite(value);
-    }
-
-    void advance() {
-        for (;;) {
-            while (pos_ < text_.size() && isSpace(text_[pos_])) {
-                if (text_[pos_] == '\n') ++line_;
-                ++pos_;
-            }
-            if (pos_ + 1 < text_.size() && text_[pos_] == '/' && text_[pos_ + 1] == '/') {
-                const size_t eol = text_.find('\n', pos_);
-                pos_ = eol == std::string_view::npos ? text_.size() : eol;
-                continue;
-            }
-            break;
-        }
-        next_ = Token{};
-        next_.line = line_;
-        if (pos_ >= text_.size()) {
-            next_.end = true;
-            return;
-        }
-        if (text_[pos_] == '"') {
-            const size_t start = pos_ + 1;
-            const size_t close = text_.find('"', start);
-            if (close == std::string_view::npos) fail(line_, "unterminated quoted string");
-            next_.text = text_.substr(start, close - start);
-            next_.quoted = true;
-            line_ += int(std::count(next_.text.begin(), next_.text.end(), '\n'));
-            pos_ = close + 1;
-            return;
-        }
-        const size_t start = pos_;
-        while (pos_ < text_.size() && !isSpace(text_[pos_]))
-            ++pos_;
-        next_.text = text_.substr(start, pos_ - start);
-    }
-
-    std::string_view text_;
-    const std::string& name_;
-    size_t pos_ = 0;
-    int line_ = 1;
-    Token next_;
-};
-
-glm::dvec3 parsePoint(MapLexer& lexer, const char* what) {
+glm::dvec3 parsePoint(Lexer& lexer, const char* what) {
     lexer.expect("(");
     glm::dvec3 p;
     for (int i = 0; i < 3; ++i)
-        p[i] = lexer.number(what);
+        p[i] = number(lexer, what);
     lexer.expect(")");
     return p;
 }
 
 // brushDef / brushDef3 texture matrix: ( ( a b c ) ( d e f ) ).
-void parseTextureMatrix(MapLexer& lexer, std::vector<double>& out) {
+void parseTextureMatrix(Lexer& lexer, std::vector<double>& out) {
     lexer.expect("(");
     for (int row = 0; row < 2; ++row) {
         lexer.expect("(");
         for (int i = 0; i < 3; ++i)
-            out.push_back(lexer.number("texture matrix"));
+            out.push_back(number(lexer, "texture matrix"));
         lexer.expect(")");
     }
     lexer.expect(")");
 }
 
 // The numbers that end a side's line (content flags, surface flags, value), which are optional.
-void parseTrailingNumbers(MapLexer& lexer, int line, std::vector<double>& out) {
-    while (lexer.nextIsNumber() && lexer.peek().line == line)
-        out.push_back(lexer.number("flags"));
+void parseTrailingNumbers(Lexer& lexer, int line, std::vector<double>& out) {
+    while (lexer.peek().number<double>() && lexer.peek().line == line)
+        out.push_back(number(lexer, "flags"));
 }
 
-std::string textureName(const Token& token, MapLexer& lexer) {
+std::string textureName(const Token& token, Lexer& lexer) {
     if (token.end || token.is("(") || token.is(")") || token.is("{") || token.is("}"))
-        lexer.fail(token.line, "expected a texture name, found " + MapLexer::describe(token));
+        lexer.fail(token.line, "expected a texture name, found " + Lexer::describe(token));
     return std::string(token.text);
 }
 
 // Brush sides up to the closing '}' (consumed).
-void parseQuake3Brush(MapLexer& lexer, MapBrush& brush) {
+void parseQuake3Brush(Lexer& lexer, MapBrush& brush) {
     while (!lexer.peek().is("}")) {
         if (lexer.peek().end) lexer.fail(brush.line, "unterminated brush (no closing '}')");
         MapBrushSide& side = brush.sides.emplace_back();
@@ -198,13 +86,13 @@ void parseQuake3Brush(MapLexer& lexer, MapBrush& brush) {
             p = parsePoint(lexer, "plane point");
         side.texture = textureName(lexer.take(), lexer);
         for (int i = 0; i < 5; ++i) // shift s, shift t, rotation, scale s, scale t
-            side.texParams.push_back(lexer.number("texture shift/rotate/scale"));
+            side.texParams.push_back(number(lexer, "texture shift/rotate/scale"));
         parseTrailingNumbers(lexer, line, side.texParams);
     }
     lexer.take();
 }
 
-void parseBrushDef(MapLexer& lexer, MapBrush& brush) {
+void parseBrushDef(Lexer& lexer, MapBrush& brush) {
     lexer.expect("{");
     while (!lexer.peek().is("}")) {
         if (lexer.peek().end) lexer.fail(brush.line, "unterminated brushDef (no closing '}')");
@@ -235,7 +123,7 @@ void planeToPoints(const glm::dvec3& normal, double d, glm::dvec3 (&points)[3]) 
     points[2] = origin + v;
 }
 
-void parseBrushDef3(MapLexer& lexer, MapBrush& brush) {
+void parseBrushDef3(Lexer& lexer, MapBrush& brush) {
     lexer.expect("{");
     while (!lexer.peek().is("}")) {
         if (lexer.peek().end) lexer.fail(brush.line, "unterminated brushDef3 (no closing '}')");
@@ -244,8 +132,8 @@ void parseBrushDef3(MapLexer& lexer, MapBrush& brush) {
         lexer.expect("(");
         glm::dvec3 normal;
         for (int i = 0; i < 3; ++i)
-            normal[i] = lexer.number("plane normal");
-        const double d = lexer.number("plane distance");
+            normal[i] = number(lexer, "plane normal");
+        const double d = number(lexer, "plane distance");
         lexer.expect(")");
         planeToPoints(normal, d, side.points);
         for (const glm::dvec3& p : side.points)
@@ -260,15 +148,15 @@ void parseBrushDef3(MapLexer& lexer, MapBrush& brush) {
 }
 
 // patchDef2 { texture ( w h 0 0 0 ) ( ( (x y z s t) ... ) ... ) }, then the primitive's '}'.
-void parsePatchDef2(MapLexer& lexer, MapPatch& patch) {
+void parsePatchDef2(Lexer& lexer, MapPatch& patch) {
     lexer.expect("{");
     patch.texture = textureName(lexer.take(), lexer);
     lexer.expect("(");
     const Token sizeToken = lexer.peek();
-    const double width = lexer.number("patch width");
-    const double height = lexer.number("patch height");
+    const double width = number(lexer, "patch width");
+    const double height = number(lexer, "patch height");
     while (!lexer.peek().is(")")) // contents, flags, value
-        lexer.number("patch flags");
+        number(lexer, "patch flags");
     lexer.take();
     // The engine's limit is 129 (MAX_PATCH_SIZE 32 in the BSP stage); stay generous but bounded.
     if (width < 3 || height < 3 || width > 1024 || height > 1024 || width != std::floor(width) ||
@@ -289,9 +177,9 @@ void parsePatchDef2(MapLexer& lexer, MapPatch& patch) {
             lexer.expect("(");
             glm::vec3& p = patch.xyz.emplace_back();
             for (int k = 0; k < 3; ++k)
-                p[k] = lexer.floatNumber("patch control point");
-            patch.st.push_back(lexer.floatNumber("patch texture coordinate"));
-            patch.st.push_back(lexer.floatNumber("patch texture coordinate"));
+                p[k] = floatNumber(lexer, "patch control point");
+            patch.st.push_back(floatNumber(lexer, "patch texture coordinate"));
+            patch.st.push_back(floatNumber(lexer, "patch texture coordinate"));
             lexer.expect(")");
         }
         lexer.expect(")");
@@ -301,7 +189,7 @@ void parsePatchDef2(MapLexer& lexer, MapPatch& patch) {
     lexer.expect("}");
 }
 
-void parseEntity(MapLexer& lexer, MapEntity& entity) {
+void parseEntity(Lexer& lexer, MapEntity& entity) {
     for (;;) {
         const Token token = lexer.take();
         if (token.is("}")) return;
@@ -360,12 +248,12 @@ const MapEntity* MapFile::worldspawn() const {
 }
 
 MapFile parseMap(std::string_view text, const std::string& name) {
-    MapLexer lexer(text, name);
+    Lexer lexer(text, name, kMapRules);
     MapFile map;
     while (!lexer.peek().end) {
         const Token open = lexer.take();
         if (!open.is("{"))
-            lexer.fail(open.line, "expected '{' to start an entity, found " + MapLexer::describe(open));
+            lexer.fail(open.line, "expected '{' to start an entity, found " + Lexer::describe(open));
         MapEntity& entity = map.entities.emplace_back();
         entity.line = open.line;
         parseEntity(lexer, entity);
