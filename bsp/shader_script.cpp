@@ -1,31 +1,18 @@
 #include "bsp/shader_script.h"
 
 #include <algorithm>
-#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <limits>
 
 #include "bsp/error.h"
 #include "bsp/filesystem.h"
+#include "bsp/lexer.h"
+#include "bsp/text.h"
 
 namespace bsp {
 
 namespace {
-
-std::string toLower(std::string_view text) {
-    std::string out(text);
-    for (char& c : out)
-        c = char(std::tolower(static_cast<unsigned char>(c)));
-    return out;
-}
-
-bool equalsIgnoreCase(std::string_view a, std::string_view b) {
-    return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
-               return std::tolower(static_cast<unsigned char>(x)) ==
-                      std::tolower(static_cast<unsigned char>(y));
-           });
-}
 
 // The key shaders are stored and looked up by: lower case, '/' separators, no extension.
 std::string shaderKey(std::string_view name) {
@@ -48,15 +35,6 @@ float toFloat(std::string_view text) {
     return result.ec == std::errc() && std::isfinite(value) ? value : 0.0f;
 }
 
-bool isNumber(std::string_view text) {
-    const char* begin = text.data();
-    const char* end = begin + text.size();
-    if (begin != end && *begin == '+') ++begin;
-    float value;
-    const auto result = std::from_chars(begin, end, value);
-    return result.ec == std::errc() && result.ptr == end && std::isfinite(value);
-}
-
 // float → int as atoi would read the same text, saturating instead of the undefined conversion of a
 // value beyond the int range (q3map_sunExt … 1e30).
 int toInt(float value) {
@@ -65,103 +43,26 @@ int toInt(float value) {
     return int(value);
 }
 
-struct Token {
-    enum class Kind { End, Word, OpenBrace, CloseBrace } kind = Kind::End;
-    std::string_view text;
-    int line = 0;
-};
+// The engine's script tokens: braces split from words, quoted strings to the closing quote or the end of
+// the line, // and /* */ comments at the start of a token, NUL as whitespace.
+constexpr LexerRules kShaderRules{.splitBraces = true,
+                                  .quotes = LexerRules::Quotes::ToQuoteOrLineEnd,
+                                  .blockComments = true,
+                                  .nul = LexerRules::Nul::Space,
+                                  .readAhead = true};
 
-// Shader-script tokens: words, "quoted strings", braces (split out even when glued to a word), and
-// // or /* */ comments (at the start of a token) skipped.
-class ShaderLexer {
-  public:
-    explicit ShaderLexer(std::string_view text) : text_(text) { advance(); }
-
-    const Token& peek() const { return next_; }
-    Token take() {
-        Token token = next_;
-        advance();
-        return token;
-    }
-    // Comment that was never closed: reported once by the caller.
-    int unterminatedCommentLine() const { return unterminatedCommentLine_; }
-
-  private:
-    static bool isSpace(char c) {
-        return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v' || c == '\0';
-    }
-
-    void advance() {
-        skipSpaceAndComments();
-        next_ = Token{};
-        next_.line = line_;
-        if (pos_ >= text_.size()) return;
-        const char c = text_[pos_];
-        if (c == '{' || c == '}') {
-            next_.kind = c == '{' ? Token::Kind::OpenBrace : Token::Kind::CloseBrace;
-            next_.text = text_.substr(pos_++, 1);
-            return;
-        }
-        next_.kind = Token::Kind::Word;
-        if (c == '"') {
-            // The engine ends a quoted token at the closing quote or the end of the line.
-            const size_t start = ++pos_;
-            while (pos_ < text_.size() && text_[pos_] != '"' && text_[pos_] != '\n')
-                ++pos_;
-            next_.text = text_.substr(start, pos_ - start);
-            if (pos_ < text_.size() && text_[pos_] == '"') ++pos_;
-            return;
-        }
-        const size_t start = pos_;
-        // As in the engine, "//" only starts a comment at the start of a token.
-        while (pos_ < text_.size() && !isSpace(text_[pos_]) && text_[pos_] != '{' && text_[pos_] != '}')
-            ++pos_;
-        next_.text = text_.substr(start, pos_ - start);
-    }
-
-    bool startsComment(size_t at) const {
-        return at + 1 < text_.size() && text_[at] == '/' && (text_[at + 1] == '/' || text_[at + 1] == '*');
-    }
-
-    void skipSpaceAndComments() {
-        while (pos_ < text_.size()) {
-            const char c = text_[pos_];
-            if (c == '\n') {
-                ++line_;
-                ++pos_;
-            } else if (isSpace(c)) {
-                ++pos_;
-            } else if (startsComment(pos_) && text_[pos_ + 1] == '/') {
-                const size_t eol = text_.find('\n', pos_);
-                pos_ = eol == std::string_view::npos ? text_.size() : eol;
-            } else if (startsComment(pos_)) {
-                const int startLine = line_;
-                const size_t close = text_.find("*/", pos_ + 2);
-                const size_t stop = close == std::string_view::npos ? text_.size() : close + 2;
-                line_ += int(std::count(text_.begin() + pos_, text_.begin() + stop, '\n'));
-                pos_ = stop;
-                if (close == std::string_view::npos) unterminatedCommentLine_ = startLine;
-            } else {
-                break;
-            }
-        }
-    }
-
-    std::string_view text_;
-    size_t pos_ = 0;
-    int line_ = 1;
-    int unterminatedCommentLine_ = 0;
-    Token next_;
-};
+bool isWord(const Token& token) {
+    return !token.end && !token.isBrace();
+}
 
 // A directive is its keyword and the words after it on the same line (q3map2 ignores the rest of a
 // line after a directive's arguments, so "q3map_nonplanar q3map_shadeangle 179" sets no shade angle).
-ShaderDirective parseDirective(ShaderLexer& lexer) {
+ShaderDirective parseDirective(Lexer& lexer) {
     const Token keyword = lexer.take();
     ShaderDirective directive;
     directive.keyword = toLower(keyword.text);
     directive.line = keyword.line;
-    while (lexer.peek().kind == Token::Kind::Word && lexer.peek().line == keyword.line)
+    while (isWord(lexer.peek()) && lexer.peek().line == keyword.line)
         directive.args.emplace_back(lexer.take().text);
     return directive;
 }
@@ -210,8 +111,9 @@ class TypedFieldFiller {
             sun.degrees = number(d, 4);
             sun.elevation = number(d, 5);
             // q3map_sunExt's deviance and sample count are optional, as in q3map2.
-            if (extended && d.args.size() >= 7 && isNumber(d.args[6])) sun.deviance = number(d, 6);
-            if (extended && d.args.size() >= 8 && isNumber(d.args[7]))
+            if (extended && d.args.size() >= 7 && parseWholeNumber<float>(d.args[6]))
+                sun.deviance = number(d, 6);
+            if (extended && d.args.size() >= 8 && parseWholeNumber<float>(d.args[7]))
                 sun.samples = std::max(1, toInt(number(d, 7)));
             shader_.suns.push_back(sun);
         } else if (k == "q3map_skylight") {
@@ -241,10 +143,9 @@ class TypedFieldFiller {
   private:
     bool need(const ShaderDirective& d, size_t count) {
         if (d.args.size() >= count) return true;
-        errors_.push_back(
-            {shader_.sourceFile, d.line,
-             cutForMessage(d.keyword) + " needs " + std::to_string(count) + " argument(s) in shader " +
-                 cutForMessage(shader_.name)});
+        errors_.push_back({shader_.sourceFile, d.line,
+                           cutForMessage(d.keyword) + " needs " + std::to_string(count) +
+                               " argument(s) in shader " + cutForMessage(shader_.name)});
         return false;
     }
 
@@ -255,6 +156,86 @@ class TypedFieldFiller {
     ShaderDef& shader_;
     std::vector<ShaderParseError>& errors_;
 };
+
+// Where one script's problems go: the library's list, naming the script.
+struct ScriptErrors {
+    const std::string& file;
+    std::vector<ShaderParseError>& list;
+    void add(int line, std::string message) const { list.push_back({file, line, std::move(message)}); }
+};
+
+// Skips a { ... } block with nesting; the opening brace has been taken. Used to resynchronise.
+void skipBlock(Lexer& lexer) {
+    int depth = 1;
+    while (depth > 0 && !lexer.peek().end) {
+        const Token token = lexer.take();
+        if (token.is("{")) ++depth;
+        if (token.is("}")) --depth;
+    }
+}
+
+// Takes a shader's name and the '{' after it. Anything else is reported and skipped: nullopt.
+std::optional<Token> takeShaderName(Lexer& lexer, const ScriptErrors& errors) {
+    const Token name = lexer.take();
+    if (name.is("{")) {
+        errors.add(name.line, "'{' without a shader name");
+        skipBlock(lexer);
+        return std::nullopt;
+    }
+    if (name.is("}")) {
+        errors.add(name.line, "unmatched '}'");
+        return std::nullopt;
+    }
+    if (!lexer.peek().is("{")) {
+        // Most likely the body's '{' is missing: skip to the '}' that closes it.
+        errors.add(name.line, "shader \"" + cutForMessage(name.text) + "\" is not followed by '{'");
+        while (!lexer.peek().end) {
+            const Token token = lexer.take();
+            if (token.is("}")) break;
+            if (token.is("{")) skipBlock(lexer);
+        }
+        return std::nullopt;
+    }
+    lexer.take();
+    return name;
+}
+
+// A stage whose '{' (on `openLine`) has been taken, up to its '}' (taken).
+void parseStage(Lexer& lexer, ShaderDef& shader, int openLine, const ScriptErrors& errors) {
+    ShaderStage& stage = shader.stages.emplace_back();
+    while (!lexer.peek().end) {
+        if (lexer.peek().is("}")) {
+            lexer.take();
+            return;
+        }
+        if (lexer.peek().is("{")) {
+            errors.add(lexer.take().line,
+                       "nested '{' inside a stage of shader " + cutForMessage(shader.name));
+            skipBlock(lexer);
+            continue;
+        }
+        stage.directives.push_back(parseDirective(lexer));
+        applyStageDirective(stage, stage.directives.back());
+    }
+    errors.add(openLine, "unterminated stage in shader " + cutForMessage(shader.name));
+}
+
+// A shader body whose '{' has been taken, up to its '}' (taken): directives and stages.
+void parseShaderBody(Lexer& lexer, ShaderDef& shader, const ScriptErrors& errors) {
+    while (!lexer.peek().end) {
+        if (lexer.peek().is("}")) {
+            lexer.take();
+            return;
+        }
+        if (lexer.peek().is("{")) {
+            const int openLine = lexer.take().line;
+            parseStage(lexer, shader, openLine, errors);
+            continue;
+        }
+        shader.directives.push_back(parseDirective(lexer));
+    }
+    errors.add(shader.line, "unterminated shader " + cutForMessage(shader.name) + " (missing '}')");
+}
 
 } // namespace
 
@@ -282,79 +263,17 @@ const ShaderDirective* ShaderDef::find(std::string_view keyword) const {
 }
 
 void ShaderLibrary::addScript(std::string_view text, const std::string& sourceFile) {
-    ShaderLexer lexer(text);
-    auto error = [&](int line, std::string message) {
-        errors_.push_back({sourceFile, line, std::move(message)});
-    };
-    // Skips a { ... } block with nesting; the opening brace has been taken. Used to resynchronise.
-    auto skipBlock = [&]() {
-        int depth = 1;
-        while (depth > 0 && lexer.peek().kind != Token::Kind::End) {
-            const Token t = lexer.take();
-            if (t.kind == Token::Kind::OpenBrace) ++depth;
-            if (t.kind == Token::Kind::CloseBrace) --depth;
-        }
-    };
-
-    while (lexer.peek().kind != Token::Kind::End) {
-        const Token nameToken = lexer.take();
-        if (nameToken.kind == Token::Kind::OpenBrace) {
-            error(nameToken.line, "'{' without a shader name");
-            skipBlock();
-            continue;
-        }
-        if (nameToken.kind == Token::Kind::CloseBrace) {
-            error(nameToken.line, "unmatched '}'");
-            continue;
-        }
-        if (lexer.peek().kind != Token::Kind::OpenBrace) {
-            // Most likely the body's '{' is missing: skip to the '}' that closes it.
-            error(nameToken.line, "shader \"" + cutForMessage(nameToken.text) + "\" is not followed by '{'");
-            while (lexer.peek().kind != Token::Kind::End) {
-                const Token t = lexer.take();
-                if (t.kind == Token::Kind::CloseBrace) break;
-                if (t.kind == Token::Kind::OpenBrace) skipBlock();
-            }
-            continue;
-        }
-        lexer.take();
-
+    Lexer lexer(text, sourceFile, kShaderRules);
+    const ScriptErrors errors{sourceFile, errors_};
+    while (!lexer.peek().end) {
+        const std::optional<Token> nameToken = takeShaderName(lexer, errors);
+        if (!nameToken) continue;
         ShaderDef shader;
-        shader.name = toLower(nameToken.text);
+        shader.name = toLower(nameToken->text);
         std::replace(shader.name.begin(), shader.name.end(), '\\', '/');
         shader.sourceFile = sourceFile;
-        shader.line = nameToken.line;
-        bool closed = false;
-        while (lexer.peek().kind != Token::Kind::End) {
-            if (lexer.peek().kind == Token::Kind::CloseBrace) {
-                lexer.take();
-                closed = true;
-                break;
-            }
-            if (lexer.peek().kind == Token::Kind::OpenBrace) {
-                const Token open = lexer.take();
-                ShaderStage& stage = shader.stages.emplace_back();
-                bool stageClosed = false;
-                while (lexer.peek().kind != Token::Kind::End) {
-                    if (lexer.peek().kind == Token::Kind::CloseBrace) {
-                        lexer.take();
-                        stageClosed = true;
-                        break;
-                    }
-                    if (lexer.peek().kind == Token::Kind::OpenBrace) {
-                        error(lexer.take().line, "nested '{' inside a stage of shader " + cutForMessage(shader.name));
-                        skipBlock();
-                        continue;
-                    }
-                    stage.directives.push_back(parseDirective(lexer));
-                    applyStageDirective(stage, stage.directives.back());
-                }
-                if (!stageClosed) error(open.line, "unterminated stage in shader " + cutForMessage(shader.name));
-                continue;
-            }
-            shader.directives.push_back(parseDirective(lexer));
-        }
-        if (!closed) error(shader.line, "unterminated shader " + cutForMessage(shader.name) + " (missing '}')");
+        shader.line = nameToken->line;
+        parseShaderBody(lexer, shader, errors);
 
         TypedFieldFiller filler(shader, errors_);
         for (const ShaderDirective& d : shader.directives)
@@ -362,7 +281,7 @@ void ShaderLibrary::addScript(std::string_view text, const std::string& sourceFi
         shaders_.try_emplace(shaderKey(shader.name), std::move(shader)); // the first definition wins
     }
     if (lexer.unterminatedCommentLine() > 0)
-        error(lexer.unterminatedCommentLine(), "unterminated /* comment");
+        errors.add(lexer.unterminatedCommentLine(), "unterminated /* comment");
 }
 
 ShaderLibrary ShaderLibrary::loadAll(const FileSystem& fs) {
