@@ -1,7 +1,6 @@
 #include "bsp/filesystem.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -12,6 +11,7 @@
 #include <zip.h>
 
 #include "bsp/error.h"
+#include "bsp/text.h"
 
 namespace bsp {
 
@@ -24,12 +24,6 @@ constexpr uint64_t kMaxMemberBytes = uint64_t(1) << 28;
 // Reading grows the buffer by what actually decompresses, at most this much ahead of it: a corrupt or
 // hostile directory entry that claims a huge size costs nothing until the data is really there.
 constexpr size_t kReadChunk = size_t(1) << 20;
-
-std::string toLower(std::string text) {
-    for (char& c : text)
-        c = char(std::tolower(static_cast<unsigned char>(c)));
-    return text;
-}
 
 bool endsWith(std::string_view text, std::string_view suffix) {
     return text.size() >= suffix.size() && text.substr(text.size() - suffix.size()) == suffix;

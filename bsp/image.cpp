@@ -1,7 +1,6 @@
 #include "bsp/image.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -16,6 +15,7 @@
 
 #include "bsp/error.h"
 #include "bsp/filesystem.h"
+#include "bsp/text.h"
 
 namespace bsp {
 
@@ -243,9 +243,7 @@ void writeImage(const std::string& path, int width, int height, int channels,
     if (pixels.size() < size_t(width) * size_t(height) * size_t(channels))
         throw FormatError(path, "pixel buffer is smaller than the image");
     // Straight alpha stored as given; the format by the name's extension.
-    std::string extension = std::filesystem::path(path).extension().string();
-    for (char& c : extension)
-        c = char(std::tolower(static_cast<unsigned char>(c)));
+    const std::string extension = toLower(std::filesystem::path(path).extension().string());
     int written = 0;
     if (extension == ".png")
         written = stbi_write_png(path.c_str(), width, height, channels, pixels.data(), width * channels);
