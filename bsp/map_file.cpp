@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <limits>
 #include <sstream>
 
@@ -262,14 +260,7 @@ MapFile parseMap(std::string_view text, const std::string& name) {
 }
 
 MapFile readMap(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw FormatError(path, "cannot open");
-    if (std::error_code dirError; std::filesystem::is_directory(path, dirError))
-        throw FormatError(path, "is a folder, not a file");
-    std::ostringstream buffer;
-    buffer << in.rdbuf();
-    if (in.bad()) throw FormatError(path, "read error");
-    return parseMap(buffer.str(), path);
+    return parseMap(readTextFile(path), path);
 }
 
 } // namespace bsp

@@ -1,10 +1,7 @@
 #include "bsp/srf.h"
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
-#include "bsp/error.h"
 #include "bsp/lexer.h"
 #include "bsp/text.h"
 
@@ -122,14 +119,7 @@ SrfFile parseSrf(std::string_view text, const std::string& name) {
 std::optional<SrfFile> readSrfIfPresent(const std::string& path) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) return std::nullopt;
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw FormatError(path, "cannot open");
-    if (std::error_code dirError; std::filesystem::is_directory(path, dirError))
-        throw FormatError(path, "is a folder, not a file");
-    std::ostringstream buffer;
-    buffer << in.rdbuf();
-    if (in.bad()) throw FormatError(path, "read error");
-    return parseSrf(buffer.str(), path);
+    return parseSrf(readTextFile(path), path);
 }
 
 } // namespace bsp

@@ -2,6 +2,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "bsp/error.h"
 
 namespace bsp {
 
@@ -27,6 +32,18 @@ std::string toLower(std::string_view text) {
     for (char& c : out)
         c = lower(c);
     return out;
+}
+
+std::string readTextFile(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw FormatError(path, "cannot open");
+    // Opening a folder succeeds on Linux; reading it would then fail without saying why.
+    if (std::error_code dirError; std::filesystem::is_directory(path, dirError))
+        throw FormatError(path, "is a folder, not a file");
+    std::ostringstream buffer;
+    buffer << in.rdbuf();
+    if (in.bad()) throw FormatError(path, "read error");
+    return std::move(buffer).str();
 }
 
 } // namespace bsp

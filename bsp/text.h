@@ -16,4 +16,8 @@ bool equalsIgnoreCase(std::string_view a, std::string_view b);
 bool startsWithIgnoreCase(std::string_view text, std::string_view prefix);
 std::string toLower(std::string_view text);
 
+// The whole file as text (the .map and .srf readers). Throws FormatError(path, "cannot open" /
+// "is a folder, not a file" / "read error").
+std::string readTextFile(const std::string& path);
+
 } // namespace bsp
