@@ -10,6 +10,7 @@
 #include <random>
 #include <sstream>
 #include <sys/stat.h>
+#include <type_traits>
 #include <unistd.h>
 
 #include "bsp/error.h"
@@ -45,6 +46,25 @@ template <typename T> std::vector<T> decodeArray(std::span<const uint8_t> lump) 
 template <typename T> void appendArray(std::vector<uint8_t>& out, const std::vector<T>& values) {
     const auto* p = reinterpret_cast<const uint8_t*>(values.data());
     out.insert(out.end(), p, p + values.size() * sizeof(T));
+}
+
+// Calls f(lump, records) for each lump that is an array of records, in lump order (B: Bsp or const Bsp).
+// The entity text, the lightmap pages and visibility are read and written apart.
+template <typename B, typename F> void forEachRecordLump(B& bsp, F&& f) {
+    f(LumpShaders, bsp.shaders);
+    f(LumpPlanes, bsp.planes);
+    f(LumpNodes, bsp.nodes);
+    f(LumpLeafs, bsp.leafs);
+    f(LumpLeafSurfaces, bsp.leafSurfaces);
+    f(LumpLeafBrushes, bsp.leafBrushes);
+    f(LumpModels, bsp.models);
+    f(LumpBrushes, bsp.brushes);
+    f(LumpBrushSides, bsp.brushSides);
+    f(LumpDrawVerts, bsp.drawVerts);
+    f(LumpDrawIndexes, bsp.drawIndexes);
+    f(LumpFogs, bsp.fogs);
+    f(LumpSurfaces, bsp.surfaces);
+    f(LumpLightGrid, bsp.lightGrid);
 }
 
 std::string fmt(const char* format, auto... args) {
@@ -134,24 +154,13 @@ Bsp parseBsp(std::span<const uint8_t> bytes, const std::string& name) {
         auto e = lumpBytes(LumpEntities);
         bsp.entities.assign(reinterpret_cast<const char*>(e.data()), e.size());
     }
-    bsp.shaders = decodeArray<Shader>(lumpBytes(LumpShaders));
-    bsp.planes = decodeArray<Plane>(lumpBytes(LumpPlanes));
-    bsp.nodes = decodeArray<Node>(lumpBytes(LumpNodes));
-    bsp.leafs = decodeArray<Leaf>(lumpBytes(LumpLeafs));
-    bsp.leafSurfaces = decodeArray<int32_t>(lumpBytes(LumpLeafSurfaces));
-    bsp.leafBrushes = decodeArray<int32_t>(lumpBytes(LumpLeafBrushes));
-    bsp.models = decodeArray<Model>(lumpBytes(LumpModels));
-    bsp.brushes = decodeArray<Brush>(lumpBytes(LumpBrushes));
-    bsp.brushSides = decodeArray<BrushSide>(lumpBytes(LumpBrushSides));
-    bsp.drawVerts = decodeArray<DrawVert>(lumpBytes(LumpDrawVerts));
-    bsp.drawIndexes = decodeArray<int32_t>(lumpBytes(LumpDrawIndexes));
-    bsp.fogs = decodeArray<Fog>(lumpBytes(LumpFogs));
-    bsp.surfaces = decodeArray<Surface>(lumpBytes(LumpSurfaces));
+    forEachRecordLump(bsp, [&](int lump, auto& records) {
+        records = decodeArray<typename std::decay_t<decltype(records)>::value_type>(lumpBytes(lump));
+    });
     {
         auto l = lumpBytes(LumpLightmaps);
         bsp.lightmaps.assign(l.begin(), l.end());
     }
-    bsp.lightGrid = decodeArray<GridPoint>(lumpBytes(LumpLightGrid));
     {
         auto v = lumpBytes(LumpVisibility);
         if (!v.empty()) {
@@ -200,161 +209,178 @@ Bsp parseBsp(std::span<const uint8_t> bytes, const std::string& name) {
     return bsp;
 }
 
+namespace {
+
+// The checks of validateBsp, one group of lumps each; the first problem found is thrown.
+struct BspChecks {
+    const Bsp& bsp;
+    const std::string& name;
+    const int64_t nShaders = int64_t(bsp.shaders.size());
+    const int64_t nPlanes = int64_t(bsp.planes.size());
+    const int64_t nNodes = int64_t(bsp.nodes.size());
+    const int64_t nLeafs = int64_t(bsp.leafs.size());
+    const int64_t nLeafSurfaces = int64_t(bsp.leafSurfaces.size());
+    const int64_t nLeafBrushes = int64_t(bsp.leafBrushes.size());
+    const int64_t nBrushes = int64_t(bsp.brushes.size());
+    const int64_t nSides = int64_t(bsp.brushSides.size());
+    const int64_t nVerts = int64_t(bsp.drawVerts.size());
+    const int64_t nIndexes = int64_t(bsp.drawIndexes.size());
+    const int64_t nFogs = int64_t(bsp.fogs.size());
+    const int64_t nSurfaces = int64_t(bsp.surfaces.size());
+    const int64_t nLightmaps = int64_t(bsp.numLightmaps());
+
+    [[noreturn]] void fail(const std::string& problem) const { throw FormatError(name, problem); }
+    // "<record> i has <field> value past total<things>" unless lowest <= value < total.
+    void index(const char* record, int64_t i, const char* field, int32_t value, int32_t lowest, int64_t total,
+               const char* things) const {
+        if (value < lowest || value >= total)
+            fail(fmt("%s %lld has %s %d past %lld%s", record, (long long)i, field, value, (long long)total,
+                     things));
+    }
+    // "<record> i has <field> first+count past total<things>" unless the records first to first + count
+    // are among the total.
+    void span(const char* record, int64_t i, const char* field, int32_t first, int32_t count, int64_t total,
+              const char* things) const {
+        if (first < 0 || count < 0 || int64_t(first) + count > total)
+            fail(fmt("%s %lld has %s %d+%d past %lld%s", record, (long long)i, field, first, count,
+                     (long long)total, things));
+    }
+
+    // Whole lightmap pages; planes, nodes, leafs and the two leaf lists.
+    void lightmapsAndTree() const {
+        if (bsp.lightmaps.size() % kLightmapBytes != 0)
+            fail(fmt("lightmaps lump length %zu is not a multiple of the %d-byte 128×128 page",
+                     bsp.lightmaps.size(), kLightmapBytes));
+
+        for (int64_t i = 0; i < nPlanes; ++i) {
+            const Plane& p = bsp.planes[i];
+            if (!finite3(p.normal) || !std::isfinite(p.dist))
+                fail(fmt("plane %lld is not finite", (long long)i));
+        }
+        for (int64_t i = 0; i < nNodes; ++i) {
+            const Node& n = bsp.nodes[i];
+            index("node", i, "planeNum", n.planeNum, 0, nPlanes, " planes");
+            for (int c = 0; c < 2; ++c) {
+                const int32_t child = n.children[c];
+                if (child >= 0 ? child >= nNodes : (-int64_t(child) - 1) >= nLeafs)
+                    fail(fmt("node %lld has child %d out of range (%lld nodes, %lld leafs)", (long long)i,
+                             child, (long long)nNodes, (long long)nLeafs));
+            }
+        }
+        for (int64_t i = 0; i < nLeafs; ++i) {
+            const Leaf& l = bsp.leafs[i];
+            span("leaf", i, "leaf surfaces", l.firstLeafSurface, l.numLeafSurfaces, nLeafSurfaces, "");
+            span("leaf", i, "leaf brushes", l.firstLeafBrush, l.numLeafBrushes, nLeafBrushes, "");
+            if (l.cluster < -1 || (bsp.visibility.numClusters > 0 && l.cluster >= bsp.visibility.numClusters))
+                fail(fmt("leaf %lld has cluster %d past %d clusters", (long long)i, l.cluster,
+                         bsp.visibility.numClusters));
+        }
+        for (int64_t i = 0; i < nLeafSurfaces; ++i)
+            if (bsp.leafSurfaces[i] < 0 || bsp.leafSurfaces[i] >= nSurfaces)
+                fail(fmt("leafsurface %lld is surface %d past %lld surfaces", (long long)i,
+                         bsp.leafSurfaces[i], (long long)nSurfaces));
+        for (int64_t i = 0; i < nLeafBrushes; ++i)
+            if (bsp.leafBrushes[i] < 0 || bsp.leafBrushes[i] >= nBrushes)
+                fail(fmt("leafbrush %lld is brush %d past %lld brushes", (long long)i, bsp.leafBrushes[i],
+                         (long long)nBrushes));
+    }
+
+    // Models, brushes and brush sides.
+    void modelsAndBrushes() const {
+        for (int64_t i = 0; i < int64_t(bsp.models.size()); ++i) {
+            const Model& m = bsp.models[i];
+            if (!finite3(m.mins) || !finite3(m.maxs))
+                fail(fmt("model %lld bounds are not finite", (long long)i));
+            span("model", i, "surfaces", m.firstSurface, m.numSurfaces, nSurfaces, " surfaces");
+            span("model", i, "brushes", m.firstBrush, m.numBrushes, nBrushes, " brushes");
+        }
+        for (int64_t i = 0; i < nBrushes; ++i) {
+            const Brush& b = bsp.brushes[i];
+            span("brush", i, "sides", b.firstSide, b.numSides, nSides, " brush sides");
+            index("brush", i, "shaderNum", b.shaderNum, 0, nShaders, " shaders");
+        }
+        for (int64_t i = 0; i < nSides; ++i) {
+            const BrushSide& s = bsp.brushSides[i];
+            index("brush side", i, "planeNum", s.planeNum, 0, nPlanes, " planes");
+            index("brush side", i, "shaderNum", s.shaderNum, -1, nShaders, " shaders");
+        }
+    }
+
+    // Vertices and fogs.
+    void verticesAndFogs() const {
+        for (int64_t i = 0; i < nVerts; ++i) {
+            const DrawVert& v = bsp.drawVerts[i];
+            // Lightmap coordinates are not checked: q3map2 writes NaN for degenerate lightmap projections
+            // (18 of the 85 shipped OpenArena BSPs have some), and the light stage rewrites them anyway.
+            if (!finite3(v.xyz)) fail(fmt("vertex %lld has a non-finite position", (long long)i));
+            if (!finite3(v.normal)) fail(fmt("vertex %lld has a non-finite normal", (long long)i));
+            if (!std::isfinite(v.st[0]) || !std::isfinite(v.st[1]))
+                fail(fmt("vertex %lld has non-finite texture coordinates", (long long)i));
+        }
+        for (int64_t i = 0; i < nFogs; ++i) {
+            const Fog& f = bsp.fogs[i];
+            index("fog", i, "brushNum", f.brushNum, 0, nBrushes, " brushes");
+        }
+    }
+
+    // Surfaces: shader, fog, type, vertex and index ranges, lightmap, patch size, lightmap axes.
+    void surfaces() const {
+        for (int64_t i = 0; i < nSurfaces; ++i) {
+            const Surface& s = bsp.surfaces[i];
+            const long long si = i;
+            index("surface", i, "shaderNum", s.shaderNum, 0, nShaders, " shaders");
+            // A shipped map (aggressor, pak1-maps.pk3) has surfaces with fogNum 0 and no fogs at all:
+            // accepted when the fog lump is empty, since nothing can refer to a fog then.
+            if (s.fogNum < -1 || (nFogs > 0 && s.fogNum >= nFogs))
+                fail(fmt("surface %lld has fogNum %d past %lld fogs", si, s.fogNum, (long long)nFogs));
+            if (s.surfaceType < SurfaceBad || s.surfaceType > SurfaceFoliage)
+                fail(fmt("surface %lld has unknown type %d", si, s.surfaceType));
+            if (s.numVerts < 0 || s.firstVert < 0 || s.firstVert > nVerts ||
+                s.numVerts > nVerts - s.firstVert)
+                fail(fmt("surface %lld has firstVert %d + %d vertices past %lld vertices", si, s.firstVert,
+                         s.numVerts, (long long)nVerts));
+            if (s.numIndexes < 0 || s.firstIndex < 0 || s.firstIndex > nIndexes ||
+                s.numIndexes > nIndexes - s.firstIndex)
+                fail(fmt("surface %lld has firstIndex %d + %d indexes past %lld indexes", si, s.firstIndex,
+                         s.numIndexes, (long long)nIndexes));
+            for (int k = 0; k < s.numIndexes; ++k) {
+                const int32_t index = bsp.drawIndexes[size_t(s.firstIndex) + k];
+                if (index < 0 || index >= s.numVerts)
+                    fail(fmt("surface %lld index %d is vertex %d past its %d vertices", si, k, index,
+                             s.numVerts));
+            }
+            if (s.lightmapNum < kLightmap2D ||
+                (s.lightmapNum >= 0 && nLightmaps > 0 && s.lightmapNum >= nLightmaps))
+                fail(fmt("surface %lld has lightmapNum %d past %lld lightmaps", si, s.lightmapNum,
+                         (long long)nLightmaps));
+            if (s.surfaceType == SurfacePatch) {
+                if (s.patchWidth < 0 || s.patchHeight < 0 ||
+                    int64_t(s.patchWidth) * s.patchHeight != s.numVerts)
+                    fail(fmt("surface %lld is a %d×%d patch but has %d vertices", si, s.patchWidth,
+                             s.patchHeight, s.numVerts));
+            }
+            if (!finite3(s.lightmapOrigin) || !finite3(s.lightmapVecs[0]) || !finite3(s.lightmapVecs[1]) ||
+                !finite3(s.lightmapVecs[2]))
+                fail(fmt("surface %lld has non-finite lightmap vectors", si));
+        }
+    }
+};
+
+} // namespace
+
 void validateBsp(const Bsp& bsp, const std::string& name) {
-    const auto nShaders = int64_t(bsp.shaders.size());
-    const auto nPlanes = int64_t(bsp.planes.size());
-    const auto nNodes = int64_t(bsp.nodes.size());
-    const auto nLeafs = int64_t(bsp.leafs.size());
-    const auto nLeafSurfaces = int64_t(bsp.leafSurfaces.size());
-    const auto nLeafBrushes = int64_t(bsp.leafBrushes.size());
-    const auto nBrushes = int64_t(bsp.brushes.size());
-    const auto nSides = int64_t(bsp.brushSides.size());
-    const auto nVerts = int64_t(bsp.drawVerts.size());
-    const auto nIndexes = int64_t(bsp.drawIndexes.size());
-    const auto nFogs = int64_t(bsp.fogs.size());
-    const auto nSurfaces = int64_t(bsp.surfaces.size());
-    const auto nLightmaps = int64_t(bsp.numLightmaps());
-    auto fail = [&](const std::string& problem) { throw FormatError(name, problem); };
-    auto range = [](int64_t first, int64_t count, int64_t total) {
-        return first >= 0 && count >= 0 && first + count <= total;
-    };
-
-    if (bsp.lightmaps.size() % kLightmapBytes != 0)
-        fail(fmt("lightmaps lump length %zu is not a multiple of the %d-byte 128×128 page", bsp.lightmaps.size(),
-                 kLightmapBytes));
-
-    for (int64_t i = 0; i < nPlanes; ++i) {
-        const Plane& p = bsp.planes[i];
-        if (!finite3(p.normal) || !std::isfinite(p.dist)) fail(fmt("plane %lld is not finite", (long long)i));
-    }
-    for (int64_t i = 0; i < nNodes; ++i) {
-        const Node& n = bsp.nodes[i];
-        if (n.planeNum < 0 || n.planeNum >= nPlanes)
-            fail(fmt("node %lld has planeNum %d past %lld planes", (long long)i, n.planeNum, (long long)nPlanes));
-        for (int c = 0; c < 2; ++c) {
-            const int32_t child = n.children[c];
-            if (child >= 0 ? child >= nNodes : (-int64_t(child) - 1) >= nLeafs)
-                fail(fmt("node %lld has child %d out of range (%lld nodes, %lld leafs)", (long long)i, child,
-                         (long long)nNodes, (long long)nLeafs));
-        }
-    }
-    for (int64_t i = 0; i < nLeafs; ++i) {
-        const Leaf& l = bsp.leafs[i];
-        if (!range(l.firstLeafSurface, l.numLeafSurfaces, nLeafSurfaces))
-            fail(fmt("leaf %lld has leaf surfaces %d+%d past %lld", (long long)i, l.firstLeafSurface,
-                     l.numLeafSurfaces, (long long)nLeafSurfaces));
-        if (!range(l.firstLeafBrush, l.numLeafBrushes, nLeafBrushes))
-            fail(fmt("leaf %lld has leaf brushes %d+%d past %lld", (long long)i, l.firstLeafBrush,
-                     l.numLeafBrushes, (long long)nLeafBrushes));
-        if (l.cluster < -1 || (bsp.visibility.numClusters > 0 && l.cluster >= bsp.visibility.numClusters))
-            fail(fmt("leaf %lld has cluster %d past %d clusters", (long long)i, l.cluster,
-                     bsp.visibility.numClusters));
-    }
-    for (int64_t i = 0; i < nLeafSurfaces; ++i)
-        if (bsp.leafSurfaces[i] < 0 || bsp.leafSurfaces[i] >= nSurfaces)
-            fail(fmt("leafsurface %lld is surface %d past %lld surfaces", (long long)i, bsp.leafSurfaces[i],
-                     (long long)nSurfaces));
-    for (int64_t i = 0; i < nLeafBrushes; ++i)
-        if (bsp.leafBrushes[i] < 0 || bsp.leafBrushes[i] >= nBrushes)
-            fail(fmt("leafbrush %lld is brush %d past %lld brushes", (long long)i, bsp.leafBrushes[i],
-                     (long long)nBrushes));
-    for (int64_t i = 0; i < int64_t(bsp.models.size()); ++i) {
-        const Model& m = bsp.models[i];
-        if (!finite3(m.mins) || !finite3(m.maxs)) fail(fmt("model %lld bounds are not finite", (long long)i));
-        if (!range(m.firstSurface, m.numSurfaces, nSurfaces))
-            fail(fmt("model %lld has surfaces %d+%d past %lld surfaces", (long long)i, m.firstSurface,
-                     m.numSurfaces, (long long)nSurfaces));
-        if (!range(m.firstBrush, m.numBrushes, nBrushes))
-            fail(fmt("model %lld has brushes %d+%d past %lld brushes", (long long)i, m.firstBrush, m.numBrushes,
-                     (long long)nBrushes));
-    }
-    for (int64_t i = 0; i < nBrushes; ++i) {
-        const Brush& b = bsp.brushes[i];
-        if (!range(b.firstSide, b.numSides, nSides))
-            fail(fmt("brush %lld has sides %d+%d past %lld brush sides", (long long)i, b.firstSide, b.numSides,
-                     (long long)nSides));
-        if (b.shaderNum < 0 || b.shaderNum >= nShaders)
-            fail(fmt("brush %lld has shaderNum %d past %lld shaders", (long long)i, b.shaderNum,
-                     (long long)nShaders));
-    }
-    for (int64_t i = 0; i < nSides; ++i) {
-        const BrushSide& s = bsp.brushSides[i];
-        if (s.planeNum < 0 || s.planeNum >= nPlanes)
-            fail(fmt("brush side %lld has planeNum %d past %lld planes", (long long)i, s.planeNum,
-                     (long long)nPlanes));
-        if (s.shaderNum < -1 || s.shaderNum >= nShaders)
-            fail(fmt("brush side %lld has shaderNum %d past %lld shaders", (long long)i, s.shaderNum,
-                     (long long)nShaders));
-    }
-    for (int64_t i = 0; i < nVerts; ++i) {
-        const DrawVert& v = bsp.drawVerts[i];
-        // Lightmap coordinates are not checked: q3map2 writes NaN for degenerate lightmap projections
-        // (18 of the 85 shipped OpenArena BSPs have some), and the light stage rewrites them anyway.
-        if (!finite3(v.xyz)) fail(fmt("vertex %lld has a non-finite position", (long long)i));
-        if (!finite3(v.normal)) fail(fmt("vertex %lld has a non-finite normal", (long long)i));
-        if (!std::isfinite(v.st[0]) || !std::isfinite(v.st[1]))
-            fail(fmt("vertex %lld has non-finite texture coordinates", (long long)i));
-    }
-    for (int64_t i = 0; i < nFogs; ++i) {
-        const Fog& f = bsp.fogs[i];
-        if (f.brushNum < 0 || f.brushNum >= nBrushes)
-            fail(fmt("fog %lld has brushNum %d past %lld brushes", (long long)i, f.brushNum, (long long)nBrushes));
-    }
-    for (int64_t i = 0; i < nSurfaces; ++i) {
-        const Surface& s = bsp.surfaces[i];
-        const long long si = i;
-        if (s.shaderNum < 0 || s.shaderNum >= nShaders)
-            fail(fmt("surface %lld has shaderNum %d past %lld shaders", si, s.shaderNum, (long long)nShaders));
-        // A shipped map (aggressor, pak1-maps.pk3) has surfaces with fogNum 0 and no fogs at all: accepted
-        // when the fog lump is empty, since nothing can refer to a fog then.
-        if (s.fogNum < -1 || (nFogs > 0 && s.fogNum >= nFogs))
-            fail(fmt("surface %lld has fogNum %d past %lld fogs", si, s.fogNum, (long long)nFogs));
-        if (s.surfaceType < SurfaceBad || s.surfaceType > SurfaceFoliage)
-            fail(fmt("surface %lld has unknown type %d", si, s.surfaceType));
-        if (s.numVerts < 0 || s.firstVert < 0 || s.firstVert > nVerts || s.numVerts > nVerts - s.firstVert)
-            fail(fmt("surface %lld has firstVert %d + %d vertices past %lld vertices", si, s.firstVert,
-                     s.numVerts, (long long)nVerts));
-        if (s.numIndexes < 0 || s.firstIndex < 0 || s.firstIndex > nIndexes ||
-            s.numIndexes > nIndexes - s.firstIndex)
-            fail(fmt("surface %lld has firstIndex %d + %d indexes past %lld indexes", si, s.firstIndex,
-                     s.numIndexes, (long long)nIndexes));
-        for (int k = 0; k < s.numIndexes; ++k) {
-            const int32_t index = bsp.drawIndexes[size_t(s.firstIndex) + k];
-            if (index < 0 || index >= s.numVerts)
-                fail(fmt("surface %lld index %d is vertex %d past its %d vertices", si, k, index, s.numVerts));
-        }
-        if (s.lightmapNum < kLightmap2D || (s.lightmapNum >= 0 && nLightmaps > 0 && s.lightmapNum >= nLightmaps))
-            fail(fmt("surface %lld has lightmapNum %d past %lld lightmaps", si, s.lightmapNum,
-                     (long long)nLightmaps));
-        if (s.surfaceType == SurfacePatch) {
-            if (s.patchWidth < 0 || s.patchHeight < 0 || int64_t(s.patchWidth) * s.patchHeight != s.numVerts)
-                fail(fmt("surface %lld is a %d×%d patch but has %d vertices", si, s.patchWidth, s.patchHeight,
-                         s.numVerts));
-        }
-        if (!finite3(s.lightmapOrigin) || !finite3(s.lightmapVecs[0]) || !finite3(s.lightmapVecs[1]) ||
-            !finite3(s.lightmapVecs[2]))
-            fail(fmt("surface %lld has non-finite lightmap vectors", si));
-    }
+    const BspChecks checks{bsp, name};
+    checks.lightmapsAndTree();
+    checks.modelsAndBrushes();
+    checks.verticesAndFogs();
+    checks.surfaces();
 }
 
 std::vector<uint8_t> serializeBsp(const Bsp& bsp) {
     std::array<std::vector<uint8_t>, kLumpCount> data;
     data[LumpEntities].assign(bsp.entities.begin(), bsp.entities.end());
-    appendArray(data[LumpShaders], bsp.shaders);
-    appendArray(data[LumpPlanes], bsp.planes);
-    appendArray(data[LumpNodes], bsp.nodes);
-    appendArray(data[LumpLeafs], bsp.leafs);
-    appendArray(data[LumpLeafSurfaces], bsp.leafSurfaces);
-    appendArray(data[LumpLeafBrushes], bsp.leafBrushes);
-    appendArray(data[LumpModels], bsp.models);
-    appendArray(data[LumpBrushes], bsp.brushes);
-    appendArray(data[LumpBrushSides], bsp.brushSides);
-    appendArray(data[LumpDrawVerts], bsp.drawVerts);
-    appendArray(data[LumpDrawIndexes], bsp.drawIndexes);
-    appendArray(data[LumpFogs], bsp.fogs);
-    appendArray(data[LumpSurfaces], bsp.surfaces);
+    forEachRecordLump(bsp, [&](int lump, const auto& records) { appendArray(data[lump], records); });
     data[LumpLightmaps] = bsp.lightmaps;
-    appendArray(data[LumpLightGrid], bsp.lightGrid);
     if (bsp.visibility.present || !bsp.visibility.empty() || !bsp.visibility.bits.empty()) {
         auto& v = data[LumpVisibility];
         v.resize(8);
