@@ -154,4 +154,16 @@ TEST(Entities, TruncatedLumpsNeverCrash) {
     EXPECT_GT(errors, int(b.entities.size() / 13 / 2));
 }
 
+// The lexer rules of the entity text (bsp/lexer.h): a quote ends an unquoted word, a NUL ends the text
+// even inside a quoted string, and a token is read only when the parser asks for it, so the error
+// reported is the one of the first bad token.
+TEST(Entities, LexerRules) {
+    using namespace std::string_literals;
+    const std::vector<bsp::Entity> glued = bsp::parseEntities("{ a\"b\"c\"d\" }", "test.ent");
+    ASSERT_EQ(glued.size(), 1u);
+    EXPECT_EQ(glued[0].pairs, (std::vector<std::pair<std::string, std::string>>{{"a", "b"}, {"c", "d"}}));
+    EXPECT_EQ(errorOf("{ \"a\" \"b\0c\" }"s), "test.ent: line 1: unterminated quoted string");
+    EXPECT_EQ(errorOf("{\n\"k\"\n}\n\"open"), "test.ent: line 2: key \"k\" has no value");
+}
+
 } // namespace

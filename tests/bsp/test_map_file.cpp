@@ -243,4 +243,17 @@ TEST(MapFile, TruncatedSourcesNeverCrash) {
     EXPECT_GT(errors, 100);
 }
 
+// The lexer rules of .map sources (bsp/lexer.h): braces and quotes inside a word are text, a NUL is an
+// ordinary character, and the next token is read as soon as one is taken, so an unterminated quote is
+// reported even after a token that is wrong itself.
+TEST(MapFile, LexerRules) {
+    using namespace std::string_literals;
+    const bsp::MapFile map = bsp::parseMap("{\nclass{name} a\"b\0c\n}\n"s, "test.map");
+    ASSERT_EQ(map.entities.size(), 1u);
+    EXPECT_EQ(map.entities[0].entity.pairs,
+              (std::vector<std::pair<std::string, std::string>>{{"class{name}", "a\"b\0c"s}}));
+    EXPECT_EQ(errorOf("{\n\"classname\" \"worldspawn\"\n}\njunk \"open\n"),
+              "test.map: line 4: unterminated quoted string");
+}
+
 } // namespace

@@ -286,4 +286,20 @@ TEST(ShaderScript, TruncatedScriptsNeverCrash) {
     EXPECT_GT(withErrors, script.size() / 37 / 2); // most cuts fall inside a shader
 }
 
+// The lexer rules of shader scripts (bsp/lexer.h): a NUL is whitespace, and a quoted string ends at the
+// end of its line when its closing quote is missing.
+TEST(ShaderScript, LexerRules) {
+    using namespace std::string_literals;
+    bsp::ShaderLibrary library;
+    library.addScript("textures/a\0{\0surfaceparm\0nolightmap\nqer_editorimage \"open\n}"s,
+                      "scripts/test.shader");
+    EXPECT_TRUE(library.errors().empty());
+    const bsp::ShaderDef* a = library.find("textures/a");
+    ASSERT_NE(a, nullptr);
+    EXPECT_TRUE(a->hasSurfaceParm("nolightmap"));
+    EXPECT_EQ(a->editorImage, "open");
+    ASSERT_EQ(a->directives.size(), 2u);
+    EXPECT_EQ(a->directives[1].line, 2);
+}
+
 } // namespace

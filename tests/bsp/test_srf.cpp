@@ -141,4 +141,13 @@ TEST(Srf, TruncatedFilesNeverCrash) {
     EXPECT_GT(errors, int(text.size() / 7 / 2));
 }
 
+// The lexer rules of .srf files (bsp/lexer.h): no quotes, and a NUL ends the text except in a comment.
+TEST(Srf, LexerRules) {
+    using namespace std::string_literals;
+    const bsp::SrfFile srf =
+        bsp::parseSrf("// note \0 here\n0 { shader \"a\" }\0 1 { shader b }"s, "test.srf");
+    ASSERT_EQ(srf.surfaces.size(), 1u);
+    EXPECT_EQ(srf.surfaces[0].shader, "\"a\"");
+}
+
 } // namespace
