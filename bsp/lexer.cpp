@@ -10,40 +10,37 @@
 
 namespace bsp {
 
-template <typename T> std::optional<T> parseWholeNumber(std::string_view text) {
+template <typename T> bool parseWholeNumber(std::string_view text, T& value) {
     const char* begin = text.data();
     const char* end = begin + text.size();
     if (begin != end && *begin == '+') ++begin; // from_chars rejects a leading '+'
-    T value{};
     const auto result = std::from_chars(begin, end, value);
-    if (result.ec != std::errc() || result.ptr != end) return std::nullopt;
-    if constexpr (std::is_floating_point_v<T>)
-        if (!std::isfinite(value)) return std::nullopt;
-    return value;
+    if (result.ec != std::errc() || result.ptr != end) return false;
+    if constexpr (std::is_floating_point_v<T>) return std::isfinite(value);
+    return true;
 }
 
-template std::optional<int> parseWholeNumber<int>(std::string_view);
-template std::optional<float> parseWholeNumber<float>(std::string_view);
-template std::optional<double> parseWholeNumber<double>(std::string_view);
+template bool parseWholeNumber<int>(std::string_view, int&);
+template bool parseWholeNumber<float>(std::string_view, float&);
+template bool parseWholeNumber<double>(std::string_view, double&);
 
 Lexer::Lexer(std::string_view text, std::string name, const LexerRules& rules)
     : text_(text), name_(std::move(name)), rules_(rules) {
+    using Nul = LexerRules::Nul;
     if (rules_.quoteEndsWord && rules_.quotes == LexerRules::Quotes::None) rules_.quoteEndsWord = false;
-    if (rules_.nul == LexerRules::Nul::EndsText)
+    if (rules_.nul == Nul::EndsText)
         if (const size_t nul = text_.find('\0'); nul != std::string_view::npos) text_ = text_.substr(0, nul);
+    for (int byte = 0; byte < 256; ++byte) {
+        const char c = char(byte);
+        const bool space = isSpace(c) || (c == '\0' && rules_.nul == Nul::Space);
+        const bool brace = rules_.splitBraces && (c == '{' || c == '}');
+        const bool quote = c == '"' && rules_.quotes != LexerRules::Quotes::None;
+        const bool endOfText = c == '\0' && rules_.nul == Nul::EndsTextOutsideComments;
+        const bool endsWord = space || brace || (quote && rules_.quoteEndsWord) || endOfText;
+        classes_[size_t(byte)] = uint8_t((space ? kSpace : 0) | (endsWord ? kEndsWord : 0) |
+                                         (brace || quote || endOfText ? kStartsOther : 0));
+    }
     if (rules_.readAhead) read();
-}
-
-const Token& Lexer::peek() {
-    if (!hasNext_) read();
-    return next_;
-}
-
-Token Lexer::take() {
-    const Token token = peek();
-    hasNext_ = false;
-    if (rules_.readAhead) read();
-    return token;
 }
 
 Token Lexer::expect(std::string_view what) {
@@ -61,33 +58,27 @@ std::string Lexer::describe(const Token& token) {
     return quotedForMessage(token.text);
 }
 
-bool Lexer::isSpaceHere(char c) const {
-    return isSpace(c) || (c == '\0' && rules_.nul == LexerRules::Nul::Space);
-}
-
-bool Lexer::endsWord(char c) const {
-    if (isSpaceHere(c)) return true;
-    if (rules_.splitBraces && (c == '{' || c == '}')) return true;
-    if (rules_.quoteEndsWord && c == '"') return true;
-    return c == '\0' && rules_.nul == LexerRules::Nul::EndsTextOutsideComments;
-}
-
 void Lexer::skipSpaceAndComments() {
-    while (pos_ < text_.size()) {
-        const char c = text_[pos_];
-        const char after = pos_ + 1 < text_.size() ? text_[pos_ + 1] : ' ';
-        if (c == '\n') {
-            ++line_;
-            ++pos_;
-        } else if (isSpaceHere(c)) {
-            ++pos_;
-        } else if (c == '/' && after == '/') { // to the end of the line; the '\n' counts on the next turn
-            const size_t eol = text_.find('\n', pos_);
-            pos_ = eol == std::string_view::npos ? text_.size() : eol;
-        } else if (c == '/' && after == '*' && rules_.blockComments) {
+    const char* data = text_.data();
+    const size_t size = text_.size();
+    for (;;) {
+        // Locals: the text's chars could alias the members, which would be stored and reloaded per char.
+        size_t pos = pos_;
+        int line = line_;
+        while (pos < size && (classes_[uint8_t(data[pos])] & kSpace)) {
+            line += data[pos] == '\n';
+            ++pos;
+        }
+        pos_ = pos;
+        line_ = line;
+        if (pos + 1 >= size || data[pos] != '/') return;
+        if (data[pos + 1] == '/') { // to the end of the line, whose '\n' the loop above counts
+            const size_t eol = text_.find('\n', pos + 2);
+            pos_ = eol == std::string_view::npos ? size : eol;
+        } else if (data[pos + 1] == '*' && rules_.blockComments) {
             skipBlockComment();
         } else {
-            break;
+            return;
         }
     }
 }
@@ -124,25 +115,28 @@ void Lexer::read() {
     next_ = Token{};
     next_.line = line_;
     hasNext_ = true;
-    if (pos_ >= text_.size() ||
-        (text_[pos_] == '\0' && rules_.nul == LexerRules::Nul::EndsTextOutsideComments)) {
+    const char* data = text_.data();
+    const size_t size = text_.size();
+    if (pos_ >= size) {
         next_.end = true;
         return;
     }
-    const char c = text_[pos_];
-    if (rules_.splitBraces && (c == '{' || c == '}')) {
-        next_.text = text_.substr(pos_++, 1);
-        return;
-    }
-    if (c == '"' && rules_.quotes != LexerRules::Quotes::None) {
-        readQuoted();
+    if (classes_[uint8_t(data[pos_])] & kStartsOther) {
+        if (data[pos_] == '\0') { // LexerRules::Nul::EndsTextOutsideComments
+            next_.end = true;
+        } else if (data[pos_] == '"') {
+            readQuoted();
+        } else { // a brace, split from what follows
+            next_.text = std::string_view(data + pos_++, 1);
+        }
         return;
     }
     // As in the engine, "//" only starts a comment at the start of a token: inside a word it is text.
-    const size_t start = pos_++; // the first character is never one that ends a word (see above)
-    while (pos_ < text_.size() && !endsWord(text_[pos_]))
-        ++pos_;
-    next_.text = text_.substr(start, pos_ - start);
+    size_t end = pos_ + 1; // the first character never ends the word (it is not kStartsOther)
+    while (end < size && !(classes_[uint8_t(data[end])] & kEndsWord))
+        ++end;
+    next_.text = std::string_view(data + pos_, end - pos_);
+    pos_ = end;
 }
 
 } // namespace bsp

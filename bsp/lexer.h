@@ -3,7 +3,8 @@
 // in braces, quotes, block comments and NUL bytes, which each parser states in a LexerRules.
 #pragma once
 
-#include <optional>
+#include <array>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -40,9 +41,12 @@ struct LexerRules {
     bool readAhead = false;
 };
 
-// The whole text as a finite number of type T (int, float or double): one optional leading '+', then
-// what std::from_chars reads, up to the end. "nan", "inf" and values beyond T's range are not numbers.
-template <typename T> std::optional<T> parseWholeNumber(std::string_view text);
+// Reads the whole text as a finite number of type T (int, float or double): one optional leading '+',
+// then what std::from_chars reads, up to the end. False when it is not one ("nan", "inf", values beyond
+// T's range, anything after the number); `value` is then unspecified. (Not a std::optional: GCC builds
+// an optional<double> result in memory and reads it back at once, a store-forwarding stall that cost
+// .map parsing some 15% of its time.)
+template <typename T> bool parseWholeNumber(std::string_view text, T& value);
 
 struct Token {
     std::string_view text; // without the quotes
@@ -51,10 +55,9 @@ struct Token {
     bool end = false;      // past the last token
     bool is(std::string_view s) const { return !end && !quoted && text == s; }
     bool isBrace() const { return is("{") || is("}"); }
-    // The token as a whole finite number (parseWholeNumber), if it is an unquoted one.
-    template <typename T> std::optional<T> number() const {
-        if (end || quoted) return std::nullopt;
-        return parseWholeNumber<T>(text);
+    // Reads the token as a whole finite number (parseWholeNumber); false when it is quoted or the end.
+    template <typename T> bool number(T& value) const {
+        return !end && !quoted && parseWholeNumber(text, value);
     }
 };
 
@@ -64,8 +67,16 @@ class Lexer {
     // `text` must outlive the lexer and its tokens; `name` is the file that error messages name.
     Lexer(std::string_view text, std::string name, const LexerRules& rules);
 
-    const Token& peek();
-    Token take();
+    const Token& peek() {
+        if (!hasNext_) read();
+        return next_;
+    }
+    Token take() {
+        const Token token = peek();
+        hasNext_ = false;
+        if (rules_.readAhead) read();
+        return token;
+    }
     // Takes the next token, which must be the unquoted word `what`.
     Token expect(std::string_view what);
 
@@ -78,8 +89,11 @@ class Lexer {
     int unterminatedCommentLine() const { return unterminatedCommentLine_; }
 
   private:
-    bool isSpaceHere(char c) const;
-    bool endsWord(char c) const;
+    // Bits of classes_: what a byte is under the rules (looked up per character: the hot loop of a .map).
+    static constexpr uint8_t kSpace = 1;       // whitespace
+    static constexpr uint8_t kEndsWord = 2;    // ends an unquoted word (whitespace included)
+    static constexpr uint8_t kStartsOther = 4; // at a token's start: a brace, a quote or the end, no word
+
     void skipSpaceAndComments();
     void skipBlockComment();
     void readQuoted();
@@ -88,6 +102,7 @@ class Lexer {
     std::string_view text_;
     std::string name_;
     LexerRules rules_;
+    std::array<uint8_t, 256> classes_{};
     size_t pos_ = 0;
     int line_ = 1;
     int unterminatedCommentLine_ = 0;

@@ -28,7 +28,8 @@ constexpr LexerRules kMapRules{.quotes = LexerRules::Quotes::ToQuote, .readAhead
 // A whole finite number ("nan", "inf" and overflowing values are not numbers here).
 double number(Lexer& lexer, const char* what) {
     const Token token = lexer.take();
-    if (const std::optional<double> value = token.number<double>()) return *value;
+    double value;
+    if (token.number(value)) return value;
     lexer.fail(token.line, std::string("expected a number (") + what + "), found " + Lexer::describe(token));
 }
 
@@ -64,7 +65,8 @@ void parseTextureMatrix(Lexer& lexer, std::vector<double>& out) {
 
 // The numbers that end a side's line (content flags, surface flags, value), which are optional.
 void parseTrailingNumbers(Lexer& lexer, int line, std::vector<double>& out) {
-    while (lexer.peek().number<double>() && lexer.peek().line == line)
+    double ignored;
+    while (lexer.peek().number(ignored) && lexer.peek().line == line)
         out.push_back(number(lexer, "flags"));
 }
 

@@ -111,9 +111,10 @@ class TypedFieldFiller {
             sun.degrees = number(d, 4);
             sun.elevation = number(d, 5);
             // q3map_sunExt's deviance and sample count are optional, as in q3map2.
-            if (extended && d.args.size() >= 7 && parseWholeNumber<float>(d.args[6]))
+            float ignored;
+            if (extended && d.args.size() >= 7 && parseWholeNumber(d.args[6], ignored))
                 sun.deviance = number(d, 6);
-            if (extended && d.args.size() >= 8 && parseWholeNumber<float>(d.args[7]))
+            if (extended && d.args.size() >= 8 && parseWholeNumber(d.args[7], ignored))
                 sun.samples = std::max(1, toInt(number(d, 7)));
             shader_.suns.push_back(sun);
         } else if (k == "q3map_skylight") {

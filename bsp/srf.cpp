@@ -20,7 +20,8 @@ constexpr LexerRules kSrfRules{.nul = LexerRules::Nul::EndsTextOutsideComments, 
 // A whole number of type T (floats finite).
 template <typename T> T number(Lexer& lexer, std::string_view key) {
     const Token token = lexer.take();
-    if (const std::optional<T> value = token.number<T>()) return *value;
+    T value;
+    if (token.number(value)) return value;
     lexer.fail(token.line, "bad number for " + std::string(key) + ": " + Lexer::describe(token));
 }
 
@@ -103,13 +104,12 @@ SrfFile parseSrf(std::string_view text, const std::string& name) {
             continue;
         }
         // A surface number is written without a '+' sign (a value may have one).
-        const std::optional<int> surfaceNum =
-            head.text.starts_with('+') ? std::nullopt : parseWholeNumber<int>(head.text);
-        if (!surfaceNum)
+        int surfaceNum = 0;
+        if (head.text.starts_with('+') || !parseWholeNumber(head.text, surfaceNum))
             lexer.fail(head.line, "expected a surface number or \"default\", found " + Lexer::describe(head));
-        if (*surfaceNum < 0 || *surfaceNum >= kMaxSurfaceNumber)
-            lexer.fail(head.line, "surface number " + std::to_string(*surfaceNum) + " out of range");
-        const size_t index = size_t(*surfaceNum);
+        if (surfaceNum < 0 || surfaceNum >= kMaxSurfaceNumber)
+            lexer.fail(head.line, "surface number " + std::to_string(surfaceNum) + " out of range");
+        const size_t index = size_t(surfaceNum);
         if (index >= srf.surfaces.size()) srf.surfaces.resize(index + 1);
         parseBlock(lexer, srf.surfaces[index]);
     }

@@ -1,5 +1,6 @@
 // bsp::Lexer, the one tokenizer of the text formats: each rule of LexerRules on the inputs where the
 // formats differ, line numbers, errors, and the whole-token number parser.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,13 @@ std::string errorOf(std::string_view text, const LexerRules& rules) {
 }
 
 using List = std::vector<std::string>;
+
+// parseWholeNumber as an optional, for comparisons.
+template <typename T> std::optional<T> whole(std::string_view text) {
+    T value;
+    if (bsp::parseWholeNumber(text, value)) return value;
+    return std::nullopt;
+}
 
 TEST(Lexer, WordsSplitAtWhitespaceAndLinesCount) {
     EXPECT_EQ(tokens("a\tb\r\n c\f\v\n\nd", {}), (List{"a@1", "b@1", "c@2", "d@4"}));
@@ -98,9 +106,11 @@ TEST(Lexer, QuotedTokensAreNeverBracesOrNumbers) {
     const bsp::Token brace = lexer.take();
     const bsp::Token one = lexer.take();
     EXPECT_TRUE(brace.quoted && !brace.is("{") && !brace.isBrace());
-    EXPECT_FALSE(one.number<int>().has_value());
+    int value = 0;
+    EXPECT_FALSE(one.number(value));
     EXPECT_TRUE(lexer.take().isBrace());
-    EXPECT_EQ(lexer.take().number<int>(), 1);
+    EXPECT_TRUE(lexer.take().number(value));
+    EXPECT_EQ(value, 1);
 }
 
 // The four meanings of a NUL byte, on one text with NULs in a word, between words and in a comment.
@@ -172,24 +182,24 @@ TEST(Lexer, DescribeCutsLongTokens) {
 }
 
 TEST(Lexer, WholeNumbers) {
-    EXPECT_EQ(bsp::parseWholeNumber<double>("+1.5"), 1.5);
-    EXPECT_EQ(bsp::parseWholeNumber<double>("-2e3"), -2000.0);
-    EXPECT_EQ(bsp::parseWholeNumber<double>("1e39"), 1e39);
-    EXPECT_EQ(bsp::parseWholeNumber<float>("1e39"), std::nullopt); // beyond float
-    EXPECT_EQ(bsp::parseWholeNumber<double>("1e309"), std::nullopt);
-    EXPECT_EQ(bsp::parseWholeNumber<double>("nan"), std::nullopt);
-    EXPECT_EQ(bsp::parseWholeNumber<float>("inf"), std::nullopt);
-    EXPECT_EQ(bsp::parseWholeNumber<double>("1.5x"), std::nullopt);
-    EXPECT_EQ(bsp::parseWholeNumber<double>(""), std::nullopt);
-    EXPECT_EQ(bsp::parseWholeNumber<double>("+"), std::nullopt);
-    EXPECT_EQ(bsp::parseWholeNumber<double>("0x10"), std::nullopt);
-    EXPECT_EQ(bsp::parseWholeNumber<int>("12"), 12);
-    EXPECT_EQ(bsp::parseWholeNumber<int>("+12"), 12);
-    EXPECT_EQ(bsp::parseWholeNumber<int>("1.5"), std::nullopt);
-    EXPECT_EQ(bsp::parseWholeNumber<int>("2147483648"), std::nullopt);
+    EXPECT_EQ(whole<double>("+1.5"), 1.5);
+    EXPECT_EQ(whole<double>("-2e3"), -2000.0);
+    EXPECT_EQ(whole<double>("1e39"), 1e39);
+    EXPECT_EQ(whole<float>("1e39"), std::nullopt); // beyond float
+    EXPECT_EQ(whole<double>("1e309"), std::nullopt);
+    EXPECT_EQ(whole<double>("nan"), std::nullopt);
+    EXPECT_EQ(whole<float>("inf"), std::nullopt);
+    EXPECT_EQ(whole<double>("1.5x"), std::nullopt);
+    EXPECT_EQ(whole<double>(""), std::nullopt);
+    EXPECT_EQ(whole<double>("+"), std::nullopt);
+    EXPECT_EQ(whole<double>("0x10"), std::nullopt);
+    EXPECT_EQ(whole<int>("12"), 12);
+    EXPECT_EQ(whole<int>("+12"), 12);
+    EXPECT_EQ(whole<int>("1.5"), std::nullopt);
+    EXPECT_EQ(whole<int>("2147483648"), std::nullopt);
     // One '+' is skipped and the rest read as from_chars reads it: the parsers have always taken "+-1".
-    EXPECT_EQ(bsp::parseWholeNumber<int>("+-1"), -1);
-    EXPECT_EQ(bsp::parseWholeNumber<int>("++1"), std::nullopt);
+    EXPECT_EQ(whole<int>("+-1"), -1);
+    EXPECT_EQ(whole<int>("++1"), std::nullopt);
 }
 
 } // namespace
