@@ -37,8 +37,30 @@ DirectLighting::DirectLighting(const Scene& scene, const LightSet& lights, const
     }
     for (auto& list : surfaceClusters_)
         std::sort(list.begin(), list.end());
-    for (const SurfaceMaterial& m : scene.materials)
-        anySky_ = anySky_ || m.sky;
+    // The clusters from which some sky surface is potentially visible: a sun ray that reaches the sky
+    // passes through the portals between the point's cluster and the sky surface's, so elsewhere the
+    // suns need no rays. Without vis data, or when no leaf lists a sky surface, every cluster counts.
+    std::vector<int> skyClusters;
+    for (size_t i = 0; i < scene.materials.size(); ++i)
+        if (scene.materials[i].sky)
+            skyClusters.insert(skyClusters.end(), surfaceClusters_[i].begin(), surfaceClusters_[i].end());
+    std::sort(skyClusters.begin(), skyClusters.end());
+    skyClusters.erase(std::unique(skyClusters.begin(), skyClusters.end()), skyClusters.end());
+    const auto& vis = bsp.visibility;
+    if (!vis.empty() && !skyClusters.empty()) {
+        clusterSeesSky_.assign(size_t(vis.numClusters), 0);
+        for (int c = 0; c < vis.numClusters; ++c)
+            for (int sky : skyClusters)
+                if (vis.visible(c, sky)) {
+                    clusterSeesSky_[size_t(c)] = 1;
+                    break;
+                }
+    }
+}
+
+bool DirectLighting::seesSky(int cluster) const {
+    return cluster < 0 || clusterSeesSky_.empty() || size_t(cluster) >= clusterSeesSky_.size() ||
+           clusterSeesSky_[size_t(cluster)] != 0;
 }
 
 float DirectLighting::pointLightValue(const PointLight& light, const glm::vec3& point, float cosTheta,
@@ -161,7 +183,14 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
         }
         c.areas.push_back(i);
     }
+    bool skyInView = clusters.empty();
+    for (int cluster : clusters)
+        skyInView = skyInView || seesSky(cluster);
     for (uint32_t i = 0; i < lights_.suns.size(); ++i) {
+        if (!skyInView) {
+            ++stats.sunSkipped;
+            continue;
+        }
         if (planeNormal && glm::dot(*planeNormal, lights_.suns[i].direction) <= 0.0f) {
             ++stats.sunSkipped;
             continue;
@@ -211,6 +240,36 @@ template <typename Sink> class ShadowBatch {
     int count_ = 0;
 };
 
+// Sun and sky rays waiting for a packet, as ShadowBatch: each ray's transmission toward the sky goes to
+// sink(pending, t) (0 unless the nearest blocker along it is a sky surface), blocked rays' too.
+template <typename Sink> class SkyBatch {
+  public:
+    SkyBatch(const RayTracer& tracer, Sink sink) : tracer_(tracer), sink_(std::move(sink)) {}
+    SkyBatch(const SkyBatch&) = delete;
+    SkyBatch& operator=(const SkyBatch&) = delete;
+
+    void add(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
+        rays_[count_] = {origin, dir, RayTracer::kSkyDistance};
+        pending_[count_] = pending;
+        if (++count_ == RayTracer::kPacketSize) flush();
+    }
+    void flush() {
+        if (count_ == 0) return;
+        glm::vec3 transmission[RayTracer::kPacketSize];
+        tracer_.skyTransmission(rays_, count_, transmission);
+        for (int i = 0; i < count_; ++i)
+            sink_(pending_[i], transmission[i]);
+        count_ = 0;
+    }
+
+  private:
+    const RayTracer& tracer_;
+    Sink sink_;
+    ShadowRay rays_[RayTracer::kPacketSize];
+    PendingShadow pending_[RayTracer::kPacketSize];
+    int count_ = 0;
+};
+
 // True when the whole box lies in front of the plane through `point` with normal `n`.
 bool boxInFront(const glm::vec3& mins, const glm::vec3& maxs, const glm::vec3& point, const glm::vec3& n) {
     const glm::vec3 nearest(n.x >= 0.0f ? mins.x : maxs.x, n.y >= 0.0f ? mins.y : maxs.y,
@@ -230,7 +289,8 @@ glm::vec3 DirectLighting::lightAt(const glm::vec3& point, const glm::vec3& norma
 }
 
 void DirectLighting::lightPoints(std::span<const SamplePoint> points, const LightCandidates& candidates,
-                                 bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats) const {
+                                 bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats,
+                                 std::span<const std::array<int32_t, 4>> skyParents) const {
     std::vector<int> clusters(points.size());
     for (size_t k = 0; k < points.size(); ++k) {
         clusters[k] = scene_.clusterAt(points[k].position);
@@ -251,21 +311,7 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
                                       });
         }
     }
-    for (uint32_t index : candidates.suns) {
-        const SunLight& sun = lights_.suns[index];
-        for (size_t k = 0; k < points.size(); ++k) {
-            const float cosTheta = glm::dot(points[k].normal, sun.direction);
-            if (cosTheta <= 0.0f) continue;
-            const float value = sun.intensity * cosTheta;
-            if (value < lights_.cutoff * 0.1f) continue;
-            glm::vec3 t(1.0f);
-            if (receiveShadows) {
-                ++stats.shadowRays;
-                t = tracer_.skyTransmission(points[k].position, sun.direction);
-            }
-            out[k] += sun.color * value * t;
-        }
-    }
+    lightSuns(points, clusters, candidates, receiveShadows, out, stats, skyParents);
     EmitterScratch scratch;
     for (uint32_t index : candidates.areas) {
         const AreaEmitter& emitter = lights_.emitters[index];
@@ -279,12 +325,64 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
                              });
         }
     }
-    if (!lights_.skies.empty()) {
-        const std::vector<glm::vec3> sky = skyLight(points, receiveShadows, stats);
-        for (size_t k = 0; k < points.size(); ++k)
-            out[k] += sky[k];
-    }
     batch.flush();
+}
+
+void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<const int> clusters,
+                               const LightCandidates& candidates, bool receiveShadows,
+                               std::span<glm::vec3> out, DirectStats& stats,
+                               std::span<const std::array<int32_t, 4>> skyParents) const {
+    // Sun by sun over all points, 16 rays per packet: the rays of neighbouring points toward one sun are
+    // parallel and traverse the BVH together. With parents, in two rounds per sun: the points without
+    // parents, then the others, each from its parents' visibility where they agree.
+    constexpr uint8_t kUnknown = 2;
+    const bool lattice = receiveShadows && skyParents.size() == points.size();
+    std::vector<glm::vec3> seen(lattice ? points.size() : 0);
+    std::vector<uint8_t> state(lattice ? points.size() : 0);
+    SkyBatch sky(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
+        out[p.slot] += p.weight * t;
+        if (lattice) {
+            seen[p.slot] = t;
+            state[p.slot] = 1;
+        }
+    });
+    for (uint32_t index : candidates.suns) {
+        const SunLight& sun = lights_.suns[index];
+        if (lattice) std::fill(state.begin(), state.end(), kUnknown);
+        for (int round = 0; round < (lattice ? 2 : 1); ++round) {
+            for (size_t k = 0; k < points.size(); ++k) {
+                const bool coarse = !lattice || skyParents[k][0] < 0;
+                if (coarse != (round == 0)) continue;
+                const float cosTheta = glm::dot(points[k].normal, sun.direction);
+                if (cosTheta <= 0.0f || !seesSky(clusters[k])) {
+                    if (lattice) { // nothing arrives: the same as in shadow, for the points below
+                        seen[k] = glm::vec3(0.0f);
+                        state[k] = 1;
+                    }
+                    continue;
+                }
+                const glm::vec3 value = sun.color * (sun.intensity * cosTheta);
+                if (!receiveShadows) {
+                    out[k] += value;
+                    continue;
+                }
+                if (!coarse) {
+                    const auto& parents = skyParents[k];
+                    const glm::vec3 first = seen[size_t(parents[0])];
+                    bool agree = state[size_t(parents[0])] == 1;
+                    for (int q = 1; q < 4 && agree && parents[q] >= 0; ++q)
+                        agree = state[size_t(parents[q])] == 1 && seen[size_t(parents[q])] == first;
+                    if (agree) {
+                        out[k] += value * first;
+                        continue;
+                    }
+                }
+                ++stats.shadowRays;
+                sky.add(points[k].position, sun.direction, {k, value, sun.direction});
+            }
+            sky.flush();
+        }
+    }
 }
 
 std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::span<const glm::vec3> points,
@@ -313,14 +411,19 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
                                    }));
         }
     }
+    // A grid cell takes each sun whole, without a cosine, as q3map2's grid does (a sky dome's suns too).
+    SkyBatch sky(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
+        arrive(p.slot, p.direction, p.weight * t);
+    });
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
         for (size_t k = 0; k < points.size(); ++k) {
+            if (!seesSky(clusters[k])) continue;
             ++stats.shadowRays;
-            arrive(k, sun.direction,
-                   sun.color * sun.intensity * tracer_.skyTransmission(points[k], sun.direction));
+            sky.add(points[k], sun.direction, {k, sun.color * sun.intensity, sun.direction});
         }
     }
+    sky.flush();
     EmitterScratch scratch;
     for (uint32_t index : candidates.areas) {
         const AreaEmitter& e = lights_.emitters[index];
@@ -333,14 +436,6 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
                                     batch.add(points[k], dir, distance, {k, weight, toEmitter});
                                 }));
         }
-    }
-    if (!lights_.skies.empty()) {
-        // Each sky direction in view arrives whole, as q3map2's grid takes each of a dome's suns.
-        std::vector<SamplePoint> cells(points.size());
-        for (size_t k = 0; k < points.size(); ++k)
-            cells[k] = {points[k], glm::vec3(0.0f, 0.0f, 1.0f)};
-        traceSky(cells, true, SkyReceiver::GridCell, stats,
-                 [&](size_t k, const glm::vec3& dir, const glm::vec3& colour) { arrive(k, dir, colour); });
     }
     batch.flush();
     return out;
@@ -525,129 +620,6 @@ glm::vec3 DirectLighting::emitterTerms(const AreaEmitter& e, const glm::vec3& po
     return unshadowed;
 }
 
-namespace {
-
-// Stratified cosine-weighted directions about +z, `count` of them, offset by a per-point rotation.
-uint32_t hashPoint(const glm::vec3& p) {
-    uint32_t h = 2166136261u;
-    for (int k = 0; k < 3; ++k) {
-        uint32_t bits;
-        std::memcpy(&bits, &p[k], 4);
-        h = (h ^ bits) * 16777619u;
-    }
-    h ^= h >> 15;
-    h *= 0x2c1b3c6du;
-    h ^= h >> 12;
-    return h;
-}
-
-} // namespace
-
-template <typename Sink>
-void DirectLighting::traceSky(std::span<const SamplePoint> points, bool receiveShadows, SkyReceiver receiver,
-                              DirectStats& stats, Sink&& sink) const {
-    // q3map2's N suns of a dome, in their continuous form: E(n) = V · [(N − 1)/N · mean over elevation
-    // e ∈ [0, e_top] and azimuth φ ∈ [0, 2π) of max(0, n·ω) · visible(ω) + 1/N · max(0, n_z) · visible(+z)]
-    // on a surface; in the grid, which takes each sun whole, without the cosines. The mean is sampled on
-    // rows × columns strata of (e, φ) that tile the rectangle exactly (16 = 4 × 4, 32 = 8 × 4), over the
-    // highest e_top of the domes (a lower dome counts the samples below its own): on a surface jittered
-    // per point and stratum; in the grid at the strata's centres, a fixed rule like q3map2's own suns, so
-    // that the dominant direction of neighbouring cells does not jitter (against the shipped oacmpdm8
-    // grid, 7.7° mean direction error; jittered, 12.7°). Directions with n·ω ≤ 0 carry nothing and are
-    // not traced. The rays go out stratum by stratum over the points, so that a packet holds neighbouring
-    // points' rays within one stratum; the zenith's rays go last.
-    const bool surface = receiver == SkyReceiver::Surface;
-    const int n = std::max(lights_.skySamples, 1);
-    int columns = std::max(1, int(std::sqrt(float(n))));
-    while (n % columns != 0)
-        --columns;
-    const int rows = n / columns;
-    float top = 0.0f;
-    for (const SkyDome& sky : lights_.skies)
-        top = std::max(top, sky.topElevation());
-    // What a ring sample of weight 1 carries of each dome below that dome's top (the samples below it stand
-    // for its rings: n · e_top / top of them on average), and what the zenith's carries of all domes.
-    std::vector<glm::vec3> ringSample(lights_.skies.size());
-    glm::vec3 zenithColour(0.0f);
-    for (size_t d = 0; d < lights_.skies.size(); ++d) {
-        const SkyDome& sky = lights_.skies[d];
-        const float suns = float(sky.sunCount());
-        ringSample[d] =
-            sky.color * sky.value * ((suns - 1.0f) / suns * top / (sky.topElevation() * float(n)));
-        zenithColour += sky.color * sky.value / suns;
-    }
-    auto ringColour = [&](float elevation) {
-        glm::vec3 sum(0.0f);
-        for (size_t d = 0; d < lights_.skies.size(); ++d)
-            if (elevation < lights_.skies[d].topElevation()) sum += ringSample[d];
-        return sum;
-    };
-    struct Pending {
-        size_t point;
-        glm::vec3 dir;
-        glm::vec3 colour; // what the sample carries when the sky is in view
-    };
-    ShadowRay rays[RayTracer::kPacketSize];
-    Pending pending[RayTracer::kPacketSize];
-    int count = 0;
-    auto flush = [&] {
-        glm::vec3 t[RayTracer::kPacketSize];
-        tracer_.skyTransmission(rays, count, t);
-        for (int i = 0; i < count; ++i) {
-            const float visible = (t[i].x + t[i].y + t[i].z) / 3.0f;
-            if (visible > 0.0f) sink(pending[i].point, pending[i].dir, pending[i].colour * visible);
-        }
-        count = 0;
-    };
-    auto trace = [&](const glm::vec3& origin, const Pending& p) {
-        if (!receiveShadows) {
-            sink(p.point, p.dir, p.colour);
-            return;
-        }
-        ++stats.shadowRays;
-        rays[count] = {origin, p.dir, RayTracer::kSkyDistance};
-        pending[count] = p;
-        if (++count == RayTracer::kPacketSize) flush();
-    };
-    std::vector<uint32_t> hashes(points.size());
-    for (size_t k = 0; k < points.size(); ++k)
-        hashes[k] = hashPoint(points[k].position);
-    for (int stratum = 0; stratum < n; ++stratum) {
-        const int r = stratum / columns, c = stratum % columns;
-        for (size_t k = 0; k < points.size(); ++k) {
-            uint32_t h = hashes[k] ^ (uint32_t(stratum + 1) * 0x9E3779B9u);
-            h ^= h >> 16;
-            h *= 0x7feb352du;
-            h ^= h >> 15;
-            const float ju = surface ? float(h & 0xFFFFu) / 65536.0f : 0.5f;
-            const float jv = surface ? float(h >> 16) / 65536.0f : 0.5f;
-            const float elevation = top * (float(r) + ju) / float(rows);
-            const float azimuth = 6.2831853f * (float(c) + jv) / float(columns);
-            const float cosE = std::cos(elevation);
-            const glm::vec3 d(cosE * std::cos(azimuth), cosE * std::sin(azimuth), std::sin(elevation));
-            const float weight = surface ? glm::dot(points[k].normal, d) : 1.0f;
-            if (weight <= 0.0f) continue;
-            trace(points[k].position, {k, d, weight * ringColour(elevation)});
-        }
-    }
-    // The zenith's ray leans by 0.1°: a ray exactly along an axis can slip through the cracks between BSP
-    // faces one way in a packet and the other alone (trace_embree.cpp).
-    const glm::vec3 zenith = glm::normalize(glm::vec3(0.0012f, 0.0021f, 1.0f));
-    for (size_t k = 0; k < points.size(); ++k) {
-        const float weight = surface ? glm::dot(points[k].normal, zenith) : 1.0f;
-        if (weight > 0.0f) trace(points[k].position, {k, zenith, weight * zenithColour});
-    }
-    if (count > 0) flush();
-}
-
-std::vector<glm::vec3> DirectLighting::skyLight(std::span<const SamplePoint> points, bool receiveShadows,
-                                                DirectStats& stats) const {
-    std::vector<glm::vec3> out(points.size(), glm::vec3(0.0f));
-    traceSky(points, receiveShadows, SkyReceiver::Surface, stats,
-             [&](size_t k, const glm::vec3&, const glm::vec3& colour) { out[k] += colour; });
-    return out;
-}
-
 glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const glm::vec3& normal) {
     glm::vec3 p = position + normal * kSampleOffset;
     for (int step = 0; step < 4 && scene.insideSolid(p); ++step)
@@ -688,11 +660,60 @@ void appendLuxelSamples(const Scene& scene, const LuxelGrid& g, int i, int j, in
         }
 }
 
+} // namespace
+
+std::vector<std::array<int32_t, 4>> skyLattice(const LuxelGrid& g, const std::vector<size_t>& luxels,
+                                               size_t perLuxel, std::span<const SamplePoint> samples) {
+    std::vector<int32_t> slot(size_t(g.width) * size_t(g.height), -1);
+    for (size_t k = 0; k < luxels.size(); ++k)
+        slot[luxels[k]] = int32_t(k);
+    std::vector<std::array<int32_t, 4>> parents(samples.size(), {-1, -1, -1, -1});
+    for (size_t k = 0; k < luxels.size(); ++k) {
+        const int i = int(luxels[k] % size_t(g.width)), j = int(luxels[k] / size_t(g.width));
+        if (i % 2 == 0 && j % 2 == 0) continue;
+        std::array<std::pair<int, int>, 4> around{};
+        int count = 0;
+        if (j % 2 == 0) {
+            around = {{{i - 1, j}, {i + 1, j}}};
+            count = 2;
+        } else if (i % 2 == 0) {
+            around = {{{i, j - 1}, {i, j + 1}}};
+            count = 2;
+        } else {
+            around = {{{i - 1, j - 1}, {i + 1, j - 1}, {i - 1, j + 1}, {i + 1, j + 1}}};
+            count = 4;
+        }
+        std::array<int32_t, 4> found{-1, -1, -1, -1};
+        bool complete = true;
+        for (int q = 0; q < count && complete; ++q) {
+            const auto [a, b] = around[size_t(q)];
+            complete = a >= 0 && b >= 0 && a < g.width && b < g.height && slot[g.index(a, b)] >= 0;
+            if (complete) found[size_t(q)] = slot[g.index(a, b)];
+        }
+        if (!complete) continue;
+        const float expected = g.sampleSize * (count == 4 ? 1.4142f : 1.0f) * 1.5f;
+        for (size_t s = 0; s < perLuxel && complete; ++s) {
+            std::array<int32_t, 4> p{-1, -1, -1, -1};
+            for (int q = 0; q < count; ++q) {
+                p[size_t(q)] = int32_t(size_t(found[size_t(q)]) * perLuxel + s);
+                const SamplePoint &child = samples[k * perLuxel + s], &parent = samples[size_t(p[size_t(q)])];
+                complete = complete && glm::length(parent.position - child.position) <= expected &&
+                           glm::dot(parent.normal, child.normal) > 0.99f;
+            }
+            if (complete) parents[k * perLuxel + s] = p;
+        }
+    }
+    return parents;
+}
+
+namespace {
+
 // Lights the luxels `luxels` (indices into the grid) with n×n samples each, all of them in one pass so
-// that their shadow rays travel in packets; each luxel gets the mean of its samples.
+// that their shadow rays travel in packets; each luxel gets the mean of its samples. `lattice`: the sun
+// rays go over skyLattice (the whole grid's first pass).
 void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std::vector<size_t>& luxels,
                    int n, const LightCandidates& candidates, bool receiveShadows,
-                   std::vector<glm::vec3>& light, DirectStats& stats) {
+                   std::vector<glm::vec3>& light, DirectStats& stats, bool lattice = false) {
     const size_t perLuxel = n <= 1 ? 1 : size_t(n) * size_t(n);
     std::vector<SamplePoint> samples;
     samples.reserve(luxels.size() * perLuxel);
@@ -700,7 +721,9 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
         appendLuxelSamples(lighting.scene(), g, int(index % size_t(g.width)), int(index / size_t(g.width)), n,
                            samples);
     std::vector<glm::vec3> values(samples.size());
-    lighting.lightPoints(samples, candidates, receiveShadows, values, stats);
+    std::vector<std::array<int32_t, 4>> parents;
+    if (lattice && !candidates.suns.empty()) parents = skyLattice(g, luxels, perLuxel, samples);
+    lighting.lightPoints(samples, candidates, receiveShadows, values, stats, parents);
     for (size_t k = 0; k < luxels.size(); ++k) {
         glm::vec3 sum(0.0f);
         for (size_t s = 0; s < perLuxel; ++s)
@@ -758,7 +781,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
                                   if (g.mapped[index]) mapped.push_back(index);
                               st.luxels += mapped.size();
                               lightLuxelSet(lighting, g, mapped, super, candidates, material.receiveShadows,
-                                            light, st.direct);
+                                            light, st.direct, /*lattice=*/true);
 
                               // Adaptive subsampling where a luxel differs from a neighbour by more than 2
                               // units (shadow edges).

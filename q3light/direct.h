@@ -3,6 +3,7 @@
 // subsampling at shadow edges, filtering).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -66,8 +67,13 @@ class DirectLighting {
                       bool receiveShadows, DirectStats& stats) const;
     // The same for many points at once (out[k] for points[k]), light by light: the shadow rays of
     // neighbouring points toward one light are traced as packets. Same values as lightAt per point.
+    // `skyParents` (optional, one entry per point): where a point's neighbours on a coarser lattice of the
+    // same surface are (indices into `points`, −1 for none). A sun's ray is traced from every point
+    // without parents; a point whose parents all see that sun alike takes their visibility without a ray
+    // (a sun's shadow is one hard edge, so only the points near it need their own; SkyLattice).
     void lightPoints(std::span<const SamplePoint> points, const LightCandidates& candidates,
-                     bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats) const;
+                     bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats,
+                     std::span<const std::array<int32_t, 4>> skyParents = {}) const;
 
     // One light's arrival at a point: the unit direction toward the light and the colour a surface
     // facing it would get, 0–255 linear units. One light may arrive in several parts (the near-field
@@ -99,22 +105,11 @@ class DirectLighting {
     // Per surface: the PVS clusters of the leafs that hold it.
     const std::vector<int>& surfaceClusters(int surface) const { return surfaceClusters_[size_t(surface)]; }
 
-    // The sky domes' light at each point, 0–255 units: stratified rays over q3map2's sky directions that
-    // must reach a sky surface, traced in packets (see SkyDome).
-    std::vector<glm::vec3> skyLight(std::span<const SamplePoint> points, bool receiveShadows,
-                                    DirectStats& stats) const;
-
     // Point light, spot and linear falloff, without shadow: 0–255 units for a surface with cosθ = `cosTheta`.
     static float pointLightValue(const PointLight& light, const glm::vec3& point, float cosTheta,
                                  float distance, DirectStats* stats);
 
   private:
-    // The sky's samples at each point: sink(point index, direction, colour) for each one in view. A surface
-    // takes them with its normal's cosine; a grid cell takes each direction whole.
-    enum class SkyReceiver { Surface, GridCell };
-    template <typename Sink>
-    void traceSky(std::span<const SamplePoint> points, bool receiveShadows, SkyReceiver receiver,
-                  DirectStats& stats, Sink&& sink) const;
     // A near-field piece of an emitter: where its shadow ray goes and its share of the form factor.
     struct NearFieldPiece {
         glm::vec3 centre;
@@ -128,6 +123,10 @@ class DirectLighting {
     // The light of one point light / emitter at a point, split in two: the return value needs no shadow
     // ray; each shadowed part is handed to shadow(weight, unitDirection, distance), to be multiplied by
     // the transmission along that ray (traced at once or in a packet).
+    // The suns' part of lightPoints (see skyParents there); clusters[k]: points[k]'s PVS cluster.
+    void lightSuns(std::span<const SamplePoint> points, std::span<const int> clusters,
+                   const LightCandidates& candidates, bool receiveShadows, std::span<glm::vec3> out,
+                   DirectStats& stats, std::span<const std::array<int32_t, 4>> skyParents) const;
     template <typename Shadow>
     glm::vec3 pointLightTerms(const PointLight& light, const glm::vec3& point, const glm::vec3* normal,
                               int cluster, bool receiveShadows, DirectStats& stats, Shadow&& shadow) const;
@@ -140,8 +139,22 @@ class DirectLighting {
     const LightSet& lights_;
     const RayTracer& tracer_;
     std::vector<std::vector<int>> surfaceClusters_;
-    bool anySky_ = false;
+    // Per PVS cluster: 1 when a sky surface is potentially visible from it (empty: no culling).
+    std::vector<uint8_t> clusterSeesSky_;
+    bool seesSky(int cluster) const;
 };
+
+// The sun rays' lattice over a grid's luxels, the `skyParents` of DirectLighting::lightPoints for
+// `samples`, perLuxel of them per luxel of `luxels` (indices into the grid), in that order. The luxels at
+// even (i, j) trace every sun; the others take the visibility of the two (one odd coordinate) or four
+// (both odd) lattice luxels around them where those agree, and trace where they differ: a sun's shadow
+// is a hard edge, so only the luxels along it need their own rays. An occluder whose shadow falls wholly
+// between lattice luxels (under two luxels wide) is missed for that sun, one of q3map2's 197 at
+// iterations 8, ≈ 0.5 % of the sky each. A parent must be a luxel of the list with its sample within
+// 1.5 × the expected distance and its normal within 8° (luxels pushed out of a wall sample elsewhere);
+// subsample s of a luxel pairs with subsample s of its parents.
+std::vector<std::array<int32_t, 4>> skyLattice(const LuxelGrid& g, const std::vector<size_t>& luxels,
+                                               size_t perLuxel, std::span<const SamplePoint> samples);
 
 // Per luxel light of every grid (same order as layout.grids), 0–255 linear units, direct light only.
 struct LuxelLight {

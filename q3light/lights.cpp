@@ -433,6 +433,43 @@ float pointToFacingTrianglesFormFactor(const glm::vec3& p, const glm::vec3& n, c
     return std::abs(sum.total()) / (2.0f * kPi);
 }
 
+std::vector<SunLight> skyDomeSuns(float value, int iterations, const glm::vec3& color,
+                                  const SkyProbes* probes) {
+    std::vector<SunLight> suns;
+    if (value <= 0.0f) return suns;
+    iterations = std::max(iterations, 2);
+    const int rings = iterations - 1, perRing = 4 * (iterations - 1);
+    const int count = rings * perRing + 1;
+    const double elevationStep = glm::pi<double>() / 2.0 / double(iterations); // radians
+    const double azimuthStep = 2.0 * glm::pi<double>() / double(perRing);
+    const float intensity = value / float(count);
+    double azimuth = 0.0;
+    for (int k = 0; k < rings; ++k) {
+        const double elevation = (double(k) + 0.5) * elevationStep;
+        for (int j = 0; j < perRing; ++j, azimuth += azimuthStep) {
+            const glm::vec3 d(float(std::cos(elevation) * std::cos(azimuth)),
+                              float(std::cos(elevation) * std::sin(azimuth)), float(std::sin(elevation)));
+            suns.push_back({d, color, intensity});
+        }
+        azimuth += azimuthStep / double(rings); // each ring turned by a fraction of a step
+    }
+    // The zenith's sun leans by 0.14° so that its rays are not exactly along an axis: such rays can slip
+    // through the T-junction cracks between BSP faces, one way in a packet and the other alone.
+    suns.push_back({glm::normalize(glm::vec3(0.0012f, 0.0021f, 1.0f)), color, intensity});
+    if (probes) {
+        // The dome lies above the horizon: only the probes of the upper half count.
+        float largest = 0.0f;
+        for (SunLight& sun : suns) {
+            sun.color = probes->colour(sun.direction, glm::vec3(0.0f, 0.0f, 1.0f));
+            largest = std::max({largest, sun.color.x, sun.color.y, sun.color.z});
+        }
+        if (largest > 0.0f)
+            for (SunLight& sun : suns)
+                sun.color /= largest;
+    }
+    return suns;
+}
+
 LightSet createLights(const Scene& scene, const LightOptions& options) {
     LightSet set;
     set.cutoff = options.faster ? 0.5f : options.fast ? 0.25f : 0.05f;
@@ -539,12 +576,15 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
             addSun(set, sunDirection(sun.degrees, sun.elevation), normalizeColor(sun.color),
                    sun.intensity * options.skyScale * options.scale, sun.deviance, sun.samples,
                    "shader " + shader->name + ": q3map_sun(Ext) samples");
-        if (shader->skyLight && shader->skyLight->value > 0.0f)
-            set.skies.push_back({shader->skyLight->value * options.skyScale * options.scale,
-                                 normalizeColor(shader->lightRGB ? *shader->lightRGB : average),
-                                 std::max(shader->skyLight->iterations, 2)});
+        if (shader->skyLight && shader->skyLight->value > 0.0f) {
+            const glm::vec3 color = normalizeColor(shader->lightRGB ? *shader->lightRGB : average);
+            const auto probes = scene.skyProbes.find(shader);
+            for (const SunLight& sun : skyDomeSuns(
+                     shader->skyLight->value * options.skyScale * options.scale, shader->skyLight->iterations,
+                     color, probes == scene.skyProbes.end() ? nullptr : &probes->second))
+                set.suns.push_back(sun);
+        }
     }
-    set.skySamples = options.faster ? 8 : options.fast ? 16 : 32;
     set.nearFieldSplit = options.faster ? 1.0f : options.fast ? 1.0f : 2.0f;
 
     // Emitting surfaces become area lights: their triangles, subdivided.

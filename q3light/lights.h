@@ -96,22 +96,19 @@ struct EmitterPiece {
     int32_t child = -1;
 };
 
-// A sky dome (q3map_skylight V iterations), in q3map2's units: its 4(it−1)² + 1 suns of V/N each, rings of
-// directions uniform in elevation up to (it − 1)/it · 90° plus one at the zenith, so an open floor
-// receives ≈ 0.59 V (it = 8) and an open wall ≈ 0.23 V. docs/lighting.md gives the continuous form that
-// is sampled.
-struct SkyDome {
-    float value = 0.0f; // V, 0–255 units
-    glm::vec3 color{1.0f};
-    int iterations = 2; // at least 2, as q3map2 clamps it
-
-    int sunCount() const { return 4 * (iterations - 1) * (iterations - 1) + 1; }
-    float topElevation() const { return 1.57079633f * float(iterations - 1) / float(iterations); } // radians
-};
+// A sky dome (q3map_skylight V iterations) is lit as q3map2 lights it: N = 4(it − 1)² + 1 suns of V/N
+// each (iterations at least 2), it − 1 rings of 4(it − 1) suns at elevations (k + ½) · 90°/it, the
+// azimuth advancing by 360°/(4(it − 1)) per sun and by a further step/(it − 1) per ring, and one at the
+// zenith. An open floor gets ≈ 0.59 V (it = 8), an open wall ≈ 0.23 V. Every point sees the same
+// directions, so neighbouring luxels agree (no sampling noise) and a penumbra is N hard shadows summed.
+// With `probes` (the sky box's images) each sun takes the sky's colour toward it, the dome's colours then
+// scaled so that the largest channel of any of its suns is 1; without, all take `color`.
+std::vector<SunLight> skyDomeSuns(float value, int iterations, const glm::vec3& color,
+                                  const SkyProbes* probes = nullptr);
 
 struct LightSet {
     std::vector<PointLight> points;
-    std::vector<SunLight> suns;
+    std::vector<SunLight> suns;   // q3map_sun, _sun entities and the sky domes' suns
     std::vector<AreaLight> areas; // pieces, grouped by emitter
     std::vector<AreaEmitter> emitters;
     std::vector<std::array<glm::vec3, 3>> emitterTriangles;
@@ -123,8 +120,6 @@ struct LightSet {
     // Per emitterTriangles entry, for its edge k (v[k] → v[k + 1]): the triangle (an emitterTriangles
     // index) with the same edge reversed, or -1 (the outline, and non-manifold edges). Symmetric.
     std::vector<std::array<int32_t, 3>> emitterTriangleNeighbours;
-    std::vector<SkyDome> skies;
-    int skySamples = 32;         // rays per sample point for sky domes
     float nearFieldSplit = 2.0f; // area-light pieces split while nearer than this many radii
     glm::vec3 ambient{0.0f};     // worldspawn _ambient × _color, added everywhere
     glm::vec3 minLight{0.0f};    // worldspawn _minlight × _color: the floor of every luxel

@@ -318,6 +318,34 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         }
     }
 
+    // Sky domes take their suns' colours from the sky box's images, as q3map2 does by default.
+    for (const SurfaceMaterial& m : scene.materials) {
+        if (!m.sky || !m.shader || !m.shader->skyLight || scene.skyProbes.count(m.shader)) continue;
+        const bsp::ShaderDirective* parms = m.shader->find("skyparms");
+        if (!parms || parms->args.empty() || parms->args[0] == "-" || parms->args[0] == "full") continue;
+        // The six faces decoded in parallel (a sky box is often 6 × 1024², the scene phase's largest cost).
+        std::array<std::optional<bsp::Image>, 6> faces;
+        const char* suffixes[6] = {"_lf", "_rt", "_ft", "_bk", "_up", "_dn"};
+        std::array<std::string, 6> errors;
+        tbb::parallel_for(size_t(0), size_t(6), [&](size_t f) {
+            try {
+                faces[f] = bsp::loadTexture(fs, parms->args[0] + suffixes[f]);
+            } catch (const bsp::FormatError& e) {
+                errors[f] = e.what();
+            }
+        });
+        for (size_t f = 0; f < 6; ++f) {
+            if (!errors[f].empty()) spdlog::warn("{}", errors[f]);
+            if (!faces[f]) {
+                spdlog::warn(
+                    "{}: sky shader {}: image {}{} not found; its sky light takes the shader's colour",
+                    options.bspPath, m.shaderName, parms->args[0], suffixes[f]);
+                break;
+            }
+        }
+        if (auto probes = SkyProbes::fromImages(faces)) scene.skyProbes.emplace(m.shader, std::move(*probes));
+    }
+
     // Occluders from the drawn surfaces.
     for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
         const bsp::Surface& surface = bsp.surfaces[i];

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "bsp/shader_script.h"
 #include "bsp/srf.h"
 #include "q3light/options.h"
+#include "q3light/sky_probes.h"
 
 namespace q3l {
 
@@ -49,7 +51,7 @@ struct SurfaceMaterial {
     const bsp::ShaderDef* shader = nullptr; // nullptr: no script defines it (implicit lightmapped shader)
     int32_t surfaceFlags = 0;
     int32_t contentFlags = 0;
-    int model = 0;                          // BSP model that owns the surface
+    int model = 0; // BSP model that owns the surface
     LightingMode mode = LightingMode::None;
     bool castShadows = true;
     bool receiveShadows = true;
@@ -59,14 +61,15 @@ struct SurfaceMaterial {
     bool lightFilter = false; // tints by the texel colour
     float sampleSize = 16.0f; // map units per luxel
     std::optional<glm::vec3> lightmapAxis;
-    glm::vec3 reflectance{0.5f}; // 0..1 average colour of the shader's colour image (decoded with -bounce only)
-    float bounceScale = 1.0f;    // q3map_bounceScale
-    float surfaceLight = 0.0f;   // q3map_surfacelight value (0: not an emitter)
-    glm::vec3 emitColor{1.0f};   // emission colour, largest channel 1
+    glm::vec3 reflectance{
+        0.5f};                 // 0..1 average colour of the shader's colour image (decoded with -bounce only)
+    float bounceScale = 1.0f;  // q3map_bounceScale
+    float surfaceLight = 0.0f; // q3map_surfacelight value (0: not an emitter)
+    glm::vec3 emitColor{1.0f}; // emission colour, largest channel 1
     float lightSubdivide = 120.0f;
     float backsplashFraction = 0.0f; // resolved: shader value or the global default
     float backsplashDistance = 23.0f;
-    glm::vec3 ambient{0.0f};     // .srf ambientColor, 0..255 units
+    glm::vec3 ambient{0.0f}; // .srf ambientColor, 0..255 units
 };
 
 // Which texture a filtering occluder samples (alphashadow / lightfilter).
@@ -78,15 +81,15 @@ struct FilterTexture {
 // Triangles that can block light, in world space (map units).
 struct OccluderMesh {
     std::vector<glm::vec3> positions;
-    std::vector<glm::vec2> st;               // texture coordinates (filtering occluders)
-    std::vector<uint32_t> indices;           // 3 per triangle
-    std::vector<int32_t> triangleSurface;    // BSP surface of each triangle; -1 for brush faces
+    std::vector<glm::vec2> st;            // texture coordinates (filtering occluders)
+    std::vector<uint32_t> indices;        // 3 per triangle
+    std::vector<int32_t> triangleSurface; // BSP surface of each triangle; -1 for brush faces
     size_t triangleCount() const { return indices.size() / 3; }
 };
 
 struct Scene {
     const bsp::Bsp* bsp = nullptr;
-    std::vector<bsp::Entity> entities;    // the BSP's entity lump
+    std::vector<bsp::Entity> entities;      // the BSP's entity lump
     std::vector<bsp::Entity> lightEntities; // light entities: the .map's (or the BSP's when it kept them)
     std::vector<SurfaceMaterial> materials; // one per BSP surface
 
@@ -95,6 +98,10 @@ struct Scene {
     OccluderMesh filtered; // alphashadow / lightfilter surfaces
     std::vector<int32_t> filterTextureOfSurface; // index into filterTextures, per surface (-1: none)
     std::vector<FilterTexture> filterTextures;
+
+    // Per sky shader with q3map_skyLight and a skyparms far box: the colour of its six images by
+    // direction, which q3map2 gives the dome's suns (absent: an image is missing; the shader's colour).
+    std::map<const bsp::ShaderDef*, SkyProbes> skyProbes;
 
     glm::vec3 worldMins{0.0f}, worldMaxs{0.0f}; // model 0 bounds
     int patchSubdivisions = 8;                  // segments per patch edge for occluders

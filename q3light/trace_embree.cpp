@@ -141,7 +141,9 @@ void filterLanes(RTCScene filtering, const ShadowRay* rays, int count, int* vali
 struct RayTracer::Impl {
     const Scene* scene = nullptr;
     RTCDevice device = nullptr;
-    RTCScene blockers = nullptr;  // opaque (geometry 0) and sky (geometry 1)
+    RTCScene blockers = nullptr;   // opaque (geometry 0) and sky (geometry 1)
+    RTCScene opaqueOnly = nullptr; // the same geometries, one per scene, for sky rays (see skyTransmission)
+    RTCScene skyOnly = nullptr;
     RTCScene filtering = nullptr; // filtering surfaces; nullptr when there are none
     FilterData filterData;
     bool hasOpaque = false, hasSky = false;
@@ -149,6 +151,8 @@ struct RayTracer::Impl {
 
     ~Impl() {
         if (blockers) rtcReleaseScene(blockers);
+        if (opaqueOnly) rtcReleaseScene(opaqueOnly);
+        if (skyOnly) rtcReleaseScene(skyOnly);
         if (filtering) rtcReleaseScene(filtering);
         if (device) rtcReleaseDevice(device);
     }
@@ -163,16 +167,25 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
     rtcSetSceneFlags(s.blockers, RTC_SCENE_FLAG_ROBUST);
     rtcSetSceneBuildQuality(s.blockers, RTC_BUILD_QUALITY_HIGH);
     // Attach in a fixed order so that geometry IDs are 0 (opaque) and 1 (sky) even when one is empty.
+    s.opaqueOnly = rtcNewScene(s.device);
+    s.skyOnly = rtcNewScene(s.device);
+    for (RTCScene one : {s.opaqueOnly, s.skyOnly}) {
+        rtcSetSceneFlags(one, RTC_SCENE_FLAG_ROBUST);
+        rtcSetSceneBuildQuality(one, RTC_BUILD_QUALITY_HIGH);
+    }
     for (const OccluderMesh* mesh : {&scene.opaque, &scene.sky}) {
         RTCGeometry g = makeTriangles(s.device, *mesh);
         if (mesh->triangleCount() == 0) rtcDisableGeometry(g);
         rtcCommitGeometry(g);
         rtcAttachGeometry(s.blockers, g);
+        rtcAttachGeometry(mesh == &scene.opaque ? s.opaqueOnly : s.skyOnly, g);
         rtcReleaseGeometry(g);
     }
     s.hasOpaque = scene.opaque.triangleCount() > 0;
     s.hasSky = scene.sky.triangleCount() > 0;
     rtcCommitScene(s.blockers);
+    rtcCommitScene(s.opaqueOnly);
+    rtcCommitScene(s.skyOnly);
 
     if (scene.filtered.triangleCount() > 0) {
         s.filtering = rtcNewScene(s.device);
@@ -280,39 +293,46 @@ void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out
     const Impl& s = *impl_;
     count = std::clamp(count, 0, kPacketSize);
     s.rays.local() += uint64_t(count);
-    RTCRayHit16 packet;
     alignas(64) int valid[kPacketSize];
-    RTCRay16& ray = packet.ray;
-    for (int i = 0; i < kPacketSize; ++i) {
-        setLane(ray, i, {rays[i < count ? i : 0].origin, rays[i < count ? i : 0].dir, kSkyDistance});
-        packet.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
-        packet.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+    for (int i = 0; i < kPacketSize; ++i)
         valid[i] = i < count ? -1 : 0;
+    // The nearest sky surface along each ray first (a few hundred triangles: cheap), then whether anything
+    // opaque lies before it: an occlusion query, which stops at the first blocker it meets.
+    RTCRayHit16 toSky;
+    for (int i = 0; i < kPacketSize; ++i) {
+        setLane(toSky.ray, i, {rays[i < count ? i : 0].origin, rays[i < count ? i : 0].dir, kSkyDistance});
+        toSky.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        toSky.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
     }
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
-    // Sky rays of a packet share a stratum and come from neighbouring points: coherent traversal is 6 % of
-    // oacmpdm8's run and 10 % of oacmpctf1's faster. As with shadow rays it judges a few rays that graze
-    // the cracks between faces differently (oacmpdm8's lightmaps: RMSE 0.04, max 23 units).
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    rtcIntersect16(valid, s.blockers, &context, &packet);
-    // As the single ray: the nearest blocker must be sky, or (a map without sky) there must be none.
+    if (s.hasSky) rtcIntersect16(valid, s.skyOnly, &context, &toSky);
+    // A map with sky surfaces is sealed: a ray that meets none has left through a leak or a gap. Without
+    // any sky (a test scene), a ray that meets nothing is open.
+    ShadowRay segment[kPacketSize];
+    for (int i = 0; i < kPacketSize; ++i) {
+        const bool reachesSky = toSky.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+        if (i < count && s.hasSky && !reachesSky) valid[i] = 0;
+        const ShadowRay& r = rays[i < count ? i : 0];
+        segment[i] = {r.origin, r.dir, reachesSky ? toSky.ray.tfar[i] : kSkyDistance};
+        out[i < count ? i : 0] = glm::vec3(0.0f);
+    }
+    RTCRay16 packet;
+    for (int i = 0; i < kPacketSize; ++i)
+        setLane(packet, i, segment[i]);
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    if (s.hasOpaque) rtcOccluded16(valid, s.opaqueOnly, &context, &packet);
     bool anyOpen = false;
     for (int i = 0; i < count; ++i) {
-        const unsigned geometry = packet.hit.geomID[i];
-        const bool open = geometry == RTC_INVALID_GEOMETRY_ID ? !s.hasSky : geometry == kSkyGeometry;
+        const bool open = valid[i] != 0 && packet.tfar[i] >= 0.0f;
         out[i] = glm::vec3(open ? 1.0f : 0.0f);
         valid[i] = open && s.filtering ? -1 : 0;
         anyOpen = anyOpen || valid[i] != 0;
     }
-    if (!anyOpen) return;
-    // Through the filters up to the sky surface hit (or out of the map).
-    ShadowRay toSky[kPacketSize];
-    for (int i = 0; i < count; ++i) {
-        const bool hit = packet.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
-        toSky[i] = {rays[i].origin, rays[i].dir, hit ? ray.tfar[i] : kSkyDistance};
-    }
-    filterLanes(s.filtering, toSky, count, valid, out);
+    // Through the filters up to the sky surface (or out of the map).
+    if (anyOpen) filterLanes(s.filtering, segment, count, valid, out);
 }
 
 uint64_t RayTracer::raysTraced() const {

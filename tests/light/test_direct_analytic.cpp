@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "q3light/lightgrid.h"
+#include "q3light/lights.h"
 #include "support/test_support.h"
 
 namespace {
@@ -162,29 +163,23 @@ bsp::Bsp compileSkyCourt(const std::string& tag, const std::string& skyLines) {
     return bsp::readBsp((dir / "baseq3" / "maps" / "sun.bsp").string());
 }
 
-// The sun court lit by a white sky dome (q3map_skylight 100 3) instead of its sun. A floor point sees the
-// sky through the court's open top, the 1024² square at the walls' height 512. In q3map2's units (its 17
-// suns in their continuous form, test_sky_dome.cpp) it gets
-//   100 · [16/17 · mean over e ∈ [0, 60°], φ of sin e · open(e, φ) + 1/17],
-// here integrated on a fine (e, φ) grid in double precision.
+// The sun court lit by a white sky dome (q3map_skylight 100 8) instead of its sun. A floor point sees the
+// sky through the court's open top, the 1024² square at the walls' height 512: it gets q3map2's sum over
+// its 197 suns of 100/197 each, cosine-weighted, of those whose ray leaves through the opening (the sky box
+// has no images: the dome takes q3map_lightRGB).
 TEST(DirectAnalytic, SkyDomeLightsTheCourtThroughItsOpening) {
-    const bsp::Bsp lit = compileSkyCourt("map_skydome", "q3map_skylight 100 3\n\tq3map_lightRGB 1 1 1");
-    const double pi = 3.14159265358979, top = pi / 3;
+    const bsp::Bsp lit = compileSkyCourt("map_skydome", "q3map_skylight 100 8\n\tq3map_lightRGB 1 1 1");
+    const std::vector<q3l::SunLight> suns = q3l::skyDomeSuns(100.0f, 8, glm::vec3(1.0f));
     auto want = [&](double x, double y) {
-        constexpr int kRows = 300, kColumns = 720;
         double sum = 0;
-        for (int i = 0; i < kRows; ++i) {
-            const double e = top * (i + 0.5) / kRows;
-            const double reach = 512 / std::tan(e); // horizontal run to the opening's height
-            for (int j = 0; j < kColumns; ++j) {
-                const double phi = 2 * pi * (j + 0.5) / kColumns;
-                const double hx = x + reach * std::cos(phi), hy = y + reach * std::sin(phi);
-                if (std::abs(hx) < 512 && std::abs(hy) < 512) sum += std::sin(e);
-            }
+        for (const q3l::SunLight& s : suns) {
+            const double t = 512 / double(s.direction.z); // up to the opening's height
+            const double hx = x + t * s.direction.x, hy = y + t * s.direction.y;
+            if (std::abs(hx) < 512 && std::abs(hy) < 512) sum += s.intensity * s.direction.z;
         }
-        return 100 * (16.0 / 17 * sum / (kRows * kColumns) + 1.0 / 17);
+        return sum;
     };
-    double sumError = 0, sumSquared = 0, sumWant = 0;
+    double sumError = 0, sumWant = 0, worst = 0;
     int samples = 0;
     for (int i = -7; i <= 7; ++i)
         for (int j = -7; j <= 7; ++j) {
@@ -192,26 +187,23 @@ TEST(DirectAnalytic, SkyDomeLightsTheCourtThroughItsOpening) {
             const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
             ASSERT_TRUE(got);
             const double w = want(p.x, p.y);
-            // 32 jittered stratified rays per luxel: noise where the walls cut the view (RMS 7.7 %, the
-            // worst luxel 25 % off), so each luxel within 30 %, the RMS within 10 %, and the mean, where
-            // the noise averages out and a bias would not, within 1.5 %.
-            EXPECT_NEAR(got->x, w, 0.3 * w) << "at " << p.x << " " << p.y;
+            // Each sun is 0.51 units: between luxel centres a sun's shadow edge can sit on either side.
+            EXPECT_NEAR(got->x, w, 1.5 + 0.01 * w) << "at " << p.x << " " << p.y;
             sumError += got->x - w;
-            sumSquared += (got->x - w) * (got->x - w) / (w * w);
             sumWant += w;
+            worst = std::max(worst, std::abs(got->x - w));
             ++samples;
         }
-    const double rms = std::sqrt(sumSquared / samples);
-    EXPECT_LT(std::abs(sumError) / sumWant, 0.015) << samples << " luxels";
-    EXPECT_LT(rms, 0.10);
-    std::printf("sky dome court: %d floor luxels, mean error %+.2f %%, RMS %.1f %%\n", samples,
-                100.0 * sumError / sumWant, 100.0 * rms);
+    EXPECT_LT(std::abs(sumError) / sumWant, 0.01) << samples << " luxels";
+    std::printf("sky dome court: %d floor luxels, mean error %+.2f %%, worst %.2f units\n", samples,
+                100.0 * sumError / sumWant, worst);
 }
 
 // Without q3map_lightRGB a sky dome takes the colour of the sky shader's image (q3map_lightimage
 // sky.tga, (128, 160, 255)) normalised to a largest channel of 1, as surface lights do.
 TEST(DirectAnalytic, SkyDomeTakesTheSkyImagesColour) {
-    const bsp::Bsp lit = compileSkyCourt("map_skydome_colour", "q3map_skylight 100 3");
+    const bsp::Bsp lit = compileSkyCourt("map_skydome_colour", "q3map_skylight 400 3");
+    // (The test sky has no skyparms far box, so the dome takes the shader's colour, not its images'.)
     for (glm::vec3 p : {glm::vec3(0, 0, 0), glm::vec3(-256, 128, 0), glm::vec3(300, -300, 0)}) {
         const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
         ASSERT_TRUE(got);

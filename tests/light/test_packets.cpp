@@ -293,3 +293,72 @@ TEST(Packets, PrecomputedPieceTreesGiveThePiecesOfTheSplitPerPoint) {
 }
 
 } // namespace
+
+namespace {
+
+// The sun rays' two savings on oacmpdm8's sky dome (197 suns): the PVS (clusters that see no sky surface
+// trace no sun rays) changes nothing, and the lattice (skyLattice: half the luxels in each direction take
+// their lattice neighbours' visibility where those agree) changes the sky light little, on the mean and
+// per luxel, for a third of the rays.
+TEST(Packets, SunRaysSkipWhatTheyCanOnOacmpdm8) {
+    const std::filesystem::path dir = q3test::tempDir("packets_sky");
+    const std::string bspPath = (dir / "oacmpdm8.bsp").string();
+    {
+        bsp::Bsp unlit = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm8.bsp"), "oacmpdm8");
+        q3test::makeUnlit(unlit);
+        bsp::writeBspAtomic(unlit, bspPath);
+        const std::vector<uint8_t> map = q3test::readOpenArena("sources/maps/oacmpdm8.map");
+        std::ofstream((dir / "oacmpdm8.map").string(), std::ios::binary)
+            .write(reinterpret_cast<const char*>(map.data()), std::streamsize(map.size()));
+    }
+    q3test::LoadedMap m = q3test::loadOpenArenaMap(bspPath, {"-fast"});
+    ASSERT_EQ(m.lights.suns.size(), 197u);
+    m.lights.points.clear();
+    m.lights.emitters.clear();
+    const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
+    bsp::Bsp withoutVis = *m.bsp;
+    withoutVis.visibility = {};
+    q3l::Scene sceneWithoutVis = *m.scene;
+    sceneWithoutVis.bsp = &withoutVis;
+    const q3l::DirectLighting everywhere(sceneWithoutVis, m.lights, *m.tracer);
+
+    size_t compared = 0, off = 0, rays = 0, latticeRays = 0, pvsDiffer = 0;
+    double sum = 0, sumDifference = 0;
+    for (size_t gi = 0; gi < m.layout.grids.size(); gi += 3) {
+        const q3l::LuxelGrid& g = m.layout.grids[gi];
+        std::vector<size_t> luxels;
+        std::vector<q3l::SamplePoint> points;
+        for (size_t k = 0; k < g.position.size(); ++k)
+            if (g.mapped[k]) {
+                luxels.push_back(k);
+                points.push_back(
+                    {q3l::liftSamplePoint(*m.scene, g.samplePosition[k], g.normal[k]), g.normal[k]});
+            }
+        const auto parents = q3l::skyLattice(g, luxels, 1, points);
+        std::vector<glm::vec3> full(points.size()), lattice(points.size()), noVis(points.size());
+        q3l::DirectStats fullStats, latticeStats, noVisStats;
+        const q3l::LightCandidates all = lighting.allLights();
+        lighting.lightPoints(points, all, true, full, fullStats);
+        lighting.lightPoints(points, all, true, lattice, latticeStats, parents);
+        everywhere.lightPoints(points, all, true, noVis, noVisStats);
+        rays += fullStats.shadowRays;
+        latticeRays += latticeStats.shadowRays;
+        for (size_t k = 0; k < points.size(); ++k) {
+            pvsDiffer += full[k] != noVis[k];
+            const float d = std::abs(lattice[k].x - full[k].x);
+            off += d > 2.0f;
+            sum += full[k].x;
+            sumDifference += lattice[k].x - full[k].x;
+            ++compared;
+        }
+    }
+    std::printf("%zu luxels: lattice %zu of %zu rays, mean difference %+.3f (of %.1f), %zu off by > 2\n",
+                compared, latticeRays, rays, sumDifference / double(compared), sum / double(compared), off);
+    EXPECT_GT(compared, 10000u);
+    EXPECT_EQ(pvsDiffer, 0u);
+    EXPECT_LT(latticeRays, rays / 2);
+    EXPECT_LT(std::abs(sumDifference) / double(compared), 0.05);
+    EXPECT_LE(off, compared / 200);
+}
+
+} // namespace
