@@ -235,9 +235,13 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         m.model = surfaceModel[i];
         const int sf = m.surfaceFlags;
         m.sky = sf & flags::SurfSky;
-        m.alphaShadow = sf & flags::SurfAlphaShadow;
-        m.lightFilter = sf & flags::SurfLightFilter;
-        m.translucent = (m.contentFlags & flags::ContentsTranslucent) || m.alphaShadow || m.lightFilter ||
+        // alphashadow, lightfilter and trans are compile-time surfaceparms: q3map2's BSP stage writes no
+        // game flag for them, so the light stage reads them from the shader script, as q3map2's does.
+        auto parm = [&](std::string_view name) { return m.shader && m.shader->hasSurfaceParm(name); };
+        m.alphaShadow = (sf & flags::SurfAlphaShadow) || parm("alphashadow");
+        m.lightFilter = (sf & flags::SurfLightFilter) || parm("lightfilter");
+        m.translucent = (m.contentFlags & flags::ContentsTranslucent) || parm("trans") || m.alphaShadow ||
+                        m.lightFilter ||
                         (m.contentFlags & (flags::ContentsWater | flags::ContentsFog | flags::ContentsSlime |
                                            flags::ContentsLava));
         const bool drawable = surface.surfaceType == bsp::SurfacePlanar ||

@@ -277,16 +277,11 @@ RayHit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& dir, float
 }
 
 glm::vec3 RayTracer::skyTransmission(const glm::vec3& origin, const glm::vec3& dir) const {
-    const Impl& s = *impl_;
-    const RayHit hit = intersect(origin, dir, kSkyDistance);
-    if (hit.hit && !hit.sky) return glm::vec3(0.0f);
-    // A map with sky surfaces is sealed: a ray that hits nothing has left through a leak or a gap.
-    if (!hit.hit && s.hasSky) return glm::vec3(0.0f);
-    if (!s.filtering) return glm::vec3(1.0f);
-    TransmissionContext filter = makeTransmissionContext();
-    RTCRay filterRay = makeRay(origin, dir, hit.hit ? hit.t : kSkyDistance);
-    rtcOccluded1(s.filtering, &filter.base, &filterRay);
-    return filterRay.tfar < 0.0f ? glm::vec3(0.0f) : filter.transmission[0];
+    // One lane of the packet form, so that a ray alone and in a packet meet the same rule.
+    const ShadowRay ray{origin, dir, kSkyDistance};
+    glm::vec3 out;
+    skyTransmission(&ray, 1, &out);
+    return out;
 }
 
 void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out) const {
