@@ -104,7 +104,8 @@ LightCandidates DirectLighting::candidatesForGrid(const LuxelGrid& g, DirectStat
     const bsp::Surface& surface = scene_.bsp->surfaces[size_t(g.surface)];
     glm::vec3 planeNormal(0.0f);
     float planeDist = 0.0f;
-    bool planar = surface.surfaceType == bsp::SurfacePlanar && !g.normal.empty();
+    const bool twoSided = scene_.materials[size_t(g.surface)].twoSided;
+    bool planar = surface.surfaceType == bsp::SurfacePlanar && !g.normal.empty() && !twoSided;
     if (planar) {
         // All luxel normals equal for a flat, unsmoothed face: then the plane can cull lights.
         planeNormal = g.normal[0];
@@ -112,15 +113,17 @@ LightCandidates DirectLighting::candidatesForGrid(const LuxelGrid& g, DirectStat
             planar = planar && glm::dot(n, planeNormal) > 0.9999f;
         planeDist = glm::dot(planeNormal, g.position[0]) - 1.0f;
     }
-    return candidates(mins, maxs, surfaceClusters(g.surface), planar ? &planeNormal : nullptr, planeDist,
-                      stats);
+    LightCandidates c =
+        candidates(mins, maxs, surfaceClusters(g.surface), planar ? &planeNormal : nullptr, planeDist, stats);
+    c.twoSided = twoSided;
+    return c;
 }
 
 LightCandidates DirectLighting::allLights() const {
     LightCandidates c;
     for (uint32_t i = 0; i < lights_.points.size(); ++i)
         c.points.push_back(i);
-    for (uint32_t i = 0; i < lights_.emitters.size(); ++i)
+    for (uint32_t i = 0; i < lights_.areas.size(); ++i)
         c.areas.push_back(i);
     for (uint32_t i = 0; i < lights_.suns.size(); ++i)
         c.suns.push_back(i);
@@ -158,26 +161,20 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
         }
         c.points.push_back(i);
     }
-    for (uint32_t i = 0; i < lights_.emitters.size(); ++i) {
-        const AreaEmitter& e = lights_.emitters[i];
-        if (planeNormal) {
-            // Culled when the emitter lies wholly behind the receiver's plane.
-            bool anyFront = false;
-            for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount && !anyFront; ++t)
-                for (const glm::vec3& v : lights_.emitterTriangles[t])
-                    anyFront = anyFront || glm::dot(*planeNormal, v) - planeDist > 0.01f;
-            if (!anyFront) {
-                ++stats.culledByPlane;
-                continue;
-            }
+    for (uint32_t i = 0; i < lights_.areas.size(); ++i) {
+        const AreaLight& l = lights_.areas[i];
+        // As q3map2 culls for a planar lightmap: an area light facing the same way as the surface does not
+        // light it (even one at another height), nor one whose origin is over a unit behind its plane.
+        if (planeNormal && ((!l.twoSided && glm::dot(l.normal, *planeNormal) > 0.999f) ||
+                            glm::dot(*planeNormal, l.origin) - planeDist < 0.0f)) {
+            ++stats.culledByPlane;
+            continue;
         }
-        // Box-to-box distance against the envelope.
-        const glm::vec3 gap = glm::max(glm::max(mins - e.maxs, e.mins - maxs), glm::vec3(0.0f));
-        if (glm::length(gap) > e.envelope) {
+        if (boxDistance(l.origin) > l.envelope) {
             ++stats.culledByEnvelope;
             continue;
         }
-        if (!seenFrom(e.cluster)) {
+        if (!seenFrom(l.cluster)) {
             ++stats.culledByPvs;
             continue;
         }
@@ -270,13 +267,6 @@ template <typename Sink> class SkyBatch {
     int count_ = 0;
 };
 
-// True when the whole box lies in front of the plane through `point` with normal `n`.
-bool boxInFront(const glm::vec3& mins, const glm::vec3& maxs, const glm::vec3& point, const glm::vec3& n) {
-    const glm::vec3 nearest(n.x >= 0.0f ? mins.x : maxs.x, n.y >= 0.0f ? mins.y : maxs.y,
-                            n.z >= 0.0f ? mins.z : maxs.z);
-    return glm::dot(nearest - point, n) > 0.0f;
-}
-
 } // namespace
 
 glm::vec3 DirectLighting::lightAt(const glm::vec3& point, const glm::vec3& normal,
@@ -305,24 +295,24 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
         for (size_t k = 0; k < points.size(); ++k) {
             const SamplePoint& s = points[k];
             ++stats.lightTests;
-            out[k] += pointLightTerms(light, s.position, &s.normal, clusters[k], receiveShadows, stats,
+            out[k] += pointLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided,
+                                      receiveShadows, stats,
                                       [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                           batch.add(s.position, dir, distance, {k, weight, dir});
                                       });
         }
     }
     lightSuns(points, clusters, candidates, receiveShadows, out, stats, skyParents);
-    EmitterScratch scratch;
     for (uint32_t index : candidates.areas) {
-        const AreaEmitter& emitter = lights_.emitters[index];
+        const AreaLight& light = lights_.areas[index];
         for (size_t k = 0; k < points.size(); ++k) {
             const SamplePoint& s = points[k];
             ++stats.lightTests;
             out[k] +=
-                emitterTerms(emitter, s.position, &s.normal, clusters[k], receiveShadows, stats, true,
-                             scratch, [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                 batch.add(s.position, dir, distance, {k, weight, dir});
-                             });
+                areaLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided, receiveShadows,
+                               stats, [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                   batch.add(s.position, dir, distance, {k, weight, dir});
+                               });
         }
     }
     batch.flush();
@@ -353,7 +343,8 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
             for (size_t k = 0; k < points.size(); ++k) {
                 const bool coarse = !lattice || skyParents[k][0] < 0;
                 if (coarse != (round == 0)) continue;
-                const float cosTheta = glm::dot(points[k].normal, sun.direction);
+                float cosTheta = glm::dot(points[k].normal, sun.direction);
+                if (candidates.twoSided) cosTheta = std::abs(cosTheta);
                 if (cosTheta <= 0.0f || !seesSky(clusters[k])) {
                     if (lattice) { // nothing arrives: the same as in shadow, for the points below
                         seen[k] = glm::vec3(0.0f);
@@ -388,7 +379,7 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
 std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::span<const glm::vec3> points,
                                                                         const LightCandidates& candidates,
                                                                         DirectStats& stats,
-                                                                        bool nearField) const {
+                                                                        bool /*nearField*/) const {
     std::vector<LightArrival> out;
     auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color) {
         if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color});
@@ -405,7 +396,7 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
             ++stats.lightTests;
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
             arrive(k, toLight,
-                   pointLightTerms(light, points[k], nullptr, clusters[k], true, stats,
+                   pointLightTerms(light, points[k], nullptr, clusters[k], false, true, stats,
                                    [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                        batch.add(points[k], dir, distance, {k, weight, toLight});
                                    }));
@@ -424,17 +415,15 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
         }
     }
     sky.flush();
-    EmitterScratch scratch;
     for (uint32_t index : candidates.areas) {
-        const AreaEmitter& e = lights_.emitters[index];
+        const AreaLight& light = lights_.areas[index];
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.lightTests;
-            const glm::vec3 toEmitter = glm::normalize(e.centroid - points[k]);
-            arrive(k, toEmitter,
-                   emitterTerms(e, points[k], nullptr, clusters[k], true, stats, nearField, scratch,
-                                [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                    batch.add(points[k], dir, distance, {k, weight, toEmitter});
-                                }));
+            arrive(k, glm::normalize(light.origin - points[k]),
+                   areaLightTerms(light, points[k], nullptr, clusters[k], false, true, stats,
+                                  [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                      batch.add(points[k], dir, distance, {k, weight, dir});
+                                  }));
         }
     }
     batch.flush();
@@ -443,8 +432,8 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
 
 template <typename Shadow>
 glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::vec3& point,
-                                          const glm::vec3* normal, int cluster, bool receiveShadows,
-                                          DirectStats& stats, Shadow&& shadow) const {
+                                          const glm::vec3* normal, int cluster, bool twoSided,
+                                          bool receiveShadows, DirectStats& stats, Shadow&& shadow) const {
     const glm::vec3 d = light.origin - point;
     const float distance = glm::length(d);
     if (distance > light.envelope || distance <= 0.0f) {
@@ -452,7 +441,8 @@ glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::ve
         return glm::vec3(0.0f);
     }
     const glm::vec3 l = d / distance;
-    const float cosTheta = normal ? glm::dot(*normal, l) : 1.0f;
+    float cosTheta = normal ? glm::dot(*normal, l) : 1.0f;
+    if (twoSided) cosTheta = std::abs(cosTheta);
     if (cosTheta <= 0.0f) {
         ++stats.culledByPlane;
         return glm::vec3(0.0f);
@@ -462,7 +452,7 @@ glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::ve
         return glm::vec3(0.0f);
     }
     const float value = pointLightValue(light, point, cosTheta, distance, &stats);
-    if (value < lights_.cutoff) {
+    if (value <= lights_.cutoff) {
         if (value > 0.0f) ++stats.culledByEnvelope;
         return glm::vec3(0.0f);
     }
@@ -473,151 +463,64 @@ glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::ve
 }
 
 template <typename Shadow>
-glm::vec3 DirectLighting::emitterTerms(const AreaEmitter& e, const glm::vec3& point, const glm::vec3* normal,
-                                       int cluster, bool receiveShadows, DirectStats& stats, bool nearField,
-                                       EmitterScratch& scratch, Shadow&& shadow) const {
-    const auto& vis = scene_.bsp->visibility;
-    const glm::vec3 gap = glm::max(glm::max(e.mins - point, point - e.maxs), glm::vec3(0.0f));
-    const float boxDistance = glm::length(gap);
-    if (boxDistance > e.envelope) {
-        ++stats.culledByEnvelope;
-        return glm::vec3(0.0f);
-    }
-    if (e.planar && glm::dot(point - e.centroid, e.normal) <= 0.0f) {
+glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3& point,
+                                         const glm::vec3* normal, int cluster, bool twoSided,
+                                         bool receiveShadows, DirectStats& stats, Shadow&& shadow) const {
+    // q3map2's LightContributionToSample for an area light (LightContributionToPoint for a grid cell).
+    if (normal && !twoSided && glm::dot(light.origin - point, *normal) < 0.0f) { // origin behind the surface
         ++stats.culledByPlane;
         return glm::vec3(0.0f);
     }
-    if (e.cluster >= 0 && cluster >= 0 && !vis.visible(e.cluster, cluster)) {
+    if (light.cluster >= 0 && cluster >= 0 && !scene_.bsp->visibility.visible(light.cluster, cluster)) {
         ++stats.culledByPvs;
         return glm::vec3(0.0f);
     }
-    // Receivers without a surface (the grid) take the form factor of a surface facing the emitter.
-    const glm::vec3 n = normal ? *normal : glm::normalize(e.centroid - point);
-    const float distance = glm::length(point - e.centroid);
-
-    // A cheap upper bound first: every emitter point q lies within `radius` of the centroid, so
-    // |q − p| ≥ d − r, n·(q − p) ≤ n·(c − p) + r, and on a planar emitter cosθe = h / |q − p|. Emitters
-    // that pass the box envelope but give under the cut-off here (grazing, or mostly behind the
-    // receiver's plane) are spared the exact integral; no result changes.
-    if (const float near = distance - e.radius; near > 1.0f) {
-        const float cosReceiver = std::min(1.0f, (glm::dot(n, e.centroid - point) + e.radius) / near);
-        const float cosEmitter =
-            e.planar ? std::min(1.0f, glm::dot(point - e.centroid, e.normal) / near) : 1.0f;
-        const float bound = e.value * e.area * std::max(cosReceiver, 0.0f) * cosEmitter / (kPi * near * near);
-        if (bound * 1.001f < lights_.cutoff) {
+    // The point's height above the light's plane (one unit in front of the emitter): behind it by over a
+    // unit it gets nothing; within three units and facing the same way (the emitter's own surface, or
+    // one coplanar with it) neither. Within eight units the form factor is taken from eight units out, so
+    // that surfaces meeting an emitter do not go black at the seam (q3map2's "pushed origin").
+    const float height = glm::dot(point, light.normal) - light.dist;
+    if (!light.twoSided && height < -1.0f) {
+        ++stats.culledByPlane;
+        return glm::vec3(0.0f);
+    }
+    if (normal && height > -3.0f && height < 3.0f && glm::dot(*normal, light.normal) > 0.9f) {
+        ++stats.culledByPlane;
+        return glm::vec3(0.0f);
+    }
+    const glm::vec3 pushed = height > -8.0f && height < 8.0f ? point + light.normal * (8.0f - height) : point;
+    glm::vec3 target = light.origin;
+    float distance = glm::length(target - point);
+    if (distance >= light.envelope || distance <= 0.0f) {
+        ++stats.culledByEnvelope;
+        return glm::vec3(0.0f);
+    }
+    // A grid cell faces the light's origin.
+    const glm::vec3 n = normal ? *normal : (target - point) / distance;
+    // F ≤ A / (π (d − r)²) for a polygon within r of its centroid at distance d: spares the exact sum
+    // where even that is under the cut-off; no result changes.
+    if (const float far = glm::length(light.centroid - pushed) - light.radius; far > 1.0f) {
+        if (light.value * light.area / (kPi * far * far) <= lights_.areaCutoff) {
             ++stats.culledByEnvelope;
             return glm::vec3(0.0f);
         }
     }
-
-    // The exact form factor of the whole surface: its outline when nothing needs clipping, else its
-    // triangles clipped to the receiver's hemisphere. Beyond 5 radii a planar emitter is a point source,
-    // F = A cosθe cosθr / (π d²), within about (r/d)² ≈ 4 %.
-    float f = 0.0f;
-    if (e.planar && distance > 5.0f * e.radius) {
-        const glm::vec3 l = (e.centroid - point) / distance;
-        const float cosReceiver = glm::dot(n, l), cosEmitter = -glm::dot(e.normal, l);
-        if (cosReceiver > 0.0f && cosEmitter > 0.0f)
-            f = e.area * cosReceiver * cosEmitter / (kPi * distance * distance);
-    } else if (e.planar && boxInFront(e.mins, e.maxs, point, n)) {
-        f = pointToOutlineFormFactor(point, n, &lights_.emitterEdges[e.firstEdge], int(e.edgeCount));
-    } else {
-        f = pointToFacingTrianglesFormFactor(point, n, lights_, e, scratch.triangleClass);
+    float factor = polygonFormFactor(pushed, n, light.vertices.data(), light.vertexCount);
+    if (factor < 0.0f) {
+        // The back of the polygon: only a two-sided light or receiver sees it, toward an origin moved to
+        // the light's other side.
+        if (!(light.twoSided || (normal && twoSided))) return glm::vec3(0.0f);
+        factor = -factor;
+        target = light.origin - light.normal * 2.0f;
+        distance = glm::length(target - point);
+        if (distance >= light.envelope || distance <= 0.0f) return glm::vec3(0.0f);
     }
-    const float value = e.value * f;
-    if (value < lights_.cutoff) return glm::vec3(0.0f);
-    if (!receiveShadows) return e.color * value;
-
-    // A shadow ray toward `target` carrying `weight`; targets within 0.2 units count as visible.
-    glm::vec3 unshadowed(0.0f);
-    auto toward = [&](const glm::vec3& target, const glm::vec3& weight) {
-        const glm::vec3 dt = target - point;
-        const float dl = glm::length(dt);
-        if (dl <= 0.2f) {
-            unshadowed += weight;
-            return;
-        }
-        ++stats.shadowRays;
-        shadow(weight, dt / dl, dl - 0.1f);
-    };
-    const glm::vec3 offset = e.normal * 0.25f;
-    if (!nearField || distance > 2.0f * e.radius) {
-        toward(e.centroid + offset, e.color * value);
-        return unshadowed;
-    }
-
-    // Near field: the visible fraction, from shadow rays to pieces made by bisecting the longest edge
-    // while a piece is closer than `split` of its radii. Each ray is weighted by its piece's point-source
-    // form factor, so a fully lit or fully shadowed point is exact and a penumbra is resolved by pieces.
-    const float split2 = lights_.nearFieldSplit * lights_.nearFieldSplit;
-    const float finest2 = e.finestEdge * e.finestEdge;
-    std::vector<NearFieldPiece>& pieces = scratch.pieces;
-    pieces.clear();
-    float totalWeight = 0.0f;
-    // A piece the split stops at: its shadow ray's weight, its point-source form factor.
-    auto leaf = [&](const glm::vec3& centre, const glm::vec3& crossNormal, float area,
-                    const glm::vec3& toPiece, float d2) {
-        if (d2 <= 0.0f) return;
-        const float d = std::sqrt(d2);
-        const glm::vec3 l = toPiece / d;
-        const float cosEmitter = area > 0.0f ? std::abs(glm::dot(crossNormal, l)) / (2.0f * area) : 0.0f;
-        const float weight = area * std::max(glm::dot(n, l), 0.0f) * cosEmitter / (d * d);
-        if (weight <= 0.0f) return;
-        totalWeight += weight;
-        pieces.push_back({centre, weight});
-    };
-    // Pieces past the precomputed trees (huge emitters with a fine q3map_lightSubdivide) split here.
-    auto splitOnTheFly = [&](const EmitterPiece& from) {
-        EmitterPiece stack[64];
-        int top = 0;
-        stack[top++] = from;
-        while (top > 0) {
-            const EmitterPiece piece = stack[--top];
-            const glm::vec3 toPiece = piece.centre - point;
-            const float d2 = glm::dot(toPiece, toPiece);
-            if (d2 < split2 * piece.radius2 && piece.longestEdge2 > finest2 && top + 2 <= 64) {
-                const glm::vec3& a = piece.v[piece.longestEdge];
-                const glm::vec3& b = piece.v[(piece.longestEdge + 1) % 3];
-                const glm::vec3& c = piece.v[(piece.longestEdge + 2) % 3];
-                const glm::vec3 mid = (a + b) * 0.5f;
-                stack[top++] = makeEmitterPiece(a, mid, c);
-                stack[top++] = makeEmitterPiece(mid, b, c);
-                continue;
-            }
-            leaf(piece.centre, piece.crossNormal, piece.area, toPiece, d2);
-        }
-    };
-    // Bisect the longest edge while a piece is closer than `split` of its radii and longer than the
-    // finest edge (long thin emitters, light strips, split along their length only), through the pieces
-    // precomputed per triangle (LightSet::emitterPieces).
-    for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
-        uint32_t stack[64];
-        int top = 0;
-        stack[top++] = lights_.emitterPieceRoots[t];
-        while (top > 0) {
-            const EmitterPiece& piece = lights_.emitterPieces[stack[--top]];
-            const glm::vec3 toPiece = piece.centre - point;
-            const float d2 = glm::dot(toPiece, toPiece);
-            if (d2 < split2 * piece.radius2 && piece.longestEdge2 > finest2 && top + 2 <= 64) {
-                if (piece.child < 0) {
-                    splitOnTheFly(piece);
-                    continue;
-                }
-                stack[top++] = uint32_t(piece.child);
-                stack[top++] = uint32_t(piece.child + 1);
-                continue;
-            }
-            leaf(piece.centre, piece.crossNormal, piece.area, toPiece, d2);
-        }
-    }
-    if (totalWeight <= 0.0f) {
-        toward(e.centroid + offset, e.color * value);
-        return unshadowed;
-    }
-    const glm::vec3 perWeight = e.color * (value / totalWeight);
-    for (const NearFieldPiece& piece : pieces)
-        toward(piece.centre + offset, perWeight * piece.weight);
-    return unshadowed;
+    const float value = factor * light.value;
+    if (value <= lights_.areaCutoff) return glm::vec3(0.0f);
+    if (!receiveShadows) return light.color * value;
+    ++stats.shadowRays;
+    shadow(light.color * value, (target - point) / distance, distance - 0.1f);
+    return glm::vec3(0.0f);
 }
 
 glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const glm::vec3& normal) {

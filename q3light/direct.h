@@ -37,8 +37,11 @@ struct DirectStats {
 // The lights that can reach one surface (or a point set): lists of indices into a LightSet.
 struct LightCandidates {
     std::vector<uint32_t> points;
-    std::vector<uint32_t> areas; // emitters (LightSet::emitters)
+    std::vector<uint32_t> areas; // area lights (LightSet::areas)
     std::vector<uint32_t> suns;
+    // The receiving surface is lit from both sides (its shader has cull none): lights behind it count,
+    // with |cosθ|, as q3map2 lights two-sided surfaces.
+    bool twoSided = false;
 };
 
 // A point to light: on (just off) a surface, with its unit normal.
@@ -84,9 +87,9 @@ class DirectLighting {
         glm::vec3 color;
     };
     // For the light grid and deluxe directions: every candidate light that reaches each of `points` (no
-    // surface: the receiver faces each light), shadow rays in packets. `nearField` false: an emitter's
-    // visibility is one shadow ray to its centre at any distance (the grid's 64-unit cells cannot show a
-    // penumbra; q3map2's grid traces one ray per light too). Deterministic order.
+    // surface: the receiver faces each light; an area light's form factor is taken facing its origin, as
+    // q3map2's grid does), shadow rays in packets. Deterministic order. (`nearField` has no effect: every
+    // area light is one shadow ray, near or far; it stays for the callers.)
     std::vector<LightArrival> lightArrivals(std::span<const glm::vec3> points,
                                             const LightCandidates& candidates, DirectStats& stats,
                                             bool nearField = true) const;
@@ -110,30 +113,22 @@ class DirectLighting {
                                  float distance, DirectStats* stats);
 
   private:
-    // A near-field piece of an emitter: where its shadow ray goes and its share of the form factor.
-    struct NearFieldPiece {
-        glm::vec3 centre;
-        float weight;
-    };
-    // Per-thread scratch space of emitterTerms.
-    struct EmitterScratch {
-        std::vector<NearFieldPiece> pieces;
-        std::vector<uint8_t> triangleClass; // see pointToFacingTrianglesFormFactor
-    };
-    // The light of one point light / emitter at a point, split in two: the return value needs no shadow
-    // ray; each shadowed part is handed to shadow(weight, unitDirection, distance), to be multiplied by
-    // the transmission along that ray (traced at once or in a packet).
     // The suns' part of lightPoints (see skyParents there); clusters[k]: points[k]'s PVS cluster.
     void lightSuns(std::span<const SamplePoint> points, std::span<const int> clusters,
                    const LightCandidates& candidates, bool receiveShadows, std::span<glm::vec3> out,
                    DirectStats& stats, std::span<const std::array<int32_t, 4>> skyParents) const;
+    // The light of one point light / area light at a point, split in two: the return value needs no
+    // shadow ray; each shadowed part is handed to shadow(weight, unitDirection, distance), to be
+    // multiplied by the transmission along that ray (traced at once or in a packet). `normal` nullptr: a
+    // grid cell, facing the light.
     template <typename Shadow>
     glm::vec3 pointLightTerms(const PointLight& light, const glm::vec3& point, const glm::vec3* normal,
-                              int cluster, bool receiveShadows, DirectStats& stats, Shadow&& shadow) const;
+                              int cluster, bool twoSided, bool receiveShadows, DirectStats& stats,
+                              Shadow&& shadow) const;
     template <typename Shadow>
-    glm::vec3 emitterTerms(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3* normal,
-                           int cluster, bool receiveShadows, DirectStats& stats, bool nearField,
-                           EmitterScratch& scratch, Shadow&& shadow) const;
+    glm::vec3 areaLightTerms(const AreaLight& light, const glm::vec3& point, const glm::vec3* normal,
+                             int cluster, bool twoSided, bool receiveShadows, DirectStats& stats,
+                             Shadow&& shadow) const;
 
     const Scene& scene_;
     const LightSet& lights_;

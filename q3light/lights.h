@@ -4,7 +4,8 @@
 //   point light     E = photons · cosθ / max(d, 16)²         photons = light · pointScale · scale
 //   linear light    E = max(0, photons / 8000 · cosθ − fade · d)
 //   sun             E = intensity · cosθ                     where the ray toward the sun reaches sky
-//   area light      E = 3 · areaScale · V · F(p → polygon)   F the exact point-to-polygon form factor
+//   area light      E = 3 · areaScale · V · F(p → piece)      q3map2's pieces of an emitter, one shadow ray
+//   each
 // See docs/lighting.md.
 #pragma once
 
@@ -41,60 +42,37 @@ struct SunLight {
     float intensity = 0.0f;                // E for a surface facing the sun
 };
 
+// An area light as q3map2 makes one (RadSubdivideDiffuseLight): a triangle of an emitting surface (a
+// planar surface's or a soup's index triangle, or a quad of its patch mesh, two triangles where the quad
+// is not flat), clipped by axis planes through the middle of its bounds until no side of the bounds
+// exceeds q3map_lightSubdivide (999 by default); pieces under one square unit are dropped. A point gets
+// E = value · F, F the form factor of the piece's polygon from the point, with one shadow ray to the
+// piece's origin (docs/lighting.md).
+constexpr int kMaxAreaLightVertices = 16;
 struct AreaLight {
-    glm::vec3 vertices[3];  // a triangle of the emitting surface, map units
-    glm::vec3 normal{0.0f}; // unit, the side it emits to
-    glm::vec3 centroid{0.0f};
-    float area = 0.0f;     // square map units
-    float radius = 0.0f;   // largest distance from the centroid to a vertex
-    glm::vec3 color{1.0f}; // largest channel 1
-    float value = 0.0f;    // 3 · areaScale · V · scale: E = value · F
-    float envelope = 0.0f; // beyond this distance from the centroid, under the cut-off
-    // The cut-off applies to the whole emitting surface, not to each piece: a piece is skipped where its
-    // value is under cutoff · area / surfaceArea, so the pieces of one surface drop at most `cutoff`.
-    float cutoffShare = 1.0f; // area / surfaceArea
+    std::array<glm::vec3, kMaxAreaLightVertices> vertices{}; // the surface's winding order, as q3map2's
+    int vertexCount = 0;
+    glm::vec3 normal{0.0f};   // unit: the mean of the vertex normals, the side it emits to
+    glm::vec3 origin{0.0f};   // the bounds' centre plus the normal (one unit in front): shadow rays go here
+    float dist = 0.0f;        // normal · origin: the plane a point's height d is measured from
+    glm::vec3 centroid{0.0f}; // of the vertices
+    float radius = 0.0f;      // largest distance from the centroid to a vertex
+    float area = 0.0f;        // square map units
+    glm::vec3 color{1.0f};    // largest channel 1
+    float value = 0.0f;       // 3 · areaScale · V (a backsplash: × 7 × fraction): E = value · F
+    float envelope = 0.0f;    // nothing beyond this distance from the origin
+    bool twoSided = false;    // emits to both sides (cull none, fog)
+    bool backsplash = false;  // the backsplash copy of a piece
     int surface = -1;
-    int cluster = -1;
+    int cluster = -1;                 // PVS cluster of the origin
+    glm::vec3 mins{0.0f}, maxs{0.0f}; // bounds of the vertices
 };
 
-// A whole emitting surface. Far from it (beyond 2 radii) it is evaluated at once — the exact form factor
-// of its own triangles, one shadow ray. Nearer, each triangle is split 4-way on the fly, recursively,
-// while a piece is closer than 2 of its radii, down to `lightSubdivide`: the form factor stays exact and
-// the shadow rays grow with the log of the emitter's size over the distance, not with its area.
-struct AreaEmitter {
-    int surface = -1;
-    glm::vec3 centroid{0.0f};
-    glm::vec3 normal{0.0f}; // area-weighted mean normal (unit; planar: the plane's)
-    glm::vec3 mins{0.0f}, maxs{0.0f};
-    float area = 0.0f;
-    float radius = 0.0f; // bounding sphere about the centroid
-    glm::vec3 color{1.0f};
-    float value = 0.0f;    // as AreaLight::value
-    float envelope = 0.0f; // distance from the bounding box beyond which E < cut-off
-    int cluster = -1;
-    bool planar = true;
-    uint32_t firstPiece = 0, pieceCount = 0;       // in LightSet::areas
-    uint32_t firstTriangle = 0, triangleCount = 0; // in LightSet::emitterTriangles (unsubdivided)
-    // The outline (edges used by one triangle only, in triangle winding). Interior edges cancel in the
-    // contour integral, so F over the outline equals the sum over the triangles wherever no triangle
-    // needs clipping and (curved emitters) every triangle faces the point.
-    uint32_t firstEdge = 0, edgeCount = 0; // in LightSet::emitterEdges
-    float finestEdge = 120.0f; // pieces are not split below this edge length (q3map_lightSubdivide)
-};
-
-// A near-field piece of an emitter triangle (see AreaEmitter): what the per-point subdivision needs of
-// it, computed once. Its two halves (bisected at the longest edge) are at `child` and `child + 1`; -1:
-// not precomputed (a leaf of the split, or past the node budget: then split on the fly).
-struct EmitterPiece {
-    glm::vec3 v[3];
-    glm::vec3 centre{0.0f};
-    glm::vec3 crossNormal{0.0f}; // cross(v1 − v0, v2 − v0): 2 × area × unit normal
-    float area = 0.0f;
-    float radius2 = 0.0f;      // squared, from the centre to the farthest vertex
-    float longestEdge2 = 0.0f; // squared
-    int longestEdge = 0;       // edge k runs from v[k] to v[k + 1]
-    int32_t child = -1;
-};
+// q3map2's form factor of a polygon from a point p with unit normal n, not clipped to the point's
+// hemisphere: 1/2π · Σ_k acos(d_k · d_k+1) · n · (d_k × d_k+1) / |d_k × d_k+1| over the unit vectors d_k from
+// p to the vertices (edges whose |d_k × d_k+1| < 1e-4 skipped; 0 when the running sum leaves ±6.3).
+// Positive when p sees the polygon's front (its vertices clockwise from there, the BSP's winding).
+float polygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count);
 
 // A sky dome (q3map_skylight V iterations) is lit as q3map2 lights it: N = 4(it − 1)² + 1 suns of V/N
 // each (iterations at least 2), it − 1 rings of 4(it − 1) suns at elevations (k + ½) · 90°/it, the
@@ -109,82 +87,18 @@ std::vector<SunLight> skyDomeSuns(float value, int iterations, const glm::vec3& 
 struct LightSet {
     std::vector<PointLight> points;
     std::vector<SunLight> suns;   // q3map_sun, _sun entities and the sky domes' suns
-    std::vector<AreaLight> areas; // pieces, grouped by emitter
-    std::vector<AreaEmitter> emitters;
-    std::vector<std::array<glm::vec3, 3>> emitterTriangles;
-    std::vector<glm::vec4> emitterTrianglePlanes; // per emitterTriangles entry: unit front normal, distance
-    // Near-field piece trees, one per emitterTriangles entry, rooted at emitterPieces[emitterPieceRoots[t]].
-    std::vector<EmitterPiece> emitterPieces;
-    std::vector<uint32_t> emitterPieceRoots;
-    std::vector<std::array<glm::vec3, 2>> emitterEdges;
-    // Per emitterTriangles entry, for its edge k (v[k] → v[k + 1]): the triangle (an emitterTriangles
-    // index) with the same edge reversed, or -1 (the outline, and non-manifold edges). Symmetric.
-    std::vector<std::array<int32_t, 3>> emitterTriangleNeighbours;
-    float nearFieldSplit = 2.0f; // area-light pieces split while nearer than this many radii
-    glm::vec3 ambient{0.0f};     // worldspawn _ambient × _color, added everywhere
-    glm::vec3 minLight{0.0f};    // worldspawn _minlight × _color: the floor of every luxel
+    std::vector<AreaLight> areas; // the emitters' pieces and their backsplash copies
+    glm::vec3 ambient{0.0f};      // worldspawn _ambient × _color, added everywhere
+    glm::vec3 minLight{0.0f};     // worldspawn _minlight × _color: the floor of every luxel
     glm::vec3 minVertexLight{0.0f};
     glm::vec3 minGridLight{0.0f};
     float cutoff = 0.05f; // contributions under this (0–255 units) are skipped; see envelopes
+    // An area light's contribution at or under this is dropped: q3map2's falloff tolerance (1.0) with
+    // -fast, else `cutoff`.
+    float areaCutoff = 0.05f;
 };
-
-// Pieces precomputed per emitter triangle (breadth first, the rest split on the fly).
-constexpr int kPrecomputedPiecesPerTriangle = 1024;
-
-// A piece's geometry from its corners.
-EmitterPiece makeEmitterPiece(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c);
 
 // Builds all lights. Warns (spdlog) about lights that are malformed (NaN, negative radius) and skips them.
 LightSet createLights(const Scene& scene, const LightOptions& options);
-
-// Exact form factor from a point with unit normal n to a polygon (any winding), the polygon first
-// clipped to the half-space in front of the point: F = 1/2π · Σ γ_k · n·(r_k × r_k+1)/|r_k × r_k+1|.
-float pointToPolygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count);
-
-// The contour integral Σ γ_k · n·(r_k × r_k+1)/|r_k × r_k+1| of a polygon clipped to the point's front
-// half-space, not yet |·|/2π: its sign says which way the polygon is wound as seen from p.
-float signedContourIntegral(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count);
-
-// The contour integral's terms, summed: add(r0, edge) per edge (r0 from the point to the edge's start,
-// edge = end − start), evaluated in chunks without branches so that they run several at a time.
-class ContourSum {
-  public:
-    explicit ContourSum(const glm::vec3& n) : n_(n) {}
-    void add(const glm::vec3& r0, const glm::vec3& edge);
-    float total();
-
-  private:
-    static constexpr int kChunk = 32; // a multiple of kLanes
-    static constexpr int kLanes = 4;  // one SSE register of floats
-    void flush();
-    glm::vec3 n_;
-    float sum_ = 0.0f;
-    int count_ = 0;
-    alignas(32) float x_[kChunk], y_[kChunk], z_[kChunk], ex_[kChunk], ey_[kChunk], ez_[kChunk];
-};
-
-// The same clipped polygon's terms added to `sum`.
-void addClippedPolygon(ContourSum& sum, const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon,
-                       int count);
-
-// Form factor from a point with unit normal n to a planar polygon given by its outline edges (the
-// polygon wholly in front of the point: no clipping).
-float pointToOutlineFormFactor(const glm::vec3& p, const glm::vec3& n, const std::array<glm::vec3, 2>* edges,
-                               int count);
-
-// For each triangle's edge k (v[k] → v[k + 1]): the triangle with the same edge reversed (same vertex
-// bits), or -1 where there is none or the edge is not manifold. Symmetric.
-std::vector<std::array<int32_t, 3>> triangleNeighbours(std::span<const std::array<glm::vec3, 3>> triangles);
-
-// Exact form factor from a point with unit normal n to the triangles of emitter `e` that face it (the
-// side their winding makes the front), each clipped to the point's front half-space: curved emitters,
-// and planar ones the receiver's plane cuts. Edges between two facing, unclipped triangles cancel and are
-// skipped. `triangleClass`: scratch space.
-float pointToFacingTrianglesFormFactor(const glm::vec3& p, const glm::vec3& n, const LightSet& set,
-                                       const AreaEmitter& e, std::vector<uint8_t>& triangleClass);
-
-// atan2 to within 1e-5 rad, several times faster than the library's (the form factor's edge terms where
-// SSE is missing; lights.cpp has its four-lane twin).
-float fastAtan2(float y, float x);
 
 } // namespace q3l

@@ -1,9 +1,11 @@
 #include "q3light/scene.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <map>
 #include <set>
+#include <span>
 
 #include <tbb/parallel_for.h>
 
@@ -292,6 +294,26 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
             }
             if (m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f)
                 m.lightSubdivide = *m.shader->lightSubdivide;
+            if (const bsp::ShaderDirective* cull = m.shader->find("cull"); cull && !cull->args.empty()) {
+                std::string mode = cull->args[0];
+                std::transform(mode.begin(), mode.end(), mode.begin(),
+                               [](unsigned char c) { return std::tolower(c); });
+                m.twoSided = mode == "none" || mode == "disable" || mode == "twosided";
+            }
+        }
+        m.twoSided = m.twoSided || (m.contentFlags & flags::ContentsFog) || parm("fog");
+        // q3map2 tessellates a patch 2^(k+1) segments per subpatch, k = 0..3 by its longest curve over
+        // 128, 256, 512 units (IterationsForCurve with its 8 patch subdivisions).
+        if (surface.surfaceType == bsp::SurfacePatch) {
+            float longest = extra && extra->longestCurve ? *extra->longestCurve : 0.0f;
+            if (longest <= 0.0f && surface.patchWidth >= 3 && surface.patchHeight >= 3) {
+                const glm::vec2 arcs = patchArcLengths(
+                    std::span(bsp.drawVerts.data() + surface.firstVert, size_t(surface.numVerts)),
+                    surface.patchWidth, surface.patchHeight);
+                longest = std::max(arcs.x, arcs.y);
+            }
+            while (m.patchIterations < 3 && 128.0f * float(1 << m.patchIterations) < longest)
+                ++m.patchIterations;
         }
         m.backsplashFraction = options.backsplashFraction;
         m.backsplashDistance = options.backsplashDistance;

@@ -66,7 +66,9 @@ struct SurfaceMaterial {
     float bounceScale = 1.0f;  // q3map_bounceScale
     float surfaceLight = 0.0f; // q3map_surfacelight value (0: not an emitter)
     glm::vec3 emitColor{1.0f}; // emission colour, largest channel 1
-    float lightSubdivide = 120.0f;
+    float lightSubdivide = 999.0f;   // q3map_lightSubdivide: largest side of an area light's bounds
+    bool twoSided = false;           // cull none / disable / twosided, or fog: lit and emitting both ways
+    int patchIterations = 0;         // q3map2's patch tessellation level (from the .srf's longestCurve)
     float backsplashFraction = 0.0f; // resolved: shader value or the global default
     float backsplashDistance = 23.0f;
     glm::vec3 ambient{0.0f}; // .srf ambientColor, 0..255 units

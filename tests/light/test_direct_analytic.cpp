@@ -285,17 +285,24 @@ TEST(DirectAnalytic, BacksplashLightsTheEmitterAndNotTheFloor) {
     EXPECT_NEAR(0.75 * 0.35 * 100 * parallelRectFormFactor(0, 0, -128, 128, -128, 128, 23), 25.57, 0.01);
 }
 
-TEST(DirectAnalytic, FurnaceDirectLightIsUniformUpToTheEdges) {
+TEST(DirectAnalytic, FurnaceDirectLightIsUniformInsideTheFaces) {
     // Six emitting faces, backsplash off: each inner point sees emitters over its whole hemisphere, so
-    // E = 0.75 · 50 · ΣF = 37.5 everywhere, including the outermost luxels (q3map2 reads ~27 % low there).
+    // E = 0.75 · 50 · ΣF = 37.5 everywhere more than 8 units from a wall. Nearer, q3map2's model takes a
+    // wall's form factor from 8 units out of that wall (its "pushed origin", so that surfaces meeting an
+    // emitter do not go black at the seam): the sum is no longer exact there, a little low.
     const bsp::Bsp lit = q3test::compileTestMap("furnace", "-backsplash 0 0");
     int checked = 0;
     for (int b = -256; b <= 256; b += 32)
         for (int a = -256; a <= 256; a += 32) {
             const auto got = q3test::lightmapAt(lit, glm::vec3(float(a), float(b), 0.0f), {0, 0, 1});
             if (!got) continue;
-            expectNear(*got, glm::vec3(37.5f), 1.0f,
-                       "furnace floor " + std::to_string(a) + " " + std::to_string(b));
+            const bool inside = std::abs(a) < 240 && std::abs(b) < 240;
+            if (inside)
+                expectNear(*got, glm::vec3(37.5f), 1.0f,
+                           "furnace floor " + std::to_string(a) + " " + std::to_string(b));
+            else
+                EXPECT_GT(got->x, 0.85f * 37.5f) << "furnace floor " << a << " " << b;
+            EXPECT_LE(got->x, 38.0f);
             ++checked;
         }
     EXPECT_GT(checked, 200);

@@ -121,7 +121,7 @@ TEST(Packets, BatchedLightEqualsPointByPointOnOacmpdm8) {
     q3test::LoadedMap m = q3test::loadOpenArenaMap(bspPath, {"-fast"});
     const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
     ASSERT_GT(m.lights.points.size(), 10u);
-    ASSERT_GT(m.lights.emitters.size(), 10u);
+    ASSERT_GT(m.lights.areas.size(), 10u);
 
     // Packets and single rays may disagree on degenerate rays only (axis-parallel rays through the
     // T-junction cracks between BSP faces: trace_embree.cpp), a handful in millions: so almost every
@@ -251,51 +251,6 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidOrBeyondTheHullAreBlack) 
 
 namespace {
 
-// The near-field pieces come from trees precomputed per emitter triangle (LightSet::emitterPieces), and
-// past a tree's budget from the same bisection done per point: both give the same pieces (the same
-// shadow rays, weights and order), so lighting a room with every tree cut to
-// its root must give the same luxels, bit for bit, as with the full trees. furnace_white: its 512²
-// ceiling lamp has the whole room in its near field.
-TEST(Packets, PrecomputedPieceTreesGiveThePiecesOfTheSplitPerPoint) {
-    q3test::LoadedMap m = q3test::loadTestMap("furnace_white", {"-backsplash", "0", "0"});
-    // A fine q3map_lightSubdivide: deep trees, and past their budget the split per point.
-    for (q3l::SurfaceMaterial& material : m.scene->materials)
-        material.lightSubdivide = 4.0f;
-    m.lights = q3l::createLights(*m.scene, m.options);
-    ASSERT_FALSE(m.lights.emitters.empty());
-    size_t precomputed = 0;
-    for (const q3l::EmitterPiece& p : m.lights.emitterPieces)
-        precomputed += p.child >= 0;
-    ASSERT_GT(precomputed, 0u) << "the lamp must be large enough to have a tree";
-    q3l::LightSet rootsOnly = m.lights;
-    for (q3l::EmitterPiece& p : rootsOnly.emitterPieces)
-        p.child = -1;
-
-    auto light = [&](const q3l::LightSet& lights) {
-        const q3l::DirectLighting direct(*m.scene, lights, *m.tracer);
-        q3l::LightmapDirectStats stats;
-        return std::make_pair(q3l::lightLuxels(direct, m.layout, m.options, stats), stats.direct.shadowRays);
-    };
-    const auto [full, fullRays] = light(m.lights);
-    const auto [cut, cutRays] = light(rootsOnly);
-    EXPECT_EQ(fullRays, cutRays);
-    size_t luxels = 0;
-    for (size_t g = 0; g < full.grids.size(); ++g)
-        for (size_t k = 0; k < full.grids[g].size(); ++k) {
-            ASSERT_EQ(full.grids[g][k], cut.grids[g][k]) << "grid " << g << " luxel " << k;
-            ++luxels;
-        }
-    std::printf("%zu precomputed pieces; %zu luxels equal; %llu shadow rays\n", precomputed, luxels,
-                static_cast<unsigned long long>(fullRays));
-    // Many rays per luxel: the near field was split into pieces, deeper than the trees go.
-    EXPECT_GT(precomputed, size_t(q3l::kPrecomputedPiecesPerTriangle) / 4);
-    EXPECT_GT(size_t(fullRays), 10 * luxels);
-}
-
-} // namespace
-
-namespace {
-
 // The sun rays' two savings on oacmpdm8's sky dome (197 suns): the PVS (clusters that see no sky surface
 // trace no sun rays) changes nothing, and the lattice (skyLattice: half the luxels in each direction take
 // their lattice neighbours' visibility where those agree) changes the sky light little, on the mean and
@@ -314,7 +269,7 @@ TEST(Packets, SunRaysSkipWhatTheyCanOnOacmpdm8) {
     q3test::LoadedMap m = q3test::loadOpenArenaMap(bspPath, {"-fast"});
     ASSERT_EQ(m.lights.suns.size(), 197u);
     m.lights.points.clear();
-    m.lights.emitters.clear();
+    m.lights.areas.clear();
     const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
     bsp::Bsp withoutVis = *m.bsp;
     withoutVis.visibility = {};

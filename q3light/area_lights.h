@@ -1,0 +1,36 @@
+// The area lights of a map's emitting surfaces (q3map_surfacelight), made as q3map2 makes them
+// (CreateSurfaceLights → RadSubdivideDiffuseLight): each index triangle of a planar surface or soup, each
+// quad of a patch's mesh (two triangles where the quad is not flat), is clipped by axis planes through the
+// middle of its bounds until no side of the bounds exceeds q3map_lightSubdivide (999 by default), and each
+// piece becomes an AreaLight (lights.h); a backsplash copy of each piece, `distance` in front and facing
+// back, shines onto the emitter and what stands around it. See docs/lighting.md.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "bsp/bsp.h"
+#include "q3light/lights.h"
+#include "q3light/options.h"
+#include "q3light/scene.h"
+
+namespace q3l {
+
+// Appends the pieces of every emitting surface and their backsplash copies to set.areas, with their PVS
+// clusters and envelopes (set.areaCutoff must be set). Pieces whose origin stays in solid are dropped, as
+// q3map2 drops them.
+void addAreaLights(LightSet& set, const Scene& scene, const LightOptions& options);
+
+// q3map2's mesh of a patch (TessellatedMesh): the biquadratic surface at 2^(iterations + 1) uniform
+// parameter steps per 3×3 subpatch side, then every inner row and column of vertices that lies within 0.1
+// units of the line through its neighbours removed. Row-major: vertex (column c, row r) at r · columns + c.
+struct PatchGrid {
+    int columns = 0, rows = 0;
+    std::vector<glm::vec3> positions;
+    std::vector<glm::vec3> normals; // unit
+};
+PatchGrid q3map2PatchGrid(std::span<const bsp::DrawVert> controls, int width, int height, int iterations);
+
+} // namespace q3l
