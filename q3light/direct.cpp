@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <span>
 
 #include <glm/common.hpp>
@@ -283,7 +284,9 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
                                  std::span<const std::array<int32_t, 4>> skyParents) const {
     std::vector<int> clusters(points.size());
     for (size_t k = 0; k < points.size(); ++k) {
-        clusters[k] = scene_.clusterAt(points[k].position);
+        clusters[k] = points[k].cluster != SamplePoint::kClusterUnknown
+                          ? points[k].cluster
+                          : scene_.clusterAt(points[k].position);
         out[k] = glm::vec3(0.0f);
     }
     stats.samples += points.size();
@@ -294,6 +297,7 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
         const PointLight& light = lights_.points[index];
         for (size_t k = 0; k < points.size(); ++k) {
             const SamplePoint& s = points[k];
+            if (s.normal == glm::vec3(0.0f)) continue; // no sample (an occluded luxel's)
             ++stats.lightTests;
             out[k] += pointLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided,
                                       receiveShadows, stats,
@@ -307,6 +311,7 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
         const AreaLight& light = lights_.areas[index];
         for (size_t k = 0; k < points.size(); ++k) {
             const SamplePoint& s = points[k];
+            if (s.normal == glm::vec3(0.0f)) continue;
             ++stats.lightTests;
             out[k] +=
                 areaLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided, receiveShadows,
@@ -322,33 +327,43 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
                                const LightCandidates& candidates, bool receiveShadows,
                                std::span<glm::vec3> out, DirectStats& stats,
                                std::span<const std::array<int32_t, 4>> skyParents) const {
-    // Sun by sun over all points, 16 rays per packet: the rays of neighbouring points toward one sun are
+    // Sun by sun over the points, 16 rays per packet: the rays of neighbouring points toward one sun are
     // parallel and traverse the BVH together. With parents, in two rounds per sun: the points without
-    // parents, then the others, each from its parents' visibility where they agree.
-    constexpr uint8_t kUnknown = 2;
+    // parents, then the others, each from its parents' visibility where they agree. A point's visibility
+    // of the current sun is known when its stamp is that sun's number (or it never sees a sun: no sample,
+    // or no sky in view from its cluster).
     const bool lattice = receiveShadows && skyParents.size() == points.size();
-    std::vector<glm::vec3> seen(lattice ? points.size() : 0);
-    std::vector<uint8_t> state(lattice ? points.size() : 0);
+    constexpr int kNeverLit = std::numeric_limits<int>::max();
+    std::vector<glm::vec3> seen(lattice ? points.size() : 0, glm::vec3(0.0f));
+    std::vector<int> stamp(lattice ? points.size() : 0, -1);
+    std::vector<uint32_t> rounds[2]; // points without parents, points with
+    for (size_t k = 0; k < points.size(); ++k) {
+        if (points[k].normal == glm::vec3(0.0f) || !seesSky(clusters[k])) {
+            if (lattice) stamp[k] = kNeverLit;
+            continue;
+        }
+        rounds[lattice && skyParents[k][0] >= 0 ? 1 : 0].push_back(uint32_t(k));
+    }
+    int sunNumber = 0;
     SkyBatch sky(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
         out[p.slot] += p.weight * t;
         if (lattice) {
             seen[p.slot] = t;
-            state[p.slot] = 1;
+            stamp[p.slot] = sunNumber;
         }
     });
+    auto known = [&](int32_t k) { return stamp[size_t(k)] == sunNumber || stamp[size_t(k)] == kNeverLit; };
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
-        if (lattice) std::fill(state.begin(), state.end(), kUnknown);
-        for (int round = 0; round < (lattice ? 2 : 1); ++round) {
-            for (size_t k = 0; k < points.size(); ++k) {
-                const bool coarse = !lattice || skyParents[k][0] < 0;
-                if (coarse != (round == 0)) continue;
+        ++sunNumber;
+        for (int round = 0; round < 2; ++round) {
+            for (uint32_t k : rounds[round]) {
                 float cosTheta = glm::dot(points[k].normal, sun.direction);
                 if (candidates.twoSided) cosTheta = std::abs(cosTheta);
-                if (cosTheta <= 0.0f || !seesSky(clusters[k])) {
+                if (cosTheta <= 0.0f) {
                     if (lattice) { // nothing arrives: the same as in shadow, for the points below
                         seen[k] = glm::vec3(0.0f);
-                        state[k] = 1;
+                        stamp[k] = sunNumber;
                     }
                     continue;
                 }
@@ -357,12 +372,12 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
                     out[k] += value;
                     continue;
                 }
-                if (!coarse) {
+                if (round == 1) {
                     const auto& parents = skyParents[k];
                     const glm::vec3 first = seen[size_t(parents[0])];
-                    bool agree = state[size_t(parents[0])] == 1;
-                    for (int q = 1; q < 4 && agree && parents[q] >= 0; ++q)
-                        agree = state[size_t(parents[q])] == 1 && seen[size_t(parents[q])] == first;
+                    bool agree = known(parents[0]);
+                    for (int q = 1; q < 4 && agree && parents[size_t(q)] >= 0; ++q)
+                        agree = known(parents[size_t(q)]) && seen[size_t(parents[size_t(q)])] == first;
                     if (agree) {
                         out[k] += value * first;
                         continue;
@@ -532,6 +547,54 @@ glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const g
 
 namespace {
 
+// q3map2's moves of a luxel's sample that is in solid, in (super)luxels along the grid's s and t, tried in
+// this order (MapSingleLuxel).
+constexpr float kLuxelNudges[8][2] = {{-0.5f, 0.0f}, {0.5f, 0.0f},  {0.0f, 0.5f}, {0.0f, -0.5f},
+                                      {-0.5f, 0.5f}, {0.5f, -0.5f}, {0.5f, 0.5f}, {-0.5f, -0.5f}};
+
+} // namespace
+
+std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid& g,
+                                            const std::vector<int>& clusters, const glm::vec3& onSurface,
+                                            const glm::vec3& normal, float luxelScale) {
+    const float offset = g.surface >= 0 ? scene.materials[size_t(g.surface)].sampleOffset : 1.0f;
+    glm::vec3 p = onSurface;
+    glm::vec3 s(0.0f), t(0.0f);
+    if (g.projectionAxis >= 0) {
+        // A planar grid: out along its projection axis, the moves along its luxel axes.
+        const int axis = g.projectionAxis;
+        p[axis] += g.planeNormal[axis] < 0.0f ? -offset : offset;
+        s = g.sVector * luxelScale;
+        t = g.tVector * luxelScale;
+    } else {
+        // A patch: out along the normal, the moves half a unit along two perpendiculars.
+        p += normal * offset;
+        s = glm::normalize(
+            glm::cross(normal, std::abs(normal.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0)));
+        t = glm::cross(normal, s);
+    }
+    const auto& vis = scene.bsp->visibility;
+    auto open = [&](const glm::vec3& q) -> std::optional<SamplePoint> {
+        if (!scene.hasClusters) {
+            if (scene.insideSolid(q)) return std::nullopt;
+            return SamplePoint{q, normal};
+        }
+        const int c = scene.openCluster(q);
+        if (c < 0) return std::nullopt;
+        bool seen = clusters.empty() || vis.empty();
+        for (size_t k = 0; k < clusters.size() && !seen; ++k)
+            seen = clusters[k] == c || vis.visible(c, clusters[k]);
+        if (!seen) return std::nullopt;
+        return SamplePoint{q, normal, c};
+    };
+    if (auto sample = open(p)) return sample;
+    for (const auto& nudge : kLuxelNudges)
+        if (auto sample = open(p + s * nudge[0] + t * nudge[1])) return sample;
+    return std::nullopt;
+}
+
+namespace {
+
 // A sample point inside luxel (i, j) at fractional offset (du, dv) in [-0.5, 0.5]: bilinear between the
 // centres of the luxel and its neighbours (extrapolated at the border), which keeps it on the surface.
 glm::vec3 subLuxelPosition(const LuxelGrid& g, int i, int j, float du, float dv) {
@@ -547,19 +610,25 @@ glm::vec3 subLuxelPosition(const LuxelGrid& g, int i, int j, float du, float dv)
     return c + stepU * du + stepV * dv;
 }
 
-// The sample points of luxel (i, j), appended to `out`: its centre, or n×n ordered subsamples.
-void appendLuxelSamples(const Scene& scene, const LuxelGrid& g, int i, int j, int n,
-                        std::vector<SamplePoint>& out) {
+// The sample points of luxel (i, j), appended to `out`: its centre, or n×n ordered subsamples, each placed
+// by placeLuxelSample; one that finds no open space gets a zero normal (no sample).
+void appendLuxelSamples(const Scene& scene, const LuxelGrid& g, const std::vector<int>& clusters, int i,
+                        int j, int n, std::vector<SamplePoint>& out) {
     const glm::vec3 normal = g.normal[g.index(i, j)];
+    auto add = [&](const glm::vec3& onSurface) {
+        const auto p =
+            placeLuxelSample(scene, g, clusters, onSurface, normal, n <= 1 ? 1.0f : 1.0f / float(n));
+        out.push_back(p ? *p : SamplePoint{onSurface, glm::vec3(0.0f), -1});
+    };
     if (n <= 1) {
-        out.push_back({liftSamplePoint(scene, g.samplePosition[g.index(i, j)], normal), normal});
+        add(g.samplePosition[g.index(i, j)]);
         return;
     }
     for (int b = 0; b < n; ++b)
         for (int a = 0; a < n; ++a) {
             const float du = (float(a) + 0.5f) / float(n) - 0.5f;
             const float dv = (float(b) + 0.5f) / float(n) - 0.5f;
-            out.push_back({liftSamplePoint(scene, subLuxelPosition(g, i, j, du, dv), normal), normal});
+            add(subLuxelPosition(g, i, j, du, dv));
         }
 }
 
@@ -612,34 +681,68 @@ std::vector<std::array<int32_t, 4>> skyLattice(const LuxelGrid& g, const std::ve
 namespace {
 
 // Lights the luxels `luxels` (indices into the grid) with n×n samples each, all of them in one pass so
-// that their shadow rays travel in packets; each luxel gets the mean of its samples. `lattice`: the sun
-// rays go over skyLattice (the whole grid's first pass).
+// that their shadow rays travel in packets; each luxel gets the mean of its samples in open space, and
+// is marked occluded where none is. `lattice`: the sun rays go over skyLattice (the whole grid's first
+// pass).
 void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std::vector<size_t>& luxels,
                    int n, const LightCandidates& candidates, bool receiveShadows,
-                   std::vector<glm::vec3>& light, DirectStats& stats, bool lattice = false) {
+                   std::vector<glm::vec3>& light, std::vector<uint8_t>& occluded, DirectStats& stats,
+                   bool lattice = false) {
     const size_t perLuxel = n <= 1 ? 1 : size_t(n) * size_t(n);
     std::vector<SamplePoint> samples;
     samples.reserve(luxels.size() * perLuxel);
+    const std::vector<int>& clusters = lighting.surfaceClusters(g.surface);
     for (size_t index : luxels)
-        appendLuxelSamples(lighting.scene(), g, int(index % size_t(g.width)), int(index / size_t(g.width)), n,
-                           samples);
+        appendLuxelSamples(lighting.scene(), g, clusters, int(index % size_t(g.width)),
+                           int(index / size_t(g.width)), n, samples);
     std::vector<glm::vec3> values(samples.size());
     std::vector<std::array<int32_t, 4>> parents;
     if (lattice && !candidates.suns.empty()) parents = skyLattice(g, luxels, perLuxel, samples);
     lighting.lightPoints(samples, candidates, receiveShadows, values, stats, parents);
+    // A luxel takes the mean of its samples in open space; with none it is occluded.
     for (size_t k = 0; k < luxels.size(); ++k) {
         glm::vec3 sum(0.0f);
+        int valid = 0;
         for (size_t s = 0; s < perLuxel; ++s)
-            sum += values[k * perLuxel + s];
-        light[luxels[k]] = perLuxel == 1 ? sum : sum / float(perLuxel);
+            if (samples[k * perLuxel + s].normal != glm::vec3(0.0f)) {
+                sum += values[k * perLuxel + s];
+                ++valid;
+            }
+        light[luxels[k]] = valid > 0 ? sum / float(valid) : glm::vec3(0.0f);
+        occluded[luxels[k]] = valid == 0;
     }
 }
 
-void gaussianFilter(const LuxelGrid& g, std::vector<glm::vec3>& light) {
-    std::vector<glm::vec3> out(light.size());
+// q3map2's fill of occluded luxels: each takes the mean of the lit (not occluded) mapped luxels among its
+// eight neighbours, or stays black.
+void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std::vector<glm::vec3>& light) {
+    const std::vector<glm::vec3> lit = light;
     for (int j = 0; j < g.height; ++j)
         for (int i = 0; i < g.width; ++i) {
-            if (!g.mapped[g.index(i, j)]) {
+            if (!occluded[g.index(i, j)]) continue;
+            glm::vec3 sum(0.0f);
+            int count = 0;
+            for (int b = -1; b <= 1; ++b)
+                for (int a = -1; a <= 1; ++a) {
+                    const int x = i + a, y = j + b;
+                    if (x < 0 || y < 0 || x >= g.width || y >= g.height) continue;
+                    const size_t k = g.index(x, y);
+                    if (!g.mapped[k] || occluded[k]) continue;
+                    sum += lit[k];
+                    ++count;
+                }
+            light[g.index(i, j)] = count > 0 ? sum / float(count) : glm::vec3(0.0f);
+        }
+}
+
+// -filter: q3map2's 3×3 filter (weights 1, ½ and ¼ at the centre, edges and corners) over the lit mapped
+// luxels of the grid.
+void gaussianFilter(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std::vector<glm::vec3>& light) {
+    std::vector<glm::vec3> out(light.size());
+    auto usable = [&](size_t k) { return g.mapped[k] && !occluded[k]; };
+    for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i) {
+            if (!usable(g.index(i, j))) {
                 out[g.index(i, j)] = light[g.index(i, j)];
                 continue;
             }
@@ -648,7 +751,7 @@ void gaussianFilter(const LuxelGrid& g, std::vector<glm::vec3>& light) {
             for (int b = -1; b <= 1; ++b)
                 for (int a = -1; a <= 1; ++a) {
                     const int x = i + a, y = j + b;
-                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !g.mapped[g.index(x, y)]) continue;
+                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !usable(g.index(x, y))) continue;
                     const float w = float((2 - std::abs(a)) * (2 - std::abs(b)));
                     sum += light[g.index(x, y)] * w;
                     weight += w;
@@ -660,9 +763,61 @@ void gaussianFilter(const LuxelGrid& g, std::vector<glm::vec3>& light) {
 
 } // namespace
 
+namespace {
+
+// Luxels that differ from a neighbour by more than 2 units (shadow edges), for -samples.
+std::vector<size_t> luxelsToRefine(const LuxelGrid& g, const std::vector<glm::vec3>& light,
+                                   const std::vector<uint8_t>& occluded) {
+    std::vector<uint8_t> refine(light.size(), 0);
+    auto usable = [&](size_t k) { return g.mapped[k] && !occluded[k]; };
+    for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i) {
+            if (!usable(g.index(i, j))) continue;
+            const glm::vec3 c = light[g.index(i, j)];
+            for (auto [a, b] : {std::pair{1, 0}, std::pair{0, 1}}) {
+                const int x = i + a, y = j + b;
+                if (x >= g.width || y >= g.height || !usable(g.index(x, y))) continue;
+                const glm::vec3 d = glm::abs(light[g.index(x, y)] - c);
+                if (std::max({d.x, d.y, d.z}) > 2.0f) refine[g.index(i, j)] = refine[g.index(x, y)] = 1;
+            }
+        }
+    std::vector<size_t> out;
+    for (size_t index = 0; index < refine.size(); ++index)
+        if (refine[index]) out.push_back(index);
+    return out;
+}
+
+// One grid's direct light: its mapped luxels, then -samples' refinement, -filter, and the fill of the
+// occluded luxels from their neighbours.
+std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid& g,
+                                 const LightOptions& options, LightmapDirectStats& st) {
+    const SurfaceMaterial& material = lighting.scene().materials[size_t(g.surface)];
+    std::vector<glm::vec3> light(size_t(g.width) * size_t(g.height), glm::vec3(0.0f));
+    std::vector<uint8_t> occluded(light.size(), 0);
+    const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
+    const int super = std::max(options.super, 1);
+    std::vector<size_t> mapped;
+    for (size_t index = 0; index < light.size(); ++index)
+        if (g.mapped[index]) mapped.push_back(index);
+    st.luxels += mapped.size();
+    lightLuxelSet(lighting, g, mapped, super, candidates, material.receiveShadows, light, occluded, st.direct,
+                  /*lattice=*/true);
+    if (options.samples > 1) {
+        const std::vector<size_t> refined = luxelsToRefine(g, light, occluded);
+        const int n = std::max(options.samples, super);
+        st.adaptiveLuxels += refined.size();
+        lightLuxelSet(lighting, g, refined, n == super ? n + 1 : n, candidates, material.receiveShadows,
+                      light, occluded, st.direct);
+    }
+    if (options.filter) gaussianFilter(g, occluded, light);
+    fillOccluded(g, occluded, light);
+    return light;
+}
+
+} // namespace
+
 LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& layout,
                        const LightOptions& options, LightmapDirectStats& stats) {
-    const Scene& scene = lighting.scene();
     LuxelLight out;
     out.grids.resize(layout.grids.size());
     std::vector<LightmapDirectStats> perGrid(layout.grids.size());
@@ -670,48 +825,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
     tbb::parallel_for(tbb::blocked_range<size_t>(0, layout.grids.size(), 1),
                       [&](const tbb::blocked_range<size_t>& r) {
                           for (size_t gi = r.begin(); gi != r.end(); ++gi) {
-                              const LuxelGrid& g = layout.grids[gi];
-                              LightmapDirectStats& st = perGrid[gi];
-                              const SurfaceMaterial& material = scene.materials[size_t(g.surface)];
-                              std::vector<glm::vec3>& light = out.grids[gi];
-                              light.assign(size_t(g.width) * size_t(g.height), glm::vec3(0.0f));
-
-                              const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
-
-                              const int super = std::max(options.super, 1);
-                              std::vector<size_t> mapped;
-                              for (size_t index = 0; index < light.size(); ++index)
-                                  if (g.mapped[index]) mapped.push_back(index);
-                              st.luxels += mapped.size();
-                              lightLuxelSet(lighting, g, mapped, super, candidates, material.receiveShadows,
-                                            light, st.direct, /*lattice=*/true);
-
-                              // Adaptive subsampling where a luxel differs from a neighbour by more than 2
-                              // units (shadow edges).
-                              if (options.samples > 1) {
-                                  std::vector<uint8_t> refine(light.size(), 0);
-                                  for (int j = 0; j < g.height; ++j)
-                                      for (int i = 0; i < g.width; ++i) {
-                                          if (!g.mapped[g.index(i, j)]) continue;
-                                          const glm::vec3 c = light[g.index(i, j)];
-                                          for (auto [a, b] : {std::pair{1, 0}, std::pair{0, 1}}) {
-                                              const int x = i + a, y = j + b;
-                                              if (x >= g.width || y >= g.height || !g.mapped[g.index(x, y)])
-                                                  continue;
-                                              const glm::vec3 d = glm::abs(light[g.index(x, y)] - c);
-                                              if (std::max({d.x, d.y, d.z}) > 2.0f)
-                                                  refine[g.index(i, j)] = refine[g.index(x, y)] = 1;
-                                          }
-                                      }
-                                  const int n = std::max(options.samples, super);
-                                  std::vector<size_t> refined;
-                                  for (size_t index = 0; index < refine.size(); ++index)
-                                      if (refine[index]) refined.push_back(index);
-                                  st.adaptiveLuxels += refined.size();
-                                  lightLuxelSet(lighting, g, refined, n == super ? n + 1 : n, candidates,
-                                                material.receiveShadows, light, st.direct);
-                              }
-                              if (options.filter) gaussianFilter(g, light);
+                              out.grids[gi] = lightGrid(lighting, layout.grids[gi], options, perGrid[gi]);
                               progress.advance();
                           }
                       });

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -47,7 +48,9 @@ struct LightCandidates {
 // A point to light: on (just off) a surface, with its unit normal.
 struct SamplePoint {
     glm::vec3 position{0.0f};
-    glm::vec3 normal{0.0f, 0.0f, 1.0f};
+    glm::vec3 normal{0.0f, 0.0f, 1.0f}; // (0, 0, 0): no sample (an occluded luxel's); it gets no light
+    int cluster = kClusterUnknown;      // its PVS cluster when the caller knows it
+    static constexpr int kClusterUnknown = -2;
 };
 
 class DirectLighting {
@@ -172,6 +175,17 @@ constexpr float kSampleOffset = 0.5f;
 // Sample point for a surface point: pushed off along the normal, and further out of solid when it falls
 // inside a brush (up to 8 units).
 glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const glm::vec3& normal);
+
+// Where a luxel's light is gathered, as q3map2 places it (MapSingleLuxel): the material's sample offset
+// (q3map_lightmapSampleOffset, 1 unit) out from `onSurface`, along the grid's projection axis for a planar
+// grid and along `normal` for a patch. Where that is in solid (inside a world brush, in no PVS cluster,
+// or in a cluster that none of `clusters`, the surface's, sees), the first of q3map2's eight moves of half
+// a luxel (× luxelScale for supersamples; half a unit on patches) in the plane that lands in open space;
+// nullopt when none does: q3map2's occluded luxel, which takes its lit neighbours' mean afterwards. The
+// sample comes with its PVS cluster.
+std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid& g,
+                                            const std::vector<int>& clusters, const glm::vec3& onSurface,
+                                            const glm::vec3& normal, float luxelScale);
 
 // The vertex passes (vertex-lit surfaces' dirt, floodlight, bounce): calls visit(vertex, point, normal)
 // for every vertex of each surface `include(surfaceIndex)` accepts, with its unit normal (+z where the

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <set>
 #include <span>
@@ -124,21 +125,36 @@ bool Scene::outsideClusters(const glm::vec3& point) const {
     return hasClusters && clusterAt(point) < 0;
 }
 
-bool Scene::insideSolid(const glm::vec3& point) const {
-    const int leaf = leafAt(point);
-    if (leaf < 0) return false;
-    const bsp::Leaf& l = bsp->leafs[size_t(leaf)];
+namespace {
+
+// True when `point` lies inside one of the solid brushes listed by leaf `l`.
+bool insideLeafBrush(const bsp::Bsp& bsp, const bsp::Leaf& l, const glm::vec3& point) {
     for (int k = 0; k < l.numLeafBrushes; ++k) {
-        const bsp::Brush& b = bsp->brushes[size_t(bsp->leafBrushes[size_t(l.firstLeafBrush + k)])];
-        if (!(bsp->shaders[size_t(b.shaderNum)].contentFlags & flags::ContentsSolid)) continue;
+        const bsp::Brush& b = bsp.brushes[size_t(bsp.leafBrushes[size_t(l.firstLeafBrush + k)])];
+        if (!(bsp.shaders[size_t(b.shaderNum)].contentFlags & flags::ContentsSolid)) continue;
         bool inside = true;
         for (int s = 0; s < b.numSides && inside; ++s) {
-            const bsp::Plane& p = bsp->planes[size_t(bsp->brushSides[size_t(b.firstSide + s)].planeNum)];
+            const bsp::Plane& p = bsp.planes[size_t(bsp.brushSides[size_t(b.firstSide + s)].planeNum)];
             inside = p.normal[0] * point.x + p.normal[1] * point.y + p.normal[2] * point.z - p.dist < -0.01f;
         }
         if (inside) return true;
     }
     return false;
+}
+
+} // namespace
+
+int Scene::openCluster(const glm::vec3& point) const {
+    const int leaf = leafAt(point);
+    if (leaf < 0) return -1;
+    const bsp::Leaf& l = bsp->leafs[size_t(leaf)];
+    return l.cluster < 0 || insideLeafBrush(*bsp, l, point) ? -1 : l.cluster;
+}
+
+bool Scene::insideSolid(const glm::vec3& point) const {
+    const int leaf = leafAt(point);
+    if (leaf < 0) return false;
+    return insideLeafBrush(*bsp, bsp->leafs[size_t(leaf)], point);
 }
 
 Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const bsp::FileSystem& fs,
@@ -294,6 +310,9 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
             }
             if (m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f)
                 m.lightSubdivide = *m.shader->lightSubdivide;
+            if (const bsp::ShaderDirective* offset = m.shader->find("q3map_lightmapsampleoffset");
+                offset && !offset->args.empty())
+                m.sampleOffset = std::strtof(offset->args[0].c_str(), nullptr);
             if (const bsp::ShaderDirective* cull = m.shader->find("cull"); cull && !cull->args.empty()) {
                 std::string mode = cull->args[0];
                 std::transform(mode.begin(), mode.end(), mode.begin(),

@@ -68,6 +68,7 @@ struct SurfaceMaterial {
     glm::vec3 emitColor{1.0f}; // emission colour, largest channel 1
     float lightSubdivide = 999.0f;   // q3map_lightSubdivide: largest side of an area light's bounds
     bool twoSided = false;           // cull none / disable / twosided, or fog: lit and emitting both ways
+    float sampleOffset = 1.0f;       // q3map_lightmapSampleOffset: a luxel's light is gathered this far out
     int patchIterations = 0;         // q3map2's patch tessellation level (from the .srf's longestCurve)
     float backsplashFraction = 0.0f; // resolved: shader value or the global default
     float backsplashDistance = 23.0f;
@@ -113,6 +114,9 @@ struct Scene {
     int clusterAt(const glm::vec3& point) const;
     // True when the point lies inside a solid brush of the world model.
     bool insideSolid(const glm::vec3& point) const;
+    // The point's PVS cluster, or −1 when it is in no cluster or inside a solid brush (one walk down the
+    // tree for both: clusterAt and insideSolid).
+    int openCluster(const glm::vec3& point) const;
     // True when the point lies in no PVS cluster of a BSP that has clusters: inside the solid structure
     // or in the void outside the hull, where no model can stand. q3map2's grid takes such points as solid.
     bool outsideClusters(const glm::vec3& point) const;

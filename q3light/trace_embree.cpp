@@ -313,9 +313,12 @@ void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out
         segment[i] = {r.origin, r.dir, reachesSky ? toSky.ray.tfar[i] : kSkyDistance};
         out[i < count ? i : 0] = glm::vec3(0.0f);
     }
-    RTCRay16 packet;
-    for (int i = 0; i < kPacketSize; ++i)
-        setLane(packet, i, segment[i]);
+    // The same rays (origins, directions, start offsets: lane by lane from the first packet), up to the sky.
+    RTCRay16 packet = toSky.ray;
+    for (int i = 0; i < kPacketSize; ++i) {
+        packet.tfar[i] = segment[i].distance;
+        packet.flags[i] = 0;
+    }
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     if (s.hasOpaque) rtcOccluded16(valid, s.opaqueOnly, &context, &packet);

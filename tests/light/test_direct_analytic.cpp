@@ -309,9 +309,10 @@ TEST(DirectAnalytic, FurnaceDirectLightIsUniformInsideTheFaces) {
 }
 
 TEST(DirectAnalytic, FarFromTheOriginThePrecisionHolds) {
-    // 256³ room centred at 60000³, a 150 light at its centre: face centres get 150 · 7500 / 128².
+    // 256³ room centred at 60000³, a 150 light at its centre: face centres get 150 · 7500 / 127² (a luxel's
+    // light is gathered one unit off its surface, q3map2's lightmap sample offset).
     const bsp::Bsp lit = q3test::compileTestMap("stress_huge", "");
-    const float want = 150.0f * 7500.0f / (128.0f * 128.0f);
+    const float want = 150.0f * 7500.0f / (127.0f * 127.0f);
     const glm::vec3 c(60000.0f);
     for (auto [offset, n] : {std::pair{glm::vec3(0, 0, -128), glm::vec3(0, 0, 1)},
                              std::pair{glm::vec3(0, 0, 128), glm::vec3(0, 0, -1)},
@@ -366,4 +367,19 @@ TEST(DirectAnalytic, SunlitGridCellsHoldTheSunAndAnEighthAsAmbient) {
     EXPECT_GT(sunlit, 10);
     EXPECT_GT(dark, 0);
     std::printf("sun court grid: %d sunlit cells, %d dark\n", sunlit, dark);
+}
+
+// The cornell lamp is a 2-unit brush under the ceiling: the ceiling's luxels behind it have their sample
+// points (1 unit below the ceiling) inside it, and none of q3map2's half-luxel moves gets out: they are
+// occluded and stay black, as q3map2 leaves them. The ceiling beside the lamp is lit by its backsplash.
+TEST(DirectAnalytic, LuxelsHiddenInABrushStayDark) {
+    const bsp::Bsp lit = q3test::compileTestMap("cornell_bright", "");
+    for (glm::vec3 p : {glm::vec3(276, 276, 552), glm::vec3(260, 290, 552)}) {
+        const auto got = q3test::lightmapAt(lit, p, {0, 0, -1});
+        ASSERT_TRUE(got);
+        EXPECT_LT(got->x, 1.0f) << "behind the lamp at " << p.x << " " << p.y;
+    }
+    const auto beside = q3test::lightmapAt(lit, {276, 200, 552}, {0, 0, -1});
+    ASSERT_TRUE(beside);
+    EXPECT_GT(beside->x, 50.0f);
 }
