@@ -210,14 +210,25 @@ struct PendingShadow {
     glm::vec3 direction; // toward the light (for arrivals)
 };
 
+// q3map2 ignores what a luxel's or vertex's shadow ray meets within 1.5 units of its start (its inhibit
+// radius; a solid brush there still blocks, through the brush's other faces): rays from lightPoints start
+// that far out.
+constexpr float kInhibitRadius = 1.5f;
+
 template <typename Sink> class ShadowBatch {
   public:
-    ShadowBatch(const RayTracer& tracer, Sink sink) : tracer_(tracer), sink_(std::move(sink)) {}
+    // `inhibit`: how far out along its direction each ray starts.
+    ShadowBatch(const RayTracer& tracer, Sink sink, float inhibit = 0.0f)
+        : tracer_(tracer), sink_(std::move(sink)), inhibit_(inhibit) {}
     ShadowBatch(const ShadowBatch&) = delete;
     ShadowBatch& operator=(const ShadowBatch&) = delete;
 
     void add(const glm::vec3& origin, const glm::vec3& dir, float distance, const PendingShadow& pending) {
-        rays_[count_] = {origin, dir, distance};
+        if (distance <= inhibit_) {
+            sink_(pending, glm::vec3(1.0f));
+            return;
+        }
+        rays_[count_] = {origin + dir * inhibit_, dir, distance - inhibit_};
         pending_[count_] = pending;
         if (++count_ == RayTracer::kPacketSize) flush();
     }
@@ -233,6 +244,7 @@ template <typename Sink> class ShadowBatch {
   private:
     const RayTracer& tracer_;
     Sink sink_;
+    float inhibit_;
     ShadowRay rays_[RayTracer::kPacketSize];
     PendingShadow pending_[RayTracer::kPacketSize];
     int count_ = 0;
@@ -242,12 +254,13 @@ template <typename Sink> class ShadowBatch {
 // sink(pending, t) (0 unless the nearest blocker along it is a sky surface), blocked rays' too.
 template <typename Sink> class SkyBatch {
   public:
-    SkyBatch(const RayTracer& tracer, Sink sink) : tracer_(tracer), sink_(std::move(sink)) {}
+    SkyBatch(const RayTracer& tracer, Sink sink, float inhibit = 0.0f)
+        : tracer_(tracer), sink_(std::move(sink)), inhibit_(inhibit) {}
     SkyBatch(const SkyBatch&) = delete;
     SkyBatch& operator=(const SkyBatch&) = delete;
 
     void add(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
-        rays_[count_] = {origin, dir, RayTracer::kSkyDistance};
+        rays_[count_] = {origin + dir * inhibit_, dir, RayTracer::kSkyDistance};
         pending_[count_] = pending;
         if (++count_ == RayTracer::kPacketSize) flush();
     }
@@ -263,6 +276,7 @@ template <typename Sink> class SkyBatch {
   private:
     const RayTracer& tracer_;
     Sink sink_;
+    float inhibit_;
     ShadowRay rays_[RayTracer::kPacketSize];
     PendingShadow pending_[RayTracer::kPacketSize];
     int count_ = 0;
@@ -290,8 +304,9 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
         out[k] = glm::vec3(0.0f);
     }
     stats.samples += points.size();
-    ShadowBatch batch(tracer_,
-                      [&](const PendingShadow& p, const glm::vec3& t) { out[p.slot] += p.weight * t; });
+    ShadowBatch batch(
+        tracer_, [&](const PendingShadow& p, const glm::vec3& t) { out[p.slot] += p.weight * t; },
+        kInhibitRadius);
     // Light by light over all points: each light's data stays in cache and its rays go out in packets.
     for (uint32_t index : candidates.points) {
         const PointLight& light = lights_.points[index];
@@ -345,13 +360,16 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
         rounds[lattice && skyParents[k][0] >= 0 ? 1 : 0].push_back(uint32_t(k));
     }
     int sunNumber = 0;
-    SkyBatch sky(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
-        out[p.slot] += p.weight * t;
-        if (lattice) {
-            seen[p.slot] = t;
-            stamp[p.slot] = sunNumber;
-        }
-    });
+    SkyBatch sky(
+        tracer_,
+        [&](const PendingShadow& p, const glm::vec3& t) {
+            out[p.slot] += p.weight * t;
+            if (lattice) {
+                seen[p.slot] = t;
+                stamp[p.slot] = sunNumber;
+            }
+        },
+        kInhibitRadius);
     auto known = [&](int32_t k) { return stamp[size_t(k)] == sunNumber || stamp[size_t(k)] == kNeverLit; };
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];

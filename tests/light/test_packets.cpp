@@ -317,3 +317,29 @@ TEST(Packets, SunRaysSkipWhatTheyCanOnOacmpdm8) {
 }
 
 } // namespace
+
+namespace {
+
+// q3map2 ignores what a luxel's shadow ray meets within 1.5 units of its start (its inhibit radius): a
+// thin plate 1.2 units above a sample does not shadow it; 2 units above it does.
+TEST(Packets, ShadowRaysIgnoreTheFirstUnitAndAHalf) {
+    q3test::SyntheticScene synthetic;
+    synthetic.addRectangle({-64, -64, 10}, {64, 64, 10}, {0, 0, -1}); // a plate, open to both sides
+    synthetic.finish();
+    q3l::LightSet lights;
+    lights.cutoff = 0.0f;
+    q3l::PointLight light;
+    light.origin = {0, 0, 200};
+    light.photons = 300.0f * 7500.0f;
+    light.envelope = 1e9f;
+    lights.points.push_back(light);
+    const q3l::DirectLighting direct(*synthetic.scene, lights, *synthetic.tracer);
+    const std::vector<q3l::SamplePoint> points = {{{0, 0, 8.8f}, {0, 0, 1}}, {{0, 0, 8.0f}, {0, 0, 1}}};
+    std::vector<glm::vec3> out(points.size());
+    q3l::DirectStats stats;
+    direct.lightPoints(points, direct.allLights(), true, out, stats);
+    EXPECT_NEAR(out[0].x, 300.0f * 7500.0f / (191.2f * 191.2f), 0.01f);
+    EXPECT_EQ(out[1].x, 0.0f);
+}
+
+} // namespace
