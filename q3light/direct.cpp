@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <span>
 
 #include <glm/common.hpp>
@@ -37,8 +38,30 @@ DirectLighting::DirectLighting(const Scene& scene, const LightSet& lights, const
     }
     for (auto& list : surfaceClusters_)
         std::sort(list.begin(), list.end());
-    for (const SurfaceMaterial& m : scene.materials)
-        anySky_ = anySky_ || m.sky;
+    // The clusters from which some sky surface is potentially visible: a sun ray that reaches the sky
+    // passes through the portals between the point's cluster and the sky surface's, so elsewhere the
+    // suns need no rays. Without vis data, or when no leaf lists a sky surface, every cluster counts.
+    std::vector<int> skyClusters;
+    for (size_t i = 0; i < scene.materials.size(); ++i)
+        if (scene.materials[i].sky)
+            skyClusters.insert(skyClusters.end(), surfaceClusters_[i].begin(), surfaceClusters_[i].end());
+    std::sort(skyClusters.begin(), skyClusters.end());
+    skyClusters.erase(std::unique(skyClusters.begin(), skyClusters.end()), skyClusters.end());
+    const auto& vis = bsp.visibility;
+    if (!vis.empty() && !skyClusters.empty()) {
+        clusterSeesSky_.assign(size_t(vis.numClusters), 0);
+        for (int c = 0; c < vis.numClusters; ++c)
+            for (int sky : skyClusters)
+                if (vis.visible(c, sky)) {
+                    clusterSeesSky_[size_t(c)] = 1;
+                    break;
+                }
+    }
+}
+
+bool DirectLighting::seesSky(int cluster) const {
+    return cluster < 0 || clusterSeesSky_.empty() || size_t(cluster) >= clusterSeesSky_.size() ||
+           clusterSeesSky_[size_t(cluster)] != 0;
 }
 
 float DirectLighting::pointLightValue(const PointLight& light, const glm::vec3& point, float cosTheta,
@@ -82,7 +105,8 @@ LightCandidates DirectLighting::candidatesForGrid(const LuxelGrid& g, DirectStat
     const bsp::Surface& surface = scene_.bsp->surfaces[size_t(g.surface)];
     glm::vec3 planeNormal(0.0f);
     float planeDist = 0.0f;
-    bool planar = surface.surfaceType == bsp::SurfacePlanar && !g.normal.empty();
+    const bool twoSided = scene_.materials[size_t(g.surface)].twoSided;
+    bool planar = surface.surfaceType == bsp::SurfacePlanar && !g.normal.empty() && !twoSided;
     if (planar) {
         // All luxel normals equal for a flat, unsmoothed face: then the plane can cull lights.
         planeNormal = g.normal[0];
@@ -90,15 +114,17 @@ LightCandidates DirectLighting::candidatesForGrid(const LuxelGrid& g, DirectStat
             planar = planar && glm::dot(n, planeNormal) > 0.9999f;
         planeDist = glm::dot(planeNormal, g.position[0]) - 1.0f;
     }
-    return candidates(mins, maxs, surfaceClusters(g.surface), planar ? &planeNormal : nullptr, planeDist,
-                      stats);
+    LightCandidates c =
+        candidates(mins, maxs, surfaceClusters(g.surface), planar ? &planeNormal : nullptr, planeDist, stats);
+    c.twoSided = twoSided;
+    return c;
 }
 
 LightCandidates DirectLighting::allLights() const {
     LightCandidates c;
     for (uint32_t i = 0; i < lights_.points.size(); ++i)
         c.points.push_back(i);
-    for (uint32_t i = 0; i < lights_.emitters.size(); ++i)
+    for (uint32_t i = 0; i < lights_.areas.size(); ++i)
         c.areas.push_back(i);
     for (uint32_t i = 0; i < lights_.suns.size(); ++i)
         c.suns.push_back(i);
@@ -136,32 +162,33 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
         }
         c.points.push_back(i);
     }
-    for (uint32_t i = 0; i < lights_.emitters.size(); ++i) {
-        const AreaEmitter& e = lights_.emitters[i];
-        if (planeNormal) {
-            // Culled when the emitter lies wholly behind the receiver's plane.
-            bool anyFront = false;
-            for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount && !anyFront; ++t)
-                for (const glm::vec3& v : lights_.emitterTriangles[t])
-                    anyFront = anyFront || glm::dot(*planeNormal, v) - planeDist > 0.01f;
-            if (!anyFront) {
-                ++stats.culledByPlane;
-                continue;
-            }
+    for (uint32_t i = 0; i < lights_.areas.size(); ++i) {
+        const AreaLight& l = lights_.areas[i];
+        // As q3map2 culls for a planar lightmap: an area light facing the same way as the surface does not
+        // light it (even one at another height), nor one whose origin is over a unit behind its plane.
+        if (planeNormal && ((!l.twoSided && glm::dot(l.normal, *planeNormal) > 0.999f) ||
+                            glm::dot(*planeNormal, l.origin) - planeDist < 0.0f)) {
+            ++stats.culledByPlane;
+            continue;
         }
-        // Box-to-box distance against the envelope.
-        const glm::vec3 gap = glm::max(glm::max(mins - e.maxs, e.mins - maxs), glm::vec3(0.0f));
-        if (glm::length(gap) > e.envelope) {
+        if (boxDistance(l.origin) > l.envelope) {
             ++stats.culledByEnvelope;
             continue;
         }
-        if (!seenFrom(e.cluster)) {
+        if (!seenFrom(l.cluster)) {
             ++stats.culledByPvs;
             continue;
         }
         c.areas.push_back(i);
     }
+    bool skyInView = clusters.empty();
+    for (int cluster : clusters)
+        skyInView = skyInView || seesSky(cluster);
     for (uint32_t i = 0; i < lights_.suns.size(); ++i) {
+        if (!skyInView) {
+            ++stats.sunSkipped;
+            continue;
+        }
         if (planeNormal && glm::dot(*planeNormal, lights_.suns[i].direction) <= 0.0f) {
             ++stats.sunSkipped;
             continue;
@@ -183,14 +210,25 @@ struct PendingShadow {
     glm::vec3 direction; // toward the light (for arrivals)
 };
 
+// q3map2 ignores what a luxel's or vertex's shadow ray meets within 1.5 units of its start (its inhibit
+// radius; a solid brush there still blocks, through the brush's other faces): rays from lightPoints start
+// that far out.
+constexpr float kInhibitRadius = 1.5f;
+
 template <typename Sink> class ShadowBatch {
   public:
-    ShadowBatch(const RayTracer& tracer, Sink sink) : tracer_(tracer), sink_(std::move(sink)) {}
+    // `inhibit`: how far out along its direction each ray starts.
+    ShadowBatch(const RayTracer& tracer, Sink sink, float inhibit = 0.0f)
+        : tracer_(tracer), sink_(std::move(sink)), inhibit_(inhibit) {}
     ShadowBatch(const ShadowBatch&) = delete;
     ShadowBatch& operator=(const ShadowBatch&) = delete;
 
     void add(const glm::vec3& origin, const glm::vec3& dir, float distance, const PendingShadow& pending) {
-        rays_[count_] = {origin, dir, distance};
+        if (distance <= inhibit_) {
+            sink_(pending, glm::vec3(1.0f));
+            return;
+        }
+        rays_[count_] = {origin + dir * inhibit_, dir, distance - inhibit_};
         pending_[count_] = pending;
         if (++count_ == RayTracer::kPacketSize) flush();
     }
@@ -206,17 +244,43 @@ template <typename Sink> class ShadowBatch {
   private:
     const RayTracer& tracer_;
     Sink sink_;
+    float inhibit_;
     ShadowRay rays_[RayTracer::kPacketSize];
     PendingShadow pending_[RayTracer::kPacketSize];
     int count_ = 0;
 };
 
-// True when the whole box lies in front of the plane through `point` with normal `n`.
-bool boxInFront(const glm::vec3& mins, const glm::vec3& maxs, const glm::vec3& point, const glm::vec3& n) {
-    const glm::vec3 nearest(n.x >= 0.0f ? mins.x : maxs.x, n.y >= 0.0f ? mins.y : maxs.y,
-                            n.z >= 0.0f ? mins.z : maxs.z);
-    return glm::dot(nearest - point, n) > 0.0f;
-}
+// Sun and sky rays waiting for a packet, as ShadowBatch: each ray's transmission toward the sky goes to
+// sink(pending, t) (0 unless the nearest blocker along it is a sky surface), blocked rays' too.
+template <typename Sink> class SkyBatch {
+  public:
+    SkyBatch(const RayTracer& tracer, Sink sink, float inhibit = 0.0f)
+        : tracer_(tracer), sink_(std::move(sink)), inhibit_(inhibit) {}
+    SkyBatch(const SkyBatch&) = delete;
+    SkyBatch& operator=(const SkyBatch&) = delete;
+
+    void add(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
+        rays_[count_] = {origin + dir * inhibit_, dir, RayTracer::kSkyDistance};
+        pending_[count_] = pending;
+        if (++count_ == RayTracer::kPacketSize) flush();
+    }
+    void flush() {
+        if (count_ == 0) return;
+        glm::vec3 transmission[RayTracer::kPacketSize];
+        tracer_.skyTransmission(rays_, count_, transmission);
+        for (int i = 0; i < count_; ++i)
+            sink_(pending_[i], transmission[i]);
+        count_ = 0;
+    }
+
+  private:
+    const RayTracer& tracer_;
+    Sink sink_;
+    float inhibit_;
+    ShadowRay rays_[RayTracer::kPacketSize];
+    PendingShadow pending_[RayTracer::kPacketSize];
+    int count_ = 0;
+};
 
 } // namespace
 
@@ -230,67 +294,125 @@ glm::vec3 DirectLighting::lightAt(const glm::vec3& point, const glm::vec3& norma
 }
 
 void DirectLighting::lightPoints(std::span<const SamplePoint> points, const LightCandidates& candidates,
-                                 bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats) const {
+                                 bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats,
+                                 std::span<const std::array<int32_t, 4>> skyParents) const {
     std::vector<int> clusters(points.size());
     for (size_t k = 0; k < points.size(); ++k) {
-        clusters[k] = scene_.clusterAt(points[k].position);
+        clusters[k] = points[k].cluster != SamplePoint::kClusterUnknown
+                          ? points[k].cluster
+                          : scene_.clusterAt(points[k].position);
         out[k] = glm::vec3(0.0f);
     }
     stats.samples += points.size();
-    ShadowBatch batch(tracer_,
-                      [&](const PendingShadow& p, const glm::vec3& t) { out[p.slot] += p.weight * t; });
+    ShadowBatch batch(
+        tracer_, [&](const PendingShadow& p, const glm::vec3& t) { out[p.slot] += p.weight * t; },
+        kInhibitRadius);
     // Light by light over all points: each light's data stays in cache and its rays go out in packets.
     for (uint32_t index : candidates.points) {
         const PointLight& light = lights_.points[index];
         for (size_t k = 0; k < points.size(); ++k) {
             const SamplePoint& s = points[k];
+            if (s.normal == glm::vec3(0.0f)) continue; // no sample (an occluded luxel's)
             ++stats.lightTests;
-            out[k] += pointLightTerms(light, s.position, &s.normal, clusters[k], receiveShadows, stats,
+            out[k] += pointLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided,
+                                      receiveShadows, stats,
                                       [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                           batch.add(s.position, dir, distance, {k, weight, dir});
                                       });
         }
     }
-    for (uint32_t index : candidates.suns) {
-        const SunLight& sun = lights_.suns[index];
-        for (size_t k = 0; k < points.size(); ++k) {
-            const float cosTheta = glm::dot(points[k].normal, sun.direction);
-            if (cosTheta <= 0.0f) continue;
-            const float value = sun.intensity * cosTheta;
-            if (value < lights_.cutoff * 0.1f) continue;
-            glm::vec3 t(1.0f);
-            if (receiveShadows) {
-                ++stats.shadowRays;
-                t = tracer_.skyTransmission(points[k].position, sun.direction);
-            }
-            out[k] += sun.color * value * t;
-        }
-    }
-    EmitterScratch scratch;
+    lightSuns(points, clusters, candidates, receiveShadows, out, stats, skyParents);
     for (uint32_t index : candidates.areas) {
-        const AreaEmitter& emitter = lights_.emitters[index];
+        const AreaLight& light = lights_.areas[index];
         for (size_t k = 0; k < points.size(); ++k) {
             const SamplePoint& s = points[k];
+            if (s.normal == glm::vec3(0.0f)) continue;
             ++stats.lightTests;
             out[k] +=
-                emitterTerms(emitter, s.position, &s.normal, clusters[k], receiveShadows, stats, true,
-                             scratch, [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                 batch.add(s.position, dir, distance, {k, weight, dir});
-                             });
+                areaLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided, receiveShadows,
+                               stats, [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                   batch.add(s.position, dir, distance, {k, weight, dir});
+                               });
         }
     }
-    if (!lights_.skies.empty()) {
-        const std::vector<glm::vec3> sky = skyLight(points, receiveShadows, stats);
-        for (size_t k = 0; k < points.size(); ++k)
-            out[k] += sky[k];
-    }
     batch.flush();
+}
+
+void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<const int> clusters,
+                               const LightCandidates& candidates, bool receiveShadows,
+                               std::span<glm::vec3> out, DirectStats& stats,
+                               std::span<const std::array<int32_t, 4>> skyParents) const {
+    // Sun by sun over the points, 16 rays per packet: the rays of neighbouring points toward one sun are
+    // parallel and traverse the BVH together. With parents, in two rounds per sun: the points without
+    // parents, then the others, each from its parents' visibility where they agree. A point's visibility
+    // of the current sun is known when its stamp is that sun's number (or it never sees a sun: no sample,
+    // or no sky in view from its cluster).
+    const bool lattice = receiveShadows && skyParents.size() == points.size();
+    constexpr int kNeverLit = std::numeric_limits<int>::max();
+    std::vector<glm::vec3> seen(lattice ? points.size() : 0, glm::vec3(0.0f));
+    std::vector<int> stamp(lattice ? points.size() : 0, -1);
+    std::vector<uint32_t> rounds[2]; // points without parents, points with
+    for (size_t k = 0; k < points.size(); ++k) {
+        if (points[k].normal == glm::vec3(0.0f) || !seesSky(clusters[k])) {
+            if (lattice) stamp[k] = kNeverLit;
+            continue;
+        }
+        rounds[lattice && skyParents[k][0] >= 0 ? 1 : 0].push_back(uint32_t(k));
+    }
+    int sunNumber = 0;
+    SkyBatch sky(
+        tracer_,
+        [&](const PendingShadow& p, const glm::vec3& t) {
+            out[p.slot] += p.weight * t;
+            if (lattice) {
+                seen[p.slot] = t;
+                stamp[p.slot] = sunNumber;
+            }
+        },
+        kInhibitRadius);
+    auto known = [&](int32_t k) { return stamp[size_t(k)] == sunNumber || stamp[size_t(k)] == kNeverLit; };
+    for (uint32_t index : candidates.suns) {
+        const SunLight& sun = lights_.suns[index];
+        ++sunNumber;
+        for (int round = 0; round < 2; ++round) {
+            for (uint32_t k : rounds[round]) {
+                float cosTheta = glm::dot(points[k].normal, sun.direction);
+                if (candidates.twoSided) cosTheta = std::abs(cosTheta);
+                if (cosTheta <= 0.0f) {
+                    if (lattice) { // nothing arrives: the same as in shadow, for the points below
+                        seen[k] = glm::vec3(0.0f);
+                        stamp[k] = sunNumber;
+                    }
+                    continue;
+                }
+                const glm::vec3 value = sun.color * (sun.intensity * cosTheta);
+                if (!receiveShadows) {
+                    out[k] += value;
+                    continue;
+                }
+                if (round == 1) {
+                    const auto& parents = skyParents[k];
+                    const glm::vec3 first = seen[size_t(parents[0])];
+                    bool agree = known(parents[0]);
+                    for (int q = 1; q < 4 && agree && parents[size_t(q)] >= 0; ++q)
+                        agree = known(parents[size_t(q)]) && seen[size_t(parents[size_t(q)])] == first;
+                    if (agree) {
+                        out[k] += value * first;
+                        continue;
+                    }
+                }
+                ++stats.shadowRays;
+                sky.add(points[k].position, sun.direction, {k, value, sun.direction});
+            }
+            sky.flush();
+        }
+    }
 }
 
 std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::span<const glm::vec3> points,
                                                                         const LightCandidates& candidates,
                                                                         DirectStats& stats,
-                                                                        bool nearField) const {
+                                                                        bool /*nearField*/) const {
     std::vector<LightArrival> out;
     auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color) {
         if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color});
@@ -307,40 +429,35 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
             ++stats.lightTests;
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
             arrive(k, toLight,
-                   pointLightTerms(light, points[k], nullptr, clusters[k], true, stats,
+                   pointLightTerms(light, points[k], nullptr, clusters[k], false, true, stats,
                                    [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                        batch.add(points[k], dir, distance, {k, weight, toLight});
                                    }));
         }
     }
+    // A grid cell takes each sun whole, without a cosine, as q3map2's grid does (a sky dome's suns too).
+    SkyBatch sky(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
+        arrive(p.slot, p.direction, p.weight * t);
+    });
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
         for (size_t k = 0; k < points.size(); ++k) {
+            if (!seesSky(clusters[k])) continue;
             ++stats.shadowRays;
-            arrive(k, sun.direction,
-                   sun.color * sun.intensity * tracer_.skyTransmission(points[k], sun.direction));
+            sky.add(points[k], sun.direction, {k, sun.color * sun.intensity, sun.direction});
         }
     }
-    EmitterScratch scratch;
+    sky.flush();
     for (uint32_t index : candidates.areas) {
-        const AreaEmitter& e = lights_.emitters[index];
+        const AreaLight& light = lights_.areas[index];
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.lightTests;
-            const glm::vec3 toEmitter = glm::normalize(e.centroid - points[k]);
-            arrive(k, toEmitter,
-                   emitterTerms(e, points[k], nullptr, clusters[k], true, stats, nearField, scratch,
-                                [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                    batch.add(points[k], dir, distance, {k, weight, toEmitter});
-                                }));
+            arrive(k, glm::normalize(light.origin - points[k]),
+                   areaLightTerms(light, points[k], nullptr, clusters[k], false, true, stats,
+                                  [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                      batch.add(points[k], dir, distance, {k, weight, dir});
+                                  }));
         }
-    }
-    if (!lights_.skies.empty()) {
-        // Each sky direction in view arrives whole, as q3map2's grid takes each of a dome's suns.
-        std::vector<SamplePoint> cells(points.size());
-        for (size_t k = 0; k < points.size(); ++k)
-            cells[k] = {points[k], glm::vec3(0.0f, 0.0f, 1.0f)};
-        traceSky(cells, true, SkyReceiver::GridCell, stats,
-                 [&](size_t k, const glm::vec3& dir, const glm::vec3& colour) { arrive(k, dir, colour); });
     }
     batch.flush();
     return out;
@@ -348,8 +465,8 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
 
 template <typename Shadow>
 glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::vec3& point,
-                                          const glm::vec3* normal, int cluster, bool receiveShadows,
-                                          DirectStats& stats, Shadow&& shadow) const {
+                                          const glm::vec3* normal, int cluster, bool twoSided,
+                                          bool receiveShadows, DirectStats& stats, Shadow&& shadow) const {
     const glm::vec3 d = light.origin - point;
     const float distance = glm::length(d);
     if (distance > light.envelope || distance <= 0.0f) {
@@ -357,7 +474,8 @@ glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::ve
         return glm::vec3(0.0f);
     }
     const glm::vec3 l = d / distance;
-    const float cosTheta = normal ? glm::dot(*normal, l) : 1.0f;
+    float cosTheta = normal ? glm::dot(*normal, l) : 1.0f;
+    if (twoSided) cosTheta = std::abs(cosTheta);
     if (cosTheta <= 0.0f) {
         ++stats.culledByPlane;
         return glm::vec3(0.0f);
@@ -367,7 +485,7 @@ glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::ve
         return glm::vec3(0.0f);
     }
     const float value = pointLightValue(light, point, cosTheta, distance, &stats);
-    if (value < lights_.cutoff) {
+    if (value <= lights_.cutoff) {
         if (value > 0.0f) ++stats.culledByEnvelope;
         return glm::vec3(0.0f);
     }
@@ -378,274 +496,64 @@ glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::ve
 }
 
 template <typename Shadow>
-glm::vec3 DirectLighting::emitterTerms(const AreaEmitter& e, const glm::vec3& point, const glm::vec3* normal,
-                                       int cluster, bool receiveShadows, DirectStats& stats, bool nearField,
-                                       EmitterScratch& scratch, Shadow&& shadow) const {
-    const auto& vis = scene_.bsp->visibility;
-    const glm::vec3 gap = glm::max(glm::max(e.mins - point, point - e.maxs), glm::vec3(0.0f));
-    const float boxDistance = glm::length(gap);
-    if (boxDistance > e.envelope) {
-        ++stats.culledByEnvelope;
-        return glm::vec3(0.0f);
-    }
-    if (e.planar && glm::dot(point - e.centroid, e.normal) <= 0.0f) {
+glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3& point,
+                                         const glm::vec3* normal, int cluster, bool twoSided,
+                                         bool receiveShadows, DirectStats& stats, Shadow&& shadow) const {
+    // q3map2's LightContributionToSample for an area light (LightContributionToPoint for a grid cell).
+    if (normal && !twoSided && glm::dot(light.origin - point, *normal) < 0.0f) { // origin behind the surface
         ++stats.culledByPlane;
         return glm::vec3(0.0f);
     }
-    if (e.cluster >= 0 && cluster >= 0 && !vis.visible(e.cluster, cluster)) {
+    if (light.cluster >= 0 && cluster >= 0 && !scene_.bsp->visibility.visible(light.cluster, cluster)) {
         ++stats.culledByPvs;
         return glm::vec3(0.0f);
     }
-    // Receivers without a surface (the grid) take the form factor of a surface facing the emitter.
-    const glm::vec3 n = normal ? *normal : glm::normalize(e.centroid - point);
-    const float distance = glm::length(point - e.centroid);
-
-    // A cheap upper bound first: every emitter point q lies within `radius` of the centroid, so
-    // |q − p| ≥ d − r, n·(q − p) ≤ n·(c − p) + r, and on a planar emitter cosθe = h / |q − p|. Emitters
-    // that pass the box envelope but give under the cut-off here (grazing, or mostly behind the
-    // receiver's plane) are spared the exact integral; no result changes.
-    if (const float near = distance - e.radius; near > 1.0f) {
-        const float cosReceiver = std::min(1.0f, (glm::dot(n, e.centroid - point) + e.radius) / near);
-        const float cosEmitter =
-            e.planar ? std::min(1.0f, glm::dot(point - e.centroid, e.normal) / near) : 1.0f;
-        const float bound = e.value * e.area * std::max(cosReceiver, 0.0f) * cosEmitter / (kPi * near * near);
-        if (bound * 1.001f < lights_.cutoff) {
+    // The point's height above the light's plane (one unit in front of the emitter): behind it by over a
+    // unit it gets nothing; within three units and facing the same way (the emitter's own surface, or
+    // one coplanar with it) neither. Within eight units the form factor is taken from eight units out, so
+    // that surfaces meeting an emitter do not go black at the seam (q3map2's "pushed origin").
+    const float height = glm::dot(point, light.normal) - light.dist;
+    if (!light.twoSided && height < -1.0f) {
+        ++stats.culledByPlane;
+        return glm::vec3(0.0f);
+    }
+    if (normal && height > -3.0f && height < 3.0f && glm::dot(*normal, light.normal) > 0.9f) {
+        ++stats.culledByPlane;
+        return glm::vec3(0.0f);
+    }
+    const glm::vec3 pushed = height > -8.0f && height < 8.0f ? point + light.normal * (8.0f - height) : point;
+    glm::vec3 target = light.origin;
+    float distance = glm::length(target - point);
+    if (distance >= light.envelope || distance <= 0.0f) {
+        ++stats.culledByEnvelope;
+        return glm::vec3(0.0f);
+    }
+    // A grid cell faces the light's origin.
+    const glm::vec3 n = normal ? *normal : (target - point) / distance;
+    // F ≤ A / (π (d − r)²) for a polygon within r of its centroid at distance d: spares the exact sum
+    // where even that is under the cut-off; no result changes.
+    if (const float far = glm::length(light.centroid - pushed) - light.radius; far > 1.0f) {
+        if (light.value * light.area / (kPi * far * far) <= lights_.areaCutoff) {
             ++stats.culledByEnvelope;
             return glm::vec3(0.0f);
         }
     }
-
-    // The exact form factor of the whole surface: its outline when nothing needs clipping, else its
-    // triangles clipped to the receiver's hemisphere. Beyond 5 radii a planar emitter is a point source,
-    // F = A cosθe cosθr / (π d²), within about (r/d)² ≈ 4 %.
-    float f = 0.0f;
-    if (e.planar && distance > 5.0f * e.radius) {
-        const glm::vec3 l = (e.centroid - point) / distance;
-        const float cosReceiver = glm::dot(n, l), cosEmitter = -glm::dot(e.normal, l);
-        if (cosReceiver > 0.0f && cosEmitter > 0.0f)
-            f = e.area * cosReceiver * cosEmitter / (kPi * distance * distance);
-    } else if (e.planar && boxInFront(e.mins, e.maxs, point, n)) {
-        f = pointToOutlineFormFactor(point, n, &lights_.emitterEdges[e.firstEdge], int(e.edgeCount));
-    } else {
-        f = pointToFacingTrianglesFormFactor(point, n, lights_, e, scratch.triangleClass);
+    float factor = polygonFormFactor(pushed, n, light.vertices.data(), light.vertexCount);
+    if (factor < 0.0f) {
+        // The back of the polygon: only a two-sided light or receiver sees it, toward an origin moved to
+        // the light's other side.
+        if (!(light.twoSided || (normal && twoSided))) return glm::vec3(0.0f);
+        factor = -factor;
+        target = light.origin - light.normal * 2.0f;
+        distance = glm::length(target - point);
+        if (distance >= light.envelope || distance <= 0.0f) return glm::vec3(0.0f);
     }
-    const float value = e.value * f;
-    if (value < lights_.cutoff) return glm::vec3(0.0f);
-    if (!receiveShadows) return e.color * value;
-
-    // A shadow ray toward `target` carrying `weight`; targets within 0.2 units count as visible.
-    glm::vec3 unshadowed(0.0f);
-    auto toward = [&](const glm::vec3& target, const glm::vec3& weight) {
-        const glm::vec3 dt = target - point;
-        const float dl = glm::length(dt);
-        if (dl <= 0.2f) {
-            unshadowed += weight;
-            return;
-        }
-        ++stats.shadowRays;
-        shadow(weight, dt / dl, dl - 0.1f);
-    };
-    const glm::vec3 offset = e.normal * 0.25f;
-    if (!nearField || distance > 2.0f * e.radius) {
-        toward(e.centroid + offset, e.color * value);
-        return unshadowed;
-    }
-
-    // Near field: the visible fraction, from shadow rays to pieces made by bisecting the longest edge
-    // while a piece is closer than `split` of its radii. Each ray is weighted by its piece's point-source
-    // form factor, so a fully lit or fully shadowed point is exact and a penumbra is resolved by pieces.
-    const float split2 = lights_.nearFieldSplit * lights_.nearFieldSplit;
-    const float finest2 = e.finestEdge * e.finestEdge;
-    std::vector<NearFieldPiece>& pieces = scratch.pieces;
-    pieces.clear();
-    float totalWeight = 0.0f;
-    // A piece the split stops at: its shadow ray's weight, its point-source form factor.
-    auto leaf = [&](const glm::vec3& centre, const glm::vec3& crossNormal, float area,
-                    const glm::vec3& toPiece, float d2) {
-        if (d2 <= 0.0f) return;
-        const float d = std::sqrt(d2);
-        const glm::vec3 l = toPiece / d;
-        const float cosEmitter = area > 0.0f ? std::abs(glm::dot(crossNormal, l)) / (2.0f * area) : 0.0f;
-        const float weight = area * std::max(glm::dot(n, l), 0.0f) * cosEmitter / (d * d);
-        if (weight <= 0.0f) return;
-        totalWeight += weight;
-        pieces.push_back({centre, weight});
-    };
-    // Pieces past the precomputed trees (huge emitters with a fine q3map_lightSubdivide) split here.
-    auto splitOnTheFly = [&](const EmitterPiece& from) {
-        EmitterPiece stack[64];
-        int top = 0;
-        stack[top++] = from;
-        while (top > 0) {
-            const EmitterPiece piece = stack[--top];
-            const glm::vec3 toPiece = piece.centre - point;
-            const float d2 = glm::dot(toPiece, toPiece);
-            if (d2 < split2 * piece.radius2 && piece.longestEdge2 > finest2 && top + 2 <= 64) {
-                const glm::vec3& a = piece.v[piece.longestEdge];
-                const glm::vec3& b = piece.v[(piece.longestEdge + 1) % 3];
-                const glm::vec3& c = piece.v[(piece.longestEdge + 2) % 3];
-                const glm::vec3 mid = (a + b) * 0.5f;
-                stack[top++] = makeEmitterPiece(a, mid, c);
-                stack[top++] = makeEmitterPiece(mid, b, c);
-                continue;
-            }
-            leaf(piece.centre, piece.crossNormal, piece.area, toPiece, d2);
-        }
-    };
-    // Bisect the longest edge while a piece is closer than `split` of its radii and longer than the
-    // finest edge (long thin emitters, light strips, split along their length only), through the pieces
-    // precomputed per triangle (LightSet::emitterPieces).
-    for (uint32_t t = e.firstTriangle; t < e.firstTriangle + e.triangleCount; ++t) {
-        uint32_t stack[64];
-        int top = 0;
-        stack[top++] = lights_.emitterPieceRoots[t];
-        while (top > 0) {
-            const EmitterPiece& piece = lights_.emitterPieces[stack[--top]];
-            const glm::vec3 toPiece = piece.centre - point;
-            const float d2 = glm::dot(toPiece, toPiece);
-            if (d2 < split2 * piece.radius2 && piece.longestEdge2 > finest2 && top + 2 <= 64) {
-                if (piece.child < 0) {
-                    splitOnTheFly(piece);
-                    continue;
-                }
-                stack[top++] = uint32_t(piece.child);
-                stack[top++] = uint32_t(piece.child + 1);
-                continue;
-            }
-            leaf(piece.centre, piece.crossNormal, piece.area, toPiece, d2);
-        }
-    }
-    if (totalWeight <= 0.0f) {
-        toward(e.centroid + offset, e.color * value);
-        return unshadowed;
-    }
-    const glm::vec3 perWeight = e.color * (value / totalWeight);
-    for (const NearFieldPiece& piece : pieces)
-        toward(piece.centre + offset, perWeight * piece.weight);
-    return unshadowed;
-}
-
-namespace {
-
-// Stratified cosine-weighted directions about +z, `count` of them, offset by a per-point rotation.
-uint32_t hashPoint(const glm::vec3& p) {
-    uint32_t h = 2166136261u;
-    for (int k = 0; k < 3; ++k) {
-        uint32_t bits;
-        std::memcpy(&bits, &p[k], 4);
-        h = (h ^ bits) * 16777619u;
-    }
-    h ^= h >> 15;
-    h *= 0x2c1b3c6du;
-    h ^= h >> 12;
-    return h;
-}
-
-} // namespace
-
-template <typename Sink>
-void DirectLighting::traceSky(std::span<const SamplePoint> points, bool receiveShadows, SkyReceiver receiver,
-                              DirectStats& stats, Sink&& sink) const {
-    // q3map2's N suns of a dome, in their continuous form: E(n) = V · [(N − 1)/N · mean over elevation
-    // e ∈ [0, e_top] and azimuth φ ∈ [0, 2π) of max(0, n·ω) · visible(ω) + 1/N · max(0, n_z) · visible(+z)]
-    // on a surface; in the grid, which takes each sun whole, without the cosines. The mean is sampled on
-    // rows × columns strata of (e, φ) that tile the rectangle exactly (16 = 4 × 4, 32 = 8 × 4), over the
-    // highest e_top of the domes (a lower dome counts the samples below its own): on a surface jittered
-    // per point and stratum; in the grid at the strata's centres, a fixed rule like q3map2's own suns, so
-    // that the dominant direction of neighbouring cells does not jitter (against the shipped oacmpdm8
-    // grid, 7.7° mean direction error; jittered, 12.7°). Directions with n·ω ≤ 0 carry nothing and are
-    // not traced. The rays go out stratum by stratum over the points, so that a packet holds neighbouring
-    // points' rays within one stratum; the zenith's rays go last.
-    const bool surface = receiver == SkyReceiver::Surface;
-    const int n = std::max(lights_.skySamples, 1);
-    int columns = std::max(1, int(std::sqrt(float(n))));
-    while (n % columns != 0)
-        --columns;
-    const int rows = n / columns;
-    float top = 0.0f;
-    for (const SkyDome& sky : lights_.skies)
-        top = std::max(top, sky.topElevation());
-    // What a ring sample of weight 1 carries of each dome below that dome's top (the samples below it stand
-    // for its rings: n · e_top / top of them on average), and what the zenith's carries of all domes.
-    std::vector<glm::vec3> ringSample(lights_.skies.size());
-    glm::vec3 zenithColour(0.0f);
-    for (size_t d = 0; d < lights_.skies.size(); ++d) {
-        const SkyDome& sky = lights_.skies[d];
-        const float suns = float(sky.sunCount());
-        ringSample[d] =
-            sky.color * sky.value * ((suns - 1.0f) / suns * top / (sky.topElevation() * float(n)));
-        zenithColour += sky.color * sky.value / suns;
-    }
-    auto ringColour = [&](float elevation) {
-        glm::vec3 sum(0.0f);
-        for (size_t d = 0; d < lights_.skies.size(); ++d)
-            if (elevation < lights_.skies[d].topElevation()) sum += ringSample[d];
-        return sum;
-    };
-    struct Pending {
-        size_t point;
-        glm::vec3 dir;
-        glm::vec3 colour; // what the sample carries when the sky is in view
-    };
-    ShadowRay rays[RayTracer::kPacketSize];
-    Pending pending[RayTracer::kPacketSize];
-    int count = 0;
-    auto flush = [&] {
-        glm::vec3 t[RayTracer::kPacketSize];
-        tracer_.skyTransmission(rays, count, t);
-        for (int i = 0; i < count; ++i) {
-            const float visible = (t[i].x + t[i].y + t[i].z) / 3.0f;
-            if (visible > 0.0f) sink(pending[i].point, pending[i].dir, pending[i].colour * visible);
-        }
-        count = 0;
-    };
-    auto trace = [&](const glm::vec3& origin, const Pending& p) {
-        if (!receiveShadows) {
-            sink(p.point, p.dir, p.colour);
-            return;
-        }
-        ++stats.shadowRays;
-        rays[count] = {origin, p.dir, RayTracer::kSkyDistance};
-        pending[count] = p;
-        if (++count == RayTracer::kPacketSize) flush();
-    };
-    std::vector<uint32_t> hashes(points.size());
-    for (size_t k = 0; k < points.size(); ++k)
-        hashes[k] = hashPoint(points[k].position);
-    for (int stratum = 0; stratum < n; ++stratum) {
-        const int r = stratum / columns, c = stratum % columns;
-        for (size_t k = 0; k < points.size(); ++k) {
-            uint32_t h = hashes[k] ^ (uint32_t(stratum + 1) * 0x9E3779B9u);
-            h ^= h >> 16;
-            h *= 0x7feb352du;
-            h ^= h >> 15;
-            const float ju = surface ? float(h & 0xFFFFu) / 65536.0f : 0.5f;
-            const float jv = surface ? float(h >> 16) / 65536.0f : 0.5f;
-            const float elevation = top * (float(r) + ju) / float(rows);
-            const float azimuth = 6.2831853f * (float(c) + jv) / float(columns);
-            const float cosE = std::cos(elevation);
-            const glm::vec3 d(cosE * std::cos(azimuth), cosE * std::sin(azimuth), std::sin(elevation));
-            const float weight = surface ? glm::dot(points[k].normal, d) : 1.0f;
-            if (weight <= 0.0f) continue;
-            trace(points[k].position, {k, d, weight * ringColour(elevation)});
-        }
-    }
-    // The zenith's ray leans by 0.1°: a ray exactly along an axis can slip through the cracks between BSP
-    // faces one way in a packet and the other alone (trace_embree.cpp).
-    const glm::vec3 zenith = glm::normalize(glm::vec3(0.0012f, 0.0021f, 1.0f));
-    for (size_t k = 0; k < points.size(); ++k) {
-        const float weight = surface ? glm::dot(points[k].normal, zenith) : 1.0f;
-        if (weight > 0.0f) trace(points[k].position, {k, zenith, weight * zenithColour});
-    }
-    if (count > 0) flush();
-}
-
-std::vector<glm::vec3> DirectLighting::skyLight(std::span<const SamplePoint> points, bool receiveShadows,
-                                                DirectStats& stats) const {
-    std::vector<glm::vec3> out(points.size(), glm::vec3(0.0f));
-    traceSky(points, receiveShadows, SkyReceiver::Surface, stats,
-             [&](size_t k, const glm::vec3&, const glm::vec3& colour) { out[k] += colour; });
-    return out;
+    const float value = factor * light.value;
+    if (value <= lights_.areaCutoff) return glm::vec3(0.0f);
+    if (!receiveShadows) return light.color * value;
+    ++stats.shadowRays;
+    shadow(light.color * value, (target - point) / distance, distance - 0.1f);
+    return glm::vec3(0.0f);
 }
 
 glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const glm::vec3& normal) {
@@ -653,6 +561,54 @@ glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const g
     for (int step = 0; step < 4 && scene.insideSolid(p); ++step)
         p += normal * 2.0f;
     return p;
+}
+
+namespace {
+
+// q3map2's moves of a luxel's sample that is in solid, in (super)luxels along the grid's s and t, tried in
+// this order (MapSingleLuxel).
+constexpr float kLuxelNudges[8][2] = {{-0.5f, 0.0f}, {0.5f, 0.0f},  {0.0f, 0.5f}, {0.0f, -0.5f},
+                                      {-0.5f, 0.5f}, {0.5f, -0.5f}, {0.5f, 0.5f}, {-0.5f, -0.5f}};
+
+} // namespace
+
+std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid& g,
+                                            const std::vector<int>& clusters, const glm::vec3& onSurface,
+                                            const glm::vec3& normal, float luxelScale) {
+    const float offset = g.surface >= 0 ? scene.materials[size_t(g.surface)].sampleOffset : 1.0f;
+    glm::vec3 p = onSurface;
+    glm::vec3 s(0.0f), t(0.0f);
+    if (g.projectionAxis >= 0) {
+        // A planar grid: out along its projection axis, the moves along its luxel axes.
+        const int axis = g.projectionAxis;
+        p[axis] += g.planeNormal[axis] < 0.0f ? -offset : offset;
+        s = g.sVector * luxelScale;
+        t = g.tVector * luxelScale;
+    } else {
+        // A patch: out along the normal, the moves half a unit along two perpendiculars.
+        p += normal * offset;
+        s = glm::normalize(
+            glm::cross(normal, std::abs(normal.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0)));
+        t = glm::cross(normal, s);
+    }
+    const auto& vis = scene.bsp->visibility;
+    auto open = [&](const glm::vec3& q) -> std::optional<SamplePoint> {
+        if (!scene.hasClusters) {
+            if (scene.insideSolid(q)) return std::nullopt;
+            return SamplePoint{q, normal};
+        }
+        const int c = scene.openCluster(q);
+        if (c < 0) return std::nullopt;
+        bool seen = clusters.empty() || vis.empty();
+        for (size_t k = 0; k < clusters.size() && !seen; ++k)
+            seen = clusters[k] == c || vis.visible(c, clusters[k]);
+        if (!seen) return std::nullopt;
+        return SamplePoint{q, normal, c};
+    };
+    if (auto sample = open(p)) return sample;
+    for (const auto& nudge : kLuxelNudges)
+        if (auto sample = open(p + s * nudge[0] + t * nudge[1])) return sample;
+    return std::nullopt;
 }
 
 namespace {
@@ -672,48 +628,139 @@ glm::vec3 subLuxelPosition(const LuxelGrid& g, int i, int j, float du, float dv)
     return c + stepU * du + stepV * dv;
 }
 
-// The sample points of luxel (i, j), appended to `out`: its centre, or n×n ordered subsamples.
-void appendLuxelSamples(const Scene& scene, const LuxelGrid& g, int i, int j, int n,
-                        std::vector<SamplePoint>& out) {
+// The sample points of luxel (i, j), appended to `out`: its centre, or n×n ordered subsamples, each placed
+// by placeLuxelSample; one that finds no open space gets a zero normal (no sample).
+void appendLuxelSamples(const Scene& scene, const LuxelGrid& g, const std::vector<int>& clusters, int i,
+                        int j, int n, std::vector<SamplePoint>& out) {
     const glm::vec3 normal = g.normal[g.index(i, j)];
+    auto add = [&](const glm::vec3& onSurface) {
+        const auto p =
+            placeLuxelSample(scene, g, clusters, onSurface, normal, n <= 1 ? 1.0f : 1.0f / float(n));
+        out.push_back(p ? *p : SamplePoint{onSurface, glm::vec3(0.0f), -1});
+    };
     if (n <= 1) {
-        out.push_back({liftSamplePoint(scene, g.samplePosition[g.index(i, j)], normal), normal});
+        add(g.samplePosition[g.index(i, j)]);
         return;
     }
     for (int b = 0; b < n; ++b)
         for (int a = 0; a < n; ++a) {
             const float du = (float(a) + 0.5f) / float(n) - 0.5f;
             const float dv = (float(b) + 0.5f) / float(n) - 0.5f;
-            out.push_back({liftSamplePoint(scene, subLuxelPosition(g, i, j, du, dv), normal), normal});
+            add(subLuxelPosition(g, i, j, du, dv));
         }
 }
 
+} // namespace
+
+std::vector<std::array<int32_t, 4>> skyLattice(const LuxelGrid& g, const std::vector<size_t>& luxels,
+                                               size_t perLuxel, std::span<const SamplePoint> samples) {
+    std::vector<int32_t> slot(size_t(g.width) * size_t(g.height), -1);
+    for (size_t k = 0; k < luxels.size(); ++k)
+        slot[luxels[k]] = int32_t(k);
+    std::vector<std::array<int32_t, 4>> parents(samples.size(), {-1, -1, -1, -1});
+    for (size_t k = 0; k < luxels.size(); ++k) {
+        const int i = int(luxels[k] % size_t(g.width)), j = int(luxels[k] / size_t(g.width));
+        if (i % 2 == 0 && j % 2 == 0) continue;
+        std::array<std::pair<int, int>, 4> around{};
+        int count = 0;
+        if (j % 2 == 0) {
+            around = {{{i - 1, j}, {i + 1, j}}};
+            count = 2;
+        } else if (i % 2 == 0) {
+            around = {{{i, j - 1}, {i, j + 1}}};
+            count = 2;
+        } else {
+            around = {{{i - 1, j - 1}, {i + 1, j - 1}, {i - 1, j + 1}, {i + 1, j + 1}}};
+            count = 4;
+        }
+        std::array<int32_t, 4> found{-1, -1, -1, -1};
+        bool complete = true;
+        for (int q = 0; q < count && complete; ++q) {
+            const auto [a, b] = around[size_t(q)];
+            complete = a >= 0 && b >= 0 && a < g.width && b < g.height && slot[g.index(a, b)] >= 0;
+            if (complete) found[size_t(q)] = slot[g.index(a, b)];
+        }
+        if (!complete) continue;
+        const float expected = g.sampleSize * (count == 4 ? 1.4142f : 1.0f) * 1.5f;
+        for (size_t s = 0; s < perLuxel && complete; ++s) {
+            std::array<int32_t, 4> p{-1, -1, -1, -1};
+            for (int q = 0; q < count; ++q) {
+                p[size_t(q)] = int32_t(size_t(found[size_t(q)]) * perLuxel + s);
+                const SamplePoint &child = samples[k * perLuxel + s], &parent = samples[size_t(p[size_t(q)])];
+                complete = complete && glm::length(parent.position - child.position) <= expected &&
+                           glm::dot(parent.normal, child.normal) > 0.99f;
+            }
+            if (complete) parents[k * perLuxel + s] = p;
+        }
+    }
+    return parents;
+}
+
+namespace {
+
 // Lights the luxels `luxels` (indices into the grid) with n×n samples each, all of them in one pass so
-// that their shadow rays travel in packets; each luxel gets the mean of its samples.
+// that their shadow rays travel in packets; each luxel gets the mean of its samples in open space, and
+// is marked occluded where none is. `lattice`: the sun rays go over skyLattice (the whole grid's first
+// pass).
 void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std::vector<size_t>& luxels,
                    int n, const LightCandidates& candidates, bool receiveShadows,
-                   std::vector<glm::vec3>& light, DirectStats& stats) {
+                   std::vector<glm::vec3>& light, std::vector<uint8_t>& occluded, DirectStats& stats,
+                   bool lattice = false) {
     const size_t perLuxel = n <= 1 ? 1 : size_t(n) * size_t(n);
     std::vector<SamplePoint> samples;
     samples.reserve(luxels.size() * perLuxel);
+    const std::vector<int>& clusters = lighting.surfaceClusters(g.surface);
     for (size_t index : luxels)
-        appendLuxelSamples(lighting.scene(), g, int(index % size_t(g.width)), int(index / size_t(g.width)), n,
-                           samples);
+        appendLuxelSamples(lighting.scene(), g, clusters, int(index % size_t(g.width)),
+                           int(index / size_t(g.width)), n, samples);
     std::vector<glm::vec3> values(samples.size());
-    lighting.lightPoints(samples, candidates, receiveShadows, values, stats);
+    std::vector<std::array<int32_t, 4>> parents;
+    if (lattice && !candidates.suns.empty()) parents = skyLattice(g, luxels, perLuxel, samples);
+    lighting.lightPoints(samples, candidates, receiveShadows, values, stats, parents);
+    // A luxel takes the mean of its samples in open space; with none it is occluded.
     for (size_t k = 0; k < luxels.size(); ++k) {
         glm::vec3 sum(0.0f);
+        int valid = 0;
         for (size_t s = 0; s < perLuxel; ++s)
-            sum += values[k * perLuxel + s];
-        light[luxels[k]] = perLuxel == 1 ? sum : sum / float(perLuxel);
+            if (samples[k * perLuxel + s].normal != glm::vec3(0.0f)) {
+                sum += values[k * perLuxel + s];
+                ++valid;
+            }
+        light[luxels[k]] = valid > 0 ? sum / float(valid) : glm::vec3(0.0f);
+        occluded[luxels[k]] = valid == 0;
     }
 }
 
-void gaussianFilter(const LuxelGrid& g, std::vector<glm::vec3>& light) {
-    std::vector<glm::vec3> out(light.size());
+// q3map2's fill of occluded luxels: each takes the mean of the lit (not occluded) mapped luxels among its
+// eight neighbours, or stays black.
+void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std::vector<glm::vec3>& light) {
+    const std::vector<glm::vec3> lit = light;
     for (int j = 0; j < g.height; ++j)
         for (int i = 0; i < g.width; ++i) {
-            if (!g.mapped[g.index(i, j)]) {
+            if (!occluded[g.index(i, j)]) continue;
+            glm::vec3 sum(0.0f);
+            int count = 0;
+            for (int b = -1; b <= 1; ++b)
+                for (int a = -1; a <= 1; ++a) {
+                    const int x = i + a, y = j + b;
+                    if (x < 0 || y < 0 || x >= g.width || y >= g.height) continue;
+                    const size_t k = g.index(x, y);
+                    if (!g.mapped[k] || occluded[k]) continue;
+                    sum += lit[k];
+                    ++count;
+                }
+            light[g.index(i, j)] = count > 0 ? sum / float(count) : glm::vec3(0.0f);
+        }
+}
+
+// -filter: q3map2's 3×3 filter (weights 1, ½ and ¼ at the centre, edges and corners) over the lit mapped
+// luxels of the grid.
+void gaussianFilter(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std::vector<glm::vec3>& light) {
+    std::vector<glm::vec3> out(light.size());
+    auto usable = [&](size_t k) { return g.mapped[k] && !occluded[k]; };
+    for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i) {
+            if (!usable(g.index(i, j))) {
                 out[g.index(i, j)] = light[g.index(i, j)];
                 continue;
             }
@@ -722,7 +769,7 @@ void gaussianFilter(const LuxelGrid& g, std::vector<glm::vec3>& light) {
             for (int b = -1; b <= 1; ++b)
                 for (int a = -1; a <= 1; ++a) {
                     const int x = i + a, y = j + b;
-                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !g.mapped[g.index(x, y)]) continue;
+                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !usable(g.index(x, y))) continue;
                     const float w = float((2 - std::abs(a)) * (2 - std::abs(b)));
                     sum += light[g.index(x, y)] * w;
                     weight += w;
@@ -738,9 +785,61 @@ LuxelSettings luxelSettings(const LightOptions& options) {
     return {options.super, options.samples, options.filter};
 }
 
+namespace {
+
+// Luxels that differ from a neighbour by more than 2 units (shadow edges), for -samples.
+std::vector<size_t> luxelsToRefine(const LuxelGrid& g, const std::vector<glm::vec3>& light,
+                                   const std::vector<uint8_t>& occluded) {
+    std::vector<uint8_t> refine(light.size(), 0);
+    auto usable = [&](size_t k) { return g.mapped[k] && !occluded[k]; };
+    for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i) {
+            if (!usable(g.index(i, j))) continue;
+            const glm::vec3 c = light[g.index(i, j)];
+            for (auto [a, b] : {std::pair{1, 0}, std::pair{0, 1}}) {
+                const int x = i + a, y = j + b;
+                if (x >= g.width || y >= g.height || !usable(g.index(x, y))) continue;
+                const glm::vec3 d = glm::abs(light[g.index(x, y)] - c);
+                if (std::max({d.x, d.y, d.z}) > 2.0f) refine[g.index(i, j)] = refine[g.index(x, y)] = 1;
+            }
+        }
+    std::vector<size_t> out;
+    for (size_t index = 0; index < refine.size(); ++index)
+        if (refine[index]) out.push_back(index);
+    return out;
+}
+
+// One grid's direct light: its mapped luxels, then -samples' refinement, -filter, and the fill of the
+// occluded luxels from their neighbours.
+std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid& g,
+                                 const LuxelSettings& settings, LightmapDirectStats& st) {
+    const SurfaceMaterial& material = lighting.scene().materials[size_t(g.surface)];
+    std::vector<glm::vec3> light(size_t(g.width) * size_t(g.height), glm::vec3(0.0f));
+    std::vector<uint8_t> occluded(light.size(), 0);
+    const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
+    const int super = std::max(settings.super, 1);
+    std::vector<size_t> mapped;
+    for (size_t index = 0; index < light.size(); ++index)
+        if (g.mapped[index]) mapped.push_back(index);
+    st.luxels += mapped.size();
+    lightLuxelSet(lighting, g, mapped, super, candidates, material.receiveShadows, light, occluded, st.direct,
+                  /*lattice=*/true);
+    if (settings.samples > 1) {
+        const std::vector<size_t> refined = luxelsToRefine(g, light, occluded);
+        const int n = std::max(settings.samples, super);
+        st.adaptiveLuxels += refined.size();
+        lightLuxelSet(lighting, g, refined, n == super ? n + 1 : n, candidates, material.receiveShadows,
+                      light, occluded, st.direct);
+    }
+    if (settings.filter) gaussianFilter(g, occluded, light);
+    fillOccluded(g, occluded, light);
+    return light;
+}
+
+} // namespace
+
 LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& layout,
                        const LuxelSettings& settings, LightmapDirectStats& stats) {
-    const Scene& scene = lighting.scene();
     LuxelLight out;
     out.grids.resize(layout.grids.size());
     std::vector<LightmapDirectStats> perGrid(layout.grids.size());
@@ -748,48 +847,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
     tbb::parallel_for(tbb::blocked_range<size_t>(0, layout.grids.size(), 1),
                       [&](const tbb::blocked_range<size_t>& r) {
                           for (size_t gi = r.begin(); gi != r.end(); ++gi) {
-                              const LuxelGrid& g = layout.grids[gi];
-                              LightmapDirectStats& st = perGrid[gi];
-                              const SurfaceMaterial& material = scene.materials[size_t(g.surface)];
-                              std::vector<glm::vec3>& light = out.grids[gi];
-                              light.assign(size_t(g.width) * size_t(g.height), glm::vec3(0.0f));
-
-                              const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
-
-                              const int super = std::max(settings.super, 1);
-                              std::vector<size_t> mapped;
-                              for (size_t index = 0; index < light.size(); ++index)
-                                  if (g.mapped[index]) mapped.push_back(index);
-                              st.luxels += mapped.size();
-                              lightLuxelSet(lighting, g, mapped, super, candidates, material.receiveShadows,
-                                            light, st.direct);
-
-                              // Adaptive subsampling where a luxel differs from a neighbour by more than 2
-                              // units (shadow edges).
-                              if (settings.samples > 1) {
-                                  std::vector<uint8_t> refine(light.size(), 0);
-                                  for (int j = 0; j < g.height; ++j)
-                                      for (int i = 0; i < g.width; ++i) {
-                                          if (!g.mapped[g.index(i, j)]) continue;
-                                          const glm::vec3 c = light[g.index(i, j)];
-                                          for (auto [a, b] : {std::pair{1, 0}, std::pair{0, 1}}) {
-                                              const int x = i + a, y = j + b;
-                                              if (x >= g.width || y >= g.height || !g.mapped[g.index(x, y)])
-                                                  continue;
-                                              const glm::vec3 d = glm::abs(light[g.index(x, y)] - c);
-                                              if (std::max({d.x, d.y, d.z}) > 2.0f)
-                                                  refine[g.index(i, j)] = refine[g.index(x, y)] = 1;
-                                          }
-                                      }
-                                  const int n = std::max(settings.samples, super);
-                                  std::vector<size_t> refined;
-                                  for (size_t index = 0; index < refine.size(); ++index)
-                                      if (refine[index]) refined.push_back(index);
-                                  st.adaptiveLuxels += refined.size();
-                                  lightLuxelSet(lighting, g, refined, n == super ? n + 1 : n, candidates,
-                                                material.receiveShadows, light, st.direct);
-                              }
-                              if (settings.filter) gaussianFilter(g, light);
+                              out.grids[gi] = lightGrid(lighting, layout.grids[gi], settings, perGrid[gi]);
                               progress.advance();
                           }
                       });

@@ -3,7 +3,9 @@
 // subsampling at shadow edges, filtering).
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -36,14 +38,19 @@ struct DirectStats {
 // The lights that can reach one surface (or a point set): lists of indices into a LightSet.
 struct LightCandidates {
     std::vector<uint32_t> points;
-    std::vector<uint32_t> areas; // emitters (LightSet::emitters)
+    std::vector<uint32_t> areas; // area lights (LightSet::areas)
     std::vector<uint32_t> suns;
+    // The receiving surface is lit from both sides (its shader has cull none): lights behind it count,
+    // with |cosθ|, as q3map2 lights two-sided surfaces.
+    bool twoSided = false;
 };
 
 // A point to light: on (just off) a surface, with its unit normal.
 struct SamplePoint {
     glm::vec3 position{0.0f};
-    glm::vec3 normal{0.0f, 0.0f, 1.0f};
+    glm::vec3 normal{0.0f, 0.0f, 1.0f}; // (0, 0, 0): no sample (an occluded luxel's); it gets no light
+    int cluster = kClusterUnknown;      // its PVS cluster when the caller knows it
+    static constexpr int kClusterUnknown = -2;
 };
 
 class DirectLighting {
@@ -66,8 +73,13 @@ class DirectLighting {
                       bool receiveShadows, DirectStats& stats) const;
     // The same for many points at once (out[k] for points[k]), light by light: the shadow rays of
     // neighbouring points toward one light are traced as packets. Same values as lightAt per point.
+    // `skyParents` (optional, one entry per point): where a point's neighbours on a coarser lattice of the
+    // same surface are (indices into `points`, −1 for none). A sun's ray is traced from every point
+    // without parents; a point whose parents all see that sun alike takes their visibility without a ray
+    // (a sun's shadow is one hard edge, so only the points near it need their own; SkyLattice).
     void lightPoints(std::span<const SamplePoint> points, const LightCandidates& candidates,
-                     bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats) const;
+                     bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats,
+                     std::span<const std::array<int32_t, 4>> skyParents = {}) const;
 
     // One light's arrival at a point: the unit direction toward the light and the colour a surface
     // facing it would get, 0–255 linear units. One light may arrive in several parts (the near-field
@@ -78,9 +90,9 @@ class DirectLighting {
         glm::vec3 color;
     };
     // For the light grid and deluxe directions: every candidate light that reaches each of `points` (no
-    // surface: the receiver faces each light), shadow rays in packets. `nearField` false: an emitter's
-    // visibility is one shadow ray to its centre at any distance (the grid's 64-unit cells cannot show a
-    // penumbra; q3map2's grid traces one ray per light too). Deterministic order.
+    // surface: the receiver faces each light; an area light's form factor is taken facing its origin, as
+    // q3map2's grid does), shadow rays in packets. Deterministic order. (`nearField` has no effect: every
+    // area light is one shadow ray, near or far; it stays for the callers.)
     std::vector<LightArrival> lightArrivals(std::span<const glm::vec3> points,
                                             const LightCandidates& candidates, DirectStats& stats,
                                             bool nearField = true) const;
@@ -99,49 +111,48 @@ class DirectLighting {
     // Per surface: the PVS clusters of the leafs that hold it.
     const std::vector<int>& surfaceClusters(int surface) const { return surfaceClusters_[size_t(surface)]; }
 
-    // The sky domes' light at each point, 0–255 units: stratified rays over q3map2's sky directions that
-    // must reach a sky surface, traced in packets (see SkyDome).
-    std::vector<glm::vec3> skyLight(std::span<const SamplePoint> points, bool receiveShadows,
-                                    DirectStats& stats) const;
-
     // Point light, spot and linear falloff, without shadow: 0–255 units for a surface with cosθ = `cosTheta`.
     static float pointLightValue(const PointLight& light, const glm::vec3& point, float cosTheta,
                                  float distance, DirectStats* stats);
 
   private:
-    // The sky's samples at each point: sink(point index, direction, colour) for each one in view. A surface
-    // takes them with its normal's cosine; a grid cell takes each direction whole.
-    enum class SkyReceiver { Surface, GridCell };
-    template <typename Sink>
-    void traceSky(std::span<const SamplePoint> points, bool receiveShadows, SkyReceiver receiver,
-                  DirectStats& stats, Sink&& sink) const;
-    // A near-field piece of an emitter: where its shadow ray goes and its share of the form factor.
-    struct NearFieldPiece {
-        glm::vec3 centre;
-        float weight;
-    };
-    // Per-thread scratch space of emitterTerms.
-    struct EmitterScratch {
-        std::vector<NearFieldPiece> pieces;
-        std::vector<uint8_t> triangleClass; // see pointToFacingTrianglesFormFactor
-    };
-    // The light of one point light / emitter at a point, split in two: the return value needs no shadow
-    // ray; each shadowed part is handed to shadow(weight, unitDirection, distance), to be multiplied by
-    // the transmission along that ray (traced at once or in a packet).
+    // The suns' part of lightPoints (see skyParents there); clusters[k]: points[k]'s PVS cluster.
+    void lightSuns(std::span<const SamplePoint> points, std::span<const int> clusters,
+                   const LightCandidates& candidates, bool receiveShadows, std::span<glm::vec3> out,
+                   DirectStats& stats, std::span<const std::array<int32_t, 4>> skyParents) const;
+    // The light of one point light / area light at a point, split in two: the return value needs no
+    // shadow ray; each shadowed part is handed to shadow(weight, unitDirection, distance), to be
+    // multiplied by the transmission along that ray (traced at once or in a packet). `normal` nullptr: a
+    // grid cell, facing the light.
     template <typename Shadow>
     glm::vec3 pointLightTerms(const PointLight& light, const glm::vec3& point, const glm::vec3* normal,
-                              int cluster, bool receiveShadows, DirectStats& stats, Shadow&& shadow) const;
+                              int cluster, bool twoSided, bool receiveShadows, DirectStats& stats,
+                              Shadow&& shadow) const;
     template <typename Shadow>
-    glm::vec3 emitterTerms(const AreaEmitter& emitter, const glm::vec3& point, const glm::vec3* normal,
-                           int cluster, bool receiveShadows, DirectStats& stats, bool nearField,
-                           EmitterScratch& scratch, Shadow&& shadow) const;
+    glm::vec3 areaLightTerms(const AreaLight& light, const glm::vec3& point, const glm::vec3* normal,
+                             int cluster, bool twoSided, bool receiveShadows, DirectStats& stats,
+                             Shadow&& shadow) const;
 
     const Scene& scene_;
     const LightSet& lights_;
     const RayTracer& tracer_;
     std::vector<std::vector<int>> surfaceClusters_;
-    bool anySky_ = false;
+    // Per PVS cluster: 1 when a sky surface is potentially visible from it (empty: no culling).
+    std::vector<uint8_t> clusterSeesSky_;
+    bool seesSky(int cluster) const;
 };
+
+// The sun rays' lattice over a grid's luxels, the `skyParents` of DirectLighting::lightPoints for
+// `samples`, perLuxel of them per luxel of `luxels` (indices into the grid), in that order. The luxels at
+// even (i, j) trace every sun; the others take the visibility of the two (one odd coordinate) or four
+// (both odd) lattice luxels around them where those agree, and trace where they differ: a sun's shadow
+// is a hard edge, so only the luxels along it need their own rays. An occluder whose shadow falls wholly
+// between lattice luxels (under two luxels wide) is missed for that sun, one of q3map2's 197 at
+// iterations 8, ≈ 0.5 % of the sky each. A parent must be a luxel of the list with its sample within
+// 1.5 × the expected distance and its normal within 8° (luxels pushed out of a wall sample elsewhere);
+// subsample s of a luxel pairs with subsample s of its parents.
+std::vector<std::array<int32_t, 4>> skyLattice(const LuxelGrid& g, const std::vector<size_t>& luxels,
+                                               size_t perLuxel, std::span<const SamplePoint> samples);
 
 // Per luxel light of every grid (same order as layout.grids), 0–255 linear units, direct light only.
 struct LuxelLight {
@@ -172,6 +183,17 @@ constexpr float kSampleOffset = 0.5f;
 // Sample point for a surface point: pushed off along the normal, and further out of solid when it falls
 // inside a brush (up to 8 units).
 glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const glm::vec3& normal);
+
+// Where a luxel's light is gathered, as q3map2 places it (MapSingleLuxel): the material's sample offset
+// (q3map_lightmapSampleOffset, 1 unit) out from `onSurface`, along the grid's projection axis for a planar
+// grid and along `normal` for a patch. Where that is in solid (inside a world brush, in no PVS cluster,
+// or in a cluster that none of `clusters`, the surface's, sees), the first of q3map2's eight moves of half
+// a luxel (× luxelScale for supersamples; half a unit on patches) in the plane that lands in open space;
+// nullopt when none does: q3map2's occluded luxel, which takes its lit neighbours' mean afterwards. The
+// sample comes with its PVS cluster.
+std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid& g,
+                                            const std::vector<int>& clusters, const glm::vec3& onSurface,
+                                            const glm::vec3& normal, float luxelScale);
 
 // The vertex passes (vertex-lit surfaces' dirt, floodlight, bounce): calls visit(vertex, point, normal)
 // for every vertex of each surface `include(surfaceIndex)` accepts, with its unit normal (+z where the

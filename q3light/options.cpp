@@ -188,15 +188,8 @@ LightOptions& LightOptions::operator=(const LightOptions& other) {
 
 QualityTier qualityTier(const LightOptions& o) {
     QualityTier t;
-    if (o.faster) {
-        t.cutoff = 0.5f;
-        t.skySamples = 8;
-        t.nearFieldSplit = 1.0f;
-        t.gatherRays = 32;
-    } else if (o.fast) {
-        t.cutoff = 0.25f;
-        t.skySamples = 16;
-        t.nearFieldSplit = 1.0f;
+    if (o.fast || o.faster) {
+        t.cutoff = 1.0f;
         t.gatherRays = 32;
     }
     return t;

@@ -508,10 +508,10 @@ inline bool externalLightmaps(const LightOptions& o) {
 
 // What -fast and -faster change beyond the option defaults they set (resolved here only).
 struct QualityTier {
-    float cutoff = 0.05f;        // contributions under this (0–255 units) are skipped
-    int skySamples = 32;         // rays per sample point for sky domes
-    float nearFieldSplit = 2.0f; // area-light pieces split while nearer than this many radii
-    int gatherRays = 64;         // radiosity gather rays per patch
+    // Point and area contributions at or under this (0–255 units) are dropped: q3map2's falloff
+    // tolerance (1.0) with -fast or -faster; without, q3light keeps a small cut-off of its own for speed.
+    float cutoff = 0.05f;
+    int gatherRays = 64; // radiosity gather rays per patch
 };
 QualityTier qualityTier(const LightOptions& options);
 

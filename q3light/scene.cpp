@@ -1,9 +1,12 @@
 #include "q3light/scene.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <set>
+#include <span>
 
 #include <tbb/parallel_for.h>
 
@@ -122,21 +125,36 @@ bool Scene::outsideClusters(const glm::vec3& point) const {
     return hasClusters && clusterAt(point) < 0;
 }
 
-bool Scene::insideSolid(const glm::vec3& point) const {
-    const int leaf = leafAt(point);
-    if (leaf < 0) return false;
-    const bsp::Leaf& l = bsp->leafs[size_t(leaf)];
+namespace {
+
+// True when `point` lies inside one of the solid brushes listed by leaf `l`.
+bool insideLeafBrush(const bsp::Bsp& bsp, const bsp::Leaf& l, const glm::vec3& point) {
     for (int k = 0; k < l.numLeafBrushes; ++k) {
-        const bsp::Brush& b = bsp->brushes[size_t(bsp->leafBrushes[size_t(l.firstLeafBrush + k)])];
-        if (!(bsp->shaders[size_t(b.shaderNum)].contentFlags & flags::ContentsSolid)) continue;
+        const bsp::Brush& b = bsp.brushes[size_t(bsp.leafBrushes[size_t(l.firstLeafBrush + k)])];
+        if (!(bsp.shaders[size_t(b.shaderNum)].contentFlags & flags::ContentsSolid)) continue;
         bool inside = true;
         for (int s = 0; s < b.numSides && inside; ++s) {
-            const bsp::Plane& p = bsp->planes[size_t(bsp->brushSides[size_t(b.firstSide + s)].planeNum)];
+            const bsp::Plane& p = bsp.planes[size_t(bsp.brushSides[size_t(b.firstSide + s)].planeNum)];
             inside = p.normal[0] * point.x + p.normal[1] * point.y + p.normal[2] * point.z - p.dist < -0.01f;
         }
         if (inside) return true;
     }
     return false;
+}
+
+} // namespace
+
+int Scene::openCluster(const glm::vec3& point) const {
+    const int leaf = leafAt(point);
+    if (leaf < 0) return -1;
+    const bsp::Leaf& l = bsp->leafs[size_t(leaf)];
+    return l.cluster < 0 || insideLeafBrush(*bsp, l, point) ? -1 : l.cluster;
+}
+
+bool Scene::insideSolid(const glm::vec3& point) const {
+    const int leaf = leafAt(point);
+    if (leaf < 0) return false;
+    return insideLeafBrush(*bsp, bsp->leafs[size_t(leaf)], point);
 }
 
 SceneSettings sceneSettings(const LightOptions& options) {
@@ -248,9 +266,13 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         m.model = surfaceModel[i];
         const int sf = m.surfaceFlags;
         m.sky = sf & flags::SurfSky;
-        m.alphaShadow = sf & flags::SurfAlphaShadow;
-        m.lightFilter = sf & flags::SurfLightFilter;
-        m.translucent = (m.contentFlags & flags::ContentsTranslucent) || m.alphaShadow || m.lightFilter ||
+        // alphashadow, lightfilter and trans are compile-time surfaceparms: q3map2's BSP stage writes no
+        // game flag for them, so the light stage reads them from the shader script, as q3map2's does.
+        auto parm = [&](std::string_view name) { return m.shader && m.shader->hasSurfaceParm(name); };
+        m.alphaShadow = (sf & flags::SurfAlphaShadow) || parm("alphashadow");
+        m.lightFilter = (sf & flags::SurfLightFilter) || parm("lightfilter");
+        m.translucent = (m.contentFlags & flags::ContentsTranslucent) || parm("trans") || m.alphaShadow ||
+                        m.lightFilter ||
                         (m.contentFlags & (flags::ContentsWater | flags::ContentsFog | flags::ContentsSlime |
                                            flags::ContentsLava));
         const bool drawable = surface.surfaceType == bsp::SurfacePlanar ||
@@ -301,6 +323,29 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
             }
             if (m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f)
                 m.lightSubdivide = *m.shader->lightSubdivide;
+            if (const bsp::ShaderDirective* offset = m.shader->find("q3map_lightmapsampleoffset");
+                offset && !offset->args.empty())
+                m.sampleOffset = std::strtof(offset->args[0].c_str(), nullptr);
+            if (const bsp::ShaderDirective* cull = m.shader->find("cull"); cull && !cull->args.empty()) {
+                std::string mode = cull->args[0];
+                std::transform(mode.begin(), mode.end(), mode.begin(),
+                               [](unsigned char c) { return std::tolower(c); });
+                m.twoSided = mode == "none" || mode == "disable" || mode == "twosided";
+            }
+        }
+        m.twoSided = m.twoSided || (m.contentFlags & flags::ContentsFog) || parm("fog");
+        // q3map2 tessellates a patch 2^(k+1) segments per subpatch, k = 0..3 by its longest curve over
+        // 128, 256, 512 units (IterationsForCurve with its 8 patch subdivisions).
+        if (surface.surfaceType == bsp::SurfacePatch) {
+            float longest = extra && extra->longestCurve ? *extra->longestCurve : 0.0f;
+            if (longest <= 0.0f && surface.patchWidth >= 3 && surface.patchHeight >= 3) {
+                const glm::vec2 arcs = patchArcLengths(
+                    std::span(bsp.drawVerts.data() + surface.firstVert, size_t(surface.numVerts)),
+                    surface.patchWidth, surface.patchHeight);
+                longest = std::max(arcs.x, arcs.y);
+            }
+            while (m.patchIterations < 3 && 128.0f * float(1 << m.patchIterations) < longest)
+                ++m.patchIterations;
         }
         m.backsplashFraction = settings.backsplashFraction;
         m.backsplashDistance = settings.backsplashDistance;
@@ -329,6 +374,34 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
             }
             scene.filterTextureOfSurface[i] = it->second;
         }
+    }
+
+    // Sky domes take their suns' colours from the sky box's images, as q3map2 does by default.
+    for (const SurfaceMaterial& m : scene.materials) {
+        if (!m.sky || !m.shader || !m.shader->skyLight || scene.skyProbes.count(m.shader)) continue;
+        const bsp::ShaderDirective* parms = m.shader->find("skyparms");
+        if (!parms || parms->args.empty() || parms->args[0] == "-" || parms->args[0] == "full") continue;
+        // The six faces decoded in parallel (a sky box is often 6 × 1024², the scene phase's largest cost).
+        std::array<std::optional<bsp::Image>, 6> faces;
+        const char* suffixes[6] = {"_lf", "_rt", "_ft", "_bk", "_up", "_dn"};
+        std::array<std::string, 6> errors;
+        tbb::parallel_for(size_t(0), size_t(6), [&](size_t f) {
+            try {
+                faces[f] = bsp::loadTexture(fs, parms->args[0] + suffixes[f]);
+            } catch (const bsp::FormatError& e) {
+                errors[f] = e.what();
+            }
+        });
+        for (size_t f = 0; f < 6; ++f) {
+            if (!errors[f].empty()) spdlog::warn("{}", errors[f]);
+            if (!faces[f]) {
+                spdlog::warn(
+                    "{}: sky shader {}: image {}{} not found; its sky light takes the shader's colour",
+                    settings.bspPath, m.shaderName, parms->args[0], suffixes[f]);
+                break;
+            }
+        }
+        if (auto probes = SkyProbes::fromImages(faces)) scene.skyProbes.emplace(m.shader, std::move(*probes));
     }
 
     // Occluders from the drawn surfaces.

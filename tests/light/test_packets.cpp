@@ -121,7 +121,7 @@ TEST(Packets, BatchedLightEqualsPointByPointOnOacmpdm8) {
     q3test::LoadedMap m = q3test::loadOpenArenaMap(bspPath, {"-fast"});
     const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
     ASSERT_GT(m.lights.points.size(), 10u);
-    ASSERT_GT(m.lights.emitters.size(), 10u);
+    ASSERT_GT(m.lights.areas.size(), 10u);
 
     // Packets and single rays may disagree on degenerate rays only (axis-parallel rays through the
     // T-junction cracks between BSP faces: trace_embree.cpp), a handful in millions: so almost every
@@ -251,45 +251,95 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidOrBeyondTheHullAreBlack) 
 
 namespace {
 
-// The near-field pieces come from trees precomputed per emitter triangle (LightSet::emitterPieces), and
-// past a tree's budget from the same bisection done per point: both give the same pieces (the same
-// shadow rays, weights and order), so lighting a room with every tree cut to
-// its root must give the same luxels, bit for bit, as with the full trees. furnace_white: its 512²
-// ceiling lamp has the whole room in its near field.
-TEST(Packets, PrecomputedPieceTreesGiveThePiecesOfTheSplitPerPoint) {
-    q3test::LoadedMap m = q3test::loadTestMap("furnace_white", {"-backsplash", "0", "0"});
-    // A fine q3map_lightSubdivide: deep trees, and past their budget the split per point.
-    for (q3l::SurfaceMaterial& material : m.scene->materials)
-        material.lightSubdivide = 4.0f;
-    m.lights = q3l::createLights(*m.scene, q3l::lightSettings(m.options));
-    ASSERT_FALSE(m.lights.emitters.empty());
-    size_t precomputed = 0;
-    for (const q3l::EmitterPiece& p : m.lights.emitterPieces)
-        precomputed += p.child >= 0;
-    ASSERT_GT(precomputed, 0u) << "the lamp must be large enough to have a tree";
-    q3l::LightSet rootsOnly = m.lights;
-    for (q3l::EmitterPiece& p : rootsOnly.emitterPieces)
-        p.child = -1;
+// The sun rays' two savings on oacmpdm8's sky dome (197 suns): the PVS (clusters that see no sky surface
+// trace no sun rays) changes nothing, and the lattice (skyLattice: half the luxels in each direction take
+// their lattice neighbours' visibility where those agree) changes the sky light little, on the mean and
+// per luxel, for a third of the rays.
+TEST(Packets, SunRaysSkipWhatTheyCanOnOacmpdm8) {
+    const std::filesystem::path dir = q3test::tempDir("packets_sky");
+    const std::string bspPath = (dir / "oacmpdm8.bsp").string();
+    {
+        bsp::Bsp unlit = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm8.bsp"), "oacmpdm8");
+        q3test::makeUnlit(unlit);
+        bsp::writeBspAtomic(unlit, bspPath);
+        const std::vector<uint8_t> map = q3test::readOpenArena("sources/maps/oacmpdm8.map");
+        std::ofstream((dir / "oacmpdm8.map").string(), std::ios::binary)
+            .write(reinterpret_cast<const char*>(map.data()), std::streamsize(map.size()));
+    }
+    q3test::LoadedMap m = q3test::loadOpenArenaMap(bspPath, {"-fast"});
+    ASSERT_EQ(m.lights.suns.size(), 197u);
+    m.lights.points.clear();
+    m.lights.areas.clear();
+    const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
+    bsp::Bsp withoutVis = *m.bsp;
+    withoutVis.visibility = {};
+    q3l::Scene sceneWithoutVis = *m.scene;
+    sceneWithoutVis.bsp = &withoutVis;
+    const q3l::DirectLighting everywhere(sceneWithoutVis, m.lights, *m.tracer);
 
-    auto light = [&](const q3l::LightSet& lights) {
-        const q3l::DirectLighting direct(*m.scene, lights, *m.tracer);
-        q3l::LightmapDirectStats stats;
-        return std::make_pair(q3l::lightLuxels(direct, m.layout, q3l::luxelSettings(m.options), stats), stats.direct.shadowRays);
-    };
-    const auto [full, fullRays] = light(m.lights);
-    const auto [cut, cutRays] = light(rootsOnly);
-    EXPECT_EQ(fullRays, cutRays);
-    size_t luxels = 0;
-    for (size_t g = 0; g < full.grids.size(); ++g)
-        for (size_t k = 0; k < full.grids[g].size(); ++k) {
-            ASSERT_EQ(full.grids[g][k], cut.grids[g][k]) << "grid " << g << " luxel " << k;
-            ++luxels;
+    size_t compared = 0, off = 0, rays = 0, latticeRays = 0, pvsDiffer = 0;
+    double sum = 0, sumDifference = 0;
+    for (size_t gi = 0; gi < m.layout.grids.size(); gi += 3) {
+        const q3l::LuxelGrid& g = m.layout.grids[gi];
+        std::vector<size_t> luxels;
+        std::vector<q3l::SamplePoint> points;
+        for (size_t k = 0; k < g.position.size(); ++k)
+            if (g.mapped[k]) {
+                luxels.push_back(k);
+                points.push_back(
+                    {q3l::liftSamplePoint(*m.scene, g.samplePosition[k], g.normal[k]), g.normal[k]});
+            }
+        const auto parents = q3l::skyLattice(g, luxels, 1, points);
+        std::vector<glm::vec3> full(points.size()), lattice(points.size()), noVis(points.size());
+        q3l::DirectStats fullStats, latticeStats, noVisStats;
+        const q3l::LightCandidates all = lighting.allLights();
+        lighting.lightPoints(points, all, true, full, fullStats);
+        lighting.lightPoints(points, all, true, lattice, latticeStats, parents);
+        everywhere.lightPoints(points, all, true, noVis, noVisStats);
+        rays += fullStats.shadowRays;
+        latticeRays += latticeStats.shadowRays;
+        for (size_t k = 0; k < points.size(); ++k) {
+            pvsDiffer += full[k] != noVis[k];
+            const float d = std::abs(lattice[k].x - full[k].x);
+            off += d > 2.0f;
+            sum += full[k].x;
+            sumDifference += lattice[k].x - full[k].x;
+            ++compared;
         }
-    std::printf("%zu precomputed pieces; %zu luxels equal; %llu shadow rays\n", precomputed, luxels,
-                static_cast<unsigned long long>(fullRays));
-    // Many rays per luxel: the near field was split into pieces, deeper than the trees go.
-    EXPECT_GT(precomputed, size_t(q3l::kPrecomputedPiecesPerTriangle) / 4);
-    EXPECT_GT(size_t(fullRays), 10 * luxels);
+    }
+    std::printf("%zu luxels: lattice %zu of %zu rays, mean difference %+.3f (of %.1f), %zu off by > 2\n",
+                compared, latticeRays, rays, sumDifference / double(compared), sum / double(compared), off);
+    EXPECT_GT(compared, 10000u);
+    EXPECT_EQ(pvsDiffer, 0u);
+    EXPECT_LT(latticeRays, rays / 2);
+    EXPECT_LT(std::abs(sumDifference) / double(compared), 0.05);
+    EXPECT_LE(off, compared / 200);
+}
+
+} // namespace
+
+namespace {
+
+// q3map2 ignores what a luxel's shadow ray meets within 1.5 units of its start (its inhibit radius): a
+// thin plate 1.2 units above a sample does not shadow it; 2 units above it does.
+TEST(Packets, ShadowRaysIgnoreTheFirstUnitAndAHalf) {
+    q3test::SyntheticScene synthetic;
+    synthetic.addRectangle({-64, -64, 10}, {64, 64, 10}, {0, 0, -1}); // a plate, open to both sides
+    synthetic.finish();
+    q3l::LightSet lights;
+    lights.cutoff = 0.0f;
+    q3l::PointLight light;
+    light.origin = {0, 0, 200};
+    light.photons = 300.0f * 7500.0f;
+    light.envelope = 1e9f;
+    lights.points.push_back(light);
+    const q3l::DirectLighting direct(*synthetic.scene, lights, *synthetic.tracer);
+    const std::vector<q3l::SamplePoint> points = {{{0, 0, 8.8f}, {0, 0, 1}}, {{0, 0, 8.0f}, {0, 0, 1}}};
+    std::vector<glm::vec3> out(points.size());
+    q3l::DirectStats stats;
+    direct.lightPoints(points, direct.allLights(), true, out, stats);
+    EXPECT_NEAR(out[0].x, 300.0f * 7500.0f / (191.2f * 191.2f), 0.01f);
+    EXPECT_EQ(out[1].x, 0.0f);
 }
 
 } // namespace
