@@ -23,8 +23,9 @@ std::array<uint8_t, 3> ColourPipeline::toBytes(glm::vec3 light, float brightness
     }
     std::array<uint8_t, 3> out;
     for (int k = 0; k < 3; ++k) {
+        // Truncated, not rounded, as q3map2's ColorToBytes converts: a byte b holds [b, b + 1).
         const float v = std::clamp(c[k] / compensate, 0.0f, 255.0f);
-        out[size_t(k)] = uint8_t(std::lround(v));
+        out[size_t(k)] = uint8_t(v);
     }
     return out;
 }

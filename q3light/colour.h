@@ -4,7 +4,7 @@
 //   exposure > 0:  c ← 255 · (1 − e^(−c/exposure)) per channel;  else: c ← c · 255 / max(c) when max(c) > 255
 //                                            (the clamp keeps the hue)
 //   c ← c / compensate                       -compensate
-//   byte ← round(c), clamped to 0..255
+//   byte ← trunc(c), clamped to 0..255      (q3map2 truncates)
 #pragma once
 
 #include <array>

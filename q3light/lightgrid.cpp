@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/constants.hpp>
@@ -12,10 +13,41 @@
 
 namespace q3l {
 
+namespace {
+
+// Content and surface flags whose surfaceparms make a brush translucent to q3map2's light stage (its
+// C_TRANSLUCENT: trans, areaportal, origin, trigger, the liquids, the clips, nodrop, clusterportal,
+// donotenter, botclip, alphashadow, lightfilter). Such a brush does not close a grid point.
+constexpr int32_t kTranslucentContents = 0x20000000 /* trans */ | 0x8000 /* areaportal */ |
+                                         0x1000000 /* origin */ | 0x40000000 /* trigger */ | 0x8 | 0x10 |
+                                         0x20 /* lava, slime, water */ | 0x10000 | 0x20000 /* clips */ |
+                                         int32_t(0x80000000u) /* nodrop */ | 0x100000 /* clusterportal */ |
+                                         0x200000 /* donotenter */ | 0x400000 /* botclip */;
+constexpr int32_t kTranslucentSurfaces = 0x10000 /* alphashadow */ | 0x8000 /* lightfilter */;
+
+// Points within this distance of a node's plane go down the front side first (q3map2's PointInLeafNum).
+constexpr double kPlaneBand = 0.1;
+// Nudged points must lie this far inside open space (q3map2's VERTEX_EPSILON, as it uses for them).
+constexpr float kNudgedEpsilon = -0.125f;
+constexpr int kNudgeTries = 200;
+
+// A uniform number in [0, 1) from a 64-bit key (splitmix64's finaliser).
+float hashUnit(uint64_t key) {
+    key += 0x9e3779b97f4a7c15ull;
+    key = (key ^ (key >> 30)) * 0xbf58476d1ce4e5b9ull;
+    key = (key ^ (key >> 27)) * 0x94d049bb133111ebull;
+    key ^= key >> 31;
+    return float(key >> 40) * (1.0f / 16777216.0f);
+}
+
+} // namespace
+
 GridDimensions gridDimensions(const glm::vec3& worldMins, const glm::vec3& worldMaxs, glm::vec3 gridSize) {
     GridDimensions d;
-    d.size = gridSize;
-    for (;;) {
+    for (int a = 0; a < 3; ++a)
+        d.size[a] = std::max(8.0f, std::floor(gridSize[a]));
+    d.grown = d.size != gridSize;
+    for (int axis = 0;; axis = (axis + 1) % 3) {
         for (int a = 0; a < 3; ++a) {
             const float lo = std::ceil(worldMins[a] / d.size[a]);
             const float hi = std::floor(worldMaxs[a] / d.size[a]);
@@ -23,57 +55,192 @@ GridDimensions gridDimensions(const glm::vec3& worldMins, const glm::vec3& world
             d.counts[a] = std::max(int(hi - lo) + 1, 1);
         }
         if (d.total() <= kMaxGridPoints) return d;
-        d.size *= 1.1f;
+        d.size[axis] += 16.0f;
         d.grown = true;
     }
 }
 
+GridSampleSpace::GridSampleSpace(const bsp::Bsp& bsp) : bsp_(bsp), opaqueBrush_(bsp.brushes.size(), 0) {
+    for (const bsp::Leaf& leaf : bsp.leafs)
+        if (leaf.cluster >= 0) hasClusters_ = true;
+    if (bsp.models.empty()) return;
+    const bsp::Model& world = bsp.models[0];
+    for (int b = world.firstBrush; b < world.firstBrush + world.numBrushes; ++b) {
+        if (b < 0 || size_t(b) >= bsp.brushes.size()) continue;
+        const bsp::Brush& brush = bsp.brushes[size_t(b)];
+        bool translucent = false;
+        for (int s = 0; s < brush.numSides && !translucent; ++s) {
+            const int shader = bsp.brushSides[size_t(brush.firstSide + s)].shaderNum;
+            if (shader < 0 || size_t(shader) >= bsp.shaders.size()) continue;
+            const bsp::Shader& record = bsp.shaders[size_t(shader)];
+            translucent =
+                (record.contentFlags & kTranslucentContents) || (record.surfaceFlags & kTranslucentSurfaces);
+        }
+        opaqueBrush_[size_t(b)] = !translucent;
+    }
+}
+
+int GridSampleSpace::leafAt(const glm::dvec3& p, int node) const {
+    // Bounded walk: a validated tree has indices in range; a cyclic one must not hang.
+    for (size_t steps = 0; steps <= bsp_.nodes.size(); ++steps) {
+        if (node < 0) return -node - 1;
+        const bsp::Node& n = bsp_.nodes[size_t(node)];
+        const bsp::Plane& plane = bsp_.planes[size_t(n.planeNum)];
+        const double d = double(plane.normal[0]) * p.x + double(plane.normal[1]) * p.y +
+                         double(plane.normal[2]) * p.z - double(plane.dist);
+        if (d > kPlaneBand) {
+            node = n.children[0];
+        } else if (d < -kPlaneBand) {
+            node = n.children[1];
+        } else {
+            // On the plane: the front side's leaf unless it is solid.
+            const int front = leafAt(p, n.children[0]);
+            if (front >= 0 && bsp_.leafs[size_t(front)].cluster != -1) return front;
+            node = n.children[1];
+        }
+    }
+    return -1;
+}
+
+int GridSampleSpace::openCluster(const glm::vec3& point, float epsilon) const {
+    const glm::dvec3 p(point);
+    const int leafIndex = bsp_.nodes.empty() ? (bsp_.leafs.empty() ? -1 : 0) : leafAt(p, 0);
+    if (leafIndex < 0) return -1;
+    const bsp::Leaf& leaf = bsp_.leafs[size_t(leafIndex)];
+    const int cluster = hasClusters_ ? leaf.cluster : 0;
+    if (cluster < 0) return -1;
+    for (int k = 0; k < leaf.numLeafBrushes; ++k) {
+        const int b = bsp_.leafBrushes[size_t(leaf.firstLeafBrush + k)];
+        if (b < 0 || size_t(b) >= opaqueBrush_.size() || !opaqueBrush_[size_t(b)]) continue;
+        const bsp::Brush& brush = bsp_.brushes[size_t(b)];
+        bool inside = true;
+        for (int s = 0; s < brush.numSides && inside; ++s) {
+            const bsp::Plane& plane =
+                bsp_.planes[size_t(bsp_.brushSides[size_t(brush.firstSide + s)].planeNum)];
+            const double d = double(plane.normal[0]) * p.x + double(plane.normal[1]) * p.y +
+                             double(plane.normal[2]) * p.z - double(plane.dist);
+            inside = d <= double(epsilon);
+        }
+        if (inside) return -1;
+    }
+    return cluster;
+}
+
+bool GridSampleSpace::samplePoint(size_t cellIndex, const glm::vec3& corner, const glm::vec3& size,
+                                  glm::vec3& out) const {
+    if (openCluster(corner, 0.0f) >= 0) {
+        out = corner;
+        return true;
+    }
+    // The box of the tries grows from nothing to the whole cell (±size/2) in equal steps.
+    for (int n = 1; n <= kNudgeTries; ++n) {
+        const float step = float(n) / float(kNudgeTries);
+        glm::vec3 p = corner;
+        for (int a = 0; a < 3; ++a)
+            p[a] += step *
+                    (hashUnit((uint64_t(cellIndex) * kNudgeTries + uint64_t(n)) * 3 + uint64_t(a)) - 0.5f) *
+                    size[a];
+        if (openCluster(p, kNudgedEpsilon) >= 0) {
+            out = p;
+            return true;
+        }
+    }
+    return false;
+}
+
+namespace {
+
+// Point lights by exact position: a light standing on a cell's sample point.
+using PositionKey = std::array<float, 3>;
+std::map<PositionKey, std::vector<uint32_t>> pointLightsByPosition(const LightSet& lights) {
+    std::map<PositionKey, std::vector<uint32_t>> out;
+    for (uint32_t i = 0; i < lights.points.size(); ++i) {
+        const glm::vec3& o = lights.points[i].origin;
+        out[{o.x, o.y, o.z}].push_back(i);
+    }
+    return out;
+}
+
+// The light of point lights standing exactly on `point`: q3map2 takes it at its 16-unit minimum distance,
+// from no direction (the zero vector), so it all goes to the ambient part. Spotlights give nothing there.
+glm::vec3 coincidentLight(const std::map<PositionKey, std::vector<uint32_t>>& byPosition,
+                          const LightSet& lights, const glm::vec3& point) {
+    const auto it = byPosition.find({point.x, point.y, point.z});
+    if (it == byPosition.end()) return glm::vec3(0.0f);
+    glm::vec3 sum(0.0f);
+    for (uint32_t i : it->second) {
+        const PointLight& light = lights.points[i];
+        sum += light.color * DirectLighting::pointLightValue(light, point, 1.0f, 16.0f, nullptr);
+    }
+    return sum;
+}
+
+// Splits one cell's arrivals (first..last in `order`) into directed and ambient parts (lightgrid.h), plus
+// `undirected` light that arrives from no direction.
+GridCellLight splitCell(const std::vector<DirectLighting::LightArrival>& arrivals, const size_t* order,
+                        size_t count, const glm::vec3& undirected, const GridSettings& settings) {
+    GridCellLight cell;
+    cell.open = true;
+    glm::vec3 weighted(0.0f);
+    for (size_t i = 0; i < count; ++i) {
+        const auto& c = arrivals[order[i]];
+        weighted += c.direction * glm::length(c.color);
+    }
+    const float length = glm::length(weighted);
+    if (length > 0.0f) cell.direction = weighted / length;
+    for (size_t i = 0; i < count; ++i) {
+        const auto& c = arrivals[order[i]];
+        float along = glm::dot(c.direction, cell.direction);
+        // Along the dominant direction within float rounding: whole (a lone sun's 200 must not become 199).
+        if (along > 0.999999f) along = 1.0f;
+        const float w =
+            std::max(0.0f, settings.ambientDirectionality +
+                               along * (settings.directionality - settings.ambientDirectionality));
+        cell.directed += c.color * w;
+        cell.ambient += c.color * (1.0f - w) * kGridAmbientShare;
+    }
+    const float w = std::max(0.0f, settings.ambientDirectionality);
+    cell.directed += undirected * w;
+    cell.ambient += undirected * (1.0f - w) * kGridAmbientShare;
+    return cell;
+}
+
+} // namespace
+
 std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, const GridDimensions& dims,
-                                            DirectStats& stats) {
+                                            DirectStats& stats, const GridSettings& settings) {
     std::vector<GridCellLight> cells(dims.total());
-    const Scene& scene = lighting.scene();
+    const GridSampleSpace space(*lighting.scene().bsp);
+    const auto lightsByPosition = pointLightsByPosition(lighting.lights());
     const int slices = dims.counts[2];
     std::vector<DirectStats> perSlice(static_cast<size_t>(slices));
     ProgressBar progress("light grid", size_t(slices));
     tbb::parallel_for(tbb::blocked_range<int>(0, slices, 1), [&](const tbb::blocked_range<int>& r) {
         for (int z = r.begin(); z != r.end(); ++z) {
             DirectStats& st = perSlice[size_t(z)];
+            // Nudged points stay within half a cell of their corner.
             const glm::vec3 sliceMins =
-                dims.origin + glm::vec3(0.0f, 0.0f, float(z) * dims.size.z) - glm::vec3(32.0f);
+                dims.origin + glm::vec3(0.0f, 0.0f, float(z) * dims.size.z) - dims.size * 0.5f;
             const glm::vec3 sliceMaxs =
                 dims.origin +
                 glm::vec3(float(dims.counts[0] - 1) * dims.size.x, float(dims.counts[1] - 1) * dims.size.y,
                           float(z) * dims.size.z) +
-                glm::vec3(32.0f);
+                dims.size * 0.5f;
             const LightCandidates all = lighting.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, st);
-            // The cells of the slice that stand in open space (nudged out of brushes and out of the solid
-            // structure or the void beyond the hull where one of them is close). A cell left there keeps
-            // no light: the engine skips all-black cells when it interpolates, so they do not darken
-            // the models beside a wall.
-            auto closed = [&](const glm::vec3& p) {
-                return scene.insideSolid(p) || scene.outsideClusters(p);
-            };
+            // The cells of the slice where a model could stand (GridSampleSpace). Closed cells stay black:
+            // the engine skips all-black cells when it interpolates, so they do not darken the models
+            // beside a wall.
             std::vector<glm::vec3> points;
             std::vector<size_t> cellOfPoint;
             for (int y = 0; y < dims.counts[1]; ++y)
                 for (int x = 0; x < dims.counts[0]; ++x) {
-                    glm::vec3 p = dims.origin + glm::vec3(float(x), float(y), float(z)) * dims.size;
-                    if (closed(p)) {
-                        static constexpr float kNudge[6][3] = {{0, 0, 8},  {0, 0, -8}, {8, 0, 0},
-                                                               {-8, 0, 0}, {0, 8, 0},  {0, -8, 0}};
-                        bool open = false;
-                        for (const auto& n : kNudge) {
-                            const glm::vec3 q = p + glm::vec3(n[0], n[1], n[2]) * 2.0f;
-                            if (!closed(q)) {
-                                p = q;
-                                open = true;
-                                break;
-                            }
-                        }
-                        if (!open) continue;
-                    }
+                    const size_t index = (size_t(z) * dims.counts[1] + y) * dims.counts[0] + x;
+                    const glm::vec3 corner =
+                        dims.origin + glm::vec3(float(x), float(y), float(z)) * dims.size;
+                    glm::vec3 p;
+                    if (!space.samplePoint(index, corner, dims.size, p)) continue;
                     points.push_back(p);
-                    cellOfPoint.push_back((size_t(z) * dims.counts[1] + y) * dims.counts[0] + x);
+                    cellOfPoint.push_back(index);
                 }
             // All the slice's cells at once, so that shadow rays to each light go out in packets; then
             // the arrivals grouped by cell.
@@ -90,26 +257,10 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
                 for (size_t i = 0; i < arrivals.size(); ++i)
                     order[next[arrivals[i].point]++] = i;
             }
-            for (size_t k = 0; k < points.size(); ++k) {
-                GridCellLight cell;
-                glm::vec3 weighted(0.0f);
-                for (size_t i = first[k]; i < first[k + 1]; ++i) {
-                    const auto& c = arrivals[order[i]];
-                    weighted += c.direction * (c.color.x + c.color.y + c.color.z);
-                }
-                if (glm::length(weighted) > 0.0f) cell.direction = glm::normalize(weighted);
-                // q3map2's split, so that models keep their look: what the dominant direction does not
-                // carry goes to the ambient at a quarter, and an eighth of the directed colour is added
-                // to the ambient so that a model's far side is not black.
-                for (size_t i = first[k]; i < first[k + 1]; ++i) {
-                    const auto& c = arrivals[order[i]];
-                    const float along = std::max(glm::dot(c.direction, cell.direction), 0.0f);
-                    cell.directed += c.color * along;
-                    cell.ambient += c.color * (1.0f - along) * kGridAmbientShare;
-                }
-                cell.ambient += cell.directed * kGridAmbientFromDirected;
-                cells[cellOfPoint[k]] = cell;
-            }
+            for (size_t k = 0; k < points.size(); ++k)
+                cells[cellOfPoint[k]] =
+                    splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
+                              coincidentLight(lightsByPosition, lighting.lights(), points[k]), settings);
             progress.advance();
         }
     });
@@ -119,14 +270,14 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
 }
 
 std::array<uint8_t, 2> encodeGridDirection(const glm::vec3& direction) {
-    constexpr float kTwoPi = 2.0f * glm::pi<float>();
-    const glm::vec3 d = glm::normalize(direction);
-    const float lng = std::acos(std::clamp(d.z, -1.0f, 1.0f));
-    float lat = std::atan2(d.y, d.x);
-    if (lat < 0.0f) lat += kTwoPi;
-    const int lngByte = int(std::lround(lng * 256.0f / kTwoPi)) & 255;
-    const int latByte = int(std::lround(lat * 256.0f / kTwoPi)) & 255;
-    return {uint8_t(lngByte), uint8_t(latByte)};
+    if (direction.x == 0.0f && direction.y == 0.0f) return {uint8_t(direction.z > 0.0f ? 0 : 128), 0};
+    const glm::dvec3 d = glm::normalize(glm::dvec3(direction));
+    constexpr double kBytesPerDegree = 255.0 / 360.0;
+    constexpr double kDegrees = 180.0 / glm::pi<double>();
+    // Truncated toward zero, then wrapped: a small negative azimuth gives 0, a larger one 255 and below.
+    const int azimuth = int(std::atan2(d.y, d.x) * kDegrees * kBytesPerDegree);
+    const int polar = int(std::acos(std::clamp(d.z, -1.0, 1.0)) * kDegrees * kBytesPerDegree);
+    return {uint8_t(polar & 255), uint8_t(azimuth & 255)};
 }
 
 glm::vec3 decodeGridDirection(const uint8_t latLong[2]) {
@@ -138,17 +289,15 @@ glm::vec3 decodeGridDirection(const uint8_t latLong[2]) {
 
 std::vector<bsp::GridPoint> encodeLightGrid(const std::vector<GridCellLight>& cells,
                                             const ColourPipeline& colour, const glm::vec3& ambient,
-                                            const glm::vec3& minGridLight) {
-    std::vector<bsp::GridPoint> out(cells.size());
+                                            const glm::vec3& minGridLight, const GridSettings& settings) {
+    std::vector<bsp::GridPoint> out(cells.size(), bsp::GridPoint{});
     for (size_t i = 0; i < cells.size(); ++i) {
         const GridCellLight& c = cells[i];
-        glm::vec3 a = c.ambient + ambient;
-        // _mingridlight: the total a model gets must not fall below it.
-        const glm::vec3 total = a + c.directed;
-        for (int k = 0; k < 3; ++k)
-            if (total[k] < minGridLight[k]) a[k] += minGridLight[k] - total[k];
-        const auto ab = colour.toBytes(a);
-        const auto db = colour.toBytes(c.directed);
+        if (!c.open) continue;
+        const glm::vec3 a = glm::max(c.ambient + ambient, minGridLight);
+        auto ab = colour.toBytes(a, settings.scale * settings.ambientScale);
+        const auto db = colour.toBytes(c.directed, settings.scale);
+        if (ab[0] + ab[1] + ab[2] == 0 && db[0] + db[1] + db[2] != 0) ab = {1, 1, 1};
         const auto dir = encodeGridDirection(c.direction);
         bsp::GridPoint& g = out[i];
         std::copy(ab.begin(), ab.end(), g.ambient);

@@ -1,9 +1,12 @@
 // The light grid: ambient + directed colour + the direction of the dominant light, per cell, which the
 // engine uses to light models. Cells are `gridSize` apart over the world model's bounds, x fastest:
 //   origin_a = size_a · ceil(min_a / size_a),  count_a = floor(max_a / size_a) − ceil(min_a / size_a) + 1
-// The size grows by 10 % steps until the count fits kMaxGridPoints.
+// The size is first floored to whole units (at least 8); while the count exceeds kMaxGridPoints one axis
+// after the other (x, y, z, x, …) grows by 16 units, as q3map2's SetupGrid does.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -21,35 +24,71 @@ struct GridDimensions {
     glm::vec3 origin{0.0f};
     int counts[3] = {0, 0, 0};
     size_t total() const { return size_t(counts[0]) * size_t(counts[1]) * size_t(counts[2]); }
-    bool grown = false; // size had to grow to fit kMaxGridPoints
+    bool grown = false; // the size differs from the one asked for (rounded or grown to fit kMaxGridPoints)
 };
 
 GridDimensions gridDimensions(const glm::vec3& worldMins, const glm::vec3& worldMaxs, glm::vec3 gridSize);
 
-// Linear light per cell before the byte conversion, 0–255 units.
-// How a cell's contributions c_i (direction d_i) split, with d the dominant direction (q3map2's model):
-//   directed = Σ c_i max(0, d_i·d),  ambient = Σ c_i (1 − max(0, d_i·d)) · kGridAmbientShare
-//                                             + directed · kGridAmbientFromDirected
+// How a cell's light is split and turned into bytes: q3map2's -gridscale, -gridambientscale,
+// -griddirectionality and -gridambientdirectionality (the defaults are q3map2's for Quake III).
+// A contribution c_i from direction d_i, with d the cell's dominant direction (the sum of the d_i weighted
+// by |c_i|), counts as directed with the weight
+//   w_i = max(0, ambientDirectionality + (d_i·d) · (directionality − ambientDirectionality))
+//   directed = Σ c_i w_i,   ambient = Σ c_i (1 − w_i) · kGridAmbientShare
+// so a cell lit by one light has all of it directed and no ambient (q3map2's former "an eighth of the
+// directed colour as ambient" is compiled out in 2.5.17n).
+struct GridSettings {
+    float scale = 1.0f;        // both parts, at the byte conversion
+    float ambientScale = 1.0f; // the ambient part, on top of `scale`
+    float directionality = 1.0f;
+    float ambientDirectionality = 0.0f;
+};
 constexpr float kGridAmbientShare = 0.25f;
-constexpr float kGridAmbientFromDirected = 0.125f;
 
 struct GridCellLight {
+    bool open = false; // a point where a model could stand was found in the cell; else the cell stays black
     glm::vec3 ambient{0.0f};
     glm::vec3 directed{0.0f};
-    glm::vec3 direction{0.0f, 0.0f, 1.0f}; // unit, toward the light
+    glm::vec3 direction{0.0f}; // unit, toward the light; zero where no light arrived
 };
 
-// Direct light per grid point. Deterministic.
-std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, const GridDimensions& dims,
-                                            DirectStats& stats);
+// Where each cell samples light, as q3map2 decides it: the cell's corner point if it lies in a PVS cluster
+// and not in (or on the face of) an opaque world brush; else the first of up to 200 points jittered about it
+// within a box that grows to the cell's size (q3map2 draws them at random; here a fixed hash of the cell
+// and the try makes them the same on every run) that lies at least 0.125 units inside open space.
+class GridSampleSpace {
+  public:
+    explicit GridSampleSpace(const bsp::Bsp& bsp);
+    // The point's PVS cluster, or -1 where it is closed: in no cluster, or within `epsilon` of the inside
+    // of an opaque brush (epsilon 0: on a face counts as inside; -0.125: must be that far inside).
+    int openCluster(const glm::vec3& point, float epsilon) const;
+    // The sample point of cell `cellIndex` whose corner is `corner`, or false when there is none.
+    bool samplePoint(size_t cellIndex, const glm::vec3& corner, const glm::vec3& size, glm::vec3& out) const;
 
-// The engine's lat/long byte pair for a unit direction (decoded as x = cos(lat)·sin(lng),
-// y = sin(lat)·sin(lng), z = cos(lng), each byte · 2π/256), and back.
-std::array<uint8_t, 2> encodeGridDirection(const glm::vec3& direction); // {lng byte, lat byte} = latLong[0..1]
+  private:
+    int leafAt(const glm::dvec3& point, int node) const;
+    const bsp::Bsp& bsp_;
+    std::vector<uint8_t> opaqueBrush_; // world brushes that no side makes translucent
+    bool hasClusters_ = false; // without clusters (a BSP not built by the BSP stage) only brushes close
+};
+
+// Direct light per grid cell. Deterministic.
+std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, const GridDimensions& dims,
+                                            DirectStats& stats, const GridSettings& settings = {});
+
+// The engine decodes a direction from its byte pair as x = cos(lat)·sin(lng), y = sin(lat)·sin(lng),
+// z = cos(lng), each byte · 2π/256. q3map2 encodes with its own scale, byte = trunc(degrees · 255/360)
+// (so bytes run a little short of the decode's), +z as (0, 0) and any other direction with no x or y
+// (also the zero vector of a cell no light reaches) as (128, 0); so does q3light.
+std::array<uint8_t, 2>
+encodeGridDirection(const glm::vec3& direction); // {lng byte, lat byte} = latLong[0..1]
 glm::vec3 decodeGridDirection(const uint8_t latLong[2]);
 
-// The bytes of the grid lump.
-std::vector<bsp::GridPoint> encodeLightGrid(const std::vector<GridCellLight>& cells, const ColourPipeline& colour,
-                                            const glm::vec3& ambient, const glm::vec3& minGridLight);
+// The bytes of the grid lump. An open cell's ambient starts from the worldspawn `ambient`, is raised per
+// channel to `minGridLight`, and, where it ends as zero bytes beside a non-zero directed part, is written
+// as 1 (the engine skips cells whose ambient is black). Closed cells are all zero.
+std::vector<bsp::GridPoint> encodeLightGrid(const std::vector<GridCellLight>& cells,
+                                            const ColourPipeline& colour, const glm::vec3& ambient,
+                                            const glm::vec3& minGridLight, const GridSettings& settings = {});
 
 } // namespace q3l

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
@@ -181,7 +182,10 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
         if (deluxe) e.set("deluxeMapping", "1");
         if (result.hasGrid && result.gridDimensions.grown) {
             const glm::vec3 s = result.gridDimensions.size;
-            e.set("gridsize", std::to_string(s.x) + " " + std::to_string(s.y) + " " + std::to_string(s.z));
+            // Whole units, as q3map2 stores the size it used.
+            char text[64];
+            std::snprintf(text, sizeof text, "%.0f %.0f %.0f", double(s.x), double(s.y), double(s.z));
+            e.set("gridsize", text);
         }
         break;
     }

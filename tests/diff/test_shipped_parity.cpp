@@ -52,11 +52,10 @@ TEST(ShippedParity, Oacmpdm5MatchesQ3map2WithItsColourSettings) {
     // Measured: mean -0.03, RMSE 8.4 (what is left: sample placement, -fast's cut-off, shadows at edges).
     EXPECT_LT(std::abs(matched.lightmap.mean), 2.0);
     EXPECT_LT(matched.lightmap.rmse, 11.0);
-    // The grid follows the same curve. Measured: ambient mean -0.37 RMSE 1.4, directed mean -0.49 RMSE 4.8,
-    // with the cells beyond the hull left black as q3map2 leaves them (lit, they read -1.4 / 4.6 and
-    // -5.5 / 19.6).
-    EXPECT_LT(std::abs(matched.grid.ambient.mean), 1.0);
-    EXPECT_LT(matched.grid.ambient.rmse, 3.0);
+    // The grid's directed part follows the same curve. Its ambient part does not: the shipped BSPs were
+    // lit by an older q3map2 that added an eighth of a cell's directed light to its ambient, which
+    // 2.5.17n, the reference now (issue 17), no longer does; tests/light/test_light_grid.cpp pins the
+    // grid against 2.5.17n.
     EXPECT_LT(std::abs(matched.grid.directed.mean), 2.0);
     EXPECT_LT(matched.grid.directed.rmse, 9.0);
     // Without the settings the difference is there, and larger.
@@ -75,8 +74,8 @@ TEST(ShippedParity, Oacmpdm8sSkyDomeIsInQ3map2sUnits) {
         "oacmpdm8 against the shipped BSP: lightmaps mean %+.2f RMSE %.2f; grid ambient %+.2f, directed "
         "%+.2f\n",
         matched.lightmap.mean, matched.lightmap.rmse, matched.grid.ambient.mean, matched.grid.directed.mean);
-    // Measured: grid ambient +0.49, directed +3.5; lightmaps +11.8 (its area lights read brighter still).
-    EXPECT_LT(std::abs(matched.grid.ambient.mean), 3.0);
+    // Measured: grid directed +3.5; lightmaps +11.8 (its area lights read brighter still). The grid's
+    // ambient is not compared: see Oacmpdm5MatchesQ3map2WithItsColourSettings.
     EXPECT_LT(std::abs(matched.grid.directed.mean), 8.0);
     EXPECT_LT(matched.lightmap.mean, 16.0);
 }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <string>
 
 #include <glm/geometric.hpp>
@@ -18,6 +19,10 @@
 namespace {
 
 constexpr float kPi = 3.14159265358979f;
+
+// The light a lightmap byte stands for: bytes are truncated (q3map2's ColorToBytes), so b holds [b, b + 1)
+// and its middle is the estimate.
+glm::vec3 lightOf(const glm::vec3& bytes) { return bytes + glm::vec3(0.5f); }
 
 // Segment–box overlap (slab test), for the pillar's shadow.
 bool segmentHitsBox(glm::vec3 a, glm::vec3 b, glm::vec3 lo, glm::vec3 hi) {
@@ -189,8 +194,9 @@ TEST(DirectAnalytic, SkyDomeLightsTheCourtThroughItsOpening) {
     for (int i = -7; i <= 7; ++i)
         for (int j = -7; j <= 7; ++j) {
             const glm::vec3 p(float(i) * 64.0f + 5.0f, float(j) * 64.0f - 3.0f, 0.0f);
-            const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
-            ASSERT_TRUE(got);
+            const auto bytes = q3test::lightmapAt(lit, p, {0, 0, 1});
+            ASSERT_TRUE(bytes);
+            const std::optional<glm::vec3> got = lightOf(*bytes);
             const double w = want(p.x, p.y);
             // 32 jittered stratified rays per luxel: noise where the walls cut the view (RMS 7.7 %, the
             // worst luxel 25 % off), so each luxel within 30 %, the RMS within 10 %, and the mean, where
@@ -213,11 +219,13 @@ TEST(DirectAnalytic, SkyDomeLightsTheCourtThroughItsOpening) {
 TEST(DirectAnalytic, SkyDomeTakesTheSkyImagesColour) {
     const bsp::Bsp lit = compileSkyCourt("map_skydome_colour", "q3map_skylight 100 3");
     for (glm::vec3 p : {glm::vec3(0, 0, 0), glm::vec3(-256, 128, 0), glm::vec3(300, -300, 0)}) {
-        const auto got = q3test::lightmapAt(lit, p, {0, 0, 1});
-        ASSERT_TRUE(got);
+        const auto bytes = q3test::lightmapAt(lit, p, {0, 0, 1});
+        ASSERT_TRUE(bytes);
+        const std::optional<glm::vec3> got = lightOf(*bytes);
         ASSERT_GT(got->z, 10.0f);
-        EXPECT_NEAR(got->x / got->z, 128.0f / 255.0f, 0.02f);
-        EXPECT_NEAR(got->y / got->z, 160.0f / 255.0f, 0.02f);
+        // Each byte is within half a unit of its middle: the ratio within 0.5 (1 + ratio) / z of it more.
+        for (auto [channel, ratio] : {std::pair{got->x, 128.0f / 255.0f}, std::pair{got->y, 160.0f / 255.0f}})
+            EXPECT_NEAR(channel / got->z, ratio, 0.02f + 0.5f * (1.0f + ratio) / got->z);
     }
 }
 
@@ -256,9 +264,11 @@ TEST(DirectAnalytic, AreaLightGivesTheExactFormFactorOnTheFloor) {
             for (int x = -240; x <= 240; x += 48) {
                 const double f = parallelRectFormFactor(x, y, -128, 128, -128, 128, 256);
                 const float want = std::min(float(0.75 * value * f), 255.0f);
-                const auto got = q3test::lightmapAt(lit, glm::vec3(float(x), float(y), 0.0f), {0, 0, 1});
-                ASSERT_TRUE(got) << map << " " << x << " " << y;
-                EXPECT_NEAR(got->x, want, 0.75f + 0.01f * want) << map << " at " << x << " " << y;
+                const auto bytes = q3test::lightmapAt(lit, glm::vec3(float(x), float(y), 0.0f), {0, 0, 1});
+                ASSERT_TRUE(bytes) << map << " " << x << " " << y;
+                // A clamped 255 stands for 255.
+                const glm::vec3 got = want >= 255.0f ? *bytes : lightOf(*bytes);
+                EXPECT_NEAR(got.x, want, 0.75f + 0.01f * want) << map << " at " << x << " " << y;
                 ++checked;
             }
         EXPECT_EQ(checked, 121);
@@ -280,11 +290,11 @@ TEST(DirectAnalytic, BacksplashLightsTheEmitterAndNotTheFloor) {
             const float want = float(0.75 * 0.35 * 100 * f);
             const auto got = q3test::lightmapAt(lit, glm::vec3(float(x), float(y), 256.0f), {0, 0, -1});
             ASSERT_TRUE(got) << "emitter at " << x << " " << y;
-            EXPECT_NEAR(got->x, want, 0.75f + 0.02f * want) << "emitter at " << x << " " << y;
+            EXPECT_NEAR(lightOf(*got).x, want, 0.75f + 0.02f * want) << "emitter at " << x << " " << y;
             const double floorF = parallelRectFormFactor(x, y, -128, 128, -128, 128, 256);
             const auto floor = q3test::lightmapAt(lit, glm::vec3(float(x), float(y), 0.0f), {0, 0, 1});
             ASSERT_TRUE(floor);
-            EXPECT_NEAR(floor->x, 0.75 * 100 * floorF, 0.75 + 0.01 * 0.75 * 100 * floorF)
+            EXPECT_NEAR(lightOf(*floor).x, 0.75 * 100 * floorF, 0.75 + 0.01 * 0.75 * 100 * floorF)
                 << "floor at " << x << " " << y;
             ++checked;
         }
@@ -344,9 +354,10 @@ TEST(DirectAnalytic, TinyGeometryStaysFinite) {
 }
 
 // The light grid of the sun court: a cell the sun reaches gets the sun's 200 as its directed colour (a model
-// facing the sun), an eighth of it as ambient (q3map2's split, lightgrid.h), and the sun's direction;
-// a cell in a wall's shadow gets nothing.
-TEST(DirectAnalytic, SunlitGridCellsHoldTheSunAndAnEighthAsAmbient) {
+// facing the sun) and the sun's direction; its ambient is q3map2's quarter of the light off that direction,
+// none here, written as 1 because the engine skips cells whose ambient is black (lightgrid.h). A cell in
+// a wall's shadow gets nothing. As q3map2 2.5.17n does, the directed byte is exactly 200.
+TEST(DirectAnalytic, SunlitGridCellsHoldTheSunAsDirectedLight) {
     const bsp::Bsp lit = q3test::compileTestMap("sun", "");
     const float elevation = glm::radians(60.0f), azimuth = glm::radians(45.0f);
     const glm::vec3 sun(std::cos(azimuth) * std::cos(elevation), std::sin(azimuth) * std::cos(elevation),
@@ -360,8 +371,8 @@ TEST(DirectAnalytic, SunlitGridCellsHoldTheSunAndAnEighthAsAmbient) {
         }
         if (g.directed[0] < 150) continue; // partly shadowed or nudged out of a wall
         ++sunlit;
-        EXPECT_NEAR(g.directed[0], 200, 1);
-        EXPECT_NEAR(g.ambient[0], 25, 1);
+        EXPECT_EQ(g.directed[0], 200);
+        EXPECT_EQ(g.ambient[0], 1);
         EXPECT_GT(glm::dot(q3l::decodeGridDirection(g.latLong), sun), std::cos(glm::radians(3.0f)));
     }
     EXPECT_GT(sunlit, 10);

@@ -182,10 +182,11 @@ TEST(Packets, BatchedLightEqualsPointByPointOnOacmpdm8) {
 
 namespace {
 
-// The light grid of a real map, computed slice by slice in packets: cells that stand in open space get
-// the light their point gets from each light (forEachLight, one at a time), and cells left inside a
-// brush after the nudges get none, so that the engine, which skips all-black cells, ignores them.
-TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidOrBeyondTheHullAreBlack) {
+// The light grid of a real map, computed slice by slice in packets: a cell whose corner stands in open
+// space (GridSampleSpace) gets the light its corner gets from each light (forEachLight, one at a time),
+// split into directed and ambient parts; a cell for which no open point is found stays black, so that
+// the engine, which skips all-black cells, ignores it.
+TEST(Packets, GridCellsInOpenSpaceAreLitAndClosedCellsAreBlack) {
     const std::filesystem::path dir = q3test::tempDir("packets_grid");
     const std::string bspPath = (dir / "oacmpdm5.bsp").string();
     for (const char* name : {"maps/oacmpdm5.bsp", "sources/maps/oacmpdm5.map"}) {
@@ -201,9 +202,8 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidOrBeyondTheHullAreBlack) 
     q3l::DirectStats stats;
     const std::vector<q3l::GridCellLight> cells = q3l::computeLightGrid(lighting, dims, stats);
     ASSERT_EQ(cells.size(), dims.total());
-    // Closed: inside a brush, or in no cluster (the solid structure, or the void beyond the hull).
-    auto closed = [&](const glm::vec3& p) { return m.scene->insideSolid(p) || m.scene->clusterAt(p) < 0; };
-    size_t inSolid = 0, inVoid = 0, open = 0, openLit = 0, checked = 0;
+    const q3l::GridSampleSpace space(*m.bsp);
+    size_t closed = 0, nudged = 0, open = 0, openLit = 0, checked = 0;
     for (int z = 0; z < dims.counts[2]; ++z)
         for (int y = 0; y < dims.counts[1]; ++y)
             for (int x = 0; x < dims.counts[0]; ++x) {
@@ -211,38 +211,36 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndCellsInSolidOrBeyondTheHullAreBlack) 
                 const q3l::GridCellLight& cell = cells[(size_t(z) * dims.counts[1] + y) * dims.counts[0] + x];
                 const float total = cell.ambient.x + cell.ambient.y + cell.ambient.z + cell.directed.x +
                                     cell.directed.y + cell.directed.z;
-                bool solid = closed(p), brushOnly = m.scene->insideSolid(p);
-                for (glm::vec3 nudge : {glm::vec3(0, 0, 16), glm::vec3(0, 0, -16), glm::vec3(16, 0, 0),
-                                        glm::vec3(-16, 0, 0), glm::vec3(0, 16, 0), glm::vec3(0, -16, 0)}) {
-                    solid = solid && closed(p + nudge);
-                    brushOnly = brushOnly && m.scene->insideSolid(p + nudge);
-                }
-                if (solid) {
-                    ++(brushOnly ? inSolid : inVoid);
+                if (!cell.open) {
+                    ++closed;
                     EXPECT_EQ(total, 0.0f) << "closed cell at " << p.x << " " << p.y << " " << p.z;
                     continue;
                 }
                 ++open;
                 if (total > 0.0f) ++openLit;
+                if (space.openCluster(p, 0.0f) < 0) {
+                    ++nudged;
+                    continue;
+                }
                 // Every 23rd open cell whose point was not nudged: its total against forEachLight's.
-                if (closed(p) || open % 23 != 0) continue;
-                glm::vec3 directed(0.0f);
+                if (open % 23 != 0) continue;
+                glm::vec3 arriving(0.0f);
                 lighting.forEachLight(
                     p, lighting.allLights(), stats,
-                    [&](const glm::vec3&, const glm::vec3& color) { directed += color; }, false);
-                const float want = directed.x + directed.y + directed.z;
-                // The cell splits what arrives into directed and ambient (a quarter of what is off the
-                // dominant direction, plus an eighth of the directed): its total lies between a quarter
-                // and 1.125 times what arrives.
+                    [&](const glm::vec3&, const glm::vec3& color) { arriving += color; }, false);
+                const float want = arriving.x + arriving.y + arriving.z;
+                // Directed light counts whole, the rest a quarter (lightgrid.h): the total lies between a
+                // quarter and all of what arrives.
                 EXPECT_GE(total, 0.25f * want - 1e-3f);
-                EXPECT_LE(total, 1.125f * want + 1e-3f);
+                EXPECT_LE(total, want + 1e-3f);
                 ++checked;
             }
-    std::printf("grid %zu cells: %zu in solid, %zu in no cluster, %zu open (%zu lit), %zu checked against "
-                "forEachLight\n",
-                cells.size(), inSolid, inVoid, open, openLit, checked);
-    EXPECT_GT(inSolid, 100u);
-    EXPECT_GT(inVoid, 1000u); // oacmpdm5: 8 628 cells beyond the hull, which q3map2 leaves black too
+    std::printf("grid %zu cells: %zu closed, %zu open (%zu nudged, %zu lit), %zu checked against forEachLight\n",
+                cells.size(), closed, open, nudged, openLit, checked);
+    // The shipped oacmpdm5 (58 410 cells): q3map2 2.5.17n closes 4 428 of them on the BSP its own BSP stage
+    // makes from the source; most of the rest lie beyond the hull or in the solid structure.
+    EXPECT_NEAR(double(closed), 4428.0, 4428.0 * 0.05);
+    EXPECT_GT(nudged, 1000u);
     EXPECT_GT(openLit, open / 2);
     EXPECT_GT(checked, 50u);
 }

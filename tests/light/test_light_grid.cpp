@@ -1,0 +1,144 @@
+// The light grid against q3map2's model: the byte encoding of directions and colours, the split of a cell's
+// light into directed and ambient parts, the grid's size rules, and the pointlights test map's grid against
+// the bytes q3map2 2.5.17n writes for it (recorded with ../shared/peer/pair.sh pointlights -fast).
+#include <cmath>
+#include <cstdio>
+
+#include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
+#include <gtest/gtest.h>
+
+#include "q3light/lightgrid.h"
+#include "support/test_support.h"
+
+namespace {
+
+using q3l::encodeGridDirection;
+
+// q3map2's NormalToLatLong: byte = trunc(degrees · 255/360), polar angle from +z first, azimuth second.
+TEST(LightGrid, DirectionsEncodeAsQ3map2Truncates) {
+    EXPECT_EQ(encodeGridDirection({1, 0, 0}), (std::array<uint8_t, 2>{63, 0}));    // 90° · 255/360 = 63.75
+    EXPECT_EQ(encodeGridDirection({-1, 0, 0}), (std::array<uint8_t, 2>{63, 127})); // azimuth 180° = 127.5
+    EXPECT_EQ(encodeGridDirection({0, -1, 0}), (std::array<uint8_t, 2>{63, 193})); // −63.75 → −63 → 193
+    EXPECT_EQ(encodeGridDirection({0, 1, 0}), (std::array<uint8_t, 2>{63, 63}));
+    EXPECT_EQ(encodeGridDirection({0, 0, 1}), (std::array<uint8_t, 2>{0, 0}));
+    EXPECT_EQ(encodeGridDirection({0, 0, -1}), (std::array<uint8_t, 2>{128, 0}));
+    EXPECT_EQ(encodeGridDirection({0, 0, 0}),
+              (std::array<uint8_t, 2>{128, 0})); // no light: q3map2's (128, 0)
+    // A small negative azimuth truncates to 0, not to 255.
+    EXPECT_EQ(encodeGridDirection(glm::normalize(glm::vec3(1, -0.01f, 0)))[1], 0);
+    // The decode (the engine's, 2π/256 per byte) lands within a byte's step of the direction.
+    const glm::vec3 d = glm::normalize(glm::vec3(0.3f, -0.5f, 0.8f));
+    const auto bytes = encodeGridDirection(d);
+    EXPECT_GT(glm::dot(q3l::decodeGridDirection(bytes.data()), d), std::cos(glm::radians(3.0f)));
+}
+
+// The bytes of a cell: colours truncated; the ambient raised per channel to _mingridlight (the directed
+// part is not counted); a black ambient beside directed light written as 1; closed cells all zero.
+TEST(LightGrid, CellBytesFollowQ3map2sRules) {
+    const q3l::ColourPipeline colour;
+    std::vector<q3l::GridCellLight> cells(4);
+    cells[0] = {true, glm::vec3(10.9f, 0.2f, 3.0f), glm::vec3(100.7f, 50.2f, 0.0f), glm::vec3(1, 0, 0)};
+    cells[1] = {true, glm::vec3(0.0f), glm::vec3(40.0f), glm::vec3(0, 0, 1)};
+    cells[2] = {false, glm::vec3(50.0f), glm::vec3(50.0f), glm::vec3(0, 0, 1)};
+    cells[3] = {true, glm::vec3(0.0f), glm::vec3(0.0f), glm::vec3(0.0f)};
+    const glm::vec3 ambient(0.0f), minimum(5.0f, 5.0f, 2.0f);
+    const std::vector<bsp::GridPoint> out = q3l::encodeLightGrid(cells, colour, ambient, minimum);
+    ASSERT_EQ(out.size(), 4u);
+    EXPECT_EQ(out[0].ambient[0], 10); // 10.9 truncated
+    EXPECT_EQ(out[0].ambient[1], 5);  // raised to the minimum
+    EXPECT_EQ(out[0].ambient[2], 3);  // above its channel's minimum
+    EXPECT_EQ(out[0].directed[0], 100);
+    EXPECT_EQ(out[0].directed[1], 50);
+    EXPECT_EQ(out[0].latLong[0], 63);
+    EXPECT_EQ(out[1].ambient[0], 5); // the minimum, not 1
+    for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(out[2].ambient[k], 0);
+        EXPECT_EQ(out[2].directed[k], 0);
+    }
+    EXPECT_EQ(out[2].latLong[0], 0);
+    EXPECT_EQ(out[3].latLong[0], 128);
+    // Without a minimum, a cell whose light is all directed gets ambient 1.
+    const std::vector<bsp::GridPoint> bare = q3l::encodeLightGrid(cells, colour, ambient, glm::vec3(0.0f));
+    EXPECT_EQ(bare[1].ambient[0], 1);
+    EXPECT_EQ(bare[3].ambient[0], 0); // nothing at all stays black
+    // -gridscale scales both parts, -gridambientscale the ambient part on top.
+    q3l::GridSettings settings;
+    settings.scale = 0.5f;
+    settings.ambientScale = 0.5f;
+    const std::vector<bsp::GridPoint> scaled =
+        q3l::encodeLightGrid(cells, colour, ambient, glm::vec3(0.0f), settings);
+    EXPECT_EQ(scaled[0].directed[0], 50); // 100.7 / 2
+    EXPECT_EQ(scaled[0].ambient[0], 2);   // 10.9 / 4
+}
+
+// q3map2's SetupGrid: sizes floored to whole units (at least 8); while there are too many points, one axis
+// after the other grows by 16.
+TEST(LightGrid, SizeRoundsAndGrowsAsQ3map2s) {
+    const q3l::GridDimensions fine =
+        q3l::gridDimensions(glm::vec3(-100), glm::vec3(100), glm::vec3(64.7f, 3, 128));
+    EXPECT_EQ(fine.size, glm::vec3(64, 8, 128));
+    EXPECT_TRUE(fine.grown);
+    const q3l::GridDimensions same =
+        q3l::gridDimensions(glm::vec3(-100), glm::vec3(100), glm::vec3(64, 64, 128));
+    EXPECT_FALSE(same.grown);
+    EXPECT_EQ(same.origin, glm::vec3(-64, -64, 0));
+    EXPECT_EQ(same.counts[0], 3); // -64, 0, 64
+    EXPECT_EQ(same.counts[2], 1); // 0
+    const q3l::GridDimensions huge =
+        q3l::gridDimensions(glm::vec3(-16384), glm::vec3(16384), glm::vec3(64, 64, 128));
+    EXPECT_LE(huge.total(), q3l::kMaxGridPoints);
+    EXPECT_TRUE(huge.grown);
+    for (int a = 0; a < 3; ++a)
+        EXPECT_EQ(std::fmod(huge.size[a] - (a == 2 ? 128.0f : 64.0f), 16.0f), 0.0f);
+    // Round robin: no axis is more than one step ahead of the next.
+    EXPECT_LE(huge.size.x - 64.0f - (huge.size.z - 128.0f), 16.0f);
+}
+
+// A point light standing exactly on a grid point: q3map2 takes it at its 16-unit minimum distance from no
+// direction, so a quarter of it goes to the ambient part. The linear light of the pointlights map (300,
+// spawnflags 1) stands on a grid point: 0.25 · (300 · 7500 / 8000 − 16) = 66.3. The coloured light (500,
+// _color 1 0.5 0.2): 0.25 · 500 · 7500 / 16² = 3662 on red, clamped to 255 with its hue kept: 255 127 51.
+TEST(LightGrid, PointlightsGridMatchesQ3map2) {
+    const bsp::Bsp lit = q3test::compileTestMap("pointlights", "-fast");
+    ASSERT_EQ(lit.lightGrid.size(), 1445u); // 17 × 17 × 5
+    struct Recorded {
+        size_t cell;
+        uint8_t bytes[8];
+    };
+    // q3map2 2.5.17n's bytes for these cells (ambient, directed, latLong).
+    const Recorded recorded[] = {
+        {650, {255, 255, 255, 14, 7, 2, 63, 0}}, // the default light 300 on the cell
+        {658, {255, 127, 51, 8, 8, 8, 63, 127}}, // the coloured light on the cell
+        {786, {66, 66, 66, 8, 8, 8, 63, 193}},   // the linear light on the cell
+        {1182, {1, 1, 1, 31, 19, 12, 101, 59}},  // several lights, one coloured: |c|-weighted direction
+        {129, {1, 1, 0, 35, 20, 11, 26, 195}},   //
+        {932, {1, 1, 1, 106, 55, 24, 91, 110}},  //
+        {979, {3, 3, 3, 74, 37, 15, 93, 213}},   // light off the dominant direction: a quarter as ambient
+        {529, {1, 1, 1, 63, 63, 63, 39, 222}},   //
+        {244, {1, 1, 1, 4, 4, 4, 48, 185}},      //
+    };
+    for (const Recorded& r : recorded) {
+        const bsp::GridPoint& g = lit.lightGrid[r.cell];
+        const uint8_t ours[8] = {g.ambient[0],  g.ambient[1],  g.ambient[2], g.directed[0],
+                                 g.directed[1], g.directed[2], g.latLong[0], g.latLong[1]};
+        for (int k = 0; k < 8; ++k)
+            EXPECT_NEAR(ours[k], r.bytes[k], 1) << "cell " << r.cell << " byte " << k;
+    }
+    // The whole grid: q3map2 sums 7 014 ambient and 144 574 directed bytes over its 1 430 lit cells.
+    long ambient = 0, directed = 0, litCells = 0;
+    for (const bsp::GridPoint& g : lit.lightGrid) {
+        ambient += g.ambient[0] + g.ambient[1] + g.ambient[2];
+        directed += g.directed[0] + g.directed[1] + g.directed[2];
+        litCells +=
+            (g.ambient[0] | g.ambient[1] | g.ambient[2] | g.directed[0] | g.directed[1] | g.directed[2]) != 0;
+    }
+    std::printf(
+        "pointlights grid: %ld lit cells, ambient bytes %ld, directed %ld (q3map2: 1430, 7014, 144574)\n",
+        litCells, ambient, directed);
+    EXPECT_EQ(litCells, 1430);
+    EXPECT_NEAR(double(ambient), 7014.0, 7014.0 * 0.01);
+    EXPECT_NEAR(double(directed), 144574.0, 144574.0 * 0.005);
+}
+
+} // namespace
