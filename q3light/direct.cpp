@@ -287,17 +287,40 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
     batch.flush();
 }
 
+bool DirectLighting::applyShadowStart(const ShadowStart* start, glm::vec3& origin, const glm::vec3& dir,
+                                      float& distance) {
+    if (!start || start->radius <= 0.0f) return true;
+    const float skipped = std::min(start->radius, distance);
+    const glm::vec3 to = origin + dir * skipped;
+    if (start->open && !start->open(origin, to)) return false;
+    origin = to;
+    distance -= skipped;
+    return true;
+}
+
 std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::span<const glm::vec3> points,
                                                                         const LightCandidates& candidates,
-                                                                        DirectStats& stats,
-                                                                        bool nearField) const {
+                                                                        DirectStats& stats, bool nearField,
+                                                                        const ShadowStart* start) const {
     std::vector<LightArrival> out;
     auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color) {
         if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color});
     };
-    ShadowBatch batch(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
+    ShadowBatch shadowRays(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
         arrive(p.slot, p.direction, p.weight * t);
     });
+    // Shadow rays through `start` (ShadowStart) first.
+    struct StartedBatch {
+        decltype(shadowRays)& rays;
+        const ShadowStart* start;
+        decltype(arrive)& unshadowed;
+        void add(glm::vec3 origin, const glm::vec3& dir, float distance, const PendingShadow& pending) {
+            if (!applyShadowStart(start, origin, dir, distance)) return;
+            if (distance <= 0.0f) return unshadowed(pending.slot, pending.direction, pending.weight);
+            rays.add(origin, dir, distance, pending);
+        }
+        void flush() { rays.flush(); }
+    } batch{shadowRays, start, arrive};
     std::vector<int> clusters(points.size());
     for (size_t k = 0; k < points.size(); ++k)
         clusters[k] = scene_.clusterAt(points[k]);
@@ -317,8 +340,11 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
         const SunLight& sun = lights_.suns[index];
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.shadowRays;
+            glm::vec3 origin = points[k];
+            float distance = RayTracer::kSkyDistance;
+            if (!applyShadowStart(start, origin, sun.direction, distance)) continue;
             arrive(k, sun.direction,
-                   sun.color * sun.intensity * tracer_.skyTransmission(points[k], sun.direction));
+                   sun.color * sun.intensity * tracer_.skyTransmission(origin, sun.direction));
         }
     }
     EmitterScratch scratch;
@@ -339,8 +365,9 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
         std::vector<SamplePoint> cells(points.size());
         for (size_t k = 0; k < points.size(); ++k)
             cells[k] = {points[k], glm::vec3(0.0f, 0.0f, 1.0f)};
-        traceSky(cells, true, SkyReceiver::GridCell, stats,
-                 [&](size_t k, const glm::vec3& dir, const glm::vec3& colour) { arrive(k, dir, colour); });
+        traceSky(
+            cells, true, SkyReceiver::GridCell, stats,
+            [&](size_t k, const glm::vec3& dir, const glm::vec3& colour) { arrive(k, dir, colour); }, start);
     }
     batch.flush();
     return out;
@@ -545,7 +572,7 @@ uint32_t hashPoint(const glm::vec3& p) {
 
 template <typename Sink>
 void DirectLighting::traceSky(std::span<const SamplePoint> points, bool receiveShadows, SkyReceiver receiver,
-                              DirectStats& stats, Sink&& sink) const {
+                              DirectStats& stats, Sink&& sink, const ShadowStart* start) const {
     // q3map2's N suns of a dome, in their continuous form: E(n) = V · [(N − 1)/N · mean over elevation
     // e ∈ [0, e_top] and azimuth φ ∈ [0, 2π) of max(0, n·ω) · visible(ω) + 1/N · max(0, n_z) · visible(+z)]
     // on a surface; in the grid, which takes each sun whole, without the cosines. The mean is sampled on
@@ -605,7 +632,10 @@ void DirectLighting::traceSky(std::span<const SamplePoint> points, bool receiveS
             return;
         }
         ++stats.shadowRays;
-        rays[count] = {origin, p.dir, RayTracer::kSkyDistance};
+        glm::vec3 from = origin;
+        float distance = RayTracer::kSkyDistance;
+        if (!applyShadowStart(start, from, p.dir, distance)) return;
+        rays[count] = {from, p.dir, RayTracer::kSkyDistance};
         pending[count] = p;
         if (++count == RayTracer::kPacketSize) flush();
     };

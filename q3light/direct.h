@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -77,13 +78,22 @@ class DirectLighting {
         glm::vec3 direction; // unit, toward the light's origin or the emitter's centroid
         glm::vec3 color;
     };
+    // Where shadow rays start (the light grid's, as q3map2's grid traces them with an inhibit radius of
+    // half a cell): occluders nearer than `radius` to the point are not seen, but the first `radius` units
+    // of the ray must not cross solid space, `open(from, to)` (q3map2 stops there in the BSP's solid
+    // leaves). Sky rays start the same way.
+    struct ShadowStart {
+        float radius = 0.0f;                                          // map units
+        std::function<bool(const glm::vec3&, const glm::vec3&)> open; // segment from → to outside solid
+    };
     // For the light grid and deluxe directions: every candidate light that reaches each of `points` (no
     // surface: the receiver faces each light), shadow rays in packets. `nearField` false: an emitter's
     // visibility is one shadow ray to its centre at any distance (the grid's 64-unit cells cannot show a
-    // penumbra; q3map2's grid traces one ray per light too). Deterministic order.
+    // penumbra; q3map2's grid traces one ray per light too). `start`: see ShadowStart (nullptr: from the
+    // point). Deterministic order.
     std::vector<LightArrival> lightArrivals(std::span<const glm::vec3> points,
                                             const LightCandidates& candidates, DirectStats& stats,
-                                            bool nearField = true) const;
+                                            bool nearField = true, const ShadowStart* start = nullptr) const;
     // The same at one point: calls visit(directionToLight, color) per arrival.
     template <typename Visit>
     void forEachLight(const glm::vec3& point, const LightCandidates& candidates, DirectStats& stats,
@@ -114,7 +124,12 @@ class DirectLighting {
     enum class SkyReceiver { Surface, GridCell };
     template <typename Sink>
     void traceSky(std::span<const SamplePoint> points, bool receiveShadows, SkyReceiver receiver,
-                  DirectStats& stats, Sink&& sink) const;
+                  DirectStats& stats, Sink&& sink, const ShadowStart* start = nullptr) const;
+    // A shadow ray from `origin` moved to where `start` begins it: false when its first part crosses solid
+    // space (blocked); else `origin` and `distance` become the rest of the ray (distance ≤ 0: nothing left
+    // to trace, the light is in view).
+    static bool applyShadowStart(const ShadowStart* start, glm::vec3& origin, const glm::vec3& dir,
+                                 float& distance);
     // A near-field piece of an emitter: where its shadow ray goes and its share of the form factor.
     struct NearFieldPiece {
         glm::vec3 centre;

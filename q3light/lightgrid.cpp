@@ -148,6 +148,35 @@ bool GridSampleSpace::samplePoint(size_t cellIndex, const glm::vec3& corner, con
     return false;
 }
 
+bool GridSampleSpace::segmentOpen(const glm::vec3& from, const glm::vec3& to) const {
+    if (!hasClusters_ || bsp_.nodes.empty()) return true;
+    return segmentOpen(0, glm::dvec3(from), glm::dvec3(to), 0);
+}
+
+bool GridSampleSpace::segmentOpen(int node, const glm::dvec3& from, const glm::dvec3& to, int depth) const {
+    // A validated tree is far shallower; a cyclic one must not recurse without end.
+    for (; depth < 4096; ++depth) {
+        if (node < 0) return bsp_.leafs[size_t(-node - 1)].cluster != -1;
+        const bsp::Node& n = bsp_.nodes[size_t(node)];
+        const bsp::Plane& plane = bsp_.planes[size_t(n.planeNum)];
+        const glm::dvec3 normal(plane.normal[0], plane.normal[1], plane.normal[2]);
+        const double front = glm::dot(normal, from) - double(plane.dist);
+        const double back = glm::dot(normal, to) - double(plane.dist);
+        if (front >= -kPlaneBand && back >= -kPlaneBand) {
+            node = n.children[0];
+        } else if (front < kPlaneBand && back < kPlaneBand) {
+            node = n.children[1];
+        } else {
+            // Crosses the plane: the near side up to the crossing, then the far side from there.
+            const glm::dvec3 mid = from + (to - from) * (front / (front - back));
+            const int side = front < 0.0 ? 1 : 0;
+            if (!segmentOpen(n.children[side], from, mid, depth + 1)) return false;
+            return segmentOpen(n.children[1 - side], mid, to, depth + 1);
+        }
+    }
+    return false;
+}
+
 namespace {
 
 // Point lights by exact position: a light standing on a cell's sample point.
@@ -212,6 +241,9 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
     std::vector<GridCellLight> cells(dims.total());
     const GridSampleSpace space(*lighting.scene().bsp);
     const auto lightsByPosition = pointLightsByPosition(lighting.lights());
+    const DirectLighting::ShadowStart shadowStart{
+        0.5f * std::max({dims.size.x, dims.size.y, dims.size.z}),
+        [&space](const glm::vec3& from, const glm::vec3& to) { return space.segmentOpen(from, to); }};
     const int slices = dims.counts[2];
     std::vector<DirectStats> perSlice(static_cast<size_t>(slices));
     ProgressBar progress("light grid", size_t(slices));
@@ -245,7 +277,7 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
             // All the slice's cells at once, so that shadow rays to each light go out in packets; then
             // the arrivals grouped by cell.
             const std::vector<DirectLighting::LightArrival> arrivals =
-                lighting.lightArrivals(points, all, st, /*nearField=*/false);
+                lighting.lightArrivals(points, all, st, /*nearField=*/false, &shadowStart);
             std::vector<size_t> first(points.size() + 1, 0);
             for (const auto& a : arrivals)
                 ++first[a.point + 1];

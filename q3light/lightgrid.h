@@ -64,15 +64,22 @@ class GridSampleSpace {
     int openCluster(const glm::vec3& point, float epsilon) const;
     // The sample point of cell `cellIndex` whose corner is `corner`, or false when there is none.
     bool samplePoint(size_t cellIndex, const glm::vec3& corner, const glm::vec3& size, glm::vec3& out) const;
+    // True when the segment from → to crosses no solid leaf of the BSP (cluster −1): q3map2's traces stop
+    // there whatever their inhibit radius. Ends within 0.1 unit of a plane count as on either side.
+    bool segmentOpen(const glm::vec3& from, const glm::vec3& to) const;
 
   private:
     int leafAt(const glm::dvec3& point, int node) const;
+    bool segmentOpen(int node, const glm::dvec3& from, const glm::dvec3& to, int depth) const;
     const bsp::Bsp& bsp_;
     std::vector<uint8_t> opaqueBrush_; // world brushes that no side makes translucent
     bool hasClusters_ = false; // without clusters (a BSP not built by the BSP stage) only brushes close
 };
 
-// Direct light per grid cell. Deterministic.
+// Direct light per grid cell. Shadow rays see no occluder within half the largest cell side of the
+// cell's point, only solid space (q3map2's grid traces with that inhibit radius, so a model's light is not
+// cut by the detail, decals and models right beside it); sky surfaces that close count as not reached.
+// Deterministic.
 std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, const GridDimensions& dims,
                                             DirectStats& stats, const GridSettings& settings = {});
 

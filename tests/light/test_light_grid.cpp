@@ -3,6 +3,8 @@
 // the bytes q3map2 2.5.17n writes for it (recorded with ../shared/peer/pair.sh pointlights -fast).
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
@@ -10,6 +12,7 @@
 
 #include "q3light/lightgrid.h"
 #include "support/test_support.h"
+#include "test_bounce_support.h"
 
 namespace {
 
@@ -139,6 +142,55 @@ TEST(LightGrid, PointlightsGridMatchesQ3map2) {
     EXPECT_EQ(litCells, 1430);
     EXPECT_NEAR(double(ambient), 7014.0, 7014.0 * 0.01);
     EXPECT_NEAR(double(directed), 144574.0, 144574.0 * 0.005);
+}
+
+// The solid space of the BSP, which q3map2's grid traces stop in whatever their inhibit radius: the
+// pointlights room's pillar (x, y in ±64, z 0–512, structural) and its floor are solid, the room is not.
+TEST(LightGrid, SegmentsStopInTheBspsSolidLeaves) {
+    const bsp::Bsp bsp =
+        bsp::readBsp((q3test::sourceDir() / "maps/testmaps/baseq3/maps/pointlights.bsp").string());
+    const q3l::GridSampleSpace space(bsp);
+    EXPECT_TRUE(space.segmentOpen({-300, -200, 100}, {300, -200, 100}));
+    EXPECT_FALSE(space.segmentOpen({-100, 0, 100}, {100, 0, 100}));     // through the pillar
+    EXPECT_FALSE(space.segmentOpen({200, 200, 100}, {200, 200, -100})); // through the floor
+    EXPECT_TRUE(space.segmentOpen({200, 200, 0.05f}, {200, 200, 300})); // from the floor's face up
+    EXPECT_GE(space.openCluster({200, 200, 100}, 0.0f), 0);
+    EXPECT_LT(space.openCluster({0, 0, 100}, 0.0f), 0);  // in the pillar
+    EXPECT_LT(space.openCluster({60, 0, 100}, 0.0f), 0); // just inside it
+}
+
+// q3map2's grid ignores occluders within half a cell (64 units) of a cell's point, but not solid space: the
+// oacmpdm5 cell at (0, -1024, 0) lies on the floor under the 0.2-unit ring of a jump pad, which would shadow
+// it from every light. q3map2 2.5.17n writes 40 44 42 / 215 218 222 there (directions 17 195).
+TEST(LightGrid, CellsSeePastOccludersBesideThem) {
+    const std::filesystem::path dir = q3test::tempDir("grid_inhibit");
+    for (const char* name : {"maps/oacmpdm5.bsp", "sources/maps/oacmpdm5.map"}) {
+        const std::vector<uint8_t> bytes = q3test::readOpenArena(name);
+        std::ofstream((dir / std::filesystem::path(name).filename()).string(), std::ios::binary)
+            .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    }
+    q3test::LoadedMap m = q3test::loadOpenArenaMap((dir / "oacmpdm5.bsp").string(), {"-fast"});
+    const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
+    const q3l::GridDimensions dims =
+        q3l::gridDimensions(m.scene->worldMins, m.scene->worldMaxs, glm::vec3(64, 64, 128));
+    q3l::DirectStats stats;
+    const std::vector<q3l::GridCellLight> cells = q3l::computeLightGrid(lighting, dims, stats);
+    const glm::vec3 corner(0, -1024, 0);
+    const glm::vec3 index = (corner - dims.origin) / dims.size;
+    const size_t cell =
+        (size_t(index.z) * size_t(dims.counts[1]) + size_t(index.y)) * size_t(dims.counts[0]) +
+        size_t(index.x);
+    ASSERT_TRUE(cells[cell].open);
+    const std::vector<bsp::GridPoint> bytes =
+        q3l::encodeLightGrid({cells[cell]}, q3l::ColourPipeline{}, glm::vec3(0.0f), glm::vec3(0.0f));
+    const uint8_t want[6] = {40, 44, 42, 215, 218, 222};
+    const uint8_t got[6] = {bytes[0].ambient[0],  bytes[0].ambient[1],  bytes[0].ambient[2],
+                            bytes[0].directed[0], bytes[0].directed[1], bytes[0].directed[2]};
+    // Within 5 % (q3light keeps point-light contributions between its cut-off and 1 that q3map2 drops).
+    for (int k = 0; k < 6; ++k)
+        EXPECT_NEAR(got[k], want[k], 0.05 * want[k] + 1) << "byte " << k;
+    EXPECT_NEAR(bytes[0].latLong[0], 17, 2);
+    EXPECT_NEAR(bytes[0].latLong[1], 195, 2);
 }
 
 } // namespace

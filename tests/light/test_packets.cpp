@@ -183,7 +183,7 @@ TEST(Packets, BatchedLightEqualsPointByPointOnOacmpdm8) {
 namespace {
 
 // The light grid of a real map, computed slice by slice in packets: a cell whose corner stands in open
-// space (GridSampleSpace) gets the light its corner gets from each light (forEachLight, one at a time),
+// space (GridSampleSpace) gets the light its corner gets from each light (one point at a time),
 // split into directed and ambient parts; a cell for which no open point is found stays black, so that
 // the engine, which skips all-black cells, ignores it.
 TEST(Packets, GridCellsInOpenSpaceAreLitAndClosedCellsAreBlack) {
@@ -222,12 +222,16 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndClosedCellsAreBlack) {
                     ++nudged;
                     continue;
                 }
-                // Every 23rd open cell whose point was not nudged: its total against forEachLight's.
+                // Every 23rd open cell whose point was not nudged: its total against the point's alone.
                 if (open % 23 != 0) continue;
+                // One point at a time, shadow rays starting as the grid's do (half a cell out, through no
+                // solid).
                 glm::vec3 arriving(0.0f);
-                lighting.forEachLight(
-                    p, lighting.allLights(), stats,
-                    [&](const glm::vec3&, const glm::vec3& color) { arriving += color; }, false);
+                const q3l::DirectLighting::ShadowStart start{
+                    64.0f, [&](const glm::vec3& a, const glm::vec3& b) { return space.segmentOpen(a, b); }};
+                for (const auto& a :
+                     lighting.lightArrivals(std::span(&p, 1), lighting.allLights(), stats, false, &start))
+                    arriving += a.color;
                 const float want = arriving.x + arriving.y + arriving.z;
                 // Directed light counts whole, the rest a quarter (lightgrid.h): the total lies between a
                 // quarter and all of what arrives.
@@ -235,7 +239,7 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndClosedCellsAreBlack) {
                 EXPECT_LE(total, want + 1e-3f);
                 ++checked;
             }
-    std::printf("grid %zu cells: %zu closed, %zu open (%zu nudged, %zu lit), %zu checked against forEachLight\n",
+    std::printf("grid %zu cells: %zu closed, %zu open (%zu nudged, %zu lit), %zu checked alone\n",
                 cells.size(), closed, open, nudged, openLit, checked);
     // The shipped oacmpdm5 (58 410 cells): q3map2 2.5.17n closes 4 428 of them on the BSP its own BSP stage
     // makes from the source; most of the rest lie beyond the hull or in the solid structure.
