@@ -233,6 +233,14 @@ class TypedFieldFiller {
             if (need(d, 1)) shader_.lightmapBrightness = number(d, 0);
         } else if (k == "q3map_novertexshadows") {
             shader_.noVertexShadows = true;
+        } else if (k == "q3map_novertexlight") {
+            shader_.noVertexLight = true;
+        } else if (k == "cull") {
+            // As q3map2 reads it: any of these makes the surface lit from both sides.
+            if (need(d, 1)) {
+                const std::string mode = toLower(d.args[0]);
+                if (mode == "none" || mode == "disable" || mode == "twosided") shader_.twoSided = true;
+            }
         } else if (k == "q3map_nodirty") {
             shader_.noDirty = true;
         }

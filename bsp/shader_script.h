@@ -67,6 +67,8 @@ struct ShaderDef {
     std::optional<float> vertexScale;         // q3map_vertexScale
     std::optional<float> lightmapBrightness;  // q3map_lightmapBrightness
     bool noVertexShadows = false;             // q3map_noVertexShadows
+    bool noVertexLight = false;               // q3map_noVertexLight: the light stage leaves vertex colours alone
+    bool twoSided = false;                    // cull none / disable / twosided: lit from both sides
     bool noDirty = false;                     // q3map_noDirty
     bool hasLightmapStage() const;
     // The image the light compiler averages for reflectance/emission colour: lightImage, else the

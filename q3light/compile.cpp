@@ -84,7 +84,7 @@ std::vector<bsp::Entity> loadLightEntities(const LightOptions& options, const st
 // Vertex-lit surfaces gather the solved radiosity at each vertex (lightmapped ones read their luxels).
 void addVertexBounce(const Scene& scene, const BounceSolution& bounce, std::vector<glm::vec3>& vertexLight) {
     forEachVertexSample(
-        scene, [&](size_t si) { return scene.materials[si].mode == LightingMode::Vertex; },
+        scene, [&](size_t si) { return isVertexLit(scene, si); },
         [&](size_t v, const glm::vec3& p, const glm::vec3& n) { vertexLight[v] += bounce.indirectAt(p, n, 64); });
 }
 

@@ -60,7 +60,7 @@ GridDimensions gridDimensions(const glm::vec3& worldMins, const glm::vec3& world
     }
 }
 
-GridSampleSpace::GridSampleSpace(const bsp::Bsp& bsp) : bsp_(bsp), opaqueBrush_(bsp.brushes.size(), 0) {
+SampleSpace::SampleSpace(const bsp::Bsp& bsp) : bsp_(bsp), opaqueBrush_(bsp.brushes.size(), 0) {
     for (const bsp::Leaf& leaf : bsp.leafs)
         if (leaf.cluster >= 0) hasClusters_ = true;
     if (bsp.models.empty()) return;
@@ -80,7 +80,7 @@ GridSampleSpace::GridSampleSpace(const bsp::Bsp& bsp) : bsp_(bsp), opaqueBrush_(
     }
 }
 
-int GridSampleSpace::leafAt(const glm::dvec3& p, int node) const {
+int SampleSpace::leafAt(const glm::dvec3& p, int node) const {
     // Bounded walk: a validated tree has indices in range; a cyclic one must not hang.
     for (size_t steps = 0; steps <= bsp_.nodes.size(); ++steps) {
         if (node < 0) return -node - 1;
@@ -102,7 +102,7 @@ int GridSampleSpace::leafAt(const glm::dvec3& p, int node) const {
     return -1;
 }
 
-int GridSampleSpace::openCluster(const glm::vec3& point, float epsilon) const {
+int SampleSpace::openCluster(const glm::vec3& point, float epsilon) const {
     const glm::dvec3 p(point);
     const int leafIndex = bsp_.nodes.empty() ? (bsp_.leafs.empty() ? -1 : 0) : leafAt(p, 0);
     if (leafIndex < 0) return -1;
@@ -126,7 +126,7 @@ int GridSampleSpace::openCluster(const glm::vec3& point, float epsilon) const {
     return cluster;
 }
 
-bool GridSampleSpace::samplePoint(size_t cellIndex, const glm::vec3& corner, const glm::vec3& size,
+bool SampleSpace::samplePoint(size_t cellIndex, const glm::vec3& corner, const glm::vec3& size,
                                   glm::vec3& out) const {
     if (openCluster(corner, 0.0f) >= 0) {
         out = corner;
@@ -148,12 +148,12 @@ bool GridSampleSpace::samplePoint(size_t cellIndex, const glm::vec3& corner, con
     return false;
 }
 
-bool GridSampleSpace::segmentOpen(const glm::vec3& from, const glm::vec3& to) const {
+bool SampleSpace::segmentOpen(const glm::vec3& from, const glm::vec3& to) const {
     if (!hasClusters_ || bsp_.nodes.empty()) return true;
     return segmentOpen(0, glm::dvec3(from), glm::dvec3(to), 0);
 }
 
-bool GridSampleSpace::segmentOpen(int node, const glm::dvec3& from, const glm::dvec3& to, int depth) const {
+bool SampleSpace::segmentOpen(int node, const glm::dvec3& from, const glm::dvec3& to, int depth) const {
     // A validated tree is far shallower; a cyclic one must not recurse without end.
     for (; depth < 4096; ++depth) {
         if (node < 0) return bsp_.leafs[size_t(-node - 1)].cluster != -1;
@@ -239,7 +239,7 @@ GridCellLight splitCell(const std::vector<DirectLighting::LightArrival>& arrival
 std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, const GridDimensions& dims,
                                             DirectStats& stats, const GridSettings& settings) {
     std::vector<GridCellLight> cells(dims.total());
-    const GridSampleSpace space(*lighting.scene().bsp);
+    const SampleSpace space(*lighting.scene().bsp);
     const auto lightsByPosition = pointLightsByPosition(lighting.lights());
     const DirectLighting::ShadowStart shadowStart{
         0.5f * std::max({dims.size.x, dims.size.y, dims.size.z}),
@@ -259,7 +259,7 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
                           float(z) * dims.size.z) +
                 dims.size * 0.5f;
             const LightCandidates all = lighting.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, st);
-            // The cells of the slice where a model could stand (GridSampleSpace). Closed cells stay black:
+            // The cells of the slice where a model could stand (SampleSpace). Closed cells stay black:
             // the engine skips all-black cells when it interpolates, so they do not darken the models
             // beside a wall.
             std::vector<glm::vec3> points;

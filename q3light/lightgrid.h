@@ -52,13 +52,14 @@ struct GridCellLight {
     glm::vec3 direction{0.0f}; // unit, toward the light; zero where no light arrived
 };
 
-// Where each cell samples light, as q3map2 decides it: the cell's corner point if it lies in a PVS cluster
-// and not in (or on the face of) an opaque world brush; else the first of up to 200 points jittered about it
-// within a box that grows to the cell's size (q3map2 draws them at random; here a fixed hash of the cell
-// and the try makes them the same on every run) that lies at least 0.125 units inside open space.
-class GridSampleSpace {
+// Where q3map2 lets a grid cell or a vertex sample light (its ClusterForPointExt): points in a PVS cluster
+// and not inside an opaque world brush. A cell samples at its corner if that is open (on a brush's face
+// counts as inside); else at the first of up to 200 points jittered about it within a box that grows to
+// the cell's size (q3map2 draws them at random; here a fixed hash of the cell and the try makes them the
+// same on every run) that lies at least 0.125 units inside open space.
+class SampleSpace {
   public:
-    explicit GridSampleSpace(const bsp::Bsp& bsp);
+    explicit SampleSpace(const bsp::Bsp& bsp);
     // The point's PVS cluster, or -1 where it is closed: in no cluster, or within `epsilon` of the inside
     // of an opaque brush (epsilon 0: on a face counts as inside; -0.125: must be that far inside).
     int openCluster(const glm::vec3& point, float epsilon) const;

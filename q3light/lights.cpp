@@ -443,12 +443,16 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
     for (const bsp::Entity& e : scene.entities)
         if (e.classname() == "worldspawn") world = &e;
     if (world) {
-        const glm::vec3 color = world->getColor("_color").value_or(glm::vec3(1.0f));
+        // As q3map2's LightWorld: _color as written (not normalised; none or black: white), and
+        // _minvertexlight / _mingridlight default to _minlight.
+        glm::vec3 color = world->getColor("_color").value_or(glm::vec3(0.0f));
+        if (color == glm::vec3(0.0f)) color = glm::vec3(1.0f);
         const float ambient = world->getFloat("_ambient").value_or(world->getFloat("ambient").value_or(0.0f));
-        set.ambient = normalizeColor(color) * ambient;
-        set.minLight = normalizeColor(color) * world->getFloat("_minlight").value_or(0.0f);
-        set.minVertexLight = normalizeColor(color) * world->getFloat("_minvertexlight").value_or(0.0f);
-        set.minGridLight = normalizeColor(color) * world->getFloat("_mingridlight").value_or(0.0f);
+        const float minLight = world->getFloat("_minlight").value_or(0.0f);
+        set.ambient = color * ambient;
+        set.minLight = color * minLight;
+        set.minVertexLight = color * world->getFloat("_minvertexlight").value_or(minLight);
+        set.minGridLight = color * world->getFloat("_mingridlight").value_or(minLight);
     }
 
     // Target lookup for spotlights and suns: entities of the BSP and of the .map.

@@ -1,6 +1,7 @@
 #include "q3light/vertexlight.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <glm/common.hpp>
@@ -8,7 +9,181 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "q3light/lightgrid.h"
+
 namespace q3l {
+
+namespace {
+
+// Vertex sample points must lie this far inside open space (q3map2's VERTEX_EPSILON).
+constexpr float kVertexEpsilon = -0.125f;
+// q3map2's nudge step for vertex samples, map units (VERTEX_NUDGE).
+constexpr float kVertexNudge = 4.0f;
+// Its offsets per axis, in the order it tries them: 0, 0, 1, −1, 2 steps.
+constexpr int kNudgeSteps[5] = {0, 0, 1, -1, 2};
+constexpr int kNudgeTries = 5 * 5 * 5;
+
+// The offsets of q3map2's nudge loop (x outermost, z innermost), as indices of the 4 distinct steps per axis
+// (0, 1, −1, 2) packed into one number, so that a repeated offset is recognised.
+std::array<int, kNudgeTries> nudgeSequence() {
+    auto distinct = [](int step) { return step == 0 ? 0 : step == 1 ? 1 : step == -1 ? 2 : 3; };
+    std::array<int, kNudgeTries> out{};
+    int n = 0;
+    for (int x = 0; x < 5; ++x)
+        for (int y = 0; y < 5; ++y)
+            for (int z = 0; z < 5; ++z)
+                out[size_t(n++)] =
+                    distinct(kNudgeSteps[x]) * 16 + distinct(kNudgeSteps[y]) * 4 + distinct(kNudgeSteps[z]);
+    return out;
+}
+
+glm::vec3 nudgeOffset(int packed) {
+    constexpr float kStep[4] = {0.0f, 1.0f, -1.0f, 2.0f};
+    return glm::vec3(kStep[packed / 16], kStep[packed / 4 % 4], kStep[packed % 4]) * kVertexNudge;
+}
+
+bool anyLight(const glm::vec3& c) {
+    return c.x > 0.0f || c.y > 0.0f || c.z > 0.0f;
+}
+
+// One vertex-lit surface: the light of each of its vertices (q3map2's IlluminateVertexes, lm == nullptr).
+class VertexLitSurface {
+  public:
+    VertexLitSurface(const DirectLighting& lighting, const SampleSpace& space, size_t surface,
+                     DirectStats& stats)
+        : lighting_(lighting), space_(space), surface_(surface), stats_(stats),
+          material_(lighting.scene().materials[surface]),
+          twoSided_(material_.shader && material_.shader->twoSided) {
+        const bsp::Bsp& bsp = *lighting.scene().bsp;
+        const bsp::Surface& s = bsp.surfaces[surface];
+        glm::vec3 mins(1e30f), maxs(-1e30f);
+        for (int k = 0; k < s.numVerts; ++k) {
+            const float* p = bsp.drawVerts[size_t(s.firstVert + k)].xyz;
+            mins = glm::min(mins, glm::vec3(p[0], p[1], p[2]));
+            maxs = glm::max(maxs, glm::vec3(p[0], p[1], p[2]));
+        }
+        // The nudges reach 8 units on each axis, and the sample point lies off the surface.
+        const glm::vec3 margin(2.0f * kVertexNudge + 8.0f);
+        candidates_ = lighting.candidates(mins - margin, maxs + margin,
+                                          lighting.surfaceClusters(int(surface)), nullptr, 0.0f, stats);
+    }
+
+    // Writes the light of the surface's vertices into out[firstVert …].
+    void light(std::vector<glm::vec3>& out) {
+        const bsp::Bsp& bsp = *lighting_.scene().bsp;
+        const bsp::Surface& s = bsp.surfaces[surface_];
+        std::vector<uint8_t> found(size_t(s.numVerts), 0);
+        glm::vec3 litSum(0.0f);
+        int litCount = 0;
+        for (int k = 0; k < s.numVerts; ++k) {
+            const bsp::DrawVert& v = bsp.drawVerts[size_t(s.firstVert + k)];
+            glm::vec3 light(0.0f);
+            found[size_t(k)] = vertexLight(glm::vec3(v.xyz[0], v.xyz[1], v.xyz[2]),
+                                           glm::vec3(v.normal[0], v.normal[1], v.normal[2]), light);
+            out[size_t(s.firstVert + k)] = light;
+            if (anyLight(light)) {
+                litSum += light;
+                ++litCount;
+            }
+        }
+        // Vertices with no open point take the mean of the lit ones (none lit: no light, the ambient only).
+        const glm::vec3 mean = litCount > 0 ? litSum / float(litCount) : glm::vec3(0.0f);
+        for (int k = 0; k < s.numVerts; ++k)
+            if (!found[size_t(k)]) out[size_t(s.firstVert + k)] = mean;
+    }
+
+  private:
+    // True when q3map2 would sample at `p`: open space in view of one of the surface's clusters.
+    bool open(const glm::vec3& p) const {
+        const int cluster = space_.openCluster(p, kVertexEpsilon);
+        if (cluster < 0) return false;
+        const std::vector<int>& clusters = lighting_.surfaceClusters(int(surface_));
+        if (clusters.empty()) return true;
+        const bsp::Visibility& vis = lighting_.scene().bsp->visibility;
+        return std::any_of(clusters.begin(), clusters.end(),
+                           [&](int c) { return c == cluster || vis.visible(cluster, c); });
+    }
+
+    glm::vec3 lightAt(const glm::vec3& p, const glm::vec3& normal) {
+        const Scene& scene = lighting_.scene();
+        glm::vec3 sum = lighting_.lightAt(liftSamplePoint(scene, p, normal), normal, candidates_,
+                                          material_.receiveShadows, stats_);
+        // Two-sided shaders take the light on the back as well (q3map2: |cos θ|).
+        if (twoSided_)
+            sum += lighting_.lightAt(liftSamplePoint(scene, p, -normal), -normal, candidates_,
+                                     material_.receiveShadows, stats_);
+        return sum;
+    }
+
+    // The light of one vertex; false when none of its points was open.
+    bool vertexLight(const glm::vec3& position, glm::vec3 normal, glm::vec3& out) {
+        const float length = glm::length(normal);
+        normal = length > 0.0f ? normal / length : glm::vec3(0.0f, 0.0f, 1.0f);
+        bool found = false;
+        if (open(position)) {
+            out = lightAt(position, normal);
+            found = true;
+            if (anyLight(out)) return true;
+        }
+        // The nudges, in q3map2's order, each distinct point lit once; the last open one's light stays if
+        // none gets any.
+        static const std::array<int, kNudgeTries> sequence = nudgeSequence();
+        std::array<int8_t, 64> state{}; // 0 not tried, 1 closed, 2 open
+        std::array<glm::vec3, 64> cache{};
+        for (int packed : sequence) {
+            if (state[size_t(packed)] == 0) {
+                const glm::vec3 p = position + nudgeOffset(packed);
+                state[size_t(packed)] = open(p) ? 2 : 1;
+                if (state[size_t(packed)] == 2) cache[size_t(packed)] = lightAt(p, normal);
+            }
+            if (state[size_t(packed)] != 2) continue;
+            out = cache[size_t(packed)];
+            found = true;
+            if (anyLight(out)) return true;
+        }
+        return found;
+    }
+
+    const DirectLighting& lighting_;
+    const SampleSpace& space_;
+    size_t surface_;
+    DirectStats& stats_;
+    const SurfaceMaterial& material_;
+    bool twoSided_;
+    LightCandidates candidates_;
+};
+
+} // namespace
+
+bool isVertexLit(const Scene& scene, size_t surface) {
+    return scene.materials[surface].mode != LightingMode::Lightmap &&
+           scene.bsp->surfaces[surface].surfaceType != bsp::SurfaceFlare;
+}
+
+bool writesVertexColours(const Scene& scene, size_t surface) {
+    const SurfaceMaterial& m = scene.materials[surface];
+    return scene.bsp->surfaces[surface].surfaceType != bsp::SurfaceFlare &&
+           !(m.shader && m.shader->noVertexLight);
+}
+
+glm::vec3 luxelUnderVertex(const LuxelGrid& g, const std::vector<glm::vec3>& light,
+                           const glm::vec2& vertexLuxel) {
+    const int x = std::clamp(int(std::floor(vertexLuxel.x + 0.5f)), 0, g.width - 1);
+    const int y = std::clamp(int(std::floor(vertexLuxel.y + 0.5f)), 0, g.height - 1);
+    const int maxRadius = std::max(g.width, g.height);
+    for (int radius = 0; radius < maxRadius; ++radius) {
+        glm::vec3 sum(0.0f);
+        int count = 0;
+        for (int j = std::max(y - radius, 0); j <= std::min(y + radius, g.height - 1); ++j)
+            for (int i = std::max(x - radius, 0); i <= std::min(x + radius, g.width - 1); ++i)
+                if (g.mapped[g.index(i, j)]) {
+                    sum += light[g.index(i, j)];
+                    ++count;
+                }
+        if (count > 0) return sum / float(count);
+    }
+    return glm::vec3(0.0f);
+}
 
 glm::vec3 sampleLuxels(const LuxelGrid& g, const std::vector<glm::vec3>& light, float u, float v) {
     u = std::clamp(u, 0.0f, float(g.width - 1));
@@ -29,38 +204,18 @@ std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const 
         const LuxelGrid& g = layout.grids[gi];
         const bsp::Surface& s = bsp.surfaces[size_t(g.surface)];
         for (int k = 0; k < s.numVerts && size_t(k) < g.vertexLuxel.size(); ++k)
-            out[size_t(s.firstVert + k)] = sampleLuxels(g, luxels.grids[gi], g.vertexLuxel[size_t(k)].x,
-                                                        g.vertexLuxel[size_t(k)].y);
+            out[size_t(s.firstVert + k)] = luxelUnderVertex(g, luxels.grids[gi], g.vertexLuxel[size_t(k)]);
     }
     std::vector<size_t> vertexLit;
     for (size_t i = 0; i < bsp.surfaces.size(); ++i)
-        if (scene.materials[i].mode == LightingMode::Vertex) vertexLit.push_back(i);
+        if (isVertexLit(scene, i) && bsp.surfaces[i].numVerts > 0) vertexLit.push_back(i);
+    const SampleSpace space(bsp);
     std::vector<DirectStats> perSurface(vertexLit.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, vertexLit.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t n = r.begin(); n != r.end(); ++n) {
-            const size_t i = vertexLit[n];
-            const bsp::Surface& s = bsp.surfaces[i];
-            glm::vec3 mins(1e30f), maxs(-1e30f);
-            for (int k = 0; k < s.numVerts; ++k) {
-                const float* p = bsp.drawVerts[size_t(s.firstVert + k)].xyz;
-                mins = glm::min(mins, glm::vec3(p[0], p[1], p[2]));
-                maxs = glm::max(maxs, glm::vec3(p[0], p[1], p[2]));
-            }
-            mins -= glm::vec3(8.0f);
-            maxs += glm::vec3(8.0f);
-            const LightCandidates candidates = lighting.candidates(mins, maxs, lighting.surfaceClusters(int(i)),
-                                                                   nullptr, 0.0f, perSurface[n]);
-            for (int k = 0; k < s.numVerts; ++k) {
-                const bsp::DrawVert& v = bsp.drawVerts[size_t(s.firstVert + k)];
-                glm::vec3 normal(v.normal[0], v.normal[1], v.normal[2]);
-                const float len = glm::length(normal);
-                normal = len > 0.0f ? normal / len : glm::vec3(0.0f, 0.0f, 1.0f);
-                const glm::vec3 p = liftSamplePoint(scene, glm::vec3(v.xyz[0], v.xyz[1], v.xyz[2]), normal);
-                out[size_t(s.firstVert + k)] = lighting.lightAt(p, normal, candidates,
-                                                                scene.materials[i].receiveShadows, perSurface[n]);
-            }
-        }
-    });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, vertexLit.size(), 1),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t n = r.begin(); n != r.end(); ++n)
+                              VertexLitSurface(lighting, space, vertexLit[n], perSurface[n]).light(out);
+                      });
     for (const DirectStats& s : perSurface)
         stats.add(s);
     return out;

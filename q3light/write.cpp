@@ -12,6 +12,7 @@
 #include "bsp/entities.h"
 #include "q3light/deluxe.h"
 #include "q3light/external_lightmaps.h"
+#include "q3light/vertexlight.h"
 
 namespace q3l {
 
@@ -144,17 +145,19 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
             bsp.lightmaps.insert(bsp.lightmaps.end(), page.begin(), page.end());
     }
 
-    // Vertex colours.
+    // Vertex colours, on every surface but flares and q3map_noVertexLight shaders, drawn or not (q3map2's
+    // StoreSurfaceLightmaps): the surface's own ambient (its .srf ambientColor, which the BSP stage sets
+    // from its entity's _ambient; worldspawn _ambient alone reaches only the grid), raised per channel to
+    // _minvertexlight, scaled by q3map_vertexScale.
     if (!options.noVertex) {
         for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
+            if (!writesVertexColours(scene, i)) continue;
             const SurfaceMaterial& m = scene.materials[i];
-            if (m.mode == LightingMode::None) continue;
             const bsp::Surface& s = bsp.surfaces[i];
             const float brightness = m.shader && m.shader->vertexScale ? *m.shader->vertexScale : 1.0f;
             for (int k = 0; k < s.numVerts; ++k) {
                 const size_t v = size_t(s.firstVert + k);
-                const glm::vec3 c = glm::max(result.vertexLight[v] + lights.ambient + m.ambient,
-                                             glm::max(lights.minVertexLight, lights.minLight));
+                const glm::vec3 c = glm::max(result.vertexLight[v] + m.ambient, lights.minVertexLight);
                 const auto bytes = colour.toBytes(c, brightness);
                 bsp::DrawVert& dv = bsp.drawVerts[v];
                 std::memcpy(dv.color, bytes.data(), 3);

@@ -83,11 +83,17 @@ TEST(ShaderScript, TypedLightFields) {
 	q3map_lightmapBrightness 2
 	q3map_noVertexShadows
 	q3map_noDirty
+	q3map_noVertexLight
+	cull disable
 }
 plain
 {
 	q3map_nonplanar	q3map_shadeangle 179
 	q3map_lightmapSampleSize 8
+	cull back
+	{
+		cull none
+	}
 }
 )",
                       "scripts/sky.shader");
@@ -118,6 +124,8 @@ plain
     EXPECT_EQ(sky->lightmapBrightness, 2.0f);
     EXPECT_TRUE(sky->noVertexShadows);
     EXPECT_TRUE(sky->noDirty);
+    EXPECT_TRUE(sky->noVertexLight);
+    EXPECT_TRUE(sky->twoSided); // cull none / disable / twosided, as q3map2 reads them
     EXPECT_FALSE(sky->surfaceLight.has_value());
 
     // The rest of a directive's line belongs to it: q3map2 ignores a second keyword on the same line.
@@ -126,6 +134,8 @@ plain
     EXPECT_FALSE(plain->shadeAngle.has_value());
     EXPECT_EQ(plain->lightmapSampleSize, 8);
     EXPECT_FALSE(plain->noDirty);
+    EXPECT_FALSE(plain->noVertexLight);
+    EXPECT_FALSE(plain->twoSided); // cull back; a stage's cull is the renderer's, not q3map2's
     EXPECT_TRUE(plain->suns.empty());
 }
 

@@ -5,3 +5,5 @@ foreach(src ${LIGHT_TESTS})
   q3_test(light_${name} SOURCES ${src} LIBS q3lightcore)
   add_dependencies(light_${name} q3light)
 endforeach()
+# The vertex-light scenes are built with the reliability tests' SceneBuilder.
+target_link_libraries(light_test_vertex_light PRIVATE q3reliability)

@@ -149,7 +149,7 @@ TEST(LightGrid, PointlightsGridMatchesQ3map2) {
 TEST(LightGrid, SegmentsStopInTheBspsSolidLeaves) {
     const bsp::Bsp bsp =
         bsp::readBsp((q3test::sourceDir() / "maps/testmaps/baseq3/maps/pointlights.bsp").string());
-    const q3l::GridSampleSpace space(bsp);
+    const q3l::SampleSpace space(bsp);
     EXPECT_TRUE(space.segmentOpen({-300, -200, 100}, {300, -200, 100}));
     EXPECT_FALSE(space.segmentOpen({-100, 0, 100}, {100, 0, 100}));     // through the pillar
     EXPECT_FALSE(space.segmentOpen({200, 200, 100}, {200, 200, -100})); // through the floor

@@ -183,7 +183,7 @@ TEST(Packets, BatchedLightEqualsPointByPointOnOacmpdm8) {
 namespace {
 
 // The light grid of a real map, computed slice by slice in packets: a cell whose corner stands in open
-// space (GridSampleSpace) gets the light its corner gets from each light (one point at a time),
+// space (SampleSpace) gets the light its corner gets from each light (one point at a time),
 // split into directed and ambient parts; a cell for which no open point is found stays black, so that
 // the engine, which skips all-black cells, ignores it.
 TEST(Packets, GridCellsInOpenSpaceAreLitAndClosedCellsAreBlack) {
@@ -202,7 +202,7 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndClosedCellsAreBlack) {
     q3l::DirectStats stats;
     const std::vector<q3l::GridCellLight> cells = q3l::computeLightGrid(lighting, dims, stats);
     ASSERT_EQ(cells.size(), dims.total());
-    const q3l::GridSampleSpace space(*m.bsp);
+    const q3l::SampleSpace space(*m.bsp);
     size_t closed = 0, nudged = 0, open = 0, openLit = 0, checked = 0;
     for (int z = 0; z < dims.counts[2]; ++z)
         for (int y = 0; y < dims.counts[1]; ++y)

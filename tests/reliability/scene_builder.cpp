@@ -79,8 +79,8 @@ int SceneBuilder::plane(const glm::vec3& normal, float dist) {
 }
 
 int SceneBuilder::quad(const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v,
-                       const glm::vec3& normal, const std::string& shader) {
-    bsp::Surface s = unlitSurface(shaderIndex(shader, 0, kContentsSolid), bsp::SurfacePlanar,
+                       const glm::vec3& normal, const std::string& shader, int surfaceFlags) {
+    bsp::Surface s = unlitSurface(shaderIndex(shader, surfaceFlags, kContentsSolid), bsp::SurfacePlanar,
                                   int32_t(bsp_.drawVerts.size()), 4);
     s.firstIndex = int32_t(bsp_.drawIndexes.size());
     s.numIndexes = 6;

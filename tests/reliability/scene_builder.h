@@ -20,8 +20,9 @@ class SceneBuilder {
     SceneBuilder();
 
     // A planar surface: the parallelogram corner, corner + u, corner + u + v, corner + v, facing `normal`.
+    // `surfaceFlags`: the shader record's (what the BSP stage writes from the surfaceparms).
     int quad(const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v, const glm::vec3& normal,
-             const std::string& shader = "textures/q3light_test/gray50");
+             const std::string& shader = "textures/q3light_test/gray50", int surfaceFlags = 0);
     // A flat 3×3 patch over the same parallelogram (control points on it), facing `normal`.
     int flatPatch(const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v, const glm::vec3& normal,
                   const std::string& shader = "textures/q3light_test/gray50");

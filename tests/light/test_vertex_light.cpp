@@ -1,0 +1,154 @@
+// Vertex light against q3map2's model (IlluminateVertexes), on purpose-built rooms (SceneBuilder) with
+// one point light, where each vertex's colour is the point-light formula at a known point: vertex-lit
+// surfaces lit at each vertex, nudged out of shadow and out of solid space, two-sided shaders lit from
+// behind, sky surfaces lit like any other surface without a lightmap; and lightmapped surfaces' vertices
+// taking the luxel under them.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <glm/geometric.hpp>
+#include <gtest/gtest.h>
+
+#include "q3light/vertexlight.h"
+#include "reliability/scene_builder.h"
+#include "support/test_support.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using q3rel::SceneBuilder;
+
+constexpr float kIntensity = 300.0f;
+constexpr int kSurfSky = 0x4, kSurfNoLightmap = 0x400;
+
+// q3map2's point light at a receiver with unit normal n: light · 7500 · cosθ / max(d, 16)².
+float pointLight(const glm::vec3& light, const glm::vec3& point, const glm::vec3& normal) {
+    const glm::vec3 d = light - point;
+    const float dist = glm::length(d);
+    const float c = glm::dot(normal, d / dist);
+    return c <= 0.0f ? 0.0f : kIntensity * 7500.0f * c / (std::max(dist, 16.0f) * std::max(dist, 16.0f));
+}
+
+// A vertex's colour (the three channels are equal: white light on grey).
+float colourOf(const bsp::Bsp& b, int surface, int vertex) {
+    const bsp::DrawVert& v = b.drawVerts[size_t(b.surfaces[size_t(surface)].firstVert + vertex)];
+    EXPECT_EQ(v.color[0], v.color[1]);
+    EXPECT_EQ(v.color[1], v.color[2]);
+    return float(v.color[0]);
+}
+
+// The byte is the light truncated: within [value − 1, value].
+void expectByte(float byte, float value, const char* what) {
+    EXPECT_LE(byte, std::min(value, 255.0f) + 1e-3f) << what;
+    EXPECT_GT(byte, std::min(value, 255.0f) - 1.0f) << what;
+}
+
+// Vertex-lit shaders the scenes name (q3light_vertex_test.shader where a script is needed; the others have
+// none, an implicit shader whose grey image is missing: a warning, grey reflectance).
+// The room of the scenes: inside [-256, 256]² × [0, 256], 16-unit solid walls.
+SceneBuilder roomScene() {
+    SceneBuilder s;
+    s.room(glm::vec3(-256, -256, 0), glm::vec3(256, 256, 256));
+    return s;
+}
+
+fs::path scenesRoot() {
+    static const fs::path root = q3test::tempDir("vertex_light");
+    return root;
+}
+
+// A vertex-lit decal 1 unit above the floor, its corners 0 (−64, −64), 1 (64, −64), 2 (64, 64), 3 (−64, 64):
+// corner 0 and 3 are lit where they are; corner 1 lies under a 2-unit slab that shadows it, so q3map2's
+// first nudge that gets light, 4 units up (its order: z first, +4 before −4), lights it; corner 2 lies
+// inside a solid box deeper than every nudge, so it takes the mean of the other three.
+TEST(VertexLight, VertexLitSurfacesAreLitAtTheirVerticesNudgedAsQ3map2Does) {
+    SceneBuilder s = roomScene();
+    const int decal = s.quad({-64, -64, 1}, {128, 0, 0}, {0, 128, 0}, {0, 0, 1},
+                             "textures/q3light_test/vertex_decal", kSurfNoLightmap);
+    s.solidBox({56, -72, 2}, {72, -56, 4});  // the slab over corner 1
+    s.solidBox({48, 48, -15}, {80, 80, 17}); // the box around corner 2
+    const glm::vec3 light(-32, 16, 200);
+    s.light(light, kIntensity);
+    const bsp::Bsp b = q3rel::compile(s.write(scenesRoot(), "nudges"), "");
+    ASSERT_LT(b.surfaces[size_t(decal)].lightmapNum, 0);
+    const glm::vec3 up(0, 0, 1);
+    // Lit points are lifted 0.5 units off the surface, as luxels are.
+    const float want0 = pointLight(light, {-64, -64, 1.5f}, up);
+    const float want1 = pointLight(light, {64, -64, 5.5f}, up);
+    const float want3 = pointLight(light, {-64, 64, 1.5f}, up);
+    expectByte(colourOf(b, decal, 0), want0, "corner 0");
+    expectByte(colourOf(b, decal, 1), want1, "corner 1, nudged up past the slab");
+    expectByte(colourOf(b, decal, 3), want3, "corner 3");
+    expectByte(colourOf(b, decal, 2), (want0 + want1 + want3) / 3.0f, "corner 2, in solid: the mean");
+}
+
+// A shader with cull none is lit from both sides (q3map2's twoSided: |cos θ|): a vertex-lit quad facing
+// down, under the light, gets the light on its back; the same quad one-sided gets nothing.
+TEST(VertexLight, TwoSidedShadersAreLitFromBehind) {
+    SceneBuilder s = roomScene();
+    const int twoSided = s.quad({-96, -32, 100}, {64, 0, 0}, {0, 64, 0}, {0, 0, -1},
+                                "textures/q3light_test/vertex_twosided", kSurfNoLightmap);
+    const int oneSided = s.quad({32, -32, 100}, {64, 0, 0}, {0, 64, 0}, {0, 0, -1},
+                                "textures/q3light_test/vertex_onesided", kSurfNoLightmap);
+    const glm::vec3 light(0, 0, 200);
+    s.light(light, kIntensity);
+    const fs::path map = s.write(scenesRoot(), "twosided");
+    {
+        std::ofstream script(map.parent_path().parent_path() / "scripts" / "q3light_vertex_test.shader");
+        script << "textures/q3light_test/vertex_twosided\n{\n\tsurfaceparm nolightmap\n\tcull none\n"
+                  "\t{\n\t\tmap textures/q3light_test/gray50.tga\n\t}\n}\n";
+    }
+    const bsp::Bsp b = q3rel::compile(map, "");
+    ASSERT_LT(b.surfaces[size_t(twoSided)].lightmapNum, 0);
+    ASSERT_LT(b.surfaces[size_t(oneSided)].lightmapNum, 0);
+    const bsp::Surface& surface = b.surfaces[size_t(twoSided)];
+    for (int k = 0; k < 4; ++k) {
+        const bsp::DrawVert& v = b.drawVerts[size_t(surface.firstVert + k)];
+        const glm::vec3 p(v.xyz[0], v.xyz[1], v.xyz[2]);
+        expectByte(colourOf(b, twoSided, k), pointLight(light, p + glm::vec3(0, 0, 0.5f), {0, 0, 1}),
+                   "back side");
+        EXPECT_EQ(colourOf(b, oneSided, k), 0.0f);
+    }
+}
+
+// Sky surfaces have no lightmap: q3map2 lights their vertices like any vertex-lit surface's (so do nodraw
+// patches), where they were left as the BSP stage wrote them (here 0; in real BSPs 255).
+TEST(VertexLight, SkySurfacesGetVertexLight) {
+    SceneBuilder s = roomScene();
+    const int sky = s.quad({-64, -64, 250}, {128, 0, 0}, {0, 128, 0}, {0, 0, -1}, "textures/q3light_test/sky",
+                           kSurfSky | kSurfNoLightmap);
+    const glm::vec3 light(0, 0, 128);
+    s.light(light, kIntensity);
+    const bsp::Bsp b = q3rel::compile(s.write(scenesRoot(), "sky"), "");
+    const bsp::Surface& surface = b.surfaces[size_t(sky)];
+    for (int k = 0; k < 4; ++k) {
+        const bsp::DrawVert& v = b.drawVerts[size_t(surface.firstVert + k)];
+        const glm::vec3 p(v.xyz[0], v.xyz[1], v.xyz[2]);
+        const float want = pointLight(light, p - glm::vec3(0, 0, 0.5f), {0, 0, -1});
+        ASSERT_GT(want, 20.0f);
+        expectByte(colourOf(b, sky, k), want, "sky vertex");
+    }
+}
+
+// A lightmapped vertex takes the luxel whose centre is nearest (q3map2 reads the luxel under the vertex),
+// not a blend of its neighbours; where that luxel is off the surface, the mean of the mapped luxels in the
+// smallest square ring around it that has any.
+TEST(VertexLight, LightmappedVerticesTakeTheLuxelUnderThem) {
+    q3l::LuxelGrid g;
+    g.width = 4;
+    g.height = 3;
+    g.mapped.assign(12, 1);
+    std::vector<glm::vec3> light(12);
+    for (int i = 0; i < 12; ++i)
+        light[size_t(i)] = glm::vec3(float(i * 10));
+    EXPECT_EQ(q3l::luxelUnderVertex(g, light, {1.4f, 0.6f}).x, 50.0f);  // luxel (1, 1)
+    EXPECT_EQ(q3l::luxelUnderVertex(g, light, {1.5f, 0.0f}).x, 20.0f);  // a half rounds up: (2, 0)
+    EXPECT_EQ(q3l::luxelUnderVertex(g, light, {-0.4f, 2.2f}).x, 80.0f); // (0, 2)
+    EXPECT_EQ(q3l::luxelUnderVertex(g, light, {9.0f, 9.0f}).x, 110.0f); // clamped to (3, 2)
+    // (0, 0) off the surface: the mapped ones of its 3 × 3 square, (1, 0), (0, 1), (1, 1).
+    g.mapped[0] = 0;
+    EXPECT_NEAR(q3l::luxelUnderVertex(g, light, {0.0f, 0.0f}).x, (10.0f + 40.0f + 50.0f) / 3.0f, 1e-4f);
+}
+
+} // namespace
