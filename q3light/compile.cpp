@@ -258,7 +258,9 @@ void compileLighting(const LightOptions& options) {
                                      options.mapPath, e.get("gridsize"));
                 }
         result.gridDimensions = gridDimensions(scene.worldMins, scene.worldMaxs, gridSize);
-        result.grid = computeLightGrid(direct, result.gridDimensions, gridStats);
+        GridSettings gridSettings;
+        gridSettings.fast = options.fast || options.faster;
+        result.grid = computeLightGrid(direct, result.gridDimensions, gridStats, gridSettings);
         if (bounce && options.bounceGrid) addGridBounce(*bounce, result.gridDimensions, result.grid);
         result.hasGrid = true;
         timer.stop();

@@ -178,9 +178,10 @@ constexpr float kPi = 3.14159265f;
 // Shadow rays waiting for a packet. When traced, each ray's transmission goes to sink(pending, t).
 // Rays arrive light by light over neighbouring points, so a packet is coherent.
 struct PendingShadow {
-    size_t slot;         // the point the ray starts from
-    glm::vec3 weight;    // light carried when nothing blocks
-    glm::vec3 direction; // toward the light (for arrivals)
+    size_t slot;                                                   // the point the ray starts from
+    glm::vec3 weight;                                              // light carried when nothing blocks
+    glm::vec3 direction;                                           // toward the light (for arrivals)
+    DirectLighting::Source source = DirectLighting::Source::Point; // (for arrivals)
 };
 
 template <typename Sink> class ShadowBatch {
@@ -303,11 +304,11 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
                                                                         DirectStats& stats, bool nearField,
                                                                         const ShadowStart* start) const {
     std::vector<LightArrival> out;
-    auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color) {
-        if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color});
+    auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source) {
+        if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color, source});
     };
     ShadowBatch shadowRays(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
-        arrive(p.slot, p.direction, p.weight * t);
+        arrive(p.slot, p.direction, p.weight * t, p.source);
     });
     // Shadow rays through `start` (ShadowStart) first.
     struct StartedBatch {
@@ -316,7 +317,8 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
         decltype(arrive)& unshadowed;
         void add(glm::vec3 origin, const glm::vec3& dir, float distance, const PendingShadow& pending) {
             if (!applyShadowStart(start, origin, dir, distance)) return;
-            if (distance <= 0.0f) return unshadowed(pending.slot, pending.direction, pending.weight);
+            if (distance <= 0.0f)
+                return unshadowed(pending.slot, pending.direction, pending.weight, pending.source);
             rays.add(origin, dir, distance, pending);
         }
         void flush() { rays.flush(); }
@@ -329,11 +331,13 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.lightTests;
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
-            arrive(k, toLight,
-                   pointLightTerms(light, points[k], nullptr, clusters[k], true, stats,
-                                   [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                       batch.add(points[k], dir, distance, {k, weight, toLight});
-                                   }));
+            arrive(
+                k, toLight,
+                pointLightTerms(light, points[k], nullptr, clusters[k], true, stats,
+                                [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                    batch.add(points[k], dir, distance, {k, weight, toLight, Source::Point});
+                                }),
+                Source::Point);
         }
     }
     for (uint32_t index : candidates.suns) {
@@ -344,7 +348,7 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
             float distance = RayTracer::kSkyDistance;
             if (!applyShadowStart(start, origin, sun.direction, distance)) continue;
             arrive(k, sun.direction,
-                   sun.color * sun.intensity * tracer_.skyTransmission(origin, sun.direction));
+                   sun.color * sun.intensity * tracer_.skyTransmission(origin, sun.direction), Source::Sun);
         }
     }
     EmitterScratch scratch;
@@ -356,8 +360,9 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
             arrive(k, toEmitter,
                    emitterTerms(e, points[k], nullptr, clusters[k], true, stats, nearField, scratch,
                                 [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                    batch.add(points[k], dir, distance, {k, weight, toEmitter});
-                                }));
+                                    batch.add(points[k], dir, distance, {k, weight, toEmitter, Source::Area});
+                                }),
+                   Source::Area);
         }
     }
     if (!lights_.skies.empty()) {
@@ -367,7 +372,10 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
             cells[k] = {points[k], glm::vec3(0.0f, 0.0f, 1.0f)};
         traceSky(
             cells, true, SkyReceiver::GridCell, stats,
-            [&](size_t k, const glm::vec3& dir, const glm::vec3& colour) { arrive(k, dir, colour); }, start);
+            [&](size_t k, const glm::vec3& dir, const glm::vec3& colour) {
+                arrive(k, dir, colour, Source::Sky);
+            },
+            start);
     }
     batch.flush();
     return out;

@@ -73,10 +73,12 @@ class DirectLighting {
     // One light's arrival at a point: the unit direction toward the light and the colour a surface
     // facing it would get, 0–255 linear units. One light may arrive in several parts (the near-field
     // pieces of an emitter, each with its own shadow ray), all along the same direction.
+    enum class Source : uint8_t { Point, Sun, Area, Sky }; // what kind of light an arrival comes from
     struct LightArrival {
         size_t point;        // index into the points given
         glm::vec3 direction; // unit, toward the light's origin or the emitter's centroid
         glm::vec3 color;
+        Source source = Source::Point;
     };
     // Where shadow rays start (the light grid's, as q3map2's grid traces them with an inhibit radius of
     // half a cell): occluders nearer than `radius` to the point are not seen, but the first `radius` units
@@ -86,6 +88,11 @@ class DirectLighting {
         float radius = 0.0f;                                          // map units
         std::function<bool(const glm::vec3&, const glm::vec3&)> open; // segment from → to outside solid
     };
+    // A shadow ray from `origin` moved to where `start` begins it: false when its first part crosses solid
+    // space (blocked); else `origin` and `distance` become the rest of the ray (distance ≤ 0: nothing left
+    // to trace, the light is in view).
+    static bool applyShadowStart(const ShadowStart* start, glm::vec3& origin, const glm::vec3& dir,
+                                 float& distance);
     // For the light grid and deluxe directions: every candidate light that reaches each of `points` (no
     // surface: the receiver faces each light), shadow rays in packets. `nearField` false: an emitter's
     // visibility is one shadow ray to its centre at any distance (the grid's 64-unit cells cannot show a
@@ -125,11 +132,6 @@ class DirectLighting {
     template <typename Sink>
     void traceSky(std::span<const SamplePoint> points, bool receiveShadows, SkyReceiver receiver,
                   DirectStats& stats, Sink&& sink, const ShadowStart* start = nullptr) const;
-    // A shadow ray from `origin` moved to where `start` begins it: false when its first part crosses solid
-    // space (blocked); else `origin` and `distance` become the rest of the ray (distance ≤ 0: nothing left
-    // to trace, the light is in view).
-    static bool applyShadowStart(const ShadowStart* start, glm::vec3& origin, const glm::vec3& dir,
-                                 float& distance);
     // A near-field piece of an emitter: where its shadow ray goes and its share of the form factor.
     struct NearFieldPiece {
         glm::vec3 centre;

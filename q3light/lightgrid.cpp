@@ -1,5 +1,6 @@
 #include "q3light/lightgrid.h"
 
+#include "q3light/grid_area_lights.h"
 #include "q3light/progress.h"
 
 #include <algorithm>
@@ -127,7 +128,7 @@ int SampleSpace::openCluster(const glm::vec3& point, float epsilon) const {
 }
 
 bool SampleSpace::samplePoint(size_t cellIndex, const glm::vec3& corner, const glm::vec3& size,
-                                  glm::vec3& out) const {
+                              glm::vec3& out) const {
     if (openCluster(corner, 0.0f) >= 0) {
         out = corner;
         return true;
@@ -239,8 +240,10 @@ GridCellLight splitCell(const std::vector<DirectLighting::LightArrival>& arrival
 std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, const GridDimensions& dims,
                                             DirectStats& stats, const GridSettings& settings) {
     std::vector<GridCellLight> cells(dims.total());
-    const SampleSpace space(*lighting.scene().bsp);
+    const Scene& scene = lighting.scene();
+    const SampleSpace space(*scene.bsp);
     const auto lightsByPosition = pointLightsByPosition(lighting.lights());
+    const GridAreaLights areaLights(scene, lighting.lights(), space);
     const DirectLighting::ShadowStart shadowStart{
         0.5f * std::max({dims.size.x, dims.size.y, dims.size.z}),
         [&space](const glm::vec3& from, const glm::vec3& to) { return space.segmentOpen(from, to); }};
@@ -276,8 +279,22 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
                 }
             // All the slice's cells at once, so that shadow rays to each light go out in packets; then
             // the arrivals grouped by cell.
-            const std::vector<DirectLighting::LightArrival> arrivals =
-                lighting.lightArrivals(points, all, st, /*nearField=*/false, &shadowStart);
+            // Area lights as q3map2's grid takes them (grid_area_lights.h), the rest as surfaces do.
+            LightCandidates others = all;
+            others.areas.clear();
+            std::vector<DirectLighting::LightArrival> arrivals =
+                lighting.lightArrivals(points, others, st, /*nearField=*/false, &shadowStart);
+            std::vector<int> clusters(points.size());
+            for (size_t k = 0; k < points.size(); ++k)
+                clusters[k] = scene.clusterAt(points[k]);
+            areaLights.arrivals(points, clusters, all.areas, lighting.tracer(), &shadowStart,
+                                settings.fast ? settings.falloffTolerance : 0.0f, arrivals, st);
+            // q3map2's cut-off for light entities (GridSettings), on what arrives (the colour's largest
+            // channel is the light's value, colours being normalised).
+            std::erase_if(arrivals, [&](const DirectLighting::LightArrival& a) {
+                return a.source == DirectLighting::Source::Point &&
+                       std::max({a.color.x, a.color.y, a.color.z}) <= settings.falloffTolerance;
+            });
             std::vector<size_t> first(points.size() + 1, 0);
             for (const auto& a : arrivals)
                 ++first[a.point + 1];

@@ -37,11 +37,18 @@ GridDimensions gridDimensions(const glm::vec3& worldMins, const glm::vec3& world
 //   directed = Σ c_i w_i,   ambient = Σ c_i (1 − w_i) · kGridAmbientShare
 // so a cell lit by one light has all of it directed and no ambient (q3map2's former "an eighth of the
 // directed colour as ambient" is compiled out in 2.5.17n).
+//
+// Which contributions count, as in q3map2's LightContributionToPoint: every light entity carries q3map2's
+// "fast" flag, so a point or spot light that gives a cell `falloffTolerance` (1.0) or less is dropped,
+// with or without -fast; an area light's pieces are dropped the same way only with `fast` (-fast, -faster,
+// -fastgrid); suns and sky domes never are.
 struct GridSettings {
     float scale = 1.0f;        // both parts, at the byte conversion
     float ambientScale = 1.0f; // the ambient part, on top of `scale`
     float directionality = 1.0f;
     float ambientDirectionality = 0.0f;
+    bool fast = false;             // area lights' contributions ≤ falloffTolerance dropped too
+    float falloffTolerance = 1.0f; // 0–255 units
 };
 constexpr float kGridAmbientShare = 0.25f;
 

@@ -614,9 +614,11 @@ LightSet createLights(const Scene& scene, const LightOptions& options) {
                 const glm::vec3 n = glm::normalize(glm::cross(t[1] - t[0], t[2] - t[0]));
                 splashCoarse.push_back(splashTriangle(t, n));
             }
+            const size_t before = set.emitters.size();
             addAreaEmitter(set, scene, int(i), m.emitColor,
                            kBacksplashValueScale * m.backsplashFraction * areaFactor * m.surfaceLight,
                            m.lightSubdivide, splashTriangles, splashNormals, splashCoarse);
+            if (set.emitters.size() > before) set.emitters.back().backsplash = true;
         }
     }
     return set;

@@ -80,6 +80,7 @@ struct AreaEmitter {
     // needs clipping and (curved emitters) every triangle faces the point.
     uint32_t firstEdge = 0, edgeCount = 0; // in LightSet::emitterEdges
     float finestEdge = 120.0f; // pieces are not split below this edge length (q3map_lightSubdivide)
+    bool backsplash = false;   // the backsplash copy of its surface's emitter
 };
 
 // A near-field piece of an emitter triangle (see AreaEmitter): what the per-point subdivision needs of

@@ -262,6 +262,7 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         if (extra && extra->lightmapAxis && glm::length(*extra->lightmapAxis) > 0.5f)
             m.lightmapAxis = *extra->lightmapAxis;
         if (extra && extra->ambientColor) m.ambient = *extra->ambientColor;
+        if (extra && extra->longestCurve) m.longestCurve = *extra->longestCurve;
 
         const ModelKeys& keys = modelKeys[size_t(m.model)];
         m.castShadows = keys.cast.value_or(m.model == 0);

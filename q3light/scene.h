@@ -67,6 +67,7 @@ struct SurfaceMaterial {
     float backsplashFraction = 0.0f; // resolved: shader value or the global default
     float backsplashDistance = 23.0f;
     glm::vec3 ambient{0.0f};     // .srf ambientColor, 0..255 units
+    float longestCurve = 0.0f;   // .srf longestCurve (patches, map units; 0: not given)
 };
 
 // Which texture a filtering occluder samples (alphashadow / lightfilter).

@@ -10,6 +10,7 @@
 #include <glm/trigonometric.hpp>
 #include <gtest/gtest.h>
 
+#include "q3light/grid_area_lights.h"
 #include "q3light/lightgrid.h"
 #include "support/test_support.h"
 #include "test_bounce_support.h"
@@ -186,11 +187,74 @@ TEST(LightGrid, CellsSeePastOccludersBesideThem) {
     const uint8_t want[6] = {40, 44, 42, 215, 218, 222};
     const uint8_t got[6] = {bytes[0].ambient[0],  bytes[0].ambient[1],  bytes[0].ambient[2],
                             bytes[0].directed[0], bytes[0].directed[1], bytes[0].directed[2]};
-    // Within 5 % (q3light keeps point-light contributions between its cut-off and 1 that q3map2 drops).
     for (int k = 0; k < 6; ++k)
-        EXPECT_NEAR(got[k], want[k], 0.05 * want[k] + 1) << "byte " << k;
+        EXPECT_NEAR(got[k], want[k], 2) << "byte " << k;
     EXPECT_NEAR(bytes[0].latLong[0], 17, 2);
     EXPECT_NEAR(bytes[0].latLong[1], 195, 2);
+}
+
+// q3map2's point-to-polygon form factor, unclipped: a square of side 2a at height h straight ahead gives
+// the parallel-square form factor; wound the other way, its negative; a polygon in the receiver's own
+// plane, nothing.
+TEST(LightGrid, UnclippedFormFactorIsQ3map2s) {
+    const float a = 64.0f, h = 100.0f;
+    // Quake 3's winding, clockwise seen from the receiver below it (its front).
+    const std::vector<glm::vec3> square = {{-a, -a, h}, {a, -a, h}, {a, a, h}, {-a, a, h}};
+    // A parallel square centred over the point: F = 4/π · x/√(1+x²) · atan(x/√(1+x²)), x = a/h.
+    const double x = a / h, s1 = std::sqrt(1 + x * x);
+    const double want = 2.0 / 3.14159265358979 * 2.0 * (x / s1 * std::atan(x / s1));
+    EXPECT_NEAR(q3l::unclippedFormFactor({0, 0, 0}, {0, 0, 1}, square), want, 2e-4);
+    const std::vector<glm::vec3> reversed(square.rbegin(), square.rend());
+    EXPECT_NEAR(q3l::unclippedFormFactor({0, 0, 0}, {0, 0, 1}, reversed), -want, 2e-4);
+    const std::vector<glm::vec3> inPlane = {{10, 20, 0}, {50, 20, 0}, {50, -20, 0}};
+    EXPECT_NEAR(q3l::unclippedFormFactor({0, 0, 0}, {0, 0, 1}, inPlane), 0.0f, 1e-6);
+}
+
+// Area lights in the grid as q3map2's grid takes them (grid_area_lights.h): furnace_white's 512² ceiling
+// lamp, its two triangles each a light with its own direction, and the cells on the ceiling (nudged just
+// under it) pushed 8 units in front of it. q3map2 2.5.17n -fast writes 30 960 directed bytes over the
+// 405 cells, and these cells on the ceiling (ambient 1 1 1, then directed, then direction):
+TEST(LightGrid, AreaLightsReachCellsAsInQ3map2) {
+    const bsp::Bsp lit = q3test::compileTestMap("furnace_white", "-fast");
+    ASSERT_EQ(lit.lightGrid.size(), 405u);
+    const struct {
+        size_t cell;
+        int directed;
+        int polar, azimuth;
+    } recorded[] = {{324, 35, 64, 31}, {328, 48, 64, 63}, {332, 34, 64, 95}, {334, 10, 65, 31},
+                    {337, 9, 66, 63},  {355, 13, 74, 63}, {360, 48, 64, 0}};
+    for (const auto& r : recorded) {
+        const bsp::GridPoint& g = lit.lightGrid[r.cell];
+        EXPECT_NEAR(g.directed[0], r.directed, 0.1 * r.directed + 1) << "cell " << r.cell;
+        EXPECT_NEAR(g.latLong[0], r.polar, 2) << "cell " << r.cell;
+        EXPECT_NEAR(g.latLong[1], r.azimuth, 2) << "cell " << r.cell;
+    }
+    long directed = 0;
+    for (const bsp::GridPoint& g : lit.lightGrid)
+        directed += g.directed[0] + g.directed[1] + g.directed[2];
+    EXPECT_NEAR(double(directed), 30960.0, 30960.0 * 0.01);
+}
+
+// q3map2's grid drops a light's contribution of 1.0 or less: always for light entities (they all carry
+// its "fast" flag), for area lights with -fast only. The plates lamp lights 469 cells of the grid under
+// -fast in q3map2 2.5.17n (directed bytes 10 527) and 711 without it (11 529): where the two triangles of
+// the lamp give some 0.5 each, far off to the side, they count without -fast.
+TEST(LightGrid, FastDropsDimAreaContributions) {
+    auto litCells = [](const bsp::Bsp& b, long* directed) {
+        long n = 0;
+        *directed = 0;
+        for (const bsp::GridPoint& g : b.lightGrid) {
+            n += (g.directed[0] | g.directed[1] | g.directed[2] | g.ambient[0] | g.ambient[1] |
+                  g.ambient[2]) != 0;
+            *directed += g.directed[0] + g.directed[1] + g.directed[2];
+        }
+        return n;
+    };
+    long directed = 0;
+    EXPECT_EQ(litCells(q3test::compileTestMap("plates", "-fast"), &directed), 469);
+    EXPECT_NEAR(double(directed), 10527.0, 10527.0 * 0.01);
+    EXPECT_EQ(litCells(q3test::compileTestMap("plates", ""), &directed), 711);
+    EXPECT_NEAR(double(directed), 11529.0, 11529.0 * 0.01);
 }
 
 } // namespace

@@ -1,6 +1,7 @@
 // Shadow rays in packets: RayTracer's 16-wide transmission against its single-ray one (opaque and
 // filtering occluders), and DirectLighting's batched, light-by-light evaluation (lightPoints,
 // lightArrivals) against the point-by-point one on a real map.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -229,9 +230,10 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndClosedCellsAreBlack) {
                 glm::vec3 arriving(0.0f);
                 const q3l::DirectLighting::ShadowStart start{
                     64.0f, [&](const glm::vec3& a, const glm::vec3& b) { return space.segmentOpen(a, b); }};
+                // oacmpdm5 has point lights only: those that give 1 or less do not count (lightgrid.h).
                 for (const auto& a :
                      lighting.lightArrivals(std::span(&p, 1), lighting.allLights(), stats, false, &start))
-                    arriving += a.color;
+                    if (std::max({a.color.x, a.color.y, a.color.z}) > 1.0f) arriving += a.color;
                 const float want = arriving.x + arriving.y + arriving.z;
                 // Directed light counts whole, the rest a quarter (lightgrid.h): the total lies between a
                 // quarter and all of what arrives.
