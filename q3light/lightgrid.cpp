@@ -237,79 +237,107 @@ GridCellLight splitCell(const std::vector<DirectLighting::LightArrival>& arrival
 
 } // namespace
 
+namespace {
+
+// What lights the grid, built once; lightSlice lights one z slice of cells.
+class GridLighter {
+  public:
+    GridLighter(const DirectLighting& lighting, const GridDimensions& dims, const GridSettings& settings)
+        : lighting_(lighting), dims_(dims), settings_(settings), space_(*lighting.scene().bsp),
+          lightsByPosition_(pointLightsByPosition(lighting.lights())),
+          areaLights_(lighting.scene(), lighting.lights(), space_),
+          shadowStart_{
+              0.5f * std::max({dims.size.x, dims.size.y, dims.size.z}),
+              [this](const glm::vec3& from, const glm::vec3& to) { return space_.segmentOpen(from, to); }} {}
+    GridLighter(const GridLighter&) = delete;
+    GridLighter& operator=(const GridLighter&) = delete;
+
+    void lightSlice(int z, std::vector<GridCellLight>& cells, DirectStats& stats) const {
+        // The cells of the slice where a model could stand (SampleSpace). Closed cells stay black: the
+        // engine skips all-black cells when it interpolates, so they do not darken the models beside a wall.
+        std::vector<glm::vec3> points;
+        std::vector<size_t> cellOfPoint;
+        for (int y = 0; y < dims_.counts[1]; ++y)
+            for (int x = 0; x < dims_.counts[0]; ++x) {
+                const size_t index = (size_t(z) * dims_.counts[1] + y) * dims_.counts[0] + x;
+                const glm::vec3 corner = dims_.origin + glm::vec3(float(x), float(y), float(z)) * dims_.size;
+                glm::vec3 p;
+                if (!space_.samplePoint(index, corner, dims_.size, p)) continue;
+                points.push_back(p);
+                cellOfPoint.push_back(index);
+            }
+        const std::vector<DirectLighting::LightArrival> arrivals = sliceArrivals(z, points, stats);
+        // The arrivals grouped by cell.
+        std::vector<size_t> first(points.size() + 1, 0);
+        for (const auto& a : arrivals)
+            ++first[a.point + 1];
+        for (size_t k = 0; k < points.size(); ++k)
+            first[k + 1] += first[k];
+        std::vector<size_t> order(arrivals.size());
+        {
+            std::vector<size_t> next(first.begin(), first.end() - 1);
+            for (size_t i = 0; i < arrivals.size(); ++i)
+                order[next[arrivals[i].point]++] = i;
+        }
+        for (size_t k = 0; k < points.size(); ++k)
+            cells[cellOfPoint[k]] =
+                splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
+                          coincidentLight(lightsByPosition_, lighting_.lights(), points[k]), settings_);
+    }
+
+  private:
+    // What arrives at the slice's points, all at once, so that shadow rays to each light go out in packets:
+    // area lights as q3map2's grid takes them (grid_area_lights.h), the rest as surfaces do; then q3map2's
+    // cut-off for light entities (GridSettings), on what arrives (a light's colour has a largest channel
+    // of 1, so that channel is its value).
+    std::vector<DirectLighting::LightArrival> sliceArrivals(int z, const std::vector<glm::vec3>& points,
+                                                            DirectStats& stats) const {
+        // Nudged points stay within half a cell of their corner.
+        const glm::vec3 sliceMins =
+            dims_.origin + glm::vec3(0.0f, 0.0f, float(z) * dims_.size.z) - dims_.size * 0.5f;
+        const glm::vec3 sliceMaxs =
+            dims_.origin +
+            glm::vec3(float(dims_.counts[0] - 1) * dims_.size.x, float(dims_.counts[1] - 1) * dims_.size.y,
+                      float(z) * dims_.size.z) +
+            dims_.size * 0.5f;
+        const LightCandidates all = lighting_.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, stats);
+        LightCandidates others = all;
+        others.areas.clear();
+        std::vector<DirectLighting::LightArrival> arrivals =
+            lighting_.lightArrivals(points, others, stats, /*nearField=*/false, &shadowStart_);
+        std::vector<int> clusters(points.size());
+        for (size_t k = 0; k < points.size(); ++k)
+            clusters[k] = lighting_.scene().clusterAt(points[k]);
+        areaLights_.arrivals(points, clusters, all.areas, lighting_.tracer(), &shadowStart_,
+                             settings_.fast ? settings_.falloffTolerance : 0.0f, arrivals, stats);
+        std::erase_if(arrivals, [&](const DirectLighting::LightArrival& a) {
+            return a.source == DirectLighting::Source::Point &&
+                   std::max({a.color.x, a.color.y, a.color.z}) <= settings_.falloffTolerance;
+        });
+        return arrivals;
+    }
+
+    const DirectLighting& lighting_;
+    const GridDimensions& dims_;
+    const GridSettings& settings_;
+    const SampleSpace space_;
+    const std::map<PositionKey, std::vector<uint32_t>> lightsByPosition_;
+    const GridAreaLights areaLights_;
+    const DirectLighting::ShadowStart shadowStart_;
+};
+
+} // namespace
+
 std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, const GridDimensions& dims,
                                             DirectStats& stats, const GridSettings& settings) {
     std::vector<GridCellLight> cells(dims.total());
-    const Scene& scene = lighting.scene();
-    const SampleSpace space(*scene.bsp);
-    const auto lightsByPosition = pointLightsByPosition(lighting.lights());
-    const GridAreaLights areaLights(scene, lighting.lights(), space);
-    const DirectLighting::ShadowStart shadowStart{
-        0.5f * std::max({dims.size.x, dims.size.y, dims.size.z}),
-        [&space](const glm::vec3& from, const glm::vec3& to) { return space.segmentOpen(from, to); }};
+    const GridLighter lighter(lighting, dims, settings);
     const int slices = dims.counts[2];
     std::vector<DirectStats> perSlice(static_cast<size_t>(slices));
     ProgressBar progress("light grid", size_t(slices));
     tbb::parallel_for(tbb::blocked_range<int>(0, slices, 1), [&](const tbb::blocked_range<int>& r) {
         for (int z = r.begin(); z != r.end(); ++z) {
-            DirectStats& st = perSlice[size_t(z)];
-            // Nudged points stay within half a cell of their corner.
-            const glm::vec3 sliceMins =
-                dims.origin + glm::vec3(0.0f, 0.0f, float(z) * dims.size.z) - dims.size * 0.5f;
-            const glm::vec3 sliceMaxs =
-                dims.origin +
-                glm::vec3(float(dims.counts[0] - 1) * dims.size.x, float(dims.counts[1] - 1) * dims.size.y,
-                          float(z) * dims.size.z) +
-                dims.size * 0.5f;
-            const LightCandidates all = lighting.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, st);
-            // The cells of the slice where a model could stand (SampleSpace). Closed cells stay black:
-            // the engine skips all-black cells when it interpolates, so they do not darken the models
-            // beside a wall.
-            std::vector<glm::vec3> points;
-            std::vector<size_t> cellOfPoint;
-            for (int y = 0; y < dims.counts[1]; ++y)
-                for (int x = 0; x < dims.counts[0]; ++x) {
-                    const size_t index = (size_t(z) * dims.counts[1] + y) * dims.counts[0] + x;
-                    const glm::vec3 corner =
-                        dims.origin + glm::vec3(float(x), float(y), float(z)) * dims.size;
-                    glm::vec3 p;
-                    if (!space.samplePoint(index, corner, dims.size, p)) continue;
-                    points.push_back(p);
-                    cellOfPoint.push_back(index);
-                }
-            // All the slice's cells at once, so that shadow rays to each light go out in packets; then
-            // the arrivals grouped by cell.
-            // Area lights as q3map2's grid takes them (grid_area_lights.h), the rest as surfaces do.
-            LightCandidates others = all;
-            others.areas.clear();
-            std::vector<DirectLighting::LightArrival> arrivals =
-                lighting.lightArrivals(points, others, st, /*nearField=*/false, &shadowStart);
-            std::vector<int> clusters(points.size());
-            for (size_t k = 0; k < points.size(); ++k)
-                clusters[k] = scene.clusterAt(points[k]);
-            areaLights.arrivals(points, clusters, all.areas, lighting.tracer(), &shadowStart,
-                                settings.fast ? settings.falloffTolerance : 0.0f, arrivals, st);
-            // q3map2's cut-off for light entities (GridSettings), on what arrives (the colour's largest
-            // channel is the light's value, colours being normalised).
-            std::erase_if(arrivals, [&](const DirectLighting::LightArrival& a) {
-                return a.source == DirectLighting::Source::Point &&
-                       std::max({a.color.x, a.color.y, a.color.z}) <= settings.falloffTolerance;
-            });
-            std::vector<size_t> first(points.size() + 1, 0);
-            for (const auto& a : arrivals)
-                ++first[a.point + 1];
-            for (size_t k = 0; k < points.size(); ++k)
-                first[k + 1] += first[k];
-            std::vector<size_t> order(arrivals.size());
-            {
-                std::vector<size_t> next(first.begin(), first.end() - 1);
-                for (size_t i = 0; i < arrivals.size(); ++i)
-                    order[next[arrivals[i].point]++] = i;
-            }
-            for (size_t k = 0; k < points.size(); ++k)
-                cells[cellOfPoint[k]] =
-                    splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
-                              coincidentLight(lightsByPosition, lighting.lights(), points[k]), settings);
+            lighter.lightSlice(z, cells, perSlice[size_t(z)]);
             progress.advance();
         }
     });
