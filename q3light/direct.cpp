@@ -302,7 +302,8 @@ bool DirectLighting::applyShadowStart(const ShadowStart* start, glm::vec3& origi
 std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::span<const glm::vec3> points,
                                                                         const LightCandidates& candidates,
                                                                         DirectStats& stats, bool nearField,
-                                                                        const ShadowStart* start) const {
+                                                                        const ShadowStart* start,
+                                                                        float pointFloor) const {
     std::vector<LightArrival> out;
     auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source) {
         if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color, source});
@@ -335,6 +336,7 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
                 k, toLight,
                 pointLightTerms(light, points[k], nullptr, clusters[k], true, stats,
                                 [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                    if (std::max({weight.x, weight.y, weight.z}) <= pointFloor) return;
                                     batch.add(points[k], dir, distance, {k, weight, toLight, Source::Point});
                                 }),
                 Source::Point);

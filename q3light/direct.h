@@ -97,10 +97,12 @@ class DirectLighting {
     // surface: the receiver faces each light), shadow rays in packets. `nearField` false: an emitter's
     // visibility is one shadow ray to its centre at any distance (the grid's 64-unit cells cannot show a
     // penumbra; q3map2's grid traces one ray per light too). `start`: see ShadowStart (nullptr: from the
-    // point). Deterministic order.
+    // point). Point lights that would bring `pointFloor` or less are skipped before their shadow ray (the
+    // grid's q3map2 cut-off). Deterministic order.
     std::vector<LightArrival> lightArrivals(std::span<const glm::vec3> points,
                                             const LightCandidates& candidates, DirectStats& stats,
-                                            bool nearField = true, const ShadowStart* start = nullptr) const;
+                                            bool nearField = true, const ShadowStart* start = nullptr,
+                                            float pointFloor = 0.0f) const;
     // The same at one point: calls visit(directionToLight, color) per arrival.
     template <typename Visit>
     void forEachLight(const glm::vec3& point, const LightCandidates& candidates, DirectStats& stats,

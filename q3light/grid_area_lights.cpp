@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <utility>
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
@@ -74,6 +76,29 @@ void subdivide(const std::vector<glm::vec3>& w, float size, int depth,
         return;
     }
     if (polygonArea(w) >= 1.0f) out.push_back(w);
+}
+
+// The points of a slice in square tiles of the xy plane, each with its box.
+struct PointTile {
+    glm::vec3 mins{1e30f}, maxs{-1e30f};
+    std::vector<size_t> points;
+};
+constexpr float kTileSize = 256.0f; // map units
+
+std::vector<PointTile> pointTiles(std::span<const glm::vec3> points) {
+    std::map<std::pair<int, int>, size_t> tileOf;
+    std::vector<PointTile> tiles;
+    for (size_t k = 0; k < points.size(); ++k) {
+        const std::pair<int, int> key{int(std::floor(points[k].x / kTileSize)),
+                                      int(std::floor(points[k].y / kTileSize))};
+        const auto [it, added] = tileOf.try_emplace(key, tiles.size());
+        if (added) tiles.emplace_back();
+        PointTile& t = tiles[it->second];
+        t.points.push_back(k);
+        t.mins = glm::min(t.mins, points[k]);
+        t.maxs = glm::max(t.maxs, points[k]);
+    }
+    return tiles;
 }
 
 } // namespace
@@ -278,56 +303,78 @@ void GridAreaLights::arrivals(std::span<const glm::vec3> points, std::span<const
         }
         count = 0;
     };
+    // Contributions under this are dropped; a piece gives less than it wherever F ≤ A / (π (r − radius)²)
+    // says so, beyond `reach` from its centroid (the push moves a point 8 units at most). The points go in
+    // square tiles, so that a piece skips the tiles out of its reach at once.
+    const float threshold = std::max(lights_.cutoff, dropAtOrBelow);
+    const std::vector<PointTile> tiles = pointTiles(points);
+    auto consider = [&](const AreaEmitter& e, const GridAreaPiece& piece, size_t k) {
+        ++stats.lightTests;
+        const glm::vec3& p = points[k];
+        const float d = glm::dot(p, piece.normal) - piece.planeDist;
+        if (d < -1.0f) {
+            ++stats.culledByPlane;
+            return;
+        }
+        if (piece.cluster >= 0 && clusters[k] >= 0 && !vis.visible(piece.cluster, clusters[k])) {
+            ++stats.culledByPvs;
+            return;
+        }
+        const glm::vec3 toOrigin = piece.origin - p;
+        const float distance = glm::length(toOrigin);
+        if (distance <= 0.0f) return;
+        const glm::vec3 dir = toOrigin / distance;
+        const glm::vec3 pushed =
+            d > -kPushDistance && d < kPushDistance ? p + piece.normal * (kPushDistance - d) : p;
+        float f = 0.0f;
+        const glm::vec3 toCentroid = piece.centroid - pushed;
+        const float far2 = glm::dot(toCentroid, toCentroid);
+        if (far2 > 25.0f * piece.radius * piece.radius) {
+            const float r = std::sqrt(far2);
+            const glm::vec3 l = toCentroid / r;
+            f = piece.area * std::max(glm::dot(dir, l), 0.0f) * std::max(-glm::dot(piece.normal, l), 0.0f) /
+                (kTwoPi * 0.5f * far2);
+        } else {
+            f = unclippedFormFactor(pushed, dir, piece.winding);
+        }
+        const float value = e.value * f;
+        if (value < lights_.cutoff || value <= dropAtOrBelow) {
+            if (value > 0.0f) ++stats.culledByEnvelope;
+            return;
+        }
+        glm::vec3 origin = p;
+        float remaining = distance - 0.1f;
+        if (!DirectLighting::applyShadowStart(start, origin, dir, remaining)) return;
+        const DirectLighting::LightArrival arrival{k, dir, e.color * value, DirectLighting::Source::Area};
+        if (remaining <= 0.0f) {
+            out.push_back(arrival);
+            return;
+        }
+        ++stats.shadowRays;
+        rays[count] = {origin, dir, remaining};
+        pending[count] = arrival;
+        if (++count == RayTracer::kPacketSize) flush();
+    };
     for (uint32_t index : emitters) {
         const AreaEmitter& e = lights_.emitters[index];
         for (const GridAreaPiece& piece : piecesOf(index)) {
-            for (size_t k = 0; k < points.size(); ++k) {
-                ++stats.lightTests;
-                const glm::vec3& p = points[k];
-                const float d = glm::dot(p, piece.normal) - piece.planeDist;
-                if (d < -1.0f) {
-                    ++stats.culledByPlane;
+            const float reach =
+                piece.radius + kPushDistance + std::sqrt(e.value * piece.area / (0.5f * kTwoPi * threshold));
+            for (const PointTile& tile : tiles) {
+                const glm::vec3 gap = glm::max(
+                    glm::max(tile.mins - piece.centroid, piece.centroid - tile.maxs), glm::vec3(0.0f));
+                if (glm::dot(gap, gap) > reach * reach) {
+                    stats.culledByEnvelope += tile.points.size();
                     continue;
                 }
-                if (piece.cluster >= 0 && clusters[k] >= 0 && !vis.visible(piece.cluster, clusters[k])) {
-                    ++stats.culledByPvs;
-                    continue;
+                for (size_t k : tile.points) {
+                    const glm::vec3 fromCentroid = points[k] - piece.centroid;
+                    if (glm::dot(fromCentroid, fromCentroid) > reach * reach) {
+                        ++stats.culledByEnvelope;
+                        continue;
+                    }
+                    consider(e, piece, k);
                 }
-                const glm::vec3 toOrigin = piece.origin - p;
-                const float distance = glm::length(toOrigin);
-                if (distance <= 0.0f) continue;
-                const glm::vec3 dir = toOrigin / distance;
-                const glm::vec3 pushed =
-                    d > -kPushDistance && d < kPushDistance ? p + piece.normal * (kPushDistance - d) : p;
-                float f = 0.0f;
-                const glm::vec3 toCentroid = piece.centroid - pushed;
-                const float far2 = glm::dot(toCentroid, toCentroid);
-                if (far2 > 25.0f * piece.radius * piece.radius) {
-                    const float r = std::sqrt(far2);
-                    const glm::vec3 l = toCentroid / r;
-                    f = piece.area * std::max(glm::dot(dir, l), 0.0f) *
-                        std::max(-glm::dot(piece.normal, l), 0.0f) / (kTwoPi * 0.5f * far2);
-                } else {
-                    f = unclippedFormFactor(pushed, dir, piece.winding);
-                }
-                const float value = e.value * f;
-                if (value < lights_.cutoff || value <= dropAtOrBelow) {
-                    if (value > 0.0f) ++stats.culledByEnvelope;
-                    continue;
-                }
-                glm::vec3 origin = p;
-                float remaining = distance - 0.1f;
-                if (!DirectLighting::applyShadowStart(start, origin, dir, remaining)) continue;
-                const DirectLighting::LightArrival arrival{k, dir, e.color * value,
-                                                           DirectLighting::Source::Area};
-                if (remaining <= 0.0f) {
-                    out.push_back(arrival);
-                    continue;
-                }
-                ++stats.shadowRays;
-                rays[count] = {origin, dir, remaining};
-                pending[count] = arrival;
-                if (++count == RayTracer::kPacketSize) flush();
             }
         }
     }

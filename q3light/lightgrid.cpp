@@ -303,8 +303,8 @@ class GridLighter {
         const LightCandidates all = lighting_.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, stats);
         LightCandidates others = all;
         others.areas.clear();
-        std::vector<DirectLighting::LightArrival> arrivals =
-            lighting_.lightArrivals(points, others, stats, /*nearField=*/false, &shadowStart_);
+        std::vector<DirectLighting::LightArrival> arrivals = lighting_.lightArrivals(
+            points, others, stats, /*nearField=*/false, &shadowStart_, settings_.falloffTolerance);
         std::vector<int> clusters(points.size());
         for (size_t k = 0; k < points.size(); ++k)
             clusters[k] = lighting_.scene().clusterAt(points[k]);
