@@ -8,7 +8,7 @@
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
-#include "q3light/lightgrid.h"
+#include "q3light/sample_space.h"
 #include "q3light/patch.h"
 #include "q3light/trace_embree.h"
 

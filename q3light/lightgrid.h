@@ -14,6 +14,7 @@
 #include "bsp/bsp.h"
 #include "q3light/colour.h"
 #include "q3light/direct.h"
+#include "q3light/sample_space.h"
 
 namespace q3l {
 
@@ -57,31 +58,6 @@ struct GridCellLight {
     glm::vec3 ambient{0.0f};
     glm::vec3 directed{0.0f};
     glm::vec3 direction{0.0f}; // unit, toward the light; zero where no light arrived
-};
-
-// Where q3map2 lets a grid cell or a vertex sample light (its ClusterForPointExt): points in a PVS cluster
-// and not inside an opaque world brush. A cell samples at its corner if that is open (on a brush's face
-// counts as inside); else at the first of up to 200 points jittered about it within a box that grows to
-// the cell's size (q3map2 draws them at random; here a fixed hash of the cell and the try makes them the
-// same on every run) that lies at least 0.125 units inside open space.
-class SampleSpace {
-  public:
-    explicit SampleSpace(const bsp::Bsp& bsp);
-    // The point's PVS cluster, or -1 where it is closed: in no cluster, or within `epsilon` of the inside
-    // of an opaque brush (epsilon 0: on a face counts as inside; -0.125: must be that far inside).
-    int openCluster(const glm::vec3& point, float epsilon) const;
-    // The sample point of cell `cellIndex` whose corner is `corner`, or false when there is none.
-    bool samplePoint(size_t cellIndex, const glm::vec3& corner, const glm::vec3& size, glm::vec3& out) const;
-    // True when the segment from → to crosses no solid leaf of the BSP (cluster −1): q3map2's traces stop
-    // there whatever their inhibit radius. Ends within 0.1 unit of a plane count as on either side.
-    bool segmentOpen(const glm::vec3& from, const glm::vec3& to) const;
-
-  private:
-    int leafAt(const glm::dvec3& point, int node) const;
-    bool segmentOpen(int node, const glm::dvec3& from, const glm::dvec3& to, int depth) const;
-    const bsp::Bsp& bsp_;
-    std::vector<uint8_t> opaqueBrush_; // world brushes that no side makes translucent
-    bool hasClusters_ = false; // without clusters (a BSP not built by the BSP stage) only brushes close
 };
 
 // Direct light per grid cell. Shadow rays see no occluder within half the largest cell side of the

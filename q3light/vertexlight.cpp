@@ -9,7 +9,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "q3light/lightgrid.h"
+#include "q3light/sample_space.h"
 
 namespace q3l {
 

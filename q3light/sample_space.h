@@ -1,0 +1,41 @@
+// Where q3map2's light stage lets a grid cell or a vertex sample light, and where its traces stop in the
+// BSP's solid space (light_ydnar.cpp ClusterForPointExt, light_trace.cpp TraceLine_r), read from the BSP.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "bsp/bsp.h"
+
+namespace q3l {
+
+// Where q3map2 lets a grid cell or a vertex sample light (its ClusterForPointExt): points in a PVS cluster
+// and not inside an opaque world brush. A cell samples at its corner if that is open (on a brush's face
+// counts as inside); else at the first of up to 200 points jittered about it within a box that grows to
+// the cell's size (q3map2 draws them at random; here a fixed hash of the cell and the try makes them the
+// same on every run) that lies at least 0.125 units inside open space.
+class SampleSpace {
+  public:
+    explicit SampleSpace(const bsp::Bsp& bsp);
+    // The point's PVS cluster, or -1 where it is closed: in no cluster, or inside an opaque brush, every
+    // side's plane within `epsilon` of it or behind it (epsilon 0: on a face counts as inside; -0.125:
+    // only points that far inside do).
+    int openCluster(const glm::vec3& point, float epsilon) const;
+    // The sample point of cell `cellIndex` whose corner is `corner`, or false when there is none.
+    bool samplePoint(size_t cellIndex, const glm::vec3& corner, const glm::vec3& size, glm::vec3& out) const;
+    // True when the segment from → to crosses no solid leaf of the BSP (cluster −1): q3map2's traces stop
+    // there whatever their inhibit radius. Ends within 0.1 unit of a plane count as on either side.
+    bool segmentOpen(const glm::vec3& from, const glm::vec3& to) const;
+
+  private:
+    int leafAt(const glm::dvec3& point, int node) const;
+    bool segmentOpen(int node, const glm::dvec3& from, const glm::dvec3& to, int depth) const;
+    const bsp::Bsp& bsp_;
+    std::vector<uint8_t> opaqueBrush_; // world brushes that no side makes translucent
+    bool hasClusters_ = false; // without clusters (a BSP not built by the BSP stage) only brushes close
+};
+
+} // namespace q3l
