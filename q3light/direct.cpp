@@ -205,9 +205,10 @@ constexpr float kPi = 3.14159265f;
 // Shadow rays waiting for a packet. When traced, each ray's transmission goes to sink(pending, t).
 // Rays arrive light by light over neighbouring points, so a packet is coherent.
 struct PendingShadow {
-    size_t slot;         // the point the ray starts from
-    glm::vec3 weight;    // light carried when nothing blocks
-    glm::vec3 direction; // toward the light (for arrivals)
+    size_t slot;                                                   // the point the ray starts from
+    glm::vec3 weight;                                              // light carried when nothing blocks
+    glm::vec3 direction;                                           // toward the light (for arrivals)
+    DirectLighting::Source source = DirectLighting::Source::Point; // (for arrivals)
 };
 
 // q3map2 ignores what a luxel's or vertex's shadow ray meets within 1.5 units of its start (its inhibit
@@ -409,17 +410,43 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
     }
 }
 
+bool DirectLighting::applyShadowStart(const ShadowStart* start, glm::vec3& origin, const glm::vec3& dir,
+                                      float& distance) {
+    if (!start || start->radius <= 0.0f) return true;
+    const float skipped = std::min(start->radius, distance);
+    const glm::vec3 to = origin + dir * skipped;
+    if (start->open && !start->open(origin, to)) return false;
+    origin = to;
+    distance -= skipped;
+    return true;
+}
+
 std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::span<const glm::vec3> points,
                                                                         const LightCandidates& candidates,
                                                                         DirectStats& stats,
-                                                                        bool /*nearField*/) const {
+                                                                        bool /*nearField*/,
+                                                                        const ShadowStart* start,
+                                                                        float pointFloor) const {
     std::vector<LightArrival> out;
-    auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color) {
-        if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color});
+    auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source) {
+        if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color, source});
     };
-    ShadowBatch batch(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
-        arrive(p.slot, p.direction, p.weight * t);
+    ShadowBatch shadowRays(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
+        arrive(p.slot, p.direction, p.weight * t, p.source);
     });
+    // Shadow rays through `start` (ShadowStart) first.
+    struct StartedBatch {
+        decltype(shadowRays)& rays;
+        const ShadowStart* start;
+        decltype(arrive)& unshadowed;
+        void add(glm::vec3 origin, const glm::vec3& dir, float distance, const PendingShadow& pending) {
+            if (!applyShadowStart(start, origin, dir, distance)) return;
+            if (distance <= 0.0f)
+                return unshadowed(pending.slot, pending.direction, pending.weight, pending.source);
+            rays.add(origin, dir, distance, pending);
+        }
+        void flush() { rays.flush(); }
+    } batch{shadowRays, start, arrive};
     std::vector<int> clusters(points.size());
     for (size_t k = 0; k < points.size(); ++k)
         clusters[k] = scene_.clusterAt(points[k]);
@@ -431,20 +458,25 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
             arrive(k, toLight,
                    pointLightTerms(light, points[k], nullptr, clusters[k], false, true, stats,
                                    [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                       batch.add(points[k], dir, distance, {k, weight, toLight});
-                                   }));
+                                       if (std::max({weight.x, weight.y, weight.z}) <= pointFloor) return;
+                                       batch.add(points[k], dir, distance, {k, weight, toLight, Source::Point});
+                                   }),
+                   Source::Point);
         }
     }
     // A grid cell takes each sun whole, without a cosine, as q3map2's grid does (a sky dome's suns too).
     SkyBatch sky(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
-        arrive(p.slot, p.direction, p.weight * t);
+        arrive(p.slot, p.direction, p.weight * t, p.source);
     });
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
         for (size_t k = 0; k < points.size(); ++k) {
             if (!seesSky(clusters[k])) continue;
             ++stats.shadowRays;
-            sky.add(points[k], sun.direction, {k, sun.color * sun.intensity, sun.direction});
+            glm::vec3 origin = points[k];
+            float distance = RayTracer::kSkyDistance;
+            if (!applyShadowStart(start, origin, sun.direction, distance)) continue;
+            sky.add(origin, sun.direction, {k, sun.color * sun.intensity, sun.direction, Source::Sun});
         }
     }
     sky.flush();
@@ -452,11 +484,13 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
         const AreaLight& light = lights_.areas[index];
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.lightTests;
-            arrive(k, glm::normalize(light.origin - points[k]),
+            const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
+            arrive(k, toLight,
                    areaLightTerms(light, points[k], nullptr, clusters[k], false, true, stats,
                                   [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                      batch.add(points[k], dir, distance, {k, weight, dir});
-                                  }));
+                                      batch.add(points[k], dir, distance, {k, weight, dir, Source::Area});
+                                  }),
+                   Source::Area);
         }
     }
     batch.flush();

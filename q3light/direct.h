@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <vector>
@@ -82,20 +83,37 @@ class DirectLighting {
                      std::span<const std::array<int32_t, 4>> skyParents = {}) const;
 
     // One light's arrival at a point: the unit direction toward the light and the colour a surface
-    // facing it would get, 0–255 linear units. One light may arrive in several parts (the near-field
-    // pieces of an emitter, each with its own shadow ray), all along the same direction.
+    // facing it would get, 0–255 linear units.
+    enum class Source : uint8_t { Point, Sun, Area }; // what kind of light an arrival comes from
     struct LightArrival {
         size_t point;        // index into the points given
-        glm::vec3 direction; // unit, toward the light's origin or the emitter's centroid
+        glm::vec3 direction; // unit, toward the light's origin
         glm::vec3 color;
+        Source source = Source::Point;
     };
+    // Where shadow rays start (the light grid's, as q3map2's grid traces them with an inhibit radius of
+    // half a cell): occluders nearer than `radius` to the point are not seen, but the first `radius` units
+    // of the ray must not cross solid space, `open(from, to)` (q3map2 stops there in the BSP's solid
+    // leaves). Sky rays start the same way.
+    struct ShadowStart {
+        float radius = 0.0f;                                          // map units
+        std::function<bool(const glm::vec3&, const glm::vec3&)> open; // segment from → to outside solid
+    };
+    // A shadow ray from `origin` moved to where `start` begins it: false when its first part crosses solid
+    // space (blocked); else `origin` and `distance` become the rest of the ray (distance ≤ 0: nothing left
+    // to trace, the light is in view).
+    static bool applyShadowStart(const ShadowStart* start, glm::vec3& origin, const glm::vec3& dir,
+                                 float& distance);
     // For the light grid and deluxe directions: every candidate light that reaches each of `points` (no
     // surface: the receiver faces each light; an area light's form factor is taken facing its origin, as
-    // q3map2's grid does), shadow rays in packets. Deterministic order. (`nearField` has no effect: every
-    // area light is one shadow ray, near or far; it stays for the callers.)
+    // q3map2's grid does), shadow rays in packets. `start`: see ShadowStart (nullptr: from the point).
+    // Point lights that would bring `pointFloor` or less are skipped before their shadow ray (the grid's
+    // q3map2 cut-off). Deterministic order. (`nearField` has no effect: every area light is one shadow ray,
+    // near or far; it stays for the callers.)
     std::vector<LightArrival> lightArrivals(std::span<const glm::vec3> points,
                                             const LightCandidates& candidates, DirectStats& stats,
-                                            bool nearField = true) const;
+                                            bool nearField = true, const ShadowStart* start = nullptr,
+                                            float pointFloor = 0.0f) const;
     // The same at one point: calls visit(directionToLight, color) per arrival.
     template <typename Visit>
     void forEachLight(const glm::vec3& point, const LightCandidates& candidates, DirectStats& stats,

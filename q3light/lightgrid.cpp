@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/constants.hpp>
@@ -14,8 +15,10 @@ namespace q3l {
 
 GridDimensions gridDimensions(const glm::vec3& worldMins, const glm::vec3& worldMaxs, glm::vec3 gridSize) {
     GridDimensions d;
-    d.size = gridSize;
-    for (;;) {
+    for (int a = 0; a < 3; ++a)
+        d.size[a] = std::max(8.0f, std::floor(gridSize[a]));
+    d.grown = d.size != gridSize;
+    for (int axis = 0;; axis = (axis + 1) % 3) {
         for (int a = 0; a < 3; ++a) {
             const float lo = std::ceil(worldMins[a] / d.size[a]);
             const float hi = std::floor(worldMaxs[a] / d.size[a]);
@@ -23,93 +26,165 @@ GridDimensions gridDimensions(const glm::vec3& worldMins, const glm::vec3& world
             d.counts[a] = std::max(int(hi - lo) + 1, 1);
         }
         if (d.total() <= kMaxGridPoints) return d;
-        d.size *= 1.1f;
+        d.size[axis] += 16.0f;
         d.grown = true;
     }
 }
 
+namespace {
+
+// Point lights by exact position: a light standing on a cell's sample point.
+using PositionKey = std::array<float, 3>;
+std::map<PositionKey, std::vector<uint32_t>> pointLightsByPosition(const LightSet& lights) {
+    std::map<PositionKey, std::vector<uint32_t>> out;
+    for (uint32_t i = 0; i < lights.points.size(); ++i) {
+        const glm::vec3& o = lights.points[i].origin;
+        out[{o.x, o.y, o.z}].push_back(i);
+    }
+    return out;
+}
+
+// The light of point lights standing exactly on `point`: q3map2 takes it at its 16-unit minimum distance,
+// from no direction (the zero vector), so it all goes to the ambient part. Spotlights give nothing there.
+glm::vec3 coincidentLight(const std::map<PositionKey, std::vector<uint32_t>>& byPosition,
+                          const LightSet& lights, const glm::vec3& point) {
+    const auto it = byPosition.find({point.x, point.y, point.z});
+    if (it == byPosition.end()) return glm::vec3(0.0f);
+    glm::vec3 sum(0.0f);
+    for (uint32_t i : it->second) {
+        const PointLight& light = lights.points[i];
+        sum += light.color * DirectLighting::pointLightValue(light, point, 1.0f, 16.0f, nullptr);
+    }
+    return sum;
+}
+
+// Splits one cell's arrivals (first..last in `order`) into directed and ambient parts (lightgrid.h), plus
+// `undirected` light that arrives from no direction.
+GridCellLight splitCell(const std::vector<DirectLighting::LightArrival>& arrivals, const size_t* order,
+                        size_t count, const glm::vec3& undirected, const GridSettings& settings) {
+    GridCellLight cell;
+    cell.open = true;
+    glm::vec3 weighted(0.0f);
+    for (size_t i = 0; i < count; ++i) {
+        const auto& c = arrivals[order[i]];
+        weighted += c.direction * glm::length(c.color);
+    }
+    const float length = glm::length(weighted);
+    if (length > 0.0f) cell.direction = weighted / length;
+    for (size_t i = 0; i < count; ++i) {
+        const auto& c = arrivals[order[i]];
+        float along = glm::dot(c.direction, cell.direction);
+        // Along the dominant direction within float rounding: whole (a lone sun's 200 must not become 199).
+        if (along > 0.999999f) along = 1.0f;
+        const float w =
+            std::max(0.0f, settings.ambientDirectionality +
+                               along * (settings.directionality - settings.ambientDirectionality));
+        cell.directed += c.color * w;
+        cell.ambient += c.color * (1.0f - w) * kGridAmbientShare;
+    }
+    const float w = std::max(0.0f, settings.ambientDirectionality);
+    cell.directed += undirected * w;
+    cell.ambient += undirected * (1.0f - w) * kGridAmbientShare;
+    return cell;
+}
+
+} // namespace
+
+namespace {
+
+// What lights the grid, built once; lightSlice lights one z slice of cells.
+class GridLighter {
+  public:
+    GridLighter(const DirectLighting& lighting, const GridDimensions& dims, const GridSettings& settings)
+        : lighting_(lighting), dims_(dims), settings_(settings), space_(*lighting.scene().bsp),
+          lightsByPosition_(pointLightsByPosition(lighting.lights())),
+          shadowStart_{
+              0.5f * std::max({dims.size.x, dims.size.y, dims.size.z}),
+              [this](const glm::vec3& from, const glm::vec3& to) { return space_.segmentOpen(from, to); }} {}
+    GridLighter(const GridLighter&) = delete;
+    GridLighter& operator=(const GridLighter&) = delete;
+
+    void lightSlice(int z, std::vector<GridCellLight>& cells, DirectStats& stats) const {
+        // The cells of the slice where a model could stand (SampleSpace). Closed cells stay black: the
+        // engine skips all-black cells when it interpolates, so they do not darken the models beside a wall.
+        std::vector<glm::vec3> points;
+        std::vector<size_t> cellOfPoint;
+        for (int y = 0; y < dims_.counts[1]; ++y)
+            for (int x = 0; x < dims_.counts[0]; ++x) {
+                const size_t index = (size_t(z) * dims_.counts[1] + y) * dims_.counts[0] + x;
+                const glm::vec3 corner = dims_.origin + glm::vec3(float(x), float(y), float(z)) * dims_.size;
+                glm::vec3 p;
+                if (!space_.samplePoint(index, corner, dims_.size, p)) continue;
+                points.push_back(p);
+                cellOfPoint.push_back(index);
+            }
+        const std::vector<DirectLighting::LightArrival> arrivals = sliceArrivals(z, points, stats);
+        // The arrivals grouped by cell.
+        std::vector<size_t> first(points.size() + 1, 0);
+        for (const auto& a : arrivals)
+            ++first[a.point + 1];
+        for (size_t k = 0; k < points.size(); ++k)
+            first[k + 1] += first[k];
+        std::vector<size_t> order(arrivals.size());
+        {
+            std::vector<size_t> next(first.begin(), first.end() - 1);
+            for (size_t i = 0; i < arrivals.size(); ++i)
+                order[next[arrivals[i].point]++] = i;
+        }
+        for (size_t k = 0; k < points.size(); ++k)
+            cells[cellOfPoint[k]] =
+                splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
+                          coincidentLight(lightsByPosition_, lighting_.lights(), points[k]), settings_);
+    }
+
+  private:
+    // What arrives at the slice's points, all at once, so that shadow rays to each light go out in packets
+    // (area lights as q3map2's grid takes them: the form factor facing each piece's origin; -fast's
+    // cut-off on them is the light set's); then q3map2's cut-off for light entities (GridSettings), on
+    // what arrives (a light's colour has a largest channel of 1, so that channel is its value).
+    std::vector<DirectLighting::LightArrival> sliceArrivals(int z, const std::vector<glm::vec3>& points,
+                                                            DirectStats& stats) const {
+        // Nudged points stay within half a cell of their corner.
+        const glm::vec3 sliceMins =
+            dims_.origin + glm::vec3(0.0f, 0.0f, float(z) * dims_.size.z) - dims_.size * 0.5f;
+        const glm::vec3 sliceMaxs =
+            dims_.origin +
+            glm::vec3(float(dims_.counts[0] - 1) * dims_.size.x, float(dims_.counts[1] - 1) * dims_.size.y,
+                      float(z) * dims_.size.z) +
+            dims_.size * 0.5f;
+        const LightCandidates all = lighting_.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, stats);
+        std::vector<DirectLighting::LightArrival> arrivals = lighting_.lightArrivals(
+            points, all, stats, /*nearField=*/false, &shadowStart_, settings_.falloffTolerance);
+        // Area lights' contributions go too with `fast` (-fastgrid without -fast; -fast's own cut-off has
+        // dropped them before their shadow rays).
+        std::erase_if(arrivals, [&](const DirectLighting::LightArrival& a) {
+            const bool cut = a.source == DirectLighting::Source::Point ||
+                             (settings_.fast && a.source == DirectLighting::Source::Area);
+            return cut && std::max({a.color.x, a.color.y, a.color.z}) <= settings_.falloffTolerance;
+        });
+        return arrivals;
+    }
+
+    const DirectLighting& lighting_;
+    const GridDimensions& dims_;
+    const GridSettings& settings_;
+    const SampleSpace space_;
+    const std::map<PositionKey, std::vector<uint32_t>> lightsByPosition_;
+    const DirectLighting::ShadowStart shadowStart_;
+};
+
+} // namespace
+
 std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, const GridDimensions& dims,
-                                            DirectStats& stats) {
+                                            DirectStats& stats, const GridSettings& settings) {
     std::vector<GridCellLight> cells(dims.total());
-    const Scene& scene = lighting.scene();
+    const GridLighter lighter(lighting, dims, settings);
     const int slices = dims.counts[2];
     std::vector<DirectStats> perSlice(static_cast<size_t>(slices));
     ProgressBar progress("light grid", size_t(slices));
     tbb::parallel_for(tbb::blocked_range<int>(0, slices, 1), [&](const tbb::blocked_range<int>& r) {
         for (int z = r.begin(); z != r.end(); ++z) {
-            DirectStats& st = perSlice[size_t(z)];
-            const glm::vec3 sliceMins =
-                dims.origin + glm::vec3(0.0f, 0.0f, float(z) * dims.size.z) - glm::vec3(32.0f);
-            const glm::vec3 sliceMaxs =
-                dims.origin +
-                glm::vec3(float(dims.counts[0] - 1) * dims.size.x, float(dims.counts[1] - 1) * dims.size.y,
-                          float(z) * dims.size.z) +
-                glm::vec3(32.0f);
-            const LightCandidates all = lighting.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, st);
-            // The cells of the slice that stand in open space (nudged out of brushes and out of the solid
-            // structure or the void beyond the hull where one of them is close). A cell left there keeps
-            // no light: the engine skips all-black cells when it interpolates, so they do not darken
-            // the models beside a wall.
-            auto closed = [&](const glm::vec3& p) {
-                return scene.insideSolid(p) || scene.outsideClusters(p);
-            };
-            std::vector<glm::vec3> points;
-            std::vector<size_t> cellOfPoint;
-            for (int y = 0; y < dims.counts[1]; ++y)
-                for (int x = 0; x < dims.counts[0]; ++x) {
-                    glm::vec3 p = dims.origin + glm::vec3(float(x), float(y), float(z)) * dims.size;
-                    if (closed(p)) {
-                        static constexpr float kNudge[6][3] = {{0, 0, 8},  {0, 0, -8}, {8, 0, 0},
-                                                               {-8, 0, 0}, {0, 8, 0},  {0, -8, 0}};
-                        bool open = false;
-                        for (const auto& n : kNudge) {
-                            const glm::vec3 q = p + glm::vec3(n[0], n[1], n[2]) * 2.0f;
-                            if (!closed(q)) {
-                                p = q;
-                                open = true;
-                                break;
-                            }
-                        }
-                        if (!open) continue;
-                    }
-                    points.push_back(p);
-                    cellOfPoint.push_back((size_t(z) * dims.counts[1] + y) * dims.counts[0] + x);
-                }
-            // All the slice's cells at once, so that shadow rays to each light go out in packets; then
-            // the arrivals grouped by cell.
-            const std::vector<DirectLighting::LightArrival> arrivals =
-                lighting.lightArrivals(points, all, st, /*nearField=*/false);
-            std::vector<size_t> first(points.size() + 1, 0);
-            for (const auto& a : arrivals)
-                ++first[a.point + 1];
-            for (size_t k = 0; k < points.size(); ++k)
-                first[k + 1] += first[k];
-            std::vector<size_t> order(arrivals.size());
-            {
-                std::vector<size_t> next(first.begin(), first.end() - 1);
-                for (size_t i = 0; i < arrivals.size(); ++i)
-                    order[next[arrivals[i].point]++] = i;
-            }
-            for (size_t k = 0; k < points.size(); ++k) {
-                GridCellLight cell;
-                glm::vec3 weighted(0.0f);
-                for (size_t i = first[k]; i < first[k + 1]; ++i) {
-                    const auto& c = arrivals[order[i]];
-                    weighted += c.direction * (c.color.x + c.color.y + c.color.z);
-                }
-                if (glm::length(weighted) > 0.0f) cell.direction = glm::normalize(weighted);
-                // q3map2's split, so that models keep their look: what the dominant direction does not
-                // carry goes to the ambient at a quarter, and an eighth of the directed colour is added
-                // to the ambient so that a model's far side is not black.
-                for (size_t i = first[k]; i < first[k + 1]; ++i) {
-                    const auto& c = arrivals[order[i]];
-                    const float along = std::max(glm::dot(c.direction, cell.direction), 0.0f);
-                    cell.directed += c.color * along;
-                    cell.ambient += c.color * (1.0f - along) * kGridAmbientShare;
-                }
-                cell.ambient += cell.directed * kGridAmbientFromDirected;
-                cells[cellOfPoint[k]] = cell;
-            }
+            lighter.lightSlice(z, cells, perSlice[size_t(z)]);
             progress.advance();
         }
     });
@@ -119,14 +194,14 @@ std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, cons
 }
 
 std::array<uint8_t, 2> encodeGridDirection(const glm::vec3& direction) {
-    constexpr float kTwoPi = 2.0f * glm::pi<float>();
-    const glm::vec3 d = glm::normalize(direction);
-    const float lng = std::acos(std::clamp(d.z, -1.0f, 1.0f));
-    float lat = std::atan2(d.y, d.x);
-    if (lat < 0.0f) lat += kTwoPi;
-    const int lngByte = int(std::lround(lng * 256.0f / kTwoPi)) & 255;
-    const int latByte = int(std::lround(lat * 256.0f / kTwoPi)) & 255;
-    return {uint8_t(lngByte), uint8_t(latByte)};
+    if (direction.x == 0.0f && direction.y == 0.0f) return {uint8_t(direction.z > 0.0f ? 0 : 128), 0};
+    const glm::dvec3 d = glm::normalize(glm::dvec3(direction));
+    constexpr double kBytesPerDegree = 255.0 / 360.0;
+    constexpr double kDegrees = 180.0 / glm::pi<double>();
+    // Truncated toward zero, then wrapped: a small negative azimuth gives 0, a larger one 255 and below.
+    const int azimuth = int(std::atan2(d.y, d.x) * kDegrees * kBytesPerDegree);
+    const int polar = int(std::acos(std::clamp(d.z, -1.0, 1.0)) * kDegrees * kBytesPerDegree);
+    return {uint8_t(polar & 255), uint8_t(azimuth & 255)};
 }
 
 glm::vec3 decodeGridDirection(const uint8_t latLong[2]) {
@@ -138,17 +213,15 @@ glm::vec3 decodeGridDirection(const uint8_t latLong[2]) {
 
 std::vector<bsp::GridPoint> encodeLightGrid(const std::vector<GridCellLight>& cells,
                                             const ColourPipeline& colour, const glm::vec3& ambient,
-                                            const glm::vec3& minGridLight) {
-    std::vector<bsp::GridPoint> out(cells.size());
+                                            const glm::vec3& minGridLight, const GridSettings& settings) {
+    std::vector<bsp::GridPoint> out(cells.size(), bsp::GridPoint{});
     for (size_t i = 0; i < cells.size(); ++i) {
         const GridCellLight& c = cells[i];
-        glm::vec3 a = c.ambient + ambient;
-        // _mingridlight: the total a model gets must not fall below it.
-        const glm::vec3 total = a + c.directed;
-        for (int k = 0; k < 3; ++k)
-            if (total[k] < minGridLight[k]) a[k] += minGridLight[k] - total[k];
-        const auto ab = colour.toBytes(a);
-        const auto db = colour.toBytes(c.directed);
+        if (!c.open) continue;
+        const glm::vec3 a = glm::max(c.ambient + ambient, minGridLight);
+        auto ab = colour.toBytes(a, settings.scale * settings.ambientScale);
+        const auto db = colour.toBytes(c.directed, settings.scale);
+        if (ab[0] + ab[1] + ab[2] == 0 && db[0] + db[1] + db[2] != 0) ab = {1, 1, 1};
         const auto dir = encodeGridDirection(c.direction);
         bsp::GridPoint& g = out[i];
         std::copy(ab.begin(), ab.end(), g.ambient);

@@ -117,8 +117,8 @@ LightSettings lightSettings(const LightOptions& options) {
     s.worldColor = options.worldColor;
     s.ambient = options.ambient;
     s.minLight = options.minLight;
-    s.minVertexLight = options.minVertexLight;
-    s.minGridLight = options.minGridLight;
+    s.minVertexLight = options.minVertexLight.isSet() ? options.minVertexLight : options.minLight;
+    s.minGridLight = options.minGridLight.isSet() ? options.minGridLight : options.minLight;
     return s;
 }
 
@@ -127,14 +127,15 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
     set.cutoff = settings.cutoff;
     set.areaCutoff = set.cutoff;
 
-    // Worldspawn ambient and minimum light (the option table reads the keys). _color is 0–1, or 0–255
-    // where a channel is above 1.
+    // Worldspawn ambient and minimum light (the option table reads the keys), as q3map2's LightWorld takes
+    // them: _color as written, not normalised (black: white); _minvertexlight and _mingridlight default to
+    // _minlight (lightSettings).
     glm::vec3 color = settings.worldColor;
-    if (std::max({color.x, color.y, color.z}) > 1.0f) color /= 255.0f;
-    set.ambient = normalizeColor(color) * settings.ambient;
-    set.minLight = normalizeColor(color) * settings.minLight;
-    set.minVertexLight = normalizeColor(color) * settings.minVertexLight;
-    set.minGridLight = normalizeColor(color) * settings.minGridLight;
+    if (color == glm::vec3(0.0f)) color = glm::vec3(1.0f);
+    set.ambient = color * settings.ambient;
+    set.minLight = color * settings.minLight;
+    set.minVertexLight = color * settings.minVertexLight;
+    set.minGridLight = color * settings.minGridLight;
 
     // Target lookup for spotlights and suns: entities of the BSP and of the .map.
     auto findTarget = [&](const std::string& name) -> std::optional<glm::vec3> {

@@ -108,7 +108,7 @@ struct LightSettings {
     float scale = 1.0f;                  // -scale: every light
     bool fast = false;                   // -fast or -faster: q3map2's cut-off and envelopes
     float cutoff = 0.05f;                // see QualityTier
-    glm::vec3 worldColor{1.0f};          // worldspawn _color, as written (0–1, or 0–255)
+    glm::vec3 worldColor{1.0f};          // worldspawn _color, as written (q3map2 does not normalise it)
     float ambient = 0.0f;                // worldspawn _ambient, 0–255 units
     float minLight = 0.0f, minVertexLight = 0.0f, minGridLight = 0.0f;
 };

@@ -80,14 +80,14 @@ class LightOptions : public settings::Container {
         {{"fast"},
          {},
          group::Quality,
-         "Skip contributions under 0.25 (instead of 0.05), 16 sky rays, 32 bounce rays: faster, "
-         "slightly darker far from lights"},
+         "q3map2's -fast: point and area contributions of 1.0 or less dropped (instead of 0.05), 32 "
+         "bounce rays"},
         false};
     Setting<bool> faster{*this,
                          {{"faster"},
                           {},
                           group::Quality,
-                          "As -fast, with a 0.5 cut-off, 8 sky rays and coarser area-light sampling"},
+                          "As -fast (q3map2's -faster also takes area lights as points; q3light keeps their form factor)"},
                          false};
     Setting<int> super{
         *this,
@@ -309,6 +309,35 @@ class LightOptions : public settings::Container {
                                 glm::vec3(64.0f, 64.0f, 128.0f),
                                 glm::vec3(1e-6f),
                                 glm::vec3(1e9f)};
+    Setting<bool> fastGrid{
+        *this,
+        {{"fastgrid"}, {}, group::Grid, "q3map2's -fast cut-off for the grid's area lights (implied by -fast)"},
+        false};
+    Setting<float> gridScale{
+        *this, {{"gridscale"}, {}, group::Grid, "Scales the light grid's bytes only", "F"}, 1.0f, 0.0f, 1e6f};
+    Setting<float> gridAmbientScale{
+        *this,
+        {{"gridambientscale"}, {}, group::Grid, "Scales the grid's ambient part, on top of -gridscale", "F"},
+        1.0f,
+        0.0f,
+        1e6f};
+    Setting<float> gridDirectionality{
+        *this,
+        {{"griddirectionality"}, {}, group::Grid, "Share of light from the dominant direction taken as directed",
+         "F"},
+        1.0f,
+        0.0f,
+        1.0f};
+    Setting<float> gridAmbientDirectionality{
+        *this,
+        {{"gridambientdirectionality"},
+         {},
+         group::Grid,
+         "Share of light from across the dominant direction taken as directed",
+         "F"},
+        0.0f,
+        -1.0f,
+        1.0f};
 
     // ---- worldspawn lighting ----
     Setting<float> ambient{
@@ -319,18 +348,18 @@ class LightOptions : public settings::Container {
                                   {{},
                                    {"_color"},
                                    group::World,
-                                   "Colour of the ambient and minimum light (0–1, or 0–255 when above 1)",
+                                   "Colour of the ambient and minimum light, as written (not normalised; black: white)",
                                    "R G B"},
                                   glm::vec3(1.0f)};
     Setting<float> minLight{
         *this, {{}, {"_minlight"}, group::World, "Floor of every luxel, 0–255 units", "V"}, 0.0f};
     Setting<float> minVertexLight{
         *this,
-        {{}, {"_minvertexlight"}, group::World, "Floor of every vertex colour, 0–255 units", "V"},
+        {{}, {"_minvertexlight"}, group::World, "Floor of every vertex colour, 0–255 units (default: _minlight)", "V"},
         0.0f};
     Setting<float> minGridLight{
         *this,
-        {{}, {"_mingridlight"}, group::World, "Floor of every light grid cell, 0–255 units", "V"},
+        {{}, {"_mingridlight"}, group::World, "Floor of every light grid cell, 0–255 units (default: _minlight)", "V"},
         0.0f};
 
     // ---- running ----
@@ -385,14 +414,6 @@ class LightOptions : public settings::Container {
         *this, pending("extlmhacksize", "N", "External lightmaps referenced by generated shaders"), ""};
     Setting<float> extraDist{*this, pending("extradist", "F", "Extra distance for lights, map units"), 0.0f};
     Setting<bool> fastBounce{*this, pending("fastbounce", "", "-fast style light for radiosity"), false};
-    Setting<bool> fastGrid{*this, pending("fastgrid", "", "-fast style light for the grid"), false};
-    Setting<float> gridAmbientDirectionality{
-        *this, pending("gridambientdirectionality", "F", "Ambient light the grid takes as directed"), 0.0f};
-    Setting<float> gridAmbientScale{
-        *this, pending("gridambientscale", "F", "Scales the grid's ambient parts only"), 1.0f};
-    Setting<float> gridDirectionality{*this, pending("griddirectionality", "F", "Directed light of the grid"),
-                                      1.0f};
-    Setting<float> gridScale{*this, pending("gridscale", "F", "Scales the light grid only"), 1.0f};
     Setting<std::string> lightAngleHl{*this, pending("lightanglehl", "0|1", "Half-Lambert angle attenuation"),
                                       ""};
     Setting<bool> lowQuality{*this, pending("lowquality", "", "Low quality floodlight"), false};

@@ -47,7 +47,7 @@ void darkenAddedLight(const DirtMaps& dirt, const std::vector<std::vector<glm::v
 // Vertex-lit surfaces gather the solved radiosity at each vertex (lightmapped ones read their luxels).
 void addVertexBounce(const Scene& scene, const BounceSolution& bounce, std::vector<glm::vec3>& vertexLight) {
     forEachVertexSample(
-        scene, [&](size_t si) { return scene.materials[si].mode == LightingMode::Vertex; },
+        scene, [&](size_t si) { return isVertexLit(scene, si); },
         [&](size_t v, const glm::vec3& p, const glm::vec3& n) {
             vertexLight[v] += bounce.indirectAt(p, n, 64);
         });
@@ -76,7 +76,7 @@ void addVertexDirt(const bsp::Bsp& bsp, const Scene& scene, const RayTracer& tra
                    const DirtSettings& settings, std::vector<glm::vec3>& vertexLight) {
     const std::vector<float> vertexDirt = computeVertexDirt(scene, tracer, settings);
     for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
-        if (scene.materials[i].mode != LightingMode::Vertex) continue;
+        if (!isVertexLit(scene, i)) continue;
         const bsp::Surface& s = bsp.surfaces[i];
         for (int k = 0; k < s.numVerts; ++k)
             vertexLight[size_t(s.firstVert + k)] *= vertexDirt[size_t(s.firstVert + k)];
@@ -229,6 +229,11 @@ FinishSettings finishSettings(const LightOptions& options) {
     s.colour = colourPipeline(options);
     s.grid = !options.noGrid;
     s.gridSize = options.gridSize;
+    s.gridLight.scale = options.gridScale;
+    s.gridLight.ambientScale = options.gridAmbientScale;
+    s.gridLight.directionality = options.gridDirectionality;
+    s.gridLight.ambientDirectionality = options.gridAmbientDirectionality;
+    s.gridLight.fast = options.fast || options.faster || options.fastGrid;
     s.bounceGrid = options.bounceGrid;
     return s;
 }
@@ -256,7 +261,7 @@ void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& sc
     if (settings.grid)
         timed(stats.phases, "light grid", [&] {
             result.gridDimensions = gridDimensions(scene.worldMins, scene.worldMaxs, settings.gridSize);
-            result.grid = computeLightGrid(direct, result.gridDimensions, stats.grid);
+            result.grid = computeLightGrid(direct, result.gridDimensions, stats.grid, settings.gridLight);
             if (bounce && settings.bounceGrid) addGridBounce(*bounce, result.gridDimensions, result.grid);
             result.hasGrid = true;
         });

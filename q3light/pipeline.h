@@ -102,6 +102,7 @@ struct FinishSettings {
     ColourPipeline colour; // for -approx's byte comparison
     bool grid = true;      // not -nogrid
     glm::vec3 gridSize{64.0f, 64.0f, 128.0f};
+    GridSettings gridLight;  // how cells are split and scaled, -fast's cut-off
     bool bounceGrid = false; // -bouncegrid
 };
 FinishSettings finishSettings(const LightOptions& options);

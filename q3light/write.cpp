@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
@@ -11,6 +12,7 @@
 #include "bsp/entities.h"
 #include "q3light/deluxe.h"
 #include "q3light/external_lightmaps.h"
+#include "q3light/vertexlight.h"
 
 namespace q3l {
 
@@ -157,17 +159,19 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
             bsp.lightmaps.insert(bsp.lightmaps.end(), page.begin(), page.end());
     }
 
-    // Vertex colours.
+    // Vertex colours, on every surface but flares and q3map_noVertexLight shaders, drawn or not (q3map2's
+    // StoreSurfaceLightmaps): the surface's own ambient (its .srf ambientColor, which the BSP stage sets
+    // from its entity's _ambient; worldspawn _ambient alone reaches only the grid), raised per channel to
+    // _minvertexlight, scaled by q3map_vertexScale.
     if (settings.vertexColours) {
         for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
+            if (!writesVertexColours(scene, i)) continue;
             const SurfaceMaterial& m = scene.materials[i];
-            if (m.mode == LightingMode::None) continue;
             const bsp::Surface& s = bsp.surfaces[i];
             const float brightness = m.shader && m.shader->vertexScale ? *m.shader->vertexScale : 1.0f;
             for (int k = 0; k < s.numVerts; ++k) {
                 const size_t v = size_t(s.firstVert + k);
-                const glm::vec3 c = glm::max(result.vertexLight[v] + lights.ambient + m.ambient,
-                                             glm::max(lights.minVertexLight, lights.minLight));
+                const glm::vec3 c = glm::max(result.vertexLight[v] + m.ambient, lights.minVertexLight);
                 const auto bytes = colour.toBytes(c, brightness);
                 bsp::DrawVert& dv = bsp.drawVerts[v];
                 std::memcpy(dv.color, bytes.data(), 3);
@@ -192,7 +196,10 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
         if (deluxe) e.set("deluxeMapping", "1");
         if (result.hasGrid && result.gridDimensions.grown) {
             const glm::vec3 s = result.gridDimensions.size;
-            e.set("gridsize", std::to_string(s.x) + " " + std::to_string(s.y) + " " + std::to_string(s.z));
+            // Whole units, as q3map2 stores the size it used.
+            char text[64];
+            std::snprintf(text, sizeof text, "%.0f %.0f %.0f", double(s.x), double(s.y), double(s.z));
+            e.set("gridsize", text);
         }
         break;
     }
