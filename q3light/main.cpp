@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
         if (argc >= 2 && std::strcmp(argv[1], "options") == 0) return q3l::runOptions(argc - 1, argv + 1);
 #ifdef Q3LIGHT_HAVE_DIFF
         if (argc >= 2 && std::strcmp(argv[1], "diff") == 0) return q3l::diff::runDiff(argc - 1, argv + 1);
+        if (argc >= 2 && std::strcmp(argv[1], "fingerprint") == 0)
+            return q3l::diff::runFingerprint(argc - 1, argv + 1);
 #endif
         return q3l::runLight(argc, argv);
     } catch (const std::exception& e) {

@@ -11,6 +11,7 @@
 #include "bsp/error.h"
 #include "q3light/diff/diff_json.h"
 #include "q3light/diff/diff_report.h"
+#include "q3light/diff/fingerprint.h"
 
 namespace q3l::diff {
 
@@ -37,7 +38,68 @@ std::string figureRow(const std::string& name, const DiffFigures& figures) {
     return text;
 }
 
+// Against a fingerprint: the figures, the page counts, the noise and the surfaces whose mean moved most.
+std::string fingerprintSummaryText(const FingerprintComparison& c, const std::string& oldPath,
+                                   const std::string& newPath, int worstCount) {
+    std::string text = "q3light diff: " + oldPath + " (fingerprint) -> " + newPath +
+                       " (differences are new - old, 0..255; kept samples only)\n";
+    char line[512];
+    std::snprintf(line, sizeof line, "  %-16s %12s %9s %8s %8s %8s %8s %8s\n", "", "samples", "mean", "RMSE",
+                  "PSNR dB", "max", "p99", ">8");
+    text += line;
+    text += figureRow("lightmaps", c.lightmap);
+    text += figureRow("vertex colours", c.vertex);
+    text += figureRow("grid ambient", c.gridAmbient);
+    text += figureRow("grid directed", c.gridDirected);
+    std::snprintf(line, sizeof line,
+                  "  grid direction   %12llu cells lit in both: mean %.2f deg, p99 %.2f deg\n",
+                  static_cast<unsigned long long>(c.gridDirection.cells), c.gridDirection.meanDegrees,
+                  c.gridDirection.p99Degrees);
+    text += line;
+    std::snprintf(
+        line, sizeof line,
+        "  lightmap pages: %d old, %d new; luxel noise (p75 |luxel - mean of 8 neighbours|): %.2f old, "
+        "%.2f new\n",
+        c.oldPages, c.newPages, c.oldNoise.p75, c.newNoise.p75);
+    text += line;
+    const size_t shown = std::min(c.surfaces.size(), size_t(std::max(worstCount, 0)));
+    if (shown > 0) text += "surfaces whose mean moved most (new - old, R G B):\n";
+    for (size_t k = 0; k < shown; ++k) {
+        const SurfaceMeanDifference& s = c.surfaces[k];
+        std::snprintf(line, sizeof line, "  %6d %-40s %+7.2f %+7.2f %+7.2f (%u samples)\n", s.surface,
+                      s.shader.c_str(), double(s.difference.x), double(s.difference.y),
+                      double(s.difference.z), s.samples);
+        text += line;
+    }
+    for (const int surface : c.lightingMismatches)
+        text += "  surface " + std::to_string(surface) + ": lightmapped in one file only\n";
+    return text;
+}
+
 } // namespace
+
+int runFingerprint(int argc, char** argv) {
+    CLI::App app{
+        "Records a lit map's lighting fingerprint (per-surface means and kept samples, vertex colours, "
+        "grid cells, pages, luxel noise) for parity tests."};
+    app.name("q3light fingerprint");
+    std::string litPath, outPath, source;
+    app.add_option("lit", litPath, "The lit BSP")->required();
+    app.add_option("out", outPath, "The fingerprint to write (JSON)")->required();
+    app.add_option("--source", source, "What made the lit map (tool and options), recorded as written");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& error) {
+        return app.exit(error) == 0 ? kExitPass : kExitBadInput;
+    }
+    try {
+        writeFingerprint(fingerprintOf(bsp::readBsp(litPath), litPath, source), outPath);
+        return kExitPass;
+    } catch (const std::exception& error) {
+        std::cerr << "q3light fingerprint: " << error.what() << "\n";
+        return kExitBadInput;
+    }
+}
 
 std::string summaryText(const DiffReport& report, const std::string& oldPath, const std::string& newPath,
                         const std::vector<std::string>& violations, int worstCount) {
@@ -141,6 +203,12 @@ int runDiff(int argc, char** argv) {
 
     try {
         const auto start = std::chrono::steady_clock::now();
+        if (oldPath.ends_with(".json")) {
+            const FingerprintComparison c =
+                compareWithFingerprint(readFingerprint(oldPath), bsp::readBsp(newPath), newPath);
+            std::cout << fingerprintSummaryText(c, oldPath, newPath, worstCount) << std::flush;
+            return kExitPass;
+        }
         const bsp::Bsp oldBsp = bsp::readBsp(oldPath);
         const bsp::Bsp newBsp = bsp::readBsp(newPath);
         const DiffReport report = compareLighting(oldBsp, newBsp, options);

@@ -79,23 +79,27 @@ int triangleSubdivisions(const MeshVertex& a, const MeshVertex& b, const MeshVer
 MeshVertex interpolate(const MeshVertex& a, const MeshVertex& b, const MeshVertex& c, float s, float t);
 
 // Visits the centroids of the n² cells of a triangle's n-fold barycentric subdivision (uniform over its
-// area, no point twice), n from triangleSubdivisions.
+// area, no point twice).
 template <typename Visit>
-void forEachTriangleSamplePoint(const MeshVertex& a, const MeshVertex& b, const MeshVertex& c,
-                                float samplesPerLuxel, Visit&& visit) {
-    const int n = triangleSubdivisions(a, b, c, samplesPerLuxel);
+void forEachCellCentroid(const MeshVertex& a, const MeshVertex& b, const MeshVertex& c, int n, Visit&& visit) {
     const float step = 1.0f / float(n);
     for (int row = 0; row < n; ++row) {
         for (int column = 0; row + column < n; ++column) {
             // Cell with corners (row, column), (row+1, column), (row, column+1) in grid units.
-            visit(interpolate(a, b, c, (float(row) + 1.0f / 3.0f) * step,
-                              (float(column) + 1.0f / 3.0f) * step));
+            visit(interpolate(a, b, c, (float(row) + 1.0f / 3.0f) * step, (float(column) + 1.0f / 3.0f) * step));
             // The inverted cell beside it, where one fits.
             if (row + column + 2 <= n)
                 visit(interpolate(a, b, c, (float(row) + 2.0f / 3.0f) * step,
                                   (float(column) + 2.0f / 3.0f) * step));
         }
     }
+}
+
+// The same with n from triangleSubdivisions.
+template <typename Visit>
+void forEachTriangleSamplePoint(const MeshVertex& a, const MeshVertex& b, const MeshVertex& c,
+                                float samplesPerLuxel, Visit&& visit) {
+    forEachCellCentroid(a, b, c, triangleSubdivisions(a, b, c, samplesPerLuxel), visit);
 }
 
 // Visits the sample points of a mesh: every vertex once, then each triangle's cell centroids.
