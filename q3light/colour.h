@@ -1,10 +1,15 @@
-// The byte conversion of light (q3map2's colour pipeline), so lightmaps land in the same 0–255 range:
-//   c ← c · brightness                       (q3map_lightmapBrightness / vertexScale; 1 by default)
-//   c ← 255 · (c / 255)^(1/gamma)            when -gamma ≠ 1
-//   exposure > 0:  c ← 255 · (1 − e^(−c/exposure)) per channel;  else: c ← c · 255 / max(c) when max(c) > 255
-//                                            (the clamp keeps the hue)
+// The byte conversion of light, in q3map2's order (its ColorToBytes), so lightmaps, vertex colours and
+// grid cells land on the same bytes:
+//   c ← c · brightness                       (-brightness × q3map_lightmapBrightness; vertices: -vertexscale
+//                                             × q3map_vertexScale; grid: -gridscale …)
+//   c ← k · (c − 128) + 128                  -contrast C, k = 259 (C + 255) / (255 (259 − C))
+//   c ← max(c, 0)
+//   c ← 255 · (c / 255)^(1/gamma)            -gamma
+//   c ← c · 255 (1 − e^(−m/exposure)) / m    -exposure ≠ 0, m the largest channel (the hue kept)
+//   c ← s · c + (1 − s) · (0.3086, 0.6094, 0.0820)·c, then max(c, 0)   -saturation s (linear luminance)
 //   c ← c / compensate                       -compensate
-//   byte ← trunc(c), clamped to 0..255      (q3map2 truncates)
+//   c ← c · 255 / m where m > 255            the clamp keeps the hue
+//   byte ← ⌊c⌋                               truncated, as q3map2 stores it
 #pragma once
 
 #include <array>
@@ -18,9 +23,16 @@ struct ColourPipeline {
     float gamma = 1.0f;
     float exposure = 0.0f;
     float compensate = 1.0f;
+    float contrastFactor = 1.0f; // k above (1: none)
+    float saturation = 1.0f;
+    float lightmapBrightness = 1.0f; // -brightness: every lightmap's brightness before its shader's
+    float vertexScale = 1.0f;        // -vertexscale: every vertex colour's before its shader's
 
-    // `light` in linear 0–255 units (any non-negative value; NaN and negatives become 0).
+    // `light` in linear 0–255 units (any value; NaN and negatives become 0).
     std::array<uint8_t, 3> toBytes(glm::vec3 light, float brightness = 1.0f) const;
 };
+
+// q3map2's -contrast C (clamped to ±255) as the factor k.
+float contrastFactor(float contrast);
 
 } // namespace q3l

@@ -421,12 +421,10 @@ bool DirectLighting::applyShadowStart(const ShadowStart* start, glm::vec3& origi
     return true;
 }
 
-std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::span<const glm::vec3> points,
-                                                                        const LightCandidates& candidates,
-                                                                        DirectStats& stats,
-                                                                        bool /*nearField*/,
-                                                                        const ShadowStart* start,
-                                                                        float pointFloor) const {
+std::vector<DirectLighting::LightArrival>
+DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCandidates& candidates,
+                              DirectStats& stats, bool /*nearField*/, const ShadowStart* start,
+                              float pointFloor) const {
     std::vector<LightArrival> out;
     auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source) {
         if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color, source});
@@ -455,13 +453,14 @@ std::vector<DirectLighting::LightArrival> DirectLighting::lightArrivals(std::spa
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.lightTests;
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
-            arrive(k, toLight,
-                   pointLightTerms(light, points[k], nullptr, clusters[k], false, true, stats,
-                                   [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                       if (std::max({weight.x, weight.y, weight.z}) <= pointFloor) return;
-                                       batch.add(points[k], dir, distance, {k, weight, toLight, Source::Point});
-                                   }),
-                   Source::Point);
+            arrive(
+                k, toLight,
+                pointLightTerms(light, points[k], nullptr, clusters[k], false, true, stats,
+                                [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                    if (std::max({weight.x, weight.y, weight.z}) <= pointFloor) return;
+                                    batch.add(points[k], dir, distance, {k, weight, toLight, Source::Point});
+                                }),
+                Source::Point);
         }
     }
     // A grid cell takes each sun whole, without a cosine, as q3map2's grid does (a sky dome's suns too).
@@ -519,7 +518,7 @@ glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::ve
         return glm::vec3(0.0f);
     }
     const float value = pointLightValue(light, point, cosTheta, distance, &stats);
-    if (value <= lights_.cutoff) {
+    if (value <= lights_.pointCutoff) {
         if (value > 0.0f) ++stats.culledByEnvelope;
         return glm::vec3(0.0f);
     }

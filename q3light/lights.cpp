@@ -105,6 +105,9 @@ std::vector<SunLight> skyDomeSuns(float value, int iterations, const glm::vec3& 
     return suns;
 }
 
+// q3map2's falloff tolerance: the smallest contribution its "fast" lights keep, 0–255 units.
+constexpr float kQ3map2FalloffTolerance = 1.0f;
+
 LightSettings lightSettings(const LightOptions& options) {
     LightSettings s;
     s.mapPath = options.mapPath;
@@ -113,7 +116,8 @@ LightSettings lightSettings(const LightOptions& options) {
     s.skyScale = options.skyScale;
     s.scale = options.scale;
     s.fast = options.fast || options.faster;
-    s.cutoff = qualityTier(options).cutoff;
+    s.areaCutoff = qualityTier(options).cutoff;
+    s.pointCutoff = options.noFastPoint ? s.areaCutoff : kQ3map2FalloffTolerance;
     s.worldColor = options.worldColor;
     s.ambient = options.ambient;
     s.minLight = options.minLight;
@@ -124,8 +128,8 @@ LightSettings lightSettings(const LightOptions& options) {
 
 LightSet createLights(const Scene& scene, const LightSettings& settings) {
     LightSet set;
-    set.cutoff = settings.cutoff;
-    set.areaCutoff = set.cutoff;
+    set.pointCutoff = settings.pointCutoff;
+    set.areaCutoff = settings.areaCutoff;
 
     // Worldspawn ambient and minimum light (the option table reads the keys), as q3map2's LightWorld takes
     // them: _color as written, not normalised (black: white); _minvertexlight and _mingridlight default to
@@ -206,11 +210,12 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
             }
         }
         if (light.photons < 0.0f) {
-            spdlog::warn("{}: light at ({}) has a negative value; skipped", settings.mapPath, e.get("origin"));
+            spdlog::warn("{}: light at ({}) has a negative value; skipped", settings.mapPath,
+                         e.get("origin"));
             continue;
         }
         light.envelope =
-            light.linear ? light.photons / 8000.0f / light.fade : std::sqrt(light.photons / set.cutoff);
+            light.linear ? light.photons / 8000.0f / light.fade : std::sqrt(light.photons / set.pointCutoff);
         light.cluster = scene.clusterAt(origin);
         set.points.push_back(light);
     }
@@ -228,9 +233,10 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
         if (shader->skyLight && shader->skyLight->value > 0.0f) {
             const glm::vec3 color = normalizeColor(shader->lightRGB ? *shader->lightRGB : average);
             const auto probes = scene.skyProbes.find(shader);
-            for (const SunLight& sun : skyDomeSuns(
-                     shader->skyLight->value * settings.skyScale * settings.scale, shader->skyLight->iterations,
-                     color, probes == scene.skyProbes.end() ? nullptr : &probes->second))
+            for (const SunLight& sun :
+                 skyDomeSuns(shader->skyLight->value * settings.skyScale * settings.scale,
+                             shader->skyLight->iterations, color,
+                             probes == scene.skyProbes.end() ? nullptr : &probes->second))
                 set.suns.push_back(sun);
         }
     }

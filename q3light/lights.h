@@ -93,9 +93,11 @@ struct LightSet {
     glm::vec3 minLight{0.0f};     // worldspawn _minlight × _color: the floor of every luxel
     glm::vec3 minVertexLight{0.0f};
     glm::vec3 minGridLight{0.0f};
-    float cutoff = 0.05f; // contributions under this (0–255 units) are skipped; see envelopes
-    // An area light's contribution at or under this is dropped: q3map2's falloff tolerance (1.0) with
-    // -fast, else `cutoff`.
+    // A point or spot light's contribution at or under this (0–255 units) is dropped, and its envelope
+    // follows from it: q3map2's falloff tolerance (1.0), which its point lights always apply (their "fast"
+    // flag, unless -nofastpoint).
+    float pointCutoff = 1.0f;
+    // An area light's: the falloff tolerance with -fast, else q3light's own 0.05 (q3map2 keeps all).
     float areaCutoff = 0.05f;
 };
 
@@ -107,7 +109,8 @@ struct LightSettings {
     float skyScale = 1.0f;               // -skyscale
     float scale = 1.0f;                  // -scale: every light
     bool fast = false;                   // -fast or -faster: q3map2's cut-off and envelopes
-    float cutoff = 0.05f;                // see QualityTier
+    float pointCutoff = 1.0f;            // see LightSet
+    float areaCutoff = 0.05f;            // see LightSet
     glm::vec3 worldColor{1.0f};          // worldspawn _color, as written (q3map2 does not normalise it)
     float ambient = 0.0f;                // worldspawn _ambient, 0–255 units
     float minLight = 0.0f, minVertexLight = 0.0f, minGridLight = 0.0f;

@@ -83,12 +83,20 @@ class LightOptions : public settings::Container {
          "q3map2's -fast: point and area contributions of 1.0 or less dropped (instead of 0.05), 32 "
          "bounce rays"},
         false};
-    Setting<bool> faster{*this,
-                         {{"faster"},
-                          {},
-                          group::Quality,
-                          "As -fast (q3map2's -faster also takes area lights as points; q3light keeps their form factor)"},
-                         false};
+    Setting<bool> noFastPoint{*this,
+                              {{"nofastpoint"},
+                               {},
+                               group::Quality,
+                               "Keep point and spot light contributions of 1.0 or less (q3map2 drops them by "
+                               "default, as q3light does)"},
+                              false};
+    Setting<bool> faster{
+        *this,
+        {{"faster"},
+         {},
+         group::Quality,
+         "As -fast (q3map2's -faster also takes area lights as points; q3light keeps their form factor)"},
+        false};
     Setting<int> super{
         *this,
         {{"super", "supersample"}, {}, group::Quality, "N×N ordered supersamples per luxel", "N"},
@@ -246,6 +254,33 @@ class LightOptions : public settings::Container {
         1e6f};
     Setting<float> exposure{
         *this, {{"exposure"}, {}, group::Colour, "Exposure curve instead of clamping (0: off)", "F"}, 0.0f};
+    Setting<float> brightness{*this,
+                              {{"brightness"},
+                               {},
+                               group::Colour,
+                               "Multiplies every lightmap's brightness (and q3map_lightmapBrightness)",
+                               "F"},
+                              1.0f,
+                              0.0f,
+                              1e6f};
+    Setting<float> vertexScale{
+        *this,
+        {{"vertexscale"}, {}, group::Colour, "Multiplies every vertex colour (and q3map_vertexScale)", "F"},
+        1.0f,
+        0.0f,
+        1e6f};
+    Setting<float> contrast{
+        *this,
+        {{"contrast"}, {}, group::Colour, "Lighting contrast, −255 to 255 (0: none)", "C"},
+        0.0f,
+        -255.0f,
+        255.0f};
+    Setting<float> saturation{
+        *this,
+        {{"saturation"}, {}, group::Colour, "Lighting saturation (1: unchanged, 0: grey)", "S"},
+        1.0f,
+        0.0f,
+        1e3f};
 
     // ---- dirt mapping ----
     Setting<bool> dirty{
@@ -309,10 +344,12 @@ class LightOptions : public settings::Container {
                                 glm::vec3(64.0f, 64.0f, 128.0f),
                                 glm::vec3(1e-6f),
                                 glm::vec3(1e9f)};
-    Setting<bool> fastGrid{
-        *this,
-        {{"fastgrid"}, {}, group::Grid, "q3map2's -fast cut-off for the grid's area lights (implied by -fast)"},
-        false};
+    Setting<bool> fastGrid{*this,
+                           {{"fastgrid"},
+                            {},
+                            group::Grid,
+                            "q3map2's -fast cut-off for the grid's area lights (implied by -fast)"},
+                           false};
     Setting<float> gridScale{
         *this, {{"gridscale"}, {}, group::Grid, "Scales the light grid's bytes only", "F"}, 1.0f, 0.0f, 1e6f};
     Setting<float> gridAmbientScale{
@@ -321,13 +358,15 @@ class LightOptions : public settings::Container {
         1.0f,
         0.0f,
         1e6f};
-    Setting<float> gridDirectionality{
-        *this,
-        {{"griddirectionality"}, {}, group::Grid, "Share of light from the dominant direction taken as directed",
-         "F"},
-        1.0f,
-        0.0f,
-        1.0f};
+    Setting<float> gridDirectionality{*this,
+                                      {{"griddirectionality"},
+                                       {},
+                                       group::Grid,
+                                       "Share of light from the dominant direction taken as directed",
+                                       "F"},
+                                      1.0f,
+                                      0.0f,
+                                      1.0f};
     Setting<float> gridAmbientDirectionality{
         *this,
         {{"gridambientdirectionality"},
@@ -344,23 +383,30 @@ class LightOptions : public settings::Container {
         *this,
         {{}, {"_ambient", "ambient"}, group::World, "Ambient light added everywhere, 0–255 units", "V"},
         0.0f};
-    Setting<glm::vec3> worldColor{*this,
-                                  {{},
-                                   {"_color"},
-                                   group::World,
-                                   "Colour of the ambient and minimum light, as written (not normalised; black: white)",
-                                   "R G B"},
-                                  glm::vec3(1.0f)};
+    Setting<glm::vec3> worldColor{
+        *this,
+        {{},
+         {"_color"},
+         group::World,
+         "Colour of the ambient and minimum light, as written (not normalised; black: white)",
+         "R G B"},
+        glm::vec3(1.0f)};
     Setting<float> minLight{
         *this, {{}, {"_minlight"}, group::World, "Floor of every luxel, 0–255 units", "V"}, 0.0f};
-    Setting<float> minVertexLight{
-        *this,
-        {{}, {"_minvertexlight"}, group::World, "Floor of every vertex colour, 0–255 units (default: _minlight)", "V"},
-        0.0f};
-    Setting<float> minGridLight{
-        *this,
-        {{}, {"_mingridlight"}, group::World, "Floor of every light grid cell, 0–255 units (default: _minlight)", "V"},
-        0.0f};
+    Setting<float> minVertexLight{*this,
+                                  {{},
+                                   {"_minvertexlight"},
+                                   group::World,
+                                   "Floor of every vertex colour, 0–255 units (default: _minlight)",
+                                   "V"},
+                                  0.0f};
+    Setting<float> minGridLight{*this,
+                                {{},
+                                 {"_mingridlight"},
+                                 group::World,
+                                 "Floor of every light grid cell, 0–255 units (default: _minlight)",
+                                 "V"},
+                                0.0f};
 
     // ---- running ----
     Setting<int> threads{*this,
@@ -403,9 +449,6 @@ class LightOptions : public settings::Container {
         *this, pending("bouncecolorratio", "F", "0–1: how much bounced light takes the texture's colour"),
         1.0f};
     Setting<bool> bounceOnly{*this, pending("bounceonly", "", "Only compute radiosity"), false};
-    Setting<float> brightness{*this, pending("brightness", "F", "Scales the lightmaps' brightness"), 1.0f};
-    Setting<float> contrast{*this, pending("contrast", "F", "Lighting contrast, −255 to 255"), 0.0f};
-    Setting<float> saturation{*this, pending("saturation", "F", "Lighting saturation (0: grey)"), 1.0f};
     Setting<bool> cheap{*this, pending("cheap", "", "Stop vertex light at white"), false};
     Setting<bool> cheapGrid{*this, pending("cheapgrid", "", "Stop grid light at white"), false};
     Setting<bool> cpma{*this, pending("cpma", "", "CPMA vertex lighting mode"), false};
@@ -417,7 +460,6 @@ class LightOptions : public settings::Container {
     Setting<std::string> lightAngleHl{*this, pending("lightanglehl", "0|1", "Half-Lambert angle attenuation"),
                                       ""};
     Setting<bool> lowQuality{*this, pending("lowquality", "", "Low quality floodlight"), false};
-    Setting<bool> noFastPoint{*this, pending("nofastpoint", "", "No fast point-light model"), false};
     Setting<bool> noStyles{*this, pending({"nostyle", "nostyles"}, "", "No light styles"), false};
     Setting<bool> styles{*this, pending({"style", "styles"}, "", "Light styles"), false};
     Setting<bool> noSurf{*this, pending("nosurf", "", "Trace against BSP nodes only"), false};
@@ -443,7 +485,6 @@ class LightOptions : public settings::Container {
     Setting<bool> noSrgbTex{*this, pending("nosRGBtex", "", "Textures linear"), false};
     Setting<bool> sunOnly{*this, pending("sunonly", "", "Only sun light"), false};
     Setting<float> thresh{*this, pending("thresh", "F", "Triangle subdivision threshold"), 0.0f};
-    Setting<float> vertexScale{*this, pending("vertexscale", "F", "Scales vertex light"), 1.0f};
     Setting<bool> triSoup{*this, pending("trisoup", "", "Brush faces as triangle soup"), false};
     Setting<bool> custInfoParms{*this, pending("custinfoparms", "", "Read scripts/custinfoparms.txt"), false};
     // Debugging and memory switches: accepted with a note.
@@ -529,8 +570,8 @@ inline bool externalLightmaps(const LightOptions& o) {
 
 // What -fast and -faster change beyond the option defaults they set (resolved here only).
 struct QualityTier {
-    // Point and area contributions at or under this (0–255 units) are dropped: q3map2's falloff
-    // tolerance (1.0) with -fast or -faster; without, q3light keeps a small cut-off of its own for speed.
+    // Area (and with -nofastpoint point) contributions at or under this (0–255 units) are dropped:
+    // q3map2's falloff tolerance (1.0) with -fast or -faster; without, a small cut-off of q3light's own.
     float cutoff = 0.05f;
     int gatherRays = 64; // radiosity gather rays per patch
 };

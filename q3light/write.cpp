@@ -17,7 +17,15 @@
 namespace q3l {
 
 ColourPipeline colourPipeline(const LightOptions& options) {
-    return ColourPipeline{options.gamma, options.exposure, options.compensate};
+    ColourPipeline c;
+    c.gamma = options.gamma;
+    c.exposure = options.exposure;
+    c.compensate = options.compensate;
+    c.contrastFactor = contrastFactor(options.contrast);
+    c.saturation = options.saturation;
+    c.lightmapBrightness = options.brightness;
+    c.vertexScale = options.vertexScale;
+    return c;
 }
 
 OutputSettings outputSettings(const LightOptions& options) {
@@ -117,7 +125,7 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
         for (glm::vec3& c : light)
             c = finalLuxelLight(c, lights, m);
         dilateUnmapped(g, light);
-        const float brightness = lightmapBrightness(m);
+        const float brightness = colour.lightmapBrightness * lightmapBrightness(m);
         uint8_t* page = pages[size_t(g.page) * size_t(pagesPerLightmap)].data();
         for (int j = 0; j < g.height; ++j)
             for (int i = 0; i < g.width; ++i) {
@@ -168,7 +176,8 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
             if (!writesVertexColours(scene, i)) continue;
             const SurfaceMaterial& m = scene.materials[i];
             const bsp::Surface& s = bsp.surfaces[i];
-            const float brightness = m.shader && m.shader->vertexScale ? *m.shader->vertexScale : 1.0f;
+            const float brightness =
+                colour.vertexScale * (m.shader && m.shader->vertexScale ? *m.shader->vertexScale : 1.0f);
             for (int k = 0; k < s.numVerts; ++k) {
                 const size_t v = size_t(s.firstVert + k);
                 const glm::vec3 c = glm::max(result.vertexLight[v] + m.ambient, lights.minVertexLight);
@@ -221,7 +230,7 @@ std::vector<uint8_t> approximableSurfaces(const bsp::Bsp& bsp, const Scene& scen
         if (s.surfaceType != bsp::SurfacePlanar && s.surfaceType != bsp::SurfaceTriangles) continue;
         if (g.vertexLuxel.size() != size_t(s.numVerts) || s.numIndexes < 3) continue;
         const SurfaceMaterial& m = scene.materials[size_t(g.surface)];
-        const float brightness = lightmapBrightness(m);
+        const float brightness = colour.lightmapBrightness * lightmapBrightness(m);
         auto bytesOf = [&](const glm::vec3& light) {
             const auto b = colour.toBytes(finalLuxelLight(light, lights, m), brightness);
             return glm::vec3(b[0], b[1], b[2]);

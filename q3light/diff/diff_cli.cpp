@@ -56,6 +56,8 @@ std::string fingerprintSummaryText(const FingerprintComparison& c, const std::st
                   static_cast<unsigned long long>(c.gridDirection.cells), c.gridDirection.meanDegrees,
                   c.gridDirection.p99Degrees);
     text += line;
+    std::snprintf(line, sizeof line, "  lightmaps over every sample point: mean %+.3f\n", c.lightmapMean);
+    text += line;
     std::snprintf(
         line, sizeof line,
         "  lightmap pages: %d old, %d new; luxel noise (p75 |luxel - mean of 8 neighbours|): %.2f old, "

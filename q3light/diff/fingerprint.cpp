@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <sstream>
 
@@ -184,19 +185,28 @@ Fingerprint fingerprintOf(const bsp::Bsp& bsp, const std::string& name, std::str
 }
 
 nlohmann::json toJson(const Fingerprint& f) {
+    // Compact: the shader names once, each surface an array [shader] or, lightmapped, [shader, samples,
+    // R, G, B, kept] with the means to 0.01.
+    std::vector<std::string> shaders;
+    std::map<std::string, size_t> shaderIndex;
     nlohmann::json surfaces = nlohmann::json::array();
+    auto hundredths = [](float v) { return std::round(double(v) * 100.0) / 100.0; };
     for (const FingerprintSurface& s : f.surfaces) {
-        nlohmann::json j = {{"shader", s.shader}, {"lightmapped", s.lightmapped}};
+        const auto [it, added] = shaderIndex.try_emplace(s.shader, shaders.size());
+        if (added) shaders.push_back(s.shader);
+        nlohmann::json j = nlohmann::json::array({it->second});
         if (s.lightmapped) {
-            j["samples"] = s.samples;
-            j["mean"] = {s.mean.x, s.mean.y, s.mean.z};
-            j["kept"] = toBase64(bytesOf(s.kept));
+            j.push_back(s.samples);
+            j.push_back(hundredths(s.mean.x));
+            j.push_back(hundredths(s.mean.y));
+            j.push_back(hundredths(s.mean.z));
+            j.push_back(toBase64(bytesOf(s.kept)));
         }
         surfaces.push_back(std::move(j));
     }
     char hash[17];
     std::snprintf(hash, sizeof hash, "%016llx", (unsigned long long)f.geometryHash);
-    return {{"fingerprint", 1},
+    return {{"fingerprint", 2},
             {"source", f.source},
             {"geometryHash", hash},
             {"pages", f.pages},
@@ -207,12 +217,13 @@ nlohmann::json toJson(const Fingerprint& f) {
             {"gridStride", kGridStride},
             {"gridCells", f.gridCells},
             {"grid", toBase64(bytesOf(f.grid))},
+            {"shaders", std::move(shaders)},
             {"surfaces", std::move(surfaces)}};
 }
 
 Fingerprint fingerprintFromJson(const nlohmann::json& j, const std::string& name) {
     try {
-        if (j.at("fingerprint").get<int>() != 1) throw bsp::FormatError(name, "unknown fingerprint version");
+        if (j.at("fingerprint").get<int>() != 2) throw bsp::FormatError(name, "unknown fingerprint version");
         if (j.at("vertexStride").get<size_t>() != kVertexStride ||
             j.at("gridStride").get<size_t>() != kGridStride)
             throw bsp::FormatError(name, "the fingerprint was recorded with other strides");
@@ -226,22 +237,22 @@ Fingerprint fingerprintFromJson(const nlohmann::json& j, const std::string& name
         f.vertexColours = valuesOf<Rgb>(fromBase64(j.at("vertexColours").get<std::string>(), name), name);
         f.gridCells = j.at("gridCells").get<size_t>();
         f.grid = valuesOf<bsp::GridPoint>(fromBase64(j.at("grid").get<std::string>(), name), name);
+        const auto shaders = j.at("shaders").get<std::vector<std::string>>();
         for (const nlohmann::json& s : j.at("surfaces")) {
             FingerprintSurface surface;
-            surface.shader = s.at("shader").get<std::string>();
-            surface.lightmapped = s.at("lightmapped").get<bool>();
+            surface.shader = shaders.at(s.at(0).get<size_t>());
+            surface.lightmapped = s.size() == 6;
             if (surface.lightmapped) {
-                surface.samples = s.at("samples").get<uint32_t>();
-                const auto& m = s.at("mean");
-                surface.mean = {m.at(0).get<float>(), m.at(1).get<float>(), m.at(2).get<float>()};
-                surface.kept = valuesOf<Rgb>(fromBase64(s.at("kept").get<std::string>(), name), name);
+                surface.samples = s.at(1).get<uint32_t>();
+                surface.mean = {s.at(2).get<float>(), s.at(3).get<float>(), s.at(4).get<float>()};
+                surface.kept = valuesOf<Rgb>(fromBase64(s.at(5).get<std::string>(), name), name);
             }
             f.surfaces.push_back(std::move(surface));
         }
         return f;
     } catch (const nlohmann::json::exception& e) {
         throw bsp::FormatError(name, std::string("not a lighting fingerprint: ") + e.what());
-    } catch (const std::logic_error& e) { // stoull
+    } catch (const std::logic_error& e) { // stoull, a shader index out of range
         throw bsp::FormatError(name, std::string("not a lighting fingerprint: ") + e.what());
     }
 }
@@ -255,7 +266,7 @@ Fingerprint readFingerprint(const std::string& path) {
 }
 
 void writeFingerprint(const Fingerprint& fingerprint, const std::string& path) {
-    const std::string text = toJson(fingerprint).dump(1) + "\n";
+    const std::string text = toJson(fingerprint).dump() + "\n";
     bsp::writeFileAtomic(path, std::vector<uint8_t>(text.begin(), text.end()));
 }
 
@@ -271,6 +282,7 @@ FingerprintComparison compareWithFingerprint(const Fingerprint& reference, const
     out.newNoise = luxelNoise(lit);
 
     FigureAccumulator lightmap(8.0);
+    double weightedSum = 0, weight = 0;
     for (size_t i = 0; i < lit.surfaces.size(); ++i) {
         const FingerprintSurface& ref = reference.surfaces[i];
         const bsp::Surface& s = lit.surfaces[i];
@@ -291,8 +303,12 @@ FingerprintComparison compareWithFingerprint(const Fingerprint& reference, const
         for (size_t k = 0; k < kept.size() && k < ref.kept.size(); ++k)
             addDifferences(lightmap, ref.kept[k], rounded(samples[kept[k]]));
         out.surfaces.push_back({int(i), ref.shader, true, ref.samples, mean - ref.mean});
+        const glm::vec3 d = mean - ref.mean;
+        weightedSum += double(d.x + d.y + d.z) / 3.0 * double(samples.size());
+        weight += double(samples.size());
     }
     out.lightmap = lightmap.figures();
+    out.lightmapMean = weight > 0 ? weightedSum / weight : 0.0;
     std::sort(out.surfaces.begin(), out.surfaces.end(), [](const auto& a, const auto& b) {
         return a.maxAbs() != b.maxAbs() ? a.maxAbs() > b.maxAbs() : a.surface < b.surface;
     });

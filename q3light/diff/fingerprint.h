@@ -78,6 +78,7 @@ struct SurfaceMeanDifference {
 };
 struct FingerprintComparison {
     DiffFigures lightmap;    // over the kept samples of surfaces lightmapped in both
+    double lightmapMean = 0; // new − old over every sample point (the surfaces' means by their counts)
     DiffFigures vertex;      // over the kept vertex colours
     DiffFigures gridAmbient; // over the kept cells not black in both
     DiffFigures gridDirected;

@@ -192,9 +192,9 @@ TEST(LightGrid, CellsSeePastOccludersBesideThem) {
     EXPECT_NEAR(bytes[0].latLong[1], 195, 2);
 }
 
-// Area lights in the grid as q3map2's grid takes them (DirectLighting::lightArrivals): furnace_white's 512² ceiling
-// lamp, its two triangles each a light with its own direction, and the cells on the ceiling (nudged just
-// under it) pushed 8 units in front of it. q3map2 2.5.17n -fast writes 30 960 directed bytes over the
+// Area lights in the grid as q3map2's grid takes them (DirectLighting::lightArrivals): furnace_white's 512²
+// ceiling lamp, its two triangles each a light with its own direction, and the cells on the ceiling (nudged
+// just under it) pushed 8 units in front of it. q3map2 2.5.17n -fast writes 30 960 directed bytes over the
 // 405 cells, and these cells on the ceiling (ambient 1 1 1, then directed, then direction):
 TEST(LightGrid, AreaLightsReachCellsAsInQ3map2) {
     const bsp::Bsp lit = q3test::compileTestMap("furnace_white", "-fast");

@@ -331,7 +331,7 @@ TEST(Packets, ShadowRaysIgnoreTheFirstUnitAndAHalf) {
     synthetic.addRectangle({-64, -64, 10}, {64, 64, 10}, {0, 0, -1}); // a plate, open to both sides
     synthetic.finish();
     q3l::LightSet lights;
-    lights.cutoff = 0.0f;
+    lights.pointCutoff = 0.0f;
     q3l::PointLight light;
     light.origin = {0, 0, 200};
     light.photons = 300.0f * 7500.0f;

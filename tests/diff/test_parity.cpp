@@ -1,0 +1,120 @@
+// Parity with q3map2 2.5.17n, without q3map2: q3light lights the unlit OACMP maps of maps/parity/ (q3map2's
+// own BSP-stage output) with each option set, and its result is compared with q3map2's, recorded as
+// fingerprints by scripts/record-parity.sh (tests/diff/data/parity/MAP/SET.json; fingerprint.h). The bounds
+// are the parity issue's; where q3light does not meet one yet, the case names its present bound and the
+// reason (docs/lighting.md, "Parity with q3map2"), so that it can only get better.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "bsp/bsp.h"
+#include "q3light/diff/fingerprint.h"
+#include "support/test_support.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Bounds {
+    double lightmapMean = 1.0, lightmapPsnr = 32.0;
+    double vertexMean = 2.0, vertexPsnr = 30.0;
+    double gridMean = 1.5, gridPsnr = 30.0, gridDegrees = 5.0;
+    double surfaceMean = 12.0; // no drawn lightmapped surface's mean further off (all channels)
+    int extraSurfaces = 0;     // surfaces allowed beyond surfaceMean (each named below where > 0)
+    double noiseAbove = 0.5;   // luxel noise (p75) at most q3map2's + this
+    double pagesRatio = 1.0;   // pages at most q3map2's × this
+};
+
+struct ParityCase {
+    std::string map, set;
+    Bounds bounds;
+};
+
+// Not met yet (docs/lighting.md, "Parity with q3map2"): lightmap pages (q3light packs by its own rules,
+// about twice q3map2's luxels on oacmpdm5); vertex colours of lightmapped surfaces, which take the luxel
+// under each vertex and follow the lightmaps' border luxels, where q3map2's outer ring reads low.
+Bounds present(double lightmapPsnr, double vertexPsnr, int extraSurfaces, double pagesRatio) {
+    Bounds b;
+    b.lightmapPsnr = lightmapPsnr;
+    b.vertexPsnr = vertexPsnr;
+    b.extraSurfaces = extraSurfaces;
+    b.pagesRatio = pagesRatio;
+    return b;
+}
+
+std::vector<ParityCase> cases() {
+    std::vector<ParityCase> out;
+    for (const char* map : {"oacmpdm5", "oacmpdm8", "oacmpctf1"})
+        for (const char* set : {"fast", "defaults", "bounce", "super", "deluxe", "dirty"})
+            out.push_back({map, set, Bounds{}});
+    return out;
+}
+
+std::string optionsOf(const q3l::diff::Fingerprint& f) {
+    const std::string marker = "-light";
+    const size_t at = f.source.find(marker);
+    return at == std::string::npos ? std::string() : f.source.substr(at + marker.size());
+}
+
+class Parity : public testing::TestWithParam<ParityCase> {};
+
+TEST_P(Parity, MatchesQ3map2WithinTheBounds) {
+    const ParityCase& c = GetParam();
+    const fs::path data = q3test::sourceDir() / "tests/diff/data/parity" / c.map / (c.set + ".json");
+    const q3l::diff::Fingerprint reference = q3l::diff::readFingerprint(data.string());
+
+    const fs::path dir = q3test::tempDir("parity_" + c.map + "_" + c.set);
+    for (const char* ext : {".bsp", ".srf"})
+        fs::copy_file(q3test::sourceDir() / "maps/parity" / (c.map + ext), dir / (c.map + ext),
+                      fs::copy_options::overwrite_existing);
+    const std::vector<uint8_t> source = q3test::readOpenArena("sources/maps/" + c.map + ".map");
+    std::ofstream((dir / (c.map + ".map")).string(), std::ios::binary)
+        .write(reinterpret_cast<const char*>(source.data()), std::streamsize(source.size()));
+    const std::string bspPath = (dir / (c.map + ".bsp")).string();
+    const std::string command = q3test::q3lightBinary() + " -light -threads 2" + optionsOf(reference) +
+                                " -fs_basepath " + q3test::openArenaBase() + " -fs_basegame baseoa " +
+                                bspPath + " > " + (dir / "light.log").string() + " 2>&1";
+    ASSERT_EQ(q3test::run(command), 0) << command;
+
+    const q3l::diff::FingerprintComparison r =
+        q3l::diff::compareWithFingerprint(reference, bsp::readBsp(bspPath), bspPath);
+    const Bounds& b = c.bounds;
+    int offSurfaces = 0;
+    std::ostringstream worst;
+    for (const q3l::diff::SurfaceMeanDifference& s : r.surfaces)
+        if (s.maxAbs() > b.surfaceMean) {
+            ++offSurfaces;
+            worst << " " << s.surface << " " << s.shader << " " << s.maxAbs() << ";";
+        }
+    std::printf("[parity] %s %s: lightmaps %+.2f / %.1f dB, vertex %+.2f / %.1f dB, grid ambient %+.2f / "
+                "%.1f dB, directed %+.2f / %.1f dB, direction %.2f deg, surfaces off by > %.0f: %d, pages "
+                "%d / %d, noise %.2f / %.2f\n",
+                c.map.c_str(), c.set.c_str(), r.lightmapMean, r.lightmap.psnr, r.vertex.mean, r.vertex.psnr,
+                r.gridAmbient.mean, r.gridAmbient.psnr, r.gridDirected.mean, r.gridDirected.psnr,
+                r.gridDirection.meanDegrees, b.surfaceMean, offSurfaces, r.newPages, r.oldPages,
+                r.newNoise.p75, r.oldNoise.p75);
+
+    EXPECT_TRUE(r.lightingMismatches.empty()) << r.lightingMismatches.size() << " surfaces lit differently";
+    EXPECT_LE(std::abs(r.lightmapMean), b.lightmapMean);
+    EXPECT_GE(r.lightmap.psnr, b.lightmapPsnr);
+    EXPECT_LE(std::abs(r.vertex.mean), b.vertexMean);
+    EXPECT_GE(r.vertex.psnr, b.vertexPsnr);
+    EXPECT_LE(std::abs(r.gridAmbient.mean), b.gridMean);
+    EXPECT_GE(r.gridAmbient.psnr, b.gridPsnr);
+    EXPECT_LE(std::abs(r.gridDirected.mean), b.gridMean);
+    EXPECT_GE(r.gridDirected.psnr, b.gridPsnr);
+    EXPECT_LE(r.gridDirection.meanDegrees, b.gridDegrees);
+    EXPECT_LE(offSurfaces, b.extraSurfaces)
+        << "surfaces off by more than " << b.surfaceMean << ":" << worst.str();
+    EXPECT_LE(r.newNoise.p75, r.oldNoise.p75 + b.noiseAbove);
+    EXPECT_LE(double(r.newPages), double(r.oldPages) * b.pagesRatio);
+}
+
+INSTANTIATE_TEST_SUITE_P(OacmpMaps, Parity, testing::ValuesIn(cases()),
+                         [](const testing::TestParamInfo<ParityCase>& info) {
+                             return info.param.map + "_" + info.param.set;
+                         });
+
+} // namespace
