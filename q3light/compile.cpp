@@ -48,7 +48,7 @@ void printSummary(const LightCompile& compile, double wall) {
     std::printf(
         "  surfaces %zu (lightmapped %zu), luxels %llu in %d pages, lights %zu point + %zu sun + %zu area\n",
         compile.bsp().surfaces.size(), result.layout.grids.size(), (unsigned long long)r.direct.luxels,
-        result.layout.numPages, lights.points.size(), lights.suns.size(), lights.areas.size());
+        r.stored.lightmapPages, lights.points.size(), lights.suns.size(), lights.areas.size());
     std::printf(
         "  rays %llu (%.2f M/s over the whole run), grid %d×%d×%d, peak memory %.0f MiB, threads %d\n",
         (unsigned long long)rays, wall > 0 ? double(rays) / wall / 1e6 : 0.0, result.gridDimensions.counts[0],

@@ -199,7 +199,7 @@ class LightOptions : public settings::Container {
                              {{"nocollapse"},
                               {},
                               group::Lightmaps,
-                              "Never share identical lightmaps (q3light never does: no effect)"},
+                              "No lightmap stored as one texel or sharing an identical one's texels"},
                              false};
     Setting<bool> noLightmaps{*this, {{"nolm"}, {}, group::Lightmaps, "Do not compute lightmaps"}, false};
     Setting<bool> noVertex{*this, {{"novertex"}, {}, group::Lightmaps, "Do not compute vertex light"}, false};

@@ -169,8 +169,13 @@ LightmapLayout layoutLightmaps(bsp::Bsp& bsp, const Scene& scene, const LayoutSe
         const SurfaceMaterial& m = scene.materials[i];
         if (m.mode != LightingMode::Lightmap) continue;
         // -samplescale multiplies every surface's sample size; -minsamplesize stays the floor.
-        requests.push_back(
-            {int(i), std::max(m.sampleSize * settings.sampleScale, settings.minSampleSize), m.lightmapAxis});
+        LightmapRequest request{int(i), std::max(m.sampleSize * settings.sampleScale, settings.minSampleSize),
+                                m.lightmapAxis};
+        // Surfaces share a raw lightmap only where these agree too (q3map2's rule).
+        request.receiveShadows = m.receiveShadows;
+        request.ambient = m.ambient;
+        if (m.shader && m.shader->lightmapBrightness) request.brightness = *m.shader->lightmapBrightness;
+        requests.push_back(request);
     }
     return allocateLightmaps(bsp, requests, settings.pageSize);
 }

@@ -7,10 +7,12 @@
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
+#include <spdlog/spdlog.h>
 
 #include "bsp/entities.h"
 #include "q3light/deluxe.h"
 #include "q3light/external_lightmaps.h"
+#include "q3light/lightmap_pack.h"
 
 namespace q3l {
 
@@ -28,6 +30,7 @@ OutputSettings outputSettings(const LightOptions& options) {
     s.keepLights = options.keepLights;
     s.commandLine = options.commandLine;
     s.backup = !options.noBackup;
+    s.collapse = !options.noCollapse;
     return s;
 }
 
@@ -44,7 +47,8 @@ void dilateUnmapped(const LuxelGrid& g, std::vector<glm::vec3>& light) {
                 for (int b = -1; b <= 1; ++b)
                     for (int a = -1; a <= 1; ++a) {
                         const int x = i + a, y = j + b;
-                        if (x < 0 || y < 0 || x >= g.width || y >= g.height || !known[g.index(x, y)]) continue;
+                        if (x < 0 || y < 0 || x >= g.width || y >= g.height || !known[g.index(x, y)])
+                            continue;
                         sum += light[g.index(x, y)];
                         ++n;
                     }
@@ -69,6 +73,125 @@ float lightmapBrightness(const SurfaceMaterial& m) {
     return m.shader && m.shader->lightmapBrightness ? *m.shader->lightmapBrightness : 1.0f;
 }
 
+// Stored bytes at luxels two grids of one raw lightmap share, further apart than this in a channel, keep the
+// grids in separate stamps (storedLightmaps): unstitched seams, light that must not cross.
+constexpr float kSharedTexelTolerance = 2.0f;
+
+// What is stored: the grids grouped as they share texels, and each group's bytes. A grid's bytes are its
+// final light (filled past its mapped luxels for filtering) through the byte conversion with its lightmap
+// brightness; a group's, per luxel of its raw lightmap, the mean of its grids' there.
+struct StoredLight {
+    std::vector<StoredLightmap> stored;
+    std::vector<LitRawLightmap> lit; // one per stored lightmap
+    std::vector<int> storedOfGrid;   // per grid
+};
+
+StoredLight storedLight(const bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
+                        const LightingResult& result, const ColourPipeline& colour) {
+    const LightmapLayout& layout = result.layout;
+    std::vector<std::vector<glm::vec3>> gridBytes(layout.grids.size());
+    for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
+        const LuxelGrid& g = layout.grids[gi];
+        const SurfaceMaterial& m = scene.materials[size_t(g.surface)];
+        std::vector<glm::vec3> light = result.luxels.grids[gi];
+        for (glm::vec3& c : light)
+            c = finalLuxelLight(c, lights, m);
+        dilateUnmapped(g, light);
+        const float brightness = lightmapBrightness(m);
+        gridBytes[gi].resize(light.size());
+        for (size_t k = 0; k < light.size(); ++k) {
+            const auto bytes = colour.toBytes(light[k], brightness);
+            gridBytes[gi][k] = glm::vec3(bytes[0], bytes[1], bytes[2]);
+        }
+    }
+    StoredLight out;
+    out.stored = storedLightmaps(layout, gridBytes, kSharedTexelTolerance);
+    out.lit.resize(out.stored.size());
+    out.storedOfGrid.assign(layout.grids.size(), -1);
+    for (size_t u = 0; u < out.stored.size(); ++u) {
+        const StoredLightmap& stored = out.stored[u];
+        const RawLightmap& raw = layout.raws[size_t(stored.raw)];
+        LitRawLightmap& lit = out.lit[u];
+        lit.stamp = Stamp{raw.width, raw.height, stored.used};
+        for (int g : stored.grids) {
+            out.storedOfGrid[size_t(g)] = int(u);
+            const std::string name = bsp.shaderName(layout.grids[size_t(g)].surface);
+            if (lit.shaderName.empty() || name < lit.shaderName) lit.shaderName = name;
+        }
+        const std::vector<glm::vec3> texels = composeStoredLightmap(layout, stored, gridBytes);
+        lit.texels.resize(texels.size());
+        for (size_t k = 0; k < texels.size(); ++k)
+            for (int c = 0; c < 3; ++c)
+                lit.texels[k][size_t(c)] = uint8_t(std::clamp(std::lround(texels[k][c]), 0L, 255L));
+    }
+    return out;
+}
+
+// The lightmap pages (RGB, rows top to bottom) in lump order: with -deluxe each light page is followed by
+// its direction page, whose texels no luxel fills hold +z. A solid stored lightmap's direction is the mean of
+// its used luxels'.
+std::vector<std::vector<uint8_t>> lightmapPages(const LightingResult& result, const StoredLight& light,
+                                                const LitPacking& packing) {
+    const LightmapLayout& layout = result.layout;
+    const int side = layout.pageSize;
+    const bool deluxe = !result.deluxe.empty();
+    const int pagesPerLightmap = deluxe ? 2 : 1;
+    const size_t pageBytes = size_t(side) * size_t(side) * 3;
+    std::vector<std::vector<uint8_t>> pages(size_t(packing.numPages) * size_t(pagesPerLightmap));
+    for (size_t n = 0; n < pages.size(); ++n) {
+        pages[n].assign(pageBytes, 0);
+        if (deluxe && n % 2 == 1) {
+            const auto up = encodeDirection(glm::vec3(0.0f, 0.0f, 1.0f));
+            for (size_t t = 0; t < pageBytes; t += 3)
+                std::memcpy(&pages[n][t], up.data(), 3);
+        }
+    }
+    const auto texelAt = [&](const PagePlacement& at, int page, int i, int j) {
+        const int x = at.x + (at.transposed ? j : i), y = at.y + (at.transposed ? i : j);
+        return pages[size_t(at.page) * size_t(pagesPerLightmap) + size_t(page)].data() +
+               (size_t(y) * size_t(side) + size_t(x)) * 3;
+    };
+    for (size_t u = 0; u < light.lit.size(); ++u) {
+        if (packing.sharesWith[u] >= 0) continue; // its texels are another's
+        const PagePlacement& at = packing.placements[u];
+        const Stamp& stamp = light.lit[u].stamp;
+        for (int j = 0; j < stamp.height; ++j)
+            for (int i = 0; i < stamp.width; ++i) {
+                const size_t k = size_t(j) * size_t(stamp.width) + size_t(i);
+                if (!stamp.used.empty() && !stamp.used[k]) continue;
+                std::memcpy(texelAt(at, 0, i, j), light.lit[u].texels[k].data(), 3);
+            }
+    }
+    if (!deluxe) return pages;
+    std::vector<std::vector<glm::vec3>> gridDirections(layout.grids.size());
+    for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
+        gridDirections[gi] = result.deluxe[gi];
+        dilateUnmapped(layout.grids[gi], gridDirections[gi]);
+    }
+    const auto bytesOf = [](glm::vec3 d) {
+        const float length = glm::length(d);
+        return encodeDirection(length > 1e-6f ? d / length : glm::vec3(0.0f, 0.0f, 1.0f));
+    };
+    for (size_t u = 0; u < light.stored.size(); ++u) {
+        const StoredLightmap& stored = light.stored[u];
+        const RawLightmap& raw = layout.raws[size_t(stored.raw)];
+        const std::vector<glm::vec3> directions = composeStoredLightmap(layout, stored, gridDirections);
+        const PagePlacement& at = packing.placements[u];
+        if (at.solid) {
+            glm::vec3 sum(0.0f);
+            for (size_t k = 0; k < stored.used.size(); ++k)
+                if (stored.used[k]) sum += directions[k];
+            std::memcpy(texelAt(at, 1, 0, 0), bytesOf(sum).data(), 3);
+            continue;
+        }
+        for (int j = 0; j < raw.height; ++j)
+            for (int i = 0; i < raw.width; ++i)
+                if (stored.used[raw.index(i, j)])
+                    std::memcpy(texelAt(at, 1, i, j), bytesOf(directions[raw.index(i, j)]).data(), 3);
+    }
+    return pages;
+}
+
 } // namespace
 
 StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
@@ -79,7 +202,6 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
     const bool deluxe = !result.deluxe.empty();
     StoreSummary summary;
     summary.pageSize = side;
-    summary.lightmapPages = layout.numPages;
     summary.external = settings.external || side != bsp::kLightmapSize;
 
     // Surfaces not in the layout: vertex lit, or no light at all. Old lightmap references are dropped.
@@ -93,58 +215,32 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
         }
         if (s.lightmapNum < 0) s.lightmapX = s.lightmapY = s.lightmapWidth = s.lightmapHeight = 0;
     }
-    applyLightmapLayout(bsp, layout);
 
-    // Lightmap pages (RGB, rows top to bottom), in lump order: with -deluxe each light page is followed by
-    // its direction page. Direction texels no luxel fills hold +z.
+    // The stored light of every raw lightmap, then packed: one-colour raw lightmaps as one texel, identical
+    // ones sharing texels (docs/lightmaps.md). Shared texels would need shared directions too: with -deluxe
+    // only one-colour ones collapse (as in q3map2).
+    StoredLight light = storedLight(bsp, scene, lights, result, colour);
+    const LitPackingOptions packingOptions{settings.collapse, settings.collapse && !deluxe};
+    const LitPacking packing = packLitLightmaps(light.lit, side, packingOptions);
+    summary.lightmapPages = packing.numPages;
+    spdlog::info("lightmaps: {} raw lightmaps for {} surfaces, stored as {} stamps: {} of one texel, {} "
+                 "sharing another's texels; {} texels used in {} pages of {}²",
+                 layout.raws.size(), layout.grids.size(), light.stored.size(), packing.solid, packing.shared,
+                 packing.usedTexels, packing.numPages, side);
+    std::vector<PagePlacement> gridPlacements(layout.grids.size());
+    for (size_t g = 0; g < layout.grids.size(); ++g)
+        gridPlacements[g] = packing.placements[size_t(light.storedOfGrid[g])];
+    applyLightmapLayout(bsp, layout, gridPlacements);
     const int pagesPerLightmap = deluxe ? 2 : 1;
-    const size_t pageBytes = size_t(side) * size_t(side) * 3;
-    std::vector<std::vector<uint8_t>> pages(size_t(layout.numPages) * size_t(pagesPerLightmap));
-    for (size_t n = 0; n < pages.size(); ++n) {
-        pages[n].assign(pageBytes, 0);
-        if (deluxe && n % 2 == 1) {
-            const auto up = encodeDirection(glm::vec3(0.0f, 0.0f, 1.0f));
-            for (size_t t = 0; t < pageBytes; t += 3)
-                std::memcpy(&pages[n][t], up.data(), 3);
-        }
-    }
-    for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
-        const LuxelGrid& g = layout.grids[gi];
-        const SurfaceMaterial& m = scene.materials[size_t(g.surface)];
-        std::vector<glm::vec3> light = result.luxels.grids[gi];
-        for (glm::vec3& c : light)
-            c = finalLuxelLight(c, lights, m);
-        dilateUnmapped(g, light);
-        const float brightness = lightmapBrightness(m);
-        uint8_t* page = pages[size_t(g.page) * size_t(pagesPerLightmap)].data();
-        for (int j = 0; j < g.height; ++j)
-            for (int i = 0; i < g.width; ++i) {
-                const auto bytes = colour.toBytes(light[g.index(i, j)], brightness);
-                uint8_t* texel = page + (size_t(g.y + j) * size_t(side) + size_t(g.x + i)) * 3;
-                std::memcpy(texel, bytes.data(), 3);
-            }
-        if (!deluxe) continue;
-        std::vector<glm::vec3> directions = result.deluxe[gi];
-        dilateUnmapped(g, directions);
-        uint8_t* directionPage = pages[size_t(g.page) * 2 + 1].data();
-        for (int j = 0; j < g.height; ++j)
-            for (int i = 0; i < g.width; ++i) {
-                glm::vec3 d = directions[g.index(i, j)];
-                const float length = glm::length(d);
-                d = length > 1e-6f ? d / length : glm::vec3(0.0f, 0.0f, 1.0f);
-                const auto bytes = encodeDirection(d);
-                uint8_t* texel = directionPage + (size_t(g.y + j) * size_t(side) + size_t(g.x + i)) * 3;
-                std::memcpy(texel, bytes.data(), 3);
-            }
-    }
+    const std::vector<std::vector<uint8_t>> pages = lightmapPages(result, light, packing);
     if (deluxe)
-        for (const LuxelGrid& g : layout.grids)
-            bsp.surfaces[size_t(g.surface)].lightmapNum = g.page * 2;
+        for (size_t g = 0; g < layout.grids.size(); ++g)
+            bsp.surfaces[size_t(layout.grids[g].surface)].lightmapNum = gridPlacements[g].page * 2;
 
     if (summary.external) {
         std::vector<int> lightPageOfSurface(bsp.surfaces.size(), -1);
-        for (const LuxelGrid& g : layout.grids)
-            lightPageOfSurface[size_t(g.surface)] = g.page * pagesPerLightmap;
+        for (size_t g = 0; g < layout.grids.size(); ++g)
+            lightPageOfSurface[size_t(layout.grids[g].surface)] = gridPlacements[g].page * pagesPerLightmap;
         const ExternalLightmapStats external =
             storeExternalLightmaps(bsp, scene, side, pages, lightPageOfSurface,
                                    externalLightmapPaths(settings.outputPath, settings.lightmapDir));
@@ -152,7 +248,7 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
         summary.externalShaders = external.shaders;
     } else {
         bsp.lightmaps.clear();
-        bsp.lightmaps.reserve(pages.size() * pageBytes);
+        bsp.lightmaps.reserve(pages.size() * size_t(side) * size_t(side) * 3);
         for (const std::vector<uint8_t>& page : pages)
             bsp.lightmaps.insert(bsp.lightmaps.end(), page.begin(), page.end());
     }
@@ -258,15 +354,26 @@ std::vector<uint8_t> approximableSurfaces(const bsp::Bsp& bsp, const Scene& scen
 
 void dropApproximatedGrids(const bsp::Bsp& bsp, std::span<const LightmapRequest> requests,
                            const std::vector<uint8_t>& approximated, LightingResult& result) {
+    // A raw lightmap goes only when all its surfaces can go (q3map2 approximates whole raw lightmaps).
+    std::vector<uint8_t> dropped(approximated.size(), 0);
+    for (const RawLightmap& raw : result.layout.raws) {
+        const bool all = std::all_of(raw.grids.begin(), raw.grids.end(), [&](int g) {
+            const int surface = result.layout.grids[size_t(g)].surface;
+            return size_t(surface) < approximated.size() && approximated[size_t(surface)];
+        });
+        if (all)
+            for (int g : raw.grids)
+                dropped[size_t(result.layout.grids[size_t(g)].surface)] = 1;
+    }
     std::vector<LightmapRequest> kept;
     std::vector<size_t> oldGrid;
     for (size_t n = 0; n < requests.size(); ++n) {
         const int surface = requests[n].surface;
-        if (size_t(surface) < approximated.size() && approximated[size_t(surface)]) continue;
+        if (size_t(surface) < dropped.size() && dropped[size_t(surface)]) continue;
         kept.push_back(requests[n]);
         oldGrid.push_back(n);
     }
-    result.vertexLitByApprox = approximated;
+    result.vertexLitByApprox = dropped;
     if (kept.size() == requests.size()) return;
     LightmapLayout layout = allocateLightmaps(bsp, kept, result.layout.pageSize);
     LuxelLight luxels;

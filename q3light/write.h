@@ -20,7 +20,7 @@ namespace q3l {
 
 struct LightingResult {
     LightmapLayout layout;
-    LuxelLight luxels;                  // final linear light per luxel (direct + bounce), no ambient
+    LuxelLight luxels; // final linear light per luxel (direct + bounce), no ambient
     // -deluxe: per luxel unit light direction of every grid (layout order), world or tangent space; empty
     // without -deluxe.
     std::vector<std::vector<glm::vec3>> deluxe;
@@ -45,14 +45,15 @@ ColourPipeline colourPipeline(const LightOptions& options);
 
 // What the write stage takes from the options.
 struct OutputSettings {
-    ColourPipeline colour;    // -gamma, -exposure, -compensate
-    bool external = false;    // -external, or -lightmapsize above 128
-    std::string outputPath;   // where the BSP goes
-    std::string lightmapDir;  // -lightmapdir (empty: maps/<map>)
+    ColourPipeline colour;     // -gamma, -exposure, -compensate
+    bool external = false;     // -external, or -lightmapsize above 128
+    std::string outputPath;    // where the BSP goes
+    std::string lightmapDir;   // -lightmapdir (empty: maps/<map>)
     bool vertexColours = true; // not -novertex
-    bool keepLights = false;  // -keeplights / worldspawn _keepLights
-    std::string commandLine;  // recorded in worldspawn
-    bool backup = true;       // keep the overwritten BSP as .bak
+    bool keepLights = false;   // -keeplights / worldspawn _keepLights
+    std::string commandLine;   // recorded in worldspawn
+    bool backup = true;        // keep the overwritten BSP as .bak
+    bool collapse = true;      // not -nocollapse: one-colour and identical lightmaps share texels
 };
 OutputSettings outputSettings(const LightOptions& options);
 
@@ -71,9 +72,10 @@ std::vector<uint8_t> approximableSurfaces(const bsp::Bsp& bsp, const Scene& scen
                                           const std::vector<glm::vec3>& vertexLight, int approx,
                                           const ColourPipeline& colour);
 
-// Removes the marked surfaces' grids from the layout and the per-grid data, re-packing the rest (which keep
-// their luxels): allocateLightmaps runs again on the remaining `requests` (those the layout was made from, in
-// its order), which rebuilds the same grids. Sets result.vertexLitByApprox.
+// Removes the grids of the raw lightmaps whose surfaces are all marked from the layout and the per-grid data,
+// re-packing the rest (which keep their luxels): allocateLightmaps runs again on the remaining `requests`
+// (those the layout was made from, in its order), which rebuilds the same grids. Sets
+// result.vertexLitByApprox to the surfaces so removed.
 void dropApproximatedGrids(const bsp::Bsp& bsp, std::span<const LightmapRequest> requests,
                            const std::vector<uint8_t>& approximated, LightingResult& result);
 

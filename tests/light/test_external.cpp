@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 
 #include "bsp/image.h"
@@ -135,7 +136,8 @@ TEST(External, LargerPagesOnARealMapAreFewerAndLoad) {
     EXPECT_TRUE(large.bsp.lightmaps.empty());
     expectSurfacesUseGeneratedShaders(large, "oa_ctf2", "maps/oa_ctf2");
 
-    // The same luxels: every surface whose grid has the same size in both holds the same bytes.
+    // The same luxels: every surface whose grid has the same size in both reads the same light at its points
+    // (its texels' places differ: each packing fills its pages its own way).
     std::vector<bsp::Image> pages;
     for (const fs::path& image : images)
         pages.push_back(decode(image));
@@ -149,22 +151,28 @@ TEST(External, LargerPagesOnARealMapAreFewerAndLoad) {
     for (size_t i = 0; i < internal.bsp.surfaces.size(); ++i) {
         const bsp::Surface& a = internal.bsp.surfaces[i];
         const bsp::Surface& b = large.bsp.surfaces[i];
-        if (a.lightmapNum < 0 || a.lightmapWidth != b.lightmapWidth || a.lightmapHeight != b.lightmapHeight)
-            continue;
+        // The same grid, possibly transposed by one packing and not the other.
+        const bool sameSize = (a.lightmapWidth == b.lightmapWidth && a.lightmapHeight == b.lightmapHeight) ||
+                              (a.lightmapWidth == b.lightmapHeight && a.lightmapHeight == b.lightmapWidth);
+        if (a.lightmapNum < 0 || !sameSize) continue;
         const bsp::ShaderDef* def = library.find(large.bsp.shaders[size_t(b.shaderNum)].nameString());
         if (!def) continue;
         bool tcGen = false;
         const auto page = pageOfImage.find(lightmapImageOf(*def, tcGen));
         ASSERT_NE(page, pageOfImage.end());
+        const bsp::Image& image = pages[size_t(page->second)];
         const uint8_t* lump = internal.bsp.lightmaps.data() + size_t(a.lightmapNum) * bsp::kLightmapBytes;
-        bool same = true;
-        for (int y = 0; y < a.lightmapHeight && same; ++y)
-            for (int x = 0; x < a.lightmapWidth && same; ++x) {
-                const uint8_t* t =
-                    lump + (size_t(a.lightmapY + y) * bsp::kLightmapSize + size_t(a.lightmapX + x)) * 3;
-                const uint8_t* e = pages[size_t(page->second)].texel(b.lightmapX + x, b.lightmapY + y);
-                same = std::memcmp(t, e, 3) == 0;
-            }
+        const auto internalTexel = [&](int x, int y) {
+            return lump + (size_t(y) * bsp::kLightmapSize + size_t(x)) * 3;
+        };
+        const auto externalTexel = [&](int x, int y) { return image.texel(x, y); };
+        const std::vector<glm::vec3> inside =
+            q3test::surfaceLightmapSamples(internal.bsp, a, internalTexel, 128);
+        const std::vector<glm::vec3> outside =
+            q3test::surfaceLightmapSamples(large.bsp, b, externalTexel, 512);
+        bool same = inside.size() == outside.size();
+        for (size_t k = 0; k < inside.size() && same; ++k)
+            same = glm::length(inside[k] - outside[k]) < 0.02f;
         ++compared;
         equal += same;
     }

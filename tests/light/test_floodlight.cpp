@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 
 #include "bsp/entities.h"
@@ -99,21 +100,48 @@ TEST(SampleScale, ScalesEverySurfacesLuxels) {
     int compared = 0;
     for (size_t i = 0; i < plain.surfaces.size(); ++i) {
         if (plain.surfaces[i].lightmapNum < 0) continue;
-        // ceil/floor of the extent over the doubled sample size: (W − 1) / 2 + 1.
-        EXPECT_EQ(coarse.surfaces[i].lightmapWidth, (plain.surfaces[i].lightmapWidth - 1) / 2 + 1) << i;
-        EXPECT_EQ(floored.surfaces[i].lightmapWidth, plain.surfaces[i].lightmapWidth) << i;
+        // Luxels twice as large (where neither stores the surface as one texel), or as large again.
+        const double a = q3test::surfaceLuxelSize(plain, plain.surfaces[i]);
+        const double b = q3test::surfaceLuxelSize(coarse, coarse.surfaces[i]);
+        const double c = q3test::surfaceLuxelSize(floored, floored.surfaces[i]);
+        if (a == 0.0 || b == 0.0 || c == 0.0) continue;
+        EXPECT_NEAR(b, 2.0 * a, 1e-3 * a) << i;
+        EXPECT_NEAR(c, a, 1e-3 * a) << i;
         ++compared;
     }
     EXPECT_GT(compared, 5);
-    EXPECT_LT(coarse.numLightmaps(), plain.numLightmaps());
+    EXPECT_LE(coarse.numLightmaps(), plain.numLightmaps());
 }
 
-TEST(NoCollapse, ChangesNothing) {
-    const bsp::Bsp plain = q3test::compileTestMap("pointlights", "-nogrid");
+TEST(NoCollapse, EveryRawLightmapKeepsItsOwnTexels) {
+    // -nocollapse (q3map2's meaning): no lightmap stored as one texel or sharing another's; the light the
+    // surfaces show is the same.
     std::string output;
-    const bsp::Bsp noCollapse = q3test::compileTestMap("pointlights", "-nogrid -nocollapse", &output);
-    EXPECT_EQ(plain.lightmaps, noCollapse.lightmaps);
+    const bsp::Bsp plain = q3test::compileTestMap("plates", "-nogrid", &output);
+    EXPECT_NE(output.find("lightmaps:"), std::string::npos) << output;
+    const bsp::Bsp noCollapse = q3test::compileTestMap("plates", "-nogrid -nocollapse", &output);
     EXPECT_EQ(output.find("not implemented"), std::string::npos) << output;
+    int oneTexel = 0;
+    for (size_t i = 0; i < plain.surfaces.size(); ++i) {
+        const bsp::Surface &a = plain.surfaces[i], &b = noCollapse.surfaces[i];
+        if (a.lightmapNum < 0) continue;
+        ASSERT_GE(b.lightmapNum, 0);
+        oneTexel += q3test::surfaceLuxelSize(plain, a) == 0.0;
+        EXPECT_GT(q3test::surfaceLuxelSize(noCollapse, b), 0.0) << i;
+        const auto texels = [](const bsp::Bsp& m, int page) {
+            return [&m, page](int x, int y) {
+                return m.lightmaps.data() + size_t(page) * bsp::kLightmapBytes +
+                       (size_t(y) * bsp::kLightmapSize + size_t(x)) * 3;
+            };
+        };
+        const auto pa = q3test::surfaceLightmapSamples(plain, a, texels(plain, a.lightmapNum), 128);
+        const auto pb = q3test::surfaceLightmapSamples(noCollapse, b, texels(noCollapse, b.lightmapNum), 128);
+        ASSERT_EQ(pa.size(), pb.size());
+        for (size_t k = 0; k < pa.size(); ++k)
+            EXPECT_LT(glm::length(pa[k] - pb[k]), 0.02f) << i;
+    }
+    EXPECT_GT(oneTexel, 0); // plates' unlit walls
+    EXPECT_GE(noCollapse.numLightmaps(), plain.numLightmaps());
 }
 
 TEST(Approx, UniformSurfacesBecomeVertexLit) {

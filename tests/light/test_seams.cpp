@@ -1,5 +1,7 @@
-// Seams: two coplanar floor surfaces with different shaders meet at an edge; each has its own lightmap grid.
-// Stitching makes the lightmaps agree across the edge; --no-seams shows the step it removes.
+// Seams: two coplanar floor surfaces with different shaders meet at an edge. With the second in a BSP model
+// of its own (an entity: another raw lightmap) each has its own grid; stitching makes the lightmaps agree
+// across the edge, and --no-seams shows the step it removes. In one model they share one raw lightmap
+// (q3map2's merging, lightmap_alloc.h): stitched, the edge's luxels are then the same texels.
 //
 // The map is made here from pointlights.bsp: its floor (one 1024² surface at z = 0) is cut at x = X into
 // two surfaces, the second with another shader, and the .map beside it holds one light, low over the cut,
@@ -32,8 +34,9 @@ int findFloor(const bsp::Bsp& b) {
     return -1;
 }
 
-// Writes the cut map into a fresh game folder and returns the BSP path.
-fs::path writeCutFloorMap(float cutX) {
+// Writes the cut map into a fresh game folder and returns the BSP path. `ownModel`: the second half is BSP
+// model 1.
+fs::path writeCutFloorMap(float cutX, bool ownModel) {
     const fs::path dir = q3test::tempDir("seams");
     fs::copy(q3test::testMapsBase(), dir, fs::copy_options::recursive);
     const fs::path maps = dir / "baseq3" / "maps";
@@ -66,7 +69,15 @@ fs::path writeCutFloorMap(float cutX) {
     second.shaderNum = int(b.shaders.size());
     b.shaders.push_back(white);
     b.surfaces.push_back(second);
-    b.models[0].numSurfaces += 1;
+    if (ownModel) {
+        bsp::Model model = b.models[0];
+        model.firstSurface = int32_t(b.surfaces.size() - 1);
+        model.numSurfaces = 1;
+        model.firstBrush = model.numBrushes = 0;
+        b.models.push_back(model);
+    } else {
+        b.models[0].numSurfaces += 1;
+    }
     bsp::validateBsp(b, "seam test map");
     const fs::path bspPath = maps / "seam.bsp";
     bsp::writeBspAtomic(b, bspPath.string());
@@ -110,7 +121,7 @@ class Seams : public ::testing::TestWithParam<float> {};
 
 TEST_P(Seams, NoStepAcrossTheSharedEdge) {
     const float cutX = GetParam();
-    const fs::path bspPath = writeCutFloorMap(cutX);
+    const fs::path bspPath = writeCutFloorMap(cutX, true);
     ASSERT_FALSE(bspPath.empty());
     const bsp::Bsp unstitched = light(bspPath, "--no-seams");
     const float before = stepAcross(unstitched, cutX);
@@ -133,6 +144,38 @@ TEST_P(Seams, NoStepAcrossTheSharedEdge) {
 
 // 8: the cut falls between luxel centres (both grids hold the columns at 0 and 16); 0: on a luxel centre.
 INSTANTIATE_TEST_SUITE_P(CutPositions, Seams, ::testing::Values(8.0f, 0.0f));
+
+// In one model the halves share a raw lightmap: stitched, their edge luxels agree and are stored as the same
+// texels (no step, the same lightmap coordinates at the corners on the cut). Unstitched they disagree there,
+// so they are stored apart (lightmap_alloc.h, storedLightmaps) and the step shows as with two models.
+TEST(Seams, CoplanarSurfacesOfOneModelShareTheirEdgeTexels) {
+    const fs::path bspPath = writeCutFloorMap(8.0f, false);
+    ASSERT_FALSE(bspPath.empty());
+    const bsp::Bsp stitched = light(bspPath, "");
+    const bsp::Bsp unstitched = light(bspPath, "--no-seams");
+    const float after = stepAcross(stitched, 8.0f), before = stepAcross(unstitched, 8.0f);
+    std::printf("[measured] one model, cut at x = 8: step %.2f without stitching, %.2f with\n", before,
+                after);
+    EXPECT_LT(after, 2.0f);
+    EXPECT_GT(before, 5.0f * std::max(after, 1.0f));
+    const int floor = findFloor(stitched);
+    ASSERT_GE(floor, 0);
+    const bsp::Surface &a = stitched.surfaces[size_t(floor)], &b = stitched.surfaces.back();
+    EXPECT_NE(a.shaderNum, b.shaderNum);
+    EXPECT_EQ(a.lightmapNum, b.lightmapNum);
+    // A corner on the cut, a vertex of both, has the same lightmap coordinates in both.
+    int shared = 0;
+    for (int i = 0; i < a.numVerts; ++i)
+        for (int k = 0; k < b.numVerts; ++k) {
+            const bsp::DrawVert &va = stitched.drawVerts[size_t(a.firstVert + i)],
+                                &vb = stitched.drawVerts[size_t(b.firstVert + k)];
+            if (std::memcmp(va.xyz, vb.xyz, sizeof va.xyz) != 0) continue;
+            ++shared;
+            EXPECT_FLOAT_EQ(va.lightmap[0], vb.lightmap[0]);
+            EXPECT_FLOAT_EQ(va.lightmap[1], vb.lightmap[1]);
+        }
+    EXPECT_GE(shared, 2);
+}
 
 TEST(SeamPoint, LatticeCentreOnThePlane) {
     q3l::LuxelGrid g;

@@ -1,5 +1,6 @@
 #include "support/test_support.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -19,9 +20,15 @@ std::string openArenaBase() {
     return base;
 }
 
-std::string testMapsBase() { return Q3LIGHT_TESTMAPS; }
-fs::path sourceDir() { return Q3LIGHT_SOURCE_DIR; }
-fs::path binaryDir() { return Q3LIGHT_BINARY_DIR; }
+std::string testMapsBase() {
+    return Q3LIGHT_TESTMAPS;
+}
+fs::path sourceDir() {
+    return Q3LIGHT_SOURCE_DIR;
+}
+fs::path binaryDir() {
+    return Q3LIGHT_BINARY_DIR;
+}
 
 bsp::FileSystem& openArena() {
     // One per test process: opening ~10 pk3 indexes is the slow part, and the object is read-only.
@@ -73,7 +80,6 @@ std::vector<uint8_t> readOpenArena(const std::string& virtualPath) {
     return std::move(*bytes);
 }
 
-
 int run(const std::string& command, std::string* output) {
     std::unique_ptr<FILE, int (*)(FILE*)> pipe(::popen((command + " 2>&1").c_str(), "r"), ::pclose);
     if (!pipe) return -1;
@@ -92,6 +98,7 @@ int run(const std::string& command, std::string* output) {
 #include <cmath>
 
 #include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
 
 namespace q3test {
 
@@ -111,9 +118,76 @@ glm::vec3 samplePage(const bsp::Bsp& b, int page, float s, float t) {
            (texel(x0, y0 + 1) * (1 - fx) + texel(x0 + 1, y0 + 1) * fx) * fy;
 }
 
+std::vector<glm::vec3> surfaceLightmapSamples(const bsp::Bsp& b, const bsp::Surface& s,
+                                              const std::function<const uint8_t*(int, int)>& texel,
+                                              int pageSize) {
+    const auto lookup = [&](glm::vec2 st) {
+        const float x = st.x * float(pageSize) - 0.5f, y = st.y * float(pageSize) - 0.5f;
+        const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+        const float fx = x - float(x0), fy = y - float(y0);
+        const auto at = [&](int tx, int ty) {
+            const uint8_t* p = texel(std::clamp(tx, 0, pageSize - 1), std::clamp(ty, 0, pageSize - 1));
+            return glm::vec3(p[0], p[1], p[2]);
+        };
+        return (at(x0, y0) * (1 - fx) + at(x0 + 1, y0) * fx) * (1 - fy) +
+               (at(x0, y0 + 1) * (1 - fx) + at(x0 + 1, y0 + 1) * fx) * fy;
+    };
+    const auto lightmapOf = [&](int k) {
+        const bsp::DrawVert& v = b.drawVerts[size_t(s.firstVert + k)];
+        return glm::vec2(v.lightmap[0], v.lightmap[1]);
+    };
+    std::vector<glm::vec3> out;
+    if (s.surfaceType == bsp::SurfacePatch) {
+        const auto basis = [](float t) { return glm::vec3((1 - t) * (1 - t), 2 * t * (1 - t), t * t); };
+        for (int sv = 0; sv + 2 < s.patchHeight; sv += 2)
+            for (int su = 0; su + 2 < s.patchWidth; su += 2)
+                for (int j = 0; j <= 4; ++j)
+                    for (int i = 0; i <= 4; ++i) {
+                        const glm::vec3 bu = basis(float(i) / 4.0f), bv = basis(float(j) / 4.0f);
+                        glm::vec2 st(0.0f);
+                        for (int r = 0; r < 3; ++r)
+                            for (int c = 0; c < 3; ++c)
+                                st += bu[c] * bv[r] * lightmapOf((sv + r) * s.patchWidth + su + c);
+                        out.push_back(lookup(st));
+                    }
+        return out;
+    }
+    for (int k = 0; k + 2 < s.numIndexes; k += 3) {
+        glm::vec2 corner[3];
+        for (int c = 0; c < 3; ++c)
+            corner[c] = lightmapOf(b.drawIndexes[size_t(s.firstIndex + k + c)]);
+        for (int c = 0; c < 3; ++c) {
+            out.push_back(lookup(corner[c]));
+            out.push_back(lookup((corner[c] + corner[(c + 1) % 3]) * 0.5f));
+        }
+        out.push_back(lookup((corner[0] + corner[1] + corner[2]) / 3.0f));
+    }
+    return out;
+}
+
+double surfaceLuxelSize(const bsp::Bsp& b, const bsp::Surface& s, int pageSize) {
+    double bestTexels = 0.0, luxel = 0.0;
+    for (int i = 0; i < s.numVerts; ++i)
+        for (int k = i + 1; k < s.numVerts; ++k) {
+            const bsp::DrawVert &a = b.drawVerts[size_t(s.firstVert + i)],
+                                &c = b.drawVerts[size_t(s.firstVert + k)];
+            const double texels = std::hypot(double(a.lightmap[0] - c.lightmap[0]) * pageSize,
+                                             double(a.lightmap[1] - c.lightmap[1]) * pageSize);
+            if (texels > bestTexels) {
+                bestTexels = texels;
+                luxel = std::sqrt(std::pow(double(a.xyz[0]) - c.xyz[0], 2) +
+                                  std::pow(double(a.xyz[1]) - c.xyz[1], 2) +
+                                  std::pow(double(a.xyz[2]) - c.xyz[2], 2)) /
+                        texels;
+            }
+        }
+    return bestTexels > 0.5 ? luxel : 0.0;
+}
+
 std::optional<glm::vec3> lightmapAt(const bsp::Bsp& b, const glm::vec3& point, const glm::vec3& normal) {
     for (const bsp::Surface& s : b.surfaces) {
-        if (s.lightmapNum < 0 || (s.surfaceType != bsp::SurfacePlanar && s.surfaceType != bsp::SurfaceTriangles))
+        if (s.lightmapNum < 0 ||
+            (s.surfaceType != bsp::SurfacePlanar && s.surfaceType != bsp::SurfaceTriangles))
             continue;
         for (int k = 0; k + 2 < s.numIndexes; k += 3) {
             const bsp::DrawVert* v[3];
@@ -148,14 +222,16 @@ std::optional<glm::vec3> lightmapAt(const bsp::Bsp& b, const glm::vec3& point, c
     return std::nullopt;
 }
 
-std::string q3lightBinary() { return (binaryDir() / "q3light" / "q3light").string(); }
+std::string q3lightBinary() {
+    return (binaryDir() / "q3light" / "q3light").string();
+}
 
 bsp::Bsp compileTestMap(const std::string& name, const std::string& args, std::string* output) {
     const fs::path dir = tempDir("map_" + name);
     fs::copy(testMapsBase(), dir, fs::copy_options::recursive);
     const fs::path map = dir / "baseq3" / "maps" / (name + ".map");
-    const std::string command = q3lightBinary() + " -light " + args + " -fs_basepath " + dir.string() + " " +
-                                map.string();
+    const std::string command =
+        q3lightBinary() + " -light " + args + " -fs_basepath " + dir.string() + " " + map.string();
     std::string text;
     const int status = run(command, &text);
     if (output) *output = text;

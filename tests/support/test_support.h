@@ -38,6 +38,7 @@ int run(const std::string& command, std::string* output = nullptr);
 
 } // namespace q3test
 
+#include <functional>
 #include <optional>
 
 #include <glm/vec3.hpp>
@@ -50,6 +51,19 @@ namespace q3test {
 // Lightmap page `page` at (s, t) in 0..1, bilinear as the engine filters it (0–255 per channel).
 glm::vec3 samplePage(const bsp::Bsp& bsp, int page, float s, float t);
 std::optional<glm::vec3> lightmapAt(const bsp::Bsp& bsp, const glm::vec3& point, const glm::vec3& normal);
+
+// The light a lightmapped surface shows at points over it, bilinear as the engine filters its page
+// (0–255 per channel): each triangle's vertices, edge midpoints and centroid (planar and soups), or points of
+// each subpatch at u, v in {0, 1/4, ..., 1} (patches). `texel(x, y)` gives the RGB bytes of texel (x, y) of
+// the surface's page, `pageSize` texels a side.
+std::vector<glm::vec3> surfaceLightmapSamples(const bsp::Bsp& bsp, const bsp::Surface& surface,
+                                              const std::function<const uint8_t*(int, int)>& texel,
+                                              int pageSize);
+
+// A lightmapped surface's luxel size as its lightmap coordinates give it: the world distance over the texel
+// distance (pages of `pageSize`) of its vertex pair farthest apart in the page, map units; 0 when they all
+// share one texel. scripts/q3map2-lightmap-reference.sh measures q3map2's output the same way.
+double surfaceLuxelSize(const bsp::Bsp& bsp, const bsp::Surface& surface, int pageSize = bsp::kLightmapSize);
 
 // The BSP compiled by the built q3light from a test map: copies maps/testmaps to a temp folder, runs
 // `q3light -light ARGS -fs_basepath TMP maps/NAME.map`, reads the result. Fails the test on a non-zero exit.
