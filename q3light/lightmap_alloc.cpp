@@ -1070,6 +1070,13 @@ double layoutFillRatio(const LightmapLayout& layout) {
     return used / (double(layout.numPages) * layout.pageSize * layout.pageSize);
 }
 
+int64_t rawLightmapLuxels(const LightmapLayout& layout) {
+    int64_t luxels = 0;
+    for (const RawLightmap& raw : layout.raws)
+        luxels += int64_t(raw.width) * raw.height;
+    return luxels;
+}
+
 namespace {
 
 void checkValues(const LightmapLayout& layout, std::span<const std::vector<glm::vec3>> values) {

@@ -127,6 +127,10 @@ std::string rawLightmapShader(const bsp::Bsp& bsp, const LightmapLayout& layout,
 // Used texels of all raw lightmaps over the texels of all pages (0 when there are none).
 double layoutFillRatio(const LightmapLayout& layout);
 
+// Luxels of all raw lightmaps, width × height each: q3map2's count of luxels ("N luxels" in its log, at
+// -super 1), the density measure its allocation and ours share.
+int64_t rawLightmapLuxels(const LightmapLayout& layout);
+
 // Sets every grid's page and (x, y) from its raw lightmap's placement.
 void placeGrids(LightmapLayout& layout);
 

@@ -223,10 +223,10 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
     const LitPackingOptions packingOptions{settings.collapse, settings.collapse && !deluxe};
     const LitPacking packing = packLitLightmaps(light.lit, side, packingOptions);
     summary.lightmapPages = packing.numPages;
-    spdlog::info("lightmaps: {} raw lightmaps for {} surfaces, stored as {} stamps: {} of one texel, {} "
-                 "sharing another's texels; {} texels used in {} pages of {}²",
-                 layout.raws.size(), layout.grids.size(), light.stored.size(), packing.solid, packing.shared,
-                 packing.usedTexels, packing.numPages, side);
+    spdlog::info("lightmaps: {} raw lightmaps ({} luxels) for {} surfaces, stored as {} stamps: {} of one "
+                 "texel, {} sharing another's texels; {} texels used in {} pages of {}²",
+                 layout.raws.size(), rawLightmapLuxels(layout), layout.grids.size(), light.stored.size(),
+                 packing.solid, packing.shared, packing.usedTexels, packing.numPages, side);
     std::vector<PagePlacement> gridPlacements(layout.grids.size());
     for (size_t g = 0; g < layout.grids.size(); ++g)
         gridPlacements[g] = packing.placements[size_t(light.storedOfGrid[g])];

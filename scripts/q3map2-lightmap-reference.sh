@@ -17,7 +17,8 @@ OPTIONS=("-fast" "-fast -bounce 2")
 
 {
   echo "# q3map2 $("$Q3MAP2" -help 2>&1 | grep -m1 -o '2\.5\.[0-9a-z]*') lightmaps of maps/testmaps, written by scripts/q3map2-lightmap-reference.sh"
-  echo "# map NAME options OPTIONS... pages N, then per lightmapped surface: surface INDEX luxel MAP_UNITS"
+  echo "# map NAME options OPTIONS... pages N luxels L (L: the luxels of all its raw lightmaps, q3map2's log),"
+  echo "# then per lightmapped surface: surface INDEX luxel MAP_UNITS"
   echo "# (the world distance over the texel distance of its vertex pair farthest apart in the lightmap; 0: one texel)"
 } >"$OUT"
 for options in "${OPTIONS[@]}"; do
@@ -27,9 +28,10 @@ for options in "${OPTIONS[@]}"; do
     (cd "$WORK/game/baseq3/maps" &&
       "$Q3MAP2" -game quake3 -fs_basepath "$WORK/game" -fs_basegame baseq3 -threads 2 -light $options "$map.bsp" \
         >"$WORK/$map.log" 2>&1) || { echo "q3map2 failed on $map, see $WORK/$map.log" >&2; exit 2; }
-    python3 - "$WORK/game/baseq3/maps/$map.bsp" "$map" "$options" >>"$OUT" <<'PY'
+    luxels=$(awk '$2 == "luxels" && NF == 2 { print $1; exit }' "$WORK/$map.log")
+    python3 - "$WORK/game/baseq3/maps/$map.bsp" "$map" "$options" "$luxels" >>"$OUT" <<'PY'
 import math, struct, sys
-path, name, options = sys.argv[1:4]
+path, name, options, luxels = sys.argv[1:5]
 data = open(path, 'rb').read()
 lumps = [struct.unpack_from('<ii', data, 8 + 8 * i) for i in range(17)]
 def lump(i):
@@ -37,7 +39,7 @@ def lump(i):
     return data[o:o + n]
 verts = [struct.unpack_from('<3f2f2f3f4B', lump(10), k) for k in range(0, len(lump(10)), 44)]
 surfaces = [struct.unpack_from('<12i12f2i', lump(13), k) for k in range(0, len(lump(13)), 104)]
-print('map %s options %s pages %d' % (name, options, len(lump(14)) // (128 * 128 * 3)))
+print('map %s options %s pages %d luxels %s' % (name, options, len(lump(14)) // (128 * 128 * 3), luxels))
 for index, s in enumerate(surfaces):
     if s[7] < 0 or s[2] == 4:  # vertex lit, or a flare
         continue

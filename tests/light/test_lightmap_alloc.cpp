@@ -863,6 +863,7 @@ namespace {
 struct Q3map2Lightmaps {
     std::string map, options;
     int pages = 0;
+    int64_t rawLuxels = 0;                      // the luxels of all its raw lightmaps (q3map2's log)
     std::vector<std::pair<int, double>> luxels; // (surface, luxel size)
 };
 
@@ -881,7 +882,7 @@ std::vector<Q3map2Lightmaps> readQ3map2Lightmaps() {
             words >> m.map >> word; // "options"
             while (words >> word && word != "pages")
                 m.options += (m.options.empty() ? "" : " ") + word;
-            words >> m.pages;
+            words >> m.pages >> word >> m.rawLuxels; // "luxels"
             out.push_back(m);
         } else if (key == "surface" && !out.empty()) {
             int surface = -1;
@@ -894,20 +895,34 @@ std::vector<Q3map2Lightmaps> readQ3map2Lightmaps() {
     return out;
 }
 
+// The luxels of all raw lightmaps as q3light's log gives them ("N raw lightmaps (L luxels)"), or -1.
+int64_t loggedRawLuxels(const std::string& output) {
+    const std::string key = "raw lightmaps (";
+    const size_t at = output.find(key);
+    if (at == std::string::npos) return -1;
+    return std::stoll(output.substr(at + key.size()));
+}
+
 } // namespace
 
 // The test maps lit by q3light with the options q3map2 was run with: no more pages than q3map2's, the same
-// surfaces lightmapped, and each surface's luxel size as q3map2 chose it (where neither stored it as a single
-// texel, which depends on the light).
+// surfaces lightmapped, each surface's luxel size as q3map2 chose it (where neither stored it as a single
+// texel, which depends on the light), and as many raw lightmap luxels as q3map2 allocates: the same luxel
+// density, surface by surface and merged as q3map2 merges them.
 TEST(LightmapAlloc, TestMapsAgainstQ3map2) {
     const std::vector<Q3map2Lightmaps> reference = readQ3map2Lightmaps();
     ASSERT_GE(reference.size(), 11u);
     for (const Q3map2Lightmaps& r : reference) {
         SCOPED_TRACE(r.map + " " + r.options);
-        const bsp::Bsp lit = q3test::compileTestMap(r.map, r.options);
-        std::printf("[measured] %s %s: %d pages, q3map2 %d\n", r.map.c_str(), r.options.c_str(),
-                    lit.numLightmaps(), r.pages);
+        std::string output;
+        const bsp::Bsp lit = q3test::compileTestMap(r.map, r.options, &output);
+        const int64_t rawLuxels = loggedRawLuxels(output);
+        std::printf("[measured] %s %s: %d pages, q3map2 %d; %lld raw lightmap luxels, q3map2 %lld\n",
+                    r.map.c_str(), r.options.c_str(), lit.numLightmaps(), r.pages, (long long)rawLuxels,
+                    (long long)r.rawLuxels);
         EXPECT_LE(lit.numLightmaps(), r.pages);
+        EXPECT_GT(r.rawLuxels, 0);
+        EXPECT_EQ(rawLuxels, r.rawLuxels);
         int compared = 0;
         for (const auto& [surface, luxel] : r.luxels) {
             ASSERT_LT(size_t(surface), lit.surfaces.size());
