@@ -1,4 +1,6 @@
 // The byte conversion (colour.cpp) as q3map2's ColorToBytes does it.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "q3light/colour.h"
