@@ -70,8 +70,12 @@ std::string replaceExtension(const std::string& path, const std::string& extensi
 // CLI11's spelling of a setting's names: "-v" for one letter, "--name" otherwise.
 std::string cliNames(const SettingBase& s) {
     std::string spec;
-    for (const std::string& n : s.declaration().names)
-        spec += (spec.empty() ? "" : ",") + std::string(n.size() == 1 ? "-" : "--") + n;
+    for (const std::string& n : s.declaration().names) {
+        // Appended piece by piece: GCC 12's -Wrestrict misreads the one-expression concatenation.
+        if (!spec.empty()) spec += ',';
+        spec += n.size() == 1 ? "-" : "--";
+        spec += n;
+    }
     return spec;
 }
 

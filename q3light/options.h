@@ -223,10 +223,13 @@ class LightOptions : public settings::Container {
         1.0f};
     Setting<float> skyScale{
         *this, {{"skyscale", "sky"}, {}, group::Scales, "Multiplies sun and sky light", "F"}, 1.0f};
-    Setting<float> scale{
-        *this,
-        {{"scale"}, {}, group::Scales, "Multiplies all light: point, area, sky and bounce", "F"},
-        1.0f};
+    Setting<float> scale{*this,
+                         {{"scale"},
+                          {},
+                          group::Scales,
+                          "Multiplies all light: point, area and sky (bounced light follows)",
+                          "F"},
+                         1.0f};
     Setting<std::array<float, 2>> backsplash{
         *this,
         {{"backsplash"},
@@ -490,9 +493,11 @@ inline float photonsPerLightUnit(const LightOptions& o) {
 inline float areaLightScale(const LightOptions& o) {
     return 0.25f * o.areaScale.value();
 }
-// q3map2's bounce scale 0.25, times -bouncescale and -scale (q3map2's -scale scales bounced light too).
+// q3map2's bounce scale 0.25, times -bouncescale. Not -scale: the bounce scale is part of the reflectance,
+// and scaling it by -scale k would scale bounce n by k^(n+1) (q3map2's -scale leaves it alone too); bounced
+// light scales with the direct light it comes from.
 inline float effectiveBounceScale(const LightOptions& o) {
-    return 0.25f * (o.bounceScale.value() * o.scale.value());
+    return 0.25f * o.bounceScale.value();
 }
 // -shadeangle, else 179° with -shade, else 0 (by shader).
 inline float shadeAngleDegrees(const LightOptions& o) {

@@ -42,10 +42,10 @@ TEST(LightOptions, ScalesMultiplyQ3map2sDefaults) {
     EXPECT_EQ(q3l::photonsPerLightUnit(shortNames), 15000.0f);
     EXPECT_EQ(q3l::areaLightScale(shortNames), 0.125f);
     EXPECT_EQ(shortNames.skyScale, 3.0f);
-    // -scale scales every light, bounced light included.
+    // -scale scales every light, not the reflectance: bounced light scales with the light it comes from.
     const q3l::LightOptions all = parse({"-scale", "2", "-bouncescale", "1.5"});
     EXPECT_EQ(all.scale, 2.0f);
-    EXPECT_EQ(q3l::effectiveBounceScale(all), 0.75f);
+    EXPECT_EQ(q3l::effectiveBounceScale(all), 0.375f);
 }
 
 TEST(LightOptions, BounceScaleOf1Point81333MakesTheReflectanceTheAlbedo) {
