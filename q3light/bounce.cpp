@@ -64,8 +64,18 @@ int shootRay(const PatchSet& patches, const RayTracer& tracer, size_t patch,
 } // namespace
 
 std::string BounceStats::summary() const {
-    return fmt::format("{} patches, {} bounces, {} rays, unshot {:.2e}, {:.2f} s", patches, iterations, rays,
-                       unshotFraction, seconds);
+    // Each bounce's unshot power; a long convergent run lists its first 8 and last 4.
+    std::string perBounce;
+    for (size_t b = 0; b < unshotPerBounce.size(); ++b) {
+        if (unshotPerBounce.size() > 12 && b == 8) {
+            perBounce += " …";
+            b = unshotPerBounce.size() - 4;
+        }
+        perBounce += fmt::format("{}{:.3g}", b == 0 ? "" : " ", unshotPerBounce[b]);
+    }
+    return fmt::format("{} patches, {} bounces, {} rays, unshot power per bounce (of the emitted) [{}], "
+                       "left {:.2e}, {:.2f} s",
+                       patches, iterations, rays, perBounce, unshotFraction, seconds);
 }
 
 BounceSettings bounceSettings(const LightOptions& options) {
@@ -78,6 +88,8 @@ BounceSettings bounceSettings(const LightOptions& options) {
     settings.raysPerPatch = options.bounceRays;
     settings.gatherRays = qualityTier(options).gatherRays;
     settings.patchSize = options.bouncePatch;
+    settings.tolerance = double(options.bounceTolerance.value());
+    settings.seed = BounceSettings::kDefaultSeed ^ uint64_t(options.bounceSeed.value());
     return settings;
 }
 
@@ -263,6 +275,7 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             unshot[p] = lastBounce[p];
         }
         stats.iterations = bounce;
+        stats.unshotPerBounce.push_back(total / firstPower);
         capped = bounce == settings.maxBounces;
         spdlog::debug("bounce {}: {:.0f} rays, unshot power {:.3e} of the first bounce's", bounce, rays,
                       total / firstPower);

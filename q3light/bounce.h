@@ -40,17 +40,21 @@ struct BounceSettings {
     // size is the most accurate for a given time on real maps; 64 rays keep -bounce near q3map2's time.
     int raysPerPatch = 64;   // first-bounce rays per patch on average (later bounces: in proportion to power)
     float patchSize = 16.0f; // map units per patch side (see PatchOptions)
-    double tolerance = 1e-4; // stop when the unshot power falls below this fraction of the first bounce's
-    int gatherRays = 64;     // rays per patch of surfaces that rays cannot land on (gathered instead)
+    // -bouncetolerance: stop when the unshot power falls below this fraction of the emitted power (what
+    // the surfaces first re-emit, Σ A r E: the first bounce's).
+    double tolerance = 1e-4;
+    int gatherRays = 64; // rays per patch of surfaces that rays cannot land on (gathered instead)
     // Patches expected to catch fewer first-bounce rays than min(this, raysPerPatch / 4) (raysPerPatch ×
     // patches × their share of the area) gather instead: tiny patches and slivers would be speckled by a
     // few landings. 0: none.
     double minLandings = 64.0;
-    float bounceScale = 0.25f;                // -bouncescale
-    uint64_t seed = 0x7133'6c69'6768'7400ull; // all patch streams derive from it
+    float bounceScale = 0.25f;    // -bouncescale
+    uint64_t seed = kDefaultSeed; // all patch streams derive from it (-bounceseed N: kDefaultSeed ^ N)
+    static constexpr uint64_t kDefaultSeed = 0x7133'6c69'6768'7400ull;
 };
 
-// The settings for the command line's options (-bounce, -bouncescale, -bouncerays, -bouncepatch).
+// The settings for the command line's options (-bounce, -bouncescale, -bouncerays, -bouncepatch,
+// -bouncetolerance, -bounceseed).
 BounceSettings bounceSettings(const LightOptions& options);
 
 struct BounceStats {
@@ -58,6 +62,9 @@ struct BounceStats {
     int iterations = 0;        // bounces done
     uint64_t rays = 0;         // form-factor and gather rays
     double unshotFraction = 0; // unshot power left / first-bounce power, at the stop
+    // Per bounce done: the unshot power it shot, over the first bounce's (the emitted power): 1, then
+    // about r̄^(b−1).
+    std::vector<double> unshotPerBounce;
     double seconds = 0;
     std::string summary() const;
 };

@@ -77,6 +77,7 @@ void printSummary(const LightCompile& compile, double wall) {
     for (const auto& [name, seconds] : r.phases)
         std::printf(" %s %.2fs,", name.c_str(), seconds);
     std::printf(" total %.2fs\n", wall);
+    if (o.bounce > 0) std::printf("  bounce: %s\n", r.bounce.summary().c_str());
     if (!o.verbose) return;
     std::printf("  settings:");
     for (const std::string& line : describeNonDefaultSettings(o))
@@ -92,7 +93,6 @@ void printSummary(const LightCompile& compile, double wall) {
     std::printf("  adaptive subsamples on %llu luxels; vertex samples %llu; grid samples %llu\n",
                 (unsigned long long)r.direct.adaptiveLuxels, (unsigned long long)r.finish.vertex.samples,
                 (unsigned long long)r.finish.grid.samples);
-    if (o.bounce > 0) std::printf("  bounce: %s\n", r.bounce.summary().c_str());
 }
 
 } // namespace

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -305,6 +306,23 @@ class LightOptions : public settings::Container {
         4096.0f};
     Setting<bool> bounceGrid{
         *this, {{"bouncegrid"}, {}, group::Bounce, "Add bounced light to the light grid"}, false};
+    Setting<float> bounceTolerance{
+        *this,
+        {{"bouncetolerance"},
+         {},
+         group::Bounce,
+         "Stop bouncing once the unshot power is below F × the power the "
+         "surfaces first re-emit (q3light; with a large -bounce N: to convergence)",
+         "F"},
+        1e-4f,
+        0.0f,
+        1.0f};
+    Setting<int> bounceSeed{
+        *this,
+        {{"bounceseed"}, {}, group::Bounce, "Seed of the radiosity's random sequences (q3light)", "N"},
+        0,
+        0,
+        INT32_MAX};
 
     // ---- light grid ----
     Setting<glm::vec3> gridSize{*this,

@@ -91,8 +91,10 @@ std::optional<std::array<float, N>> parseFloats(std::span<const std::string> arg
 
 template <size_t N> std::string formatFloats(const float* v) {
     std::string out;
-    for (size_t k = 0; k < N; ++k)
-        out += (k ? " " : "") + ValueTraits<float>::format(v[k]);
+    for (size_t k = 0; k < N; ++k) {
+        if (k) out += ' '; // piece by piece: GCC 12's -Wrestrict misreads "a" + string
+        out += ValueTraits<float>::format(v[k]);
+    }
     return out;
 }
 
