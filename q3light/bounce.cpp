@@ -74,8 +74,11 @@ std::string BounceStats::summary() const {
         perBounce += fmt::format("{}{:.3g}", b == 0 ? "" : " ", unshotPerBounce[b]);
     }
     return fmt::format("{} patches, {} bounces, {} rays, unshot power per bounce (of the emitted) [{}], "
-                       "left {:.2e}, {:.2f} s",
-                       patches, iterations, rays, perBounce, unshotFraction, seconds);
+                       "left {:.2e}, {:.2f} s; memory {:.0f} B per patch, {:.1f} B per luxel ({:.1f} MiB)",
+                       patches, iterations, rays, perBounce, unshotFraction, seconds,
+                       patches > 0 ? double(patchBytes) / patches : 0.0,
+                       luxels > 0 ? double(luxelBytes) / double(luxels) : 0.0,
+                       double(patchBytes + luxelBytes) / 1048576.0);
 }
 
 BounceSettings bounceSettings(const LightOptions& options) {
@@ -147,6 +150,148 @@ std::vector<std::pair<int, double>> estimateFormFactors(const PatchSet& patches,
     return out;
 }
 
+namespace {
+
+// What the solver keeps per patch besides the PatchSet (B each): reflectance, collects, unshot,
+// fixed-point landings, ray count, and the solution's indirect light and radiosity.
+constexpr size_t kSolverBytesPerPatch = sizeof(glm::vec3) * 4 + sizeof(int64_t) * 3 + sizeof(uint32_t) + 1;
+
+// The effective reflectance of every patch (0 for surfaces that reflect nothing). Throws for r >= 1.
+std::vector<glm::vec3> patchReflectance(const Scene& scene, const PatchSet& patches,
+                                        const BounceSettings& settings) {
+    std::vector<glm::vec3> reflectance(patches.size(), glm::vec3(0.0f));
+    for (size_t p = 0; p < patches.size(); ++p) {
+        const SurfaceMaterial& material = scene.materials[size_t(patches[p].surface)];
+        if (!reflectsLight(material)) continue;
+        const glm::vec3 r = effectiveReflectance(material, settings.bounceScale);
+        if (!(r.x < 1.0f && r.y < 1.0f && r.z < 1.0f) && settings.maxBounces > 0)
+            throw std::runtime_error(fmt::format(
+                "shader {}: effective reflectance ({:.4f} {:.4f} {:.4f}) >= 1 (reflectance × "
+                "q3map_bounceScale {} × "
+                "-bouncescale {} × 562.5/255): the bounces would not converge; lower q3map_bounceScale or "
+                "-bouncescale",
+                material.shaderName, r.x, r.y, r.z, material.bounceScale, settings.bounceScale));
+        reflectance[p] = finiteNonNegative(r) ? r : glm::vec3(0.0f);
+    }
+    return reflectance;
+}
+
+// Patches too small to expect min(minLandings, raysPerPatch / 4) first-bounce landings (slivers, tiny
+// plates: their share of the area times the first bounce's rays) would be speckled by the few that land:
+// they do not collect landings (the little power that lands on them is dropped) and gather instead. The
+// choice is made a priori, by area, so that neither estimate is biased by it.
+std::vector<uint8_t> collectingPatches(const PatchSet& patches, const BounceSettings& settings) {
+    double totalArea = 0.0;
+    for (size_t p = 0; p < patches.size(); ++p)
+        totalArea += patches[p].area;
+    const double raysPerPatch = double(std::max(settings.raysPerPatch, 1));
+    const double minLandings = std::min(settings.minLandings, raysPerPatch / 4.0);
+    std::vector<uint8_t> collects(patches.size(), 0);
+    for (size_t p = 0; p < patches.size(); ++p)
+        collects[p] = patches[p].receives &&
+                      raysPerPatch * double(patches.size()) * patches[p].area / totalArea >= minLandings;
+    return collects;
+}
+
+// The stochastic Jacobi iteration: shoots the unshot light (per patch, 0–255 units; E on entry) bounce by
+// bounce into `indirect` until settings.maxBounces or the tolerance; on return `unshot` holds the last
+// bounce's light. Fills stats.iterations, rays, unshotPerBounce, unshotFraction.
+void shootBounces(const PatchSet& patches, const RayTracer& tracer, const std::vector<glm::vec3>& reflectance,
+                  const std::vector<uint8_t>& collects, const BounceSettings& settings,
+                  std::vector<glm::vec3>& unshot, std::vector<glm::vec3>& indirect, BounceStats& stats) {
+    const size_t count = patches.size();
+    std::vector<std::atomic<int64_t>> landed(3 * count);
+    std::vector<uint32_t> rayCount(count);
+    // The unshot power of a patch, per channel (0–255 units × square map units).
+    auto powerOf = [&](size_t p) {
+        return patches[p].area * glm::dvec3(reflectance[p]) * glm::dvec3(unshot[p]);
+    };
+    auto unshotPower = [&] {
+        double total = 0.0; // in patch order: the same sum for any thread count
+        for (size_t p = 0; p < count; ++p) {
+            const glm::dvec3 power = powerOf(p);
+            total += power.x + power.y + power.z;
+        }
+        return total;
+    };
+    double firstPower = 0.0;
+    for (int bounce = 1; bounce <= settings.maxBounces; ++bounce) {
+        const double total = unshotPower();
+        if (bounce == 1) firstPower = total;
+        if (!(firstPower > 0.0) || !std::isfinite(total) || total <= settings.tolerance * firstPower) break;
+
+        // Rays in proportion to power, so that every ray of the bounce carries the same power; the
+        // fractional ray of each patch is shot with that probability (unbiased).
+        const double rays = double(std::max(settings.raysPerPatch, 1)) * double(count) * (total / firstPower);
+        // A patch's expected rays, and each ray's power: its unshot power over them.
+        auto expectedRays = [&](const glm::dvec3& power) {
+            const double share = power.x + power.y + power.z;
+            return share > 0.0 ? rays * share / total : 0.0;
+        };
+        double maxRayPower = 0.0;
+        std::vector<std::pair<uint32_t, uint32_t>> tasks; // (patch, first ray)
+        for (size_t p = 0; p < count; ++p) {
+            const glm::dvec3 power = powerOf(p);
+            const double expected = expectedRays(power);
+            const double whole = std::floor(expected);
+            const double u =
+                sampling::unitFromHash(patchStream(settings.seed, kRouletteTag, p, uint64_t(bounce)));
+            rayCount[p] = uint32_t(std::min(whole + (u < expected - whole ? 1.0 : 0.0), 4.0e9));
+            if (rayCount[p] == 0) continue;
+            const glm::dvec3 rayPower = power / expected;
+            maxRayPower = std::max({maxRayPower, rayPower.x, rayPower.y, rayPower.z});
+            for (uint32_t first = 0; first < rayCount[p]; first += kRaysPerTask)
+                tasks.emplace_back(uint32_t(p), first);
+            stats.rays += rayCount[p];
+        }
+        const double quantum = maxRayPower > 0.0 ? maxRayPower / kQuantaPerMaxRay : 1.0;
+        for (auto& a : landed)
+            a.store(0, std::memory_order_relaxed);
+
+        tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, tasks.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+                for (size_t t = r.begin(); t != r.end(); ++t) {
+                    const auto [p, first] = tasks[t];
+                    const uint64_t streamSeed = patchStream(settings.seed, kShootTag, p, uint64_t(bounce));
+                    const sampling::RayStream stream(streamSeed);
+                    const glm::dvec3 power = powerOf(p);
+                    const glm::dvec3 rayPower = power / expectedRays(power);
+                    const int64_t quanta[3] = {std::llround(rayPower.x / quantum),
+                                               std::llround(rayPower.y / quantum),
+                                               std::llround(rayPower.z / quantum)};
+                    const uint32_t end = std::min(rayCount[p], first + kRaysPerTask);
+                    for (uint32_t m = first; m < end; ++m) {
+                        const int target = shootRay(patches, tracer, p, stream, streamSeed, m);
+                        if (target < 0 || !collects[size_t(target)]) continue;
+                        for (int c = 0; c < 3; ++c)
+                            landed[3 * size_t(target) + size_t(c)].fetch_add(quanta[c],
+                                                                             std::memory_order_relaxed);
+                    }
+                }
+            });
+
+        for (size_t p = 0; p < count; ++p) {
+            const glm::dvec3 arrived(double(landed[3 * p].load()), double(landed[3 * p + 1].load()),
+                                     double(landed[3 * p + 2].load()));
+            const glm::vec3 light = glm::vec3(arrived * quantum / patches[p].area);
+            unshot[p] = finiteNonNegative(light) ? light : glm::vec3(0.0f);
+            indirect[p] += unshot[p];
+        }
+        stats.iterations = bounce;
+        stats.unshotPerBounce.push_back(total / firstPower);
+        spdlog::debug("bounce {}: {:.0f} rays, unshot power {:.3e} of the first bounce's", bounce, rays,
+                      total / firstPower);
+    }
+    stats.unshotFraction = firstPower > 0.0 ? unshotPower() / firstPower : 0.0;
+}
+
+// Adds the solved indirect light to the luxels: interpolated between patch centres; grids too thin for
+// any patch gather per luxel.
+void addIndirectToLuxels(const BounceSolution& solution, const Scene& scene, const LightmapLayout& layout,
+                         int gatherRays, LuxelLight& luxels, BounceStats& stats);
+
+} // namespace
+
 BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const LightmapLayout& layout,
                            LuxelLight& luxels, const BounceSettings& settings, BounceStats& stats) {
     const auto start = std::chrono::steady_clock::now();
@@ -170,124 +315,31 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
     if (luxels.grids.size() != layout.grids.size())
         throw std::invalid_argument("bounce: the luxel light does not match the lightmap layout");
 
-    // Reflectance and emission of every patch.
-    std::vector<glm::vec3> reflectance(count, glm::vec3(0.0f)), emission(count, glm::vec3(0.0f));
-    for (size_t p = 0; p < count; ++p) {
-        const RadiosityPatch& patch = patches[p];
-        const SurfaceMaterial& material = scene.materials[size_t(patch.surface)];
-        emission[p] = patches.meanOverPatch(p, luxels.grids[size_t(patch.grid)]);
-        if (!reflectsLight(material)) continue;
-        const glm::vec3 r = effectiveReflectance(material, settings.bounceScale);
-        if (!(r.x < 1.0f && r.y < 1.0f && r.z < 1.0f) && settings.maxBounces > 0)
-            throw std::runtime_error(fmt::format(
-                "shader {}: effective reflectance ({:.4f} {:.4f} {:.4f}) >= 1 (reflectance × "
-                "q3map_bounceScale {} × "
-                "-bouncescale {} × 562.5/255): the bounces would not converge; lower q3map_bounceScale or "
-                "-bouncescale",
-                material.shaderName, r.x, r.y, r.z, material.bounceScale, settings.bounceScale));
-        reflectance[p] = finiteNonNegative(r) ? r : glm::vec3(0.0f);
-    }
-
-    // Patches too small to expect min(minLandings, raysPerPatch / 4) first-bounce landings (slivers, tiny
-    // plates: their share of the area times the first bounce's rays) would be speckled by the few that
-    // land: they do not collect landings (the little power that lands on them is dropped) and gather
-    // instead, below. The choice is made a priori, by area, so that neither estimate is biased by it.
-    double totalArea = 0.0;
+    const std::vector<glm::vec3> reflectance = patchReflectance(scene, patches, settings);
+    const std::vector<uint8_t> collects = collectingPatches(patches, settings);
+    // The direct light E of every patch, kept in `radiosity` until the end; `unshot` starts as E.
+    std::vector<glm::vec3>& radiosity = solution.radiosity_;
     for (size_t p = 0; p < count; ++p)
-        totalArea += patches[p].area;
-    const double raysPerPatch = double(std::max(settings.raysPerPatch, 1));
-    const double minLandings = std::min(settings.minLandings, raysPerPatch / 4.0);
-    std::vector<uint8_t> collects(count, 0);
-    for (size_t p = 0; p < count; ++p)
-        collects[p] =
-            patches[p].receives && raysPerPatch * double(count) * patches[p].area / totalArea >= minLandings;
-
-    std::vector<glm::vec3> unshot = emission, lastBounce(count, glm::vec3(0.0f));
+        radiosity[p] = patches.meanOverPatch(p, luxels.grids[size_t(patches[p].grid)]);
+    std::vector<glm::vec3> unshot = radiosity;
     std::vector<glm::vec3>& indirect = solution.indirect_;
-    std::vector<std::atomic<int64_t>> landed(3 * count);
-    std::vector<uint32_t> rayCount(count);
-    std::vector<glm::dvec3> rayPower(count);
-    double firstPower = 0.0;
-    bool capped = false;
-    auto unshotPower = [&](std::vector<glm::dvec3>& power) {
-        double total = 0.0; // in patch order: the same sum for any thread count
-        for (size_t p = 0; p < count; ++p) {
-            power[p] = patches[p].area * glm::dvec3(reflectance[p]) * glm::dvec3(unshot[p]);
-            total += power[p].x + power[p].y + power[p].z;
-        }
-        return total;
-    };
-    std::vector<glm::dvec3> power(count);
-    for (int bounce = 1; bounce <= settings.maxBounces; ++bounce) {
-        const double total = unshotPower(power);
-        if (bounce == 1) firstPower = total;
-        if (!(firstPower > 0.0) || !std::isfinite(total) || total <= settings.tolerance * firstPower) break;
-
-        // Rays in proportion to power, so that every ray of the bounce carries the same power; the
-        // fractional ray of each patch is shot with that probability (unbiased).
-        const double rays = double(std::max(settings.raysPerPatch, 1)) * double(count) * (total / firstPower);
-        double maxRayPower = 0.0;
-        std::vector<std::pair<uint32_t, uint32_t>> tasks; // (patch, first ray)
-        for (size_t p = 0; p < count; ++p) {
-            const double share = power[p].x + power[p].y + power[p].z;
-            const double expected = share > 0.0 ? rays * share / total : 0.0;
-            const double whole = std::floor(expected);
-            const double u =
-                sampling::unitFromHash(patchStream(settings.seed, kRouletteTag, p, uint64_t(bounce)));
-            rayCount[p] = uint32_t(std::min(whole + (u < expected - whole ? 1.0 : 0.0), 4.0e9));
-            rayPower[p] = rayCount[p] > 0 ? power[p] / expected : glm::dvec3(0.0);
-            if (rayCount[p] > 0)
-                maxRayPower = std::max({maxRayPower, rayPower[p].x, rayPower[p].y, rayPower[p].z});
-            for (uint32_t first = 0; first < rayCount[p]; first += kRaysPerTask)
-                tasks.emplace_back(uint32_t(p), first);
-            stats.rays += rayCount[p];
-        }
-        const double quantum = maxRayPower > 0.0 ? maxRayPower / kQuantaPerMaxRay : 1.0;
-        for (auto& a : landed)
-            a.store(0, std::memory_order_relaxed);
-
-        tbb::parallel_for(
-            tbb::blocked_range<size_t>(0, tasks.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-                for (size_t t = r.begin(); t != r.end(); ++t) {
-                    const auto [p, first] = tasks[t];
-                    const uint64_t streamSeed = patchStream(settings.seed, kShootTag, p, uint64_t(bounce));
-                    const sampling::RayStream stream(streamSeed);
-                    const int64_t quanta[3] = {std::llround(rayPower[p].x / quantum),
-                                               std::llround(rayPower[p].y / quantum),
-                                               std::llround(rayPower[p].z / quantum)};
-                    const uint32_t end = std::min(rayCount[p], first + kRaysPerTask);
-                    for (uint32_t m = first; m < end; ++m) {
-                        const int target = shootRay(patches, tracer, p, stream, streamSeed, m);
-                        if (target < 0 || !collects[size_t(target)]) continue;
-                        for (int c = 0; c < 3; ++c)
-                            landed[3 * size_t(target) + size_t(c)].fetch_add(quanta[c],
-                                                                             std::memory_order_relaxed);
-                    }
-                }
-            });
-
-        for (size_t p = 0; p < count; ++p) {
-            const glm::dvec3 arrived(double(landed[3 * p].load()), double(landed[3 * p + 1].load()),
-                                     double(landed[3 * p + 2].load()));
-            const glm::vec3 light = glm::vec3(arrived * quantum / patches[p].area);
-            lastBounce[p] = finiteNonNegative(light) ? light : glm::vec3(0.0f);
-            indirect[p] += lastBounce[p];
-            unshot[p] = lastBounce[p];
-        }
-        stats.iterations = bounce;
-        stats.unshotPerBounce.push_back(total / firstPower);
-        capped = bounce == settings.maxBounces;
-        spdlog::debug("bounce {}: {:.0f} rays, unshot power {:.3e} of the first bounce's", bounce, rays,
-                      total / firstPower);
-    }
-    stats.unshotFraction = firstPower > 0.0 ? unshotPower(power) / firstPower : 0.0;
+    shootBounces(patches, tracer, reflectance, collects, settings, unshot, indirect, stats);
+    const bool capped = stats.iterations == settings.maxBounces;
 
     // What each patch radiates for gathering: N − 1 bounces of its own, so a gathering point gets N.
     for (size_t p = 0; p < count; ++p)
-        solution.radiosity_[p] =
+        radiosity[p] =
             stats.iterations > 0
-                ? reflectance[p] * (emission[p] + indirect[p] - (capped ? lastBounce[p] : glm::vec3(0.0f)))
+                ? reflectance[p] * (radiosity[p] + indirect[p] - (capped ? unshot[p] : glm::vec3(0.0f)))
                 : glm::vec3(0.0f);
+    const PatchMemory memory = patches.memory();
+    stats.patchBytes = memory.patchBytes + count * kSolverBytesPerPatch;
+    stats.luxelBytes = memory.luxelBytes;
+    for (const LuxelGrid& grid : layout.grids)
+        stats.luxels += uint64_t(grid.width) * uint64_t(grid.height);
+    { // the solver's arrays go before the gathers
+        std::vector<glm::vec3>().swap(unshot);
+    }
 
     // Surfaces rays cannot land on (patches without shadows, translucent ones) and the tiny patches above
     // gather their light instead: G cosine-weighted rays from points over the patch, each seeing the
@@ -313,36 +365,44 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
         });
         stats.rays += uint64_t(gatherers.size()) * uint64_t(gatherRays);
     }
-
-    // Back to the luxels: interpolated between patch centres; grids too thin for any patch gather per luxel.
-    std::vector<uint64_t> luxelGatherRays(layout.grids.size(), 0);
-    if (stats.iterations > 0) {
-        tbb::parallel_for(size_t(0), layout.grids.size(), [&](size_t g) {
-            const LuxelGrid& grid = layout.grids[g];
-            std::vector<glm::vec3>& light = luxels.grids[g];
-            if (light.size() != size_t(grid.width) * size_t(grid.height)) return;
-            const GridBlocks& blocks = patches.blocks(g);
-            const bool anyPatch = !blocks.empty();
-            for (int j = 0; j < grid.height; ++j)
-                for (int i = 0; i < grid.width; ++i) {
-                    const size_t k = grid.index(i, j);
-                    if (!grid.mapped[k]) continue;
-                    glm::vec3 add;
-                    if (anyPatch) {
-                        add = patches.interpolate(g, i, j, indirect);
-                    } else {
-                        const glm::vec3 point = liftSamplePoint(scene, grid.position[k], grid.normal[k]);
-                        add = solution.indirectAt(point, grid.normal[k], gatherRays);
-                        luxelGatherRays[g] += uint64_t(gatherRays);
-                    }
-                    if (finiteNonNegative(add)) light[k] += add;
-                }
-        });
-    }
-    for (uint64_t n : luxelGatherRays)
-        stats.rays += n;
+    addIndirectToLuxels(solution, scene, layout, gatherRays, luxels, stats);
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return solution;
 }
+
+namespace {
+
+void addIndirectToLuxels(const BounceSolution& solution, const Scene& scene, const LightmapLayout& layout,
+                         int gatherRays, LuxelLight& luxels, BounceStats& stats) {
+    if (stats.iterations == 0) return;
+    const PatchSet& patches = solution.patches();
+    std::span<const glm::vec3> indirect = solution.indirect();
+    std::vector<uint64_t> luxelGatherRays(layout.grids.size(), 0);
+    tbb::parallel_for(size_t(0), layout.grids.size(), [&](size_t g) {
+        const LuxelGrid& grid = layout.grids[g];
+        std::vector<glm::vec3>& light = luxels.grids[g];
+        if (light.size() != size_t(grid.width) * size_t(grid.height)) return;
+        const GridBlocks& blocks = patches.blocks(g);
+        const bool anyPatch = !blocks.empty();
+        for (int j = 0; j < grid.height; ++j)
+            for (int i = 0; i < grid.width; ++i) {
+                const size_t k = grid.index(i, j);
+                if (!grid.mapped[k]) continue;
+                glm::vec3 add;
+                if (anyPatch) {
+                    add = patches.interpolate(g, i, j, indirect);
+                } else {
+                    const glm::vec3 point = liftSamplePoint(scene, grid.position[k], grid.normal[k]);
+                    add = solution.indirectAt(point, grid.normal[k], gatherRays);
+                    luxelGatherRays[g] += uint64_t(gatherRays);
+                }
+                if (finiteNonNegative(add)) light[k] += add;
+            }
+    });
+    for (uint64_t n : luxelGatherRays)
+        stats.rays += n;
+}
+
+} // namespace
 
 } // namespace q3l

@@ -65,6 +65,8 @@ struct BounceStats {
     // Per bounce done: the unshot power it shot, over the first bounce's (the emitted power): 1, then
     // about r̄^(b−1).
     std::vector<double> unshotPerBounce;
+    // Memory: what the patches and the solver hold (bytes), and the bounce's per-luxel tables.
+    uint64_t patchBytes = 0, luxelBytes = 0, luxels = 0;
     double seconds = 0;
     std::string summary() const;
 };

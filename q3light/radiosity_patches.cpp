@@ -323,26 +323,26 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
     for (size_t b = 0; b < blockCount; ++b)
         if (visible[b] > 0.0) members[root(b)].push_back(uint32_t(b));
 
+    size_t pieceCount = 0, patchCount = 0;
+    for (size_t b = 0; b < blockCount; ++b) {
+        patchCount += members[b].empty() ? 0 : 1;
+        for (uint32_t m : members[b])
+            pieceCount += build.piecesOfBlock[m].size();
+    }
+    build.pieces.reserve(pieceCount);
+    build.cdf.reserve(pieceCount);
+    build.patches.reserve(patchCount);
     for (size_t b = 0; b < blockCount; ++b) {
         if (members[b].empty()) continue;
         RadiosityPatch patch;
         patch.grid = gridIndex;
         patch.surface = grid.surface;
-        patch.blockX = int(b % size_t(blocks.blocksX));
-        patch.blockY = int(b / size_t(blocks.blocksX));
-        patch.luxelX0 = grid.width;
-        patch.luxelY0 = grid.height;
         double area = 0.0, pieces = 0.0;
         glm::dvec3 centroid(0.0), normal(0.0);
         patch.firstPiece = uint32_t(build.pieces.size());
         patch.firstBlock = uint32_t(build.memberBlocks.size());
         const size_t firstPiece = build.pieces.size();
         for (uint32_t m : members[b]) {
-            const auto [x0, x1, y0, y1] = luxelRange(m);
-            patch.luxelX0 = std::min(patch.luxelX0, x0);
-            patch.luxelX1 = std::max(patch.luxelX1, x1);
-            patch.luxelY0 = std::min(patch.luxelY0, y0);
-            patch.luxelY1 = std::max(patch.luxelY1, y1);
             patch.partlyBuried = patch.partlyBuried || partlyBuried[m];
             patch.nearSolid = patch.nearSolid || nearSolid[m];
             area += visible[m];
@@ -372,7 +372,7 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
         build.cdf.back() = 1.0f;
         build.patches.push_back(patch);
     }
-    build.piecesOfBlock.clear();
+    build.piecesOfBlock = {};
 }
 
 } // namespace
@@ -423,21 +423,30 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
     blocks_.resize(layout.grids.size());
     luxelArea_.resize(layout.grids.size());
     buried_.resize(layout.grids.size());
+    // Exact sizes, and each grid's build released once merged: the merged arrays never coexist with all
+    // the builds, nor grow by doubling (the peak memory of a map's bounce was twice the patches' size).
+    size_t patchTotal = 0, memberTotal = 0;
+    for (const GridBuild& build : builds) {
+        patchTotal += build.patches.size();
+        memberTotal += build.memberBlocks.size();
+    }
+    patches_.reserve(patchTotal);
+    memberBlocks_.reserve(memberTotal);
+    gridPieces_.resize(layout.grids.size());
+    gridPieceCdf_.resize(layout.grids.size());
     for (size_t g = 0; g < layout.grids.size(); ++g) {
         GridBuild& build = builds[g];
         const int32_t firstPatch = int32_t(patches_.size());
-        const uint32_t firstPiece = uint32_t(pieces_.size());
         if (layout.grids[g].surface >= 0 && size_t(layout.grids[g].surface) < bsp.surfaces.size())
             gridOfSurface_[size_t(layout.grids[g].surface)] = int32_t(g);
         const uint32_t firstMember = uint32_t(memberBlocks_.size());
         for (RadiosityPatch& patch : build.patches) {
-            patch.firstPiece += firstPiece;
             patch.firstBlock += firstMember;
             patches_.push_back(patch);
         }
         memberBlocks_.insert(memberBlocks_.end(), build.memberBlocks.begin(), build.memberBlocks.end());
-        pieces_.insert(pieces_.end(), build.pieces.begin(), build.pieces.end());
-        pieceCdf_.insert(pieceCdf_.end(), build.cdf.begin(), build.cdf.end());
+        gridPieces_[g] = std::move(build.pieces);
+        gridPieceCdf_[g] = std::move(build.cdf);
         GridBlocks& blocks = build.blocks;
         for (int32_t& p : blocks.patchOfBlock)
             if (p >= 0) p += firstPatch;
@@ -463,8 +472,41 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
         blocks_[g] = std::move(blocks);
         luxelArea_[g] = std::move(build.luxelArea);
         buried_[g] = std::move(build.state);
+        build = GridBuild{};
     }
     buildLocator();
+}
+
+namespace {
+
+template <typename T> size_t vectorBytes(const std::vector<T>& v) {
+    return v.capacity() * sizeof(T);
+}
+
+// An unordered_map of vectors: its buckets, its nodes (key, value, next pointer) and the vectors' arrays.
+template <typename Map> size_t cellMapBytes(const Map& map) {
+    size_t bytes = map.bucket_count() * sizeof(void*) + map.size() * (sizeof(typename Map::value_type) + 8);
+    for (const auto& [key, list] : map)
+        bytes += vectorBytes(list);
+    return bytes;
+}
+
+} // namespace
+
+PatchMemory PatchSet::memory() const {
+    PatchMemory m;
+    m.patchBytes = vectorBytes(patches_) + vectorBytes(gridPieces_) + vectorBytes(gridPieceCdf_) +
+                   vectorBytes(memberBlocks_) + vectorBytes(gridOfSurface_) + vectorBytes(planarRecords_) +
+                   cellMapBytes(planarCells_) + cellMapBytes(curvedCells_) + vectorBytes(blocks_) +
+                   vectorBytes(luxelArea_) + vectorBytes(buried_);
+    for (size_t g = 0; g < gridPieces_.size(); ++g)
+        m.patchBytes += vectorBytes(gridPieces_[g]) + vectorBytes(gridPieceCdf_[g]);
+    for (const GridBlocks& b : blocks_)
+        m.patchBytes += vectorBytes(b.startX) + vectorBytes(b.startY) + vectorBytes(b.patchOfBlock) +
+                        vectorBytes(b.nearestPatch) + vectorBytes(b.centreX) + vectorBytes(b.centreY);
+    for (size_t g = 0; g < luxelArea_.size(); ++g)
+        m.luxelBytes += vectorBytes(luxelArea_[g]) + vectorBytes(buried_[g]);
+    return m;
 }
 
 bool PatchSet::luxelBuried(size_t grid, size_t luxel) const {
@@ -564,7 +606,7 @@ void PatchSet::buildLocator() {
 
 SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySeed) const {
     const RadiosityPatch& p = patches_[patch];
-    const float* cdf = pieceCdf_.data() + p.firstPiece;
+    const float* cdf = gridPieceCdf_[size_t(p.grid)].data() + p.firstPiece;
     SurfaceSample sample;
     for (uint64_t attempt = 0; attempt <= 16; ++attempt) {
         if (attempt >
@@ -575,7 +617,7 @@ SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySee
             std::min(uint32_t(std::upper_bound(cdf, cdf + p.pieceCount, u.x) - cdf), p.pieceCount - 1);
         const float lo = k > 0 ? cdf[k - 1] : 0.0f, hi = cdf[k];
         const float x = hi > lo ? std::clamp((u.x - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
-        const PatchPiece& piece = pieces_[p.firstPiece + k];
+        const PatchPiece& piece = gridPieces_[size_t(p.grid)][p.firstPiece + k];
         sample = {sampling::trianglePoint(piece.a, piece.b, piece.c, {x, u.y}), piece.normal};
         if (!p.partlyBuried || !pointBuried(*scene_, sample.position, sample.normal)) break;
     }

@@ -47,11 +47,9 @@ struct PatchPiece {
 };
 
 struct RadiosityPatch {
-    int grid = -1;                                          // index into layout.grids
-    int surface = -1;                                       // BSP surface
-    int blockX = 0, blockY = 0;                             // its first block
-    int luxelX0 = 0, luxelY0 = 0, luxelX1 = 0, luxelY1 = 0; // bounds of its luxels: [x0, x1) × [y0, y1)
-    uint32_t firstPiece = 0, pieceCount = 0;
+    int grid = -1;                           // index into layout.grids
+    int surface = -1;                        // BSP surface
+    uint32_t firstPiece = 0, pieceCount = 0; // within its grid's pieces
     uint32_t firstBlock = 0, blockCount = 0; // its blocks (a block too small for a patch joins a neighbour's)
     double area = 0.0;                       // square map units, buried luxels excluded (> 0 for every patch)
     glm::vec3 centre{0.0f};                  // area centroid of its pieces
@@ -83,6 +81,12 @@ struct GridBlocks {
     }
 };
 
+// Bytes a PatchSet holds (capacities): what grows with the patches (patches, pieces, blocks, the
+// locator's tables) and what grows with the luxels (per-luxel area and buried state).
+struct PatchMemory {
+    size_t patchBytes = 0, luxelBytes = 0;
+};
+
 // A point on a surface for a ray to start from.
 struct SurfaceSample {
     glm::vec3 position{0.0f};
@@ -99,7 +103,7 @@ class PatchSet {
     const std::vector<RadiosityPatch>& patches() const { return patches_; }
     std::span<const PatchPiece> pieces(size_t patch) const {
         const RadiosityPatch& p = patches_[patch];
-        return {pieces_.data() + p.firstPiece, p.pieceCount};
+        return {gridPieces_[size_t(p.grid)].data() + p.firstPiece, p.pieceCount};
     }
     const GridBlocks& blocks(size_t grid) const { return blocks_[grid]; }
     // Per luxel of a grid (row-major): the area of the surface its footprint covers, square map units (the
@@ -109,6 +113,7 @@ class PatchSet {
     bool luxelBuried(size_t grid, size_t luxel) const;
     const LightmapLayout& layout() const { return *layout_; }
     const Scene& scene() const { return *scene_; }
+    PatchMemory memory() const;
     // Grid of a surface (−1: not lightmapped).
     int gridOfSurface(int surface) const;
     // The mean of per-luxel values (one per luxel of the patch's grid) over the patch's unburied luxels,
@@ -146,8 +151,10 @@ class PatchSet {
     const Scene* scene_;
     const LightmapLayout* layout_;
     std::vector<RadiosityPatch> patches_;
-    std::vector<PatchPiece> pieces_;
-    std::vector<float> pieceCdf_;        // per piece: the patch's area up to and including it, over its area
+    // Per grid (as each grid's build made them, not copied: a map's pieces are most of the patches' size):
+    // the pieces, and per piece the patch's area up to and including it, over its area.
+    std::vector<std::vector<PatchPiece>> gridPieces_;
+    std::vector<std::vector<float>> gridPieceCdf_;
     std::vector<uint32_t> memberBlocks_; // per patch: its blocks (indices within its grid)
     std::vector<GridBlocks> blocks_;
     std::vector<std::vector<float>> luxelArea_;
