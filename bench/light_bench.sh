@@ -1,21 +1,109 @@
 #!/usr/bin/env bash
-# Light-stage benchmark: times `q3light -light -fast` (and the default settings) on three OACMP maps,
-# relit from their shipped BSPs and .map sources. Prints q3light's per-phase summary (time per phase,
-# rays, rays per second, peak memory) for each. Not a test: figures only.
-#   bench/light_bench.sh [extra q3light options]
+# Light-stage benchmark: times `q3light -light OPTIONS` on OACMP maps and, when q3map2 is there
+# (../shared/peer/q3map2, or $Q3MAP2), q3map2 with the same options on the same unlit input, run
+# alternately (q3light, q3map2, q3light, ...) so that both see the same load, and prints the medians of
+# wall time, CPU time and peak memory and the ratios. Not a test: figures only.
+#
+#   bench/light_bench.sh [--maps oacmpdm5,oacmpdm8,oacmpctf1] [--runs 3] [--threads 2] [LIGHT OPTIONS...]
+#   bench/light_bench.sh --runs 3 -fast -samples 2 -bounce 2
+#
+# The unlit input is what q3map2's BSP stage makes of the map's source (`-bsp -meta`, `-vis -saveprt`),
+# made once and kept under $BENCH_DIR (default /tmp/q3light-bench); without q3map2, the shipped BSP is
+# relit. q3light's summary lines (phases, rays, memory, the bounce line) of the last run are printed too.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-pk3=/usr/share/games/openarena/baseoa/z_oacmp-volume1-v3.pk3
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-mkdir -p "$work/maps"
-for map in oacmpdm5 oacmpdm8 oacmpctf1; do
-  for settings in "-fast" ""; do
-    unzip -p "$pk3" "maps/$map.bsp" >"$work/maps/$map.bsp"
-    unzip -p "$pk3" "sources/maps/$map.map" >"$work/maps/$map.map"
-    echo "== $map ${settings:-(default)} $*"
-    /usr/bin/time -f "  wall %e s, user %U s, max RSS %M KiB" \
-      build/q3light/q3light -light $settings "$@" --no-backup -fs_basepath /usr/share/games/openarena \
-      -fs_basegame baseoa "$work/maps/$map.map" 2>&1 | grep -E "^  |q3light:"
+maps=oacmpdm5,oacmpdm8,oacmpctf1
+runs=3
+threads=2
+while [[ $# -gt 0 ]]; do
+  case $1 in
+  --maps) maps=$2; shift 2 ;;
+  --runs) runs=$2; shift 2 ;;
+  --threads) threads=$2; shift 2 ;;
+  *) break ;;
+  esac
+done
+oa=/usr/share/games/openarena
+pk3=$oa/baseoa/z_oacmp-volume1-v3.pk3
+q3light=$(pwd)/build/q3light/q3light
+q3map2=${Q3MAP2:-$(pwd)/../shared/peer/q3map2}
+[[ -x $q3map2 ]] && "$q3map2" -help >/dev/null 2>&1 || q3map2=""
+root=${BENCH_DIR:-/tmp/q3light-bench}
+mkdir -p "$root"
+
+# q3map2 reads shaders only from the files listed in scripts/shaderlist.txt: a game folder of links.
+game=$root/game
+if [[ -n $q3map2 && ! -f $game/baseoa/scripts/shaderlist.txt ]]; then
+  mkdir -p "$game/baseoa/scripts"
+  for f in "$oa"/baseoa/*.pk3; do ln -sf "$f" "$game/baseoa/"; done
+  for f in "$oa"/baseoa/*.pk3; do unzip -Z1 "$f" 2>/dev/null | grep -i '^scripts/.*\.shader$' || true; done |
+    sed 's#^scripts/##; s#\.shader$##' | sort -u >"$game/baseoa/scripts/shaderlist.txt"
+fi
+
+# unlit MAP DIR: the map's unlit input in DIR (MAP.bsp, .map, .srf).
+unlit() {
+  local map=$1 dir=$2 cache=$root/$1/unlit
+  if [[ ! -f $cache/$map.bsp ]]; then
+    rm -rf "$cache"; mkdir -p "$cache"
+    unzip -p "$pk3" "sources/maps/$map.map" >"$cache/$map.map"
+    if [[ -n $q3map2 ]]; then
+      (cd "$cache" && "$q3map2" -game quake3 -fs_basepath "$game" -fs_basegame baseoa -threads "$threads" \
+        -bsp -meta "$map.map" >bsp.log 2>&1 && "$q3map2" -game quake3 -fs_basepath "$game" \
+        -fs_basegame baseoa -threads "$threads" -vis -saveprt "$map.bsp" >vis.log 2>&1)
+    else
+      unzip -p "$pk3" "maps/$map.bsp" >"$cache/$map.bsp"
+    fi
+  fi
+  rm -rf "$dir"; mkdir -p "$dir"
+  cp "$cache/$map".* "$dir/"
+}
+
+# timed TOOL MAP DIR OPTIONS...: one light run; appends "wall user rss_kib" to DIR/times.
+timed() {
+  local tool=$1 map=$2 dir=$3; shift 3
+  local -a command
+  if [[ $tool == q3map2 ]]; then
+    command=("$q3map2" -game quake3 -fs_basepath "$game" -fs_basegame baseoa -threads "$threads" -light "$@" "$map.bsp")
+  else
+    local base=$oa
+    [[ -n $q3map2 ]] && base=$game
+    command=("$q3light" -light "$@" -threads "$threads" -fs_basepath "$base" -fs_basegame baseoa "$map.bsp")
+  fi
+  (cd "$dir" && /usr/bin/time -f "%e %U %M" -o time.txt "${command[@]}" >light.log 2>&1) ||
+    { echo "light_bench: $tool failed on $map, see $dir/light.log" >&2; exit 2; }
+  cat "$dir/time.txt" >>"$dir/times"
+}
+
+median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+
+echo "light_bench: $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)," \
+  "options: ${*:-(defaults)}, $runs runs, threads $threads, q3map2: ${q3map2:-none}"
+printf '%-10s %-8s %9s %9s %9s\n' map tool "wall s" "CPU s" "peak MiB"
+for map in ${maps//,/ }; do
+  tools=(q3light)
+  [[ -n $q3map2 ]] && tools+=(q3map2)
+  for tool in "${tools[@]}"; do rm -f "$root/$map/$tool/times"; done
+  for ((run = 1; run <= runs; ++run)); do
+    for tool in "${tools[@]}"; do
+      unlit "$map" "$root/$map/$tool.run"
+      timed "$tool" "$map" "$root/$map/$tool.run" "$@"
+      mkdir -p "$root/$map/$tool"
+      cat "$root/$map/$tool.run/times" >>"$root/$map/$tool/times"
+      cp "$root/$map/$tool.run/light.log" "$root/$map/$tool/light.log"
+    done
   done
+  declare -A wall=() cpu=() rss=()
+  for tool in "${tools[@]}"; do
+    f=$root/$map/$tool/times
+    wall[$tool]=$(cut -d' ' -f1 "$f" | median)
+    cpu[$tool]=$(cut -d' ' -f2 "$f" | median)
+    rss[$tool]=$(cut -d' ' -f3 "$f" | median | awk '{printf "%.0f", $1 / 1024}')
+    printf '%-10s %-8s %9.2f %9.2f %9s\n' "$map" "$tool" "${wall[$tool]}" "${cpu[$tool]}" "${rss[$tool]}"
+  done
+  if [[ -n $q3map2 ]]; then
+    awk -v m="$map" -v a="${wall[q3map2]}" -v b="${wall[q3light]}" -v c="${cpu[q3map2]}" -v d="${cpu[q3light]}" \
+      -v e="${rss[q3light]}" -v f="${rss[q3map2]}" \
+      'BEGIN {printf "%-10s speed-up %.2fx wall, %.2fx CPU; memory q3light/q3map2 %s/%s MiB\n", m, a / b, c / d, e, f}'
+  fi
+  grep -E "^  (rays|time|bounce):?" "$root/$map/q3light/light.log" | sed 's/^/    /' || true
 done

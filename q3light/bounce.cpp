@@ -216,6 +216,7 @@ void shootBounces(const PatchSet& patches, const RayTracer& tracer, const std::v
     };
     double firstPower = 0.0;
     for (int bounce = 1; bounce <= settings.maxBounces; ++bounce) {
+        const auto bounceStart = std::chrono::steady_clock::now();
         const double total = unshotPower();
         if (bounce == 1) firstPower = total;
         if (!(firstPower > 0.0) || !std::isfinite(total) || total <= settings.tolerance * firstPower) break;
@@ -279,8 +280,9 @@ void shootBounces(const PatchSet& patches, const RayTracer& tracer, const std::v
         }
         stats.iterations = bounce;
         stats.unshotPerBounce.push_back(total / firstPower);
-        spdlog::debug("bounce {}: {:.0f} rays, unshot power {:.3e} of the first bounce's", bounce, rays,
-                      total / firstPower);
+        spdlog::debug("bounce {}: {:.0f} rays, unshot power {:.3e} of the first bounce's, {:.2f} s", bounce,
+                      rays, total / firstPower,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - bounceStart).count());
     }
     stats.unshotFraction = firstPower > 0.0 ? unshotPower() / firstPower : 0.0;
 }
@@ -364,6 +366,8 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             indirect[p] = sum / float(gatherRays);
         });
         stats.rays += uint64_t(gatherers.size()) * uint64_t(gatherRays);
+        spdlog::debug("bounce: {} patches gathered {} rays each, at {:.2f} s", gatherers.size(), gatherRays,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
     addIndirectToLuxels(solution, scene, layout, gatherRays, luxels, stats);
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

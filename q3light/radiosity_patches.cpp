@@ -497,8 +497,9 @@ PatchMemory PatchSet::memory() const {
     PatchMemory m;
     m.patchBytes = vectorBytes(patches_) + vectorBytes(gridPieces_) + vectorBytes(gridPieceCdf_) +
                    vectorBytes(memberBlocks_) + vectorBytes(gridOfSurface_) + vectorBytes(planarRecords_) +
-                   cellMapBytes(planarCells_) + cellMapBytes(curvedCells_) + vectorBytes(blocks_) +
-                   vectorBytes(luxelArea_) + vectorBytes(buried_);
+                   vectorBytes(triangleRecordStart_) + vectorBytes(triangleRecords_) +
+                   cellMapBytes(curvedCells_) + vectorBytes(blocks_) + vectorBytes(luxelArea_) +
+                   vectorBytes(buried_);
     for (size_t g = 0; g < gridPieces_.size(); ++g)
         m.patchBytes += vectorBytes(gridPieces_[g]) + vectorBytes(gridPieceCdf_[g]);
     for (const GridBlocks& b : blocks_)
@@ -596,11 +597,70 @@ void PatchSet::buildLocator() {
             const int64_t x0 = cellCoordinate(lo.x, cellSize_), x1 = cellCoordinate(hi.x, cellSize_);
             const int64_t y0 = cellCoordinate(lo.y, cellSize_), y1 = cellCoordinate(hi.y, cellSize_);
             const int64_t z0 = cellCoordinate(lo.z, cellSize_), z1 = cellCoordinate(hi.z, cellSize_);
+            planarRecords_.back().cellLo[0] = int32_t(x0);
+            planarRecords_.back().cellLo[1] = int32_t(y0);
+            planarRecords_.back().cellLo[2] = int32_t(z0);
+            planarRecords_.back().cellHi[0] = int32_t(x1);
+            planarRecords_.back().cellHi[1] = int32_t(y1);
+            planarRecords_.back().cellHi[2] = int32_t(z1);
             for (int64_t z = z0; z <= z1; ++z)
                 for (int64_t y = y0; y <= y1; ++y)
                     for (int64_t x = x0; x <= x1; ++x)
                         planarCells_[cellKey(x, y, z)].push_back(recordIndex);
         }
+    }
+    buildTriangleRecords();
+    planarCells_ = {};
+}
+
+void PatchSet::buildTriangleRecords() {
+    const OccluderMesh& mesh = scene_->opaque;
+    const size_t triangles = mesh.triangleCount();
+    std::vector<std::vector<uint32_t>> candidates(triangles);
+    tbb::parallel_for(size_t(0), triangles, [&](size_t t) {
+        const glm::vec3 a = mesh.positions[mesh.indices[3 * t]], b = mesh.positions[mesh.indices[3 * t + 1]],
+                        c = mesh.positions[mesh.indices[3 * t + 2]];
+        // A hit point lies on the triangle up to float rounding: its bounds and a unit more.
+        const glm::vec3 lo = glm::min(a, glm::min(b, c)) - 1.0f, hi = glm::max(a, glm::max(b, c)) + 1.0f;
+        const int64_t x0 = cellCoordinate(lo.x, cellSize_), x1 = cellCoordinate(hi.x, cellSize_);
+        const int64_t y0 = cellCoordinate(lo.y, cellSize_), y1 = cellCoordinate(hi.y, cellSize_);
+        const int64_t z0 = cellCoordinate(lo.z, cellSize_), z1 = cellCoordinate(hi.z, cellSize_);
+        const glm::vec3 cross = glm::cross(b - a, c - a);
+        const float length = glm::length(cross);
+        const glm::vec3 normal = length > 0.0f ? cross / length : glm::vec3(0.0f);
+        const float reach = planeTolerance(glm::max(glm::abs(lo), glm::abs(hi))) + 1.0f;
+        std::vector<uint32_t>& list = candidates[t];
+        for (int64_t z = z0; z <= z1; ++z)
+            for (int64_t y = y0; y <= y1; ++y)
+                for (int64_t x = x0; x <= x1; ++x) {
+                    const auto it = planarCells_.find(cellKey(x, y, z));
+                    if (it == planarCells_.end()) continue;
+                    for (uint32_t r : it->second) {
+                        const PlanarRecord& record = planarRecords_[r];
+                        // The query wants |n·face normal| >= 0.999 and the point within the plane's
+                        // tolerance: keep every record that could pass (a looser bound on both).
+                        if (length > 0.0f && std::abs(glm::dot(record.normal, normal)) < 0.998f) continue;
+                        const float da = glm::dot(a, record.normal) - record.dist,
+                                    db = glm::dot(b, record.normal) - record.dist,
+                                    dc = glm::dot(c, record.normal) - record.dist;
+                        if (std::min({da, db, dc}) > reach || std::max({da, db, dc}) < -reach) continue;
+                        list.push_back(r);
+                    }
+                }
+        std::sort(list.begin(), list.end());
+        list.erase(std::unique(list.begin(), list.end()), list.end());
+    });
+    triangleRecordStart_.assign(triangles + 1, 0);
+    size_t total = 0;
+    for (size_t t = 0; t < triangles; ++t) {
+        triangleRecordStart_[t] = uint32_t(total);
+        total += candidates[t].size();
+    }
+    triangleRecordStart_[triangles] = uint32_t(total);
+    triangleRecords_.reserve(total);
+    for (std::vector<uint32_t>& list : candidates) {
+        triangleRecords_.insert(triangleRecords_.end(), list.begin(), list.end());
+        list = {};
     }
 }
 
@@ -659,7 +719,7 @@ int PatchSet::locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit
     int patch = g >= 0 ? locateOnGrid(size_t(g), point, dir) : -1;
     // Else a brush face (the solid side of a drawn face), or a surface without patches over a lightmapped
     // one; patch meshes only where they occlude.
-    if (patch < 0) patch = locateCoplanar(point, dir, hit.normal);
+    if (patch < 0) patch = locateCoplanar(point, dir, hit.normal, hit.primitive);
     if (patch < 0 && curvedReceivers_) patch = locateCurved(point, dir, -1);
     // A landing on a buried part came from inside the brush: it lands nowhere (the visible area is all the
     // patch counts).
@@ -683,18 +743,21 @@ int PatchSet::locateOnGrid(size_t g, const glm::vec3& point, const glm::vec3& di
     return patchAtLuxel(g, li, lj);
 }
 
-int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir,
-                             const glm::vec3& faceNormal) const {
-    const auto it =
-        planarCells_.find(cellKey(cellCoordinate(point.x, cellSize_), cellCoordinate(point.y, cellSize_),
-                                  cellCoordinate(point.z, cellSize_)));
-    if (it == planarCells_.end()) return -1;
+int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const glm::vec3& faceNormal,
+                             uint32_t triangle) const {
+    if (size_t(triangle) + 1 >= triangleRecordStart_.size()) return -1;
+    // The records registered in the point's cell, of those the triangle can match.
+    const int64_t cell[3] = {cellCoordinate(point.x, cellSize_), cellCoordinate(point.y, cellSize_),
+                             cellCoordinate(point.z, cellSize_)};
     const float tolerance = planeTolerance(point);
     int best = -1;
     bool bestMapped = false;
     float bestDistance = 0.0f;
-    for (uint32_t r : it->second) {
-        const PlanarRecord& record = planarRecords_[r];
+    for (uint32_t k = triangleRecordStart_[triangle]; k < triangleRecordStart_[size_t(triangle) + 1]; ++k) {
+        const PlanarRecord& record = planarRecords_[triangleRecords_[k]];
+        if (cell[0] < record.cellLo[0] || cell[0] > record.cellHi[0] || cell[1] < record.cellLo[1] ||
+            cell[1] > record.cellHi[1] || cell[2] < record.cellLo[2] || cell[2] > record.cellHi[2])
+            continue;
         // Facing the ray, and parallel to the face that was hit (within 2.5°: a drawn face and its brush
         // side share a plane; a neighbouring face at an angle does not).
         if (glm::dot(record.normal, dir) >= 0.0f || std::abs(glm::dot(record.normal, faceNormal)) < 0.999f)

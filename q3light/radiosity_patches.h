@@ -144,7 +144,9 @@ class PatchSet {
     void buildLocator();
     bool buriedAt(const RadiosityPatch& patch, const glm::vec3& point, uint32_t piece) const;
     int locateOnGrid(size_t grid, const glm::vec3& point, const glm::vec3& dir) const;
-    int locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const glm::vec3& faceNormal) const;
+    int locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const glm::vec3& faceNormal,
+                       uint32_t triangle) const;
+    void buildTriangleRecords();
     int locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const;
     int patchAtLuxel(size_t grid, int i, int j) const;
 
@@ -161,8 +163,8 @@ class PatchSet {
     std::vector<std::vector<uint8_t>> buried_; // per grid, per luxel: free, lifted or buried
     std::vector<int32_t> gridOfSurface_;
 
-    // Locator: planar grids by the cells (side cellSize_) their bounds overlap; luxels of patch grids by
-    // the cell (side curvedCellSize_) they lie in.
+    // Locator: planar grids by the hit triangle (through the cells, side cellSize_, their bounds overlap);
+    // luxels of patch grids by the cell (side curvedCellSize_) they lie in.
     float cellSize_ = 64.0f, curvedCellSize_ = 32.0f;
     bool curvedReceivers_ = false; // some patch grid occludes, so rays can land on it
     // What the coplanar search reads of a planar grid, packed (the hot path of brush-face hits).
@@ -174,8 +176,14 @@ class PatchSet {
         uint8_t sAxis = 0, tAxis = 1;
         int32_t width = 0, height = 0;
         uint32_t grid = 0;
+        int32_t cellLo[3] = {0, 0, 0}, cellHi[3] = {0, 0, 0}; // the locator cells it was registered in
     };
     std::vector<PlanarRecord> planarRecords_;
+    // Built from the cells: per occluder triangle (scene.opaque), the planar records that a hit on it can
+    // match (registered in a cell the triangle reaches, parallel to it, its plane within reach), ascending:
+    // a hit goes straight from its triangle to its few candidates (triangleRecords_[start[t], start[t + 1])).
+    std::vector<uint32_t> triangleRecordStart_, triangleRecords_;
+    // Only while building: records by the cells (side cellSize_) their bounds overlap.
     std::unordered_map<uint64_t, std::vector<uint32_t>> planarCells_; // indices into planarRecords_
     std::unordered_map<uint64_t, std::vector<std::pair<uint32_t, uint32_t>>> curvedCells_; // (grid, luxel)
 };

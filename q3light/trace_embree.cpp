@@ -255,6 +255,7 @@ RayHit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& dir, float
     out.sky = rayHit.hit.geomID == kSkyGeometry;
     const OccluderMesh& mesh = out.sky ? s.scene->sky : s.scene->opaque;
     out.surface = mesh.triangleSurface[rayHit.hit.primID];
+    out.primitive = rayHit.hit.primID;
     glm::vec3 n(rayHit.hit.Ng_x, rayHit.hit.Ng_y, rayHit.hit.Ng_z);
     const float len = glm::length(n);
     n = len > 0.0f ? n / len : glm::vec3(0.0f, 0.0f, 1.0f);
