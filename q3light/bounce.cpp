@@ -335,6 +335,9 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
                 ? reflectance[p] * (radiosity[p] + indirect[p] - (capped ? unshot[p] : glm::vec3(0.0f)))
                 : glm::vec3(0.0f);
     const PatchMemory memory = patches.memory();
+    spdlog::debug("bounce: patch tables {:.1f} MiB, solver {:.1f} MiB, luxel tables {:.1f} MiB",
+                  double(memory.patchBytes) / 1048576.0, double(count * kSolverBytesPerPatch) / 1048576.0,
+                  double(memory.luxelBytes) / 1048576.0);
     stats.patchBytes = memory.patchBytes + count * kSolverBytesPerPatch;
     stats.luxelBytes = memory.luxelBytes;
     for (const LuxelGrid& grid : layout.grids)

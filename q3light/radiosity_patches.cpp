@@ -106,7 +106,7 @@ struct GridBuild {
     std::vector<float> luxelArea;
     std::vector<uint8_t> state; // kLuxel*
     std::vector<RadiosityPatch> patches;
-    std::vector<PatchPiece> pieces;
+    std::vector<glm::vec3> corners, normals; // the pieces, compact (see PatchSet::gridPieceCorners_)
     std::vector<float> cdf;
     std::vector<uint32_t> memberBlocks; // per patch (firstBlock, blockCount): the blocks it covers
     std::vector<std::vector<PatchPiece>> piecesOfBlock;
@@ -329,7 +329,11 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
         for (uint32_t m : members[b])
             pieceCount += build.piecesOfBlock[m].size();
     }
-    build.pieces.reserve(pieceCount);
+    // The pieces go compact straight away (a map's pieces are most of the patches' size): corners only, and
+    // no normals for planar grids (the plane's).
+    const bool planar = scene.bsp->surfaces[size_t(grid.surface)].surfaceType == bsp::SurfacePlanar;
+    build.corners.reserve(3 * pieceCount);
+    if (!planar) build.normals.reserve(pieceCount);
     build.cdf.reserve(pieceCount);
     build.patches.reserve(patchCount);
     for (size_t b = 0; b < blockCount; ++b) {
@@ -339,9 +343,10 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
         patch.surface = grid.surface;
         double area = 0.0, pieces = 0.0;
         glm::dvec3 centroid(0.0), normal(0.0);
-        patch.firstPiece = uint32_t(build.pieces.size());
+        patch.firstPiece = uint32_t(build.cdf.size());
         patch.firstBlock = uint32_t(build.memberBlocks.size());
-        const size_t firstPiece = build.pieces.size();
+        const size_t firstPiece = build.cdf.size();
+        glm::vec3 firstNormal(0.0f);
         for (uint32_t m : members[b]) {
             patch.partlyBuried = patch.partlyBuried || partlyBuried[m];
             patch.nearSolid = patch.nearSolid || nearSolid[m];
@@ -351,25 +356,27 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
                 pieces += list[k].area;
                 centroid += glm::dvec3(list[k].a + list[k].b + list[k].c) * (double(list[k].area) / 3.0);
                 normal += glm::dvec3(list[k].normal) * double(list[k].area);
-                build.pieces.push_back(list[k]);
             }
             build.memberBlocks.push_back(m);
             blocks.patchOfBlock[m] = int32_t(build.patches.size());
         }
-        patch.pieceCount = uint32_t(build.pieces.size() - firstPiece);
+        double cumulative = 0.0;
+        for (uint32_t m : members[b])
+            for (const PatchPiece& piece : build.piecesOfBlock[m]) {
+                if (build.cdf.size() == firstPiece) firstNormal = piece.normal;
+                build.corners.insert(build.corners.end(), {piece.a, piece.b, piece.c});
+                if (!planar) build.normals.push_back(piece.normal);
+                cumulative += piece.area;
+                build.cdf.push_back(float(cumulative / pieces));
+            }
+        build.cdf.back() = 1.0f;
+        patch.pieceCount = uint32_t(build.cdf.size() - firstPiece);
         patch.blockCount = uint32_t(members[b].size());
         patch.area = area;
         patch.centre = glm::vec3(centroid / pieces);
         const double normalLength = glm::length(normal);
-        patch.normal =
-            normalLength > 0.0 ? glm::vec3(normal / normalLength) : build.pieces[firstPiece].normal;
+        patch.normal = normalLength > 0.0 ? glm::vec3(normal / normalLength) : firstNormal;
         patch.receives = receives;
-        double cumulative = 0.0;
-        for (size_t k = firstPiece; k < build.pieces.size(); ++k) {
-            cumulative += build.pieces[k].area;
-            build.cdf.push_back(float(cumulative / pieces));
-        }
-        build.cdf.back() = 1.0f;
         build.patches.push_back(patch);
     }
     build.piecesOfBlock = {};
@@ -432,7 +439,8 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
     }
     patches_.reserve(patchTotal);
     memberBlocks_.reserve(memberTotal);
-    gridPieces_.resize(layout.grids.size());
+    gridPieceCorners_.resize(layout.grids.size());
+    gridPieceNormals_.resize(layout.grids.size());
     gridPieceCdf_.resize(layout.grids.size());
     for (size_t g = 0; g < layout.grids.size(); ++g) {
         GridBuild& build = builds[g];
@@ -445,7 +453,8 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
             patches_.push_back(patch);
         }
         memberBlocks_.insert(memberBlocks_.end(), build.memberBlocks.begin(), build.memberBlocks.end());
-        gridPieces_[g] = std::move(build.pieces);
+        gridPieceCorners_[g] = std::move(build.corners);
+        gridPieceNormals_[g] = std::move(build.normals);
         gridPieceCdf_[g] = std::move(build.cdf);
         GridBlocks& blocks = build.blocks;
         for (int32_t& p : blocks.patchOfBlock)
@@ -495,13 +504,14 @@ template <typename Map> size_t cellMapBytes(const Map& map) {
 
 PatchMemory PatchSet::memory() const {
     PatchMemory m;
-    m.patchBytes = vectorBytes(patches_) + vectorBytes(gridPieces_) + vectorBytes(gridPieceCdf_) +
-                   vectorBytes(memberBlocks_) + vectorBytes(gridOfSurface_) + vectorBytes(planarRecords_) +
-                   vectorBytes(triangleRecordStart_) + vectorBytes(triangleRecords_) +
-                   cellMapBytes(curvedCells_) + vectorBytes(blocks_) + vectorBytes(luxelArea_) +
-                   vectorBytes(buried_);
-    for (size_t g = 0; g < gridPieces_.size(); ++g)
-        m.patchBytes += vectorBytes(gridPieces_[g]) + vectorBytes(gridPieceCdf_[g]);
+    m.patchBytes = vectorBytes(patches_) + vectorBytes(gridPieceCorners_) + vectorBytes(gridPieceNormals_) +
+                   vectorBytes(gridPieceCdf_) + vectorBytes(memberBlocks_) + vectorBytes(gridOfSurface_) +
+                   vectorBytes(planarRecords_) + vectorBytes(triangleRecordStart_) +
+                   vectorBytes(triangleRecords_) + cellMapBytes(curvedCells_) + vectorBytes(blocks_) +
+                   vectorBytes(luxelArea_) + vectorBytes(buried_);
+    for (size_t g = 0; g < gridPieceCorners_.size(); ++g)
+        m.patchBytes += vectorBytes(gridPieceCorners_[g]) + vectorBytes(gridPieceNormals_[g]) +
+                        vectorBytes(gridPieceCdf_[g]);
     for (const GridBlocks& b : blocks_)
         m.patchBytes += vectorBytes(b.startX) + vectorBytes(b.startY) + vectorBytes(b.patchOfBlock) +
                         vectorBytes(b.nearestPatch) + vectorBytes(b.centreX) + vectorBytes(b.centreY);
@@ -524,8 +534,9 @@ void PatchSet::buildLocator() {
     // luxels said so for most; the pieces' centroids catch footprints that reach under a brush.
     tbb::parallel_for(size_t(0), patches_.size(), [&](size_t p) {
         RadiosityPatch& patch = patches_[p];
-        for (const PatchPiece& piece : pieces(p)) {
+        for (uint32_t k = 0; k < patch.pieceCount; ++k) {
             if (patch.nearSolid) break;
+            const PatchPiece piece = this->piece(p, k);
             const glm::vec3 centroid = (piece.a + piece.b + piece.c) / 3.0f;
             patch.nearSolid = scene_->insideSolid(centroid + piece.normal * kSampleOffset);
         }
@@ -572,11 +583,13 @@ void PatchSet::buildLocator() {
             glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
             for (int32_t p : blocks.patchOfBlock) {
                 if (p < 0) continue;
-                for (const PatchPiece& piece : pieces(size_t(p)))
+                for (uint32_t k = 0; k < patches_[size_t(p)].pieceCount; ++k) {
+                    const PatchPiece piece = this->piece(size_t(p), k);
                     for (const glm::vec3& v : {piece.a, piece.b, piece.c}) {
                         lo = glm::min(lo, v);
                         hi = glm::max(hi, v);
                     }
+                }
             }
             PlanarRecord record;
             record.normal = grid.planeNormal;
@@ -677,7 +690,7 @@ SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySee
             std::min(uint32_t(std::upper_bound(cdf, cdf + p.pieceCount, u.x) - cdf), p.pieceCount - 1);
         const float lo = k > 0 ? cdf[k - 1] : 0.0f, hi = cdf[k];
         const float x = hi > lo ? std::clamp((u.x - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
-        const PatchPiece& piece = gridPieces_[size_t(p.grid)][p.firstPiece + k];
+        const PatchPiece piece = this->piece(patch, k);
         sample = {sampling::trianglePoint(piece.a, piece.b, piece.c, {x, u.y}), piece.normal};
         if (!p.partlyBuried || !pointBuried(*scene_, sample.position, sample.normal)) break;
     }

@@ -101,9 +101,14 @@ class PatchSet {
     size_t size() const { return patches_.size(); }
     const RadiosityPatch& operator[](size_t patch) const { return patches_[patch]; }
     const std::vector<RadiosityPatch>& patches() const { return patches_; }
-    std::span<const PatchPiece> pieces(size_t patch) const {
+    // Piece k (< pieceCount) of a patch (its area is not kept: 0).
+    PatchPiece piece(size_t patch, uint32_t k) const {
         const RadiosityPatch& p = patches_[patch];
-        return {gridPieces_[size_t(p.grid)].data() + p.firstPiece, p.pieceCount};
+        const size_t i = size_t(p.firstPiece) + k;
+        const std::vector<glm::vec3>& corners = gridPieceCorners_[size_t(p.grid)];
+        const std::vector<glm::vec3>& normals = gridPieceNormals_[size_t(p.grid)];
+        return {corners[3 * i], corners[3 * i + 1], corners[3 * i + 2],
+                normals.empty() ? layout_->grids[size_t(p.grid)].planeNormal : normals[i], 0.0f};
     }
     const GridBlocks& blocks(size_t grid) const { return blocks_[grid]; }
     // Per luxel of a grid (row-major): the area of the surface its footprint covers, square map units (the
@@ -153,9 +158,10 @@ class PatchSet {
     const Scene* scene_;
     const LightmapLayout* layout_;
     std::vector<RadiosityPatch> patches_;
-    // Per grid (as each grid's build made them, not copied: a map's pieces are most of the patches' size):
-    // the pieces, and per piece the patch's area up to and including it, over its area.
-    std::vector<std::vector<PatchPiece>> gridPieces_;
+    // Per grid (a map's pieces are most of the patches' size): the pieces' corners (3 per piece), their
+    // normals (none for planar grids: the plane's), and per piece the patch's area up to and including it,
+    // over its area.
+    std::vector<std::vector<glm::vec3>> gridPieceCorners_, gridPieceNormals_;
     std::vector<std::vector<float>> gridPieceCdf_;
     std::vector<uint32_t> memberBlocks_; // per patch: its blocks (indices within its grid)
     std::vector<GridBlocks> blocks_;
