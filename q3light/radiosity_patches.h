@@ -16,7 +16,8 @@
 //
 // A ray's hit maps back to a patch through the hit surface's grid (projection or nearest luxel); hits on
 // brush faces (surface −1: the solid side that coincides with a drawn face) and on surfaces without patches
-// look for a coplanar lightmapped face facing the ray at the hit point instead.
+// look for a coplanar lightmapped face facing the ray at the hit point instead, among the few candidates
+// precomputed for the hit triangle (no spatial search per ray).
 #pragma once
 
 #include <cstdint>
