@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -231,10 +232,13 @@ class LightOptions : public settings::Container {
         1.0f};
     Setting<float> skyScale{
         *this, {{"skyscale", "sky"}, {}, group::Scales, "Multiplies sun and sky light", "F"}, 1.0f};
-    Setting<float> scale{
-        *this,
-        {{"scale"}, {}, group::Scales, "Multiplies all light: point, area, sky and bounce", "F"},
-        1.0f};
+    Setting<float> scale{*this,
+                         {{"scale"},
+                          {},
+                          group::Scales,
+                          "Multiplies all light: point, area and sky (bounced light follows)",
+                          "F"},
+                         1.0f};
     Setting<std::array<float, 2>> backsplash{
         *this,
         {{"backsplash"},
@@ -337,6 +341,23 @@ class LightOptions : public settings::Container {
         4096.0f};
     Setting<bool> bounceGrid{
         *this, {{"bouncegrid"}, {}, group::Bounce, "Add bounced light to the light grid"}, false};
+    Setting<float> bounceTolerance{
+        *this,
+        {{"bouncetolerance"},
+         {},
+         group::Bounce,
+         "Stop bouncing once the unshot power is below F × the power the "
+         "surfaces first re-emit (q3light; with a large -bounce N: to convergence)",
+         "F"},
+        1e-4f,
+        0.0f,
+        1.0f};
+    Setting<int> bounceSeed{
+        *this,
+        {{"bounceseed"}, {}, group::Bounce, "Seed of the radiosity's random sequences (q3light)", "N"},
+        0,
+        0,
+        INT32_MAX};
 
     // ---- light grid ----
     Setting<glm::vec3> gridSize{*this,
@@ -552,9 +573,11 @@ inline float photonsPerLightUnit(const LightOptions& o) {
 inline float areaLightScale(const LightOptions& o) {
     return 0.25f * o.areaScale.value();
 }
-// q3map2's bounce scale 0.25, times -bouncescale and -scale (q3map2's -scale scales bounced light too).
+// q3map2's bounce scale 0.25, times -bouncescale. Not -scale: the bounce scale is part of the reflectance,
+// and scaling it by -scale k would scale bounce n by k^(n+1) (q3map2's -scale leaves it alone too); bounced
+// light scales with the direct light it comes from.
 inline float effectiveBounceScale(const LightOptions& o) {
-    return 0.25f * (o.bounceScale.value() * o.scale.value());
+    return 0.25f * o.bounceScale.value();
 }
 // -shadeangle, else 179° with -shade, else 0 (by shader).
 inline float shadeAngleDegrees(const LightOptions& o) {

@@ -106,7 +106,7 @@ struct GridBuild {
     std::vector<float> luxelArea;
     std::vector<uint8_t> state; // kLuxel*
     std::vector<RadiosityPatch> patches;
-    std::vector<PatchPiece> pieces;
+    std::vector<glm::vec3> corners, normals; // the pieces, compact (see PatchSet::gridPieceCorners_)
     std::vector<float> cdf;
     std::vector<uint32_t> memberBlocks; // per patch (firstBlock, blockCount): the blocks it covers
     std::vector<std::vector<PatchPiece>> piecesOfBlock;
@@ -323,26 +323,31 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
     for (size_t b = 0; b < blockCount; ++b)
         if (visible[b] > 0.0) members[root(b)].push_back(uint32_t(b));
 
+    size_t pieceCount = 0, patchCount = 0;
+    for (size_t b = 0; b < blockCount; ++b) {
+        patchCount += members[b].empty() ? 0 : 1;
+        for (uint32_t m : members[b])
+            pieceCount += build.piecesOfBlock[m].size();
+    }
+    // The pieces go compact straight away (a map's pieces are most of the patches' size): corners only, and
+    // no normals for planar grids (the plane's).
+    const bool planar = scene.bsp->surfaces[size_t(grid.surface)].surfaceType == bsp::SurfacePlanar;
+    build.corners.reserve(3 * pieceCount);
+    if (!planar) build.normals.reserve(pieceCount);
+    build.cdf.reserve(pieceCount);
+    build.patches.reserve(patchCount);
     for (size_t b = 0; b < blockCount; ++b) {
         if (members[b].empty()) continue;
         RadiosityPatch patch;
         patch.grid = gridIndex;
         patch.surface = grid.surface;
-        patch.blockX = int(b % size_t(blocks.blocksX));
-        patch.blockY = int(b / size_t(blocks.blocksX));
-        patch.luxelX0 = grid.width;
-        patch.luxelY0 = grid.height;
         double area = 0.0, pieces = 0.0;
         glm::dvec3 centroid(0.0), normal(0.0);
-        patch.firstPiece = uint32_t(build.pieces.size());
+        patch.firstPiece = uint32_t(build.cdf.size());
         patch.firstBlock = uint32_t(build.memberBlocks.size());
-        const size_t firstPiece = build.pieces.size();
+        const size_t firstPiece = build.cdf.size();
+        glm::vec3 firstNormal(0.0f);
         for (uint32_t m : members[b]) {
-            const auto [x0, x1, y0, y1] = luxelRange(m);
-            patch.luxelX0 = std::min(patch.luxelX0, x0);
-            patch.luxelX1 = std::max(patch.luxelX1, x1);
-            patch.luxelY0 = std::min(patch.luxelY0, y0);
-            patch.luxelY1 = std::max(patch.luxelY1, y1);
             patch.partlyBuried = patch.partlyBuried || partlyBuried[m];
             patch.nearSolid = patch.nearSolid || nearSolid[m];
             area += visible[m];
@@ -351,28 +356,30 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
                 pieces += list[k].area;
                 centroid += glm::dvec3(list[k].a + list[k].b + list[k].c) * (double(list[k].area) / 3.0);
                 normal += glm::dvec3(list[k].normal) * double(list[k].area);
-                build.pieces.push_back(list[k]);
             }
             build.memberBlocks.push_back(m);
             blocks.patchOfBlock[m] = int32_t(build.patches.size());
         }
-        patch.pieceCount = uint32_t(build.pieces.size() - firstPiece);
+        double cumulative = 0.0;
+        for (uint32_t m : members[b])
+            for (const PatchPiece& piece : build.piecesOfBlock[m]) {
+                if (build.cdf.size() == firstPiece) firstNormal = piece.normal;
+                build.corners.insert(build.corners.end(), {piece.a, piece.b, piece.c});
+                if (!planar) build.normals.push_back(piece.normal);
+                cumulative += piece.area;
+                build.cdf.push_back(float(cumulative / pieces));
+            }
+        build.cdf.back() = 1.0f;
+        patch.pieceCount = uint32_t(build.cdf.size() - firstPiece);
         patch.blockCount = uint32_t(members[b].size());
         patch.area = area;
         patch.centre = glm::vec3(centroid / pieces);
         const double normalLength = glm::length(normal);
-        patch.normal =
-            normalLength > 0.0 ? glm::vec3(normal / normalLength) : build.pieces[firstPiece].normal;
+        patch.normal = normalLength > 0.0 ? glm::vec3(normal / normalLength) : firstNormal;
         patch.receives = receives;
-        double cumulative = 0.0;
-        for (size_t k = firstPiece; k < build.pieces.size(); ++k) {
-            cumulative += build.pieces[k].area;
-            build.cdf.push_back(float(cumulative / pieces));
-        }
-        build.cdf.back() = 1.0f;
         build.patches.push_back(patch);
     }
-    build.piecesOfBlock.clear();
+    build.piecesOfBlock = {};
 }
 
 } // namespace
@@ -423,21 +430,32 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
     blocks_.resize(layout.grids.size());
     luxelArea_.resize(layout.grids.size());
     buried_.resize(layout.grids.size());
+    // Exact sizes, and each grid's build released once merged: the merged arrays never coexist with all
+    // the builds, nor grow by doubling (the peak memory of a map's bounce was twice the patches' size).
+    size_t patchTotal = 0, memberTotal = 0;
+    for (const GridBuild& build : builds) {
+        patchTotal += build.patches.size();
+        memberTotal += build.memberBlocks.size();
+    }
+    patches_.reserve(patchTotal);
+    memberBlocks_.reserve(memberTotal);
+    gridPieceCorners_.resize(layout.grids.size());
+    gridPieceNormals_.resize(layout.grids.size());
+    gridPieceCdf_.resize(layout.grids.size());
     for (size_t g = 0; g < layout.grids.size(); ++g) {
         GridBuild& build = builds[g];
         const int32_t firstPatch = int32_t(patches_.size());
-        const uint32_t firstPiece = uint32_t(pieces_.size());
         if (layout.grids[g].surface >= 0 && size_t(layout.grids[g].surface) < bsp.surfaces.size())
             gridOfSurface_[size_t(layout.grids[g].surface)] = int32_t(g);
         const uint32_t firstMember = uint32_t(memberBlocks_.size());
         for (RadiosityPatch& patch : build.patches) {
-            patch.firstPiece += firstPiece;
             patch.firstBlock += firstMember;
             patches_.push_back(patch);
         }
         memberBlocks_.insert(memberBlocks_.end(), build.memberBlocks.begin(), build.memberBlocks.end());
-        pieces_.insert(pieces_.end(), build.pieces.begin(), build.pieces.end());
-        pieceCdf_.insert(pieceCdf_.end(), build.cdf.begin(), build.cdf.end());
+        gridPieceCorners_[g] = std::move(build.corners);
+        gridPieceNormals_[g] = std::move(build.normals);
+        gridPieceCdf_[g] = std::move(build.cdf);
         GridBlocks& blocks = build.blocks;
         for (int32_t& p : blocks.patchOfBlock)
             if (p >= 0) p += firstPatch;
@@ -463,8 +481,43 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
         blocks_[g] = std::move(blocks);
         luxelArea_[g] = std::move(build.luxelArea);
         buried_[g] = std::move(build.state);
+        build = GridBuild{};
     }
     buildLocator();
+}
+
+namespace {
+
+template <typename T> size_t vectorBytes(const std::vector<T>& v) {
+    return v.capacity() * sizeof(T);
+}
+
+// An unordered_map of vectors: its buckets, its nodes (key, value, next pointer) and the vectors' arrays.
+template <typename Map> size_t cellMapBytes(const Map& map) {
+    size_t bytes = map.bucket_count() * sizeof(void*) + map.size() * (sizeof(typename Map::value_type) + 8);
+    for (const auto& [key, list] : map)
+        bytes += vectorBytes(list);
+    return bytes;
+}
+
+} // namespace
+
+PatchMemory PatchSet::memory() const {
+    PatchMemory m;
+    m.patchBytes = vectorBytes(patches_) + vectorBytes(gridPieceCorners_) + vectorBytes(gridPieceNormals_) +
+                   vectorBytes(gridPieceCdf_) + vectorBytes(memberBlocks_) + vectorBytes(gridOfSurface_) +
+                   vectorBytes(planarRecords_) + vectorBytes(triangleRecordStart_) +
+                   vectorBytes(triangleRecords_) + cellMapBytes(curvedCells_) + vectorBytes(blocks_) +
+                   vectorBytes(luxelArea_) + vectorBytes(buried_);
+    for (size_t g = 0; g < gridPieceCorners_.size(); ++g)
+        m.patchBytes += vectorBytes(gridPieceCorners_[g]) + vectorBytes(gridPieceNormals_[g]) +
+                        vectorBytes(gridPieceCdf_[g]);
+    for (const GridBlocks& b : blocks_)
+        m.patchBytes += vectorBytes(b.startX) + vectorBytes(b.startY) + vectorBytes(b.patchOfBlock) +
+                        vectorBytes(b.nearestPatch) + vectorBytes(b.centreX) + vectorBytes(b.centreY);
+    for (size_t g = 0; g < luxelArea_.size(); ++g)
+        m.luxelBytes += vectorBytes(luxelArea_[g]) + vectorBytes(buried_[g]);
+    return m;
 }
 
 bool PatchSet::luxelBuried(size_t grid, size_t luxel) const {
@@ -481,8 +534,9 @@ void PatchSet::buildLocator() {
     // luxels said so for most; the pieces' centroids catch footprints that reach under a brush.
     tbb::parallel_for(size_t(0), patches_.size(), [&](size_t p) {
         RadiosityPatch& patch = patches_[p];
-        for (const PatchPiece& piece : pieces(p)) {
+        for (uint32_t k = 0; k < patch.pieceCount; ++k) {
             if (patch.nearSolid) break;
+            const PatchPiece piece = this->piece(p, k);
             const glm::vec3 centroid = (piece.a + piece.b + piece.c) / 3.0f;
             patch.nearSolid = scene_->insideSolid(centroid + piece.normal * kSampleOffset);
         }
@@ -529,11 +583,13 @@ void PatchSet::buildLocator() {
             glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
             for (int32_t p : blocks.patchOfBlock) {
                 if (p < 0) continue;
-                for (const PatchPiece& piece : pieces(size_t(p)))
+                for (uint32_t k = 0; k < patches_[size_t(p)].pieceCount; ++k) {
+                    const PatchPiece piece = this->piece(size_t(p), k);
                     for (const glm::vec3& v : {piece.a, piece.b, piece.c}) {
                         lo = glm::min(lo, v);
                         hi = glm::max(hi, v);
                     }
+                }
             }
             PlanarRecord record;
             record.normal = grid.planeNormal;
@@ -554,17 +610,76 @@ void PatchSet::buildLocator() {
             const int64_t x0 = cellCoordinate(lo.x, cellSize_), x1 = cellCoordinate(hi.x, cellSize_);
             const int64_t y0 = cellCoordinate(lo.y, cellSize_), y1 = cellCoordinate(hi.y, cellSize_);
             const int64_t z0 = cellCoordinate(lo.z, cellSize_), z1 = cellCoordinate(hi.z, cellSize_);
+            planarRecords_.back().cellLo[0] = int32_t(x0);
+            planarRecords_.back().cellLo[1] = int32_t(y0);
+            planarRecords_.back().cellLo[2] = int32_t(z0);
+            planarRecords_.back().cellHi[0] = int32_t(x1);
+            planarRecords_.back().cellHi[1] = int32_t(y1);
+            planarRecords_.back().cellHi[2] = int32_t(z1);
             for (int64_t z = z0; z <= z1; ++z)
                 for (int64_t y = y0; y <= y1; ++y)
                     for (int64_t x = x0; x <= x1; ++x)
                         planarCells_[cellKey(x, y, z)].push_back(recordIndex);
         }
     }
+    buildTriangleRecords();
+    planarCells_ = {};
+}
+
+void PatchSet::buildTriangleRecords() {
+    const OccluderMesh& mesh = scene_->opaque;
+    const size_t triangles = mesh.triangleCount();
+    std::vector<std::vector<uint32_t>> candidates(triangles);
+    tbb::parallel_for(size_t(0), triangles, [&](size_t t) {
+        const glm::vec3 a = mesh.positions[mesh.indices[3 * t]], b = mesh.positions[mesh.indices[3 * t + 1]],
+                        c = mesh.positions[mesh.indices[3 * t + 2]];
+        // A hit point lies on the triangle up to float rounding: its bounds and a unit more.
+        const glm::vec3 lo = glm::min(a, glm::min(b, c)) - 1.0f, hi = glm::max(a, glm::max(b, c)) + 1.0f;
+        const int64_t x0 = cellCoordinate(lo.x, cellSize_), x1 = cellCoordinate(hi.x, cellSize_);
+        const int64_t y0 = cellCoordinate(lo.y, cellSize_), y1 = cellCoordinate(hi.y, cellSize_);
+        const int64_t z0 = cellCoordinate(lo.z, cellSize_), z1 = cellCoordinate(hi.z, cellSize_);
+        const glm::vec3 cross = glm::cross(b - a, c - a);
+        const float length = glm::length(cross);
+        const glm::vec3 normal = length > 0.0f ? cross / length : glm::vec3(0.0f);
+        const float reach = planeTolerance(glm::max(glm::abs(lo), glm::abs(hi))) + 1.0f;
+        std::vector<uint32_t>& list = candidates[t];
+        for (int64_t z = z0; z <= z1; ++z)
+            for (int64_t y = y0; y <= y1; ++y)
+                for (int64_t x = x0; x <= x1; ++x) {
+                    const auto it = planarCells_.find(cellKey(x, y, z));
+                    if (it == planarCells_.end()) continue;
+                    for (uint32_t r : it->second) {
+                        const PlanarRecord& record = planarRecords_[r];
+                        // The query wants |n·face normal| >= 0.999 and the point within the plane's
+                        // tolerance: keep every record that could pass (a looser bound on both).
+                        if (length > 0.0f && std::abs(glm::dot(record.normal, normal)) < 0.998f) continue;
+                        const float da = glm::dot(a, record.normal) - record.dist,
+                                    db = glm::dot(b, record.normal) - record.dist,
+                                    dc = glm::dot(c, record.normal) - record.dist;
+                        if (std::min({da, db, dc}) > reach || std::max({da, db, dc}) < -reach) continue;
+                        list.push_back(r);
+                    }
+                }
+        std::sort(list.begin(), list.end());
+        list.erase(std::unique(list.begin(), list.end()), list.end());
+    });
+    triangleRecordStart_.assign(triangles + 1, 0);
+    size_t total = 0;
+    for (size_t t = 0; t < triangles; ++t) {
+        triangleRecordStart_[t] = uint32_t(total);
+        total += candidates[t].size();
+    }
+    triangleRecordStart_[triangles] = uint32_t(total);
+    triangleRecords_.reserve(total);
+    for (std::vector<uint32_t>& list : candidates) {
+        triangleRecords_.insert(triangleRecords_.end(), list.begin(), list.end());
+        list = {};
+    }
 }
 
 SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySeed) const {
     const RadiosityPatch& p = patches_[patch];
-    const float* cdf = pieceCdf_.data() + p.firstPiece;
+    const float* cdf = gridPieceCdf_[size_t(p.grid)].data() + p.firstPiece;
     SurfaceSample sample;
     for (uint64_t attempt = 0; attempt <= 16; ++attempt) {
         if (attempt >
@@ -575,7 +690,7 @@ SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySee
             std::min(uint32_t(std::upper_bound(cdf, cdf + p.pieceCount, u.x) - cdf), p.pieceCount - 1);
         const float lo = k > 0 ? cdf[k - 1] : 0.0f, hi = cdf[k];
         const float x = hi > lo ? std::clamp((u.x - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
-        const PatchPiece& piece = pieces_[p.firstPiece + k];
+        const PatchPiece piece = this->piece(patch, k);
         sample = {sampling::trianglePoint(piece.a, piece.b, piece.c, {x, u.y}), piece.normal};
         if (!p.partlyBuried || !pointBuried(*scene_, sample.position, sample.normal)) break;
     }
@@ -617,7 +732,7 @@ int PatchSet::locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit
     int patch = g >= 0 ? locateOnGrid(size_t(g), point, dir) : -1;
     // Else a brush face (the solid side of a drawn face), or a surface without patches over a lightmapped
     // one; patch meshes only where they occlude.
-    if (patch < 0) patch = locateCoplanar(point, dir, hit.normal);
+    if (patch < 0) patch = locateCoplanar(point, dir, hit.normal, hit.primitive);
     if (patch < 0 && curvedReceivers_) patch = locateCurved(point, dir, -1);
     // A landing on a buried part came from inside the brush: it lands nowhere (the visible area is all the
     // patch counts).
@@ -641,18 +756,21 @@ int PatchSet::locateOnGrid(size_t g, const glm::vec3& point, const glm::vec3& di
     return patchAtLuxel(g, li, lj);
 }
 
-int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir,
-                             const glm::vec3& faceNormal) const {
-    const auto it =
-        planarCells_.find(cellKey(cellCoordinate(point.x, cellSize_), cellCoordinate(point.y, cellSize_),
-                                  cellCoordinate(point.z, cellSize_)));
-    if (it == planarCells_.end()) return -1;
+int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const glm::vec3& faceNormal,
+                             uint32_t triangle) const {
+    if (size_t(triangle) + 1 >= triangleRecordStart_.size()) return -1;
+    // The records registered in the point's cell, of those the triangle can match.
+    const int64_t cell[3] = {cellCoordinate(point.x, cellSize_), cellCoordinate(point.y, cellSize_),
+                             cellCoordinate(point.z, cellSize_)};
     const float tolerance = planeTolerance(point);
     int best = -1;
     bool bestMapped = false;
     float bestDistance = 0.0f;
-    for (uint32_t r : it->second) {
-        const PlanarRecord& record = planarRecords_[r];
+    for (uint32_t k = triangleRecordStart_[triangle]; k < triangleRecordStart_[size_t(triangle) + 1]; ++k) {
+        const PlanarRecord& record = planarRecords_[triangleRecords_[k]];
+        if (cell[0] < record.cellLo[0] || cell[0] > record.cellHi[0] || cell[1] < record.cellLo[1] ||
+            cell[1] > record.cellHi[1] || cell[2] < record.cellLo[2] || cell[2] > record.cellHi[2])
+            continue;
         // Facing the ray, and parallel to the face that was hit (within 2.5°: a drawn face and its brush
         // side share a plane; a neighbouring face at an angle does not).
         if (glm::dot(record.normal, dir) >= 0.0f || std::abs(glm::dot(record.normal, faceNormal)) < 0.999f)

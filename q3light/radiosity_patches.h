@@ -16,7 +16,8 @@
 //
 // A ray's hit maps back to a patch through the hit surface's grid (projection or nearest luxel); hits on
 // brush faces (surface −1: the solid side that coincides with a drawn face) and on surfaces without patches
-// look for a coplanar lightmapped face facing the ray at the hit point instead.
+// look for a coplanar lightmapped face facing the ray at the hit point instead, among the few candidates
+// precomputed for the hit triangle (no spatial search per ray).
 #pragma once
 
 #include <cstdint>
@@ -47,11 +48,9 @@ struct PatchPiece {
 };
 
 struct RadiosityPatch {
-    int grid = -1;                                          // index into layout.grids
-    int surface = -1;                                       // BSP surface
-    int blockX = 0, blockY = 0;                             // its first block
-    int luxelX0 = 0, luxelY0 = 0, luxelX1 = 0, luxelY1 = 0; // bounds of its luxels: [x0, x1) × [y0, y1)
-    uint32_t firstPiece = 0, pieceCount = 0;
+    int grid = -1;                           // index into layout.grids
+    int surface = -1;                        // BSP surface
+    uint32_t firstPiece = 0, pieceCount = 0; // within its grid's pieces
     uint32_t firstBlock = 0, blockCount = 0; // its blocks (a block too small for a patch joins a neighbour's)
     double area = 0.0;                       // square map units, buried luxels excluded (> 0 for every patch)
     glm::vec3 centre{0.0f};                  // area centroid of its pieces
@@ -83,6 +82,12 @@ struct GridBlocks {
     }
 };
 
+// Bytes a PatchSet holds (capacities): what grows with the patches (patches, pieces, blocks, the
+// locator's tables) and what grows with the luxels (per-luxel area and buried state).
+struct PatchMemory {
+    size_t patchBytes = 0, luxelBytes = 0;
+};
+
 // A point on a surface for a ray to start from.
 struct SurfaceSample {
     glm::vec3 position{0.0f};
@@ -97,9 +102,14 @@ class PatchSet {
     size_t size() const { return patches_.size(); }
     const RadiosityPatch& operator[](size_t patch) const { return patches_[patch]; }
     const std::vector<RadiosityPatch>& patches() const { return patches_; }
-    std::span<const PatchPiece> pieces(size_t patch) const {
+    // Piece k (< pieceCount) of a patch (its area is not kept: 0).
+    PatchPiece piece(size_t patch, uint32_t k) const {
         const RadiosityPatch& p = patches_[patch];
-        return {pieces_.data() + p.firstPiece, p.pieceCount};
+        const size_t i = size_t(p.firstPiece) + k;
+        const std::vector<glm::vec3>& corners = gridPieceCorners_[size_t(p.grid)];
+        const std::vector<glm::vec3>& normals = gridPieceNormals_[size_t(p.grid)];
+        return {corners[3 * i], corners[3 * i + 1], corners[3 * i + 2],
+                normals.empty() ? layout_->grids[size_t(p.grid)].planeNormal : normals[i], 0.0f};
     }
     const GridBlocks& blocks(size_t grid) const { return blocks_[grid]; }
     // Per luxel of a grid (row-major): the area of the surface its footprint covers, square map units (the
@@ -109,6 +119,7 @@ class PatchSet {
     bool luxelBuried(size_t grid, size_t luxel) const;
     const LightmapLayout& layout() const { return *layout_; }
     const Scene& scene() const { return *scene_; }
+    PatchMemory memory() const;
     // Grid of a surface (−1: not lightmapped).
     int gridOfSurface(int surface) const;
     // The mean of per-luxel values (one per luxel of the patch's grid) over the patch's unburied luxels,
@@ -139,23 +150,28 @@ class PatchSet {
     void buildLocator();
     bool buriedAt(const RadiosityPatch& patch, const glm::vec3& point, uint32_t piece) const;
     int locateOnGrid(size_t grid, const glm::vec3& point, const glm::vec3& dir) const;
-    int locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const glm::vec3& faceNormal) const;
+    int locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const glm::vec3& faceNormal,
+                       uint32_t triangle) const;
+    void buildTriangleRecords();
     int locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const;
     int patchAtLuxel(size_t grid, int i, int j) const;
 
     const Scene* scene_;
     const LightmapLayout* layout_;
     std::vector<RadiosityPatch> patches_;
-    std::vector<PatchPiece> pieces_;
-    std::vector<float> pieceCdf_;        // per piece: the patch's area up to and including it, over its area
+    // Per grid (a map's pieces are most of the patches' size): the pieces' corners (3 per piece), their
+    // normals (none for planar grids: the plane's), and per piece the patch's area up to and including it,
+    // over its area.
+    std::vector<std::vector<glm::vec3>> gridPieceCorners_, gridPieceNormals_;
+    std::vector<std::vector<float>> gridPieceCdf_;
     std::vector<uint32_t> memberBlocks_; // per patch: its blocks (indices within its grid)
     std::vector<GridBlocks> blocks_;
     std::vector<std::vector<float>> luxelArea_;
     std::vector<std::vector<uint8_t>> buried_; // per grid, per luxel: free, lifted or buried
     std::vector<int32_t> gridOfSurface_;
 
-    // Locator: planar grids by the cells (side cellSize_) their bounds overlap; luxels of patch grids by
-    // the cell (side curvedCellSize_) they lie in.
+    // Locator: planar grids by the hit triangle (through the cells, side cellSize_, their bounds overlap);
+    // luxels of patch grids by the cell (side curvedCellSize_) they lie in.
     float cellSize_ = 64.0f, curvedCellSize_ = 32.0f;
     bool curvedReceivers_ = false; // some patch grid occludes, so rays can land on it
     // What the coplanar search reads of a planar grid, packed (the hot path of brush-face hits).
@@ -167,8 +183,14 @@ class PatchSet {
         uint8_t sAxis = 0, tAxis = 1;
         int32_t width = 0, height = 0;
         uint32_t grid = 0;
+        int32_t cellLo[3] = {0, 0, 0}, cellHi[3] = {0, 0, 0}; // the locator cells it was registered in
     };
     std::vector<PlanarRecord> planarRecords_;
+    // Built from the cells: per occluder triangle (scene.opaque), the planar records that a hit on it can
+    // match (registered in a cell the triangle reaches, parallel to it, its plane within reach), ascending:
+    // a hit goes straight from its triangle to its few candidates (triangleRecords_[start[t], start[t + 1])).
+    std::vector<uint32_t> triangleRecordStart_, triangleRecords_;
+    // Only while building: records by the cells (side cellSize_) their bounds overlap.
     std::unordered_map<uint64_t, std::vector<uint32_t>> planarCells_; // indices into planarRecords_
     std::unordered_map<uint64_t, std::vector<std::pair<uint32_t, uint32_t>>> curvedCells_; // (grid, luxel)
 };
