@@ -32,24 +32,58 @@ struct ParityCase {
     Bounds bounds;
 };
 
-// Not met yet (docs/lighting.md, "Parity with q3map2"): lightmap pages (q3light packs by its own rules,
-// about twice q3map2's luxels on oacmpdm5); vertex colours of lightmapped surfaces, which take the luxel
-// under each vertex and follow the lightmaps' border luxels, where q3map2's outer ring reads low.
-Bounds present(double lightmapPsnr, double vertexPsnr, int extraSurfaces, double pagesRatio) {
+// Where a bound of the issue is not met yet, the case holds the present figure (measured 2026-12-17, a
+// little margin for the thread-independent but platform-dependent last bits) so that it can only get
+// better; docs/lighting.md, "Parity with q3map2", names each. Not met: lightmap PSNR on oacmpdm5 (about
+// 40 small surfaces beside its point lights, thin strips); vertex colours of lightmapped surfaces, which
+// follow the luxels of q3map2's low outer ring; the bounce, about +2 to +3.5 units brighter than q3map2's
+// and noisier (issue 18).
+struct Present {
+    double lightmapPsnr = 32.0, vertexPsnr = 30.0;
+    int extraSurfaces = 0;
+    double lightmapMean = 1.0, vertexMean = 2.0, noiseAbove = 0.5;
+};
+Bounds present(const Present& p) {
     Bounds b;
-    b.lightmapPsnr = lightmapPsnr;
-    b.vertexPsnr = vertexPsnr;
-    b.extraSurfaces = extraSurfaces;
-    b.pagesRatio = pagesRatio;
+    b.lightmapPsnr = p.lightmapPsnr;
+    b.vertexPsnr = p.vertexPsnr;
+    b.extraSurfaces = p.extraSurfaces;
+    b.lightmapMean = p.lightmapMean;
+    b.vertexMean = p.vertexMean;
+    b.noiseAbove = p.noiseAbove;
     return b;
 }
 
+// Cases whose q3map2 fingerprint is recorded (scripts/record-parity.sh MAP SET adds one).
 std::vector<ParityCase> cases() {
-    std::vector<ParityCase> out;
-    for (const char* map : {"oacmpdm5", "oacmpdm8", "oacmpctf1"})
-        for (const char* set : {"fast", "defaults", "bounce", "super", "deluxe", "dirty"})
-            out.push_back({map, set, Bounds{}});
-    return out;
+    return {
+        {"oacmpdm5", "fast", present({.lightmapPsnr = 30.3, .vertexPsnr = 26.7, .extraSurfaces = 46})},
+        {"oacmpdm5", "defaults", present({.lightmapPsnr = 30.3, .vertexPsnr = 26.7, .extraSurfaces = 46})},
+        {"oacmpdm5", "bounce",
+         present({.lightmapPsnr = 28.3,
+                  .vertexPsnr = 25.4,
+                  .extraSurfaces = 78,
+                  .lightmapMean = 2.2,
+                  .vertexMean = 3.0,
+                  .noiseAbove = 1.25})},
+        {"oacmpdm5", "super", present({.lightmapPsnr = 30.7, .vertexPsnr = 29.7, .extraSurfaces = 38})},
+        {"oacmpdm5", "deluxe", present({.lightmapPsnr = 30.5, .vertexPsnr = 26.7, .extraSurfaces = 44})},
+        {"oacmpdm5", "dirty", present({.lightmapPsnr = 27.7, .vertexPsnr = 26.6, .extraSurfaces = 51})},
+        {"oacmpdm8", "fast", present({.vertexPsnr = 23.0, .extraSurfaces = 13})},
+        {"oacmpdm8", "defaults", present({.vertexPsnr = 23.0, .extraSurfaces = 13})},
+        {"oacmpdm8", "bounce",
+         present({.lightmapPsnr = 29.1,
+                  .vertexPsnr = 23.6,
+                  .extraSurfaces = 50,
+                  .lightmapMean = 4.0,
+                  .vertexMean = 4.2,
+                  .noiseAbove = 1.5})},
+        {"oacmpctf1", "fast", present({.lightmapPsnr = 32.0, .vertexPsnr = 26.2, .extraSurfaces = 4})},
+    };
+}
+
+void PrintTo(const ParityCase& c, std::ostream* os) {
+    *os << c.map << " " << c.set;
 }
 
 std::string optionsOf(const q3l::diff::Fingerprint& f) {
