@@ -23,7 +23,9 @@ constexpr float kPi = 3.14159265358979f;
 
 // The light a lightmap byte stands for: bytes are truncated (q3map2's ColorToBytes), so b holds [b, b + 1)
 // and its middle is the estimate.
-glm::vec3 lightOf(const glm::vec3& bytes) { return bytes + glm::vec3(0.5f); }
+glm::vec3 lightOf(const glm::vec3& bytes) {
+    return bytes + glm::vec3(0.5f);
+}
 
 // Segment–box overlap (slab test), for the pillar's shadow.
 bool segmentHitsBox(glm::vec3 a, glm::vec3 b, glm::vec3 lo, glm::vec3 hi) {
@@ -70,7 +72,9 @@ glm::vec3 pointLightAt(const TestLight& l, glm::vec3 p, glm::vec3 n) {
         if (along <= 0.0f || off >= cone) return glm::vec3(0.0f);
         if (off > cone - 32.0f) value *= (cone - off) / 32.0f;
     }
-    return l.color * std::max(value, 0.0f);
+    // q3map2's point lights drop a contribution of 1.0 or less (their "fast" flag, on by default).
+    if (value <= 1.0f) return glm::vec3(0.0f);
+    return l.color * value;
 }
 
 // Form factor from a point to a parallel rectangle with one corner straight above it (sides a, b, height h).
