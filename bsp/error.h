@@ -31,8 +31,12 @@ inline std::string cutForMessage(std::string_view text) {
 // The same in double quotes (the cut note after the closing quote).
 inline std::string quotedForMessage(std::string_view text) {
     constexpr size_t kMax = 64;
-    if (text.size() <= kMax) return "\"" + std::string(text) + "\"";
-    return "\"" + std::string(text.substr(0, kMax)) + "\"… (" + std::to_string(text.size()) + " bytes)";
+    // Appended piece by piece: GCC 12 warns (-Wrestrict, falsely) on "\"" + std::string(...).
+    std::string out(1, '"');
+    out.append(text.substr(0, kMax));
+    out += '"';
+    if (text.size() > kMax) out += "… (" + std::to_string(text.size()) + " bytes)";
+    return out;
 }
 
 } // namespace bsp
