@@ -216,68 +216,53 @@ struct PendingShadow {
 // that far out.
 constexpr float kInhibitRadius = 1.5f;
 
+// What a batch's rays look for: the light they go to (transmission along the segment), or the sky (the
+// transmission toward the sky: 0 unless the nearest blocker along the ray is a sky surface).
+enum class RayTarget { Light, Sky };
+
 template <typename Sink> class ShadowBatch {
   public:
     // `inhibit`: how far out along its direction each ray starts.
-    ShadowBatch(const RayTracer& tracer, Sink sink, float inhibit = 0.0f)
-        : tracer_(tracer), sink_(std::move(sink)), inhibit_(inhibit) {}
+    ShadowBatch(const RayTracer& tracer, Sink sink, float inhibit = 0.0f, RayTarget target = RayTarget::Light)
+        : tracer_(tracer), sink_(std::move(sink)), inhibit_(inhibit), target_(target) {}
     ShadowBatch(const ShadowBatch&) = delete;
     ShadowBatch& operator=(const ShadowBatch&) = delete;
 
+    // Toward a light `distance` away; a light within the inhibit radius is in view.
     void add(const glm::vec3& origin, const glm::vec3& dir, float distance, const PendingShadow& pending) {
         if (distance <= inhibit_) {
             sink_(pending, glm::vec3(1.0f));
             return;
         }
-        rays_[count_] = {origin + dir * inhibit_, dir, distance - inhibit_};
-        pending_[count_] = pending;
-        if (++count_ == RayTracer::kPacketSize) flush();
+        push({origin + dir * inhibit_, dir, distance - inhibit_}, pending);
+    }
+    // Toward the sky (a batch made with RayTarget::Sky).
+    void addToSky(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
+        push({origin + dir * inhibit_, dir, RayTracer::kSkyDistance}, pending);
     }
     void flush() {
         if (count_ == 0) return;
         glm::vec3 transmission[RayTracer::kPacketSize];
-        tracer_.transmission(rays_, count_, transmission);
+        if (target_ == RayTarget::Sky)
+            tracer_.skyTransmission(rays_, count_, transmission);
+        else
+            tracer_.transmission(rays_, count_, transmission);
         for (int i = 0; i < count_; ++i)
             sink_(pending_[i], transmission[i]);
         count_ = 0;
     }
 
   private:
-    const RayTracer& tracer_;
-    Sink sink_;
-    float inhibit_;
-    ShadowRay rays_[RayTracer::kPacketSize];
-    PendingShadow pending_[RayTracer::kPacketSize];
-    int count_ = 0;
-};
-
-// Sun and sky rays waiting for a packet, as ShadowBatch: each ray's transmission toward the sky goes to
-// sink(pending, t) (0 unless the nearest blocker along it is a sky surface), blocked rays' too.
-template <typename Sink> class SkyBatch {
-  public:
-    SkyBatch(const RayTracer& tracer, Sink sink, float inhibit = 0.0f)
-        : tracer_(tracer), sink_(std::move(sink)), inhibit_(inhibit) {}
-    SkyBatch(const SkyBatch&) = delete;
-    SkyBatch& operator=(const SkyBatch&) = delete;
-
-    void add(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
-        rays_[count_] = {origin + dir * inhibit_, dir, RayTracer::kSkyDistance};
+    void push(const ShadowRay& ray, const PendingShadow& pending) {
+        rays_[count_] = ray;
         pending_[count_] = pending;
         if (++count_ == RayTracer::kPacketSize) flush();
     }
-    void flush() {
-        if (count_ == 0) return;
-        glm::vec3 transmission[RayTracer::kPacketSize];
-        tracer_.skyTransmission(rays_, count_, transmission);
-        for (int i = 0; i < count_; ++i)
-            sink_(pending_[i], transmission[i]);
-        count_ = 0;
-    }
 
-  private:
     const RayTracer& tracer_;
     Sink sink_;
     float inhibit_;
+    RayTarget target_;
     ShadowRay rays_[RayTracer::kPacketSize];
     PendingShadow pending_[RayTracer::kPacketSize];
     int count_ = 0;
@@ -361,7 +346,7 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
         rounds[lattice && skyParents[k][0] >= 0 ? 1 : 0].push_back(uint32_t(k));
     }
     int sunNumber = 0;
-    SkyBatch sky(
+    ShadowBatch sky(
         tracer_,
         [&](const PendingShadow& p, const glm::vec3& t) {
             out[p.slot] += p.weight * t;
@@ -370,7 +355,7 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
                 stamp[p.slot] = sunNumber;
             }
         },
-        kInhibitRadius);
+        kInhibitRadius, RayTarget::Sky);
     auto known = [&](int32_t k) { return stamp[size_t(k)] == sunNumber || stamp[size_t(k)] == kNeverLit; };
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
@@ -403,7 +388,7 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
                     }
                 }
                 ++stats.shadowRays;
-                sky.add(points[k].position, sun.direction, {k, value, sun.direction});
+                sky.addToSky(points[k].position, sun.direction, {k, value, sun.direction});
             }
             sky.flush();
         }
@@ -464,9 +449,12 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
         }
     }
     // A grid cell takes each sun whole, without a cosine, as q3map2's grid does (a sky dome's suns too).
-    SkyBatch sky(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
-        arrive(p.slot, p.direction, p.weight * t, p.source);
-    });
+    ShadowBatch sky(
+        tracer_,
+        [&](const PendingShadow& p, const glm::vec3& t) {
+            arrive(p.slot, p.direction, p.weight * t, p.source);
+        },
+        0.0f, RayTarget::Sky);
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
         for (size_t k = 0; k < points.size(); ++k) {
@@ -475,7 +463,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
             glm::vec3 origin = points[k];
             float distance = RayTracer::kSkyDistance;
             if (!applyShadowStart(start, origin, sun.direction, distance)) continue;
-            sky.add(origin, sun.direction, {k, sun.color * sun.intensity, sun.direction, Source::Sun});
+            sky.addToSky(origin, sun.direction, {k, sun.color * sun.intensity, sun.direction, Source::Sun});
         }
     }
     sky.flush();

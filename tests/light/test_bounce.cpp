@@ -22,6 +22,7 @@ namespace {
 using q3l::BounceSettings;
 using q3l::BounceStats;
 using q3l::LuxelLight;
+using q3test::loadBounceMap;
 using q3test::LoadedMap;
 
 // The default bounce scale makes r = 0.5515 ρ.
@@ -33,13 +34,6 @@ double geometricSum(double r, int n) {
     for (int b = 1; b <= n; ++b)
         sum += term *= r;
     return sum;
-}
-
-// A test map as `q3light -bounce 1 ARGS` loads it: with -bounce every surface's reflectance is decoded from
-// its colour image (each test runs the solver with its own BounceSettings).
-LoadedMap loadBounceMap(const std::string& name, std::vector<std::string> args = {}) {
-    args.insert(args.end(), {"-bounce", "1"});
-    return q3test::loadTestMap(name, std::move(args));
 }
 
 void setReflectance(LoadedMap& m, float rho) {

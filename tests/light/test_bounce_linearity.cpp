@@ -17,12 +17,8 @@ namespace {
 using q3l::BounceSettings;
 using q3l::BounceStats;
 using q3l::LuxelLight;
+using q3test::loadBounceMap;
 using q3test::LoadedMap;
-
-LoadedMap loadBounceMap(const std::string& name, std::vector<std::string> args = {}) {
-    args.insert(args.end(), {"-bounce", "1"});
-    return q3test::loadTestMap(name, std::move(args));
-}
 
 LuxelLight solveLight(const LoadedMap& m, LuxelLight light, const BounceSettings& settings) {
     BounceStats stats;

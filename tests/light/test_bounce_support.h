@@ -64,6 +64,13 @@ inline LoadedMap loadTestMap(const std::string& name, std::vector<std::string> a
     return loadMapWith(std::move(argv));
 }
 
+// A test map as `q3light -bounce 1 ARGS` loads it: with -bounce every surface's reflectance is decoded from
+// its colour image (each test runs the solver with its own BounceSettings).
+inline LoadedMap loadBounceMap(const std::string& name, std::vector<std::string> args = {}) {
+    args.insert(args.end(), {"-bounce", "1"});
+    return loadTestMap(name, std::move(args));
+}
+
 // Loads an OpenArena map (a .map or .bsp path, e.g. one copied out of a pk3 into a temporary folder)
 // with OpenArena's game files and q3light's command-line `args`.
 inline LoadedMap loadOpenArenaMap(const std::string& path, std::vector<std::string> args = {}) {
