@@ -57,6 +57,8 @@ step() { # step NAME COMMAND...: runs and times one step, its output to the log
 in_root() { chroot "$root" /usr/bin/env -i HOME=/root PATH=/usr/sbin:/usr/bin:/sbin:/bin LANG=C.UTF-8 \
   TERM=dumb bash -c "cd /root/q3light && $1"; }
 
+# Read before the page is rewritten (the rewrite itself would count as a local change).
+changes=$(git -C "$top" status --porcelain --untracked-files=no -- . ':!docs/fresh-check.md')
 report() {
   local result=$1 order=(debootstrap copy setup main-job tests)
   {
@@ -67,7 +69,7 @@ report() {
     echo "the package list or the build."
     echo
     echo "Last run: $(date -u '+%Y-%m-%d %H:%M UTC'), commit \`$(git -C "$top" rev-parse --short HEAD)\`$(
-      [ -n "$(git -C "$top" status --porcelain --untracked-files=no)" ] && echo ' with local changes'), $(nproc) cores: **$result**."
+      [ -n "$changes" ] && echo ' with local changes'), $(nproc) cores: **$result**."
     echo
     echo "| step | what | result | wall time |"
     echo "|---|---|---|---|"
@@ -84,7 +86,13 @@ report() {
     done
     if [ -n "${tests_line:-}" ]; then
       echo
-      echo "Test summary: $tests_line"
+      echo "Test summary (the normal suite, then the sanitized part): $tests_line"
+    fi
+    if [ -n "${parts:-}" ]; then
+      echo
+      echo "Where the time of the test step went:"
+      echo
+      printf '%s\n' "$parts" | sed 's/^/- /'
     fi
   } >"$top/docs/fresh-check.md"
   echo "fresh-check: $result; docs/fresh-check.md written, full log in $log"
@@ -120,6 +128,7 @@ step setup in_root scripts/setup.sh || { report failed; exit 1; }
 step main-job in_root scripts/light-default-map.sh || { report failed; exit 1; }
 rc=0
 step tests in_root scripts/test.sh || rc=$?
-tests_line=$(grep -E 'tests passed|tests failed' "$log" | tr '\n' ' ' | sed 's/ *$//')
+tests_line=$(grep -E 'tests passed|tests failed' "$log" | tr '\n' ';' | sed 's/;$//; s/;/; /g')
+parts=$(grep -E '^(test|sanitize)\.sh: ' "$log")
 report "$([ $rc -eq 0 ] && echo passed || echo failed)"
 exit $rc

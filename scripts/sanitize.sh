@@ -14,14 +14,17 @@ cd "$(dirname "$0")/.."
 build=${SANITIZE_BUILD:-build-asan}
 jobs=${SANITIZE_JOBS:-$(nproc)}
 # -O1 -g1: the sanitizers need no more to report with file and line, and the build takes a third less
-# than at -O2 -g.
+# than at -O2 -g. Test code and the command line's files are compiled at -O0 (tests/CMakeLists.txt,
+# q3light/CMakeLists.txt).
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQ3LIGHT_SANITIZE=ON \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" >/dev/null
 fi
 targets=()
 for t in ${SANITIZE_TARGETS:-}; do targets+=(--target "$t"); done
+start=$SECONDS
 cmake --build "$build" -j"$jobs" "${targets[@]}" | { grep -vE '^\[[0-9]+/[0-9]+\]' || true; }
+echo "sanitize.sh: the build took $((SECONDS - start)) s"
 
 # detect_leaks: LeakSanitizer on exit; the suppressions name leaks inside system libraries only.
 # halt_on_error / abort_on_error: the first report ends the process with a failure.

@@ -11,12 +11,22 @@
 # Q3LIGHT_TEST_SANITIZE=0 skips step 2 (a quick local run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cmake --build build -j"$(nproc)" | { grep -vE '^\[[0-9]+/[0-9]+\]' || true; }
-ctest --test-dir build --output-on-failure -j"$(nproc)" --timeout 900
+# Each part's wall time goes to the log, so that a slow CI run says where its time went.
+timed() { # timed NAME COMMAND...
+  local name=$1 start=$SECONDS
+  shift
+  "$@"
+  echo "test.sh: $name took $((SECONDS - start)) s"
+}
+build() { cmake --build build -j"$(nproc)" | { grep -vE '^\[[0-9]+/[0-9]+\]' || true; }; }
+timed "the build" build
+timed "the tests" ctest --test-dir build --output-on-failure -j"$(nproc)" --timeout 900
 
 if [ "${Q3LIGHT_TEST_SANITIZE:-1}" != 0 ]; then
   echo "== the format library and reliability tests under ASan + UBSan (build-asan)"
-  # The determinism tests light a real map with bounces several times: too slow under ASan, and they
-  # check the output, not memory safety.
-  SANITIZE_TARGETS="q3light bsp_tests reliability_tests" scripts/sanitize.sh -L '^(bsp|reliability)$' -E '^Determinism\.'
+  # The determinism test on oacmpdm5 lights a real map with bounces twice: too slow under ASan, and it
+  # checks bytes, not memory safety. The one on the Cornell box stays: it runs every optional pass
+  # (bounce, dirt, floodlight, deluxe, external lightmaps) under the sanitizers.
+  timed "the sanitizer build and its tests" env SANITIZE_TARGETS="q3light bsp_tests reliability_tests" \
+    scripts/sanitize.sh -L '^(bsp|reliability)$' -E '^Determinism\.Radiosity'
 fi

@@ -21,6 +21,11 @@ struct RealMap {
     bool hasSource; // the .map ships with it (OACMP)
 };
 
+// ctest names the case by this (GoogleTest would print the bytes of the object, pointers included).
+void PrintTo(const RealMap& map, std::ostream* os) {
+    *os << map.name;
+}
+
 std::vector<RealMap> realMaps() {
     std::vector<RealMap> maps;
     for (const std::string& m : q3test::oacmpMaps())

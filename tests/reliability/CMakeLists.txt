@@ -6,6 +6,7 @@ file(GLOB RELIABILITY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*
 add_library(q3reliability STATIC process.cpp scene_builder.cpp)
 target_link_libraries(q3reliability PUBLIC q3bsp q3testsupport)
 target_include_directories(q3reliability PUBLIC ${CMAKE_SOURCE_DIR}/tests)
+q3_test_optimization(q3reliability)
 q3_test(reliability_tests
         SOURCES ${RELIABILITY_TESTS} ${CMAKE_SOURCE_DIR}/fuzz/harness.cpp
         LIBS q3reliability q3bsp PkgConfig::LIBZIP)

@@ -27,6 +27,17 @@ std::vector<fs::path> inputsOf(const fs::path& folder) {
 
 class FuzzRegressions : public testing::TestWithParam<q3fuzz::Target> {};
 
+} // namespace
+
+namespace q3fuzz {
+// ctest names the case by this (GoogleTest would print the object's bytes, a function pointer included).
+void PrintTo(const Target& target, std::ostream* os) {
+    *os << target.name;
+}
+} // namespace q3fuzz
+
+namespace {
+
 TEST_P(FuzzRegressions, FoundInputsAndSeedsAreHandled) {
     const q3fuzz::Target& target = GetParam();
     const fs::path scratch = q3test::tempDir(std::string("fuzz_") + target.name);
