@@ -6,13 +6,13 @@
 
 #include <glm/geometric.hpp>
 
+#include "bsp/vec_math.h"
 #include "q3light/patch.h"
 
 namespace q3l {
 
 namespace {
 
-constexpr float kPi = 3.14159265f;
 // q3map2's constants: the clip plane's thickness (RADIOSITY_CLIP_EPSILON), the largest piece, the distance
 // of a patch quad's fourth corner from the plane of the other three for it to count as flat
 // (PLANAR_EPSILON), the backsplash's value scale, and the step of the -fast envelope search.
@@ -161,7 +161,7 @@ float envelopeOf(const AreaLight& l, float cutoff, bool q3map2Search) {
         }
         return kFarthest;
     }
-    return l.radius + std::sqrt(l.value * l.area / (kPi * cutoff)) + glm::length(l.origin - l.centroid);
+    return l.radius + std::sqrt(l.value * l.area / (bsp::kPi * cutoff)) + glm::length(l.origin - l.centroid);
 }
 
 // The polygons q3map2 subdivides for one emitting surface: its index triangles, or its patch mesh's quads.

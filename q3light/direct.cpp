@@ -1,5 +1,6 @@
 #include "q3light/direct.h"
 
+#include "bsp/vec_math.h"
 #include "q3light/progress.h"
 
 #include <algorithm>
@@ -199,8 +200,6 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
 }
 
 namespace {
-
-constexpr float kPi = 3.14159265f;
 
 // Shadow rays waiting for a packet. When traced, each ray's transmission goes to sink(pending, t).
 // Rays arrive light by light over neighbouring points, so a packet is coherent.
@@ -554,7 +553,7 @@ glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3
     // F ≤ A / (π (d − r)²) for a polygon within r of its centroid at distance d: spares the exact sum
     // where even that is under the cut-off; no result changes.
     if (const float far = glm::length(light.centroid - pushed) - light.radius; far > 1.0f) {
-        if (light.value * light.area / (kPi * far * far) <= lights_.areaCutoff) {
+        if (light.value * light.area / (bsp::kPi * far * far) <= lights_.areaCutoff) {
             ++stats.culledByEnvelope;
             return glm::vec3(0.0f);
         }

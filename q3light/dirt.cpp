@@ -8,14 +8,14 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "bsp/vec_math.h"
 #include "q3light/direct.h"
 
 namespace q3l {
 
 namespace {
 
-constexpr float kPi = 3.14159265358979f;
-constexpr float kConeHalfAngle = 88.0f * kPi / 180.0f; // radians
+constexpr float kConeHalfAngle = 88.0f * bsp::kPi / 180.0f; // radians
 constexpr int kAzimuthSteps = 16;
 constexpr int kOrderedRings = 3;
 constexpr int kJitteredRings = 4;
@@ -87,7 +87,7 @@ std::vector<glm::vec3> dirtDirections(int mode, uint32_t seed) {
         for (int ring = 0; ring < kOrderedRings; ++ring)
             for (int step = 0; step < kAzimuthSteps; ++step)
                 out.push_back(coneDirection(kConeHalfAngle * (float(ring) + 0.5f) / float(kOrderedRings),
-                                            2.0f * kPi * float(step) / float(kAzimuthSteps)));
+                                            2.0f * bsp::kPi * float(step) / float(kAzimuthSteps)));
         return out;
     }
     out.reserve(kJitteredRings * kAzimuthSteps);
@@ -99,7 +99,7 @@ std::vector<glm::vec3> dirtDirections(int mode, uint32_t seed) {
             state = mixBits(state + 0x632be5abu);
             const float v = unitFloat(state);
             out.push_back(coneDirection(kConeHalfAngle * (float(ring) + u) / float(kJitteredRings),
-                                        2.0f * kPi * (float(step) + v) / float(kAzimuthSteps)));
+                                        2.0f * bsp::kPi * (float(step) + v) / float(kAzimuthSteps)));
         }
     return out;
 }

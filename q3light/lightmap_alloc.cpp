@@ -14,6 +14,7 @@
 #include <glm/vec3.hpp>
 #include <tbb/parallel_for.h>
 
+#include "bsp/vec_math.h"
 #include "q3light/lightmap_pack.h"
 #include "q3light/patch.h"
 
@@ -38,17 +39,8 @@ constexpr int kMaxTessellation = 128;
 // units, are dropped before a patch is measured (q3map2's RemoveLinearMeshColumnsRows).
 constexpr float kLinearTolerance = 0.1f;
 
-glm::vec3 vec3Of(const float* v) {
-    return {v[0], v[1], v[2]};
-}
-
 float cross2(glm::vec2 a, glm::vec2 b) {
     return a.x * b.y - a.y * b.x;
-}
-
-glm::vec3 safeNormalize(glm::vec3 v) {
-    const float length = glm::length(v);
-    return length > 1e-6f && std::isfinite(length) ? v / length : glm::vec3(0.0f);
 }
 
 std::string describe(const bsp::Bsp& bsp, int surface) {
@@ -294,8 +286,8 @@ SampleMesh faceMesh(const bsp::Bsp& bsp, const bsp::Surface& s) {
     SampleMesh mesh;
     for (int k = 0; k < s.numVerts; ++k) {
         const bsp::DrawVert& v = bsp.drawVerts[size_t(s.firstVert) + k];
-        mesh.positions.push_back(vec3Of(v.xyz));
-        mesh.normals.push_back(vec3Of(v.normal));
+        mesh.positions.push_back(bsp::toVec3(v.xyz));
+        mesh.normals.push_back(bsp::toVec3(v.normal));
     }
     mesh.triangles = surfaceTriangles(bsp, s);
     mesh.anchors = mesh.positions;
@@ -324,7 +316,7 @@ SampleMesh patchMesh(const bsp::Bsp& bsp, const bsp::Surface& s, double sampleSi
         mesh.triangles.push_back(
             {tessellated.indices[k], tessellated.indices[k + 1], tessellated.indices[k + 2]});
     for (const bsp::DrawVert& v : controls)
-        mesh.anchors.push_back(vec3Of(v.xyz));
+        mesh.anchors.push_back(bsp::toVec3(v.xyz));
     mesh.tessellated = true;
     return mesh;
 }
@@ -375,32 +367,32 @@ SurfaceShape surfaceShape(const bsp::Bsp& bsp, const LightmapRequest& request, i
     shape.lo = glm::dvec3(INFINITY);
     shape.hi = glm::dvec3(-INFINITY);
     for (const bsp::DrawVert& v : vertices) {
-        averageNormal += vec3Of(v.normal);
-        shape.centroid += vec3Of(v.xyz);
-        shape.lo = glm::min(shape.lo, glm::dvec3(vec3Of(v.xyz)));
-        shape.hi = glm::max(shape.hi, glm::dvec3(vec3Of(v.xyz)));
+        averageNormal += bsp::toVec3(v.normal);
+        shape.centroid += bsp::toVec3(v.xyz);
+        shape.lo = glm::min(shape.lo, glm::dvec3(bsp::toVec3(v.xyz)));
+        shape.hi = glm::max(shape.hi, glm::dvec3(bsp::toVec3(v.xyz)));
     }
     averageNormal /= float(vertices.size());
     shape.centroid /= float(vertices.size());
-    const glm::vec3 bspPlane = vec3Of(s.lightmapVecs[2]);
+    const glm::vec3 bspPlane = bsp::toVec3(s.lightmapVecs[2]);
     if (glm::length(bspPlane) > 0.0f && std::isfinite(glm::length(bspPlane))) {
         shape.hasPlane = true;
         shape.plane = bspPlane;
-        shape.planeDistance = glm::dot(glm::dvec3(vec3Of(vertices[0].xyz)), glm::dvec3(bspPlane));
+        shape.planeDistance = glm::dot(glm::dvec3(bsp::toVec3(vertices[0].xyz)), glm::dvec3(bspPlane));
     }
 
     glm::vec3 planeNormal(0.0f);
     if (s.surfaceType == bsp::SurfacePatch) {
         // A planar patch keeps the BSP stage's plane; a curved one has none.
-        if (shape.hasPlane) planeNormal = safeNormalize(bspPlane);
+        if (shape.hasPlane) planeNormal = bsp::safeNormalize(bspPlane);
     } else {
         glm::vec3 geometricNormal(0.0f);
         for (const Triangle& t : surfaceTriangles(bsp, s)) {
-            const glm::vec3 a = vec3Of(vertices[t[0]].xyz), b = vec3Of(vertices[t[1]].xyz);
-            const glm::vec3 c = vec3Of(vertices[t[2]].xyz);
+            const glm::vec3 a = bsp::toVec3(vertices[t[0]].xyz), b = bsp::toVec3(vertices[t[1]].xyz);
+            const glm::vec3 c = bsp::toVec3(vertices[t[2]].xyz);
             geometricNormal -= glm::cross(b - a, c - a); // BSP front faces wind clockwise seen from the front
         }
-        planeNormal = safeNormalize(geometricNormal);
+        planeNormal = bsp::safeNormalize(geometricNormal);
     }
     if (glm::dot(planeNormal, averageNormal) < 0.0f) planeNormal = -planeNormal;
     // Mean of unit normals: short only where they disagree wildly; then the triangles decide.
@@ -758,7 +750,7 @@ LuxelGrid projectedGrid(const SurfaceShape& shape, const SampleMesh& mesh, const
                 position += w[k] * mesh.positions[tri[k]];
                 normal += w[k] * mesh.normals[tri[k]];
             }
-            normal = safeNormalize(normal);
+            normal = bsp::safeNormalize(normal);
             grid.position[luxel] = position;
             grid.normal[luxel] = normal == glm::vec3(0.0f) ? fallbackNormal : normal;
         }
@@ -790,7 +782,9 @@ float controlCurveLength(glm::vec3 a, glm::vec3 b, glm::vec3 c) {
 // the BSP stage takes over the control rows and columns that start a subpatch, the last ones excepted).
 int patchIterations(std::span<const bsp::DrawVert> controls, int width, int height) {
     float longest = 0.0f;
-    const auto at = [&](int column, int row) { return vec3Of(controls[size_t(row) * width + column].xyz); };
+    const auto at = [&](int column, int row) {
+        return bsp::toVec3(controls[size_t(row) * width + column].xyz);
+    };
     for (int j = 0; j + 2 < width; j += 2)
         for (int i = 0; i + 2 < height; i += 2) {
             longest = std::max(longest, controlCurveLength(at(j, i), at(j + 1, i), at(j + 2, i)));
@@ -819,7 +813,7 @@ std::vector<float> tessellationParameters(int controls, int iterations) {
 }
 
 float distanceToLine(glm::vec3 p, glm::vec3 a, glm::vec3 b) {
-    const glm::vec3 d = safeNormalize(b - a);
+    const glm::vec3 d = bsp::safeNormalize(b - a);
     return glm::length(p - (a + d * glm::dot(p - a, d)));
 }
 

@@ -8,6 +8,8 @@
 
 #include <glm/geometric.hpp>
 
+#include "bsp/vec_math.h"
+
 namespace q3l {
 
 namespace {
@@ -86,17 +88,12 @@ glm::vec3 derivativeNormal(const Evaluation& e) {
     return n / length;
 }
 
-glm::vec3 safeNormalize(glm::vec3 v) {
-    const float length = glm::length(v);
-    return length > 1e-6f && std::isfinite(length) ? v / length : glm::vec3(0.0f);
-}
-
 } // namespace
 
 PatchPoint evaluatePatch(std::span<const bsp::DrawVert> controls, int width, int height, float u, float v) {
     checkPatchShape(controls.size(), width, height);
     const Evaluation e = evaluate(controls, width, height, u, v);
-    const glm::vec3 interpolated = safeNormalize(e.controlNormal);
+    const glm::vec3 interpolated = bsp::safeNormalize(e.controlNormal);
 
     glm::vec3 normal = derivativeNormal(e);
     if (normal == glm::vec3(0.0f)) {

@@ -10,13 +10,12 @@
 #include <glm/vec3.hpp>
 #include <tbb/parallel_for.h>
 
+#include "bsp/vec_math.h"
+#include "q3light/hash_grid.h"
+
 namespace q3l {
 
 namespace {
-
-glm::vec3 vec3Of(const float* v) {
-    return {v[0], v[1], v[2]};
-}
 
 // A triangle corner's share in the smoothed normals at its position.
 struct Corner {
@@ -27,19 +26,6 @@ struct Corner {
 
 // Hash cells a little larger than the coincidence distance: a vertex's matches lie in the 27 cells around it.
 constexpr float kCellSize = 4.0f * kCoincidentVertexDistance;
-
-int64_t cellOf(float x) {
-    constexpr float kLimit = float((1 << 20) - 1);
-    const float c = std::floor(x / kCellSize);
-    if (!(c > -kLimit)) return -int64_t(kLimit);
-    if (!(c < kLimit)) return int64_t(kLimit);
-    return int64_t(c);
-}
-
-uint64_t cellKey(int64_t x, int64_t y, int64_t z) {
-    constexpr int64_t kBias = 1 << 20;
-    return (uint64_t(x + kBias) << 42) | (uint64_t(y + kBias) << 21) | uint64_t(z + kBias);
-}
 
 float cornerAngle(const glm::vec3& at, const glm::vec3& p, const glm::vec3& q) {
     const glm::vec3 u = p - at, v = q - at;
@@ -82,15 +68,15 @@ int smoothNormals(bsp::Bsp& bsp, std::span<const SurfaceMaterial> materials, flo
             if (std::min({index[0], index[1], index[2]}) < 0 ||
                 std::max({index[0], index[1], index[2]}) >= surface.numVerts)
                 continue;
-            const glm::vec3 a = vec3Of(v[index[0]].xyz), b = vec3Of(v[index[1]].xyz),
-                            c = vec3Of(v[index[2]].xyz);
+            const glm::vec3 a = bsp::toVec3(v[index[0]].xyz), b = bsp::toVec3(v[index[1]].xyz),
+                            c = bsp::toVec3(v[index[2]].xyz);
             const glm::vec3 cross = glm::cross(b - a, c - a);
             const float length = glm::length(cross);
             if (!(length > 0.0f) || !std::isfinite(length)) continue;
             // BSP front faces wind clockwise; the vertex normals settle which side is in front.
             glm::vec3 faceNormal = -cross / length;
-            const glm::vec3 vertexNormals =
-                vec3Of(v[index[0]].normal) + vec3Of(v[index[1]].normal) + vec3Of(v[index[2]].normal);
+            const glm::vec3 vertexNormals = bsp::toVec3(v[index[0]].normal) +
+                                            bsp::toVec3(v[index[1]].normal) + bsp::toVec3(v[index[2]].normal);
             if (glm::dot(faceNormal, vertexNormals) < 0.0f) faceNormal = -faceNormal;
             const float area = 0.5f * length;
             corners.push_back({a, faceNormal, area * cornerAngle(a, b, c)});
@@ -101,7 +87,8 @@ int smoothNormals(bsp::Bsp& bsp, std::span<const SurfaceMaterial> materials, flo
     std::unordered_map<uint64_t, std::vector<uint32_t>> cells;
     for (size_t k = 0; k < corners.size(); ++k) {
         const glm::vec3& p = corners[k].position;
-        cells[cellKey(cellOf(p.x), cellOf(p.y), cellOf(p.z))].push_back(uint32_t(k));
+        cells[gridCellKey(gridCell(p.x, kCellSize), gridCell(p.y, kCellSize), gridCell(p.z, kCellSize))]
+            .push_back(uint32_t(k));
     }
 
     // Each vertex reads only the corners (computed above) and writes only its own normal.
@@ -117,17 +104,18 @@ int smoothNormals(bsp::Bsp& bsp, std::span<const SurfaceMaterial> materials, flo
     tbb::parallel_for(size_t(0), vertices.size(), [&](size_t n) {
         const auto [index, cosAngle] = vertices[n];
         bsp::DrawVert& vertex = bsp.drawVerts[index];
-        const glm::vec3 p = vec3Of(vertex.xyz);
-        const glm::vec3 own = vec3Of(vertex.normal);
+        const glm::vec3 p = bsp::toVec3(vertex.xyz);
+        const glm::vec3 own = bsp::toVec3(vertex.normal);
         const float ownLength = glm::length(own);
         if (!(ownLength > 0.0f) || !std::isfinite(ownLength)) return;
         const glm::vec3 reference = own / ownLength;
         glm::dvec3 sum(0.0);
-        const int64_t cx = cellOf(p.x), cy = cellOf(p.y), cz = cellOf(p.z);
+        const int64_t cx = gridCell(p.x, kCellSize), cy = gridCell(p.y, kCellSize),
+                      cz = gridCell(p.z, kCellSize);
         for (int64_t z = cz - 1; z <= cz + 1; ++z)
             for (int64_t y = cy - 1; y <= cy + 1; ++y)
                 for (int64_t x = cx - 1; x <= cx + 1; ++x) {
-                    const auto it = cells.find(cellKey(x, y, z));
+                    const auto it = cells.find(gridCellKey(x, y, z));
                     if (it == cells.end()) continue;
                     for (uint32_t k : it->second) {
                         const Corner& corner = corners[k];

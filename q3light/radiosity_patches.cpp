@@ -10,16 +10,14 @@
 #include <glm/geometric.hpp>
 #include <tbb/parallel_for.h>
 
+#include "bsp/vec_math.h"
 #include "q3light/direct.h"
+#include "q3light/hash_grid.h"
 #include "q3light/radiosity_sampling.h"
 
 namespace q3l {
 
 namespace {
-
-glm::vec3 vec3Of(const float* v) {
-    return {v[0], v[1], v[2]};
-}
 
 float cross2(glm::vec2 a, glm::vec2 b) {
     return a.x * b.y - a.y * b.x;
@@ -69,20 +67,6 @@ Polygon2 clipToRectangle(Polygon2 polygon, float x0, float x1, float y0, float y
     polygon = clipPolygon(polygon, 0, x1, -1.0f);
     polygon = clipPolygon(polygon, 1, y0, 1.0f);
     return clipPolygon(polygon, 1, y1, -1.0f);
-}
-
-// Cell coordinates of the locator's hash, clamped so that any coordinate packs into 21 bits.
-int64_t cellCoordinate(float x, float cellSize) {
-    const float c = std::floor(x / cellSize);
-    constexpr float kLimit = float((1 << 20) - 1);
-    if (!(c > -kLimit)) return -int64_t(kLimit);
-    if (!(c < kLimit)) return int64_t(kLimit);
-    return int64_t(c);
-}
-
-uint64_t cellKey(int64_t x, int64_t y, int64_t z) {
-    constexpr int64_t kBias = 1 << 20;
-    return (uint64_t(x + kBias) << 42) | (uint64_t(y + kBias) << 21) | uint64_t(z + kBias);
 }
 
 // Luxel states for buried-luxel handling.
@@ -158,8 +142,8 @@ void buildProjected(GridBuild& build, const bsp::Bsp& bsp, const LuxelGrid& grid
     };
     for (const auto& t : triangles) {
         if (std::min({t[0], t[1], t[2]}) < 0 || std::max({t[0], t[1], t[2]}) >= surface.numVerts) continue;
-        const glm::vec3 A = vec3Of(vertices[t[0]].xyz), B = vec3Of(vertices[t[1]].xyz),
-                        C = vec3Of(vertices[t[2]].xyz);
+        const glm::vec3 A = bsp::toVec3(vertices[t[0]].xyz), B = bsp::toVec3(vertices[t[1]].xyz),
+                        C = bsp::toVec3(vertices[t[2]].xyz);
         const glm::vec2 a = grid.vertexLuxel[size_t(t[0])], b = grid.vertexLuxel[size_t(t[1])],
                         c = grid.vertexLuxel[size_t(t[2])];
         const float area2 = cross2(b - a, c - a);
@@ -169,8 +153,9 @@ void buildProjected(GridBuild& build, const bsp::Bsp& bsp, const LuxelGrid& grid
         if (!(std::abs(area2) > 1e-9f) || !(length3 > 1e-9f) || !std::isfinite(length3)) continue;
         glm::vec3 normal = planar ? grid.planeNormal : -cross3 / length3; // BSP front faces wind clockwise
         if (!planar) {
-            const glm::vec3 reference =
-                vec3Of(vertices[t[0]].normal) + vec3Of(vertices[t[1]].normal) + vec3Of(vertices[t[2]].normal);
+            const glm::vec3 reference = bsp::toVec3(vertices[t[0]].normal) +
+                                        bsp::toVec3(vertices[t[1]].normal) +
+                                        bsp::toVec3(vertices[t[2]].normal);
             if (glm::dot(normal, reference) < 0.0f) normal = -normal;
         }
         const float toWorld = length3 / std::abs(area2); // 3D area per projected area
@@ -574,9 +559,8 @@ void PatchSet::buildLocator() {
             for (int j = 0; j < grid.height; ++j)
                 for (int i = 0; i < grid.width; ++i) {
                     const glm::vec3 p = grid.position[grid.index(i, j)];
-                    curvedCells_[cellKey(cellCoordinate(p.x, curvedCellSize_),
-                                         cellCoordinate(p.y, curvedCellSize_),
-                                         cellCoordinate(p.z, curvedCellSize_))]
+                    curvedCells_[gridCellKey(gridCell(p.x, curvedCellSize_), gridCell(p.y, curvedCellSize_),
+                                             gridCell(p.z, curvedCellSize_))]
                         .push_back({uint32_t(g), uint32_t(grid.index(i, j))});
                 }
         } else if (surface.surfaceType == bsp::SurfacePlanar) {
@@ -607,9 +591,9 @@ void PatchSet::buildLocator() {
             const glm::vec3 margin(planeTolerance(glm::max(glm::abs(lo), glm::abs(hi))) + 1.0f);
             lo -= margin;
             hi += margin;
-            const int64_t x0 = cellCoordinate(lo.x, cellSize_), x1 = cellCoordinate(hi.x, cellSize_);
-            const int64_t y0 = cellCoordinate(lo.y, cellSize_), y1 = cellCoordinate(hi.y, cellSize_);
-            const int64_t z0 = cellCoordinate(lo.z, cellSize_), z1 = cellCoordinate(hi.z, cellSize_);
+            const int64_t x0 = gridCell(lo.x, cellSize_), x1 = gridCell(hi.x, cellSize_);
+            const int64_t y0 = gridCell(lo.y, cellSize_), y1 = gridCell(hi.y, cellSize_);
+            const int64_t z0 = gridCell(lo.z, cellSize_), z1 = gridCell(hi.z, cellSize_);
             planarRecords_.back().cellLo[0] = int32_t(x0);
             planarRecords_.back().cellLo[1] = int32_t(y0);
             planarRecords_.back().cellLo[2] = int32_t(z0);
@@ -619,7 +603,7 @@ void PatchSet::buildLocator() {
             for (int64_t z = z0; z <= z1; ++z)
                 for (int64_t y = y0; y <= y1; ++y)
                     for (int64_t x = x0; x <= x1; ++x)
-                        planarCells_[cellKey(x, y, z)].push_back(recordIndex);
+                        planarCells_[gridCellKey(x, y, z)].push_back(recordIndex);
         }
     }
     buildTriangleRecords();
@@ -635,9 +619,9 @@ void PatchSet::buildTriangleRecords() {
                         c = mesh.positions[mesh.indices[3 * t + 2]];
         // A hit point lies on the triangle up to float rounding: its bounds and a unit more.
         const glm::vec3 lo = glm::min(a, glm::min(b, c)) - 1.0f, hi = glm::max(a, glm::max(b, c)) + 1.0f;
-        const int64_t x0 = cellCoordinate(lo.x, cellSize_), x1 = cellCoordinate(hi.x, cellSize_);
-        const int64_t y0 = cellCoordinate(lo.y, cellSize_), y1 = cellCoordinate(hi.y, cellSize_);
-        const int64_t z0 = cellCoordinate(lo.z, cellSize_), z1 = cellCoordinate(hi.z, cellSize_);
+        const int64_t x0 = gridCell(lo.x, cellSize_), x1 = gridCell(hi.x, cellSize_);
+        const int64_t y0 = gridCell(lo.y, cellSize_), y1 = gridCell(hi.y, cellSize_);
+        const int64_t z0 = gridCell(lo.z, cellSize_), z1 = gridCell(hi.z, cellSize_);
         const glm::vec3 cross = glm::cross(b - a, c - a);
         const float length = glm::length(cross);
         const glm::vec3 normal = length > 0.0f ? cross / length : glm::vec3(0.0f);
@@ -646,7 +630,7 @@ void PatchSet::buildTriangleRecords() {
         for (int64_t z = z0; z <= z1; ++z)
             for (int64_t y = y0; y <= y1; ++y)
                 for (int64_t x = x0; x <= x1; ++x) {
-                    const auto it = planarCells_.find(cellKey(x, y, z));
+                    const auto it = planarCells_.find(gridCellKey(x, y, z));
                     if (it == planarCells_.end()) continue;
                     for (uint32_t r : it->second) {
                         const PlanarRecord& record = planarRecords_[r];
@@ -760,8 +744,8 @@ int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const
                              uint32_t triangle) const {
     if (size_t(triangle) + 1 >= triangleRecordStart_.size()) return -1;
     // The records registered in the point's cell, of those the triangle can match.
-    const int64_t cell[3] = {cellCoordinate(point.x, cellSize_), cellCoordinate(point.y, cellSize_),
-                             cellCoordinate(point.z, cellSize_)};
+    const int64_t cell[3] = {gridCell(point.x, cellSize_), gridCell(point.y, cellSize_),
+                             gridCell(point.z, cellSize_)};
     const float tolerance = planeTolerance(point);
     int best = -1;
     bool bestMapped = false;
@@ -802,15 +786,14 @@ int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const
 
 int PatchSet::locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const {
     if (curvedCells_.empty()) return -1;
-    const int64_t cx = cellCoordinate(point.x, curvedCellSize_),
-                  cy = cellCoordinate(point.y, curvedCellSize_),
-                  cz = cellCoordinate(point.z, curvedCellSize_);
+    const int64_t cx = gridCell(point.x, curvedCellSize_), cy = gridCell(point.y, curvedCellSize_),
+                  cz = gridCell(point.z, curvedCellSize_);
     float bestDistance2 = curvedCellSize_ * curvedCellSize_;
     int bestGrid = -1, bestLuxel = -1;
     for (int64_t z = cz - 1; z <= cz + 1; ++z)
         for (int64_t y = cy - 1; y <= cy + 1; ++y)
             for (int64_t x = cx - 1; x <= cx + 1; ++x) {
-                const auto it = curvedCells_.find(cellKey(x, y, z));
+                const auto it = curvedCells_.find(gridCellKey(x, y, z));
                 if (it == curvedCells_.end()) continue;
                 for (const auto& [g, luxel] : it->second) {
                     if (onlyGrid >= 0 && int(g) != onlyGrid) continue;

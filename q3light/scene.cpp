@@ -15,6 +15,7 @@
 
 #include "bsp/error.h"
 #include "bsp/image.h"
+#include "bsp/vec_math.h"
 #include "q3light/patch.h"
 
 namespace q3l {
@@ -59,10 +60,6 @@ void appendTriangle(OccluderMesh& mesh, const glm::vec3& a, const glm::vec3& b, 
     mesh.st.insert(mesh.st.end(), {sta, stb, stc});
     mesh.indices.insert(mesh.indices.end(), {base, base + 1, base + 2});
     mesh.triangleSurface.push_back(surface);
-}
-
-glm::vec3 toVec3(const float* v) {
-    return {v[0], v[1], v[2]};
 }
 
 } // namespace
@@ -178,8 +175,8 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
     scene.entities = bsp::parseEntities(bsp.entities, settings.bspPath + " (entity lump)");
     scene.lightEntities = std::move(lightEntities);
     if (!bsp.models.empty()) {
-        scene.worldMins = toVec3(bsp.models[0].mins);
-        scene.worldMaxs = toVec3(bsp.models[0].maxs);
+        scene.worldMins = bsp::toVec3(bsp.models[0].mins);
+        scene.worldMaxs = bsp::toVec3(bsp.models[0].maxs);
     }
     scene.hasClusters = std::any_of(bsp.leafs.begin(), bsp.leafs.end(),
                                     [](const bsp::Leaf& leaf) { return leaf.cluster >= 0; });
@@ -420,8 +417,8 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
                 const int* idx = &bsp.drawIndexes[size_t(surface.firstIndex + k)];
                 const bsp::DrawVert &a = verts[size_t(idx[0])], &b = verts[size_t(idx[1])],
                                     &c = verts[size_t(idx[2])];
-                appendTriangle(target, toVec3(a.xyz), toVec3(b.xyz), toVec3(c.xyz), {a.st[0], a.st[1]},
-                               {b.st[0], b.st[1]}, {c.st[0], c.st[1]}, int(i));
+                appendTriangle(target, bsp::toVec3(a.xyz), bsp::toVec3(b.xyz), bsp::toVec3(c.xyz),
+                               {a.st[0], a.st[1]}, {b.st[0], b.st[1]}, {c.st[0], c.st[1]}, int(i));
             }
         } else if (surface.surfaceType == bsp::SurfacePatch && (settings.patchShadows || m.sky) &&
                    surface.patchWidth >= 3 && surface.patchHeight >= 3) {

@@ -7,6 +7,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "q3light/hash_grid.h"
+
 namespace q3l {
 
 namespace {
@@ -20,21 +22,6 @@ struct SeamLuxel {
     uint32_t grid;
     uint32_t luxel;
 };
-
-// Points far outside any map (non-finite or beyond 2^24 units) share the outermost cells: the conversion
-// to an integer and the neighbour offsets stay in range.
-int64_t cellCoordinate(float v) {
-    constexpr float kLimit = 16777216.0f / kCellSize;
-    const float cell = std::floor(v / kCellSize);
-    if (!(cell > -kLimit)) return int64_t(-kLimit);
-    if (!(cell < kLimit)) return int64_t(kLimit);
-    return int64_t(cell);
-}
-
-uint64_t cellKey(int64_t x, int64_t y, int64_t z) {
-    const uint64_t ux = uint64_t(x) & 0x1FFFFF, uy = uint64_t(y) & 0x1FFFFF, uz = uint64_t(z) & 0x1FFFFF;
-    return (ux << 42) | (uy << 21) | uz;
-}
 
 // True when a mapped luxel lies within two luxels of an unmapped one or of the grid's edge.
 bool nearBorder(const LuxelGrid& g, int i, int j) {
@@ -81,7 +68,8 @@ SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm:
     std::vector<std::pair<uint64_t, uint32_t>> cells(luxels.size());
     for (uint32_t n = 0; n < luxels.size(); ++n) {
         const glm::vec3& p = luxels[n].point;
-        cells[n] = {cellKey(cellCoordinate(p.x), cellCoordinate(p.y), cellCoordinate(p.z)), n};
+        cells[n] = {gridCellKey(gridCell(p.x, kCellSize), gridCell(p.y, kCellSize), gridCell(p.z, kCellSize)),
+                    n};
     }
     std::sort(cells.begin(), cells.end());
     // New values from the old ones, one slot per luxel: the order of visits (and threads) does not matter.
@@ -100,10 +88,10 @@ SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm:
                 // axis unless the point lies that close to a cell wall).
                 const float reach = std::min(kMatchFraction * ga.sampleSize, kCellSize);
                 const glm::vec3 lo = a.point - glm::vec3(reach), hi = a.point + glm::vec3(reach);
-                for (int64_t z = cellCoordinate(lo.z); z <= cellCoordinate(hi.z); ++z)
-                    for (int64_t y = cellCoordinate(lo.y); y <= cellCoordinate(hi.y); ++y)
-                        for (int64_t x = cellCoordinate(lo.x); x <= cellCoordinate(hi.x); ++x) {
-                            const uint64_t key = cellKey(x, y, z);
+                for (int64_t z = gridCell(lo.z, kCellSize); z <= gridCell(hi.z, kCellSize); ++z)
+                    for (int64_t y = gridCell(lo.y, kCellSize); y <= gridCell(hi.y, kCellSize); ++y)
+                        for (int64_t x = gridCell(lo.x, kCellSize); x <= gridCell(hi.x, kCellSize); ++x) {
+                            const uint64_t key = gridCellKey(x, y, z);
                             auto it = std::lower_bound(cells.begin(), cells.end(),
                                                        std::pair<uint64_t, uint32_t>(key, 0));
                             for (; it != cells.end() && it->first == key; ++it) {

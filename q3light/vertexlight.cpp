@@ -9,6 +9,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "bsp/vec_math.h"
 #include "q3light/sample_space.h"
 
 namespace q3l {
@@ -59,8 +60,8 @@ class VertexLitSurface {
         glm::vec3 mins(1e30f), maxs(-1e30f);
         for (int k = 0; k < s.numVerts; ++k) {
             const float* p = bsp.drawVerts[size_t(s.firstVert + k)].xyz;
-            mins = glm::min(mins, glm::vec3(p[0], p[1], p[2]));
-            maxs = glm::max(maxs, glm::vec3(p[0], p[1], p[2]));
+            mins = glm::min(mins, bsp::toVec3(p));
+            maxs = glm::max(maxs, bsp::toVec3(p));
         }
         // The nudges reach 8 units on each axis, and the sample point lies off the surface.
         const glm::vec3 margin(2.0f * kVertexNudge + 8.0f);

@@ -6,6 +6,8 @@
 
 #include <glm/geometric.hpp>
 
+#include "bsp/vec_math.h"
+
 namespace q3view {
 
 namespace {
@@ -13,10 +15,6 @@ namespace {
 // d/dt of the quadratic Bernstein weights.
 glm::vec3 quadraticWeightDerivatives(float t) {
     return {-2.0f * (1.0f - t), 2.0f - 4.0f * t, 2.0f * t};
-}
-
-glm::vec3 toVec3(const float* values) {
-    return {values[0], values[1], values[2]};
 }
 
 } // namespace
@@ -35,13 +33,13 @@ PatchVertex evaluateSubpatch(std::span<const bsp::DrawVert> controls, int width,
         for (int i = 0; i < 3; ++i) {
             const bsp::DrawVert& control = controls[size_t(row0 + j) * size_t(width) + size_t(column0 + i)];
             const float weight = wu[i] * wv[j];
-            const glm::vec3 position = toVec3(control.xyz);
+            const glm::vec3 position = bsp::toVec3(control.xyz);
             result.position += weight * position;
             result.st += weight * glm::vec2(control.st[0], control.st[1]);
             result.lightmapSt += weight * glm::vec2(control.lightmap[0], control.lightmap[1]);
             result.color +=
                 weight * glm::vec4(control.color[0], control.color[1], control.color[2], control.color[3]);
-            controlNormal += weight * toVec3(control.normal);
+            controlNormal += weight * bsp::toVec3(control.normal);
             tangentU += du[i] * wv[j] * position;
             tangentV += wu[i] * dv[j] * position;
         }
