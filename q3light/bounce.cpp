@@ -15,7 +15,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "q3light/radiosity_sampling.h"
+#include "q3light/sampling.h"
 
 namespace q3l {
 

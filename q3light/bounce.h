@@ -28,7 +28,7 @@
 #include "q3light/lights.h"
 #include "q3light/options.h"
 #include "q3light/radiosity_patches.h"
-#include "q3light/radiosity_sampling.h"
+#include "q3light/sampling.h"
 #include "q3light/scene.h"
 #include "q3light/trace_embree.h"
 

@@ -10,6 +10,7 @@
 
 #include "bsp/vec_math.h"
 #include "q3light/direct.h"
+#include "q3light/sampling.h"
 
 namespace q3l {
 
@@ -28,10 +29,6 @@ glm::vec3 coneDirection(float elevation, float azimuth) {
     const float s = std::sin(elevation);
     return glm::vec3(s * std::cos(azimuth), s * std::sin(azimuth), std::cos(elevation));
 }
-
-float unitFloat(uint32_t bits) {
-    return float(bits >> 8) / 16777216.0f;
-} // [0, 1)
 
 // Box filter of the factors over the mapped luxels of the 3 × 3 neighbourhood.
 void filterFactors(const LuxelGrid& g, std::vector<float>& factors) {
@@ -54,15 +51,6 @@ void filterFactors(const LuxelGrid& g, std::vector<float>& factors) {
 }
 
 } // namespace
-
-uint32_t mixBits(uint32_t x) {
-    x ^= x >> 16;
-    x *= 0x7feb352du;
-    x ^= x >> 15;
-    x *= 0x846ca68bu;
-    x ^= x >> 16;
-    return x;
-}
 
 void tangentFrame(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
     const glm::vec3 up = std::abs(n.z) < 0.9f ? glm::vec3(0.0f, 0.0f, 1.0f) : glm::vec3(1.0f, 0.0f, 0.0f);
@@ -91,13 +79,13 @@ std::vector<glm::vec3> dirtDirections(int mode, uint32_t seed) {
         return out;
     }
     out.reserve(kJitteredRings * kAzimuthSteps);
-    uint32_t state = mixBits(seed ^ 0x9e3779b9u);
+    uint32_t state = sampling::mix32(seed ^ 0x9e3779b9u);
     for (int ring = 0; ring < kJitteredRings; ++ring)
         for (int step = 0; step < kAzimuthSteps; ++step) {
-            state = mixBits(state + 0x632be5abu);
-            const float u = unitFloat(state);
-            state = mixBits(state + 0x632be5abu);
-            const float v = unitFloat(state);
+            state = sampling::mix32(state + 0x632be5abu);
+            const float u = sampling::unitFloat(state);
+            state = sampling::mix32(state + 0x632be5abu);
+            const float v = sampling::unitFloat(state);
             out.push_back(coneDirection(kConeHalfAngle * (float(ring) + u) / float(kJitteredRings),
                                         2.0f * bsp::kPi * (float(step) + v) / float(kAzimuthSteps)));
         }
@@ -145,7 +133,8 @@ DirtMaps computeLuxelDirt(const Scene& scene, const RayTracer& tracer, const Lig
                         if (!g.mapped[k]) continue;
                         const glm::vec3 n = g.normal[k];
                         const glm::vec3 p = liftSamplePoint(scene, g.samplePosition[k], n);
-                        const uint32_t seed = mixBits(uint32_t(g.surface) * 0x01000193u) ^ uint32_t(k);
+                        const uint32_t seed =
+                            sampling::mix32(uint32_t(g.surface) * 0x01000193u) ^ uint32_t(k);
                         const std::vector<glm::vec3> jittered = settings.mode == 0
                                                                     ? std::vector<glm::vec3>()
                                                                     : dirtDirections(settings.mode, seed);
@@ -175,7 +164,7 @@ std::vector<float> computeVertexDirt(const Scene& scene, const RayTracer& tracer
         },
         [&](size_t v, const glm::vec3& p, const glm::vec3& n) {
             const std::vector<glm::vec3> directions =
-                settings.mode == 0 ? ordered : dirtDirections(settings.mode, mixBits(uint32_t(v)));
+                settings.mode == 0 ? ordered : dirtDirections(settings.mode, sampling::mix32(uint32_t(v)));
             out[v] = dirtFactor(dirtOcclusion(tracer, p, n, directions, settings.depth), settings);
         });
     return out;

@@ -64,7 +64,4 @@ std::vector<float> computeVertexDirt(const Scene& scene, const RayTracer& tracer
 // An orthonormal tangent frame (t, b) for the unit normal n, chosen from n alone (deterministic).
 void tangentFrame(const glm::vec3& n, glm::vec3& t, glm::vec3& b);
 
-// A small integer hash (well mixed bits), for deterministic jitter.
-uint32_t mixBits(uint32_t x);
-
 } // namespace q3l

@@ -12,6 +12,7 @@
 
 #include "bsp/error.h"
 #include "bsp/image.h"
+#include "q3light/sampling.h"
 
 namespace q3l {
 
@@ -87,18 +88,9 @@ ExternalLightmapPaths externalLightmapPaths(const std::string& outputPath, const
 
 std::string shaderTextHash(const std::string& text) {
     // Two 64-bit FNV-1a passes with different offsets, each finished by a 64-bit mix.
-    auto pass = [&](uint64_t h) {
-        for (unsigned char c : text)
-            h = (h ^ c) * 0x100000001b3ull;
-        h ^= h >> 33;
-        h *= 0xff51afd7ed558ccdull;
-        h ^= h >> 33;
-        h *= 0xc4ceb9fe1a85ec53ull;
-        h ^= h >> 33;
-        return h;
-    };
+    auto pass = [&](uint64_t h) { return sampling::fmix64(sampling::fnv1a64(h, text.data(), text.size())); };
     char out[33];
-    std::snprintf(out, sizeof(out), "%016llX%016llX", (unsigned long long)pass(0xcbf29ce484222325ull),
+    std::snprintf(out, sizeof(out), "%016llX%016llX", (unsigned long long)pass(sampling::kFnvOffset),
                   (unsigned long long)pass(0x84222325cbf29ce4ull));
     return out;
 }

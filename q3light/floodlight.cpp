@@ -11,6 +11,7 @@
 
 #include "q3light/direct.h"
 #include "q3light/dirt.h"
+#include "q3light/sampling.h"
 
 namespace q3l {
 
@@ -41,14 +42,14 @@ float floodlightVisibility(const RayTracer& tracer, const glm::vec3& point, cons
                            float distance, uint32_t seed) {
     glm::vec3 t, b;
     tangentFrame(normal, t, b);
-    uint32_t state = mixBits(seed ^ 0x85ebca6bu);
+    uint32_t state = sampling::mix32(seed ^ 0x85ebca6bu);
     float open = 0.0f;
     for (int row = 0; row < kStrata; ++row)
         for (int column = 0; column < kStrata; ++column) {
-            state = mixBits(state + 0x632be5abu);
-            const float u1 = (float(row) + float(state >> 8) / 16777216.0f) / float(kStrata);
-            state = mixBits(state + 0x632be5abu);
-            const float u2 = (float(column) + float(state >> 8) / 16777216.0f) / float(kStrata);
+            state = sampling::mix32(state + 0x632be5abu);
+            const float u1 = (float(row) + sampling::unitFloat(state)) / float(kStrata);
+            state = sampling::mix32(state + 0x632be5abu);
+            const float u2 = (float(column) + sampling::unitFloat(state)) / float(kStrata);
             // Cosine-weighted: sinθ = √u1.
             const float sinTheta = std::sqrt(u1), cosTheta = std::sqrt(std::max(0.0f, 1.0f - u1));
             const float phi = kTwoPi * u2;
@@ -73,7 +74,7 @@ void addLuxelFloodlight(const Scene& scene, const RayTracer& tracer, const Light
                 for (size_t k = 0; k < g.mapped.size(); ++k) {
                     if (!g.mapped[k]) continue;
                     const glm::vec3 p = liftSamplePoint(scene, g.samplePosition[k], g.normal[k]);
-                    const uint32_t seed = mixBits(uint32_t(g.surface) * 0x27d4eb2du) ^ uint32_t(k);
+                    const uint32_t seed = sampling::mix32(uint32_t(g.surface) * 0x27d4eb2du) ^ uint32_t(k);
                     luxels[gi][k] +=
                         light * floodlightVisibility(tracer, p, g.normal[k], settings.distance, seed);
                 }
@@ -87,7 +88,8 @@ void addVertexFloodlight(const Scene& scene, const RayTracer& tracer, const Floo
     forEachVertexSample(
         scene, [&](size_t si) { return scene.materials[si].mode == LightingMode::Vertex; },
         [&](size_t v, const glm::vec3& p, const glm::vec3& n) {
-            vertexLight[v] += light * floodlightVisibility(tracer, p, n, settings.distance, mixBits(uint32_t(v)));
+            vertexLight[v] +=
+                light * floodlightVisibility(tracer, p, n, settings.distance, sampling::mix32(uint32_t(v)));
         });
 }
 

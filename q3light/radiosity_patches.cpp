@@ -13,7 +13,7 @@
 #include "bsp/vec_math.h"
 #include "q3light/direct.h"
 #include "q3light/hash_grid.h"
-#include "q3light/radiosity_sampling.h"
+#include "q3light/sampling.h"
 
 namespace q3l {
 

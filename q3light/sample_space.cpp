@@ -5,6 +5,8 @@
 
 #include <glm/geometric.hpp>
 
+#include "q3light/sampling.h"
+
 namespace q3l {
 
 namespace {
@@ -24,15 +26,6 @@ constexpr double kPlaneBand = 0.1;
 // Nudged points must lie this far inside open space (q3map2's VERTEX_EPSILON, as it uses for them).
 constexpr float kNudgedEpsilon = -0.125f;
 constexpr int kNudgeTries = 200;
-
-// A uniform number in [0, 1) from a 64-bit key (splitmix64's finaliser).
-float hashUnit(uint64_t key) {
-    key += 0x9e3779b97f4a7c15ull;
-    key = (key ^ (key >> 30)) * 0xbf58476d1ce4e5b9ull;
-    key = (key ^ (key >> 27)) * 0x94d049bb133111ebull;
-    key ^= key >> 31;
-    return float(key >> 40) * (1.0f / 16777216.0f);
-}
 
 } // namespace
 
@@ -114,7 +107,9 @@ bool SampleSpace::samplePoint(size_t cellIndex, const glm::vec3& corner, const g
         glm::vec3 p = corner;
         for (int a = 0; a < 3; ++a)
             p[a] += step *
-                    (hashUnit((uint64_t(cellIndex) * kNudgeTries + uint64_t(n)) * 3 + uint64_t(a)) - 0.5f) *
+                    (sampling::unitFloatFromKey((uint64_t(cellIndex) * kNudgeTries + uint64_t(n)) * 3 +
+                                                uint64_t(a)) -
+                     0.5f) *
                     size[a];
         if (openCluster(p, kNudgedEpsilon) >= 0) {
             out = p;

@@ -14,6 +14,7 @@
 #include "bsp/error.h"
 #include "q3light/diff/geometry_check.h"
 #include "q3light/diff/surface_mesh.h"
+#include "q3light/sampling.h"
 
 namespace q3l::diff {
 
@@ -23,12 +24,8 @@ constexpr int kMaxSampleSubdivisions = 32;
 
 // FNV-1a over bytes, 64 bits.
 struct Fnv64 {
-    uint64_t h = 0xcbf29ce484222325ull;
-    void add(const void* data, size_t size) {
-        const auto* p = static_cast<const uint8_t*>(data);
-        for (size_t i = 0; i < size; ++i)
-            h = (h ^ p[i]) * 0x100000001b3ull;
-    }
+    uint64_t h = sampling::kFnvOffset;
+    void add(const void* data, size_t size) { h = sampling::fnv1a64(h, data, size); }
     template <typename T> void add(const T& value) { add(&value, sizeof value); }
 };
 

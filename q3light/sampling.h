@@ -1,11 +1,14 @@
-// Sampling for the radiosity rays: seeded hashes, scrambled low-discrepancy sequences, cosine-weighted
+// Hashes and sampling, one module (after pbrt-v4's util/hash and util/sampling): integer mixes and the
+// FNV-1a byte hash, hashes as uniform numbers, scrambled low-discrepancy sequences, cosine-weighted
 // hemisphere directions and uniform points on triangles. Everything is a pure function of its inputs, so
-// the rays of a patch depend only on the patch, the bounce and the seed, never on the thread that traces
-// them.
+// a ray's samples depend only on what it lights (a patch and bounce, a luxel, a vertex) and the seed,
+// never on the thread that traces it.
 #pragma once
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <initializer_list>
 #include <numbers>
@@ -28,14 +31,54 @@ constexpr uint64_t hashCombine(uint64_t seed, uint64_t value) {
     return mix64(seed ^ mix64(value));
 }
 
+// A bijective 32-bit mix (well mixed bits from small integers), for the jitter of dirt and floodlight.
+constexpr uint32_t mix32(uint32_t x) {
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    x ^= x >> 16;
+    return x;
+}
+
+// MurmurHash3's 64-bit finaliser (fmix64): a bijective mix that spreads every input bit over the output.
+constexpr uint64_t fmix64(uint64_t h) {
+    h ^= h >> 33;
+    h *= 0xff51afd7ed558ccdull;
+    h ^= h >> 33;
+    h *= 0xc4ceb9fe1a85ec53ull;
+    h ^= h >> 33;
+    return h;
+}
+
+// FNV-1a, 64 bits: `h` (kFnvOffset to start) folded with `size` bytes.
+inline constexpr uint64_t kFnvOffset = 0xcbf29ce484222325ull;
+inline uint64_t fnv1a64(uint64_t h, const void* data, size_t size) {
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < size; ++i)
+        h = (h ^ bytes[i]) * 0x100000001b3ull;
+    return h;
+}
+
 // A 64-bit hash as a uniform number in [0, 1).
 inline double unitFromHash(uint64_t h) {
     return double(h >> 11) * 0x1.0p-53;
 }
 
+// The top 24 bits of a 32-bit hash as a uniform float in [0, 1) (exactly representable, strictly below 1).
+inline float unitFloat(uint32_t bits) {
+    return float(bits >> 8) / 16777216.0f;
+}
+
+// A 64-bit key as a uniform float in [0, 1): its SplitMix64 mix, top 24 bits.
+inline float unitFloatFromKey(uint64_t key) {
+    return unitFloat(uint32_t(mix64(key) >> 32));
+}
+
 // The Sobol sequence's first four dimensions (primitive polynomials x + 1, x² + x + 1, x³ + x + 1 after the
 // van der Corput dimension; initial direction numbers 1; 1, 3; 1, 3, 1, as in Joe and Kuo's tables). Any
-// aligned power-of-two run of points is a (t, m, 4)-net; each 2D projection used here is a (0, m, 2)-net.
+// aligned power-of-two run of points is a (t, m, 4)-net; of its 2D projections used here, dimensions 0-1
+// form a (0, m, 2)-net, dimensions 2-3 only a (t, m, 2)-net of small t (each of the two alone is stratified).
 class Sobol4 {
   public:
     Sobol4() {
@@ -88,9 +131,8 @@ class RayStream {
     glm::vec2 position(uint32_t index) const { return {value(2, index), value(3, index)}; }
 
   private:
-    // 24 bits: exactly representable, strictly below 1.
     float value(int dimension, uint32_t index) const {
-        return float((sobol_->sample(dimension, index) ^ shift_[dimension]) >> 8) * 0x1.0p-24f;
+        return unitFloat(sobol_->sample(dimension, index) ^ shift_[dimension]);
     }
     const Sobol4* sobol_;
     uint32_t shift_[4];
