@@ -167,27 +167,18 @@ SceneSettings sceneSettings(const LightOptions& options) {
     return s;
 }
 
-Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const bsp::FileSystem& fs,
-                 const std::optional<bsp::SrfFile>& srf, std::vector<bsp::Entity> lightEntities,
-                 const SceneSettings& settings) {
-    Scene scene;
-    scene.bsp = &bsp;
-    scene.entities = bsp::parseEntities(bsp.entities, settings.bspPath + " (entity lump)");
-    scene.lightEntities = std::move(lightEntities);
-    if (!bsp.models.empty()) {
-        scene.worldMins = bsp::toVec3(bsp.models[0].mins);
-        scene.worldMaxs = bsp::toVec3(bsp.models[0].maxs);
-    }
-    scene.hasClusters = std::any_of(bsp.leafs.begin(), bsp.leafs.end(),
-                                    [](const bsp::Leaf& leaf) { return leaf.cluster >= 0; });
+namespace {
 
-    // Entity keys that apply per model: _castShadows / _receiveShadows, _lightmapscale.
-    struct ModelKeys {
-        std::optional<bool> cast, receive;
-        std::optional<float> lightmapScale;
-    };
-    std::vector<ModelKeys> modelKeys(bsp.models.size());
-    for (const bsp::Entity& e : scene.entities) {
+// Entity keys that apply per model: _castShadows / _receiveShadows, _lightmapscale.
+struct ModelKeys {
+    std::optional<bool> cast, receive;
+    std::optional<float> lightmapScale;
+};
+
+// The keys of each model (index 0 the world, from worldspawn; *N from the entity with "model" "*N").
+std::vector<ModelKeys> modelKeysOf(const std::vector<bsp::Entity>& entities, size_t modelCount) {
+    std::vector<ModelKeys> modelKeys(modelCount);
+    for (const bsp::Entity& e : entities) {
         int model = -1;
         if (e.classname() == "worldspawn")
             model = 0;
@@ -204,50 +195,182 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         if (auto s = e.getFloat("_lightmapscale")) modelKeys[size_t(model)].lightmapScale = *s;
         if (auto s = e.getFloat("_ls")) modelKeys[size_t(model)].lightmapScale = *s;
     }
-    // Brush-model entities' surfaces cast shadows only with _castShadows (q3map2: world casts, models don't).
+    return modelKeys;
+}
+
+// The model that owns each surface.
+std::vector<int> surfaceModels(const bsp::Bsp& bsp) {
     std::vector<int> surfaceModel(bsp.surfaces.size(), 0);
     for (size_t m = 0; m < bsp.models.size(); ++m)
         for (int k = 0; k < bsp.models[m].numSurfaces; ++k)
             surfaceModel[size_t(bsp.models[m].firstSurface + k)] = int(m);
+    return surfaceModel;
+}
 
-    // Average colours of the distinct colour images that are used, decoded in parallel (the slow part of
-    // this phase): every surface's for bounce (its reflectance), else only emitters' and sky domes' without
-    // q3map_lightRGB. The others' headers are only probed, for the missing- and broken-image warnings.
+// Average colours of the distinct colour images that are used, decoded in parallel (the slow part of
+// this phase): every surface's for bounce (its reflectance), else only emitters' and sky domes' without
+// q3map_lightRGB. The others' headers are only probed, for the missing- and broken-image warnings.
+std::map<std::string, ImageColor> surfaceImageColors(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders,
+                                                     const bsp::FileSystem& fs, bool decodeReflectance) {
     std::map<std::string, ImageColor> colorCache;
-    {
-        const bool needReflectance = settings.decodeReflectance;
-        std::vector<std::string> names, lookedUp;
-        for (const bsp::Surface& surface : bsp.surfaces) {
-            const std::string shaderName = bsp.shaders[size_t(surface.shaderNum)].nameString();
-            const bsp::ShaderDef* def = shaders.find(shaderName);
-            const bool colorsLight =
-                def && ((def->surfaceLight && *def->surfaceLight > 0.0f) || def->skyLight) && !def->lightRGB;
-            (needReflectance || colorsLight ? names : lookedUp)
-                .push_back(def ? def->colorImage() : shaderName);
-        }
-        for (std::vector<std::string>* list : {&names, &lookedUp}) {
-            std::sort(list->begin(), list->end());
-            list->erase(std::unique(list->begin(), list->end()), list->end());
-        }
-        std::vector<ImageColor> colors(names.size());
-        tbb::parallel_for(size_t(0), names.size(), [&](size_t k) {
-            std::map<std::string, ImageColor> local;
-            colors[k] = averageImageColor(fs, names[k], local);
-        });
-        for (size_t k = 0; k < names.size(); ++k)
-            colorCache.emplace(names[k], colors[k]);
-        std::vector<char> found(lookedUp.size(), 0);
-        tbb::parallel_for(size_t(0), lookedUp.size(), [&](size_t k) {
-            try {
-                found[k] = bsp::probeTexture(fs, lookedUp[k]);
-            } catch (const bsp::FormatError& e) {
-                spdlog::warn("{}", e.what());
-                found[k] = 1; // it exists: the warning above says what is wrong with it
-            }
-        });
-        for (size_t k = 0; k < lookedUp.size(); ++k)
-            colorCache.emplace(lookedUp[k], ImageColor{glm::vec3(0.5f), found[k] != 0});
+    std::vector<std::string> names, lookedUp;
+    for (const bsp::Surface& surface : bsp.surfaces) {
+        const std::string shaderName = bsp.shaders[size_t(surface.shaderNum)].nameString();
+        const bsp::ShaderDef* def = shaders.find(shaderName);
+        const bool colorsLight =
+            def && ((def->surfaceLight && *def->surfaceLight > 0.0f) || def->skyLight) && !def->lightRGB;
+        (decodeReflectance || colorsLight ? names : lookedUp).push_back(def ? def->colorImage() : shaderName);
     }
+    for (std::vector<std::string>* list : {&names, &lookedUp}) {
+        std::sort(list->begin(), list->end());
+        list->erase(std::unique(list->begin(), list->end()), list->end());
+    }
+    std::vector<ImageColor> colors(names.size());
+    tbb::parallel_for(size_t(0), names.size(), [&](size_t k) {
+        std::map<std::string, ImageColor> local;
+        colors[k] = averageImageColor(fs, names[k], local);
+    });
+    for (size_t k = 0; k < names.size(); ++k)
+        colorCache.emplace(names[k], colors[k]);
+    std::vector<char> found(lookedUp.size(), 0);
+    tbb::parallel_for(size_t(0), lookedUp.size(), [&](size_t k) {
+        try {
+            found[k] = bsp::probeTexture(fs, lookedUp[k]);
+        } catch (const bsp::FormatError& e) {
+            spdlog::warn("{}", e.what());
+            found[k] = 1; // it exists: the warning above says what is wrong with it
+        }
+    });
+    for (size_t k = 0; k < lookedUp.size(); ++k)
+        colorCache.emplace(lookedUp[k], ImageColor{glm::vec3(0.5f), found[k] != 0});
+    return colorCache;
+}
+
+// What a surface's flags and shader say about how it is lit and whether it occludes.
+void resolveFlagsAndMode(SurfaceMaterial& m, const bsp::Surface& surface, bool noLightmaps) {
+    const int sf = m.surfaceFlags;
+    m.sky = sf & flags::SurfSky;
+    // alphashadow, lightfilter and trans are compile-time surfaceparms: q3map2's BSP stage writes no
+    // game flag for them, so the light stage reads them from the shader script, as q3map2's does.
+    auto parm = [&](std::string_view name) { return m.shader && m.shader->hasSurfaceParm(name); };
+    m.alphaShadow = (sf & flags::SurfAlphaShadow) || parm("alphashadow");
+    m.lightFilter = (sf & flags::SurfLightFilter) || parm("lightfilter");
+    m.translucent =
+        (m.contentFlags & flags::ContentsTranslucent) || parm("trans") || m.alphaShadow || m.lightFilter ||
+        (m.contentFlags &
+         (flags::ContentsWater | flags::ContentsFog | flags::ContentsSlime | flags::ContentsLava));
+    const bool drawable = surface.surfaceType == bsp::SurfacePlanar ||
+                          surface.surfaceType == bsp::SurfacePatch ||
+                          surface.surfaceType == bsp::SurfaceTriangles;
+    if (!drawable || m.sky || (sf & flags::SurfNoDraw))
+        m.mode = LightingMode::None;
+    else if (sf & (flags::SurfNoLightmap | flags::SurfPointLight))
+        m.mode = LightingMode::Vertex;
+    else
+        m.mode = LightingMode::Lightmap;
+    if (noLightmaps && m.mode == LightingMode::Lightmap) m.mode = LightingMode::Vertex;
+}
+
+// Sample size, lightmap axis, ambient and shadow flags: -samplesize, then _lightmapscale of the entity,
+// then the shader, then the .srf.
+void resolveSampling(SurfaceMaterial& m, const ModelKeys& keys, const std::optional<bsp::SurfaceExtra>& extra,
+                     const SceneSettings& settings) {
+    float sampleSize = settings.sampleSize;
+    if (auto s = keys.lightmapScale; s && *s > 0.0f) sampleSize *= *s;
+    if (m.shader && m.shader->lightmapSampleSize) sampleSize = float(*m.shader->lightmapSampleSize);
+    if (extra && extra->sampleSize && *extra->sampleSize > 0) sampleSize = float(*extra->sampleSize);
+    m.sampleSize = std::max(sampleSize, settings.minSampleSize);
+    if (extra && extra->lightmapAxis && glm::length(*extra->lightmapAxis) > 0.5f)
+        m.lightmapAxis = *extra->lightmapAxis;
+    if (extra && extra->ambientColor) m.ambient = *extra->ambientColor;
+
+    m.castShadows = keys.cast.value_or(m.model == 0);
+    m.receiveShadows = keys.receive.value_or(true);
+    if (extra && extra->castShadows) m.castShadows = *extra->castShadows;
+    if (extra && extra->receiveShadows) m.receiveShadows = *extra->receiveShadows;
+}
+
+// The shader's light directives: bounce scale, emission (colour from q3map_lightRGB or the image
+// average), subdivision, sample offset, two-sidedness, backsplash.
+void resolveShaderLighting(SurfaceMaterial& m, const ImageColor& color, const SceneSettings& settings) {
+    if (m.shader) {
+        if (m.shader->bounceScale) m.bounceScale = *m.shader->bounceScale;
+        if (m.shader->surfaceLight && *m.shader->surfaceLight > 0.0f) {
+            m.surfaceLight = *m.shader->surfaceLight;
+            m.emitColor =
+                m.shader->lightRGB ? normalizedColor(*m.shader->lightRGB) : normalizedColor(color.average);
+        }
+        if (m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f)
+            m.lightSubdivide = *m.shader->lightSubdivide;
+        if (const bsp::ShaderDirective* offset = m.shader->find("q3map_lightmapsampleoffset");
+            offset && !offset->args.empty())
+            m.sampleOffset = std::strtof(offset->args[0].c_str(), nullptr);
+        if (const bsp::ShaderDirective* cull = m.shader->find("cull"); cull && !cull->args.empty()) {
+            std::string mode = cull->args[0];
+            std::transform(mode.begin(), mode.end(), mode.begin(),
+                           [](unsigned char c) { return std::tolower(c); });
+            m.twoSided = mode == "none" || mode == "disable" || mode == "twosided";
+        }
+    }
+    m.twoSided =
+        m.twoSided || (m.contentFlags & flags::ContentsFog) || (m.shader && m.shader->hasSurfaceParm("fog"));
+    m.backsplashFraction = settings.backsplashFraction;
+    m.backsplashDistance = settings.backsplashDistance;
+    if (m.shader && m.shader->backsplashFraction) {
+        m.backsplashFraction = *m.shader->backsplashFraction;
+        m.backsplashDistance = m.shader->backsplashDistance.value_or(m.backsplashDistance);
+    }
+}
+
+// q3map2 tessellates a patch 2^(k+1) segments per subpatch, k = 0..3 by its longest curve over
+// 128, 256, 512 units (IterationsForCurve with its 8 patch subdivisions).
+int patchIterations(const bsp::Bsp& bsp, const bsp::Surface& surface,
+                    const std::optional<bsp::SurfaceExtra>& extra) {
+    float longest = extra && extra->longestCurve ? *extra->longestCurve : 0.0f;
+    if (longest <= 0.0f && surface.patchWidth >= 3 && surface.patchHeight >= 3) {
+        const glm::vec2 arcs =
+            patchArcLengths(std::span(bsp.drawVerts.data() + surface.firstVert, size_t(surface.numVerts)),
+                            surface.patchWidth, surface.patchHeight);
+        longest = std::max(arcs.x, arcs.y);
+    }
+    int iterations = 0;
+    while (iterations < 3 && 128.0f * float(1 << iterations) < longest)
+        ++iterations;
+    return iterations;
+}
+
+// The index in scene.filterTextures of a filtering occluder's texture, loaded on first use (-1: none).
+int filterTextureOf(Scene& scene, const bsp::FileSystem& fs, const std::string& colorImage,
+                    const SurfaceMaterial& m, const SceneSettings& settings,
+                    std::map<std::string, int>& filterTextureIndex) {
+    auto it = filterTextureIndex.find(colorImage);
+    if (it == filterTextureIndex.end()) {
+        int index = -1;
+        try {
+            if (auto image = bsp::loadTexture(fs, colorImage)) {
+                scene.filterTextures.push_back({image->width, image->height, std::move(image->rgba)});
+                index = int(scene.filterTextures.size()) - 1;
+            } else {
+                spdlog::warn("{}: texture {} of filtering shader {} not found; it casts no shadow",
+                             settings.bspPath, colorImage, m.shaderName);
+            }
+        } catch (const bsp::FormatError& e) {
+            spdlog::warn("{}", e.what());
+        }
+        it = filterTextureIndex.emplace(colorImage, index).first;
+    }
+    return it->second;
+}
+
+// scene.materials and the filtering occluders' textures, one surface after the other.
+void resolveMaterials(Scene& scene, const bsp::ShaderLibrary& shaders, const bsp::FileSystem& fs,
+                      const std::optional<bsp::SrfFile>& srf, const SceneSettings& settings) {
+    const bsp::Bsp& bsp = *scene.bsp;
+    const std::vector<ModelKeys> modelKeys = modelKeysOf(scene.entities, bsp.models.size());
+    // Brush-model entities' surfaces cast shadows only with _castShadows (q3map2: world casts, models don't).
+    const std::vector<int> surfaceModel = surfaceModels(bsp);
+    std::map<std::string, ImageColor> colorCache =
+        surfaceImageColors(bsp, shaders, fs, settings.decodeReflectance);
     std::set<std::string> warnedImages;
     std::map<std::string, int> filterTextureIndex;
     scene.materials.resize(bsp.surfaces.size());
@@ -261,119 +384,35 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
         m.surfaceFlags = shaderRecord.surfaceFlags;
         m.contentFlags = shaderRecord.contentFlags;
         m.model = surfaceModel[i];
-        const int sf = m.surfaceFlags;
-        m.sky = sf & flags::SurfSky;
-        // alphashadow, lightfilter and trans are compile-time surfaceparms: q3map2's BSP stage writes no
-        // game flag for them, so the light stage reads them from the shader script, as q3map2's does.
-        auto parm = [&](std::string_view name) { return m.shader && m.shader->hasSurfaceParm(name); };
-        m.alphaShadow = (sf & flags::SurfAlphaShadow) || parm("alphashadow");
-        m.lightFilter = (sf & flags::SurfLightFilter) || parm("lightfilter");
-        m.translucent = (m.contentFlags & flags::ContentsTranslucent) || parm("trans") || m.alphaShadow ||
-                        m.lightFilter ||
-                        (m.contentFlags & (flags::ContentsWater | flags::ContentsFog | flags::ContentsSlime |
-                                           flags::ContentsLava));
-        const bool drawable = surface.surfaceType == bsp::SurfacePlanar ||
-                              surface.surfaceType == bsp::SurfacePatch ||
-                              surface.surfaceType == bsp::SurfaceTriangles;
-        if (!drawable || m.sky || (sf & flags::SurfNoDraw))
-            m.mode = LightingMode::None;
-        else if (sf & (flags::SurfNoLightmap | flags::SurfPointLight))
-            m.mode = LightingMode::Vertex;
-        else
-            m.mode = LightingMode::Lightmap;
-        if (settings.noLightmaps && m.mode == LightingMode::Lightmap) m.mode = LightingMode::Vertex;
-
-        // Sample size: -samplesize, then _lightmapscale of the entity, then the shader, then the .srf.
-        float sampleSize = settings.sampleSize;
-        if (auto s = modelKeys[size_t(m.model)].lightmapScale; s && *s > 0.0f) sampleSize *= *s;
-        if (m.shader && m.shader->lightmapSampleSize) sampleSize = float(*m.shader->lightmapSampleSize);
+        resolveFlagsAndMode(m, surface, settings.noLightmaps);
         std::optional<bsp::SurfaceExtra> extra;
         if (srf) extra = srf->resolved(int(i));
-        if (extra && extra->sampleSize && *extra->sampleSize > 0) sampleSize = float(*extra->sampleSize);
-        m.sampleSize = std::max(sampleSize, settings.minSampleSize);
-        if (extra && extra->lightmapAxis && glm::length(*extra->lightmapAxis) > 0.5f)
-            m.lightmapAxis = *extra->lightmapAxis;
-        if (extra && extra->ambientColor) m.ambient = *extra->ambientColor;
-
-        const ModelKeys& keys = modelKeys[size_t(m.model)];
-        m.castShadows = keys.cast.value_or(m.model == 0);
-        m.receiveShadows = keys.receive.value_or(true);
-        if (extra && extra->castShadows) m.castShadows = *extra->castShadows;
-        if (extra && extra->receiveShadows) m.receiveShadows = *extra->receiveShadows;
+        resolveSampling(m, modelKeys[size_t(m.model)], extra, settings);
 
         // Colour for reflection and emission.
         const std::string colorImage = m.shader ? m.shader->colorImage() : m.shaderName;
         const bool firstLook = warnedImages.insert(colorImage).second;
         const ImageColor color = averageImageColor(fs, colorImage, colorCache);
         m.reflectance = color.average;
-        if (!color.found && firstLook && m.mode != LightingMode::None && !(sf & flags::SurfNoDraw))
+        if (!color.found && firstLook && m.mode != LightingMode::None &&
+            !(m.surfaceFlags & flags::SurfNoDraw))
             spdlog::warn("{}: shader {}: image {} not found in the game's files; using 50 % grey for its "
                          "reflectance{}",
                          settings.bspPath, m.shaderName, colorImage,
                          m.shader && m.shader->surfaceLight ? " and white for its light" : "");
-        if (m.shader) {
-            if (m.shader->bounceScale) m.bounceScale = *m.shader->bounceScale;
-            if (m.shader->surfaceLight && *m.shader->surfaceLight > 0.0f) {
-                m.surfaceLight = *m.shader->surfaceLight;
-                m.emitColor = m.shader->lightRGB ? normalizedColor(*m.shader->lightRGB)
-                                                 : normalizedColor(color.average);
-            }
-            if (m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f)
-                m.lightSubdivide = *m.shader->lightSubdivide;
-            if (const bsp::ShaderDirective* offset = m.shader->find("q3map_lightmapsampleoffset");
-                offset && !offset->args.empty())
-                m.sampleOffset = std::strtof(offset->args[0].c_str(), nullptr);
-            if (const bsp::ShaderDirective* cull = m.shader->find("cull"); cull && !cull->args.empty()) {
-                std::string mode = cull->args[0];
-                std::transform(mode.begin(), mode.end(), mode.begin(),
-                               [](unsigned char c) { return std::tolower(c); });
-                m.twoSided = mode == "none" || mode == "disable" || mode == "twosided";
-            }
-        }
-        m.twoSided = m.twoSided || (m.contentFlags & flags::ContentsFog) || parm("fog");
-        // q3map2 tessellates a patch 2^(k+1) segments per subpatch, k = 0..3 by its longest curve over
-        // 128, 256, 512 units (IterationsForCurve with its 8 patch subdivisions).
-        if (surface.surfaceType == bsp::SurfacePatch) {
-            float longest = extra && extra->longestCurve ? *extra->longestCurve : 0.0f;
-            if (longest <= 0.0f && surface.patchWidth >= 3 && surface.patchHeight >= 3) {
-                const glm::vec2 arcs = patchArcLengths(
-                    std::span(bsp.drawVerts.data() + surface.firstVert, size_t(surface.numVerts)),
-                    surface.patchWidth, surface.patchHeight);
-                longest = std::max(arcs.x, arcs.y);
-            }
-            while (m.patchIterations < 3 && 128.0f * float(1 << m.patchIterations) < longest)
-                ++m.patchIterations;
-        }
-        m.backsplashFraction = settings.backsplashFraction;
-        m.backsplashDistance = settings.backsplashDistance;
-        if (m.shader && m.shader->backsplashFraction) {
-            m.backsplashFraction = *m.shader->backsplashFraction;
-            m.backsplashDistance = m.shader->backsplashDistance.value_or(m.backsplashDistance);
-        }
+        resolveShaderLighting(m, color, settings);
+        if (surface.surfaceType == bsp::SurfacePatch)
+            m.patchIterations = patchIterations(bsp, surface, extra);
 
         // Filtering occluders need their texture.
-        if ((m.alphaShadow || m.lightFilter) && m.castShadows) {
-            auto it = filterTextureIndex.find(colorImage);
-            if (it == filterTextureIndex.end()) {
-                int index = -1;
-                try {
-                    if (auto image = bsp::loadTexture(fs, colorImage)) {
-                        scene.filterTextures.push_back({image->width, image->height, std::move(image->rgba)});
-                        index = int(scene.filterTextures.size()) - 1;
-                    } else {
-                        spdlog::warn("{}: texture {} of filtering shader {} not found; it casts no shadow",
-                                     settings.bspPath, colorImage, m.shaderName);
-                    }
-                } catch (const bsp::FormatError& e) {
-                    spdlog::warn("{}", e.what());
-                }
-                it = filterTextureIndex.emplace(colorImage, index).first;
-            }
-            scene.filterTextureOfSurface[i] = it->second;
-        }
+        if ((m.alphaShadow || m.lightFilter) && m.castShadows)
+            scene.filterTextureOfSurface[i] =
+                filterTextureOf(scene, fs, colorImage, m, settings, filterTextureIndex);
     }
+}
 
-    // Sky domes take their suns' colours from the sky box's images, as q3map2 does by default.
+// Sky domes take their suns' colours from the sky box's images, as q3map2 does by default.
+void probeSkyBoxes(Scene& scene, const bsp::FileSystem& fs, const std::string& bspPath) {
     for (const SurfaceMaterial& m : scene.materials) {
         if (!m.sky || !m.shader || !m.shader->skyLight || scene.skyProbes.count(m.shader)) continue;
         const bsp::ShaderDirective* parms = m.shader->find("skyparms");
@@ -394,14 +433,17 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
             if (!faces[f]) {
                 spdlog::warn(
                     "{}: sky shader {}: image {}{} not found; its sky light takes the shader's colour",
-                    settings.bspPath, m.shaderName, parms->args[0], suffixes[f]);
+                    bspPath, m.shaderName, parms->args[0], suffixes[f]);
                 break;
             }
         }
         if (auto probes = SkyProbes::fromImages(faces)) scene.skyProbes.emplace(m.shader, std::move(*probes));
     }
+}
 
-    // Occluders from the drawn surfaces.
+// Occluders from the drawn surfaces (patches tessellated with -patchshadows, and always for the sky).
+void addSurfaceOccluders(Scene& scene, bool patchShadows) {
+    const bsp::Bsp& bsp = *scene.bsp;
     for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
         const bsp::Surface& surface = bsp.surfaces[i];
         const SurfaceMaterial& m = scene.materials[i];
@@ -420,7 +462,7 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
                 appendTriangle(target, bsp::toVec3(a.xyz), bsp::toVec3(b.xyz), bsp::toVec3(c.xyz),
                                {a.st[0], a.st[1]}, {b.st[0], b.st[1]}, {c.st[0], c.st[1]}, int(i));
             }
-        } else if (surface.surfaceType == bsp::SurfacePatch && (settings.patchShadows || m.sky) &&
+        } else if (surface.surfaceType == bsp::SurfacePatch && (patchShadows || m.sky) &&
                    surface.patchWidth >= 3 && surface.patchHeight >= 3) {
             const PatchMesh mesh =
                 tessellatePatch(verts, surface.patchWidth, surface.patchHeight, scene.patchSubdivisions);
@@ -431,28 +473,50 @@ Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const b
             }
         }
     }
+}
 
-    // Occluders from the world's solid brushes: caulked faces are not drawn surfaces but still block light.
-    if (!bsp.models.empty()) {
-        const bsp::Model& world = bsp.models[0];
-        for (int b = world.firstBrush; b < world.firstBrush + world.numBrushes; ++b) {
-            const bsp::Brush& brush = bsp.brushes[size_t(b)];
-            const int32_t contents = bsp.shaders[size_t(brush.shaderNum)].contentFlags;
-            if (!(contents & flags::ContentsSolid) || (contents & flags::ContentsTranslucent)) continue;
-            const auto faces = brushFaceWindings(bsp, b);
-            for (int s = 0; s < brush.numSides; ++s) {
-                const auto& w = faces[size_t(s)];
-                if (w.size() < 3) continue;
-                const int32_t sideShader = bsp.brushSides[size_t(brush.firstSide + s)].shaderNum;
-                const bool skySide =
-                    sideShader >= 0 && (bsp.shaders[size_t(sideShader)].surfaceFlags & flags::SurfSky);
-                OccluderMesh& target = skySide ? scene.sky : scene.opaque;
-                for (size_t k = 1; k + 1 < w.size(); ++k)
-                    appendTriangle(target, glm::vec3(w[0]), glm::vec3(w[k]), glm::vec3(w[k + 1]), {}, {}, {},
-                                   -1);
-            }
+// Occluders from the world's solid brushes: caulked faces are not drawn surfaces but still block light.
+void addBrushOccluders(Scene& scene) {
+    const bsp::Bsp& bsp = *scene.bsp;
+    if (bsp.models.empty()) return;
+    const bsp::Model& world = bsp.models[0];
+    for (int b = world.firstBrush; b < world.firstBrush + world.numBrushes; ++b) {
+        const bsp::Brush& brush = bsp.brushes[size_t(b)];
+        const int32_t contents = bsp.shaders[size_t(brush.shaderNum)].contentFlags;
+        if (!(contents & flags::ContentsSolid) || (contents & flags::ContentsTranslucent)) continue;
+        const auto faces = brushFaceWindings(bsp, b);
+        for (int s = 0; s < brush.numSides; ++s) {
+            const auto& w = faces[size_t(s)];
+            if (w.size() < 3) continue;
+            const int32_t sideShader = bsp.brushSides[size_t(brush.firstSide + s)].shaderNum;
+            const bool skySide =
+                sideShader >= 0 && (bsp.shaders[size_t(sideShader)].surfaceFlags & flags::SurfSky);
+            OccluderMesh& target = skySide ? scene.sky : scene.opaque;
+            for (size_t k = 1; k + 1 < w.size(); ++k)
+                appendTriangle(target, glm::vec3(w[0]), glm::vec3(w[k]), glm::vec3(w[k + 1]), {}, {}, {}, -1);
         }
     }
+}
+
+} // namespace
+
+Scene buildScene(const bsp::Bsp& bsp, const bsp::ShaderLibrary& shaders, const bsp::FileSystem& fs,
+                 const std::optional<bsp::SrfFile>& srf, std::vector<bsp::Entity> lightEntities,
+                 const SceneSettings& settings) {
+    Scene scene;
+    scene.bsp = &bsp;
+    scene.entities = bsp::parseEntities(bsp.entities, settings.bspPath + " (entity lump)");
+    scene.lightEntities = std::move(lightEntities);
+    if (!bsp.models.empty()) {
+        scene.worldMins = bsp::toVec3(bsp.models[0].mins);
+        scene.worldMaxs = bsp::toVec3(bsp.models[0].maxs);
+    }
+    scene.hasClusters = std::any_of(bsp.leafs.begin(), bsp.leafs.end(),
+                                    [](const bsp::Leaf& leaf) { return leaf.cluster >= 0; });
+    resolveMaterials(scene, shaders, fs, srf, settings);
+    probeSkyBoxes(scene, fs, settings.bspPath);
+    addSurfaceOccluders(scene, settings.patchShadows);
+    addBrushOccluders(scene);
     return scene;
 }
 
