@@ -377,8 +377,11 @@ std::array<uint8_t, 3> heatColour(float magnitude, double threshold) {
     return kHeatStops[std::size(kHeatStops) - 1].colour;
 }
 
-void writeHtmlReport(const std::string& directory, const bsp::Bsp& oldBsp, const bsp::Bsp& newBsp,
-                     const DiffReport& report, const HtmlReportOptions& options) {
+namespace {
+
+// Creates the report folder; throws unless `report` is the comparison of these two files.
+void prepareReportFolder(const std::string& directory, const bsp::Bsp& oldBsp, const bsp::Bsp& newBsp,
+                         const DiffReport& report) {
     std::error_code error;
     std::filesystem::create_directories(directory, error);
     if (error || !std::filesystem::is_directory(directory))
@@ -393,51 +396,58 @@ void writeHtmlReport(const std::string& directory, const bsp::Bsp& oldBsp, const
         });
     if (!sameFiles)
         throw bsp::FormatError(directory, "the comparison given does not belong to these two maps");
-    const std::filesystem::path folder(directory);
-    const double threshold = report.threshold;
+}
 
-    // Meshes and bounds of every compared or mismatched surface.
-    std::vector<SurfaceMesh> meshes;
-    meshes.reserve(report.surfaces.size());
-    glm::vec3 low(std::numeric_limits<float>::max()), high(std::numeric_limits<float>::lowest());
+// Meshes of every compared surface (in report.surfaces' order) and of every mismatched one, and their
+// bounds (map units; zero when there is no vertex).
+struct ReportMeshes {
+    std::vector<SurfaceMesh> compared, mismatched;
+    glm::vec3 low{std::numeric_limits<float>::max()}, high{std::numeric_limits<float>::lowest()};
+};
+
+ReportMeshes reportMeshes(const bsp::Bsp& oldBsp, const bsp::Bsp& newBsp, const DiffReport& report) {
+    ReportMeshes out;
+    out.compared.reserve(report.surfaces.size());
     const auto grow = [&](const SurfaceMesh& mesh) {
         for (const MeshVertex& vertex : mesh.vertices) {
-            low = glm::min(low, vertex.position);
-            high = glm::max(high, vertex.position);
+            out.low = glm::min(out.low, vertex.position);
+            out.high = glm::max(out.high, vertex.position);
         }
     };
     for (const SurfaceDiff& surface : report.surfaces) {
-        meshes.push_back(buildSurfaceMesh(oldBsp, newBsp, surface.surface));
-        grow(meshes.back());
+        out.compared.push_back(buildSurfaceMesh(oldBsp, newBsp, surface.surface));
+        grow(out.compared.back());
     }
-    std::vector<SurfaceMesh> mismatchMeshes;
     for (const LightingMismatch& mismatch : report.mismatches) {
-        mismatchMeshes.push_back(buildSurfaceMesh(oldBsp, newBsp, mismatch.surface));
-        grow(mismatchMeshes.back());
+        out.mismatched.push_back(buildSurfaceMesh(oldBsp, newBsp, mismatch.surface));
+        grow(out.mismatched.back());
     }
-    if (low.x > high.x) low = high = glm::vec3(0.0f);
+    if (out.low.x > out.high.x) out.low = out.high = glm::vec3(0.0f);
+    return out;
+}
 
-    // Heat in the new layout per page, and the top-down map.
+// Heat in the new layout per page (-1: no sample), and the differences drawn into the top-down map.
+std::vector<PageHeat> drawHeat(const bsp::Bsp& oldBsp, const bsp::Bsp& newBsp, const DiffReport& report,
+                               const ReportMeshes& meshes, float samplesPerLuxel, TopDownMap& map) {
     std::vector<PageHeat> pageHeat(size_t(report.newPages),
                                    PageHeat(size_t(bsp::kLightmapSize) * bsp::kLightmapSize, -1.0f));
-    TopDownMap map(low, high, std::max(options.mapLongSide, 1));
     for (size_t i = 0; i < report.surfaces.size(); ++i) {
         const SurfaceDiff& surface = report.surfaces[i];
         const PointDifference difference(oldBsp, newBsp, surface.surface, surface.lighting);
         if (surface.lighting == SurfaceLighting::Lightmap)
-            addSurfaceHeat(meshes[i], difference, pageHeat[size_t(surface.newLightmapNum)]);
+            addSurfaceHeat(meshes.compared[i], difference, pageHeat[size_t(surface.newLightmapNum)]);
         // Sky faces would hide the floor plan under one flat roof, and are never lit.
         const int shader = oldBsp.surfaces[size_t(surface.surface)].shaderNum;
         if ((oldBsp.shaders[size_t(shader)].surfaceFlags & kSurfaceFlagSky) == 0)
-            map.addSurface(meshes[i], difference, options.samplesPerLuxel);
+            map.addSurface(meshes.compared[i], difference, samplesPerLuxel);
     }
-    for (const SurfaceMesh& mesh : mismatchMeshes)
+    for (const SurfaceMesh& mesh : meshes.mismatched)
         map.addMismatch(mesh);
+    return pageHeat;
+}
 
-    const RgbImage mapImage = map.image(threshold);
-    mapImage.write((folder / "map_heat.png").string());
-
-    std::ostringstream html;
+// The page's head, the verdict and the violations.
+void htmlHead(std::ostringstream& html, const HtmlReportOptions& options, double threshold) {
     html << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>q3light diff: "
          << escapeHtml(options.oldPath) << " vs " << escapeHtml(options.newPath) << "</title>\n<style>\n"
          << "body{font-family:sans-serif;background:#202124;color:#ddd;margin:1.5em}\n"
@@ -461,7 +471,10 @@ void writeHtmlReport(const std::string& directory, const bsp::Bsp& oldBsp, const
             html << "<li>" << escapeHtml(line) << "</li>\n";
         html << "</ul>\n";
     }
+}
 
+// The summary table and the legend.
+void htmlSummary(std::ostringstream& html, const DiffReport& report, double threshold) {
     html << "<h2>Summary</h2>\n<table>\n<tr><th>figure</th>" << kFigureHeader << "</tr>\n";
     html << "<tr><td class=\"text\">lightmaps (on surfaces)</td>" << figureCells(report.lightmap)
          << "</tr>\n";
@@ -476,14 +489,23 @@ void writeHtmlReport(const std::string& directory, const bsp::Bsp& oldBsp, const
          << "Lightmap pages: " << report.oldPages << " old, " << report.newPages
          << " new. Surfaces compared: " << report.surfaces.size() << ".</p>\n";
     html << legendHtml(threshold);
+}
 
+// The top-down map section (its image is written by the caller).
+void htmlTopDown(std::ostringstream& html, const TopDownMap& map, const RgbImage& mapImage) {
     html << "<h2>Whole map, top-down</h2>\n<p class=\"note\">North up, "
          << number(map.unitsPerPixel(), "%.2f")
          << " map units a pixel. Differences of 0.5 units and more in the heat colours; under them a floor "
             "plan: horizontal surfaces in greys by height (lighter is higher), walls light grey; magenta: "
             "lightmapped in one file only.</p>\n"
          << imageTag("map_heat.png", mapImage.width, mapImage.height, "top-down heat map") << "\n";
+}
 
+// The worst surfaces by RMSE: figures, and for lightmapped ones crops of both files and the heat (written).
+void htmlWorstSurfaces(std::ostringstream& html, const std::filesystem::path& folder, const bsp::Bsp& oldBsp,
+                       const bsp::Bsp& newBsp, const DiffReport& report,
+                       const std::vector<PageHeat>& pageHeat, const HtmlReportOptions& options) {
+    const double threshold = report.threshold;
     html << "<h2>Worst surfaces by RMSE</h2>\n";
     if (report.worst.empty()) html << "<p>No surface differs.</p>\n";
     const size_t shown = std::min(report.worst.size(), size_t(std::max(options.worstSurfaces, 0)));
@@ -519,7 +541,12 @@ void writeHtmlReport(const std::string& directory, const bsp::Bsp& oldBsp, const
                  << "<figcaption>" << kind << "</figcaption></figure>\n";
         }
     }
+}
 
+// Every lightmap page of both files and the heat map in the new layout (written).
+void htmlPages(std::ostringstream& html, const std::filesystem::path& folder, const bsp::Bsp& oldBsp,
+               const bsp::Bsp& newBsp, const DiffReport& report, const std::vector<PageHeat>& pageHeat) {
+    const double threshold = report.threshold;
     html
         << "<h2>Lightmap pages</h2>\n<p class=\"note\">Each file's pages as stored; the heat map is drawn in "
            "the new file's layout.</p>\n";
@@ -549,7 +576,10 @@ void writeHtmlReport(const std::string& directory, const bsp::Bsp& oldBsp, const
             html << "<p>Not in the new file.</p>\n";
         }
     }
+}
 
+// The surfaces lightmapped in one file only.
+void htmlMismatches(std::ostringstream& html, const DiffReport& report) {
     if (!report.mismatches.empty()) {
         html << "<h2>Lightmapped in one file only</h2>\n<table>\n<tr><th>surface</th><th>shader</th>"
                 "<th>old lightmap</th><th>new lightmap</th><th>centroid</th></tr>\n";
@@ -561,6 +591,29 @@ void writeHtmlReport(const std::string& directory, const bsp::Bsp& oldBsp, const
                  << "</td></tr>\n";
         html << "</table>\n";
     }
+}
+
+} // namespace
+
+void writeHtmlReport(const std::string& directory, const bsp::Bsp& oldBsp, const bsp::Bsp& newBsp,
+                     const DiffReport& report, const HtmlReportOptions& options) {
+    prepareReportFolder(directory, oldBsp, newBsp, report);
+    const std::filesystem::path folder(directory);
+    const double threshold = report.threshold;
+    const ReportMeshes meshes = reportMeshes(oldBsp, newBsp, report);
+    TopDownMap map(meshes.low, meshes.high, std::max(options.mapLongSide, 1));
+    const std::vector<PageHeat> pageHeat =
+        drawHeat(oldBsp, newBsp, report, meshes, options.samplesPerLuxel, map);
+    const RgbImage mapImage = map.image(threshold);
+    mapImage.write((folder / "map_heat.png").string());
+
+    std::ostringstream html;
+    htmlHead(html, options, threshold);
+    htmlSummary(html, report, threshold);
+    htmlTopDown(html, map, mapImage);
+    htmlWorstSurfaces(html, folder, oldBsp, newBsp, report, pageHeat, options);
+    htmlPages(html, folder, oldBsp, newBsp, report, pageHeat);
+    htmlMismatches(html, report);
     html << "</body>\n</html>\n";
     writeText((folder / "index.html").string(), html.str());
 }
