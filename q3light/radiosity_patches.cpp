@@ -232,20 +232,27 @@ void buildCurved(GridBuild& build, const LuxelGrid& grid) {
         }
 }
 
-void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int gridIndex, bool receives) {
-    GridBlocks& blocks = build.blocks;
+// Each block's visible area: all of it, or where some luxel is buried, the fraction of probe points
+// that are not buried (a floor running under a block, a ceiling over a slot).
+struct BlockVisibility {
+    std::vector<double> visible;                  // map units²
+    std::vector<uint8_t> partlyBuried, nearSolid; // per block
+    double largest = 0.0;                         // the largest visible area
+};
+
+BlockVisibility blockVisibility(const GridBuild& build, const Scene& scene, const LuxelGrid& grid,
+                                int gridIndex) {
+    const GridBlocks& blocks = build.blocks;
     const size_t blockCount = size_t(blocks.blocksX) * size_t(blocks.blocksY);
-    blocks.patchOfBlock.assign(blockCount, -1);
     auto luxelRange = [&](size_t block) {
         const int bx = int(block % size_t(blocks.blocksX)), by = int(block / size_t(blocks.blocksX));
         return std::array<int, 4>{blocks.startX[size_t(bx)], blocks.startX[size_t(bx) + 1],
                                   blocks.startY[size_t(by)], blocks.startY[size_t(by) + 1]};
     };
-    // Each block's visible area: all of it, or where some luxel is buried, the fraction of probe points
-    // that are not buried (a floor running under a block, a ceiling over a slot).
-    std::vector<double> visible(blockCount, 0.0);
-    std::vector<uint8_t> partlyBuried(blockCount, 0), nearSolid(blockCount, 0);
-    double largest = 0.0;
+    BlockVisibility out;
+    out.visible.assign(blockCount, 0.0);
+    out.partlyBuried.assign(blockCount, 0);
+    out.nearSolid.assign(blockCount, 0);
     for (size_t b = 0; b < blockCount; ++b) {
         const std::vector<PatchPiece>& list = build.piecesOfBlock[b];
         double area = 0.0;
@@ -257,7 +264,7 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
         for (int j = y0; j < y1; ++j)
             for (int i = x0; i < x1; ++i) {
                 const uint8_t state = build.state[grid.index(i, j)];
-                nearSolid[b] = nearSolid[b] || state != kLuxelFree;
+                out.nearSolid[b] = out.nearSolid[b] || state != kLuxelFree;
                 anyBuried = anyBuried || state == kLuxelBuried;
             }
         double fraction = 1.0;
@@ -276,13 +283,20 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
                 free += pointBuried(scene, point, list[k].normal) ? 0 : 1;
             }
             fraction = double(free) / kVisibilityProbes;
-            partlyBuried[b] = free < kVisibilityProbes;
+            out.partlyBuried[b] = free < kVisibilityProbes;
         }
-        visible[b] = area * fraction;
-        largest = std::max(largest, visible[b]);
+        out.visible[b] = area * fraction;
+        out.largest = std::max(out.largest, out.visible[b]);
     }
-    // A block holding under a quarter of the grid's largest (a sliver at the surface's edge, a corner
-    // under a brush) joins its largest neighbour: tiny patches would catch a few rays each, and speckle.
+    return out;
+}
+
+// A block holding under a quarter of the grid's largest (a sliver at the surface's edge, a corner
+// under a brush) joins its largest neighbour: tiny patches would catch a few rays each, and speckle.
+// The blocks of each patch, listed at the block that owns them (empty for the others).
+std::vector<std::vector<uint32_t>> mergeSmallBlocks(const GridBlocks& blocks,
+                                                    const std::vector<double>& visible, double largest) {
+    const size_t blockCount = visible.size();
     std::vector<size_t> owner(blockCount);
     for (size_t b = 0; b < blockCount; ++b) {
         owner[b] = b;
@@ -307,7 +321,14 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
     std::vector<std::vector<uint32_t>> members(blockCount);
     for (size_t b = 0; b < blockCount; ++b)
         if (visible[b] > 0.0) members[root(b)].push_back(uint32_t(b));
+    return members;
+}
 
+// The patches of one grid from its blocks' pieces, `members[b]` the blocks of the patch owned by b.
+void appendPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int gridIndex, bool receives,
+                   const BlockVisibility& visibility, const std::vector<std::vector<uint32_t>>& members) {
+    GridBlocks& blocks = build.blocks;
+    const size_t blockCount = members.size();
     size_t pieceCount = 0, patchCount = 0;
     for (size_t b = 0; b < blockCount; ++b) {
         patchCount += members[b].empty() ? 0 : 1;
@@ -333,9 +354,9 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
         const size_t firstPiece = build.cdf.size();
         glm::vec3 firstNormal(0.0f);
         for (uint32_t m : members[b]) {
-            patch.partlyBuried = patch.partlyBuried || partlyBuried[m];
-            patch.nearSolid = patch.nearSolid || nearSolid[m];
-            area += visible[m];
+            patch.partlyBuried = patch.partlyBuried || visibility.partlyBuried[m];
+            patch.nearSolid = patch.nearSolid || visibility.nearSolid[m];
+            area += visibility.visible[m];
             const std::vector<PatchPiece>& list = build.piecesOfBlock[m];
             for (size_t k = 0; k < list.size(); ++k) {
                 pieces += list[k].area;
@@ -364,6 +385,16 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
         patch.receives = receives;
         build.patches.push_back(patch);
     }
+}
+
+// The grid's patches: its blocks' visible areas, the small ones merged into neighbours, then the patches.
+void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int gridIndex, bool receives) {
+    GridBlocks& blocks = build.blocks;
+    blocks.patchOfBlock.assign(size_t(blocks.blocksX) * size_t(blocks.blocksY), -1);
+    const BlockVisibility visibility = blockVisibility(build, scene, grid, gridIndex);
+    const std::vector<std::vector<uint32_t>> members =
+        mergeSmallBlocks(blocks, visibility.visible, visibility.largest);
+    appendPatches(build, scene, grid, gridIndex, receives, visibility, members);
     build.piecesOfBlock = {};
 }
 
