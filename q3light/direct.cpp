@@ -146,6 +146,18 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
         const glm::vec3 d = glm::max(glm::max(mins - p, p - maxs), glm::vec3(0.0f));
         return glm::length(d);
     };
+    // A light whose envelope does not reach the box, or whose cluster sees none of the box's (counted).
+    auto outOfReach = [&](const glm::vec3& origin, float envelope, int cluster) {
+        if (boxDistance(origin) > envelope) {
+            ++stats.culledByEnvelope;
+            return true;
+        }
+        if (!seenFrom(cluster)) {
+            ++stats.culledByPvs;
+            return true;
+        }
+        return false;
+    };
     LightCandidates c;
     for (uint32_t i = 0; i < lights_.points.size(); ++i) {
         const PointLight& l = lights_.points[i];
@@ -153,15 +165,7 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
             ++stats.culledByPlane;
             continue;
         }
-        if (boxDistance(l.origin) > l.envelope) {
-            ++stats.culledByEnvelope;
-            continue;
-        }
-        if (!seenFrom(l.cluster)) {
-            ++stats.culledByPvs;
-            continue;
-        }
-        c.points.push_back(i);
+        if (!outOfReach(l.origin, l.envelope, l.cluster)) c.points.push_back(i);
     }
     for (uint32_t i = 0; i < lights_.areas.size(); ++i) {
         const AreaLight& l = lights_.areas[i];
@@ -172,15 +176,7 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
             ++stats.culledByPlane;
             continue;
         }
-        if (boxDistance(l.origin) > l.envelope) {
-            ++stats.culledByEnvelope;
-            continue;
-        }
-        if (!seenFrom(l.cluster)) {
-            ++stats.culledByPvs;
-            continue;
-        }
-        c.areas.push_back(i);
+        if (!outOfReach(l.origin, l.envelope, l.cluster)) c.areas.push_back(i);
     }
     bool skyInView = clusters.empty();
     for (int cluster : clusters)

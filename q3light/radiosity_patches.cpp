@@ -558,33 +558,34 @@ void PatchSet::buildLocator() {
         }
     });
 
+    // The surface type of a grid the locator covers (one with patches), -1 for the others.
+    auto locatedType = [&](size_t g) {
+        const LuxelGrid& grid = layout_->grids[g];
+        if (grid.surface < 0 || blocks_[g].empty()) return -1;
+        return int(bsp.surfaces[size_t(grid.surface)].surfaceType);
+    };
     float curvedSpacing = 8.0f;
     for (size_t g = 0; g < layout_->grids.size(); ++g) {
+        if (locatedType(g) != bsp::SurfacePatch) continue;
         const LuxelGrid& grid = layout_->grids[g];
-        const GridBlocks& blocks = blocks_[g];
-        if (grid.surface < 0 || blocks.empty()) continue;
-        const bsp::Surface& surface = bsp.surfaces[size_t(grid.surface)];
-        if (surface.surfaceType == bsp::SurfacePatch) {
-            for (int j = 0; j < grid.height; ++j)
-                for (int i = 0; i < grid.width; ++i) {
-                    const glm::vec3 p = grid.position[grid.index(i, j)];
-                    if (i + 1 < grid.width)
-                        curvedSpacing =
-                            std::max(curvedSpacing, glm::length(grid.position[grid.index(i + 1, j)] - p));
-                    if (j + 1 < grid.height)
-                        curvedSpacing =
-                            std::max(curvedSpacing, glm::length(grid.position[grid.index(i, j + 1)] - p));
-                }
-        }
+        for (int j = 0; j < grid.height; ++j)
+            for (int i = 0; i < grid.width; ++i) {
+                const glm::vec3 p = grid.position[grid.index(i, j)];
+                if (i + 1 < grid.width)
+                    curvedSpacing =
+                        std::max(curvedSpacing, glm::length(grid.position[grid.index(i + 1, j)] - p));
+                if (j + 1 < grid.height)
+                    curvedSpacing =
+                        std::max(curvedSpacing, glm::length(grid.position[grid.index(i, j + 1)] - p));
+            }
     }
     curvedCellSize_ = std::min(curvedSpacing, 1024.0f);
 
     for (size_t g = 0; g < layout_->grids.size(); ++g) {
         const LuxelGrid& grid = layout_->grids[g];
         const GridBlocks& blocks = blocks_[g];
-        if (grid.surface < 0 || blocks.empty()) continue;
-        const bsp::Surface& surface = bsp.surfaces[size_t(grid.surface)];
-        if (surface.surfaceType == bsp::SurfacePatch) {
+        const int type = locatedType(g);
+        if (type == bsp::SurfacePatch) {
             // Rays land on patch meshes only where they occlude (-patchshadows).
             curvedReceivers_ = curvedReceivers_ || patches_[size_t(blocks.nearestPatch[0])].receives;
             for (int j = 0; j < grid.height; ++j)
@@ -594,7 +595,7 @@ void PatchSet::buildLocator() {
                                              gridCell(p.z, curvedCellSize_))]
                         .push_back({uint32_t(g), uint32_t(grid.index(i, j))});
                 }
-        } else if (surface.surfaceType == bsp::SurfacePlanar) {
+        } else if (type == bsp::SurfacePlanar) {
             glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
             for (int32_t p : blocks.patchOfBlock) {
                 if (p < 0) continue;

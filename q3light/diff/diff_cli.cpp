@@ -38,19 +38,28 @@ std::string figureRow(const std::string& name, const DiffFigures& figures) {
     return text;
 }
 
+// The figures table: the header (`over` the last column's title), the lightmap and vertex colour rows,
+// and the grid's two where there are grids to compare.
+std::string figureTable(const char* over, const DiffFigures& lightmap, const DiffFigures& vertex,
+                        const DiffFigures* gridAmbient, const DiffFigures* gridDirected) {
+    char line[512];
+    std::snprintf(line, sizeof line, "  %-16s %12s %9s %8s %8s %8s %8s %8s\n", "", "samples", "mean", "RMSE",
+                  "PSNR dB", "max", "p99", over);
+    std::string text = line;
+    text += figureRow("lightmaps", lightmap);
+    text += figureRow("vertex colours", vertex);
+    if (gridAmbient) text += figureRow("grid ambient", *gridAmbient);
+    if (gridDirected) text += figureRow("grid directed", *gridDirected);
+    return text;
+}
+
 // Against a fingerprint: the figures, the page counts, the noise and the surfaces whose mean moved most.
 std::string fingerprintSummaryText(const FingerprintComparison& c, const std::string& oldPath,
                                    const std::string& newPath, int worstCount) {
     std::string text = "q3light diff: " + oldPath + " (fingerprint) -> " + newPath +
                        " (differences are new - old, 0..255; kept samples only)\n";
+    text += figureTable(">8", c.lightmap, c.vertex, &c.gridAmbient, &c.gridDirected);
     char line[512];
-    std::snprintf(line, sizeof line, "  %-16s %12s %9s %8s %8s %8s %8s %8s\n", "", "samples", "mean", "RMSE",
-                  "PSNR dB", "max", "p99", ">8");
-    text += line;
-    text += figureRow("lightmaps", c.lightmap);
-    text += figureRow("vertex colours", c.vertex);
-    text += figureRow("grid ambient", c.gridAmbient);
-    text += figureRow("grid directed", c.gridDirected);
     std::snprintf(line, sizeof line,
                   "  grid direction   %12llu cells lit in both: mean %.2f deg, p99 %.2f deg\n",
                   static_cast<unsigned long long>(c.gridDirection.cells), c.gridDirection.meanDegrees,
@@ -107,15 +116,11 @@ std::string summaryText(const DiffReport& report, const std::string& oldPath, co
                         const std::vector<std::string>& violations, int worstCount) {
     std::string text = "q3light diff: " + oldPath + " -> " + newPath + " (threshold " +
                        format("%.2f", report.threshold) + " units; differences are new - old, 0..255)\n";
+    const bool grid = report.grid.comparable;
+    text += figureTable(">thresh", report.lightmap, report.vertex, grid ? &report.grid.ambient : nullptr,
+                        grid ? &report.grid.directed : nullptr);
     char line[512];
-    std::snprintf(line, sizeof line, "  %-16s %12s %9s %8s %8s %8s %8s %8s\n", "", "samples", "mean", "RMSE",
-                  "PSNR dB", "max", "p99", ">thresh");
-    text += line;
-    text += figureRow("lightmaps", report.lightmap);
-    text += figureRow("vertex colours", report.vertex);
-    if (report.grid.comparable) {
-        text += figureRow("grid ambient", report.grid.ambient);
-        text += figureRow("grid directed", report.grid.directed);
+    if (grid) {
         std::snprintf(
             line, sizeof line,
             "  grid direction   %12llu cells lit in both: mean %.2f deg, p99 %.2f deg, max %.2f deg\n",
