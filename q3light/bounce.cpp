@@ -21,8 +21,6 @@ namespace q3l {
 
 namespace {
 
-// Farther than any two points of a map (coordinates are bounded by ±65536 and a little).
-constexpr float kFar = 4.0e5f;
 // Rays per work item: a patch holding much of the power shoots many rays, split for the threads.
 constexpr uint32_t kRaysPerTask = 512;
 // Fixed-point power landing on a patch: integer sums are the same in any order, hence for any thread
@@ -49,13 +47,13 @@ int shootRay(const PatchSet& patches, const RayTracer& tracer, size_t patch,
         patches.samplePoint(patch, stream.position(index), sampling::hashCombine(streamSeed, index));
     const glm::vec3 dir = sampling::cosineDirection(sample.normal, stream.direction(index));
     glm::vec3 origin = patches.rayOrigin(patch, sample);
-    RayHit hit = tracer.intersect(origin, dir, kFar);
+    RayHit hit = tracer.intersect(origin, dir, RayTracer::kBeyondMapDistance);
     int target = patches.locate(origin, dir, hit);
     if (target < 0 && hit.hit && !hit.sky) {
         // Landed on something without a patch facing it: a ray that slipped through a face it started in
         // the plane of, at the surface's edge. Try once more from a little inside.
         origin = patches.rayOrigin(patch, patches.pulledInside(patch, sample));
-        hit = tracer.intersect(origin, dir, kFar);
+        hit = tracer.intersect(origin, dir, RayTracer::kBeyondMapDistance);
         target = patches.locate(origin, dir, hit);
     }
     return target;
@@ -121,7 +119,8 @@ uint64_t BounceSolution::pointSeed(const glm::vec3& point, const glm::vec3& norm
 }
 
 glm::vec3 BounceSolution::radiosityAlong(const glm::vec3& origin, const glm::vec3& dir) const {
-    const int patch = patches_.locate(origin, dir, tracer_->intersect(origin, dir, kFar));
+    const int patch =
+        patches_.locate(origin, dir, tracer_->intersect(origin, dir, RayTracer::kBeyondMapDistance));
     return patch >= 0 ? radiosity_[size_t(patch)] : glm::vec3(0.0f);
 }
 

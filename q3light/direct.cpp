@@ -233,7 +233,7 @@ template <typename Sink> class ShadowBatch {
     }
     // Toward the sky (a batch made with RayTarget::Sky).
     void addToSky(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
-        push({origin + dir * inhibit_, dir, RayTracer::kSkyDistance}, pending);
+        push({origin + dir * inhibit_, dir, RayTracer::kBeyondMapDistance}, pending);
     }
     void flush() {
         if (count_ == 0) return;
@@ -456,7 +456,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
             if (!seesSky(clusters[k])) continue;
             ++stats.shadowRays;
             glm::vec3 origin = points[k];
-            float distance = RayTracer::kSkyDistance;
+            float distance = RayTracer::kBeyondMapDistance;
             if (!applyShadowStart(start, origin, sun.direction, distance)) continue;
             sky.addToSky(origin, sun.direction, {k, sun.color * sun.intensity, sun.direction, Source::Sun});
         }

@@ -279,7 +279,7 @@ RayHit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& dir, float
 
 glm::vec3 RayTracer::skyTransmission(const glm::vec3& origin, const glm::vec3& dir) const {
     // One lane of the packet form, so that a ray alone and in a packet meet the same rule.
-    const ShadowRay ray{origin, dir, kSkyDistance};
+    const ShadowRay ray{origin, dir, kBeyondMapDistance};
     glm::vec3 out;
     skyTransmission(&ray, 1, &out);
     return out;
@@ -296,7 +296,8 @@ void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out
     // opaque lies before it: an occlusion query, which stops at the first blocker it meets.
     RTCRayHit16 toSky;
     for (int i = 0; i < kPacketSize; ++i) {
-        setLane(toSky.ray, i, {rays[i < count ? i : 0].origin, rays[i < count ? i : 0].dir, kSkyDistance});
+        setLane(toSky.ray, i,
+                {rays[i < count ? i : 0].origin, rays[i < count ? i : 0].dir, kBeyondMapDistance});
         toSky.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
         toSky.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
     }
@@ -311,7 +312,7 @@ void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out
         const bool reachesSky = toSky.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
         if (i < count && s.hasSky && !reachesSky) valid[i] = 0;
         const ShadowRay& r = rays[i < count ? i : 0];
-        segment[i] = {r.origin, r.dir, reachesSky ? toSky.ray.tfar[i] : kSkyDistance};
+        segment[i] = {r.origin, r.dir, reachesSky ? toSky.ray.tfar[i] : kBeyondMapDistance};
         out[i < count ? i : 0] = glm::vec3(0.0f);
     }
     // The same rays (origins, directions, start offsets: lane by lane from the first packet), up to the sky.

@@ -49,8 +49,9 @@ class RayTracer {
     glm::vec3 skyTransmission(const glm::vec3& origin, const glm::vec3& dir) const;
     // The same for up to kPacketSize rays at once (their `distance` is ignored), as one Embree packet.
     void skyTransmission(const ShadowRay* rays, int count, glm::vec3* out) const;
-    // Far enough to leave any map (coordinates are bounded by ±65536 and a little).
-    static constexpr float kSkyDistance = 4.0e5f;
+    // Farther than any two points of a map (coordinates are bounded by ±65536 and a little): a ray this long
+    // leaves the map from anywhere (sky rays, bounce rays).
+    static constexpr float kBeyondMapDistance = 4.0e5f;
     // Nearest blocker (opaque or sky) along the ray, up to `distance`.
     RayHit intersect(const glm::vec3& origin, const glm::vec3& dir, float distance) const;
 

@@ -65,8 +65,8 @@ class PointDifference {
         }
     }
     float operator()(const MeshVertex& point) const {
-        const glm::vec3 oldColour = oldSampler_ ? oldSampler_->sample(point.oldLightmap) : point.oldColor;
-        const glm::vec3 newColour = newSampler_ ? newSampler_->sample(point.newLightmap) : point.newColor;
+        const glm::vec3 oldColour = oldSampler_ ? oldSampler_->sample(point.oldLightmap) : point.oldColour;
+        const glm::vec3 newColour = newSampler_ ? newSampler_->sample(point.newLightmap) : point.newColour;
         const glm::vec3 magnitude = glm::abs(newColour - oldColour);
         return std::max({magnitude.x, magnitude.y, magnitude.z});
     }

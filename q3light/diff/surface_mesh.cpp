@@ -15,8 +15,8 @@ MeshVertex meshVertex(const bsp::DrawVert& oldVert, const bsp::DrawVert& newVert
     vertex.position = {oldVert.xyz[0], oldVert.xyz[1], oldVert.xyz[2]};
     vertex.oldLightmap = {oldVert.lightmap[0], oldVert.lightmap[1]};
     vertex.newLightmap = {newVert.lightmap[0], newVert.lightmap[1]};
-    vertex.oldColor = {oldVert.color[0], oldVert.color[1], oldVert.color[2]};
-    vertex.newColor = {newVert.color[0], newVert.color[1], newVert.color[2]};
+    vertex.oldColour = {oldVert.color[0], oldVert.color[1], oldVert.color[2]};
+    vertex.newColour = {newVert.color[0], newVert.color[1], newVert.color[2]};
     return vertex;
 }
 
@@ -71,8 +71,8 @@ SurfaceMesh patchMesh(const std::vector<MeshVertex>& controls, int width, int he
                     point.position += weight * control.position;
                     point.oldLightmap += weight * control.oldLightmap;
                     point.newLightmap += weight * control.newLightmap;
-                    point.oldColor += weight * control.oldColor;
-                    point.newColor += weight * control.newColor;
+                    point.oldColour += weight * control.oldColour;
+                    point.newColour += weight * control.newColour;
                 }
             }
             mesh.vertices.push_back(point);
@@ -218,8 +218,8 @@ MeshVertex interpolate(const MeshVertex& a, const MeshVertex& b, const MeshVerte
     result.position = a.position * r + b.position * s + c.position * t;
     result.oldLightmap = a.oldLightmap * r + b.oldLightmap * s + c.oldLightmap * t;
     result.newLightmap = a.newLightmap * r + b.newLightmap * s + c.newLightmap * t;
-    result.oldColor = a.oldColor * r + b.oldColor * s + c.oldColor * t;
-    result.newColor = a.newColor * r + b.newColor * s + c.newColor * t;
+    result.oldColour = a.oldColour * r + b.oldColour * s + c.oldColour * t;
+    result.newColour = a.newColour * r + b.newColour * s + c.newColour * t;
     return result;
 }
 

@@ -26,8 +26,8 @@ struct MeshVertex {
     glm::vec3 position{};    // map units (the old file's; the geometry check bounds the difference)
     glm::vec2 oldLightmap{}; // page coordinates, 0..1, in the old file
     glm::vec2 newLightmap{}; // likewise in the new file
-    glm::vec3 oldColor{};    // vertex colour RGB, 0..255, old file
-    glm::vec3 newColor{};    // likewise, new file
+    glm::vec3 oldColour{};   // vertex colour RGB, 0..255, old file
+    glm::vec3 newColour{};   // likewise, new file
 };
 
 struct SurfaceMesh {

@@ -45,11 +45,11 @@ int run(const std::string& command, std::string* output = nullptr);
 
 namespace q3test {
 
+// Lightmap page `page` at (s, t) in 0..1, bilinear as the engine filters it (0–255 per channel).
+glm::vec3 samplePage(const bsp::Bsp& bsp, int page, float s, float t);
 // The lightmap value (0–255 per channel, bilinear) at a world point on a lightmapped planar or soup
 // surface whose normal is within 1° of `normal` and whose plane passes within 0.5 units of the point.
 // nullopt when no such surface covers the point.
-// Lightmap page `page` at (s, t) in 0..1, bilinear as the engine filters it (0–255 per channel).
-glm::vec3 samplePage(const bsp::Bsp& bsp, int page, float s, float t);
 std::optional<glm::vec3> lightmapAt(const bsp::Bsp& bsp, const glm::vec3& point, const glm::vec3& normal);
 
 // The light a lightmapped surface shows at points over it, bilinear as the engine filters its page
