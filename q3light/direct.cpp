@@ -1,5 +1,6 @@
 #include "q3light/direct.h"
 
+#include "bsp/vec_math.h"
 #include "q3light/progress.h"
 
 #include <algorithm>
@@ -145,6 +146,18 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
         const glm::vec3 d = glm::max(glm::max(mins - p, p - maxs), glm::vec3(0.0f));
         return glm::length(d);
     };
+    // A light whose envelope does not reach the box, or whose cluster sees none of the box's (counted).
+    auto outOfReach = [&](const glm::vec3& origin, float envelope, int cluster) {
+        if (boxDistance(origin) > envelope) {
+            ++stats.culledByEnvelope;
+            return true;
+        }
+        if (!seenFrom(cluster)) {
+            ++stats.culledByPvs;
+            return true;
+        }
+        return false;
+    };
     LightCandidates c;
     for (uint32_t i = 0; i < lights_.points.size(); ++i) {
         const PointLight& l = lights_.points[i];
@@ -152,15 +165,7 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
             ++stats.culledByPlane;
             continue;
         }
-        if (boxDistance(l.origin) > l.envelope) {
-            ++stats.culledByEnvelope;
-            continue;
-        }
-        if (!seenFrom(l.cluster)) {
-            ++stats.culledByPvs;
-            continue;
-        }
-        c.points.push_back(i);
+        if (!outOfReach(l.origin, l.envelope, l.cluster)) c.points.push_back(i);
     }
     for (uint32_t i = 0; i < lights_.areas.size(); ++i) {
         const AreaLight& l = lights_.areas[i];
@@ -171,15 +176,7 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
             ++stats.culledByPlane;
             continue;
         }
-        if (boxDistance(l.origin) > l.envelope) {
-            ++stats.culledByEnvelope;
-            continue;
-        }
-        if (!seenFrom(l.cluster)) {
-            ++stats.culledByPvs;
-            continue;
-        }
-        c.areas.push_back(i);
+        if (!outOfReach(l.origin, l.envelope, l.cluster)) c.areas.push_back(i);
     }
     bool skyInView = clusters.empty();
     for (int cluster : clusters)
@@ -199,8 +196,6 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
 }
 
 namespace {
-
-constexpr float kPi = 3.14159265f;
 
 // Shadow rays waiting for a packet. When traced, each ray's transmission goes to sink(pending, t).
 // Rays arrive light by light over neighbouring points, so a packet is coherent.
@@ -238,7 +233,7 @@ template <typename Sink> class ShadowBatch {
     }
     // Toward the sky (a batch made with RayTarget::Sky).
     void addToSky(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
-        push({origin + dir * inhibit_, dir, RayTracer::kSkyDistance}, pending);
+        push({origin + dir * inhibit_, dir, RayTracer::kBeyondMapDistance}, pending);
     }
     void flush() {
         if (count_ == 0) return;
@@ -461,7 +456,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
             if (!seesSky(clusters[k])) continue;
             ++stats.shadowRays;
             glm::vec3 origin = points[k];
-            float distance = RayTracer::kSkyDistance;
+            float distance = RayTracer::kBeyondMapDistance;
             if (!applyShadowStart(start, origin, sun.direction, distance)) continue;
             sky.addToSky(origin, sun.direction, {k, sun.color * sun.intensity, sun.direction, Source::Sun});
         }
@@ -554,7 +549,7 @@ glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3
     // F ≤ A / (π (d − r)²) for a polygon within r of its centroid at distance d: spares the exact sum
     // where even that is under the cut-off; no result changes.
     if (const float far = glm::length(light.centroid - pushed) - light.radius; far > 1.0f) {
-        if (light.value * light.area / (kPi * far * far) <= lights_.areaCutoff) {
+        if (light.value * light.area / (bsp::kPi * far * far) <= lights_.areaCutoff) {
             ++stats.culledByEnvelope;
             return glm::vec3(0.0f);
         }

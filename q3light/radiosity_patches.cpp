@@ -10,16 +10,14 @@
 #include <glm/geometric.hpp>
 #include <tbb/parallel_for.h>
 
+#include "bsp/vec_math.h"
 #include "q3light/direct.h"
-#include "q3light/radiosity_sampling.h"
+#include "q3light/hash_grid.h"
+#include "q3light/sampling.h"
 
 namespace q3l {
 
 namespace {
-
-glm::vec3 vec3Of(const float* v) {
-    return {v[0], v[1], v[2]};
-}
 
 float cross2(glm::vec2 a, glm::vec2 b) {
     return a.x * b.y - a.y * b.x;
@@ -69,20 +67,6 @@ Polygon2 clipToRectangle(Polygon2 polygon, float x0, float x1, float y0, float y
     polygon = clipPolygon(polygon, 0, x1, -1.0f);
     polygon = clipPolygon(polygon, 1, y0, 1.0f);
     return clipPolygon(polygon, 1, y1, -1.0f);
-}
-
-// Cell coordinates of the locator's hash, clamped so that any coordinate packs into 21 bits.
-int64_t cellCoordinate(float x, float cellSize) {
-    const float c = std::floor(x / cellSize);
-    constexpr float kLimit = float((1 << 20) - 1);
-    if (!(c > -kLimit)) return -int64_t(kLimit);
-    if (!(c < kLimit)) return int64_t(kLimit);
-    return int64_t(c);
-}
-
-uint64_t cellKey(int64_t x, int64_t y, int64_t z) {
-    constexpr int64_t kBias = 1 << 20;
-    return (uint64_t(x + kBias) << 42) | (uint64_t(y + kBias) << 21) | uint64_t(z + kBias);
 }
 
 // Luxel states for buried-luxel handling.
@@ -158,8 +142,8 @@ void buildProjected(GridBuild& build, const bsp::Bsp& bsp, const LuxelGrid& grid
     };
     for (const auto& t : triangles) {
         if (std::min({t[0], t[1], t[2]}) < 0 || std::max({t[0], t[1], t[2]}) >= surface.numVerts) continue;
-        const glm::vec3 A = vec3Of(vertices[t[0]].xyz), B = vec3Of(vertices[t[1]].xyz),
-                        C = vec3Of(vertices[t[2]].xyz);
+        const glm::vec3 A = bsp::toVec3(vertices[t[0]].xyz), B = bsp::toVec3(vertices[t[1]].xyz),
+                        C = bsp::toVec3(vertices[t[2]].xyz);
         const glm::vec2 a = grid.vertexLuxel[size_t(t[0])], b = grid.vertexLuxel[size_t(t[1])],
                         c = grid.vertexLuxel[size_t(t[2])];
         const float area2 = cross2(b - a, c - a);
@@ -169,8 +153,9 @@ void buildProjected(GridBuild& build, const bsp::Bsp& bsp, const LuxelGrid& grid
         if (!(std::abs(area2) > 1e-9f) || !(length3 > 1e-9f) || !std::isfinite(length3)) continue;
         glm::vec3 normal = planar ? grid.planeNormal : -cross3 / length3; // BSP front faces wind clockwise
         if (!planar) {
-            const glm::vec3 reference =
-                vec3Of(vertices[t[0]].normal) + vec3Of(vertices[t[1]].normal) + vec3Of(vertices[t[2]].normal);
+            const glm::vec3 reference = bsp::toVec3(vertices[t[0]].normal) +
+                                        bsp::toVec3(vertices[t[1]].normal) +
+                                        bsp::toVec3(vertices[t[2]].normal);
             if (glm::dot(normal, reference) < 0.0f) normal = -normal;
         }
         const float toWorld = length3 / std::abs(area2); // 3D area per projected area
@@ -247,20 +232,27 @@ void buildCurved(GridBuild& build, const LuxelGrid& grid) {
         }
 }
 
-void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int gridIndex, bool receives) {
-    GridBlocks& blocks = build.blocks;
+// Each block's visible area: all of it, or where some luxel is buried, the fraction of probe points
+// that are not buried (a floor running under a block, a ceiling over a slot).
+struct BlockVisibility {
+    std::vector<double> visible;                  // map units²
+    std::vector<uint8_t> partlyBuried, nearSolid; // per block
+    double largest = 0.0;                         // the largest visible area
+};
+
+BlockVisibility blockVisibility(const GridBuild& build, const Scene& scene, const LuxelGrid& grid,
+                                int gridIndex) {
+    const GridBlocks& blocks = build.blocks;
     const size_t blockCount = size_t(blocks.blocksX) * size_t(blocks.blocksY);
-    blocks.patchOfBlock.assign(blockCount, -1);
     auto luxelRange = [&](size_t block) {
         const int bx = int(block % size_t(blocks.blocksX)), by = int(block / size_t(blocks.blocksX));
         return std::array<int, 4>{blocks.startX[size_t(bx)], blocks.startX[size_t(bx) + 1],
                                   blocks.startY[size_t(by)], blocks.startY[size_t(by) + 1]};
     };
-    // Each block's visible area: all of it, or where some luxel is buried, the fraction of probe points
-    // that are not buried (a floor running under a block, a ceiling over a slot).
-    std::vector<double> visible(blockCount, 0.0);
-    std::vector<uint8_t> partlyBuried(blockCount, 0), nearSolid(blockCount, 0);
-    double largest = 0.0;
+    BlockVisibility out;
+    out.visible.assign(blockCount, 0.0);
+    out.partlyBuried.assign(blockCount, 0);
+    out.nearSolid.assign(blockCount, 0);
     for (size_t b = 0; b < blockCount; ++b) {
         const std::vector<PatchPiece>& list = build.piecesOfBlock[b];
         double area = 0.0;
@@ -272,7 +264,7 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
         for (int j = y0; j < y1; ++j)
             for (int i = x0; i < x1; ++i) {
                 const uint8_t state = build.state[grid.index(i, j)];
-                nearSolid[b] = nearSolid[b] || state != kLuxelFree;
+                out.nearSolid[b] = out.nearSolid[b] || state != kLuxelFree;
                 anyBuried = anyBuried || state == kLuxelBuried;
             }
         double fraction = 1.0;
@@ -291,13 +283,20 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
                 free += pointBuried(scene, point, list[k].normal) ? 0 : 1;
             }
             fraction = double(free) / kVisibilityProbes;
-            partlyBuried[b] = free < kVisibilityProbes;
+            out.partlyBuried[b] = free < kVisibilityProbes;
         }
-        visible[b] = area * fraction;
-        largest = std::max(largest, visible[b]);
+        out.visible[b] = area * fraction;
+        out.largest = std::max(out.largest, out.visible[b]);
     }
-    // A block holding under a quarter of the grid's largest (a sliver at the surface's edge, a corner
-    // under a brush) joins its largest neighbour: tiny patches would catch a few rays each, and speckle.
+    return out;
+}
+
+// A block holding under a quarter of the grid's largest (a sliver at the surface's edge, a corner
+// under a brush) joins its largest neighbour: tiny patches would catch a few rays each, and speckle.
+// The blocks of each patch, listed at the block that owns them (empty for the others).
+std::vector<std::vector<uint32_t>> mergeSmallBlocks(const GridBlocks& blocks,
+                                                    const std::vector<double>& visible, double largest) {
+    const size_t blockCount = visible.size();
     std::vector<size_t> owner(blockCount);
     for (size_t b = 0; b < blockCount; ++b) {
         owner[b] = b;
@@ -322,7 +321,14 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
     std::vector<std::vector<uint32_t>> members(blockCount);
     for (size_t b = 0; b < blockCount; ++b)
         if (visible[b] > 0.0) members[root(b)].push_back(uint32_t(b));
+    return members;
+}
 
+// The patches of one grid from its blocks' pieces, `members[b]` the blocks of the patch owned by b.
+void appendPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int gridIndex, bool receives,
+                   const BlockVisibility& visibility, const std::vector<std::vector<uint32_t>>& members) {
+    GridBlocks& blocks = build.blocks;
+    const size_t blockCount = members.size();
     size_t pieceCount = 0, patchCount = 0;
     for (size_t b = 0; b < blockCount; ++b) {
         patchCount += members[b].empty() ? 0 : 1;
@@ -348,9 +354,9 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
         const size_t firstPiece = build.cdf.size();
         glm::vec3 firstNormal(0.0f);
         for (uint32_t m : members[b]) {
-            patch.partlyBuried = patch.partlyBuried || partlyBuried[m];
-            patch.nearSolid = patch.nearSolid || nearSolid[m];
-            area += visible[m];
+            patch.partlyBuried = patch.partlyBuried || visibility.partlyBuried[m];
+            patch.nearSolid = patch.nearSolid || visibility.nearSolid[m];
+            area += visibility.visible[m];
             const std::vector<PatchPiece>& list = build.piecesOfBlock[m];
             for (size_t k = 0; k < list.size(); ++k) {
                 pieces += list[k].area;
@@ -379,6 +385,16 @@ void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int
         patch.receives = receives;
         build.patches.push_back(patch);
     }
+}
+
+// The grid's patches: its blocks' visible areas, the small ones merged into neighbours, then the patches.
+void addPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, int gridIndex, bool receives) {
+    GridBlocks& blocks = build.blocks;
+    blocks.patchOfBlock.assign(size_t(blocks.blocksX) * size_t(blocks.blocksY), -1);
+    const BlockVisibility visibility = blockVisibility(build, scene, grid, gridIndex);
+    const std::vector<std::vector<uint32_t>> members =
+        mergeSmallBlocks(blocks, visibility.visible, visibility.largest);
+    appendPatches(build, scene, grid, gridIndex, receives, visibility, members);
     build.piecesOfBlock = {};
 }
 
@@ -542,44 +558,44 @@ void PatchSet::buildLocator() {
         }
     });
 
+    // The surface type of a grid the locator covers (one with patches), -1 for the others.
+    auto locatedType = [&](size_t g) {
+        const LuxelGrid& grid = layout_->grids[g];
+        if (grid.surface < 0 || blocks_[g].empty()) return -1;
+        return int(bsp.surfaces[size_t(grid.surface)].surfaceType);
+    };
     float curvedSpacing = 8.0f;
     for (size_t g = 0; g < layout_->grids.size(); ++g) {
+        if (locatedType(g) != bsp::SurfacePatch) continue;
         const LuxelGrid& grid = layout_->grids[g];
-        const GridBlocks& blocks = blocks_[g];
-        if (grid.surface < 0 || blocks.empty()) continue;
-        const bsp::Surface& surface = bsp.surfaces[size_t(grid.surface)];
-        if (surface.surfaceType == bsp::SurfacePatch) {
-            for (int j = 0; j < grid.height; ++j)
-                for (int i = 0; i < grid.width; ++i) {
-                    const glm::vec3 p = grid.position[grid.index(i, j)];
-                    if (i + 1 < grid.width)
-                        curvedSpacing =
-                            std::max(curvedSpacing, glm::length(grid.position[grid.index(i + 1, j)] - p));
-                    if (j + 1 < grid.height)
-                        curvedSpacing =
-                            std::max(curvedSpacing, glm::length(grid.position[grid.index(i, j + 1)] - p));
-                }
-        }
+        for (int j = 0; j < grid.height; ++j)
+            for (int i = 0; i < grid.width; ++i) {
+                const glm::vec3 p = grid.position[grid.index(i, j)];
+                if (i + 1 < grid.width)
+                    curvedSpacing =
+                        std::max(curvedSpacing, glm::length(grid.position[grid.index(i + 1, j)] - p));
+                if (j + 1 < grid.height)
+                    curvedSpacing =
+                        std::max(curvedSpacing, glm::length(grid.position[grid.index(i, j + 1)] - p));
+            }
     }
     curvedCellSize_ = std::min(curvedSpacing, 1024.0f);
 
     for (size_t g = 0; g < layout_->grids.size(); ++g) {
         const LuxelGrid& grid = layout_->grids[g];
         const GridBlocks& blocks = blocks_[g];
-        if (grid.surface < 0 || blocks.empty()) continue;
-        const bsp::Surface& surface = bsp.surfaces[size_t(grid.surface)];
-        if (surface.surfaceType == bsp::SurfacePatch) {
+        const int type = locatedType(g);
+        if (type == bsp::SurfacePatch) {
             // Rays land on patch meshes only where they occlude (-patchshadows).
             curvedReceivers_ = curvedReceivers_ || patches_[size_t(blocks.nearestPatch[0])].receives;
             for (int j = 0; j < grid.height; ++j)
                 for (int i = 0; i < grid.width; ++i) {
                     const glm::vec3 p = grid.position[grid.index(i, j)];
-                    curvedCells_[cellKey(cellCoordinate(p.x, curvedCellSize_),
-                                         cellCoordinate(p.y, curvedCellSize_),
-                                         cellCoordinate(p.z, curvedCellSize_))]
+                    curvedCells_[gridCellKey(gridCell(p.x, curvedCellSize_), gridCell(p.y, curvedCellSize_),
+                                             gridCell(p.z, curvedCellSize_))]
                         .push_back({uint32_t(g), uint32_t(grid.index(i, j))});
                 }
-        } else if (surface.surfaceType == bsp::SurfacePlanar) {
+        } else if (type == bsp::SurfacePlanar) {
             glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
             for (int32_t p : blocks.patchOfBlock) {
                 if (p < 0) continue;
@@ -607,9 +623,9 @@ void PatchSet::buildLocator() {
             const glm::vec3 margin(planeTolerance(glm::max(glm::abs(lo), glm::abs(hi))) + 1.0f);
             lo -= margin;
             hi += margin;
-            const int64_t x0 = cellCoordinate(lo.x, cellSize_), x1 = cellCoordinate(hi.x, cellSize_);
-            const int64_t y0 = cellCoordinate(lo.y, cellSize_), y1 = cellCoordinate(hi.y, cellSize_);
-            const int64_t z0 = cellCoordinate(lo.z, cellSize_), z1 = cellCoordinate(hi.z, cellSize_);
+            const int64_t x0 = gridCell(lo.x, cellSize_), x1 = gridCell(hi.x, cellSize_);
+            const int64_t y0 = gridCell(lo.y, cellSize_), y1 = gridCell(hi.y, cellSize_);
+            const int64_t z0 = gridCell(lo.z, cellSize_), z1 = gridCell(hi.z, cellSize_);
             planarRecords_.back().cellLo[0] = int32_t(x0);
             planarRecords_.back().cellLo[1] = int32_t(y0);
             planarRecords_.back().cellLo[2] = int32_t(z0);
@@ -619,7 +635,7 @@ void PatchSet::buildLocator() {
             for (int64_t z = z0; z <= z1; ++z)
                 for (int64_t y = y0; y <= y1; ++y)
                     for (int64_t x = x0; x <= x1; ++x)
-                        planarCells_[cellKey(x, y, z)].push_back(recordIndex);
+                        planarCells_[gridCellKey(x, y, z)].push_back(recordIndex);
         }
     }
     buildTriangleRecords();
@@ -635,9 +651,9 @@ void PatchSet::buildTriangleRecords() {
                         c = mesh.positions[mesh.indices[3 * t + 2]];
         // A hit point lies on the triangle up to float rounding: its bounds and a unit more.
         const glm::vec3 lo = glm::min(a, glm::min(b, c)) - 1.0f, hi = glm::max(a, glm::max(b, c)) + 1.0f;
-        const int64_t x0 = cellCoordinate(lo.x, cellSize_), x1 = cellCoordinate(hi.x, cellSize_);
-        const int64_t y0 = cellCoordinate(lo.y, cellSize_), y1 = cellCoordinate(hi.y, cellSize_);
-        const int64_t z0 = cellCoordinate(lo.z, cellSize_), z1 = cellCoordinate(hi.z, cellSize_);
+        const int64_t x0 = gridCell(lo.x, cellSize_), x1 = gridCell(hi.x, cellSize_);
+        const int64_t y0 = gridCell(lo.y, cellSize_), y1 = gridCell(hi.y, cellSize_);
+        const int64_t z0 = gridCell(lo.z, cellSize_), z1 = gridCell(hi.z, cellSize_);
         const glm::vec3 cross = glm::cross(b - a, c - a);
         const float length = glm::length(cross);
         const glm::vec3 normal = length > 0.0f ? cross / length : glm::vec3(0.0f);
@@ -646,7 +662,7 @@ void PatchSet::buildTriangleRecords() {
         for (int64_t z = z0; z <= z1; ++z)
             for (int64_t y = y0; y <= y1; ++y)
                 for (int64_t x = x0; x <= x1; ++x) {
-                    const auto it = planarCells_.find(cellKey(x, y, z));
+                    const auto it = planarCells_.find(gridCellKey(x, y, z));
                     if (it == planarCells_.end()) continue;
                     for (uint32_t r : it->second) {
                         const PlanarRecord& record = planarRecords_[r];
@@ -760,8 +776,8 @@ int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const
                              uint32_t triangle) const {
     if (size_t(triangle) + 1 >= triangleRecordStart_.size()) return -1;
     // The records registered in the point's cell, of those the triangle can match.
-    const int64_t cell[3] = {cellCoordinate(point.x, cellSize_), cellCoordinate(point.y, cellSize_),
-                             cellCoordinate(point.z, cellSize_)};
+    const int64_t cell[3] = {gridCell(point.x, cellSize_), gridCell(point.y, cellSize_),
+                             gridCell(point.z, cellSize_)};
     const float tolerance = planeTolerance(point);
     int best = -1;
     bool bestMapped = false;
@@ -802,15 +818,14 @@ int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const
 
 int PatchSet::locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const {
     if (curvedCells_.empty()) return -1;
-    const int64_t cx = cellCoordinate(point.x, curvedCellSize_),
-                  cy = cellCoordinate(point.y, curvedCellSize_),
-                  cz = cellCoordinate(point.z, curvedCellSize_);
+    const int64_t cx = gridCell(point.x, curvedCellSize_), cy = gridCell(point.y, curvedCellSize_),
+                  cz = gridCell(point.z, curvedCellSize_);
     float bestDistance2 = curvedCellSize_ * curvedCellSize_;
     int bestGrid = -1, bestLuxel = -1;
     for (int64_t z = cz - 1; z <= cz + 1; ++z)
         for (int64_t y = cy - 1; y <= cy + 1; ++y)
             for (int64_t x = cx - 1; x <= cx + 1; ++x) {
-                const auto it = curvedCells_.find(cellKey(x, y, z));
+                const auto it = curvedCells_.find(gridCellKey(x, y, z));
                 if (it == curvedCells_.end()) continue;
                 for (const auto& [g, luxel] : it->second) {
                     if (onlyGrid >= 0 && int(g) != onlyGrid) continue;
