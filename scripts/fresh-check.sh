@@ -94,6 +94,12 @@ report() {
       echo
       printf '%s\n' "$parts" | sed 's/^/- /'
     fi
+    if [ -n "${spans:-}" ]; then
+      echo
+      echo "The compiles alone (ninja's log: first start to last end; the setup step's rest is apt and CMake):"
+      echo
+      printf '%s\n' "$spans" | sed 's/^/- /'
+    fi
   } >"$top/docs/fresh-check.md"
   echo "fresh-check: $result; docs/fresh-check.md written, full log in $log"
 }
@@ -130,5 +136,10 @@ rc=0
 step tests in_root scripts/test.sh || rc=$?
 tests_line=$(grep -E 'tests passed|tests failed' "$log" | tr '\n' ';' | sed 's/;$//; s/;/; /g')
 parts=$(grep -E '^(test|sanitize)\.sh: ' "$log")
+spans=$(for b in build build-asan; do
+  f=$root/root/q3light/$b/.ninja_log
+  [ -f "$f" ] && awk -F'\t' -v b="$b" 'NR > 1 { if ($2 > end) end = $2; cpu += $2 - $1 }
+    END { printf "%s/: %.0f s, %.0f s of compile and link jobs\n", b, end / 1000, cpu / 1000 }' "$f"
+done)
 report "$([ $rc -eq 0 ] && echo passed || echo failed)"
 exit $rc

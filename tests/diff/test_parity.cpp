@@ -78,6 +78,9 @@ std::vector<ParityCase> cases() {
                   .lightmapMean = 4.0,
                   .vertexMean = 4.2,
                   .noiseAbove = 1.5})},
+        {"oacmpdm8", "deluxe", present({.vertexPsnr = 23.0, .extraSurfaces = 12})},
+        {"oacmpdm8", "dirty", present({.lightmapPsnr = 31.1, .vertexPsnr = 23.5, .extraSurfaces = 23})},
+        {"oacmpdm8", "super", present({.vertexPsnr = 29.7, .extraSurfaces = 16})},
         {"oacmpctf1", "fast", present({.lightmapPsnr = 32.0, .vertexPsnr = 26.2, .extraSurfaces = 4})},
     };
 }
