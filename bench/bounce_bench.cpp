@@ -100,9 +100,9 @@ Map loadMap(const std::string& name, const fs::path& work, int bounces) {
 std::vector<float> flatten(const q3l::LightmapLayout& layout, const q3l::LuxelLight& light) {
     std::vector<float> out;
     for (size_t g = 0; g < layout.grids.size(); ++g)
-        for (size_t k = 0; k < light.grids[g].size(); ++k)
+        for (size_t k = 0; k < light.perGrid[g].size(); ++k)
             if (layout.grids[g].mapped[k])
-                out.insert(out.end(), {light.grids[g][k].x, light.grids[g][k].y, light.grids[g][k].z});
+                out.insert(out.end(), {light.perGrid[g][k].x, light.perGrid[g][k].y, light.perGrid[g][k].z});
     return out;
 }
 
@@ -147,7 +147,7 @@ std::vector<double> luxelWeights(const Map& m) {
     const q3l::PatchSet patches(m.scene(), m.layout());
     std::vector<double> out;
     for (size_t g = 0; g < m.layout().grids.size(); ++g)
-        for (size_t k = 0; k < m.direct().grids[g].size(); ++k)
+        for (size_t k = 0; k < m.direct().perGrid[g].size(); ++k)
             if (m.layout().grids[g].mapped[k]) {
                 const double w = patches.luxelBuried(g, k) ? 0.0 : double(patches.luxelArea(g)[k]);
                 out.insert(out.end(), {w, w, w});

@@ -313,7 +313,7 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), receivers,
             nearSolid, buried);
     }
-    if (luxels.grids.size() != layout.grids.size())
+    if (luxels.perGrid.size() != layout.grids.size())
         throw std::invalid_argument("bounce: the luxel light does not match the lightmap layout");
 
     const std::vector<glm::vec3> reflectance = patchReflectance(scene, patches, settings);
@@ -321,7 +321,7 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
     // The direct light E of every patch, kept in `radiosity` until the end; `unshot` starts as E.
     std::vector<glm::vec3>& radiosity = solution.radiosity_;
     for (size_t p = 0; p < count; ++p)
-        radiosity[p] = patches.meanOverPatch(p, luxels.grids[size_t(patches[p].grid)]);
+        radiosity[p] = patches.meanOverPatch(p, luxels.perGrid[size_t(patches[p].grid)]);
     std::vector<glm::vec3> unshot = radiosity;
     std::vector<glm::vec3>& indirect = solution.indirect_;
     shootBounces(patches, tracer, reflectance, collects, settings, unshot, indirect, stats);
@@ -386,7 +386,7 @@ void addIndirectToLuxels(const BounceSolution& solution, const Scene& scene, con
     std::vector<uint64_t> luxelGatherRays(layout.grids.size(), 0);
     tbb::parallel_for(size_t(0), layout.grids.size(), [&](size_t g) {
         const LuxelGrid& grid = layout.grids[g];
-        std::vector<glm::vec3>& light = luxels.grids[g];
+        std::vector<glm::vec3>& light = luxels.perGrid[g];
         if (light.size() != size_t(grid.width) * size_t(grid.height)) return;
         const GridBlocks& blocks = patches.blocks(g);
         const bool anyPatch = !blocks.empty();

@@ -857,17 +857,18 @@ std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid
 LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& layout,
                        const LuxelSettings& settings, LightmapDirectStats& stats) {
     LuxelLight out;
-    out.grids.resize(layout.grids.size());
-    std::vector<LightmapDirectStats> perGrid(layout.grids.size());
+    out.perGrid.resize(layout.grids.size());
+    std::vector<LightmapDirectStats> statsOfGrid(layout.grids.size());
     ProgressBar progress("direct light", layout.grids.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, layout.grids.size(), 1),
                       [&](const tbb::blocked_range<size_t>& r) {
                           for (size_t gi = r.begin(); gi != r.end(); ++gi) {
-                              out.grids[gi] = lightGrid(lighting, layout.grids[gi], settings, perGrid[gi]);
+                              out.perGrid[gi] =
+                                  lightGrid(lighting, layout.grids[gi], settings, statsOfGrid[gi]);
                               progress.advance();
                           }
                       });
-    for (const LightmapDirectStats& s : perGrid) {
+    for (const LightmapDirectStats& s : statsOfGrid) {
         stats.direct.add(s.direct);
         stats.luxels += s.luxels;
         stats.adaptiveLuxels += s.adaptiveLuxels;

@@ -172,9 +172,10 @@ class DirectLighting {
 std::vector<std::array<int32_t, 4>> skyLattice(const LuxelGrid& g, const std::vector<size_t>& luxels,
                                                size_t perLuxel, std::span<const SamplePoint> samples);
 
-// Per luxel light of every grid (same order as layout.grids), 0–255 linear units, direct light only.
+// Light per luxel, 0–255 linear units: perGrid[gi] holds the light of the luxels of layout.grids[gi]
+// (which holds their geometry). The direct pass fills it; bounce, dirt and seams change it in place.
 struct LuxelLight {
-    std::vector<std::vector<glm::vec3>> grids;
+    std::vector<std::vector<glm::vec3>> perGrid;
 };
 
 struct LightmapDirectStats {

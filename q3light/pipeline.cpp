@@ -39,7 +39,7 @@ void darkenAddedLight(const DirtMaps& dirt, const std::vector<std::vector<glm::v
                       LuxelLight& after) {
     for (size_t gi = 0; gi < dirt.grids.size(); ++gi)
         for (size_t k = 0; k < dirt.grids[gi].size(); ++k) {
-            glm::vec3& c = after.grids[gi][k];
+            glm::vec3& c = after.perGrid[gi][k];
             c = before[gi][k] + (c - before[gi][k]) * dirt.grids[gi][k];
         }
 }
@@ -92,7 +92,7 @@ SeamStats stitch(const Scene& scene, const RayTracer& tracer, LightingResult& re
         if (distance <= RayTracer::startOffset(a)) return true;
         return tracer.intersect(a, (b - a) / distance, distance).hit == false;
     };
-    return stitchSeams(result.layout, result.luxels.grids, connected);
+    return stitchSeams(result.layout, result.luxels.perGrid, connected);
 }
 
 // The original stays as foo.bsp.bak when it is overwritten (a hard link when possible, else a copy), made
@@ -198,13 +198,13 @@ DirectResult lightDirect(const DirectLighting& direct, const Scene& scene, const
     // Floodlight adds to the direct light; dirt then darkens both (and, in the bounce stage, what bounces).
     if (settings.floodlight)
         timed(out.phases, "floodlight",
-              [&] { addLuxelFloodlight(scene, tracer, layout, *settings.floodlight, out.luxels.grids); });
+              [&] { addLuxelFloodlight(scene, tracer, layout, *settings.floodlight, out.luxels.perGrid); });
     if (settings.dirt)
         timed(out.phases, "dirt", [&] {
             out.dirt = computeLuxelDirt(scene, tracer, layout, *settings.dirt);
             for (size_t gi = 0; gi < out.dirt.grids.size(); ++gi)
                 for (size_t k = 0; k < out.dirt.grids[gi].size(); ++k)
-                    out.luxels.grids[gi][k] *= out.dirt.grids[gi][k];
+                    out.luxels.perGrid[gi][k] *= out.dirt.grids[gi][k];
         });
     if (settings.deluxe)
         timed(out.phases, "deluxe",
@@ -218,7 +218,7 @@ std::optional<BounceSolution> lightBounce(const Scene& scene, const RayTracer& t
     if (settings.maxBounces <= 0) return std::nullopt;
     // Dirt applies to all light, bounced light too: what the bounce adds is darkened like the rest.
     std::vector<std::vector<glm::vec3>> beforeBounce;
-    if (!dirt.grids.empty()) beforeBounce = luxels.grids;
+    if (!dirt.grids.empty()) beforeBounce = luxels.perGrid;
     std::optional<BounceSolution> solution(solveBounce(scene, tracer, layout, luxels, settings, stats));
     if (!dirt.grids.empty()) darkenAddedLight(dirt, beforeBounce, luxels);
     return solution;

@@ -205,7 +205,7 @@ std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const 
         const LuxelGrid& g = layout.grids[gi];
         const bsp::Surface& s = bsp.surfaces[size_t(g.surface)];
         for (int k = 0; k < s.numVerts && size_t(k) < g.vertexLuxel.size(); ++k)
-            out[size_t(s.firstVert + k)] = luxelUnderVertex(g, luxels.grids[gi], g.vertexLuxel[size_t(k)]);
+            out[size_t(s.firstVert + k)] = luxelUnderVertex(g, luxels.perGrid[gi], g.vertexLuxel[size_t(k)]);
     }
     std::vector<size_t> vertexLit;
     for (size_t i = 0; i < bsp.surfaces.size(); ++i)

@@ -103,7 +103,7 @@ StoredLight storedLight(const bsp::Bsp& bsp, const Scene& scene, const LightSet&
     for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
         const LuxelGrid& g = layout.grids[gi];
         const SurfaceMaterial& m = scene.materials[size_t(g.surface)];
-        std::vector<glm::vec3> light = result.luxels.grids[gi];
+        std::vector<glm::vec3> light = result.luxels.perGrid[gi];
         for (glm::vec3& c : light)
             c = finalLuxelLight(c, lights, m);
         dilateUnmapped(g, light);
@@ -356,7 +356,7 @@ std::vector<uint8_t> approximableSurfaces(const bsp::Bsp& bsp, const Scene& scen
                     const glm::vec3 interpolated = vertexBytes[size_t(index[0])] * wa +
                                                    vertexBytes[size_t(index[1])] * wb +
                                                    vertexBytes[size_t(index[2])] * wc;
-                    const glm::vec3 luxel = bytesOf(luxels.grids[gi][g.index(i, j)]);
+                    const glm::vec3 luxel = bytesOf(luxels.perGrid[gi][g.index(i, j)]);
                     const glm::vec3 d = glm::abs(luxel - interpolated);
                     if (std::max({d.x, d.y, d.z}) > tolerance) matches = false;
                     ++covered;
@@ -400,7 +400,7 @@ void dropApproximatedGrids(const bsp::Bsp& bsp, std::span<const LightmapRequest>
         if (before.width != after.width || before.height != after.height || before.surface != after.surface)
             throw std::logic_error("-approx: re-packing changed the grid of surface " +
                                    std::to_string(after.surface));
-        luxels.grids.push_back(std::move(result.luxels.grids[oldGrid[n]]));
+        luxels.perGrid.push_back(std::move(result.luxels.perGrid[oldGrid[n]]));
         if (!result.deluxe.empty()) deluxe.push_back(std::move(result.deluxe[oldGrid[n]]));
     }
     result.layout = std::move(layout);

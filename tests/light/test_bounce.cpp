@@ -76,9 +76,9 @@ double meanMappedLuxel(const q3l::LightmapLayout& layout, const LuxelLight& ligh
     double sum = 0;
     size_t n = 0;
     for (size_t g = 0; g < layout.grids.size(); ++g)
-        for (size_t k = 0; k < light.grids[g].size(); ++k)
+        for (size_t k = 0; k < light.perGrid[g].size(); ++k)
             if (layout.grids[g].mapped[k]) {
-                sum += light.grids[g][k][channel];
+                sum += light.perGrid[g][k][channel];
                 ++n;
             }
     return sum / double(n);
@@ -114,9 +114,9 @@ TEST(BounceFurnace, GeometricSeriesForSeveralReflectancesAndBounces) {
             const double total = E + expected;
             double maxLuxelError = 0;
             for (size_t g = 0; g < m.layout.grids.size(); ++g)
-                for (size_t k = 0; k < s.light.grids[g].size(); ++k) {
+                for (size_t k = 0; k < s.light.perGrid[g].size(); ++k) {
                     if (!m.layout.grids[g].mapped[k]) continue;
-                    const glm::vec3 c = s.light.grids[g][k];
+                    const glm::vec3 c = s.light.perGrid[g][k];
                     ASSERT_TRUE(std::isfinite(c.x) && c.x == c.y && c.y == c.z);
                     maxLuxelError = std::max(maxLuxelError, std::abs(double(c.x) - total));
                 }
@@ -188,7 +188,7 @@ void checkEnergyConservation(const char* map, std::vector<std::string> args, dou
         const q3l::SurfaceMaterial& material = m.scene->materials[size_t(patch.surface)];
         const glm::vec3 r = q3l::effectiveReflectance(material, settings.bounceScale);
         // The patch's emission: the area-weighted mean of its unburied luxels' direct light.
-        const glm::dvec3 e(patches.meanOverPatch(p, m.direct.grids[size_t(patch.grid)]));
+        const glm::dvec3 e(patches.meanOverPatch(p, m.direct.perGrid[size_t(patch.grid)]));
         emitted += glm::dvec3(r) * e * patch.area;
         received += glm::dvec3(s.solution.indirect()[p]) * patch.area;
     }
@@ -229,9 +229,9 @@ TEST(BounceStability, StressBrightConvergesTowardItsLimit) {
     EXPECT_NEAR(expected, limit, 0.01 * limit);
     double lo = 1e30, hi = 0;
     for (size_t g = 0; g < m.layout.grids.size(); ++g)
-        for (size_t k = 0; k < s.light.grids[g].size(); ++k)
+        for (size_t k = 0; k < s.light.perGrid[g].size(); ++k)
             if (m.layout.grids[g].mapped[k]) {
-                const float v = s.light.grids[g][k].x;
+                const float v = s.light.perGrid[g][k].x;
                 ASSERT_TRUE(std::isfinite(v));
                 lo = std::min(lo, double(v));
                 hi = std::max(hi, double(v));
@@ -258,7 +258,7 @@ TEST(BounceStability, AlbedoNearOneStaysFinite) {
     const double mean = meanMappedLuxel(m.layout, s.light);
     EXPECT_NEAR(mean, expected, 0.01 * expected);
     for (size_t g = 0; g < m.layout.grids.size(); ++g)
-        for (const glm::vec3& c : s.light.grids[g]) {
+        for (const glm::vec3& c : s.light.perGrid[g]) {
             ASSERT_TRUE(std::isfinite(c.x) && c.x >= 0.0f);
             ASSERT_LT(c.x, 1.2 * expected);
         }
@@ -316,8 +316,8 @@ TEST(BounceStability, TinyHugeAndSliverPatchesStayFinite) {
         q3l::solveBounce(*s.scene, *s.tracer, s.layout, light, settings, stats);
     const double r = kDefaultScale * 0.8, expected = 50.0 * (1 + geometricSum(r, 4));
     for (size_t g = 0; g < s.layout.grids.size(); ++g)
-        for (size_t k = 0; k < light.grids[g].size(); ++k) {
-            const glm::vec3 c = light.grids[g][k];
+        for (size_t k = 0; k < light.perGrid[g].size(); ++k) {
+            const glm::vec3 c = light.perGrid[g][k];
             ASSERT_TRUE(std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z)) << "grid " << g;
             ASSERT_GE(c.x, 50.0f) << "grid " << g;
             ASSERT_LT(c.x, 1.5 * expected) << "grid " << g;
@@ -326,9 +326,9 @@ TEST(BounceStability, TinyHugeAndSliverPatchesStayFinite) {
     double sum = 0;
     size_t n = 0;
     for (size_t g = 0; g < 6; ++g)
-        for (size_t k = 0; k < light.grids[g].size(); ++k)
+        for (size_t k = 0; k < light.perGrid[g].size(); ++k)
             if (s.layout.grids[g].mapped[k]) {
-                sum += light.grids[g][k].x;
+                sum += light.perGrid[g][k].x;
                 ++n;
             }
     EXPECT_NEAR(sum / double(n), expected, 0.01 * expected);
@@ -336,8 +336,8 @@ TEST(BounceStability, TinyHugeAndSliverPatchesStayFinite) {
     // patch and gathers per luxel).
     for (size_t g = 6; g < s.layout.grids.size(); ++g) {
         double most = 0;
-        for (size_t k = 0; k < light.grids[g].size(); ++k)
-            if (s.layout.grids[g].mapped[k]) most = std::max(most, double(light.grids[g][k].x));
+        for (size_t k = 0; k < light.perGrid[g].size(); ++k)
+            if (s.layout.grids[g].mapped[k]) most = std::max(most, double(light.perGrid[g][k].x));
         EXPECT_GT(most, 50.0 + 0.5 * (expected - 50.0)) << "grid " << g;
     }
     for (const glm::vec3& v : solution.indirect())
@@ -355,8 +355,8 @@ TEST(BounceStability, RealStressMapsStayFinite) {
         const Solved s = solve(m, m.direct, settings);
         double added = 0;
         for (size_t g = 0; g < m.layout.grids.size(); ++g)
-            for (size_t k = 0; k < s.light.grids[g].size(); ++k) {
-                const glm::vec3 c = s.light.grids[g][k], d = m.direct.grids[g][k];
+            for (size_t k = 0; k < s.light.perGrid[g].size(); ++k) {
+                const glm::vec3 c = s.light.perGrid[g][k], d = m.direct.perGrid[g][k];
                 ASSERT_TRUE(std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z)) << map;
                 ASSERT_GE(c.x, d.x) << map;
                 added += c.x - d.x;
@@ -385,11 +385,11 @@ TEST(BounceCornell, RedAndGreenBleedOntoTheFloor) {
             const glm::vec3 p = grid.position[k];
             if (!grid.mapped[k] || p.z > 1.0f) continue;
             if (p.x < 100.0f) {
-                directRed += glm::dvec3(m.direct.grids[g][k]);
-                bouncedRed += glm::dvec3(s.light.grids[g][k]);
+                directRed += glm::dvec3(m.direct.perGrid[g][k]);
+                bouncedRed += glm::dvec3(s.light.perGrid[g][k]);
             } else if (p.x > 452.0f) {
-                directGreen += glm::dvec3(m.direct.grids[g][k]);
-                bouncedGreen += glm::dvec3(s.light.grids[g][k]);
+                directGreen += glm::dvec3(m.direct.perGrid[g][k]);
+                bouncedGreen += glm::dvec3(s.light.perGrid[g][k]);
             }
         }
     }
@@ -539,15 +539,15 @@ TEST(BounceDeterminism, SameLightForAnyThreadCount) {
         tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 4);
         many = solve(m, m.direct, settings).light;
     }
-    ASSERT_EQ(one.grids.size(), many.grids.size());
-    for (size_t g = 0; g < one.grids.size(); ++g)
-        ASSERT_TRUE(one.grids[g] == many.grids[g]) << "grid " << g;
+    ASSERT_EQ(one.perGrid.size(), many.perGrid.size());
+    for (size_t g = 0; g < one.perGrid.size(); ++g)
+        ASSERT_TRUE(one.perGrid[g] == many.perGrid[g]) << "grid " << g;
     // And a different seed gives different noise (the seed is used).
     settings.seed ^= 1;
     const LuxelLight other = solve(m, m.direct, settings).light;
     bool differs = false;
-    for (size_t g = 0; g < one.grids.size() && !differs; ++g)
-        differs = one.grids[g] != other.grids[g];
+    for (size_t g = 0; g < one.perGrid.size() && !differs; ++g)
+        differs = one.perGrid[g] != other.perGrid[g];
     EXPECT_TRUE(differs);
 }
 
@@ -558,8 +558,8 @@ TEST(BounceDeterminism, ZeroBouncesLeaveTheLightAlone) {
     settings.maxBounces = 0;
     const Solved s = solve(m, m.direct, settings);
     EXPECT_EQ(s.stats.iterations, 0);
-    for (size_t g = 0; g < m.direct.grids.size(); ++g)
-        ASSERT_TRUE(s.light.grids[g] == m.direct.grids[g]);
+    for (size_t g = 0; g < m.direct.perGrid.size(); ++g)
+        ASSERT_TRUE(s.light.perGrid[g] == m.direct.perGrid[g]);
 }
 
 // The binary: the furnace's lightmap bytes after N bounces, at interior points of all six faces.
@@ -571,8 +571,8 @@ TEST(BounceBinary, FurnaceLightmapsFollowTheSeries) {
     const q3l::PatchSet patches(*m.scene, m.layout);
     double weighted = 0, area = 0;
     for (size_t g = 0; g < m.layout.grids.size(); ++g)
-        for (size_t k = 0; k < m.direct.grids[g].size(); ++k) {
-            weighted += m.direct.grids[g][k].x * patches.luxelArea(g)[k];
+        for (size_t k = 0; k < m.direct.perGrid[g].size(); ++k) {
+            weighted += m.direct.perGrid[g][k].x * patches.luxelArea(g)[k];
             area += patches.luxelArea(g)[k];
         }
     const double meanDirect = weighted / area;

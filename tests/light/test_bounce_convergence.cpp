@@ -135,7 +135,7 @@ TEST(BounceStability, NonFiniteEmissionAndFarCoordinatesGiveFiniteLight) {
     const float bad[] = {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
                          -std::numeric_limits<float>::infinity(), -1e30f};
     size_t spoiled = 0;
-    for (std::vector<glm::vec3>& grid : light.grids)
+    for (std::vector<glm::vec3>& grid : light.perGrid)
         for (size_t k = 0; k < grid.size(); k += 7)
             grid[k] = glm::vec3(bad[spoiled++ % 4]);
     BounceSettings settings;
@@ -154,9 +154,9 @@ TEST(BounceStability, NonFiniteEmissionAndFarCoordinatesGiveFiniteLight) {
     double sum = 0;
     size_t n = 0;
     for (size_t g = 0; g < s.layout.grids.size(); ++g)
-        for (size_t k = 0; k < light.grids[g].size(); ++k) {
+        for (size_t k = 0; k < light.perGrid[g].size(); ++k) {
             if (k % 7 == 0 || !s.layout.grids[g].mapped[k]) continue;
-            const glm::vec3 c = light.grids[g][k];
+            const glm::vec3 c = light.perGrid[g][k];
             ASSERT_TRUE(std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z));
             sum += c.x - 40.0;
             ++n;

@@ -30,10 +30,10 @@ LuxelLight solveLight(const LoadedMap& m, LuxelLight light, const BounceSettings
 std::vector<double> bouncedLight(const LoadedMap& m, const LuxelLight& before, const LuxelLight& after) {
     std::vector<double> out;
     for (size_t g = 0; g < m.layout.grids.size(); ++g)
-        for (size_t k = 0; k < after.grids[g].size(); ++k)
+        for (size_t k = 0; k < after.perGrid[g].size(); ++k)
             if (m.layout.grids[g].mapped[k])
                 for (int c = 0; c < 3; ++c)
-                    out.push_back(double(after.grids[g][k][c]) - double(before.grids[g][k][c]));
+                    out.push_back(double(after.perGrid[g][k][c]) - double(before.perGrid[g][k][c]));
     return out;
 }
 
@@ -118,9 +118,9 @@ TEST(BounceLinearity, ScaleOptionScalesTheBouncedLightNotTheReflectance) {
         double direct = 0;
         size_t n = 0;
         for (size_t g = 0; g < m.layout.grids.size(); ++g)
-            for (size_t k = 0; k < m.direct.grids[g].size(); ++k)
+            for (size_t k = 0; k < m.direct.perGrid[g].size(); ++k)
                 if (m.layout.grids[g].mapped[k]) {
-                    direct += m.direct.grids[g][k].x;
+                    direct += m.direct.perGrid[g][k].x;
                     ++n;
                 }
         directMean = direct / double(n);

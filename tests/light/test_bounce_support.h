@@ -92,7 +92,7 @@ inline LoadedMap loadMapWith(std::vector<std::string> argv) {
 inline q3l::LuxelLight uniformLight(const q3l::LightmapLayout& layout, glm::vec3 value) {
     q3l::LuxelLight light;
     for (const q3l::LuxelGrid& g : layout.grids)
-        light.grids.emplace_back(size_t(g.width) * size_t(g.height), value);
+        light.perGrid.emplace_back(size_t(g.width) * size_t(g.height), value);
     return light;
 }
 

@@ -88,12 +88,13 @@ Shading measure(const q3test::SyntheticScene& s, const q3l::LuxelLight& light) {
                 if (!lit(k)) continue;
                 const glm::vec3 p = grid.position[k];
                 const glm::vec3 radial = glm::normalize(glm::vec3(p.x, p.y, 0.0f));
-                const double value = light.grids[g][k].x;
+                const double value = light.perGrid[g][k].x;
                 out.maxError =
                     std::max(out.maxError, std::abs(value - kSun * glm::dot(radial, kSunDirection)));
                 if (i + 1 < grid.width && lit(grid.index(i + 1, j)))
-                    out.neighbourStep = std::max(
-                        out.neighbourStep, std::abs(value - double(light.grids[g][grid.index(i + 1, j)].x)));
+                    out.neighbourStep =
+                        std::max(out.neighbourStep,
+                                 std::abs(value - double(light.perGrid[g][grid.index(i + 1, j)].x)));
                 // On a seam: the point's angle is a multiple of the facet angle.
                 const double angle = std::atan2(p.y, p.x) / (2 * std::numbers::pi / kFacets);
                 if (std::abs(angle - std::round(angle)) < 1e-3)
