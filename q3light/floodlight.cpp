@@ -10,7 +10,6 @@
 #include <tbb/parallel_for.h>
 
 #include "q3light/direct.h"
-#include "q3light/dirt.h"
 #include "q3light/sampling.h"
 
 namespace q3l {
@@ -18,7 +17,6 @@ namespace q3l {
 namespace {
 
 constexpr int kStrata = 8; // 8 × 8 rays
-constexpr float kTwoPi = 6.28318531f;
 
 glm::vec3 normalizedColor(glm::vec3 c) {
     const float largest = std::max({c.x, c.y, c.z});
@@ -40,8 +38,6 @@ std::optional<FloodlightSettings> floodlightSettings(const LightOptions& options
 
 float floodlightVisibility(const RayTracer& tracer, const glm::vec3& point, const glm::vec3& normal,
                            float distance, uint32_t seed) {
-    glm::vec3 t, b;
-    tangentFrame(normal, t, b);
     uint32_t state = sampling::mix32(seed ^ 0x85ebca6bu);
     float open = 0.0f;
     for (int row = 0; row < kStrata; ++row)
@@ -50,11 +46,7 @@ float floodlightVisibility(const RayTracer& tracer, const glm::vec3& point, cons
             const float u1 = (float(row) + sampling::unitFloat(state)) / float(kStrata);
             state = sampling::mix32(state + 0x632be5abu);
             const float u2 = (float(column) + sampling::unitFloat(state)) / float(kStrata);
-            // Cosine-weighted: sinθ = √u1.
-            const float sinTheta = std::sqrt(u1), cosTheta = std::sqrt(std::max(0.0f, 1.0f - u1));
-            const float phi = kTwoPi * u2;
-            const glm::vec3 d =
-                t * (sinTheta * std::cos(phi)) + b * (sinTheta * std::sin(phi)) + normal * cosTheta;
+            const glm::vec3 d = sampling::cosineDirection(normal, {u1, u2});
             const RayHit hit = tracer.intersect(point, d, distance);
             if (!hit.hit || hit.sky || hit.t >= distance)
                 open += 1.0f;
