@@ -303,6 +303,20 @@ PatchGrid q3map2PatchGrid(std::span<const bsp::DrawVert> controls, int width, in
     return g;
 }
 
+std::vector<AreaLight> surfacePieces(const bsp::Bsp& bsp, int surface, const SurfaceMaterial& material,
+                                     float largestSide, float value) {
+    std::vector<Winding> windings;
+    for (const Winding& w : emitterPolygons(bsp, surface, material))
+        subdivide(w, largestSide, windings);
+    std::vector<AreaLight> pieces;
+    pieces.reserve(windings.size());
+    for (const Winding& w : windings) {
+        AreaLight piece;
+        if (makePiece(w, material, surface, value, piece)) pieces.push_back(piece);
+    }
+    return pieces;
+}
+
 void addAreaLights(LightSet& set, const Scene& scene, const LightSettings& settings) {
     const bsp::Bsp& bsp = *scene.bsp;
     const float areaFactor =
@@ -313,12 +327,7 @@ void addAreaLights(LightSet& set, const Scene& scene, const LightSettings& setti
         if (m.surfaceLight <= 0.0f) continue;
         const float value = areaFactor * m.surfaceLight;
         if (value <= 0.0f) continue;
-        std::vector<Winding> pieces;
-        for (const Winding& w : emitterPolygons(bsp, int(i), m))
-            subdivide(w, m.lightSubdivide, pieces);
-        for (const Winding& w : pieces) {
-            AreaLight piece;
-            if (!makePiece(w, m, int(i), value, piece)) continue;
+        for (const AreaLight& piece : surfacePieces(bsp, int(i), m, m.lightSubdivide, value)) {
             std::array<AreaLight, 2> lights{piece, piece};
             int count = 1;
             if (m.backsplashFraction > 0.0f && !m.sky)

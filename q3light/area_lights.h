@@ -22,6 +22,13 @@ namespace q3l {
 // q3map2 drops them.
 void addAreaLights(LightSet& set, const Scene& scene, const LightSettings& settings);
 
+// The pieces q3map2 cuts a surface into (RadSubdivideDiffuseLight without the bounce's colour test): its
+// index triangles or patch-mesh quads, clipped until no side of their bounds exceeds `largestSide`, each as
+// an AreaLight of `value` (colour the material's emitColor, no cluster, no envelope); pieces under one
+// square unit are left out. Surface lights take q3map_lightSubdivide; the bounce's lights 256 units.
+std::vector<AreaLight> surfacePieces(const bsp::Bsp& bsp, int surface, const SurfaceMaterial& material,
+                                     float largestSide, float value);
+
 // q3map2's mesh of a patch (TessellatedMesh): the biquadratic surface at 2^(iterations + 1) uniform
 // parameter steps per 3×3 subpatch side, then every inner row and column of vertices that lies within 0.1
 // units of the line through its neighbours removed. Row-major: vertex (column c, row r) at r · columns + c.

@@ -39,24 +39,34 @@ bool finiteNonNegative(const glm::vec3& v) {
            v.z >= 0.0f;
 }
 
+// Where a shot ray went: the patch it landed on (−1: none), the surface point it left and where it landed.
+struct Landing {
+    int target = -1;
+    glm::vec3 from{0.0f}, at{0.0f};
+};
+
 // One ray of a patch's stream: a point uniform over the patch, a cosine-weighted direction about its
-// surface. Returns the patch the ray lands on (−1: none).
-int shootRay(const PatchSet& patches, const RayTracer& tracer, size_t patch,
-             const sampling::RayStream& stream, uint64_t streamSeed, uint32_t index) {
+// surface.
+Landing shootRay(const PatchSet& patches, const RayTracer& tracer, size_t patch,
+                 const sampling::RayStream& stream, uint64_t streamSeed, uint32_t index) {
     const SurfaceSample sample =
         patches.samplePoint(patch, stream.position(index), sampling::hashCombine(streamSeed, index));
     const glm::vec3 dir = sampling::cosineDirection(sample.normal, stream.direction(index));
+    Landing landing{-1, sample.position, glm::vec3(0.0f)};
     glm::vec3 origin = patches.rayOrigin(patch, sample);
     RayHit hit = tracer.intersect(origin, dir, RayTracer::kBeyondMapDistance);
-    int target = patches.locate(origin, dir, hit);
-    if (target < 0 && hit.hit && !hit.sky) {
+    landing.target = patches.locate(origin, dir, hit);
+    if (landing.target < 0 && hit.hit && !hit.sky) {
         // Landed on something without a patch facing it: a ray that slipped through a face it started in
         // the plane of, at the surface's edge. Try once more from a little inside.
-        origin = patches.rayOrigin(patch, patches.pulledInside(patch, sample));
+        const SurfaceSample inside = patches.pulledInside(patch, sample);
+        landing.from = inside.position;
+        origin = patches.rayOrigin(patch, inside);
         hit = tracer.intersect(origin, dir, RayTracer::kBeyondMapDistance);
-        target = patches.locate(origin, dir, hit);
+        landing.target = patches.locate(origin, dir, hit);
     }
-    return target;
+    if (landing.target >= 0) landing.at = origin + dir * hit.t;
+    return landing;
 }
 
 } // namespace
@@ -71,9 +81,12 @@ std::string BounceStats::summary() const {
         }
         perBounce += fmt::format("{}{:.3g}", b == 0 ? "" : " ", unshotPerBounce[b]);
     }
-    return fmt::format("{} patches, {} bounces, {} rays, unshot power per bounce (of the emitted) [{}], "
+    const std::string cut = cutRays > 0 ? fmt::format(" ({:.1f} % cut as -fast cuts them)",
+                                                      100.0 * double(cutRays) / double(rays))
+                                        : std::string();
+    return fmt::format("{} patches, {} bounces, {} rays{}, unshot power per bounce (of the emitted) [{}], "
                        "left {:.2e}, {:.2f} s; memory {:.0f} B per patch, {:.1f} B per luxel ({:.1f} MiB)",
-                       patches, iterations, rays, perBounce, unshotFraction, seconds,
+                       patches, iterations, rays, cut, perBounce, unshotFraction, seconds,
                        patches > 0 ? double(patchBytes) / patches : 0.0,
                        luxels > 0 ? double(luxelBytes) / double(luxels) : 0.0,
                        double(patchBytes + luxelBytes) / 1048576.0);
@@ -91,6 +104,7 @@ BounceSettings bounceSettings(const LightOptions& options) {
     settings.patchSize = options.bouncePatch;
     settings.tolerance = double(options.bounceTolerance.value());
     settings.seed = BounceSettings::kDefaultSeed ^ uint64_t(options.bounceSeed.value());
+    settings.fastCut = options.fast || options.faster || options.fastBounce;
     return settings;
 }
 
@@ -118,10 +132,19 @@ uint64_t BounceSolution::pointSeed(const glm::vec3& point, const glm::vec3& norm
     return h;
 }
 
-glm::vec3 BounceSolution::radiosityAlong(const glm::vec3& origin, const glm::vec3& dir) const {
-    const int patch =
-        patches_.locate(origin, dir, tracer_->intersect(origin, dir, RayTracer::kBeyondMapDistance));
-    return patch >= 0 ? radiosity_[size_t(patch)] : glm::vec3(0.0f);
+glm::vec3 BounceSolution::radiosityAlong(const glm::vec3& origin, const glm::vec3& dir,
+                                         const glm::vec3& normal, bool twoSided) const {
+    const RayHit hit = tracer_->intersect(origin, dir, RayTracer::kBeyondMapDistance);
+    const int patch = patches_.locate(origin, dir, hit);
+    if (patch < 0) return glm::vec3(0.0f);
+    if (fastCut_) {
+        const glm::vec3 seen = origin + dir * hit.t;
+        const bool facing = normal == glm::vec3(0.0f);
+        if (!fastCut_->keeps(fastCut_->pieceAt(size_t(patch), seen), origin, facing ? dir : normal,
+                             twoSided || facing))
+            return glm::vec3(0.0f);
+    }
+    return radiosity_[size_t(patch)];
 }
 
 glm::vec3 BounceSolution::indirectAt(const glm::vec3& point, const glm::vec3& normal, int rays) const {
@@ -130,7 +153,8 @@ glm::vec3 BounceSolution::indirectAt(const glm::vec3& point, const glm::vec3& no
     glm::vec3 sum(0.0f);
     // Cosine-weighted directions: the irradiance is the plain mean of the radiosity seen.
     for (int m = 0; m < rays; ++m)
-        sum += radiosityAlong(point, sampling::cosineDirection(normal, stream.direction(uint32_t(m))));
+        sum +=
+            radiosityAlong(point, sampling::cosineDirection(normal, stream.direction(uint32_t(m))), normal);
     return sum / float(rays);
 }
 
@@ -140,7 +164,7 @@ std::vector<std::pair<int, double>> estimateFormFactors(const PatchSet& patches,
     const sampling::RayStream stream(streamSeed);
     std::map<int, int> hits;
     for (int m = 0; m < rays; ++m) {
-        const int target = shootRay(patches, tracer, patch, stream, streamSeed, uint32_t(m));
+        const int target = shootRay(patches, tracer, patch, stream, streamSeed, uint32_t(m)).target;
         if (target >= 0) ++hits[target];
     }
     std::vector<std::pair<int, double>> out;
@@ -196,9 +220,12 @@ std::vector<uint8_t> collectingPatches(const PatchSet& patches, const BounceSett
 // bounce into `indirect` until settings.maxBounces or the tolerance; on return `unshot` holds the last
 // bounce's light. Fills stats.iterations, rays, unshotPerBounce, unshotFraction.
 void shootBounces(const PatchSet& patches, const RayTracer& tracer, const std::vector<glm::vec3>& reflectance,
-                  const std::vector<uint8_t>& collects, const BounceSettings& settings,
-                  std::vector<glm::vec3>& unshot, std::vector<glm::vec3>& indirect, BounceStats& stats) {
+                  const std::vector<uint8_t>& collects, const FastBounceCut* cut,
+                  const BounceSettings& settings, std::vector<glm::vec3>& unshot,
+                  std::vector<glm::vec3>& indirect, BounceStats& stats) {
     const size_t count = patches.size();
+    const Scene& scene = patches.scene();
+    std::atomic<uint64_t> cutRays{0};
     std::vector<std::atomic<int64_t>> landed(3 * count);
     std::vector<uint32_t> rayCount(count);
     // The unshot power of a patch, per channel (0–255 units × square map units).
@@ -260,13 +287,24 @@ void shootBounces(const PatchSet& patches, const RayTracer& tracer, const std::v
                                                std::llround(rayPower.y / quantum),
                                                std::llround(rayPower.z / quantum)};
                     const uint32_t end = std::min(rayCount[p], first + kRaysPerTask);
+                    uint64_t cutHere = 0;
                     for (uint32_t m = first; m < end; ++m) {
-                        const int target = shootRay(patches, tracer, p, stream, streamSeed, m);
+                        const Landing landing = shootRay(patches, tracer, p, stream, streamSeed, m);
+                        const int target = landing.target;
                         if (target < 0 || !collects[size_t(target)]) continue;
+                        if (cut) {
+                            const RadiosityPatch& receiver = patches[size_t(target)];
+                            if (!cut->keeps(cut->pieceAt(p, landing.from), landing.at, receiver.normal,
+                                            scene.materials[size_t(receiver.surface)].twoSided)) {
+                                ++cutHere;
+                                continue;
+                            }
+                        }
                         for (int c = 0; c < 3; ++c)
                             landed[3 * size_t(target) + size_t(c)].fetch_add(quanta[c],
                                                                              std::memory_order_relaxed);
                     }
+                    cutRays.fetch_add(cutHere, std::memory_order_relaxed);
                 }
             });
 
@@ -284,6 +322,7 @@ void shootBounces(const PatchSet& patches, const RayTracer& tracer, const std::v
                       std::chrono::duration<double>(std::chrono::steady_clock::now() - bounceStart).count());
     }
     stats.unshotFraction = firstPower > 0.0 ? unshotPower() / firstPower : 0.0;
+    stats.cutRays += cutRays.load();
 }
 
 // Adds the solved indirect light to the luxels: interpolated between patch centres; grids too thin for
@@ -324,7 +363,10 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
         radiosity[p] = patches.meanOverPatch(p, luxels.perGrid[size_t(patches[p].grid)]);
     std::vector<glm::vec3> unshot = radiosity;
     std::vector<glm::vec3>& indirect = solution.indirect_;
-    shootBounces(patches, tracer, reflectance, collects, settings, unshot, indirect, stats);
+    if (settings.fastCut)
+        solution.fastCut_.emplace(scene, patches, settings.bounceScale, settings.falloffTolerance);
+    const FastBounceCut* cut = solution.fastCut_ ? &*solution.fastCut_ : nullptr;
+    shootBounces(patches, tracer, reflectance, collects, cut, settings, unshot, indirect, stats);
     const bool capped = stats.iterations == settings.maxBounces;
 
     // What each patch radiates for gathering: N − 1 bounces of its own, so a gathering point gets N.
@@ -337,7 +379,7 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
     spdlog::debug("bounce: patch tables {:.1f} MiB, solver {:.1f} MiB, luxel tables {:.1f} MiB",
                   double(memory.patchBytes) / 1048576.0, double(count * kSolverBytesPerPatch) / 1048576.0,
                   double(memory.luxelBytes) / 1048576.0);
-    stats.patchBytes = memory.patchBytes + count * kSolverBytesPerPatch;
+    stats.patchBytes = memory.patchBytes + count * kSolverBytesPerPatch + (cut ? cut->bytes() : 0);
     stats.luxelBytes = memory.luxelBytes;
     for (const LuxelGrid& grid : layout.grids)
         stats.luxels += uint64_t(grid.width) * uint64_t(grid.height);
@@ -355,6 +397,7 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
     if (stats.iterations > 0) {
         tbb::parallel_for(size_t(0), gatherers.size(), [&](size_t k) {
             const uint32_t p = gatherers[k];
+            const bool twoSided = scene.materials[size_t(patches[p].surface)].twoSided;
             const uint64_t streamSeed = patchStream(settings.seed, kGatherTag, p, 0);
             const sampling::RayStream stream(streamSeed);
             glm::vec3 sum(0.0f);
@@ -363,7 +406,8 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
                     p, stream.position(uint32_t(m)), sampling::hashCombine(streamSeed, uint64_t(m)));
                 const glm::vec3 origin = patches.rayOrigin(p, sample);
                 sum += solution.radiosityAlong(
-                    origin, sampling::cosineDirection(sample.normal, stream.direction(uint32_t(m))));
+                    origin, sampling::cosineDirection(sample.normal, stream.direction(uint32_t(m))),
+                    sample.normal, twoSided);
             }
             indirect[p] = sum / float(gatherRays);
         });

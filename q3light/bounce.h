@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <utility>
@@ -24,6 +25,7 @@
 #include <glm/vec3.hpp>
 
 #include "q3light/direct.h"
+#include "q3light/fast_bounce.h"
 #include "q3light/lightmap_alloc.h"
 #include "q3light/lights.h"
 #include "q3light/options.h"
@@ -49,6 +51,11 @@ struct BounceSettings {
     // few landings. 0: none.
     double minLandings = 64.0;
     float bounceScale = 0.25f;    // -bouncescale
+    // -fast, -faster, -fastbounce: q3map2's -fast cut-off of bounced light (fast_bounce.h): a ray between
+    // two surfaces counts only where q3map2 keeps that bounce light's contribution, F · value above
+    // `falloffTolerance` (0–255 units).
+    bool fastCut = false;
+    float falloffTolerance = 1.0f;
     uint64_t seed = kDefaultSeed; // all patch streams derive from it (-bounceseed N: kDefaultSeed ^ N)
     static constexpr uint64_t kDefaultSeed = 0x7133'6c69'6768'7400ull;
 };
@@ -61,6 +68,7 @@ struct BounceStats {
     int patches = 0;
     int iterations = 0;        // bounces done
     uint64_t rays = 0;         // form-factor and gather rays
+    uint64_t cutRays = 0;      // of them, landings and gathers the -fast cut-off dropped
     double unshotFraction = 0; // unshot power left / first-bounce power, at the stop
     // Per bounce done: the unshot power it shot, over the first bounce's (the emitted power): 1, then
     // about r̄^(b−1).
@@ -98,12 +106,16 @@ class BounceSolution {
   private:
     friend BounceSolution solveBounce(const Scene&, const RayTracer&, const LightmapLayout&, LuxelLight&,
                                       const BounceSettings&, BounceStats&);
-    glm::vec3 radiosityAlong(const glm::vec3& origin, const glm::vec3& dir) const;
+    // The radiosity of what a ray from `origin` (a point of a surface with unit `normal`, or with
+    // normal 0 a grid point facing the ray) along `dir` sees first; 0 where the -fast cut-off drops it.
+    glm::vec3 radiosityAlong(const glm::vec3& origin, const glm::vec3& dir, const glm::vec3& normal,
+                             bool twoSided = false) const;
     static uint64_t pointSeed(const glm::vec3& point, const glm::vec3& normal);
 
     const Scene* scene_;
     const RayTracer* tracer_;
     PatchSet patches_;
+    std::optional<FastBounceCut> fastCut_; // with settings.fastCut
     std::vector<glm::vec3> indirect_, radiosity_;
     uint64_t seed_ = 0;
 };
@@ -136,7 +148,7 @@ void BounceSolution::forEachIncoming(const glm::vec3& point, int rays, Visit&& v
     const float share = 4.0f / float(rays);
     for (int m = 0; m < rays; ++m) {
         const glm::vec3 dir = sampling::sphereDirection(stream.direction(uint32_t(m)));
-        const glm::vec3 b = radiosityAlong(point, dir);
+        const glm::vec3 b = radiosityAlong(point, dir, glm::vec3(0.0f));
         if (b.x + b.y + b.z > 0.0f) visit(dir, b * share);
     }
 }

@@ -81,8 +81,8 @@ class LightOptions : public settings::Container {
         {{"fast"},
          {},
          group::Quality,
-         "q3map2's -fast: point and area contributions of 1.0 or less dropped (instead of 0.05), 32 "
-         "bounce rays"},
+         "q3map2's -fast: point, area and bounce-light contributions of 1.0 or less dropped (instead "
+         "of 0.05), 32 bounce rays"},
         false};
     Setting<bool> noFastPoint{*this,
                               {{"nofastpoint"},
@@ -339,6 +339,13 @@ class LightOptions : public settings::Container {
         16.0f,
         1.0f,
         4096.0f};
+    Setting<bool> fastBounce{*this,
+                             {{"fastbounce"},
+                              {},
+                              group::Bounce,
+                              "q3map2's -fast cut-off for bounced light only (implied by -fast): each bounce "
+                              "light's contribution of 1.0 or less dropped"},
+                             false};
     Setting<bool> bounceGrid{
         *this, {{"bouncegrid"}, {}, group::Bounce, "Add bounced light to the light grid"}, false};
     Setting<float> bounceTolerance{
@@ -477,7 +484,6 @@ class LightOptions : public settings::Container {
     Setting<std::string> extLmHackSize{
         *this, pending("extlmhacksize", "N", "External lightmaps referenced by generated shaders"), ""};
     Setting<float> extraDist{*this, pending("extradist", "F", "Extra distance for lights, map units"), 0.0f};
-    Setting<bool> fastBounce{*this, pending("fastbounce", "", "-fast style light for radiosity"), false};
     Setting<std::string> lightAngleHl{*this, pending("lightanglehl", "0|1", "Half-Lambert angle attenuation"),
                                       ""};
     Setting<bool> lowQuality{*this, pending("lowquality", "", "Low quality floodlight"), false};

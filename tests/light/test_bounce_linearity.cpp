@@ -47,10 +47,11 @@ double mean(const std::vector<double>& v) {
 // Solves `m` on uniform direct light E·k for each k and checks that the bounced light is k times the
 // bounced light at k = 1, luxel by luxel (float rounding only: the rays, their counts and their landings do
 // not depend on the light's level).
-void checkLinear(const LoadedMap& m, float E, const BounceSettings& settings, double expectedMean) {
+void checkLinear(const LoadedMap& m, float E, const BounceSettings& settings, double expectedMean,
+                 double meanTolerance = 0.02) {
     const LuxelLight unit = q3test::uniformLight(m.layout, glm::vec3(E));
     const std::vector<double> reference = bouncedLight(m, unit, solveLight(m, unit, settings));
-    EXPECT_NEAR(mean(reference), expectedMean, 0.02 * expectedMean);
+    EXPECT_NEAR(mean(reference), expectedMean, meanTolerance * expectedMean);
     for (const double k : {0.01, 0.05, 0.25, 4.0, 100.0}) {
         const LuxelLight scaled = q3test::uniformLight(m.layout, glm::vec3(float(k) * E));
         const std::vector<double> bounced = bouncedLight(m, scaled, solveLight(m, scaled, settings));
@@ -96,6 +97,22 @@ TEST(BounceLinearity, FurnaceBouncedLightScalesWithTheLight) {
         q3l::effectiveReflectance(m.scene->materials[size_t(m.layout.grids[0].surface)], settings.bounceScale)
             .x;
     checkLinear(m, 37.5f, settings, 37.5 * geometricSum(r, 4));
+}
+
+// The -fast cut-off (fast_bounce.h) depends on the geometry alone, so the solver stays linear with it. In
+// the 512-unit furnace q3map2 keeps nearly every piece's contribution: F · 140.6 > 1 but for far pieces
+// seen at grazing angles near the edges, which take 2.3 % of the bounced light (the mean: 95–100 % of the
+// series).
+TEST(BounceLinearity, FurnaceWithTheFastCutScalesWithTheLight) {
+    LoadedMap m = loadBounceMap("furnace", {"-backsplash", "0", "0"});
+    BounceSettings settings;
+    settings.maxBounces = 4;
+    settings.raysPerPatch = 32;
+    settings.fastCut = true;
+    const double r =
+        q3l::effectiveReflectance(m.scene->materials[size_t(m.layout.grids[0].surface)], settings.bounceScale)
+            .x;
+    checkLinear(m, 37.5f, settings, 0.975 * 37.5 * geometricSum(r, 4), 0.025 / 0.975);
 }
 
 // -scale k through the options: the direct pass's light and the settings the command line makes. The

@@ -1,0 +1,156 @@
+#include "q3light/fast_bounce.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <tbb/parallel_for.h>
+
+#include "bsp/vec_math.h"
+#include "q3light/area_lights.h"
+#include "q3light/lights.h"
+
+namespace q3l {
+
+namespace {
+
+// How far a patch's bounds reach beyond its pieces when listing the bounce pieces it may hold: the luxel
+// mesh of a curved surface lies a little off q3map2's patch mesh.
+constexpr float kBoundsSlack = 4.0f;
+
+bool boundsMeet(const glm::vec3& aMin, const glm::vec3& aMax, const glm::vec3& bMin, const glm::vec3& bMax) {
+    return aMin.x <= bMax.x && bMin.x <= aMax.x && aMin.y <= bMax.y && bMin.y <= aMax.y && aMin.z <= bMax.z &&
+           bMin.z <= aMax.z;
+}
+
+} // namespace
+
+FastBounceCut::FastBounceCut(const Scene& scene, const PatchSet& patches, float bounceScale, float tolerance)
+    : tolerance_(tolerance) {
+    const bsp::Bsp& bsp = *scene.bsp;
+    const size_t surfaces = bsp.surfaces.size();
+    // Each surface's pieces on their own (in parallel), then in surface order: the same for any thread count.
+    std::vector<std::vector<AreaLight>> ofSurface(surfaces);
+    tbb::parallel_for(size_t(0), surfaces, [&](size_t s) {
+        const SurfaceMaterial& m = scene.materials[s];
+        if (patches.gridOfSurface(int(s)) < 0 || m.sky || m.translucent || !(m.bounceScale > 0.0f)) return;
+        const float side = m.shader && m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f
+                               ? *m.shader->lightSubdivide
+                               : kBounceLightSubdivide;
+        ofSurface[s] = surfacePieces(bsp, int(s), m, side, kBounceLightValue * m.bounceScale * bounceScale);
+    });
+    std::vector<uint32_t> surfaceStart(surfaces + 1, 0);
+    std::vector<glm::vec3> mins, maxs;
+    for (size_t s = 0; s < surfaces; ++s) {
+        surfaceStart[s] = uint32_t(pieces_.size());
+        for (const AreaLight& l : ofSurface[s]) {
+            Piece piece;
+            piece.firstVertex = uint32_t(vertices_.size());
+            piece.vertexCount = uint32_t(l.vertexCount);
+            glm::vec3 newell(0.0f);
+            for (int i = 0; i < l.vertexCount; ++i) {
+                vertices_.push_back(l.vertices[size_t(i)]);
+                newell += glm::cross(l.vertices[size_t(i)], l.vertices[size_t((i + 1) % l.vertexCount)]);
+            }
+            piece.normal = l.normal;
+            piece.dist = l.dist;
+            piece.origin = l.origin;
+            piece.value = l.value;
+            piece.centroid = l.centroid;
+            piece.radius = l.radius;
+            piece.faceNormal = bsp::safeNormalize(newell);
+            piece.area = l.area;
+            piece.twoSided = l.twoSided;
+            pieces_.push_back(piece);
+            mins.push_back(l.mins);
+            maxs.push_back(l.maxs);
+        }
+        ofSurface[s] = {};
+    }
+    surfaceStart[surfaces] = uint32_t(pieces_.size());
+
+    std::vector<std::vector<uint32_t>> ofPatch(patches.size());
+    tbb::parallel_for(size_t(0), patches.size(), [&](size_t p) {
+        const RadiosityPatch& patch = patches[p];
+        if (patch.surface < 0 || size_t(patch.surface) >= surfaces) return;
+        glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+        for (uint32_t k = 0; k < patch.pieceCount; ++k) {
+            const PatchPiece piece = patches.piece(p, k);
+            lo = glm::min(lo, glm::min(piece.a, glm::min(piece.b, piece.c)));
+            hi = glm::max(hi, glm::max(piece.a, glm::max(piece.b, piece.c)));
+        }
+        lo -= glm::vec3(kBoundsSlack);
+        hi += glm::vec3(kBoundsSlack);
+        for (uint32_t k = surfaceStart[size_t(patch.surface)]; k < surfaceStart[size_t(patch.surface) + 1];
+             ++k)
+            if (boundsMeet(lo, hi, mins[k], maxs[k])) ofPatch[p].push_back(k);
+    });
+    patchPieceStart_.reserve(patches.size() + 1);
+    for (const std::vector<uint32_t>& list : ofPatch) {
+        patchPieceStart_.push_back(uint32_t(patchPieces_.size()));
+        patchPieces_.insert(patchPieces_.end(), list.begin(), list.end());
+    }
+    patchPieceStart_.push_back(uint32_t(patchPieces_.size()));
+}
+
+float FastBounceCut::outside(const Piece& piece, const glm::vec3& point) const {
+    const glm::vec3* v = vertices_.data() + piece.firstVertex;
+    float beyond = 0.0f;
+    for (uint32_t i = 0; i < piece.vertexCount; ++i) {
+        const glm::vec3& a = v[i];
+        const glm::vec3 edge = v[(i + 1) % piece.vertexCount] - a;
+        const float length = glm::length(edge);
+        if (!(length > 0.0f)) continue;
+        // The winding turns counter-clockwise about the face normal: the inside is left of every edge.
+        const float left = glm::dot(glm::cross(edge, point - a), piece.faceNormal) / length;
+        beyond = std::max(beyond, -left);
+    }
+    return beyond + std::abs(glm::dot(point - v[0], piece.faceNormal));
+}
+
+int FastBounceCut::pieceAt(size_t patch, const glm::vec3& point) const {
+    if (patch + 1 >= patchPieceStart_.size()) return -1;
+    int best = -1;
+    float bestOutside = std::numeric_limits<float>::max();
+    for (uint32_t k = patchPieceStart_[patch]; k < patchPieceStart_[patch + 1]; ++k) {
+        const float d = outside(pieces_[patchPieces_[k]], point);
+        if (d < bestOutside) {
+            bestOutside = d;
+            best = int(patchPieces_[k]);
+            if (d <= 1e-3f) break;
+        }
+    }
+    return best;
+}
+
+bool FastBounceCut::keeps(int index, const glm::vec3& point, const glm::vec3& normal, bool twoSided) const {
+    if (index < 0 || size_t(index) >= pieces_.size()) return false;
+    const Piece& l = pieces_[size_t(index)];
+    // As q3map2 takes an area light at a luxel (direct.cpp's areaLightTerms, lighting.md): nothing from a
+    // light whose origin is behind the receiving surface, nor to a point over a unit behind the light's
+    // plane, nor between coplanar faces; within eight units of the plane the form factor is taken from
+    // eight units out.
+    if (!twoSided && glm::dot(l.origin - point, normal) < 0.0f) return false;
+    const float height = glm::dot(point, l.normal) - l.dist;
+    if (!l.twoSided && height < -1.0f) return false;
+    if (height > -3.0f && height < 3.0f && glm::dot(normal, l.normal) > 0.9f) return false;
+    const glm::vec3 pushed = height > -8.0f && height < 8.0f ? point + l.normal * (8.0f - height) : point;
+    // F ≤ A / (π (d − r)²) for a polygon within r of its centroid at distance d: most cuts need no more.
+    if (const float far = glm::length(l.centroid - pushed) - l.radius; far > 1.0f)
+        if (l.value * l.area / (bsp::kPi * far * far) <= tolerance_) return false;
+    float factor = polygonFormFactor(pushed, normal, vertices_.data() + l.firstVertex, int(l.vertexCount));
+    if (factor < 0.0f) {
+        if (!(l.twoSided || twoSided)) return false;
+        factor = -factor;
+    }
+    return factor * l.value > tolerance_;
+}
+
+size_t FastBounceCut::bytes() const {
+    return pieces_.capacity() * sizeof(Piece) + vertices_.capacity() * sizeof(glm::vec3) +
+           (patchPieceStart_.capacity() + patchPieces_.capacity()) * sizeof(uint32_t);
+}
+
+} // namespace q3l
