@@ -111,7 +111,13 @@ void bindSettings(CLI::App& app, LightOptions& options) {
 
 // Derived values and the -fast tiers; input paths.
 void resolve(LightOptions& o) {
-    if (o.fast || o.faster) o.bounceRays.setDerivedDefault(32);
+    if (o.fast || o.faster) {
+        o.bounceRays.setDerivedDefault(32);
+        // q3map2's -fast bounce comes from pieces of up to 256 units at their mean colour, cut where they
+        // add little (fast_bounce.h): it varies slowly, and 32-unit patches match it as closely as 16-unit
+        // ones with a quarter of the rays (docs/performance.md).
+        o.bouncePatch.setDerivedDefault(32.0f);
+    }
     if (o.lightmapSize < 128 || (o.lightmapSize & (o.lightmapSize - 1)) != 0)
         throw std::runtime_error("q3light: -lightmapsize " + std::to_string(o.lightmapSize.value()) +
                                  ": expected a power of two from 128 to 8192");

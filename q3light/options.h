@@ -335,7 +335,7 @@ class LightOptions : public settings::Container {
         1 << 20};
     Setting<float> bouncePatch{
         *this,
-        {{"bouncepatch"}, {}, group::Bounce, "Radiosity patch side, map units (q3light)", "U"},
+        {{"bouncepatch"}, {}, group::Bounce, "Radiosity patch side, map units (q3light; 32 with -fast)", "U"},
         16.0f,
         1.0f,
         4096.0f};

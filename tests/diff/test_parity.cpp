@@ -36,8 +36,8 @@ struct ParityCase {
 // little margin for the thread-independent but platform-dependent last bits) so that it can only get
 // better; docs/lighting.md, "Parity with q3map2", names each. Not met: lightmap PSNR on oacmpdm5 (about
 // 40 small surfaces beside its point lights, thin strips); vertex colours of lightmapped surfaces, which
-// follow the luxels of q3map2's low outer ring; the bounce's noise on oacmpdm5 (q3map2's -fast bounce,
-// cut the way q3map2 cuts it since fast_bounce.h, is no longer brighter: issue 18).
+// follow the luxels of q3map2's low outer ring. (The -fast bounce, cut as q3map2 cuts it since
+// fast_bounce.h and on 32-unit patches, meets the means and the noise bound.)
 struct Present {
     double lightmapPsnr = 32.0, vertexPsnr = 30.0;
     int extraSurfaces = 0;
@@ -59,14 +59,13 @@ std::vector<ParityCase> cases() {
     return {
         {"oacmpdm5", "fast", present({.lightmapPsnr = 30.3, .vertexPsnr = 26.7, .extraSurfaces = 46})},
         {"oacmpdm5", "defaults", present({.lightmapPsnr = 30.3, .vertexPsnr = 26.7, .extraSurfaces = 46})},
-        {"oacmpdm5", "bounce",
-         present({.lightmapPsnr = 29.8, .vertexPsnr = 26.4, .extraSurfaces = 54, .noiseAbove = 0.75})},
+        {"oacmpdm5", "bounce", present({.lightmapPsnr = 29.8, .vertexPsnr = 26.4, .extraSurfaces = 53})},
         {"oacmpdm5", "super", present({.lightmapPsnr = 30.7, .vertexPsnr = 29.7, .extraSurfaces = 38})},
         {"oacmpdm5", "deluxe", present({.lightmapPsnr = 30.5, .vertexPsnr = 26.7, .extraSurfaces = 44})},
         {"oacmpdm5", "dirty", present({.lightmapPsnr = 27.7, .vertexPsnr = 26.6, .extraSurfaces = 51})},
         {"oacmpdm8", "fast", present({.vertexPsnr = 23.0, .extraSurfaces = 13})},
         {"oacmpdm8", "defaults", present({.vertexPsnr = 23.0, .extraSurfaces = 13})},
-        {"oacmpdm8", "bounce", present({.lightmapPsnr = 31.4, .vertexPsnr = 24.6, .extraSurfaces = 26})},
+        {"oacmpdm8", "bounce", present({.lightmapPsnr = 31.7, .vertexPsnr = 24.7, .extraSurfaces = 21})},
         {"oacmpdm8", "deluxe", present({.vertexPsnr = 23.0, .extraSurfaces = 12})},
         {"oacmpdm8", "dirty", present({.lightmapPsnr = 31.1, .vertexPsnr = 23.5, .extraSurfaces = 23})},
         {"oacmpdm8", "super", present({.vertexPsnr = 29.7, .extraSurfaces = 16})},
