@@ -212,8 +212,10 @@ std::vector<Winding> emitterPolygons(const bsp::Bsp& bsp, int surfaceIndex, cons
     return out;
 }
 
-// Clips `w` by axis planes through the middle of its bounds until no side exceeds `subdivide`.
-void subdivide(const Winding& w, float largestSide, std::vector<Winding>& out, int depth = 0) {
+// Clips `w` by axis planes through the middle of its bounds until no side exceeds `largestSide`; a piece
+// that `finer` asks to split (while largestSide > smallestSide) goes again at half the side.
+void subdivide(const Winding& w, float largestSide, std::vector<Winding>& out, const PieceRefinement* finer,
+               int depth = 0) {
     if (w.count < 3) return;
     glm::vec3 mins(1e30f), maxs(-1e30f);
     for (int i = 0; i < w.count; ++i) {
@@ -224,10 +226,15 @@ void subdivide(const Winding& w, float largestSide, std::vector<Winding>& out, i
         if (maxs[axis] - mins[axis] > largestSide) {
             Winding front, back;
             clipWinding(w, axis, (maxs[axis] + mins[axis]) * 0.5f, front, back);
-            subdivide(front, largestSide, out, depth + 1);
-            subdivide(back, largestSide, out, depth + 1);
+            subdivide(front, largestSide, out, finer, depth + 1);
+            subdivide(back, largestSide, out, finer, depth + 1);
             return;
         }
+    if (finer && *finer && largestSide > finer->smallestSide && depth < 64 &&
+        finer->split(std::span<const glm::vec3>(w.xyz.data(), size_t(w.count)))) {
+        subdivide(w, largestSide * 0.5f, out, finer, depth + 1);
+        return;
+    }
     out.push_back(w);
 }
 
@@ -304,10 +311,10 @@ PatchGrid q3map2PatchGrid(std::span<const bsp::DrawVert> controls, int width, in
 }
 
 std::vector<AreaLight> surfacePieces(const bsp::Bsp& bsp, int surface, const SurfaceMaterial& material,
-                                     float largestSide, float value) {
+                                     float largestSide, float value, const PieceRefinement* finer) {
     std::vector<Winding> windings;
     for (const Winding& w : emitterPolygons(bsp, surface, material))
-        subdivide(w, largestSide, windings);
+        subdivide(w, largestSide, windings, finer);
     std::vector<AreaLight> pieces;
     pieces.reserve(windings.size());
     for (const Winding& w : windings) {

@@ -6,6 +6,7 @@
 // back, shines onto the emitter and what stands around it. See docs/lighting.md.
 #pragma once
 
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -22,12 +23,20 @@ namespace q3l {
 // q3map2 drops them.
 void addAreaLights(LightSet& set, const Scene& scene, const LightSettings& settings);
 
-// The pieces q3map2 cuts a surface into (RadSubdivideDiffuseLight without the bounce's colour test): its
-// index triangles or patch-mesh quads, clipped until no side of their bounds exceeds `largestSide`, each as
-// an AreaLight of `value` (colour the material's emitColor, no cluster, no envelope); pieces under one
-// square unit are left out. Surface lights take q3map_lightSubdivide; the bounce's lights 256 units.
+// The bounce's extra test (RadSubdivideDiffuseLight's colour gradient): a piece for which `split` returns
+// true is cut again at half the side, down to `smallestSide`.
+struct PieceRefinement {
+    std::function<bool(std::span<const glm::vec3> polygon)> split;
+    float smallestSide = 64.0f;
+    explicit operator bool() const { return bool(split); }
+};
+
+// The pieces q3map2 cuts a surface into (RadSubdivideDiffuseLight): its index triangles or patch-mesh quads,
+// clipped until no side of their bounds exceeds `largestSide` (and, with `finer`, further where it asks),
+// each as an AreaLight of `value` (colour the material's emitColor, no cluster, no envelope); pieces under
+// one square unit are left out. Surface lights take q3map_lightSubdivide; the bounce's lights 256 units.
 std::vector<AreaLight> surfacePieces(const bsp::Bsp& bsp, int surface, const SurfaceMaterial& material,
-                                     float largestSide, float value);
+                                     float largestSide, float value, const PieceRefinement* finer = nullptr);
 
 // q3map2's mesh of a patch (TessellatedMesh): the biquadratic surface at 2^(iterations + 1) uniform
 // parameter steps per 3×3 subpatch side, then every inner row and column of vertices that lies within 0.1

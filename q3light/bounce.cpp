@@ -216,11 +216,26 @@ std::vector<uint8_t> collectingPatches(const PatchSet& patches, const BounceSett
     return collects;
 }
 
+// Per grid and luxel, per-patch values interpolated as the luxels take them (PatchSet::interpolate).
+std::vector<std::vector<glm::vec3>> luxelsFromPatches(const PatchSet& patches,
+                                                      const std::vector<glm::vec3>& perPatch) {
+    const LightmapLayout& layout = patches.layout();
+    std::vector<std::vector<glm::vec3>> out(layout.grids.size());
+    tbb::parallel_for(size_t(0), layout.grids.size(), [&](size_t g) {
+        const LuxelGrid& grid = layout.grids[g];
+        out[g].resize(size_t(grid.width) * size_t(grid.height));
+        for (int j = 0; j < grid.height; ++j)
+            for (int i = 0; i < grid.width; ++i)
+                out[g][grid.index(i, j)] = patches.interpolate(g, i, j, perPatch);
+    });
+    return out;
+}
+
 // The stochastic Jacobi iteration: shoots the unshot light (per patch, 0–255 units; E on entry) bounce by
 // bounce into `indirect` until settings.maxBounces or the tolerance; on return `unshot` holds the last
 // bounce's light. Fills stats.iterations, rays, unshotPerBounce, unshotFraction.
 void shootBounces(const PatchSet& patches, const RayTracer& tracer, const std::vector<glm::vec3>& reflectance,
-                  const std::vector<uint8_t>& collects, const FastBounceCut* cut,
+                  const std::vector<uint8_t>& collects, const FastBounceCut* firstCut,
                   const BounceSettings& settings, std::vector<glm::vec3>& unshot,
                   std::vector<glm::vec3>& indirect, BounceStats& stats) {
     const size_t count = patches.size();
@@ -272,6 +287,13 @@ void shootBounces(const PatchSet& patches, const RayTracer& tracer, const std::v
             stats.rays += rayCount[p];
         }
         const double quantum = maxRayPower > 0.0 ? maxRayPower / kQuantaPerMaxRay : 1.0;
+        // q3map2 cuts each bounce's lights anew from the light they re-emit (fast_bounce.h).
+        std::optional<FastBounceCut> laterCut;
+        if (firstCut && bounce > 1) {
+            const std::vector<std::vector<glm::vec3>> emitted = luxelsFromPatches(patches, unshot);
+            laterCut.emplace(scene, patches, settings.bounceScale, settings.falloffTolerance, &emitted);
+        }
+        const FastBounceCut* cut = laterCut ? &*laterCut : firstCut;
         for (auto& a : landed)
             a.store(0, std::memory_order_relaxed);
 
@@ -364,7 +386,8 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
     std::vector<glm::vec3> unshot = radiosity;
     std::vector<glm::vec3>& indirect = solution.indirect_;
     if (settings.fastCut)
-        solution.fastCut_.emplace(scene, patches, settings.bounceScale, settings.falloffTolerance);
+        solution.fastCut_.emplace(scene, patches, settings.bounceScale, settings.falloffTolerance,
+                                  &luxels.perGrid);
     const FastBounceCut* cut = solution.fastCut_ ? &*solution.fastCut_ : nullptr;
     shootBounces(patches, tracer, reflectance, collects, cut, settings, unshot, indirect, stats);
     const bool capped = stats.iterations == settings.maxBounces;

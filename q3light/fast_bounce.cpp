@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
@@ -25,9 +26,54 @@ bool boundsMeet(const glm::vec3& aMin, const glm::vec3& aMax, const glm::vec3& b
            bMin.z <= aMax.z;
 }
 
+// q3map2's RadSample points of a polygon: in each triangle of its fan, the barycentric blends (i, j, k) /
+// (i + j + k) for i, j, k in 1..5, at most 150 in all.
+template <typename Visit> void gradientSamples(std::span<const glm::vec3> polygon, Visit&& visit) {
+    constexpr int kGranularity = 6, kMaxSamples = 150;
+    int samples = 0;
+    for (size_t v = 1; v + 1 < polygon.size(); ++v)
+        for (int i = 1; i < kGranularity; ++i)
+            for (int j = 1; j < kGranularity; ++j)
+                for (int k = 1; k < kGranularity; ++k) {
+                    if (samples >= kMaxSamples) return;
+                    const float sum = float(i + j + k);
+                    if (visit((polygon[0] * float(i) + polygon[v] * float(j) + polygon[v + 1] * float(k)) /
+                              sum))
+                        ++samples;
+                }
+}
+
+// Whether q3map2 halves a piece of a projected grid's surface: (max − min) · max over its sample points
+// of ρ · L / 255, L the light of the luxel under each (mapped luxels only), above the limit in a channel.
+bool steepGradient(std::span<const glm::vec3> polygon, const LuxelGrid& grid,
+                   const std::vector<glm::vec3>& light, const glm::vec3& reflectance) {
+    const float s2 = glm::dot(grid.sVector, grid.sVector), t2 = glm::dot(grid.tVector, grid.tVector);
+    if (!(s2 > 0.0f) || !(t2 > 0.0f) || light.size() != size_t(grid.width) * size_t(grid.height))
+        return false;
+    glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+    bool any = false;
+    gradientSamples(polygon, [&](const glm::vec3& p) {
+        const glm::vec3 d = p - grid.worldOrigin;
+        const int i = std::clamp(int(std::lround(glm::dot(d, grid.sVector) / s2)), 0, grid.width - 1);
+        const int j = std::clamp(int(std::lround(glm::dot(d, grid.tVector) / t2)), 0, grid.height - 1);
+        const size_t k = grid.index(i, j);
+        if (!grid.mapped[k]) return false;
+        const glm::vec3 c = reflectance * light[k] / 255.0f;
+        lo = glm::min(lo, c);
+        hi = glm::max(hi, c);
+        any = true;
+        return true;
+    });
+    if (!any) return false;
+    const glm::vec3 gradient = (hi - lo) * hi;
+    return gradient.x > kBounceLightMaxGradient || gradient.y > kBounceLightMaxGradient ||
+           gradient.z > kBounceLightMaxGradient;
+}
+
 } // namespace
 
-FastBounceCut::FastBounceCut(const Scene& scene, const PatchSet& patches, float bounceScale, float tolerance)
+FastBounceCut::FastBounceCut(const Scene& scene, const PatchSet& patches, float bounceScale, float tolerance,
+                             const std::vector<std::vector<glm::vec3>>* emitted)
     : tolerance_(tolerance) {
     const bsp::Bsp& bsp = *scene.bsp;
     const size_t surfaces = bsp.surfaces.size();
@@ -39,7 +85,16 @@ FastBounceCut::FastBounceCut(const Scene& scene, const PatchSet& patches, float 
         const float side = m.shader && m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f
                                ? *m.shader->lightSubdivide
                                : kBounceLightSubdivide;
-        ofSurface[s] = surfacePieces(bsp, int(s), m, side, kBounceLightValue * m.bounceScale * bounceScale);
+        const int g = patches.gridOfSurface(int(s));
+        const LuxelGrid& grid = patches.layout().grids[size_t(g)];
+        PieceRefinement finer;
+        finer.smallestSide = kBounceLightSmallest;
+        if (emitted && size_t(g) < emitted->size() && grid.projectionAxis >= 0)
+            finer.split = [&, g](std::span<const glm::vec3> polygon) {
+                return steepGradient(polygon, grid, (*emitted)[size_t(g)], m.reflectance);
+            };
+        ofSurface[s] =
+            surfacePieces(bsp, int(s), m, side, kBounceLightValue * m.bounceScale * bounceScale, &finer);
     });
     std::vector<uint32_t> surfaceStart(surfaces + 1, 0);
     std::vector<glm::vec3> mins, maxs;

@@ -12,9 +12,12 @@
 // The Monte Carlo solver (bounce.h) mimics it ray by ray: a ray that joins a point x of a surface to a
 // point y of another (shot from x and landing on y, or gathered from y and seeing x) counts only where q3map2
 // keeps the contribution at y of the piece that holds x. Its expectation is then q3map2's sum over the
-// pieces it keeps. Not mimicked: the extra halving of a piece whose luxels vary strongly (q3map2's colour
-// gradient test, which needs luxels near white), the envelope (a coarser form of the same cut) and
-// q3map_noFast. See docs/radiosity.md.
+// pieces it keeps. q3map2 also halves a piece again (down to 64 units) where the light it re-emits varies
+// strongly over it: (max − min) · max > 0.75 in a channel of ρ · L / 255 over its sample points (its
+// colour gradient test, which only luxels brighter than white pass: near hot spots). The cut takes that
+// from the light each bounce re-emits, with the material's mean reflectance for the texture's colour, so
+// the pieces and the cut can differ from bounce to bounce. Not mimicked: the envelope (a coarser form of
+// the same cut) and q3map_noFast. See docs/radiosity.md.
 #pragma once
 
 #include <cstddef>
@@ -28,8 +31,11 @@
 
 namespace q3l {
 
-// The side q3map2 cuts a surface's bounce lights to when its shader sets no q3map_lightSubdivide.
+// The side q3map2 cuts a surface's bounce lights to when its shader sets no q3map_lightSubdivide, the
+// smallest side its colour-gradient test halves them to, and the gradient that asks for it.
 constexpr float kBounceLightSubdivide = 256.0f;
+constexpr float kBounceLightSmallest = 64.0f;
+constexpr float kBounceLightMaxGradient = 0.75f;
 // q3map2's bounce light value per unit of q3map_bounceScale × bounceScale: RADIOSITY_VALUE 500 × 0.375 ×
 // formFactorValueScale 3 (the same 562.5 as in the effective reflectance).
 constexpr float kBounceLightValue = 562.5f;
@@ -37,8 +43,11 @@ constexpr float kBounceLightValue = 562.5f;
 class FastBounceCut {
   public:
     // The pieces of every surface that has patches, with q3map2's value for `bounceScale` (0.25 ×
-    // -bouncescale); contributions at or under `tolerance` (0–255 units) are cut.
-    FastBounceCut(const Scene& scene, const PatchSet& patches, float bounceScale, float tolerance);
+    // -bouncescale); contributions at or under `tolerance` (0–255 units) are cut. `emitted`, when given,
+    // is the light each luxel re-emits in this bounce (per grid of the patches' layout, 0–255 units before
+    // the reflectance: q3map2's radiosity luxels), for the colour-gradient halving.
+    FastBounceCut(const Scene& scene, const PatchSet& patches, float bounceScale, float tolerance,
+                  const std::vector<std::vector<glm::vec3>>* emitted = nullptr);
 
     // The piece that holds `point` of patch `patch` (the nearest of the pieces its bounds meet); −1 when
     // none does (its surface's pieces are all under one square unit).

@@ -48,11 +48,11 @@ double mean(const std::vector<double>& v) {
 // bounced light at k = 1, luxel by luxel (float rounding only: the rays, their counts and their landings do
 // not depend on the light's level).
 void checkLinear(const LoadedMap& m, float E, const BounceSettings& settings, double expectedMean,
-                 double meanTolerance = 0.02) {
+                 double meanTolerance = 0.02, std::vector<double> ks = {0.01, 0.05, 0.25, 4.0, 100.0}) {
     const LuxelLight unit = q3test::uniformLight(m.layout, glm::vec3(E));
     const std::vector<double> reference = bouncedLight(m, unit, solveLight(m, unit, settings));
     EXPECT_NEAR(mean(reference), expectedMean, meanTolerance * expectedMean);
-    for (const double k : {0.01, 0.05, 0.25, 4.0, 100.0}) {
+    for (const double k : ks) {
         const LuxelLight scaled = q3test::uniformLight(m.layout, glm::vec3(float(k) * E));
         const std::vector<double> bounced = bouncedLight(m, scaled, solveLight(m, scaled, settings));
         ASSERT_EQ(bounced.size(), reference.size());
@@ -99,10 +99,13 @@ TEST(BounceLinearity, FurnaceBouncedLightScalesWithTheLight) {
     checkLinear(m, 37.5f, settings, 37.5 * geometricSum(r, 4));
 }
 
-// The -fast cut-off (fast_bounce.h) depends on the geometry alone, so the solver stays linear with it. In
-// the 512-unit furnace q3map2 keeps nearly every piece's contribution: F · 140.6 > 1 but for far pieces
-// seen at grazing angles near the edges, which take 2.3 % of the bounced light (the mean: 95–100 % of the
-// series).
+// The -fast cut-off (fast_bounce.h) depends on the geometry, and on the light only where what a piece
+// re-emits passes white (q3map2's colour-gradient halving: (max − min) · max of ρ L / 255 over it above
+// 0.75): below that the solver stays linear with it. Here E = 37.5 · k with ρ = 0.9 stays under white
+// for k up to 4 (at k = 100 the second bounce's noise passes the gradient test and q3map2's rule cuts
+// more). In the 512-unit furnace q3map2 keeps nearly every piece's contribution: F · 140.6 > 1 but for
+// far pieces seen at grazing angles near the edges, which take 2.3 % of the bounced light (the mean:
+// 95–100 % of the series).
 TEST(BounceLinearity, FurnaceWithTheFastCutScalesWithTheLight) {
     LoadedMap m = loadBounceMap("furnace", {"-backsplash", "0", "0"});
     BounceSettings settings;
@@ -112,7 +115,8 @@ TEST(BounceLinearity, FurnaceWithTheFastCutScalesWithTheLight) {
     const double r =
         q3l::effectiveReflectance(m.scene->materials[size_t(m.layout.grids[0].surface)], settings.bounceScale)
             .x;
-    checkLinear(m, 37.5f, settings, 0.975 * 37.5 * geometricSum(r, 4), 0.025 / 0.975);
+    checkLinear(m, 37.5f, settings, 0.975 * 37.5 * geometricSum(r, 4), 0.025 / 0.975,
+                {0.01, 0.05, 0.25, 4.0});
 }
 
 // -scale k through the options: the direct pass's light and the settings the command line makes. The
