@@ -70,6 +70,10 @@ std::vector<ParityCase> cases() {
         {"oacmpdm8", "dirty", present({.lightmapPsnr = 31.1, .vertexPsnr = 23.5, .extraSurfaces = 23})},
         {"oacmpdm8", "super", present({.vertexPsnr = 29.7, .extraSurfaces = 16})},
         {"oacmpctf1", "fast", present({.lightmapPsnr = 32.0, .vertexPsnr = 26.2, .extraSurfaces = 4})},
+        {"oacmpctf1", "defaults", present({.vertexPsnr = 26.3, .extraSurfaces = 2})},
+        {"oacmpctf1", "bounce", present({.vertexPsnr = 28.6, .vertexMean = 2.3})},
+        {"oacmpctf1", "deluxe", present({.vertexPsnr = 26.3, .extraSurfaces = 2})},
+        {"oacmpctf1", "dirty", present({.vertexPsnr = 28.4, .extraSurfaces = 2})},
     };
 }
 
