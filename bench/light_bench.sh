@@ -23,58 +23,9 @@ while [[ $# -gt 0 ]]; do
   *) break ;;
   esac
 done
-oa=/usr/share/games/openarena
-pk3=$oa/baseoa/z_oacmp-volume1-v3.pk3
-q3light=$(pwd)/build/q3light/q3light
-q3map2=${Q3MAP2:-$(pwd)/../shared/peer/q3map2}
-[[ -x $q3map2 ]] && "$q3map2" -help >/dev/null 2>&1 || q3map2=""
 root=${BENCH_DIR:-/tmp/q3light-bench}
-mkdir -p "$root"
-
-# q3map2 reads shaders only from the files listed in scripts/shaderlist.txt: a game folder of links.
-game=$root/game
-if [[ -n $q3map2 && ! -f $game/baseoa/scripts/shaderlist.txt ]]; then
-  mkdir -p "$game/baseoa/scripts"
-  for f in "$oa"/baseoa/*.pk3; do ln -sf "$f" "$game/baseoa/"; done
-  for f in "$oa"/baseoa/*.pk3; do unzip -Z1 "$f" 2>/dev/null | grep -i '^scripts/.*\.shader$' || true; done |
-    sed 's#^scripts/##; s#\.shader$##' | sort -u >"$game/baseoa/scripts/shaderlist.txt"
-fi
-
-# unlit MAP DIR: the map's unlit input in DIR (MAP.bsp, .map, .srf).
-unlit() {
-  local map=$1 dir=$2 cache=$root/$1/unlit
-  if [[ ! -f $cache/$map.bsp ]]; then
-    rm -rf "$cache"; mkdir -p "$cache"
-    unzip -p "$pk3" "sources/maps/$map.map" >"$cache/$map.map"
-    if [[ -n $q3map2 ]]; then
-      (cd "$cache" && "$q3map2" -game quake3 -fs_basepath "$game" -fs_basegame baseoa -threads "$threads" \
-        -bsp -meta "$map.map" >bsp.log 2>&1 && "$q3map2" -game quake3 -fs_basepath "$game" \
-        -fs_basegame baseoa -threads "$threads" -vis -saveprt "$map.bsp" >vis.log 2>&1)
-    else
-      unzip -p "$pk3" "maps/$map.bsp" >"$cache/$map.bsp"
-    fi
-  fi
-  rm -rf "$dir"; mkdir -p "$dir"
-  cp "$cache/$map".* "$dir/"
-}
-
-# timed TOOL MAP DIR OPTIONS...: one light run; appends "wall user rss_kib" to DIR/times.
-timed() {
-  local tool=$1 map=$2 dir=$3; shift 3
-  local -a command
-  if [[ $tool == q3map2 ]]; then
-    command=("$q3map2" -game quake3 -fs_basepath "$game" -fs_basegame baseoa -threads "$threads" -light "$@" "$map.bsp")
-  else
-    local base=$oa
-    [[ -n $q3map2 ]] && base=$game
-    command=("$q3light" -light "$@" -threads "$threads" -fs_basepath "$base" -fs_basegame baseoa "$map.bsp")
-  fi
-  (cd "$dir" && /usr/bin/time -f "%e %U %M" -o time.txt "${command[@]}" >light.log 2>&1) ||
-    { echo "light_bench: $tool failed on $map, see $dir/light.log" >&2; exit 2; }
-  cat "$dir/time.txt" >>"$dir/times"
-}
-
-median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+# shellcheck source=bench/bench_lib.sh
+source bench/bench_lib.sh
 
 echo "light_bench: $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)," \
   "options: ${*:-(defaults)}, $runs runs, threads $threads, q3map2: ${q3map2:-none}"
