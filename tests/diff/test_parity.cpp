@@ -74,6 +74,7 @@ std::vector<ParityCase> cases() {
         {"oacmpctf1", "bounce", present({.vertexPsnr = 28.6, .vertexMean = 2.3})},
         {"oacmpctf1", "deluxe", present({.vertexPsnr = 26.3, .extraSurfaces = 2})},
         {"oacmpctf1", "dirty", present({.vertexPsnr = 28.4, .extraSurfaces = 2})},
+        {"oacmpctf1", "super", present({.extraSurfaces = 1})},
     };
 }
 
