@@ -67,6 +67,9 @@ glm::vec3 decodeDirection(const uint8_t* bytes) {
     return glm::vec3(bytes[0], bytes[1], bytes[2]) / 255.0f * 2.0f - 1.0f;
 }
 
+// Luxels lit together (their shadow rays batched into packets).
+constexpr size_t kLuxelsPerRun = 64;
+
 std::vector<std::vector<glm::vec3>> computeDeluxeDirections(const DirectLighting& lighting,
                                                             const LightmapLayout& layout, bool tangentSpace) {
     const Scene& scene = lighting.scene();
@@ -79,20 +82,33 @@ std::vector<std::vector<glm::vec3>> computeDeluxeDirections(const DirectLighting
                 directions.assign(g.normal.begin(), g.normal.end());
                 DirectStats stats;
                 const LightCandidates candidates = lighting.candidatesForGrid(g, stats);
+                // The mapped luxels a run at a time, so that their shadow rays go in packets.
+                std::vector<size_t> luxels;
+                std::vector<glm::vec3> points;
+                std::vector<glm::vec3> sums;
+                auto flush = [&] {
+                    sums.assign(points.size(), glm::vec3(0.0f));
+                    for (const DirectLighting::LightArrival& a :
+                         lighting.lightArrivals(points, candidates, stats)) {
+                        const glm::vec3 n = g.normal[luxels[a.point]];
+                        const float weight = (a.color.x + a.color.y + a.color.z) / 3.0f *
+                                             std::max(glm::dot(n, a.direction), 0.0f);
+                        sums[a.point] += a.direction * weight;
+                    }
+                    for (size_t i = 0; i < points.size(); ++i) {
+                        const float length = glm::length(sums[i]);
+                        if (length > 1e-6f) directions[luxels[i]] = sums[i] / length;
+                    }
+                    luxels.clear();
+                    points.clear();
+                };
                 for (size_t k = 0; k < g.mapped.size(); ++k) {
                     if (!g.mapped[k]) continue;
-                    const glm::vec3 n = g.normal[k];
-                    const glm::vec3 p = liftSamplePoint(scene, g.samplePosition[k], n);
-                    glm::vec3 sum(0.0f);
-                    lighting.forEachLight(p, candidates, stats,
-                                          [&](const glm::vec3& l, const glm::vec3& color) {
-                                              const float weight = (color.x + color.y + color.z) / 3.0f *
-                                                                   std::max(glm::dot(n, l), 0.0f);
-                                              sum += l * weight;
-                                          });
-                    const float length = glm::length(sum);
-                    if (length > 1e-6f) directions[k] = sum / length;
+                    luxels.push_back(k);
+                    points.push_back(liftSamplePoint(scene, g.samplePosition[k], g.normal[k]));
+                    if (points.size() == kLuxelsPerRun) flush();
                 }
+                if (!points.empty()) flush();
                 if (!tangentSpace) continue;
                 glm::vec3 sAxis, tAxis;
                 surfaceTextureAxes(*scene.bsp, g.surface, sAxis, tAxis);
