@@ -68,7 +68,7 @@ struct BounceStats {
     int patches = 0;
     int iterations = 0;        // bounces done
     uint64_t rays = 0;         // form-factor and gather rays
-    uint64_t cutRays = 0;      // of them, landings and gathers the -fast cut-off dropped
+    uint64_t cutRays = 0; // of them, shot rays whose landing the -fast cut-off dropped (gathers not counted)
     double unshotFraction = 0; // unshot power left / first-bounce power, at the stop
     // Per bounce done: the unshot power it shot, over the first bounce's (the emitted power): 1, then
     // about r̄^(b−1).

@@ -2,8 +2,9 @@
 // after each lightmap page (page 2k light, 2k + 1 its directions; surfaces' lightmapNum doubles), as q3map2
 // stores them for engines with deluxe (normal-mapped) lighting.
 //
-// Dominant direction: every light reaching the luxel's sample point (DirectLighting::forEachLight: points,
-// spots, suns, area lights, sky) contributes its unit direction l weighted by its brightness on the surface,
+// Dominant direction: every light reaching the luxel's sample point (DirectLighting::lightArrivals, 64 luxels
+// a call so that the shadow rays go in packets: points, spots, suns, area lights, sky) contributes its unit
+// direction l weighted by its brightness on the surface,
 //
 //   D = Σ_lights  lum(c_l) · max(n · l, 0) · l,     lum(c) = (c.r + c.g + c.b) / 3,     d = D / |D|
 //

@@ -73,7 +73,7 @@ class FastBounceCut {
         float area = 0.0f;          // square map units
         bool twoSided = false;      // emits to both sides (cull none, fog)
     };
-    // How far `point` lies outside piece `k` (0 inside), along its plane and off it.
+    // How far `point` lies outside `piece` (0 inside), along its plane and off it.
     float outside(const Piece& piece, const glm::vec3& point) const;
 
     float tolerance_ = 1.0f;
