@@ -526,14 +526,14 @@ double rawSampleSize(double requested, glm::dvec3 lo, glm::dvec3 hi, int pageSiz
     return ss;
 }
 
-// The lattice of a raw lightmap: its sample size and the luxel index of its luxel (0, 0) along s and t. Luxel
-// centres lie on the world lattice of multiples of the sample size (q3map2 starts at the low corner of the
-// bounds instead: the same counts, centres up to a luxel apart), so that coplanar neighbours in different
-// raw lightmaps with the same sample size share luxel centres along their seams (seams.h).
+// The lattice of a raw lightmap: its sample size and where its luxel (0, 0)'s centre lies along s and t
+// (map units). As in q3map2, a raw lightmap with a plane starts at the low corner of its bounds (a surface's
+// lowest vertex sits on a luxel centre), one without (a triangle soup) at the multiple of the sample size
+// below it. The luxel counts are q3map2's either way (luxelCount).
 struct Lattice {
     int axis = 2;
     double sampleSize = 16.0;
-    double minS = 0.0, minT = 0.0;
+    double originS = 0.0, originT = 0.0;
 };
 
 // Rasterises the triangles (in luxel coordinates) over the luxels their boxes can reach: footprint
@@ -683,27 +683,31 @@ LuxelGrid projectedGrid(const SurfaceShape& shape, const SampleMesh& mesh, const
         loT = std::min(loT, double(p[tAxis]));
         hiT = std::max(hiT, double(p[tAxis]));
     }
-    const double minS = std::floor(loS / ss), minT = std::floor(loT / ss);
+    // The grid starts at the lattice luxel at or below its lowest vertex and reaches the one at or above its
+    // highest: the part of the raw lightmap its own vertices span.
+    const double rawS = std::floor((loS - lattice.originS) / ss),
+                 rawT = std::floor((loT - lattice.originT) / ss);
+    const double originS = lattice.originS + rawS * ss, originT = lattice.originT + rawT * ss;
 
     LuxelGrid grid;
     grid.surface = shape.surface;
     grid.sampleSize = float(ss);
-    grid.width = int(luxelCount(loS, hiS, ss));
-    grid.height = int(luxelCount(loT, hiT, ss));
-    grid.rawX = int(minS - lattice.minS);
-    grid.rawY = int(minT - lattice.minT);
+    grid.width = int(std::ceil((hiS - originS) / ss)) + 1;
+    grid.height = int(std::ceil((hiT - originT) / ss)) + 1;
+    grid.rawX = int(rawS);
+    grid.rawY = int(rawT);
     grid.planeNormal = shape.gridNormal;
     grid.projectionAxis = axis;
     const auto luxelOf = [&](const glm::vec3& p) {
-        return glm::vec2(float(double(p[sAxis]) / ss - minS), float(double(p[tAxis]) / ss - minT));
+        return glm::vec2(float((double(p[sAxis]) - originS) / ss), float((double(p[tAxis]) - originT) / ss));
     };
     for (const glm::vec3& p : mesh.anchors)
         grid.vertexLuxel.push_back(luxelOf(p));
 
     // World origin: luxel (0, 0)'s centre moved along the projection axis onto the surface's plane.
     const glm::vec3 centroid = shape.centroid, planeNormal = shape.gridNormal;
-    grid.worldOrigin[sAxis] = float(minS * ss);
-    grid.worldOrigin[tAxis] = float(minT * ss);
+    grid.worldOrigin[sAxis] = float(originS);
+    grid.worldOrigin[tAxis] = float(originT);
     grid.worldOrigin[axis] = centroid[axis];
     if (std::abs(planeNormal[axis]) > 1e-6f)
         grid.worldOrigin[axis] -= (planeNormal[sAxis] * (grid.worldOrigin[sAxis] - centroid[sAxis]) +
@@ -927,8 +931,9 @@ void buildGroup(const bsp::Bsp& bsp, std::span<const LightmapRequest> requests,
         lattice.axis = first.axis;
         // Kept float-representable: grid.sampleSize is a float and must reproduce the lattice.
         lattice.sampleSize = double(float(rawSampleSize(first.sampleSize, group.lo, group.hi, pageSize)));
-        lattice.minS = std::floor(group.lo[sAxis] / lattice.sampleSize);
-        lattice.minT = std::floor(group.lo[tAxis] / lattice.sampleSize);
+        const double ss = lattice.sampleSize;
+        lattice.originS = first.hasPlane ? group.lo[sAxis] : std::floor(group.lo[sAxis] / ss) * ss;
+        lattice.originT = first.hasPlane ? group.lo[tAxis] : std::floor(group.lo[tAxis] / ss) * ss;
         raw.width = int(luxelCount(group.lo[sAxis], group.hi[sAxis], lattice.sampleSize));
         raw.height = int(luxelCount(group.lo[tAxis], group.hi[tAxis], lattice.sampleSize));
         raw.sampleSize = float(lattice.sampleSize);
@@ -937,6 +942,9 @@ void buildGroup(const bsp::Bsp& bsp, std::span<const LightmapRequest> requests,
             const SampleMesh mesh =
                 s.surfaceType == bsp::SurfacePatch ? patchMesh(bsp, s, lattice.sampleSize) : faceMesh(bsp, s);
             grids[m] = projectedGrid(shapes[m], mesh, lattice);
+            // q3map2's count covers every grid; this only guards against the last bit of rounding.
+            raw.width = std::max(raw.width, grids[m].rawX + grids[m].width);
+            raw.height = std::max(raw.height, grids[m].rawY + grids[m].height);
         }
     }
     for (size_t m : group.members)

@@ -17,11 +17,13 @@
 // surface give weight (LuxelGrid::read) are stored: other raw lightmaps may use the rest of the rectangle.
 // A solid raw lightmap (one colour) is stored as the single texel (x, y); its vertices all get its centre.
 //
-// Projected grids (planar faces, triangle soups, and patches with a lightmap axis): a world-aligned grid.
+// Projected grids (planar faces, triangle soups, and patches with a lightmap axis): an axis-aligned grid.
 // With projection axis k (the request's axis, else the largest component of the mean vertex normal) and the
-// other two axes (s, t) in increasing order (x: (y, z), y: (x, z), z: (x, y)), luxel (i, j)'s centre is at
-// s = (minS + i) * ss, t = (minT + j) * ss with minS = floor(min s / ss) and width = ceil(max s / ss) - minS
-// + 1 (likewise t; for a patch over its control points), so coplanar neighbours share luxel centres. Its
+// other two axes (s, t) in increasing order (x: (y, z), y: (x, z), z: (x, y)), the raw lightmap's luxel
+// (0, 0) is centred at originS = the low corner of its bounds (q3map2's; a raw lightmap without a plane:
+// floor(lo / ss) * ss). A surface's luxel (i, j)'s centre is at s = gridS + i * ss with gridS = originS +
+// rawX * ss, rawX = floor((min s - originS) / ss), and width = ceil((max s - gridS) / ss) + 1 (likewise t;
+// for a patch over its control points), so the surfaces of a raw lightmap share luxel centres. Its
 // sample point is that centre moved along axis k onto the triangle it falls in (a patch's tessellation),
 // or, outside every triangle, the nearest point of the nearest triangle in the projection: no sample lies
 // off the surface.

@@ -1,9 +1,10 @@
 // Lightmap seams: where two surfaces meet, each has its own grid, and the engine filters each grid on its
 // own side of the edge; luxels that lie at the same place on both sides must hold the same light or the
-// edge shows a step. Coplanar neighbours share luxel centres (the world lattice of lightmap_alloc.h), and a
-// luxel whose footprint merely touches a surface is mapped on it, so both grids hold the luxels on both sides
-// of the edge, sampled at different points (each on its own surface). Stitching sets every such luxel to
-// the mean of all luxels at the same point:
+// edge shows a step. Coplanar neighbours of one raw lightmap share luxel centres (its lattice,
+// lightmap_alloc.h; neighbours in different raw lightmaps only where their lattices coincide), and a luxel
+// whose footprint merely touches a surface is mapped on it, so both grids hold the luxels on both sides of
+// the edge, sampled at different points (each on its own surface). Stitching sets every such luxel to the
+// mean of all luxels at the same point:
 //
 //   seam point: planar/soup grids: the lattice centre worldOrigin + i·sVector + j·tVector moved along the
 //               projection axis onto the grid's plane; patches: the luxel position

@@ -109,14 +109,15 @@ std::vector<bsp::DrawVert> flatPatch(int width, int height, float sizeX, float s
     return controls;
 }
 
-TEST(LightmapAlloc, FloorSizeFollowsTheWorldAlignedGrid) {
+TEST(LightmapAlloc, FloorSizeFollowsQ3map2sGrid) {
     struct Case {
         float x0, y0, size, sampleSize;
         int luxels;
     };
-    // 512 units at 16: centres at 0, 16, ..., 512 → 33. Offset by 8 the ends fall mid-luxel: 34.
+    // 512 units at 16: centres at x0, x0 + 16, ..., x0 + 512 → 33, wherever the floor starts (q3map2's grid
+    // starts at the low corner); 100 units: centres up to x0 + 112 → 8.
     for (const Case& c : {Case{0, 0, 512, 16, 33}, Case{-256, -256, 512, 16, 33}, Case{0, 0, 512, 32, 17},
-                          Case{0, 0, 512, 8, 65}, Case{8, 8, 512, 16, 34}, Case{0, 0, 100, 16, 8},
+                          Case{0, 0, 512, 8, 65}, Case{8, 8, 512, 16, 33}, Case{0, 0, 100, 16, 8},
                           Case{3, 3, 0.125f, 16, 2}}) {
         MapBuilder b;
         const int floor = b.addFloor(c.x0, c.y0, c.x0 + c.size, c.y0 + c.size);
@@ -151,16 +152,18 @@ TEST(LightmapAlloc, FloorLuxelsSitOnTheirCentres) {
 
 TEST(LightmapAlloc, CentresOffTheFaceAreClampedOntoIt) {
     MapBuilder b;
-    const int floor = b.addFloor(8, 8, 520, 200);
+    const int floor = b.addFloor(8, 8, 516, 200);
     const LuxelGrid g = allocate(b.map, {{floor, 16, {}}}).grids[0];
-    ASSERT_EQ(g.width, 34);
-    for (int j = 1; j + 1 < g.height; ++j) {
-        EXPECT_NEAR(g.position[g.index(0, j)].x, 8.0f, 1e-4f); // centre at x = 0, edge at 8
-        EXPECT_NEAR(g.position[g.index(1, j)].x, 16.0f, 1e-4f);
-        EXPECT_NEAR(g.position[g.index(33, j)].x, 520.0f, 1e-4f); // centre at 528
-        EXPECT_NEAR(g.position[g.index(1, j)].y, 16.0f * float(j), 1e-4f);
-        EXPECT_EQ(g.mapped[g.index(0, j)], 1); // footprints [-8, 8] and [520, 536] touch the face
-        EXPECT_EQ(g.mapped[g.index(33, j)], 1);
+    ASSERT_EQ(g.width, 33); // centres at 8, 24, ..., 520
+    ASSERT_EQ(g.height, 13);
+    EXPECT_EQ(g.worldOrigin, glm::vec3(8, 8, 0));
+    EXPECT_EQ(g.vertexLuxel[0], glm::vec2(0, 0)); // the lowest corner sits on luxel (0, 0)'s centre
+    for (int j = 0; j < g.height; ++j) {
+        EXPECT_NEAR(g.position[g.index(0, j)].x, 8.0f, 1e-4f);
+        EXPECT_NEAR(g.position[g.index(1, j)].x, 24.0f, 1e-4f);
+        EXPECT_NEAR(g.position[g.index(32, j)].x, 516.0f, 1e-4f); // centre at 520, edge at 516
+        EXPECT_NEAR(g.position[g.index(1, j)].y, 8.0f + 16.0f * float(j), 1e-4f);
+        EXPECT_EQ(g.mapped[g.index(32, j)], 1); // footprint [512, 528] touches the face
     }
 }
 
@@ -232,7 +235,7 @@ TEST(LightmapAlloc, TiltedPlaneAndAxisChoice) {
     const LuxelGrid forced = allocate(b.map, {{slope, 16, glm::vec3(1, 0, 0)}}).grids[0];
     EXPECT_EQ(forced.projectionAxis, 0);
     EXPECT_EQ(forced.width, 9);  // y: 0..128
-    EXPECT_EQ(forced.height, 6); // z: 10..74 → floor(0.625) = 0 to ceil(4.625) = 5
+    EXPECT_EQ(forced.height, 5); // z: 10..74 → centres at 10, 26, ..., 74
 }
 
 TEST(LightmapAlloc, NormalsInterpolateTheVertexNormals) {

@@ -142,8 +142,11 @@ TEST_P(Seams, NoStepAcrossTheSharedEdge) {
     EXPECT_NE(stitched.surfaces[size_t(floor)].shaderNum, stitched.surfaces.back().shaderNum);
 }
 
-// 8: the cut falls between luxel centres (both grids hold the columns at 0 and 16); 0: on a luxel centre.
-INSTANTIATE_TEST_SUITE_P(CutPositions, Seams, ::testing::Values(8.0f, 0.0f));
+// Each half has a raw lightmap of its own, whose grid starts at its low corner (q3map2's): the halves' luxel
+// centres coincide where the cut lies a whole number of luxels from the floor's edge at -512 (here at 0), and
+// are stitched there. Elsewhere (a cut at 8: centres at 0, 16 and 8, 24) nothing coincides and nothing is
+// stitched, as in q3map2, which stitches no seam; in one model the halves share one grid (the test below).
+INSTANTIATE_TEST_SUITE_P(CutPositions, Seams, ::testing::Values(0.0f));
 
 // In one model the halves share a raw lightmap: stitched, their edge luxels agree and are stored as the same
 // texels (no step, the same lightmap coordinates at the corners on the cut). Unstitched they disagree there,
