@@ -581,6 +581,10 @@ glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const g
 
 namespace {
 
+// A luxel's lattice centre is its sample point only this far from every solid brush, map units (q3map2's
+// LUXEL_EPSILON).
+constexpr float kCentreClearance = 0.125f;
+
 // q3map2's moves of a luxel's sample that is in solid, in (super)luxels along the grid's s and t, tried in
 // this order (MapSingleLuxel).
 constexpr float kLuxelNudges[8][2] = {{-0.5f, 0.0f}, {0.5f, 0.0f},  {0.0f, 0.5f}, {0.0f, -0.5f},
@@ -629,6 +633,51 @@ std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid&
 
 namespace {
 
+// True when p and every point kCentreClearance from it along an axis lie outside solid brushes.
+bool clearOfSolid(const Scene& scene, const glm::vec3& p) {
+    if (scene.insideSolid(p)) return false;
+    for (int axis = 0; axis < 3; ++axis)
+        for (const float side : {-kCentreClearance, kCentreClearance}) {
+            glm::vec3 q = p;
+            q[axis] += side;
+            if (scene.insideSolid(q)) return false;
+        }
+    return true;
+}
+
+// True when nothing stands between two points.
+bool inSight(const RayTracer& tracer, const glm::vec3& a, const glm::vec3& b) {
+    const float distance = glm::distance(a, b);
+    return distance <= RayTracer::startOffset(a) || !tracer.intersect(a, (b - a) / distance, distance).hit;
+}
+
+} // namespace
+
+void sampleAtLatticeCentres(LightmapLayout& layout, const Scene& scene, const RayTracer& tracer) {
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, layout.grids.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+                LuxelGrid& g = layout.grids[gi];
+                if (g.projectionAxis < 0 || g.planeNormal[g.projectionAxis] == 0.0f) continue;
+                const float offset = g.surface >= 0 ? scene.materials[size_t(g.surface)].sampleOffset : 1.0f;
+                glm::vec3 out(0.0f);
+                out[g.projectionAxis] = g.planeNormal[g.projectionAxis] < 0.0f ? -offset : offset;
+                for (int j = 0; j < g.height; ++j)
+                    for (int i = 0; i < g.width; ++i) {
+                        const size_t k = g.index(i, j);
+                        const glm::vec3 centre = g.latticeCentre(i, j);
+                        if (!g.mapped[k] || glm::distance(centre, g.samplePosition[k]) <= 1e-3f) continue;
+                        if (clearOfSolid(scene, centre + out) &&
+                            !scene.insideSolid(g.samplePosition[k] + out) &&
+                            inSight(tracer, g.samplePosition[k] + out, centre + out))
+                            g.samplePosition[k] = centre;
+                    }
+            }
+        });
+}
+
+namespace {
+
 // A sample point inside luxel (i, j) at fractional offset (du, dv) in [-0.5, 0.5]: bilinear between the
 // centres of the luxel and its neighbours (extrapolated at the border), which keeps it on the surface.
 glm::vec3 subLuxelPosition(const LuxelGrid& g, int i, int j, float du, float dv) {
@@ -644,8 +693,8 @@ glm::vec3 subLuxelPosition(const LuxelGrid& g, int i, int j, float du, float dv)
     return c + stepU * du + stepV * dv;
 }
 
-// The sample points of luxel (i, j), appended to `out`: its centre, or n×n ordered subsamples, each placed
-// by placeLuxelSample; one that finds no open space gets a zero normal (no sample).
+// The sample points of luxel (i, j), appended to `out`: its samplePosition, or n×n ordered subsamples, each
+// placed by placeLuxelSample; one that finds no open space gets a zero normal (no sample).
 void appendLuxelSamples(const Scene& scene, const LuxelGrid& g, const std::vector<int>& clusters, int i,
                         int j, int n, std::vector<SamplePoint>& out) {
     const glm::vec3 normal = g.normal[g.index(i, j)];

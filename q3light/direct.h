@@ -214,6 +214,18 @@ std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid&
                                             const std::vector<int>& clusters, const glm::vec3& onSurface,
                                             const glm::vec3& normal, float luxelScale);
 
+// Moves the samplePosition of boundary luxels (those sampled on their part of the surface) of planar and
+// soup grids to their lattice centre (LuxelGrid::latticeCentre: q3map2's point, on the plane, past the
+// surface's edge for a luxel that overhangs it) where that point, lifted by the material's sample offset,
+// lies at least 0.125 units (q3map2's LUXEL_EPSILON) from every solid brush and in sight of the point on
+// the surface. A luxel then holds the light at its own centre, which bilinear filtering expects: a strip's
+// end luxel, the luxels past a cut between two coplanar surfaces (which then agree without stitching,
+// seams.h). A centre on the edge where a floor meets a wall lies on the wall's face and keeps the point on
+// the surface: q3map2 samples there and sees the wall edge-on and the emitters and sky beside it at grazing
+// angles (its outermost ring ~27 % low; a wall's top row against a sky brush black). The luxel passes that
+// read samplePosition (direct light, dirt, floodlight, deluxe) all take the moved point.
+void sampleAtLatticeCentres(LightmapLayout& layout, const Scene& scene, const RayTracer& tracer);
+
 // The vertex passes (vertex-lit surfaces' dirt, floodlight, bounce): calls visit(vertex, point, normal)
 // for every vertex of each surface `include(surfaceIndex)` accepts, with its unit normal (+z where the
 // normal is zero) and its sample point lifted as luxels' are. Parallel over surfaces: `visit` may write

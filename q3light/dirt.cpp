@@ -132,7 +132,7 @@ DirtMaps computeLuxelDirt(const Scene& scene, const RayTracer& tracer, const Lig
                         const size_t k = g.index(i, j);
                         if (!g.mapped[k]) continue;
                         const glm::vec3 n = g.normal[k];
-                        const glm::vec3 p = liftSamplePoint(scene, g.samplePosition[k], n);
+                        const glm::vec3 p = liftSamplePoint(scene, g.position[k], n);
                         const uint32_t seed =
                             sampling::mix32(uint32_t(g.surface) * 0x01000193u) ^ uint32_t(k);
                         const std::vector<glm::vec3> jittered = settings.mode == 0

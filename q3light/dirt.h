@@ -1,5 +1,6 @@
 // Dirt mapping (-dirty): ambient-occlusion-like darkening of the light in corners and crevices, as q3map2's
-// dirtmapping does it. At each luxel, rays leave the sample point in a cone of half-angle 88° about the
+// dirtmapping does it. At each luxel, rays leave its point on the surface (LuxelGrid::position, lifted off
+// it: the centre, or a boundary luxel's nearest surface point) in a cone of half-angle 88° about the
 // surface normal; a ray that hits an opaque (non-sky) surface at distance t < depth counts 1 − t/depth,
 // so near occluders weigh most and anything beyond -dirtdepth nothing:
 //

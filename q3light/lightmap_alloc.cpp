@@ -339,6 +339,19 @@ struct SurfaceShape {
     glm::vec3 centroid{0.0f};    // of its vertices
 };
 
+} // namespace
+
+glm::vec3 LuxelGrid::latticeCentre(int i, int j) const {
+    const int k = projectionAxis;
+    if (k < 0 || planeNormal[k] == 0.0f) return position[index(i, j)];
+    glm::vec3 c = worldOrigin + sVector * float(i) + tVector * float(j);
+    // worldOrigin lies on the plane; move the lattice point along axis k back onto it.
+    c[k] -= glm::dot(planeNormal, c - worldOrigin) / planeNormal[k];
+    return c;
+}
+
+namespace {
+
 // The signed world axis nearest to v (q3map2's CalcLightmapAxis: z wins ties, then x).
 glm::vec3 signedAxis(glm::vec3 v) {
     glm::vec3 axis(0.0f);

@@ -72,8 +72,8 @@ struct LuxelGrid {
     int rawX = 0, rawY = 0;      // luxel (0, 0)'s position in the raw lightmap
     // Per luxel, row-major (index = j * width + i):
     std::vector<glm::vec3> position; // the luxel centre on the surface (nearest surface point), map units
-    // Where light is gathered: the centre, except for luxels on the surface's boundary, which use the
-    // centroid of the part of their footprint on the surface (so an edge luxel is not half in a wall).
+    // The point on the surface for luxels on its boundary: the centroid of the part of their footprint on
+    // the surface (where the lattice centre is in solid, placeLuxelSample); else the position.
     std::vector<glm::vec3> samplePosition;
     std::vector<glm::vec3> normal; // unit surface normal there (interpolated vertex normals)
     std::vector<uint8_t> mapped;   // 1 where the luxel's footprint (side ss) touches the surface, else 0
@@ -95,6 +95,9 @@ struct LuxelGrid {
     int projectionAxis = -1; // projected grids: 0, 1, 2 for x, y, z; curved patches in parameter space: -1
 
     size_t index(int i, int j) const { return size_t(j) * width + i; }
+    // Planar and soup grids: worldOrigin + i·sVector + j·tVector moved along the projection axis onto the
+    // grid's plane, off the surface for a luxel past its edge; other grids: the luxel's position.
+    glm::vec3 latticeCentre(int i, int j) const;
 };
 
 // Luxels sharing one lattice: the surfaces of one raw lightmap, and where its texels go.

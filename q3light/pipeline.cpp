@@ -159,8 +159,8 @@ LayoutSettings layoutSettings(const LightOptions& options) {
     return {options.sampleScale, options.minSampleSize, options.lightmapSize, shadeAngleDegrees(options)};
 }
 
-LightmapLayout layoutLightmaps(bsp::Bsp& bsp, const Scene& scene, const LayoutSettings& settings,
-                               std::vector<LightmapRequest>& requests) {
+LightmapLayout layoutLightmaps(bsp::Bsp& bsp, const Scene& scene, const RayTracer& tracer,
+                               const LayoutSettings& settings, std::vector<LightmapRequest>& requests) {
     // Phong shading: smoothed vertex normals (q3map_shadeAngle, -shade/-shadeangle) before the luxel
     // normals are interpolated from them.
     smoothNormals(bsp, scene, settings.shadeAngleDegrees);
@@ -177,7 +177,9 @@ LightmapLayout layoutLightmaps(bsp::Bsp& bsp, const Scene& scene, const LayoutSe
         if (m.shader && m.shader->lightmapBrightness) request.brightness = *m.shader->lightmapBrightness;
         requests.push_back(request);
     }
-    return allocateLightmaps(bsp, requests, settings.pageSize);
+    LightmapLayout layout = allocateLightmaps(bsp, requests, settings.pageSize);
+    sampleAtLatticeCentres(layout, scene, tracer);
+    return layout;
 }
 
 DirectSettings directSettings(const LightOptions& options) {
@@ -329,7 +331,7 @@ void LightCompile::runStage(Stage stage) {
                      lights_.areas.size());
         break;
     case Stage::Layout:
-        result_.layout = layoutLightmaps(*input_.bsp, *scene_, layoutSettings(options_), requests_);
+        result_.layout = layoutLightmaps(*input_.bsp, *scene_, *tracer_, layoutSettings(options_), requests_);
         break;
     case Stage::Direct: {
         const DirectSettings settings = directSettings(options_);

@@ -63,9 +63,10 @@ struct LayoutSettings {
 };
 LayoutSettings layoutSettings(const LightOptions& options);
 // Smooths the vertex normals (Phong shading, before luxel normals are interpolated from them) and allocates
-// the lightmapped surfaces' grids. `requests` receives what was allocated (for -approx's re-packing).
-LightmapLayout layoutLightmaps(bsp::Bsp& bsp, const Scene& scene, const LayoutSettings& settings,
-                               std::vector<LightmapRequest>& requests);
+// the lightmapped surfaces' grids, then moves their boundary samples to the lattice centres that are open
+// (sampleAtLatticeCentres). `requests` receives what was allocated (for -approx's re-packing).
+LightmapLayout layoutLightmaps(bsp::Bsp& bsp, const Scene& scene, const RayTracer& tracer,
+                               const LayoutSettings& settings, std::vector<LightmapRequest>& requests);
 
 // ---- direct: direct light, floodlight, dirt and deluxe directions on the luxels ----
 struct DirectSettings {

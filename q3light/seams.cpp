@@ -36,13 +36,7 @@ bool nearBorder(const LuxelGrid& g, int i, int j) {
 } // namespace
 
 glm::vec3 seamPoint(const LuxelGrid& g, int i, int j) {
-    const int k = g.projectionAxis;
-    if (k < 0 || g.planeNormal[k] == 0.0f) return g.position[g.index(i, j)];
-    glm::vec3 c = g.worldOrigin + g.sVector * float(i) + g.tVector * float(j);
-    // worldOrigin lies on the plane; move the lattice point along axis k back onto it.
-    const float off = glm::dot(g.planeNormal, c - g.worldOrigin);
-    c[k] -= off / g.planeNormal[k];
-    return c;
+    return g.latticeCentre(i, j);
 }
 
 SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm::vec3>>& light,

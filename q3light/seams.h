@@ -3,8 +3,9 @@
 // edge shows a step. Coplanar neighbours of one raw lightmap share luxel centres (its lattice,
 // lightmap_alloc.h; neighbours in different raw lightmaps only where their lattices coincide), and a luxel
 // whose footprint merely touches a surface is mapped on it, so both grids hold the luxels on both sides of
-// the edge, sampled at different points (each on its own surface). Stitching sets every such luxel to the
-// mean of all luxels at the same point:
+// the edge. Those past the edge in the open are sampled at their lattice centre and agree already
+// (sampleAtLatticeCentres); those against a wall and supersamples are sampled on their own surface, at
+// different points. Stitching sets every such luxel to the mean of all luxels at the same point:
 //
 //   seam point: planar/soup grids: the lattice centre worldOrigin + i·sVector + j·tVector moved along the
 //               projection axis onto the grid's plane; patches: the luxel position

@@ -119,6 +119,13 @@ float stepAcross(const bsp::Bsp& b, float cutX) {
 
 class Seams : public ::testing::TestWithParam<float> {};
 
+// Each half has a raw lightmap of its own, whose grid starts at its low corner (q3map2's): with the cut at 0
+// the halves' luxel centres coincide (it lies 32 luxels from the floor's edge at -512), at 8 they do not (0,
+// 16 and 8, 24). Either way a luxel that overhangs the cut is lit at its own lattice centre, in the open
+// past the cut (placeLuxelSample), as the luxel of the other half there is: both grids hold the light of
+// the same field, and the halves agree without stitching. (Until luxels were sampled on their surface's
+// part, the step was 27.6 without stitching; stitching is for the luxels still sampled there, the test
+// below.)
 TEST_P(Seams, NoStepAcrossTheSharedEdge) {
     const float cutX = GetParam();
     const fs::path bspPath = writeCutFloorMap(cutX, true);
@@ -134,31 +141,27 @@ TEST_P(Seams, NoStepAcrossTheSharedEdge) {
     ASSERT_TRUE(atCut);
     EXPECT_GT(luminance(*atCut), 60.0f);
     EXPECT_LT(after, 2.0f);
-    // The test would see a seam: without stitching the two grids disagree.
-    EXPECT_GT(before, 5.0f * std::max(after, 1.0f));
+    EXPECT_LT(before, 2.0f);
     // Two surfaces, two grids, one shader each.
     const int floor = findFloor(stitched);
     ASSERT_GE(floor, 0);
     EXPECT_NE(stitched.surfaces[size_t(floor)].shaderNum, stitched.surfaces.back().shaderNum);
 }
 
-// Each half has a raw lightmap of its own, whose grid starts at its low corner (q3map2's): the halves' luxel
-// centres coincide where the cut lies a whole number of luxels from the floor's edge at -512 (here at 0), and
-// are stitched there. Elsewhere (a cut at 8: centres at 0, 16 and 8, 24) nothing coincides and nothing is
-// stitched, as in q3map2, which stitches no seam; in one model the halves share one grid (the test below).
-INSTANTIATE_TEST_SUITE_P(CutPositions, Seams, ::testing::Values(0.0f));
+INSTANTIATE_TEST_SUITE_P(CutPositions, Seams, ::testing::Values(0.0f, 8.0f));
 
 // In one model the halves share a raw lightmap: stitched, their edge luxels agree and are stored as the same
-// texels (no step, the same lightmap coordinates at the corners on the cut). Unstitched they disagree there,
-// so they are stored apart (lightmap_alloc.h, storedLightmaps) and the step shows as with two models.
+// texels (no step, the same lightmap coordinates at the corners on the cut). With supersamples, which stay
+// on their own surface, they disagree there unstitched, so they are stored apart (lightmap_alloc.h,
+// storedLightmaps) and the step shows.
 TEST(Seams, CoplanarSurfacesOfOneModelShareTheirEdgeTexels) {
     const fs::path bspPath = writeCutFloorMap(8.0f, false);
     ASSERT_FALSE(bspPath.empty());
-    const bsp::Bsp stitched = light(bspPath, "");
-    const bsp::Bsp unstitched = light(bspPath, "--no-seams");
+    const bsp::Bsp stitched = light(bspPath, "-super 2");
+    const bsp::Bsp unstitched = light(bspPath, "-super 2 --no-seams");
     const float after = stepAcross(stitched, 8.0f), before = stepAcross(unstitched, 8.0f);
-    std::printf("[measured] one model, cut at x = 8: step %.2f without stitching, %.2f with\n", before,
-                after);
+    std::printf("[measured] one model, -super 2, cut at x = 8: step %.2f without stitching, %.2f with\n",
+                before, after);
     EXPECT_LT(after, 2.0f);
     EXPECT_GT(before, 5.0f * std::max(after, 1.0f));
     const int floor = findFloor(stitched);
