@@ -651,6 +651,18 @@ bool inSight(const RayTracer& tracer, const glm::vec3& a, const glm::vec3& b) {
     return distance <= RayTracer::startOffset(a) || !tracer.intersect(a, (b - a) / distance, distance).hit;
 }
 
+// Whether a luxel of grid g may be sampled at `latticePoint` (on its plane, maybe past the surface's edge)
+// instead of at `onSurface`: both lifted by the material's sample offset along the projection axis, the
+// first clear of solid, the second out of it, and in sight of each other.
+bool openLatticePoint(const Scene& scene, const RayTracer& tracer, const LuxelGrid& g,
+                      const glm::vec3& onSurface, const glm::vec3& latticePoint) {
+    const float offset = g.surface >= 0 ? scene.materials[size_t(g.surface)].sampleOffset : 1.0f;
+    glm::vec3 out(0.0f);
+    out[g.projectionAxis] = g.planeNormal[g.projectionAxis] < 0.0f ? -offset : offset;
+    return clearOfSolid(scene, latticePoint + out) && !scene.insideSolid(onSurface + out) &&
+           inSight(tracer, onSurface + out, latticePoint + out);
+}
+
 } // namespace
 
 void sampleAtLatticeCentres(LightmapLayout& layout, const Scene& scene, const RayTracer& tracer) {
@@ -658,18 +670,13 @@ void sampleAtLatticeCentres(LightmapLayout& layout, const Scene& scene, const Ra
         tbb::blocked_range<size_t>(0, layout.grids.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t gi = r.begin(); gi != r.end(); ++gi) {
                 LuxelGrid& g = layout.grids[gi];
-                if (g.projectionAxis < 0 || g.planeNormal[g.projectionAxis] == 0.0f) continue;
-                const float offset = g.surface >= 0 ? scene.materials[size_t(g.surface)].sampleOffset : 1.0f;
-                glm::vec3 out(0.0f);
-                out[g.projectionAxis] = g.planeNormal[g.projectionAxis] < 0.0f ? -offset : offset;
+                if (!g.onLattice()) continue;
                 for (int j = 0; j < g.height; ++j)
                     for (int i = 0; i < g.width; ++i) {
                         const size_t k = g.index(i, j);
                         const glm::vec3 centre = g.latticeCentre(i, j);
-                        if (!g.mapped[k] || glm::distance(centre, g.samplePosition[k]) <= 1e-3f) continue;
-                        if (clearOfSolid(scene, centre + out) &&
-                            !scene.insideSolid(g.samplePosition[k] + out) &&
-                            inSight(tracer, g.samplePosition[k] + out, centre + out))
+                        if (g.mapped[k] && glm::distance(centre, g.samplePosition[k]) > 1e-3f &&
+                            openLatticePoint(scene, tracer, g, g.samplePosition[k], centre))
                             g.samplePosition[k] = centre;
                     }
             }
@@ -695,8 +702,9 @@ glm::vec3 subLuxelPosition(const LuxelGrid& g, int i, int j, float du, float dv)
 
 // The sample points of luxel (i, j), appended to `out`: its samplePosition, or n×n ordered subsamples, each
 // placed by placeLuxelSample; one that finds no open space gets a zero normal (no sample).
-void appendLuxelSamples(const Scene& scene, const LuxelGrid& g, const std::vector<int>& clusters, int i,
-                        int j, int n, std::vector<SamplePoint>& out) {
+void appendLuxelSamples(const Scene& scene, const RayTracer& tracer, const LuxelGrid& g,
+                        const std::vector<int>& clusters, int i, int j, int n,
+                        std::vector<SamplePoint>& out) {
     const glm::vec3 normal = g.normal[g.index(i, j)];
     auto add = [&](const glm::vec3& onSurface) {
         const auto p =
@@ -707,11 +715,22 @@ void appendLuxelSamples(const Scene& scene, const LuxelGrid& g, const std::vecto
         add(g.samplePosition[g.index(i, j)]);
         return;
     }
+    // A boundary luxel's subsamples, like its one sample (sampleAtLatticeCentres), where they are open on the
+    // lattice: q3map2's supersample points.
+    const size_t k = g.index(i, j);
+    const bool boundary = g.onLattice() && (glm::distance(g.position[k], g.latticeCentre(i, j)) > 1e-3f ||
+                                            glm::distance(g.samplePosition[k], g.position[k]) > 1e-3f);
     for (int b = 0; b < n; ++b)
         for (int a = 0; a < n; ++a) {
             const float du = (float(a) + 0.5f) / float(n) - 0.5f;
             const float dv = (float(b) + 0.5f) / float(n) - 0.5f;
-            add(subLuxelPosition(g, i, j, du, dv));
+            glm::vec3 q = subLuxelPosition(g, i, j, du, dv);
+            if (boundary) {
+                const glm::vec3 onLattice = g.latticePoint(float(i) + du, float(j) + dv);
+                if (glm::distance(q, onLattice) > 1e-3f && openLatticePoint(scene, tracer, g, q, onLattice))
+                    q = onLattice;
+            }
+            add(q);
         }
 }
 
@@ -776,7 +795,7 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
     samples.reserve(luxels.size() * perLuxel);
     const std::vector<int>& clusters = lighting.surfaceClusters(g.surface);
     for (size_t index : luxels)
-        appendLuxelSamples(lighting.scene(), g, clusters, int(index % size_t(g.width)),
+        appendLuxelSamples(lighting.scene(), lighting.tracer(), g, clusters, int(index % size_t(g.width)),
                            int(index / size_t(g.width)), n, samples);
     std::vector<glm::vec3> values(samples.size());
     std::vector<std::array<int32_t, 4>> parents;

@@ -342,9 +342,13 @@ struct SurfaceShape {
 } // namespace
 
 glm::vec3 LuxelGrid::latticeCentre(int i, int j) const {
+    if (!onLattice()) return position[index(i, j)];
+    return latticePoint(float(i), float(j));
+}
+
+glm::vec3 LuxelGrid::latticePoint(float u, float v) const {
     const int k = projectionAxis;
-    if (k < 0 || planeNormal[k] == 0.0f) return position[index(i, j)];
-    glm::vec3 c = worldOrigin + sVector * float(i) + tVector * float(j);
+    glm::vec3 c = worldOrigin + sVector * u + tVector * v;
     // worldOrigin lies on the plane; move the lattice point along axis k back onto it.
     c[k] -= glm::dot(planeNormal, c - worldOrigin) / planeNormal[k];
     return c;

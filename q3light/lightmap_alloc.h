@@ -98,6 +98,10 @@ struct LuxelGrid {
     // Planar and soup grids: worldOrigin + i·sVector + j·tVector moved along the projection axis onto the
     // grid's plane, off the surface for a luxel past its edge; other grids: the luxel's position.
     glm::vec3 latticeCentre(int i, int j) const;
+    // Whether the grid has a lattice on a plane (planar and soup grids): latticePoint's precondition.
+    bool onLattice() const { return projectionAxis >= 0 && planeNormal[projectionAxis] != 0.0f; }
+    // The point at lattice coordinates (u, v) (luxel centres at integers) on the grid's plane.
+    glm::vec3 latticePoint(float u, float v) const;
 };
 
 // Luxels sharing one lattice: the surfaces of one raw lightmap, and where its texels go.

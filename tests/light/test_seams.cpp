@@ -151,9 +151,10 @@ TEST_P(Seams, NoStepAcrossTheSharedEdge) {
 INSTANTIATE_TEST_SUITE_P(CutPositions, Seams, ::testing::Values(0.0f, 8.0f));
 
 // In one model the halves share a raw lightmap: stitched, their edge luxels agree and are stored as the same
-// texels (no step, the same lightmap coordinates at the corners on the cut). With supersamples, which stay
-// on their own surface, they disagree there unstitched, so they are stored apart (lightmap_alloc.h,
-// storedLightmaps) and the step shows.
+// texels (no step, the same lightmap coordinates at the corners on the cut). With supersamples they still
+// disagree a little there unstitched (a step of 5.1 against 1.7 stitched: the subsamples past the cut sit on
+// the lattice, as one sample does, the others of those luxels stay on their own surface), so they are stored
+// apart (lightmap_alloc.h, storedLightmaps) and the step shows.
 TEST(Seams, CoplanarSurfacesOfOneModelShareTheirEdgeTexels) {
     const fs::path bspPath = writeCutFloorMap(8.0f, false);
     ASSERT_FALSE(bspPath.empty());
@@ -163,7 +164,7 @@ TEST(Seams, CoplanarSurfacesOfOneModelShareTheirEdgeTexels) {
     std::printf("[measured] one model, -super 2, cut at x = 8: step %.2f without stitching, %.2f with\n",
                 before, after);
     EXPECT_LT(after, 2.0f);
-    EXPECT_GT(before, 5.0f * std::max(after, 1.0f));
+    EXPECT_GT(before, 2.5f * std::max(after, 1.0f));
     const int floor = findFloor(stitched);
     ASSERT_GE(floor, 0);
     const bsp::Surface &a = stitched.surfaces[size_t(floor)], &b = stitched.surfaces.back();
