@@ -592,21 +592,37 @@ constexpr float kLuxelNudges[8][2] = {{-0.5f, 0.0f}, {0.5f, 0.0f},  {0.0f, 0.5f}
 
 } // namespace
 
+namespace {
+
+// The material's sample offset (q3map_lightmapSampleOffset), map units.
+float sampleOffset(const Scene& scene, const LuxelGrid& g) {
+    return g.surface >= 0 ? scene.materials[size_t(g.surface)].sampleOffset : 1.0f;
+}
+
+// A planar grid's samples lie this far off their plane: the sample offset along the projection axis,
+// toward the side the plane faces.
+glm::vec3 planarSampleLift(const Scene& scene, const LuxelGrid& g) {
+    glm::vec3 out(0.0f);
+    out[g.projectionAxis] =
+        g.planeNormal[g.projectionAxis] < 0.0f ? -sampleOffset(scene, g) : sampleOffset(scene, g);
+    return out;
+}
+
+} // namespace
+
 std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid& g,
                                             const std::vector<int>& clusters, const glm::vec3& onSurface,
                                             const glm::vec3& normal, float luxelScale) {
-    const float offset = g.surface >= 0 ? scene.materials[size_t(g.surface)].sampleOffset : 1.0f;
     glm::vec3 p = onSurface;
     glm::vec3 s(0.0f), t(0.0f);
     if (g.projectionAxis >= 0) {
         // A planar grid: out along its projection axis, the moves along its luxel axes.
-        const int axis = g.projectionAxis;
-        p[axis] += g.planeNormal[axis] < 0.0f ? -offset : offset;
+        p += planarSampleLift(scene, g);
         s = g.sVector * luxelScale;
         t = g.tVector * luxelScale;
     } else {
         // A patch: out along the normal, the moves half a unit along two perpendiculars.
-        p += normal * offset;
+        p += normal * sampleOffset(scene, g);
         s = glm::normalize(
             glm::cross(normal, std::abs(normal.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0)));
         t = glm::cross(normal, s);
@@ -645,22 +661,14 @@ bool clearOfSolid(const Scene& scene, const glm::vec3& p) {
     return true;
 }
 
-// True when nothing stands between two points.
-bool inSight(const RayTracer& tracer, const glm::vec3& a, const glm::vec3& b) {
-    const float distance = glm::distance(a, b);
-    return distance <= RayTracer::startOffset(a) || !tracer.intersect(a, (b - a) / distance, distance).hit;
-}
-
 // Whether a luxel of grid g may be sampled at `latticePoint` (on its plane, maybe past the surface's edge)
 // instead of at `onSurface`: both lifted by the material's sample offset along the projection axis, the
 // first clear of solid, the second out of it, and in sight of each other.
 bool openLatticePoint(const Scene& scene, const RayTracer& tracer, const LuxelGrid& g,
                       const glm::vec3& onSurface, const glm::vec3& latticePoint) {
-    const float offset = g.surface >= 0 ? scene.materials[size_t(g.surface)].sampleOffset : 1.0f;
-    glm::vec3 out(0.0f);
-    out[g.projectionAxis] = g.planeNormal[g.projectionAxis] < 0.0f ? -offset : offset;
+    const glm::vec3 out = planarSampleLift(scene, g);
     return clearOfSolid(scene, latticePoint + out) && !scene.insideSolid(onSurface + out) &&
-           inSight(tracer, onSurface + out, latticePoint + out);
+           tracer.clearBetween(onSurface + out, latticePoint + out);
 }
 
 } // namespace

@@ -87,10 +87,7 @@ void addVertexDirt(const bsp::Bsp& bsp, const Scene& scene, const RayTracer& tra
 SeamStats stitch(const Scene& scene, const RayTracer& tracer, LightingResult& result) {
     const SeamConnected connected = [&](const glm::vec3& pa, const glm::vec3& na, const glm::vec3& pb,
                                         const glm::vec3& nb) {
-        const glm::vec3 a = liftSamplePoint(scene, pa, na), b = liftSamplePoint(scene, pb, nb);
-        const float distance = glm::length(b - a);
-        if (distance <= RayTracer::startOffset(a)) return true;
-        return tracer.intersect(a, (b - a) / distance, distance).hit == false;
+        return tracer.clearBetween(liftSamplePoint(scene, pa, na), liftSamplePoint(scene, pb, nb));
     };
     return stitchSeams(result.layout, result.luxels.perGrid, connected);
 }

@@ -251,6 +251,11 @@ void RayTracer::transmission(const ShadowRay* rays, int count, glm::vec3* out) c
     if (anyOpen) filterLanes(s.filtering, rays, count, valid, out);
 }
 
+bool RayTracer::clearBetween(const glm::vec3& a, const glm::vec3& b) const {
+    const float distance = glm::length(b - a);
+    return distance <= startOffset(a) || !intersect(a, (b - a) / distance, distance).hit;
+}
+
 RayHit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& dir, float distance) const {
     const Impl& s = *impl_;
     ++s.rays.local();

@@ -54,6 +54,8 @@ class RayTracer {
     static constexpr float kBeyondMapDistance = 4.0e5f;
     // Nearest blocker (opaque or sky) along the ray, up to `distance`.
     RayHit intersect(const glm::vec3& origin, const glm::vec3& dir, float distance) const;
+    // True when no blocker lies between the two points (points closer than startOffset(a) always are).
+    bool clearBetween(const glm::vec3& a, const glm::vec3& b) const;
 
     // Rays traced so far by this tracer (all threads), for the summary.
     uint64_t raysTraced() const;
