@@ -72,8 +72,9 @@ struct LuxelGrid {
     int rawX = 0, rawY = 0;      // luxel (0, 0)'s position in the raw lightmap
     // Per luxel, row-major (index = j * width + i):
     std::vector<glm::vec3> position; // the luxel centre on the surface (nearest surface point), map units
-    // The point on the surface for luxels on its boundary: the centroid of the part of their footprint on
-    // the surface (where the lattice centre is in solid, placeLuxelSample); else the position.
+    // Where a luxel is sampled: the position; for a luxel on the surface's boundary the centroid of the part
+    // of its footprint on the surface, which sampleAtLatticeCentres (direct.h) moves to the lattice centre
+    // where that lies in the open.
     std::vector<glm::vec3> samplePosition;
     std::vector<glm::vec3> normal; // unit surface normal there (interpolated vertex normals)
     std::vector<uint8_t> mapped;   // 1 where the luxel's footprint (side ss) touches the surface, else 0

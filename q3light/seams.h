@@ -4,8 +4,9 @@
 // lightmap_alloc.h; neighbours in different raw lightmaps only where their lattices coincide), and a luxel
 // whose footprint merely touches a surface is mapped on it, so both grids hold the luxels on both sides of
 // the edge. Those past the edge in the open are sampled at their lattice centre and agree already
-// (sampleAtLatticeCentres); those against a wall and supersamples are sampled on their own surface, at
-// different points. Stitching sets every such luxel to the mean of all luxels at the same point:
+// (sampleAtLatticeCentres); those against a wall, and supersamples that are not open on the lattice, are
+// sampled on their own surface, at different points. Stitching sets every such luxel to the mean of all
+// luxels at the same point:
 //
 //   seam point: planar/soup grids: the lattice centre worldOrigin + i·sVector + j·tVector moved along the
 //               projection axis onto the grid's plane; patches: the luxel position
