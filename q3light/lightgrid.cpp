@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <span>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/constants.hpp>
@@ -118,33 +119,38 @@ class GridLighter {
                 points.push_back(p);
                 cellOfPoint.push_back(index);
             }
-        const std::vector<DirectLighting::LightArrival> arrivals = sliceArrivals(z, points, stats);
-        // The arrivals grouped by cell.
-        std::vector<size_t> first(points.size() + 1, 0);
-        for (const auto& a : arrivals)
-            ++first[a.point + 1];
-        for (size_t k = 0; k < points.size(); ++k)
-            first[k + 1] += first[k];
-        std::vector<size_t> order(arrivals.size());
-        {
-            std::vector<size_t> next(first.begin(), first.end() - 1);
-            for (size_t i = 0; i < arrivals.size(); ++i)
-                order[next[arrivals[i].point]++] = i;
+        // In chunks of points, so that what arrives at them (a few hundred lights a cell on a sky-lit map)
+        // is held for a few rows at a time, not the whole slice.
+        const LightCandidates candidates = sliceCandidates(z, stats);
+        for (size_t begin = 0; begin < points.size(); begin += kPointsPerChunk) {
+            const size_t end = std::min(points.size(), begin + kPointsPerChunk);
+            const std::span<const glm::vec3> chunk(points.data() + begin, end - begin);
+            const std::vector<DirectLighting::LightArrival> arrivals = arrivalsAt(chunk, candidates, stats);
+            // The arrivals grouped by point of the chunk.
+            std::vector<size_t> first(chunk.size() + 1, 0);
+            for (const auto& a : arrivals)
+                ++first[a.point + 1];
+            for (size_t k = 0; k < chunk.size(); ++k)
+                first[k + 1] += first[k];
+            std::vector<size_t> order(arrivals.size());
+            {
+                std::vector<size_t> next(first.begin(), first.end() - 1);
+                for (size_t i = 0; i < arrivals.size(); ++i)
+                    order[next[arrivals[i].point]++] = i;
+            }
+            for (size_t k = 0; k < chunk.size(); ++k)
+                cells[cellOfPoint[begin + k]] =
+                    splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
+                              coincidentLight(lightsByPosition_, lighting_.lights(), chunk[k]), settings_);
         }
-        for (size_t k = 0; k < points.size(); ++k)
-            cells[cellOfPoint[k]] =
-                splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
-                          coincidentLight(lightsByPosition_, lighting_.lights(), points[k]), settings_);
     }
 
   private:
-    // What arrives at the slice's points, all at once, so that shadow rays to each light go out in packets
-    // (area lights as q3map2's grid takes them: the form factor facing each piece's origin; -fast's
-    // cut-off on them is the light set's); then q3map2's cut-off for light entities (GridSettings), on
-    // what arrives (a light's colour has a largest channel of 1, so that channel is its value).
-    std::vector<DirectLighting::LightArrival> sliceArrivals(int z, const std::vector<glm::vec3>& points,
-                                                            DirectStats& stats) const {
-        // Nudged points stay within half a cell of their corner.
+    // Cells lit at once: enough for full packets of shadow rays toward each light.
+    static constexpr size_t kPointsPerChunk = 256;
+
+    // The lights that may reach slice z (its cells' points stay within half a cell of their corners).
+    LightCandidates sliceCandidates(int z, DirectStats& stats) const {
         const glm::vec3 sliceMins =
             dims_.origin + glm::vec3(0.0f, 0.0f, float(z) * dims_.size.z) - dims_.size * 0.5f;
         const glm::vec3 sliceMaxs =
@@ -152,9 +158,19 @@ class GridLighter {
             glm::vec3(float(dims_.counts[0] - 1) * dims_.size.x, float(dims_.counts[1] - 1) * dims_.size.y,
                       float(z) * dims_.size.z) +
             dims_.size * 0.5f;
-        const LightCandidates all = lighting_.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, stats);
+        return lighting_.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, stats);
+    }
+
+    // What arrives at `points` from `candidates`, all at once, so that shadow rays to each light go out in
+    // packets (area lights as q3map2's grid takes them: the form factor facing each piece's origin;
+    // -fast's cut-off on them is the light set's); then q3map2's cut-off for light entities
+    // (GridSettings), on what arrives (a light's colour has a largest channel of 1, so that channel is its
+    // value).
+    std::vector<DirectLighting::LightArrival> arrivalsAt(std::span<const glm::vec3> points,
+                                                         const LightCandidates& candidates,
+                                                         DirectStats& stats) const {
         std::vector<DirectLighting::LightArrival> arrivals = lighting_.lightArrivals(
-            points, all, stats, /*nearField=*/false, &shadowStart_, settings_.falloffTolerance);
+            points, candidates, stats, /*nearField=*/false, &shadowStart_, settings_.falloffTolerance);
         // Area lights' contributions go too with `fast` (-fastgrid without -fast; -fast's own cut-off has
         // dropped them before their shadow rays).
         std::erase_if(arrivals, [&](const DirectLighting::LightArrival& a) {

@@ -91,6 +91,7 @@ struct GridBuild {
     std::vector<uint8_t> state; // kLuxel*
     std::vector<RadiosityPatch> patches;
     std::vector<glm::vec3> corners, normals; // the pieces, compact (see PatchSet::gridPieceCorners_)
+    std::vector<uint32_t> codes;             // a curved grid's pieces instead (curvedPiece)
     std::vector<float> cdf;
     std::vector<uint32_t> memberBlocks; // per patch (firstBlock, blockCount): the blocks it covers
     std::vector<std::vector<PatchPiece>> piecesOfBlock;
@@ -204,32 +205,60 @@ void buildProjected(GridBuild& build, const bsp::Bsp& bsp, const LuxelGrid& grid
     }
 }
 
+// A curved grid's pieces: each luxel owns the quarter of each lattice quad next to it, two triangles from
+// the luxel to the midpoints of the quad's edges and its centre. A piece's code packs the quad (i0, j0),
+// the corner luxel (ci, cj) = (i0 + bit 1, j0 + bit 2), the triangle (bit 0) and whether its normal is
+// the corners' cross product turned around (bit 3), so that the pieces need not be stored.
+constexpr uint32_t kCurvedCodeShift = 4;
+uint32_t curvedCode(const LuxelGrid& grid, int i0, int j0, int ci, int cj, int triangle, bool flipped) {
+    return uint32_t(grid.index(i0, j0)) << kCurvedCodeShift | uint32_t(flipped) << 3 |
+           uint32_t(cj - j0) << 2 | uint32_t(ci - i0) << 1 | uint32_t(triangle);
+}
+
+// The corners (p, q, r) of the piece with `code`; its luxel is (ci, cj).
+void curvedPiece(const LuxelGrid& grid, uint32_t code, glm::vec3& p, glm::vec3& q, glm::vec3& r, int& ci,
+                 int& cj) {
+    auto at = [&](int i, int j) { return grid.position[grid.index(i, j)]; };
+    const size_t quad = code >> kCurvedCodeShift;
+    const int i0 = int(quad % size_t(grid.width)), j0 = int(quad / size_t(grid.width));
+    ci = i0 + int(code >> 1 & 1u);
+    cj = j0 + int(code >> 2 & 1u);
+    const glm::vec3 centre = (at(i0, j0) + at(i0 + 1, j0) + at(i0, j0 + 1) + at(i0 + 1, j0 + 1)) * 0.25f;
+    const int oi = ci == i0 ? i0 + 1 : i0, oj = cj == j0 ? j0 + 1 : j0;
+    p = at(ci, cj);
+    if ((code & 1u) == 0) {
+        q = (p + at(oi, cj)) * 0.5f;
+        r = centre;
+    } else {
+        q = centre;
+        r = (p + at(ci, oj)) * 0.5f;
+    }
+}
+
 void buildCurved(GridBuild& build, const LuxelGrid& grid) {
     const GridBlocks& blocks = build.blocks;
-    auto at = [&](int i, int j) { return grid.position[grid.index(i, j)]; };
     for (int j0 = 0; j0 + 1 < grid.height; ++j0)
-        for (int i0 = 0; i0 + 1 < grid.width; ++i0) {
-            const glm::vec3 centre =
-                (at(i0, j0) + at(i0 + 1, j0) + at(i0, j0 + 1) + at(i0 + 1, j0 + 1)) * 0.25f;
-            // Each corner luxel owns the quarter of the quad next to it.
+        for (int i0 = 0; i0 + 1 < grid.width; ++i0)
             for (int cj = j0; cj <= j0 + 1; ++cj)
-                for (int ci = i0; ci <= i0 + 1; ++ci) {
-                    const int oi = ci == i0 ? i0 + 1 : i0, oj = cj == j0 ? j0 + 1 : j0;
-                    const glm::vec3 p = at(ci, cj);
-                    const glm::vec3 alongI = (p + at(oi, cj)) * 0.5f, alongJ = (p + at(ci, oj)) * 0.5f;
-                    const size_t luxel = grid.index(ci, cj);
-                    for (const auto& [q, r] : {std::pair{alongI, centre}, std::pair{centre, alongJ}}) {
-                        const glm::vec3 cross = glm::cross(q - p, r - p);
+                for (int ci = i0; ci <= i0 + 1; ++ci)
+                    for (int triangle = 0; triangle < 2; ++triangle) {
+                        PatchPiece piece;
+                        int pi = 0, pj = 0;
+                        const uint32_t unflipped = curvedCode(grid, i0, j0, ci, cj, triangle, false);
+                        curvedPiece(grid, unflipped, piece.a, piece.b, piece.c, pi, pj);
+                        const glm::vec3 cross = glm::cross(piece.b - piece.a, piece.c - piece.a);
                         const float length = glm::length(cross);
                         if (!(length > 1e-9f) || !std::isfinite(length)) continue;
-                        glm::vec3 normal = cross / length;
-                        if (glm::dot(normal, grid.normal[luxel]) < 0.0f) normal = -normal;
-                        const size_t block = blocks.index(blocks.blockOfX(ci), blocks.blockOfY(cj));
-                        build.piecesOfBlock[block].push_back({p, q, r, normal, 0.5f * length});
+                        const size_t luxel = grid.index(ci, cj);
+                        piece.normal = cross / length;
+                        const bool flipped = glm::dot(piece.normal, grid.normal[luxel]) < 0.0f;
+                        if (flipped) piece.normal = -piece.normal;
+                        piece.area = 0.5f * length;
+                        piece.code = curvedCode(grid, i0, j0, ci, cj, triangle, flipped);
+                        build.piecesOfBlock[blocks.index(blocks.blockOfX(ci), blocks.blockOfY(cj))].push_back(
+                            piece);
                         build.luxelArea[luxel] += 0.5f * length;
                     }
-                }
-        }
 }
 
 // Each block's visible area: all of it, or where some luxel is buried, the fraction of probe points
@@ -337,9 +366,13 @@ void appendPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, 
     }
     // The pieces go compact straight away (a map's pieces are most of the patches' size): corners only, and
     // no normals for planar grids (the plane's).
-    const bool planar = scene.bsp->surfaces[size_t(grid.surface)].surfaceType == bsp::SurfacePlanar;
-    build.corners.reserve(3 * pieceCount);
-    if (!planar) build.normals.reserve(pieceCount);
+    const int type = scene.bsp->surfaces[size_t(grid.surface)].surfaceType;
+    const bool planar = type == bsp::SurfacePlanar, curved = type == bsp::SurfacePatch;
+    if (curved)
+        build.codes.reserve(pieceCount);
+    else
+        build.corners.reserve(3 * pieceCount);
+    if (!planar && !curved) build.normals.reserve(pieceCount);
     build.cdf.reserve(pieceCount);
     build.patches.reserve(patchCount);
     for (size_t b = 0; b < blockCount; ++b) {
@@ -370,8 +403,12 @@ void appendPatches(GridBuild& build, const Scene& scene, const LuxelGrid& grid, 
         for (uint32_t m : members[b])
             for (const PatchPiece& piece : build.piecesOfBlock[m]) {
                 if (build.cdf.size() == firstPiece) firstNormal = piece.normal;
-                build.corners.insert(build.corners.end(), {piece.a, piece.b, piece.c});
-                if (!planar) build.normals.push_back(piece.normal);
+                if (curved) {
+                    build.codes.push_back(piece.code);
+                } else {
+                    build.corners.insert(build.corners.end(), {piece.a, piece.b, piece.c});
+                    if (!planar) build.normals.push_back(piece.normal);
+                }
                 cumulative += piece.area;
                 build.cdf.push_back(float(cumulative / pieces));
             }
@@ -457,6 +494,7 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
     memberBlocks_.reserve(memberTotal);
     gridPieceCorners_.resize(layout.grids.size());
     gridPieceNormals_.resize(layout.grids.size());
+    gridPieceCodes_.resize(layout.grids.size());
     gridPieceCdf_.resize(layout.grids.size());
     for (size_t g = 0; g < layout.grids.size(); ++g) {
         GridBuild& build = builds[g];
@@ -471,6 +509,7 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
         memberBlocks_.insert(memberBlocks_.end(), build.memberBlocks.begin(), build.memberBlocks.end());
         gridPieceCorners_[g] = std::move(build.corners);
         gridPieceNormals_[g] = std::move(build.normals);
+        gridPieceCodes_[g] = std::move(build.codes);
         gridPieceCdf_[g] = std::move(build.cdf);
         GridBlocks& blocks = build.blocks;
         for (int32_t& p : blocks.patchOfBlock)
@@ -521,19 +560,40 @@ template <typename Map> size_t cellMapBytes(const Map& map) {
 PatchMemory PatchSet::memory() const {
     PatchMemory m;
     m.patchBytes = vectorBytes(patches_) + vectorBytes(gridPieceCorners_) + vectorBytes(gridPieceNormals_) +
-                   vectorBytes(gridPieceCdf_) + vectorBytes(memberBlocks_) + vectorBytes(gridOfSurface_) +
-                   vectorBytes(planarRecords_) + vectorBytes(triangleRecordStart_) +
-                   vectorBytes(triangleRecords_) + cellMapBytes(curvedCells_) + vectorBytes(blocks_) +
-                   vectorBytes(luxelArea_) + vectorBytes(buried_);
+                   vectorBytes(gridPieceCodes_) + vectorBytes(gridPieceCdf_) + vectorBytes(memberBlocks_) +
+                   vectorBytes(gridOfSurface_) + vectorBytes(planarRecords_) +
+                   vectorBytes(triangleRecordStart_) + vectorBytes(triangleRecords_) +
+                   cellMapBytes(curvedCells_) + vectorBytes(blocks_) + vectorBytes(luxelArea_) +
+                   vectorBytes(buried_);
     for (size_t g = 0; g < gridPieceCorners_.size(); ++g)
         m.patchBytes += vectorBytes(gridPieceCorners_[g]) + vectorBytes(gridPieceNormals_[g]) +
-                        vectorBytes(gridPieceCdf_[g]);
+                        vectorBytes(gridPieceCodes_[g]) + vectorBytes(gridPieceCdf_[g]);
     for (const GridBlocks& b : blocks_)
         m.patchBytes += vectorBytes(b.startX) + vectorBytes(b.startY) + vectorBytes(b.patchOfBlock) +
                         vectorBytes(b.nearestPatch) + vectorBytes(b.centreX) + vectorBytes(b.centreY);
     for (size_t g = 0; g < luxelArea_.size(); ++g)
         m.luxelBytes += vectorBytes(luxelArea_[g]) + vectorBytes(buried_[g]);
     return m;
+}
+
+PatchPiece PatchSet::piece(size_t patch, uint32_t k) const {
+    const RadiosityPatch& p = patches_[patch];
+    const size_t i = size_t(p.firstPiece) + k;
+    const LuxelGrid& grid = layout_->grids[size_t(p.grid)];
+    const std::vector<uint32_t>& codes = gridPieceCodes_[size_t(p.grid)];
+    if (!codes.empty()) {
+        PatchPiece piece;
+        int ci = 0, cj = 0;
+        curvedPiece(grid, codes[i], piece.a, piece.b, piece.c, ci, cj);
+        const glm::vec3 cross = glm::cross(piece.b - piece.a, piece.c - piece.a);
+        piece.normal = cross / glm::length(cross);
+        if (codes[i] & 8u) piece.normal = -piece.normal;
+        return piece;
+    }
+    const std::vector<glm::vec3>& corners = gridPieceCorners_[size_t(p.grid)];
+    const std::vector<glm::vec3>& normals = gridPieceNormals_[size_t(p.grid)];
+    return {corners[3 * i], corners[3 * i + 1], corners[3 * i + 2],
+            normals.empty() ? grid.planeNormal : normals[i], 0.0f};
 }
 
 bool PatchSet::luxelBuried(size_t grid, size_t luxel) const {

@@ -25,6 +25,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
@@ -45,6 +46,7 @@ struct PatchPiece {
     glm::vec3 a{0.0f}, b{0.0f}, c{0.0f};
     glm::vec3 normal{0.0f}; // unit, the side the surface faces (lit side)
     float area = 0.0f;      // square map units
+    uint32_t code = 0;      // a curved grid's piece: what rebuilds it from the grid (radiosity_patches.cpp)
 };
 
 struct RadiosityPatch {
@@ -103,14 +105,7 @@ class PatchSet {
     const RadiosityPatch& operator[](size_t patch) const { return patches_[patch]; }
     const std::vector<RadiosityPatch>& patches() const { return patches_; }
     // Piece k (< pieceCount) of a patch (its area is not kept: 0).
-    PatchPiece piece(size_t patch, uint32_t k) const {
-        const RadiosityPatch& p = patches_[patch];
-        const size_t i = size_t(p.firstPiece) + k;
-        const std::vector<glm::vec3>& corners = gridPieceCorners_[size_t(p.grid)];
-        const std::vector<glm::vec3>& normals = gridPieceNormals_[size_t(p.grid)];
-        return {corners[3 * i], corners[3 * i + 1], corners[3 * i + 2],
-                normals.empty() ? layout_->grids[size_t(p.grid)].planeNormal : normals[i], 0.0f};
-    }
+    PatchPiece piece(size_t patch, uint32_t k) const;
     const GridBlocks& blocks(size_t grid) const { return blocks_[grid]; }
     // Per luxel of a grid (row-major): the area of the surface its footprint covers, square map units (the
     // weight of the luxel's light in its patch's mean).
@@ -163,6 +158,9 @@ class PatchSet {
     // normals (none for planar grids: the plane's), and per piece the patch's area up to and including it,
     // over its area.
     std::vector<std::vector<glm::vec3>> gridPieceCorners_, gridPieceNormals_;
+    // Curved grids keep no corners: a piece is a quarter-quad triangle of the luxel lattice, rebuilt
+    // from the grid's positions by its code (curvedPiece, radiosity_patches.cpp).
+    std::vector<std::vector<uint32_t>> gridPieceCodes_;
     std::vector<std::vector<float>> gridPieceCdf_;
     std::vector<uint32_t> memberBlocks_; // per patch: its blocks (indices within its grid)
     std::vector<GridBlocks> blocks_;
