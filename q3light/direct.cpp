@@ -390,12 +390,12 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
     }
 }
 
-bool DirectLighting::applyShadowStart(const ShadowStart* start, glm::vec3& origin, const glm::vec3& dir,
-                                      float& distance) {
+bool DirectLighting::applyShadowStart(const ShadowStart* start, size_t point, glm::vec3& origin,
+                                      const glm::vec3& dir, float& distance) {
     if (!start || start->radius <= 0.0f) return true;
     const float skipped = std::min(start->radius, distance);
     const glm::vec3 to = origin + dir * skipped;
-    if (start->open && !start->open(origin, to)) return false;
+    if (start->open && !start->open(point, origin, to)) return false;
     origin = to;
     distance -= skipped;
     return true;
@@ -418,7 +418,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
         const ShadowStart* start;
         decltype(arrive)& unshadowed;
         void add(glm::vec3 origin, const glm::vec3& dir, float distance, const PendingShadow& pending) {
-            if (!applyShadowStart(start, origin, dir, distance)) return;
+            if (!applyShadowStart(start, pending.slot, origin, dir, distance)) return;
             if (distance <= 0.0f)
                 return unshadowed(pending.slot, pending.direction, pending.weight, pending.source);
             rays.add(origin, dir, distance, pending);
@@ -457,7 +457,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
             ++stats.shadowRays;
             glm::vec3 origin = points[k];
             float distance = RayTracer::kBeyondMapDistance;
-            if (!applyShadowStart(start, origin, sun.direction, distance)) continue;
+            if (!applyShadowStart(start, k, origin, sun.direction, distance)) continue;
             sky.addToSky(origin, sun.direction, {k, sun.color * sun.intensity, sun.direction, Source::Sun});
         }
     }

@@ -93,17 +93,18 @@ class DirectLighting {
     };
     // Where shadow rays start (the light grid's, as q3map2's grid traces them with an inhibit radius of
     // half a cell): occluders nearer than `radius` to the point are not seen, but the first `radius` units
-    // of the ray must not cross solid space, `open(from, to)` (q3map2 stops there in the BSP's solid
-    // leaves). Sky rays start the same way.
+    // of the ray must not cross solid space, `open(point, from, to)` (q3map2 stops there in the BSP's solid
+    // leaves; `point` is the index of the ray's point among those lit). Sky rays start the same way.
     struct ShadowStart {
-        float radius = 0.0f;                                          // map units
-        std::function<bool(const glm::vec3&, const glm::vec3&)> open; // segment from → to outside solid
+        float radius = 0.0f; // map units
+        std::function<bool(size_t, const glm::vec3&, const glm::vec3&)>
+            open; // segment from → to outside solid
     };
-    // A shadow ray from `origin` moved to where `start` begins it: false when its first part crosses solid
-    // space (blocked); else `origin` and `distance` become the rest of the ray (distance ≤ 0: nothing left
-    // to trace, the light is in view).
-    static bool applyShadowStart(const ShadowStart* start, glm::vec3& origin, const glm::vec3& dir,
-                                 float& distance);
+    // A shadow ray from `origin` (point `point`) moved to where `start` begins it: false when its first part
+    // crosses solid space (blocked); else `origin` and `distance` become the rest of the ray (distance ≤ 0:
+    // nothing left to trace, the light is in view).
+    static bool applyShadowStart(const ShadowStart* start, size_t point, glm::vec3& origin,
+                                 const glm::vec3& dir, float& distance);
     // For the light grid and deluxe directions: every candidate light that reaches each of `points` (no
     // surface: the receiver faces each light; an area light's form factor is taken facing its origin, as
     // q3map2's grid does), shadow rays in packets. `start`: see ShadowStart (nullptr: from the point).

@@ -99,9 +99,7 @@ class GridLighter {
     GridLighter(const DirectLighting& lighting, const GridDimensions& dims, const GridSettings& settings)
         : lighting_(lighting), dims_(dims), settings_(settings), space_(*lighting.scene().bsp),
           lightsByPosition_(pointLightsByPosition(lighting.lights())),
-          shadowStart_{
-              0.5f * std::max({dims.size.x, dims.size.y, dims.size.z}),
-              [this](const glm::vec3& from, const glm::vec3& to) { return space_.segmentOpen(from, to); }} {}
+          inhibitRadius_(0.5f * std::max({dims.size.x, dims.size.y, dims.size.z})) {}
     GridLighter(const GridLighter&) = delete;
     GridLighter& operator=(const GridLighter&) = delete;
 
@@ -125,7 +123,17 @@ class GridLighter {
         for (size_t begin = 0; begin < points.size(); begin += kPointsPerChunk) {
             const size_t end = std::min(points.size(), begin + kPointsPerChunk);
             const std::span<const glm::vec3> chunk(points.data() + begin, end - begin);
-            const std::vector<DirectLighting::LightArrival> arrivals = arrivalsAt(chunk, candidates, stats);
+            // Shadow rays start half a cell out, where the way there is open: one test of the ball for all
+            // of a point's rays where no solid leaf is that near (most cells), else one per ray.
+            std::vector<uint8_t> ballOpen(chunk.size());
+            for (size_t k = 0; k < chunk.size(); ++k)
+                ballOpen[k] = space_.ballOpen(chunk[k], inhibitRadius_) ? 1 : 0;
+            const DirectLighting::ShadowStart start{
+                inhibitRadius_, [&](size_t k, const glm::vec3& from, const glm::vec3& to) {
+                    return ballOpen[k] != 0 || space_.segmentOpen(from, to);
+                }};
+            const std::vector<DirectLighting::LightArrival> arrivals =
+                arrivalsAt(chunk, candidates, start, stats);
             // The arrivals grouped by point of the chunk.
             std::vector<size_t> first(chunk.size() + 1, 0);
             for (const auto& a : arrivals)
@@ -168,9 +176,10 @@ class GridLighter {
     // value).
     std::vector<DirectLighting::LightArrival> arrivalsAt(std::span<const glm::vec3> points,
                                                          const LightCandidates& candidates,
+                                                         const DirectLighting::ShadowStart& start,
                                                          DirectStats& stats) const {
         std::vector<DirectLighting::LightArrival> arrivals = lighting_.lightArrivals(
-            points, candidates, stats, /*nearField=*/false, &shadowStart_, settings_.falloffTolerance);
+            points, candidates, stats, /*nearField=*/false, &start, settings_.falloffTolerance);
         // Area lights' contributions go too with `fast` (-fastgrid without -fast; -fast's own cut-off has
         // dropped them before their shadow rays).
         std::erase_if(arrivals, [&](const DirectLighting::LightArrival& a) {
@@ -186,7 +195,7 @@ class GridLighter {
     const GridSettings& settings_;
     const SampleSpace space_;
     const std::map<PositionKey, std::vector<uint32_t>> lightsByPosition_;
-    const DirectLighting::ShadowStart shadowStart_;
+    const float inhibitRadius_; // q3map2's grid traces ignore occluders this near, map units
 };
 
 } // namespace

@@ -148,4 +148,34 @@ bool SampleSpace::segmentOpen(int node, const glm::dvec3& from, const glm::dvec3
     return false;
 }
 
+bool SampleSpace::ballOpen(const glm::vec3& centre, float radius) const {
+    if (!hasClusters_ || bsp_.nodes.empty()) return true;
+    // The margin covers the rounding of the segments' ends (a unit direction times the radius, in floats).
+    return ballOpen(0, glm::dvec3(centre), double(radius) + 0.01, 0);
+}
+
+bool SampleSpace::ballOpen(int node, const glm::dvec3& centre, double radius, int depth) const {
+    // As segmentOpen's walk, for every segment in the ball at once: a side is taken where some segment
+    // could go (a segment's ends lie within `radius` of the centre, so their distances from a plane within
+    // `radius` of the centre's).
+    for (; depth < 4096; ++depth) {
+        if (node < 0) return bsp_.leafs[size_t(-node - 1)].cluster != -1;
+        const bsp::Node& n = bsp_.nodes[size_t(node)];
+        const bsp::Plane& plane = bsp_.planes[size_t(n.planeNum)];
+        const double d = glm::dot(glm::dvec3(plane.normal[0], plane.normal[1], plane.normal[2]), centre) -
+                         double(plane.dist);
+        if (d - radius >= -kPlaneBand) {
+            node = n.children[0];
+        } else if (d + radius < -kPlaneBand) {
+            // Only here does every segment go back: segmentOpen sends one with both ends within the band
+            // to the front.
+            node = n.children[1];
+        } else {
+            if (!ballOpen(n.children[0], centre, radius, depth + 1)) return false;
+            node = n.children[1];
+        }
+    }
+    return false;
+}
+
 } // namespace q3l

@@ -159,6 +159,42 @@ TEST(LightGrid, SegmentsStopInTheBspsSolidLeaves) {
     EXPECT_LT(space.openCluster({60, 0, 100}, 0.0f), 0); // just inside it
 }
 
+// A ball that touches no solid leaf answers for every segment inside it (the grid tests it once per cell
+// instead of each shadow ray's first half cell): on oacmpdm5, wherever ballOpen holds, every one of 64
+// segments from the centre to the ball's surface is open; and the ball is closed where some is not.
+TEST(LightGrid, AnOpenBallHoldsOnlyOpenSegments) {
+    const bsp::Bsp bsp = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm5.bsp"), "oacmpdm5.bsp");
+    const q3l::SampleSpace space(bsp);
+    const bsp::Model& world = bsp.models[0];
+    uint32_t state = 12345;
+    auto next = [&] {
+        state = state * 1664525u + 1013904223u;
+        return float(state >> 8) / float(1u << 24);
+    };
+    int open = 0, closed = 0;
+    for (int k = 0; k < 3000; ++k) {
+        glm::vec3 centre;
+        for (int axis = 0; axis < 3; ++axis)
+            centre[axis] = world.mins[axis] + (world.maxs[axis] - world.mins[axis]) * next();
+        const float radius = 64.0f;
+        bool everySegment = true;
+        for (int d = 0; d < 64; ++d) {
+            const float z = 1.0f - 2.0f * next(), phi = 6.2831853f * next();
+            const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+            const glm::vec3 dir(r * std::cos(phi), r * std::sin(phi), z);
+            everySegment = everySegment && space.segmentOpen(centre, centre + dir * radius);
+        }
+        if (space.ballOpen(centre, radius)) {
+            ++open;
+            EXPECT_TRUE(everySegment) << centre.x << " " << centre.y << " " << centre.z;
+        } else if (!everySegment) {
+            ++closed;
+        }
+    }
+    EXPECT_GT(open, 100);
+    EXPECT_GT(closed, 100);
+}
+
 // q3map2's grid ignores occluders within half a cell (64 units) of a cell's point, but not solid space: the
 // oacmpdm5 cell at (0, -1024, 0) lies on the floor under the 0.2-unit ring of a jump pad, which would shadow
 // it from every light. q3map2 2.5.17n writes 40 44 42 / 215 218 222 there (directions 17 195).

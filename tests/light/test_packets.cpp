@@ -229,7 +229,8 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndClosedCellsAreBlack) {
                 // solid).
                 glm::vec3 arriving(0.0f);
                 const q3l::DirectLighting::ShadowStart start{
-                    64.0f, [&](const glm::vec3& a, const glm::vec3& b) { return space.segmentOpen(a, b); }};
+                    64.0f,
+                    [&](size_t, const glm::vec3& a, const glm::vec3& b) { return space.segmentOpen(a, b); }};
                 // oacmpdm5 has point lights only: those that give 1 or less do not count (lightgrid.h).
                 for (const auto& a :
                      lighting.lightArrivals(std::span(&p, 1), lighting.allLights(), stats, false, &start))
