@@ -1,6 +1,7 @@
 # The format library: no GL, no Embree.
 add_library(q3bsp STATIC
   bsp.cpp
+  bsp_tree.cpp
   entities.cpp
   map_file.cpp
   srf.cpp

@@ -99,18 +99,7 @@ std::vector<std::vector<glm::dvec3>> brushFaceWindings(const bsp::Bsp& bsp, int 
 }
 
 int Scene::leafAt(const glm::vec3& point) const {
-    if (bsp->nodes.empty()) return bsp->leafs.empty() ? -1 : 0;
-    int node = 0;
-    // Bounded walk: a validated tree has indices in range; a cyclic one must not hang.
-    for (size_t steps = 0; steps <= bsp->nodes.size(); ++steps) {
-        const bsp::Node& n = bsp->nodes[size_t(node)];
-        const bsp::Plane& p = bsp->planes[size_t(n.planeNum)];
-        const float d = p.normal[0] * point.x + p.normal[1] * point.y + p.normal[2] * point.z - p.dist;
-        const int child = n.children[d >= 0.0f ? 0 : 1];
-        if (child < 0) return -child - 1;
-        node = child;
-    }
-    return -1;
+    return bsp::leafContaining(*bsp, point);
 }
 
 int Scene::clusterAt(const glm::vec3& point) const {
@@ -122,36 +111,15 @@ bool Scene::outsideClusters(const glm::vec3& point) const {
     return hasClusters && clusterAt(point) < 0;
 }
 
-namespace {
-
-// True when `point` lies inside one of the solid brushes listed by leaf `l`.
-bool insideLeafBrush(const bsp::Bsp& bsp, const bsp::Leaf& l, const glm::vec3& point) {
-    for (int k = 0; k < l.numLeafBrushes; ++k) {
-        const bsp::Brush& b = bsp.brushes[size_t(bsp.leafBrushes[size_t(l.firstLeafBrush + k)])];
-        if (!(bsp.shaders[size_t(b.shaderNum)].contentFlags & flags::ContentsSolid)) continue;
-        bool inside = true;
-        for (int s = 0; s < b.numSides && inside; ++s) {
-            const bsp::Plane& p = bsp.planes[size_t(bsp.brushSides[size_t(b.firstSide + s)].planeNum)];
-            inside = p.normal[0] * point.x + p.normal[1] * point.y + p.normal[2] * point.z - p.dist < -0.01f;
-        }
-        if (inside) return true;
-    }
-    return false;
-}
-
-} // namespace
-
 int Scene::openCluster(const glm::vec3& point) const {
     const int leaf = leafAt(point);
     if (leaf < 0) return -1;
-    const bsp::Leaf& l = bsp->leafs[size_t(leaf)];
-    return l.cluster < 0 || insideLeafBrush(*bsp, l, point) ? -1 : l.cluster;
+    const int cluster = bsp->leafs[size_t(leaf)].cluster;
+    return cluster < 0 || bsp::insideLeafSolidBrush(*bsp, leaf, point) ? -1 : cluster;
 }
 
 bool Scene::insideSolid(const glm::vec3& point) const {
-    const int leaf = leafAt(point);
-    if (leaf < 0) return false;
-    return insideLeafBrush(*bsp, bsp->leafs[size_t(leaf)], point);
+    return bsp::insideSolidBrush(*bsp, point);
 }
 
 SceneSettings sceneSettings(const LightOptions& options) {

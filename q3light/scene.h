@@ -12,6 +12,7 @@
 #include <glm/vec3.hpp>
 
 #include "bsp/bsp.h"
+#include "bsp/bsp_tree.h"
 #include "bsp/entities.h"
 #include "bsp/filesystem.h"
 #include "bsp/shader_script.h"
@@ -31,12 +32,12 @@ constexpr int32_t SurfNoLightmap = 0x400;
 constexpr int32_t SurfPointLight = 0x800;
 constexpr int32_t SurfLightFilter = 0x8000;
 constexpr int32_t SurfAlphaShadow = 0x10000;
-constexpr int32_t ContentsSolid = 0x1;
+constexpr int32_t ContentsSolid = bsp::kContentsSolid;
 constexpr int32_t ContentsLava = 0x8;
 constexpr int32_t ContentsSlime = 0x10;
 constexpr int32_t ContentsWater = 0x20;
 constexpr int32_t ContentsFog = 0x40;
-constexpr int32_t ContentsTranslucent = 0x20000000;
+constexpr int32_t ContentsTranslucent = bsp::kContentsTranslucent;
 } // namespace flags
 
 enum class LightingMode : uint8_t {

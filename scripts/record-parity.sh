@@ -12,6 +12,8 @@
 # luxel noise in tests/diff/data/parity/MAP/SET.json (tens of kilobytes). Needs ../shared/peer/q3map2
 # (PEER=...) and a built q3light (Q3LIGHT=..., default build/q3light/q3light). Run it again when the
 # inputs or the option sets change; the tests read the option set from each file's "source".
+# KEEP=DIR keeps q3map2's lit BSPs in DIR/MAP-SET/ and fingerprints those already there again instead of
+# lighting anew (for a change of the fingerprint itself, not of its inputs).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PEER=${PEER:-$ROOT/../shared/peer}
@@ -50,15 +52,21 @@ for map in "${MAPS[@]}"; do
   mkdir -p "$ROOT/tests/diff/data/parity/$map"
   for name in "${NAMES[@]}"; do
     opts=${SETS[$name]}
-    d=$WORK/$map-$name
-    mkdir -p "$d"
-    cp "$ROOT/maps/parity/$map.bsp" "$ROOT/maps/parity/$map.srf" "$d/"
-    unzip -p "$OA/baseoa/z_oacmp-volume1-v3.pk3" "sources/maps/$map.map" >"$d/$map.map"
+    d=${KEEP:-$WORK}/$map-$name
     start=$(date +%s.%N)
-    # shellcheck disable=SC2086 # the options are words
-    (cd "$d" && "$Q3MAP2" -game quake3 -fs_basepath "$GAME" -fs_basegame baseoa -threads "$THREADS" \
-      -light $opts "$map.bsp" >light.log 2>&1) ||
-      { echo "record-parity.sh: q3map2 failed on $map $opts, see:" >&2; tail -5 "$d/light.log" >&2; exit 1; }
+    if [[ -n ${KEEP:-} && -f $d/$map.bsp && -f $d/lit ]]; then
+      echo "record-parity.sh: $map $name: q3map2's result kept in $d" >&2
+    else
+      rm -rf "$d"
+      mkdir -p "$d"
+      cp "$ROOT/maps/parity/$map.bsp" "$ROOT/maps/parity/$map.srf" "$d/"
+      unzip -p "$OA/baseoa/z_oacmp-volume1-v3.pk3" "sources/maps/$map.map" >"$d/$map.map"
+      # shellcheck disable=SC2086 # the options are words
+      (cd "$d" && "$Q3MAP2" -game quake3 -fs_basepath "$GAME" -fs_basegame baseoa -threads "$THREADS" \
+        -light $opts "$map.bsp" >light.log 2>&1) ||
+        { echo "record-parity.sh: q3map2 failed on $map $opts, see:" >&2; tail -5 "$d/light.log" >&2; exit 1; }
+      touch "$d/lit"
+    fi
     seconds=$(echo "$(date +%s.%N) - $start" | bc)
     out=$ROOT/tests/diff/data/parity/$map/$name.json
     "$Q3LIGHT" fingerprint "$d/$map.bsp" "$out" --source "q3map2 2.5.17n -light $opts"

@@ -131,6 +131,9 @@ std::string summaryText(const DiffReport& report, const std::string& oldPath, co
         text += "  light grid: " + std::to_string(report.grid.oldCells) + " cells in old, " +
                 std::to_string(report.grid.newCells) + " in new: not compared\n";
     }
+    if (report.buriedSamples > 0)
+        text += "  lightmap samples buried in solid, left out: " + std::to_string(report.buriedSamples) +
+                " (" + std::to_string(report.buriedSurfaces) + " surfaces wholly)\n";
     text += "  surfaces compared: " + std::to_string(report.surfaces.size()) +
             ", lightmap pages: " + std::to_string(report.oldPages) + " old, " +
             std::to_string(report.newPages) + " new\n";

@@ -55,6 +55,7 @@ nlohmann::ordered_json reportToJson(const DiffReport& report, const std::string&
         if (surface.lighting == SurfaceLighting::Lightmap) ++lightmapSurfaces;
     json["surfacesCompared"] = {{"lightmap", lightmapSurfaces},
                                 {"vertex", report.surfaces.size() - lightmapSurfaces}};
+    json["buried"] = {{"lightmapSamples", report.buriedSamples}, {"wholeSurfaces", report.buriedSurfaces}};
 
     json["mismatches"] = nlohmann::ordered_json::array();
     for (const LightingMismatch& mismatch : report.mismatches)

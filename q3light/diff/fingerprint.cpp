@@ -29,7 +29,8 @@ struct Fnv64 {
     template <typename T> void add(const T& value) { add(&value, sizeof value); }
 };
 
-// Every sample of a surface's lightmap at its geometric points, in a fixed order.
+// Every sample of a surface's lightmap at its geometric points that are not buried in solid
+// (buriedInSolid), in a fixed order.
 std::vector<glm::vec3> surfaceSamples(const bsp::Bsp& bsp, int surface) {
     const SurfaceMesh mesh = buildSurfaceMesh(bsp, bsp, surface);
     const LightmapSampler sampler(bsp, surface);
@@ -43,8 +44,9 @@ std::vector<glm::vec3> surfaceSamples(const bsp::Bsp& bsp, int surface) {
                       glm::length(a.position - c.position)});
         const float cells = std::ceil(longest / kSampleSpacing);
         const int n = std::isfinite(cells) ? std::clamp(int(cells), 1, kMaxSampleSubdivisions) : 1;
-        forEachCellCentroid(a, b, c, n,
-                            [&](const MeshVertex& p) { out.push_back(sampler.sample(p.oldLightmap)); });
+        forEachCellCentroid(a, b, c, n, [&](const MeshVertex& p) {
+            if (!buriedInSolid(bsp, p)) out.push_back(sampler.sample(p.oldLightmap));
+        });
     }
     return out;
 }
@@ -292,6 +294,7 @@ FingerprintComparison compareWithFingerprint(const Fingerprint& reference, const
         const std::vector<glm::vec3> samples = surfaceSamples(lit, int(i));
         if (samples.size() != ref.samples)
             throw GeometryMismatchError(litName + ": surface sample counts differ");
+        if (samples.empty()) continue; // buried in solid where it is lightmapped
         glm::dvec3 sum(0.0);
         for (const glm::vec3& c : samples)
             sum += glm::dvec3(c);

@@ -19,12 +19,18 @@ void addColourDifference(FigureAccumulator& accumulator, glm::vec3 oldColour, gl
         accumulator.add(double(newColour[channel]) - double(oldColour[channel]));
 }
 
+// The surface's lightmap samples, except those buried in solid (counted in `buried`).
 FigureAccumulator compareLightmapSurface(const bsp::Bsp& oldBsp, const bsp::Bsp& newBsp, size_t index,
-                                         const SurfaceMesh& mesh, const DiffOptions& options) {
+                                         const SurfaceMesh& mesh, const DiffOptions& options,
+                                         uint64_t& buried) {
     const LightmapSampler oldSampler(oldBsp, int(index));
     const LightmapSampler newSampler(newBsp, int(index));
     FigureAccumulator accumulator(options.threshold);
     forEachSamplePoint(mesh, options.samplesPerLuxel, [&](const MeshVertex& point) {
+        if (buriedInSolid(oldBsp, point)) {
+            buried += 3; // samples: one per colour channel, as FigureAccumulator counts them
+            return;
+        }
         addColourDifference(accumulator, oldSampler.sample(point.oldLightmap),
                             newSampler.sample(point.newLightmap));
     });
@@ -152,11 +158,18 @@ DiffReport compareLighting(const bsp::Bsp& oldBsp, const bsp::Bsp& newBsp, const
         surface.oldLightmapNum = oldSurface.lightmapNum;
         surface.newLightmapNum = newSurface.lightmapNum;
         surface.lighting = oldLightmapped ? SurfaceLighting::Lightmap : SurfaceLighting::Vertex;
-        FigureAccumulator accumulator = oldLightmapped
-                                            ? compareLightmapSurface(oldBsp, newBsp, index, mesh, options)
-                                            : compareVertexSurface(oldBsp, newBsp, index, options);
-        (oldLightmapped ? lightmapTotal : vertexTotal).merge(accumulator);
+        uint64_t buried = 0;
+        FigureAccumulator accumulator =
+            oldLightmapped ? compareLightmapSurface(oldBsp, newBsp, index, mesh, options, buried)
+                           : compareVertexSurface(oldBsp, newBsp, index, options);
+        report.buriedSamples += buried;
+        surface.buriedSamples = buried;
         surface.figures = accumulator.figures();
+        if (oldLightmapped && surface.figures.samples == 0 && buried > 0) {
+            ++report.buriedSurfaces;
+            continue;
+        }
+        (oldLightmapped ? lightmapTotal : vertexTotal).merge(accumulator);
         report.surfaces.push_back(std::move(surface));
     }
     report.lightmap = lightmapTotal.figures();

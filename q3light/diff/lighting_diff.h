@@ -36,6 +36,7 @@ struct SurfaceDiff {
     int32_t oldLightmapNum = bsp::kLightmapNone;
     int32_t newLightmapNum = bsp::kLightmapNone;
     DiffFigures figures;
+    uint64_t buriedSamples = 0; // lightmap sample points buried in solid, not in `figures`
 };
 
 // A surface lightmapped in one file and not in the other.
@@ -68,7 +69,11 @@ struct GridDiff {
 struct DiffReport {
     double threshold = 8.0;
     int oldPages = 0, newPages = 0;
-    DiffFigures lightmap; // every sample of every surface lightmapped in both files
+    DiffFigures lightmap; // every sample of every surface lightmapped in both files, but buried ones
+    // Lightmap samples left out because they are buried in solid (surface_mesh.h, buriedInSolid), and the
+    // lightmapped surfaces wholly buried (not in `surfaces`).
+    uint64_t buriedSamples = 0;
+    int buriedSurfaces = 0;
     DiffFigures vertex;   // vertex colours of the surfaces lit by vertex (not lightmapped) in both files
     GridDiff grid;
     std::vector<SurfaceDiff> surfaces;        // every compared surface, by surface index

@@ -6,6 +6,9 @@
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
+#include "bsp/bsp_tree.h"
+#include "bsp/vec_math.h"
+
 namespace q3l::diff {
 
 namespace {
@@ -17,6 +20,7 @@ MeshVertex meshVertex(const bsp::DrawVert& oldVert, const bsp::DrawVert& newVert
     vertex.newLightmap = {newVert.lightmap[0], newVert.lightmap[1]};
     vertex.oldColour = {oldVert.color[0], oldVert.color[1], oldVert.color[2]};
     vertex.newColour = {newVert.color[0], newVert.color[1], newVert.color[2]};
+    vertex.normal = {oldVert.normal[0], oldVert.normal[1], oldVert.normal[2]};
     return vertex;
 }
 
@@ -73,6 +77,7 @@ SurfaceMesh patchMesh(const std::vector<MeshVertex>& controls, int width, int he
                     point.newLightmap += weight * control.newLightmap;
                     point.oldColour += weight * control.oldColour;
                     point.newColour += weight * control.newColour;
+                    point.normal += weight * control.normal;
                 }
             }
             mesh.vertices.push_back(point);
@@ -110,6 +115,12 @@ SurfaceMesh buildSurfaceMesh(const bsp::Bsp& oldBsp, const bsp::Bsp& newBsp, int
     for (int i = 0; i < triangleIndexes; ++i)
         mesh.indices.push_back(uint32_t(oldBsp.drawIndexes[size_t(oldSurface.firstIndex + i)]));
     return mesh;
+}
+
+bool buriedInSolid(const bsp::Bsp& bsp, const MeshVertex& point) {
+    const glm::vec3 normal = bsp::safeNormalize(point.normal);
+    if (normal == glm::vec3(0.0f)) return false;
+    return bsp::insideSolidBrush(bsp, point.position + normal * kBuriedTestLift, bsp::BrushKind::OpaqueSolid);
 }
 
 glm::vec3 meshCentroid(const SurfaceMesh& mesh) {
@@ -220,6 +231,7 @@ MeshVertex interpolate(const MeshVertex& a, const MeshVertex& b, const MeshVerte
     result.newLightmap = a.newLightmap * r + b.newLightmap * s + c.newLightmap * t;
     result.oldColour = a.oldColour * r + b.oldColour * s + c.oldColour * t;
     result.newColour = a.newColour * r + b.newColour * s + c.newColour * t;
+    result.normal = a.normal * r + b.normal * s + c.normal * t;
     return result;
 }
 

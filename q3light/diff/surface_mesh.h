@@ -28,6 +28,7 @@ struct MeshVertex {
     glm::vec2 newLightmap{}; // likewise in the new file
     glm::vec3 oldColour{};   // vertex colour RGB, 0..255, old file
     glm::vec3 newColour{};   // likewise, new file
+    glm::vec3 normal{};      // the old file's vertex normal, interpolated (not unit length between vertices)
 };
 
 struct SurfaceMesh {
@@ -39,6 +40,16 @@ struct SurfaceMesh {
 // Bezier surface for patches, none for flares. Both files must have passed checkSurfaceRecords and the
 // geometry check.
 SurfaceMesh buildSurfaceMesh(const bsp::Bsp& oldBsp, const bsp::Bsp& newBsp, int surfaceIndex);
+
+// A surface point is buried when the point this far in front of it (along its normal), map units, lies
+// inside a solid brush.
+constexpr float kBuriedTestLift = 0.25f;
+
+// True when `point` of a surface lies inside an opaque solid brush of `bsp` (bsp/bsp_tree.h), tested
+// kBuriedTestLift in front of it: the surface passes under a detail brush that the BSP stage did not clip it
+// against, and no player sees it there. q3map2 keeps no luxels for such points (its pages give their place to
+// other surfaces' luxels), so the lighting comparison leaves them out. False for a point without a normal.
+bool buriedInSolid(const bsp::Bsp& bsp, const MeshVertex& point);
 
 // Mean position of the mesh weighted by triangle area (the vertex mean when it has no area), map units.
 glm::vec3 meshCentroid(const SurfaceMesh& mesh);

@@ -313,13 +313,75 @@ TEST(CompareLighting, MapAgainstItselfIsZero) {
     for (const SurfaceDiff& entry : report.surfaces) {
         if (entry.lighting != q3l::diff::SurfaceLighting::Lightmap) continue;
         ++lightmapEntries;
+        if (entry.buriedSamples > 0) continue;
         const bsp::Surface& s = map.surfaces[size_t(entry.surface)];
         EXPECT_GE(entry.figures.samples, 3u * uint64_t(s.numVerts));
         if (s.surfaceType == bsp::SurfacePatch) {
             EXPECT_GT(entry.figures.samples, 3u * uint64_t(s.numVerts));
         }
     }
-    EXPECT_EQ(lightmapEntries, lightmapped);
+    // The wholly buried ones are counted, not listed (CompareLighting.BuriedPointsAreLeftOut).
+    EXPECT_EQ(lightmapEntries + size_t(report.buriedSurfaces), lightmapped);
+}
+
+// oacmpdm5 has floors under detail brushes that the BSP stage did not clip: no player sees them, and q3map2
+// keeps no luxels for them. The comparison leaves those points out, and only those.
+TEST(CompareLighting, BuriedPointsAreLeftOut) {
+    const bsp::Bsp& original = oacmpdm5();
+    // Per lightmapped surface: its sample points, and those whose point just in front lies inside an opaque
+    // solid brush.
+    int whollyBuried = -1, partlyBuried = -1, visible = isolatedSurface(original, bsp::SurfacePlanar);
+    ASSERT_GE(visible, 0);
+    for (size_t i = 0; i < original.surfaces.size(); ++i) {
+        const bsp::Surface& s = original.surfaces[i];
+        if (s.lightmapNum < 0 || s.surfaceType != bsp::SurfacePlanar) continue;
+        const q3l::diff::SurfaceMesh mesh = q3l::diff::buildSurfaceMesh(original, original, int(i));
+        size_t points = 0, buried = 0;
+        q3l::diff::forEachSamplePoint(mesh, 1.0f, [&](const q3l::diff::MeshVertex& point) {
+            ++points;
+            buried += q3l::diff::buriedInSolid(original, point) ? 1 : 0;
+        });
+        if (buried == points && whollyBuried < 0) whollyBuried = int(i);
+        if (buried > 0 && buried < points && partlyBuried < 0) partlyBuried = int(i);
+    }
+    ASSERT_GE(whollyBuried, 0);
+    ASSERT_GE(partlyBuried, 0);
+    ASSERT_NE(visible, whollyBuried);
+
+    // Every vertex of a surface pointed at one texel of another page region: its samples all change.
+    auto pointAtOneTexel = [](bsp::Bsp& map, int surface, float u, float v) {
+        const bsp::Surface& s = map.surfaces[size_t(surface)];
+        for (int k = 0; k < s.numVerts; ++k) {
+            map.drawVerts[size_t(s.firstVert + k)].lightmap[0] = u;
+            map.drawVerts[size_t(s.firstVert + k)].lightmap[1] = v;
+        }
+    };
+    const TexelBox box = texelBox(original, visible);
+    const float u = (float(box.x0) + 0.5f) / float(bsp::kLightmapSize);
+    const float v = (float(box.y0) + 0.5f) / float(bsp::kLightmapSize);
+
+    bsp::Bsp buriedChanged = original;
+    pointAtOneTexel(buriedChanged, whollyBuried, u, v);
+    const DiffReport quiet = compareLighting(original, buriedChanged);
+    EXPECT_EQ(quiet.lightmap.maxAbs, 0.0);
+    EXPECT_EQ(findSurface(quiet, whollyBuried), nullptr);
+    EXPECT_GE(quiet.buriedSurfaces, 1);
+    const SurfaceDiff* partly = findSurface(quiet, partlyBuried);
+    ASSERT_NE(partly, nullptr);
+    EXPECT_GT(partly->buriedSamples, 0u);
+    EXPECT_GT(partly->figures.samples, 0u);
+
+    // The same change to a surface in the open is found.
+    bsp::Bsp visibleChanged = original;
+    const int other = whollyBuried; // its texels, wherever they are, differ from the visible surface's
+    const TexelBox otherBox = texelBox(original, other);
+    pointAtOneTexel(visibleChanged, visible, (float(otherBox.x0) + 0.5f) / float(bsp::kLightmapSize),
+                    (float(otherBox.y0) + 0.5f) / float(bsp::kLightmapSize));
+    visibleChanged.surfaces[size_t(visible)].lightmapNum = original.surfaces[size_t(other)].lightmapNum;
+    const DiffReport loud = compareLighting(original, visibleChanged);
+    const SurfaceDiff* found = findSurface(loud, visible);
+    ASSERT_NE(found, nullptr);
+    EXPECT_GT(found->figures.maxAbs, 0.0);
 }
 
 TEST(CompareLighting, RepackedLightmapsCompareEqual) {

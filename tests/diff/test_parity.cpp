@@ -34,12 +34,13 @@ struct ParityCase {
 
 // Where a bound of the issue is not met yet, the case holds the present figure (measured 2026-12-17, a
 // little margin for the thread-independent but platform-dependent last bits) so that it can only get
-// better; docs/lighting.md, "Parity with q3map2", names each. Not met: lightmap PSNR on oacmpdm5 (30–32
-// dB: about 30 small surfaces beside its point lights, thin strips); vertex colours of lightmapped
-// surfaces, which take the luxels at their surfaces' corners, where q3map2 samples on the wall beside (its
-// low outer ring, black against sky brushes: on oacmpctf1 -fast its 281 black vertices of lightmapped
-// surfaces read +28.4 in q3light; the other 3816 agree to 29.4 dB). (The -fast bounce, cut as q3map2 cuts it
-// since fast_bounce.h and on 32-unit patches, meets the means and the noise bound.)
+// better; docs/lighting.md, "Parity with q3map2", names each. The lightmaps are compared where a player can
+// see them: points buried in solid are left out (surface_mesh.h, buriedInSolid; q3map2 keeps no luxels
+// there). Not met: lightmap PSNR on oacmpdm5 with the bounce and with -dirty (30–31 dB: two 1.2-unit
+// q3j/white strips at the bottom of a notch, which q3map2 samples 8 units out of it, and surfaces beside
+// point lights); vertex colours of lightmapped surfaces, which take the luxels at their surfaces' corners,
+// where q3map2 samples on the wall beside (its low outer ring, black against sky brushes: on oacmpctf1 -fast
+// its 281 black vertices of lightmapped surfaces read +28.4 in q3light; the other 3816 agree to 29.4 dB).
 struct Present {
     double lightmapPsnr = 32.0, vertexPsnr = 30.0;
     int extraSurfaces = 0;
@@ -59,24 +60,24 @@ Bounds present(const Present& p) {
 // Cases whose q3map2 fingerprint is recorded (scripts/record-parity.sh MAP SET adds one).
 std::vector<ParityCase> cases() {
     return {
-        {"oacmpdm5", "fast", present({.lightmapPsnr = 31.6, .vertexPsnr = 28.7, .extraSurfaces = 29})},
-        {"oacmpdm5", "defaults", present({.lightmapPsnr = 31.6, .vertexPsnr = 28.7, .extraSurfaces = 29})},
-        {"oacmpdm5", "bounce", present({.lightmapPsnr = 30.1, .vertexPsnr = 27.0, .extraSurfaces = 52})},
-        {"oacmpdm5", "super", present({.lightmapPsnr = 31.3, .extraSurfaces = 38})},
-        {"oacmpdm5", "deluxe", present({.lightmapPsnr = 31.9, .vertexPsnr = 28.7, .extraSurfaces = 27})},
-        {"oacmpdm5", "dirty", present({.lightmapPsnr = 29.4, .vertexPsnr = 28.1, .extraSurfaces = 37})},
-        {"oacmpdm8", "fast", present({.vertexPsnr = 26.6, .extraSurfaces = 8})},
-        {"oacmpdm8", "defaults", present({.vertexPsnr = 26.5, .extraSurfaces = 9})},
-        {"oacmpdm8", "bounce", present({.vertexPsnr = 27.1, .extraSurfaces = 20})},
-        {"oacmpdm8", "deluxe", present({.vertexPsnr = 26.5, .extraSurfaces = 8})},
-        {"oacmpdm8", "dirty", present({.lightmapPsnr = 31.8, .vertexPsnr = 26.5, .extraSurfaces = 20})},
-        {"oacmpdm8", "super", present({.vertexPsnr = 29.7, .extraSurfaces = 18})},
-        {"oacmpctf1", "fast", present({.vertexPsnr = 26.8, .extraSurfaces = 2})},
-        {"oacmpctf1", "defaults", present({.vertexPsnr = 26.6, .extraSurfaces = 2})},
-        {"oacmpctf1", "bounce", present({.vertexPsnr = 29.0})},
-        {"oacmpctf1", "deluxe", present({.vertexPsnr = 26.6, .extraSurfaces = 2})},
-        {"oacmpctf1", "dirty", present({.vertexPsnr = 28.9, .extraSurfaces = 1})},
-        {"oacmpctf1", "super", present({})},
+        {"oacmpdm5", "fast", present({.vertexPsnr = 28.7, .extraSurfaces = 25})},
+        {"oacmpdm5", "defaults", present({.vertexPsnr = 28.7, .extraSurfaces = 25})},
+        {"oacmpdm5", "bounce", present({.lightmapPsnr = 30.7, .vertexPsnr = 27.0, .extraSurfaces = 47})},
+        {"oacmpdm5", "super", present({.extraSurfaces = 34})},
+        {"oacmpdm5", "deluxe", present({.vertexPsnr = 28.7, .extraSurfaces = 25})},
+        {"oacmpdm5", "dirty", present({.lightmapPsnr = 30.1, .vertexPsnr = 28.1, .extraSurfaces = 34})},
+        {"oacmpdm8", "fast", present({.vertexPsnr = 26.6, .extraSurfaces = 5})},
+        {"oacmpdm8", "defaults", present({.vertexPsnr = 26.5, .extraSurfaces = 5})},
+        {"oacmpdm8", "bounce", present({.vertexPsnr = 27.1, .extraSurfaces = 11})},
+        {"oacmpdm8", "deluxe", present({.vertexPsnr = 26.5, .extraSurfaces = 5})},
+        {"oacmpdm8", "dirty", present({.vertexPsnr = 26.5, .extraSurfaces = 20})},
+        {"oacmpdm8", "super", present({.vertexPsnr = 29.7, .extraSurfaces = 8})},
+        {"oacmpctf1", "fast", present({.vertexPsnr = 26.8, .extraSurfaces = 4})},
+        {"oacmpctf1", "defaults", present({.vertexPsnr = 26.6, .extraSurfaces = 4})},
+        {"oacmpctf1", "bounce", present({.vertexPsnr = 29.0, .extraSurfaces = 2})},
+        {"oacmpctf1", "deluxe", present({.vertexPsnr = 26.6, .extraSurfaces = 4})},
+        {"oacmpctf1", "dirty", present({.vertexPsnr = 28.9, .extraSurfaces = 3})},
+        {"oacmpctf1", "super", present({.extraSurfaces = 2})},
     };
 }
 

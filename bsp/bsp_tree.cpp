@@ -1,0 +1,46 @@
+#include "bsp/bsp_tree.h"
+
+namespace bsp {
+
+namespace {
+
+float planeDistance(const Plane& p, const glm::vec3& point) {
+    return p.normal[0] * point.x + p.normal[1] * point.y + p.normal[2] * point.z - p.dist;
+}
+
+} // namespace
+
+int leafContaining(const Bsp& bsp, const glm::vec3& point) {
+    if (bsp.nodes.empty()) return bsp.leafs.empty() ? -1 : 0;
+    int node = 0;
+    for (size_t steps = 0; steps <= bsp.nodes.size(); ++steps) {
+        const Node& n = bsp.nodes[size_t(node)];
+        const int child = n.children[planeDistance(bsp.planes[size_t(n.planeNum)], point) >= 0.0f ? 0 : 1];
+        if (child < 0) return -child - 1;
+        node = child;
+    }
+    return -1;
+}
+
+bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, BrushKind kind) {
+    if (leaf < 0) return false;
+    const Leaf& l = bsp.leafs[size_t(leaf)];
+    for (int k = 0; k < l.numLeafBrushes; ++k) {
+        const Brush& b = bsp.brushes[size_t(bsp.leafBrushes[size_t(l.firstLeafBrush + k)])];
+        const int32_t contents = bsp.shaders[size_t(b.shaderNum)].contentFlags;
+        if (!(contents & kContentsSolid)) continue;
+        if (kind == BrushKind::OpaqueSolid && (contents & kContentsTranslucent)) continue;
+        bool inside = true;
+        for (int s = 0; s < b.numSides && inside; ++s)
+            inside = planeDistance(bsp.planes[size_t(bsp.brushSides[size_t(b.firstSide + s)].planeNum)], point) <
+                     -0.01f;
+        if (inside) return true;
+    }
+    return false;
+}
+
+bool insideSolidBrush(const Bsp& bsp, const glm::vec3& point, BrushKind kind) {
+    return insideLeafSolidBrush(bsp, leafContaining(bsp, point), point, kind);
+}
+
+} // namespace bsp

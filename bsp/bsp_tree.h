@@ -1,0 +1,35 @@
+// Point queries on a BSP's node tree and the brushes its leaves list: which leaf holds a point, and whether
+// a solid brush encloses it. The light compiler places samples with them; the lighting diff uses them to
+// leave out surface points no player can see.
+#pragma once
+
+#include <glm/vec3.hpp>
+
+#include "bsp/bsp.h"
+
+namespace bsp {
+
+// Bits of a shader's content flags (the game's surfaceflags.h).
+inline constexpr int32_t kContentsSolid = 0x1;
+inline constexpr int32_t kContentsTranslucent = 0x20000000; // glass, grates: solid but seen through
+
+// Which brushes a point test counts.
+enum class BrushKind {
+    Solid,       // solid content
+    OpaqueSolid, // solid content and not translucent: what hides what lies inside it
+};
+
+// The leaf that holds `point` (a point on a node's plane goes to its front child), or −1 when the BSP has
+// no leaves. A map without nodes is its one leaf 0. The walk is bounded, so a cyclic tree cannot hang it.
+int leafContaining(const Bsp& bsp, const glm::vec3& point);
+
+// True when `point` lies more than 0.01 units behind every side of one of the brushes of `kind` that leaf
+// `leaf` lists (a leaf lists every brush that touches it, so for the leaf holding the point this is
+// "inside some such brush").
+bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point,
+                          BrushKind kind = BrushKind::Solid);
+
+// Both at once: inside a brush of `kind` that the leaf holding the point lists.
+bool insideSolidBrush(const Bsp& bsp, const glm::vec3& point, BrushKind kind = BrushKind::Solid);
+
+} // namespace bsp
