@@ -210,29 +210,36 @@ void buildProjected(GridBuild& build, const bsp::Bsp& bsp, const LuxelGrid& grid
 // the corner luxel (ci, cj) = (i0 + bit 1, j0 + bit 2), the triangle (bit 0) and whether its normal is
 // the corners' cross product turned around (bit 3), so that the pieces need not be stored.
 constexpr uint32_t kCurvedCodeShift = 4;
-uint32_t curvedCode(const LuxelGrid& grid, int i0, int j0, int ci, int cj, int triangle, bool flipped) {
-    return uint32_t(grid.index(i0, j0)) << kCurvedCodeShift | uint32_t(flipped) << 3 |
-           uint32_t(cj - j0) << 2 | uint32_t(ci - i0) << 1 | uint32_t(triangle);
+// The code of a piece whose normal is not turned (bit 3 clear).
+uint32_t curvedCode(const LuxelGrid& grid, int i0, int j0, int ci, int cj, int triangle) {
+    return uint32_t(grid.index(i0, j0)) << kCurvedCodeShift | uint32_t(cj - j0) << 2 |
+           uint32_t(ci - i0) << 1 | uint32_t(triangle);
 }
 
-// The corners (p, q, r) of the piece with `code`; its luxel is (ci, cj).
-void curvedPiece(const LuxelGrid& grid, uint32_t code, glm::vec3& p, glm::vec3& q, glm::vec3& r, int& ci,
-                 int& cj) {
+// The piece with `code`: its corners, its normal (the corners' cross product, unit, turned where the code
+// says; zero for a degenerate piece) and its area.
+PatchPiece curvedPiece(const LuxelGrid& grid, uint32_t code) {
     auto at = [&](int i, int j) { return grid.position[grid.index(i, j)]; };
     const size_t quad = code >> kCurvedCodeShift;
     const int i0 = int(quad % size_t(grid.width)), j0 = int(quad / size_t(grid.width));
-    ci = i0 + int(code >> 1 & 1u);
-    cj = j0 + int(code >> 2 & 1u);
+    const int ci = i0 + int(code >> 1 & 1u), cj = j0 + int(code >> 2 & 1u);
     const glm::vec3 centre = (at(i0, j0) + at(i0 + 1, j0) + at(i0, j0 + 1) + at(i0 + 1, j0 + 1)) * 0.25f;
     const int oi = ci == i0 ? i0 + 1 : i0, oj = cj == j0 ? j0 + 1 : j0;
-    p = at(ci, cj);
+    PatchPiece piece;
+    piece.a = at(ci, cj);
     if ((code & 1u) == 0) {
-        q = (p + at(oi, cj)) * 0.5f;
-        r = centre;
+        piece.b = (piece.a + at(oi, cj)) * 0.5f;
+        piece.c = centre;
     } else {
-        q = centre;
-        r = (p + at(ci, oj)) * 0.5f;
+        piece.b = centre;
+        piece.c = (piece.a + at(ci, oj)) * 0.5f;
     }
+    const glm::vec3 cross = glm::cross(piece.b - piece.a, piece.c - piece.a);
+    const float length = glm::length(cross);
+    if (length > 0.0f) piece.normal = (code & 8u) ? -(cross / length) : cross / length;
+    piece.area = 0.5f * length;
+    piece.code = code;
+    return piece;
 }
 
 void buildCurved(GridBuild& build, const LuxelGrid& grid) {
@@ -242,22 +249,17 @@ void buildCurved(GridBuild& build, const LuxelGrid& grid) {
             for (int cj = j0; cj <= j0 + 1; ++cj)
                 for (int ci = i0; ci <= i0 + 1; ++ci)
                     for (int triangle = 0; triangle < 2; ++triangle) {
-                        PatchPiece piece;
-                        int pi = 0, pj = 0;
-                        const uint32_t unflipped = curvedCode(grid, i0, j0, ci, cj, triangle, false);
-                        curvedPiece(grid, unflipped, piece.a, piece.b, piece.c, pi, pj);
-                        const glm::vec3 cross = glm::cross(piece.b - piece.a, piece.c - piece.a);
-                        const float length = glm::length(cross);
-                        if (!(length > 1e-9f) || !std::isfinite(length)) continue;
+                        PatchPiece piece = curvedPiece(grid, curvedCode(grid, i0, j0, ci, cj, triangle));
+                        // 0.5 × 1e-9: the same test of the cross product's length as before it was halved.
+                        if (!(piece.area > 0.5e-9f) || !std::isfinite(piece.area)) continue;
                         const size_t luxel = grid.index(ci, cj);
-                        piece.normal = cross / length;
-                        const bool flipped = glm::dot(piece.normal, grid.normal[luxel]) < 0.0f;
-                        if (flipped) piece.normal = -piece.normal;
-                        piece.area = 0.5f * length;
-                        piece.code = curvedCode(grid, i0, j0, ci, cj, triangle, flipped);
+                        if (glm::dot(piece.normal, grid.normal[luxel]) < 0.0f) {
+                            piece.normal = -piece.normal;
+                            piece.code |= 8u;
+                        }
                         build.piecesOfBlock[blocks.index(blocks.blockOfX(ci), blocks.blockOfY(cj))].push_back(
                             piece);
-                        build.luxelArea[luxel] += 0.5f * length;
+                        build.luxelArea[luxel] += piece.area;
                     }
 }
 
@@ -582,12 +584,8 @@ PatchPiece PatchSet::piece(size_t patch, uint32_t k) const {
     const LuxelGrid& grid = layout_->grids[size_t(p.grid)];
     const std::vector<uint32_t>& codes = gridPieceCodes_[size_t(p.grid)];
     if (!codes.empty()) {
-        PatchPiece piece;
-        int ci = 0, cj = 0;
-        curvedPiece(grid, codes[i], piece.a, piece.b, piece.c, ci, cj);
-        const glm::vec3 cross = glm::cross(piece.b - piece.a, piece.c - piece.a);
-        piece.normal = cross / glm::length(cross);
-        if (codes[i] & 8u) piece.normal = -piece.normal;
+        PatchPiece piece = curvedPiece(grid, codes[i]);
+        piece.area = 0.0f;
         return piece;
     }
     const std::vector<glm::vec3>& corners = gridPieceCorners_[size_t(p.grid)];
