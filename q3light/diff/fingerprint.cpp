@@ -22,6 +22,9 @@ namespace {
 
 constexpr int kMaxSampleSubdivisions = 32;
 
+// 3: points buried in solid are not sampled (buriedInSolid); 2 sampled them.
+constexpr int kFingerprintVersion = 3;
+
 // FNV-1a over bytes, 64 bits.
 struct Fnv64 {
     uint64_t h = sampling::kFnvOffset;
@@ -205,7 +208,7 @@ nlohmann::json toJson(const Fingerprint& f) {
     }
     char hash[17];
     std::snprintf(hash, sizeof hash, "%016llx", (unsigned long long)f.geometryHash);
-    return {{"fingerprint", 2},
+    return {{"fingerprint", kFingerprintVersion},
             {"source", f.source},
             {"geometryHash", hash},
             {"pages", f.pages},
@@ -222,7 +225,13 @@ nlohmann::json toJson(const Fingerprint& f) {
 
 Fingerprint fingerprintFromJson(const nlohmann::json& j, const std::string& name) {
     try {
-        if (j.at("fingerprint").get<int>() != 2) throw bsp::FormatError(name, "unknown fingerprint version");
+        const int version = j.at("fingerprint").get<int>();
+        if (version == 2)
+            throw bsp::FormatError(name,
+                                   "fingerprint version 2 samples points buried in solid, which version " +
+                                       std::to_string(kFingerprintVersion) +
+                                       " leaves out: record it again (q3light fingerprint)");
+        if (version != kFingerprintVersion) throw bsp::FormatError(name, "unknown fingerprint version");
         if (j.at("vertexStride").get<size_t>() != kVertexStride ||
             j.at("gridStride").get<size_t>() != kGridStride)
             throw bsp::FormatError(name, "the fingerprint was recorded with other strides");

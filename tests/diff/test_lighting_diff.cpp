@@ -7,9 +7,11 @@
 
 #include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "bsp/error.h"
 #include "q3light/diff/diff_stats.h"
+#include "q3light/diff/fingerprint.h"
 #include "q3light/diff/geometry_check.h"
 #include "q3light/diff/lighting_diff.h"
 #include "q3light/diff/surface_mesh.h"
@@ -577,6 +579,26 @@ TEST(CompareLighting, IsDeterministic) {
     EXPECT_EQ(a.lightmap.rmse, b.lightmap.rmse);
     EXPECT_EQ(a.lightmap.p99, b.lightmap.p99);
     ASSERT_EQ(a.worst, b.worst);
+}
+
+} // namespace
+
+namespace {
+
+// A fingerprint recorded before buried points were left out would compare other points: it is refused,
+// with what to do, rather than failing later on a sample count.
+TEST(Fingerprint, AVersion2FileAsksToBeRecordedAgain) {
+    nlohmann::json json = q3l::diff::toJson(q3l::diff::fingerprintOf(oacmpdm5(), "oacmpdm5.bsp", "test"));
+    EXPECT_NO_THROW(q3l::diff::fingerprintFromJson(json, "new.json"));
+    json["fingerprint"] = 2;
+    try {
+        q3l::diff::fingerprintFromJson(json, "old.json");
+        FAIL() << "a version 2 fingerprint was read";
+    } catch (const bsp::FormatError& e) {
+        const std::string message = e.what();
+        EXPECT_NE(message.find("old.json"), std::string::npos) << message;
+        EXPECT_NE(message.find("record it again"), std::string::npos) << message;
+    }
 }
 
 } // namespace
