@@ -590,10 +590,6 @@ constexpr float kCentreClearance = 0.125f;
 constexpr float kLuxelNudges[8][2] = {{-0.5f, 0.0f}, {0.5f, 0.0f},  {0.0f, 0.5f}, {0.0f, -0.5f},
                                       {-0.5f, 0.5f}, {0.5f, -0.5f}, {0.5f, 0.5f}, {-0.5f, -0.5f}};
 
-} // namespace
-
-namespace {
-
 // The material's sample offset (q3map_lightmapSampleOffset), map units.
 float sampleOffset(const Scene& scene, const LuxelGrid& g) {
     return g.surface >= 0 ? scene.materials[size_t(g.surface)].sampleOffset : 1.0f;

@@ -96,9 +96,9 @@ class DirectLighting {
     // of the ray must not cross solid space, `open(point, from, to)` (q3map2 stops there in the BSP's solid
     // leaves; `point` is the index of the ray's point among those lit). Sky rays start the same way.
     struct ShadowStart {
+        using OpenSegment = std::function<bool(size_t point, const glm::vec3& from, const glm::vec3& to)>;
         float radius = 0.0f; // map units
-        std::function<bool(size_t, const glm::vec3&, const glm::vec3&)>
-            open; // segment from → to outside solid
+        OpenSegment open;    // segment from → to outside solid
     };
     // A shadow ray from `origin` (point `point`) moved to where `start` begins it: false when its first part
     // crosses solid space (blocked); else `origin` and `distance` become the rest of the ray (distance ≤ 0:

@@ -35,10 +35,6 @@ bool nearBorder(const LuxelGrid& g, int i, int j) {
 
 } // namespace
 
-glm::vec3 seamPoint(const LuxelGrid& g, int i, int j) {
-    return g.latticeCentre(i, j);
-}
-
 SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm::vec3>>& light,
                       const SeamConnected& connected) {
     SeamStats stats;
@@ -51,7 +47,7 @@ SeamStats stitchSeams(const LightmapLayout& layout, std::vector<std::vector<glm:
             for (int j = 0; j < g.height; ++j)
                 for (int i = 0; i < g.width; ++i)
                     if (g.mapped[g.index(i, j)] && nearBorder(g, i, j))
-                        perGrid[gi].push_back({seamPoint(g, i, j), uint32_t(gi), uint32_t(g.index(i, j))});
+                        perGrid[gi].push_back({g.latticeCentre(i, j), uint32_t(gi), uint32_t(g.index(i, j))});
         }
     });
     std::vector<SeamLuxel> luxels;

@@ -8,8 +8,8 @@
 // sampled on their own surface, at different points. Stitching sets every such luxel to the mean of all
 // luxels at the same point:
 //
-//   seam point: planar/soup grids: the lattice centre worldOrigin + i·sVector + j·tVector moved along the
-//               projection axis onto the grid's plane; patches: the luxel position
+//   seam point: LuxelGrid::latticeCentre: planar/soup grids: worldOrigin + i·sVector + j·tVector moved
+//               along the projection axis onto the grid's plane; patches: the luxel position
 //   a matches b  when they are in different grids, |p_a − p_b| ≤ 0.01 · min(ss_a, ss_b) and n_a · n_b ≥ 0.98
 //   light_a ← (light_a + Σ_matches light_b) / (1 + matches)       (from the values before stitching)
 //
@@ -35,9 +35,6 @@ struct SeamStats {
     uint64_t candidates = 0; // border luxels considered
     uint64_t stitched = 0;   // luxels that matched at least one luxel of another grid
 };
-
-// The point a luxel is matched at (see above).
-glm::vec3 seamPoint(const LuxelGrid& grid, int i, int j);
 
 // Whether light may flow between two luxels: called with each one's sample position and normal. Must be
 // thread-safe and symmetric.

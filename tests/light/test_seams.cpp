@@ -184,7 +184,7 @@ TEST(Seams, CoplanarSurfacesOfOneModelShareTheirEdgeTexels) {
     EXPECT_GE(shared, 2);
 }
 
-TEST(SeamPoint, LatticeCentreOnThePlane) {
+TEST(SeamPoint, IsTheLatticeCentreOnThePlane) {
     q3l::LuxelGrid g;
     g.width = 3;
     g.height = 2;
@@ -195,7 +195,7 @@ TEST(SeamPoint, LatticeCentreOnThePlane) {
     g.tVector = glm::vec3(0.0f, 16.0f, 0.0f);
     g.planeNormal = glm::normalize(glm::vec3(0.0f, 1.0f, 1.0f)); // z falls by one per unit of y
     g.position.assign(6, glm::vec3(0.0f));
-    const glm::vec3 p = q3l::seamPoint(g, 2, 1);
+    const glm::vec3 p = g.latticeCentre(2, 1);
     EXPECT_FLOAT_EQ(p.x, 64.0f);
     EXPECT_FLOAT_EQ(p.y, 0.0f);
     EXPECT_NEAR(p.z, 10.0f - 16.0f, 1e-4f);
