@@ -1,8 +1,16 @@
 #include "bsp/bsp_tree.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace bsp {
 
 namespace {
+
+constexpr float kUnbounded = 1e30f;
+// A cursor reuses a walk no farther than this (map units), so that the rounding margin of the walk's start
+// holds for the points it serves.
+constexpr float kFarthestReuse = 64.0f;
 
 float planeDistance(const Plane& p, const glm::vec3& point) {
     return p.normal[0] * point.x + p.normal[1] * point.y + p.normal[2] * point.z - p.dist;
@@ -41,6 +49,32 @@ bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, Brus
 
 bool insideSolidBrush(const Bsp& bsp, const glm::vec3& point, BrushKind kind) {
     return insideLeafSolidBrush(bsp, leafContaining(bsp, point), point, kind);
+}
+
+LeafReach leafReach(const Bsp& bsp, const glm::vec3& point) {
+    if (bsp.nodes.empty()) return {bsp.leafs.empty() ? -1 : 0, bsp.leafs.empty() ? 0.0f : kUnbounded};
+    // A plane distance in floats is off by at most a few roundings of |x| + |y| + |z| + |dist| (|normal|
+    // is 1): this margin is ten times that, so a point the margin inside lands on the same side.
+    const float magnitude = std::abs(point.x) + std::abs(point.y) + std::abs(point.z);
+    float nearest = kUnbounded;
+    int node = 0;
+    for (size_t steps = 0; steps <= bsp.nodes.size(); ++steps) {
+        const Node& n = bsp.nodes[size_t(node)];
+        const Plane& plane = bsp.planes[size_t(n.planeNum)];
+        const float d = planeDistance(plane, point);
+        nearest = std::min(nearest, std::abs(d) - 1e-5f * (magnitude + std::abs(plane.dist)) - 1e-3f);
+        const int child = n.children[d >= 0.0f ? 0 : 1];
+        if (child < 0) return {-child - 1, std::clamp(nearest, 0.0f, kFarthestReuse) / 1.001f};
+        node = child;
+    }
+    return {-1, 0.0f};
+}
+
+int LeafCursor::leaf(const glm::vec3& point) {
+    if (reach_.clearance > 0.0f && glm::distance(point, from_) < reach_.clearance) return reach_.leaf;
+    from_ = point;
+    reach_ = leafReach(*bsp_, point);
+    return reach_.leaf;
 }
 
 } // namespace bsp

@@ -3,6 +3,7 @@
 // leave out surface points no player can see.
 #pragma once
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "bsp/bsp.h"
@@ -31,5 +32,30 @@ bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point,
 
 // Both at once: inside a brush of `kind` that the leaf holding the point lists.
 bool insideSolidBrush(const Bsp& bsp, const glm::vec3& point, BrushKind kind = BrushKind::Solid);
+
+// leafContaining's leaf, and a distance (map units) within which every point takes the same walk: each
+// point that close lies on the same side of every plane the walk tested, with room for float rounding.
+struct LeafReach {
+    int leaf = -1;
+    float clearance = 0.0f;
+};
+LeafReach leafReach(const Bsp& bsp, const glm::vec3& point);
+
+// Point queries over nearby points (the steps of a lift out of solid, probes over a patch): a point
+// within the clearance of the last walk's start takes that walk's leaf without walking the tree again.
+// The answers are leafContaining's and insideSolidBrush's, exactly.
+class LeafCursor {
+  public:
+    explicit LeafCursor(const Bsp& bsp) : bsp_(&bsp) {}
+    int leaf(const glm::vec3& point);
+    bool insideSolidBrush(const glm::vec3& point, BrushKind kind = BrushKind::Solid) {
+        return insideLeafSolidBrush(*bsp_, leaf(point), point, kind);
+    }
+
+  private:
+    const Bsp* bsp_;
+    glm::vec3 from_{0.0f};
+    LeafReach reach_; // clearance 0: no walk yet
+};
 
 } // namespace bsp

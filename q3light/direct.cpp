@@ -572,11 +572,23 @@ glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3
     return glm::vec3(0.0f);
 }
 
+SolidLift liftOutOfSolid(bsp::LeafCursor& cursor, const glm::vec3& position, const glm::vec3& normal) {
+    SolidLift lift{position + normal * kSampleOffset};
+    lift.buried = lift.moved = cursor.insideSolidBrush(lift.point);
+    for (int step = 0; step < 4 && lift.buried; ++step) {
+        lift.point += normal * 2.0f;
+        lift.buried = cursor.insideSolidBrush(lift.point);
+    }
+    return lift;
+}
+
+SolidLift liftOutOfSolid(const Scene& scene, const glm::vec3& position, const glm::vec3& normal) {
+    bsp::LeafCursor cursor(*scene.bsp);
+    return liftOutOfSolid(cursor, position, normal);
+}
+
 glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const glm::vec3& normal) {
-    glm::vec3 p = position + normal * kSampleOffset;
-    for (int step = 0; step < 4 && scene.insideSolid(p); ++step)
-        p += normal * 2.0f;
-    return p;
+    return liftOutOfSolid(scene, position, normal).point;
 }
 
 namespace {
@@ -647,12 +659,13 @@ namespace {
 
 // True when p and every point kCentreClearance from it along an axis lie outside solid brushes.
 bool clearOfSolid(const Scene& scene, const glm::vec3& p) {
-    if (scene.insideSolid(p)) return false;
+    bsp::LeafCursor cursor(*scene.bsp);
+    if (cursor.insideSolidBrush(p)) return false;
     for (int axis = 0; axis < 3; ++axis)
         for (const float side : {-kCentreClearance, kCentreClearance}) {
             glm::vec3 q = p;
             q[axis] += side;
-            if (scene.insideSolid(q)) return false;
+            if (cursor.insideSolidBrush(q)) return false;
         }
     return true;
 }

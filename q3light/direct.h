@@ -15,6 +15,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "bsp/bsp_tree.h"
+
 #include "q3light/lightmap_alloc.h"
 #include "q3light/lights.h"
 #include "q3light/options.h"
@@ -200,8 +202,18 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
 // The offset of sample points from their surface along the normal, map units.
 constexpr float kSampleOffset = 0.5f;
 
-// Sample point for a surface point: pushed off along the normal, and further out of solid when it falls
-// inside a brush (up to 8 units).
+// A surface point pushed off along its normal (kSampleOffset), then out of solid in up to four 2-unit
+// steps: where it ended, whether it had to move, and whether it is still inside a brush (buried).
+struct SolidLift {
+    glm::vec3 point;
+    bool moved = false;  // the first point was inside a brush
+    bool buried = false; // the last one still is
+};
+SolidLift liftOutOfSolid(const Scene& scene, const glm::vec3& position, const glm::vec3& normal);
+// The same with a cursor over the scene's BSP, for runs of nearby points (fewer walks of the tree).
+SolidLift liftOutOfSolid(bsp::LeafCursor& cursor, const glm::vec3& position, const glm::vec3& normal);
+
+// Sample point for a surface point: liftOutOfSolid's point.
 glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const glm::vec3& normal);
 
 // Where a luxel's light is gathered, as q3map2 places it (MapSingleLuxel): the material's sample offset

@@ -74,11 +74,8 @@ constexpr uint8_t kLuxelFree = 0, kLuxelLifted = 1, kLuxelBuried = 2;
 
 // A point of a surface stays inside a brush when the direct pass's lift (kSampleOffset, then up to four
 // 2-unit steps along the normal) does not get it out: nothing can see it, and no ray can leave it.
-bool pointBuried(const Scene& scene, const glm::vec3& point, const glm::vec3& normal) {
-    glm::vec3 probe = point + normal * kSampleOffset;
-    for (int step = 0; step < 4 && scene.insideSolid(probe); ++step)
-        probe += normal * 2.0f;
-    return scene.insideSolid(probe);
+bool pointBuried(bsp::LeafCursor& cursor, const glm::vec3& point, const glm::vec3& normal) {
+    return liftOutOfSolid(cursor, point, normal).buried;
 }
 
 // Points over a block's pieces: how many of a stratified set are buried decides its visible fraction.
@@ -301,6 +298,7 @@ BlockVisibility blockVisibility(const GridBuild& build, const Scene& scene, cons
         double fraction = 1.0;
         if (anyBuried) {
             const sampling::RayStream stream(sampling::hashCombine(uint64_t(gridIndex), b));
+            bsp::LeafCursor cursor(*scene.bsp);
             int free = 0;
             for (int m = 0; m < kVisibilityProbes; ++m) {
                 const glm::vec2 u = stream.position(uint32_t(m));
@@ -311,7 +309,7 @@ BlockVisibility blockVisibility(const GridBuild& build, const Scene& scene, cons
                     cumulative += list[k++].area;
                 const float x = float(std::clamp((target - cumulative) / double(list[k].area), 0.0, 1.0));
                 const glm::vec3 point = sampling::trianglePoint(list[k].a, list[k].b, list[k].c, {x, u.y});
-                free += pointBuried(scene, point, list[k].normal) ? 0 : 1;
+                free += pointBuried(cursor, point, list[k].normal) ? 0 : 1;
             }
             fraction = double(free) / kVisibilityProbes;
             out.partlyBuried[b] = free < kVisibilityProbes;
@@ -457,12 +455,13 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
         const size_t luxels = size_t(grid.width) * size_t(grid.height);
         build.luxelArea.assign(luxels, 0.0f);
         build.state.assign(luxels, kLuxelFree);
+        bsp::LeafCursor cursor(bsp);
         for (size_t k = 0; k < luxels && k < grid.position.size(); ++k) {
             // As the direct pass lifts its sample points: buried where even lifting leaves it in solid.
-            const glm::vec3 lifted = liftSamplePoint(scene, grid.position[k], grid.normal[k]);
-            if (scene.insideSolid(lifted))
+            const SolidLift lift = liftOutOfSolid(cursor, grid.position[k], grid.normal[k]);
+            if (lift.buried)
                 build.state[k] = kLuxelBuried;
-            else if (glm::length(lifted - grid.position[k]) > 1.5f * kSampleOffset)
+            else if (glm::length(lift.point - grid.position[k]) > 1.5f * kSampleOffset)
                 build.state[k] = kLuxelLifted;
         }
         const SurfaceMaterial& material = scene.materials[size_t(grid.surface)];
@@ -608,11 +607,12 @@ void PatchSet::buildLocator() {
     // luxels said so for most; the pieces' centroids catch footprints that reach under a brush.
     tbb::parallel_for(size_t(0), patches_.size(), [&](size_t p) {
         RadiosityPatch& patch = patches_[p];
+        bsp::LeafCursor cursor(bsp);
         for (uint32_t k = 0; k < patch.pieceCount; ++k) {
             if (patch.nearSolid) break;
             const PatchPiece piece = this->piece(p, k);
             const glm::vec3 centroid = (piece.a + piece.b + piece.c) / 3.0f;
-            patch.nearSolid = scene_->insideSolid(centroid + piece.normal * kSampleOffset);
+            patch.nearSolid = cursor.insideSolidBrush(centroid + piece.normal * kSampleOffset);
         }
     });
 
@@ -755,6 +755,7 @@ SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySee
     const RadiosityPatch& p = patches_[patch];
     const float* cdf = gridPieceCdf_[size_t(p.grid)].data() + p.firstPiece;
     SurfaceSample sample;
+    bsp::LeafCursor cursor(*scene_->bsp);
     for (uint64_t attempt = 0; attempt <= 16; ++attempt) {
         if (attempt >
             0) // a buried point: draw another, uniform over the whole patch, and keep the first unburied
@@ -766,7 +767,7 @@ SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySee
         const float x = hi > lo ? std::clamp((u.x - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
         const PatchPiece piece = this->piece(patch, k);
         sample = {sampling::trianglePoint(piece.a, piece.b, piece.c, {x, u.y}), piece.normal};
-        if (!p.partlyBuried || !pointBuried(*scene_, sample.position, sample.normal)) break;
+        if (!p.partlyBuried || !pointBuried(cursor, sample.position, sample.normal)) break;
     }
     return sample;
 }
@@ -786,11 +787,8 @@ glm::vec3 PatchSet::rayOrigin(size_t patch, const SurfaceSample& sample) const {
         sample.position + sample.normal * (0.25f * RayTracer::startOffset(sample.position));
     if (!patches_[patch].nearSolid) return origin;
     // Out of a brush the way the direct pass lifts its sample points (the solid test needs some depth).
-    glm::vec3 probe = sample.position + sample.normal * kSampleOffset;
-    if (!scene_->insideSolid(probe)) return origin;
-    for (int step = 0; step < 4 && scene_->insideSolid(probe); ++step)
-        probe += sample.normal * 2.0f;
-    return probe;
+    const SolidLift lift = liftOutOfSolid(*scene_, sample.position, sample.normal);
+    return lift.moved ? lift.point : origin;
 }
 
 int PatchSet::patchAtLuxel(size_t g, int i, int j) const {
@@ -810,7 +808,8 @@ int PatchSet::locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit
     if (patch < 0 && curvedReceivers_) patch = locateCurved(point, dir, -1);
     // A landing on a buried part came from inside the brush: it lands nowhere (the visible area is all the
     // patch counts).
-    if (patch >= 0 && patches_[size_t(patch)].partlyBuried && pointBuried(*scene_, point, hit.normal))
+    if (patch >= 0 && patches_[size_t(patch)].partlyBuried &&
+        liftOutOfSolid(*scene_, point, hit.normal).buried)
         return -1;
     return patch;
 }

@@ -1,8 +1,11 @@
 // Point queries on the BSP tree (bsp/bsp_tree.h) against a brute-force test of every world brush, on a
 // real map: the tree walk and the leaves' brush lists must find exactly the brushes that enclose a point.
+#include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
+#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 
 #include "bsp/bsp.h"
@@ -56,6 +59,44 @@ TEST(BspTree, InsideSolidBrushAgreesWithEveryWorldBrush) {
     // Both answers occur often enough for the agreement to mean something.
     EXPECT_GT(inside, 1000);
     EXPECT_GT(outside, 1000);
+}
+
+TEST(BspTree, ACursorGivesTheWalksAnswersOverRunsOfNearbyPoints) {
+    // Runs of points a lift or a patch's probes make: steps of 0.01 to 8 units from a random start, some
+    // along an axis (exactly on the planes the BSP stage aligns to the grid), some in any direction.
+    const bsp::Bsp map = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm5.bsp"), "oacmpdm5.bsp");
+    std::mt19937 random(23);
+    std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+    int reused = 0, walked = 0, inside = 0;
+    for (const glm::vec3& start : pointsInTheWorld(map, 13, 2000)) {
+        bsp::LeafCursor cursor(map);
+        glm::vec3 dir(unit(random), unit(random), unit(random));
+        if (random() % 3 == 0) dir = glm::vec3(0.0f, 0.0f, 1.0f);
+        dir = glm::normalize(dir);
+        const float step = std::pow(10.0f, 2.0f * unit(random) - 1.0f) * 0.8f; // 0.008 … 8 units
+        glm::vec3 p = start, walkStart = start;
+        bsp::LeafReach reach; // of the walk the cursor last made, to count the points it served without one
+        for (int k = 0; k < 12; ++k, p += dir * step) {
+            const int leaf = cursor.leaf(p);
+            ASSERT_EQ(leaf, bsp::leafContaining(map, p)) << p.x << " " << p.y << " " << p.z;
+            const bool solid = cursor.insideSolidBrush(p);
+            ASSERT_EQ(solid, bsp::insideSolidBrush(map, p));
+            inside += solid;
+            if (k > 0 && glm::distance(p, walkStart) < reach.clearance) {
+                ++reused;
+            } else {
+                ++walked;
+                walkStart = p;
+                reach = bsp::leafReach(map, p);
+                ASSERT_EQ(reach.leaf, leaf);
+            }
+        }
+    }
+    // The runs exercise both paths, and points in solid.
+    EXPECT_GT(reused, 2000) << walked;
+    EXPECT_GT(walked, 2000) << reused;
+    EXPECT_GT(inside, 500);
+    std::printf("[cursor] %d points served without a walk, %d walked, %d in solid\n", reused, walked, inside);
 }
 
 TEST(BspTree, OpenLeafOfAPointHoldsItInItsBox) {
