@@ -133,15 +133,14 @@ uint64_t BounceSolution::pointSeed(const glm::vec3& point, const glm::vec3& norm
 }
 
 glm::vec3 BounceSolution::radiosityAlong(const glm::vec3& origin, const glm::vec3& dir,
-                                         const glm::vec3& normal, bool twoSided) const {
+                                         const glm::vec3* normal, bool twoSided) const {
     const RayHit hit = tracer_->intersect(origin, dir, RayTracer::kBeyondMapDistance);
     const int patch = patches_.locate(origin, dir, hit);
     if (patch < 0) return glm::vec3(0.0f);
     if (fastCut_) {
         const glm::vec3 seen = origin + dir * hit.t;
-        const bool facing = normal == glm::vec3(0.0f);
-        if (!fastCut_->keeps(fastCut_->pieceAt(size_t(patch), seen), origin, facing ? dir : normal,
-                             twoSided || facing))
+        if (!fastCut_->keeps(fastCut_->pieceAt(size_t(patch), seen), origin, normal ? *normal : dir,
+                             twoSided || !normal))
             return glm::vec3(0.0f);
     }
     return radiosity_[size_t(patch)];
@@ -154,7 +153,7 @@ glm::vec3 BounceSolution::indirectAt(const glm::vec3& point, const glm::vec3& no
     // Cosine-weighted directions: the irradiance is the plain mean of the radiosity seen.
     for (int m = 0; m < rays; ++m)
         sum +=
-            radiosityAlong(point, sampling::cosineDirection(normal, stream.direction(uint32_t(m))), normal);
+            radiosityAlong(point, sampling::cosineDirection(normal, stream.direction(uint32_t(m))), &normal);
     return sum / float(rays);
 }
 
@@ -430,7 +429,7 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
                 const glm::vec3 origin = patches.rayOrigin(p, sample);
                 sum += solution.radiosityAlong(
                     origin, sampling::cosineDirection(sample.normal, stream.direction(uint32_t(m))),
-                    sample.normal, twoSided);
+                    &sample.normal, twoSided);
             }
             indirect[p] = sum / float(gatherRays);
         });

@@ -106,9 +106,10 @@ class BounceSolution {
   private:
     friend BounceSolution solveBounce(const Scene&, const RayTracer&, const LightmapLayout&, LuxelLight&,
                                       const BounceSettings&, BounceStats&);
-    // The radiosity of what a ray from `origin` (a point of a surface with unit `normal`, or with
-    // normal 0 a grid point facing the ray) along `dir` sees first; 0 where the -fast cut-off drops it.
-    glm::vec3 radiosityAlong(const glm::vec3& origin, const glm::vec3& dir, const glm::vec3& normal,
+    // The radiosity of what a ray from `origin` (a point of a surface with unit `*normal`, or with no
+    // normal a grid point, which faces every ray) along `dir` sees first; 0 where the -fast cut-off drops
+    // it. The same convention as the direct pass's area lights (null: a grid cell).
+    glm::vec3 radiosityAlong(const glm::vec3& origin, const glm::vec3& dir, const glm::vec3* normal,
                              bool twoSided = false) const;
     static uint64_t pointSeed(const glm::vec3& point, const glm::vec3& normal);
 
@@ -148,7 +149,7 @@ void BounceSolution::forEachIncoming(const glm::vec3& point, int rays, Visit&& v
     const float share = 4.0f / float(rays);
     for (int m = 0; m < rays; ++m) {
         const glm::vec3 dir = sampling::sphereDirection(stream.direction(uint32_t(m)));
-        const glm::vec3 b = radiosityAlong(point, dir, glm::vec3(0.0f));
+        const glm::vec3 b = radiosityAlong(point, dir, nullptr);
         if (b.x + b.y + b.z > 0.0f) visit(dir, b * share);
     }
 }

@@ -524,20 +524,13 @@ glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3
         ++stats.culledByPvs;
         return glm::vec3(0.0f);
     }
-    // The point's height above the light's plane (one unit in front of the emitter): behind it by over a
-    // unit it gets nothing; within three units and facing the same way (the emitter's own surface, or
-    // one coplanar with it) neither. Within eight units the form factor is taken from eight units out, so
-    // that surfaces meeting an emitter do not go black at the seam (q3map2's "pushed origin").
-    const float height = glm::dot(point, light.normal) - light.dist;
-    if (!light.twoSided && height < -1.0f) {
+    const std::optional<glm::vec3> viewpoint =
+        areaLightViewpoint(light.normal, light.dist, light.twoSided, point, normal);
+    if (!viewpoint) {
         ++stats.culledByPlane;
         return glm::vec3(0.0f);
     }
-    if (normal && height > -3.0f && height < 3.0f && glm::dot(*normal, light.normal) > 0.9f) {
-        ++stats.culledByPlane;
-        return glm::vec3(0.0f);
-    }
-    const glm::vec3 pushed = height > -8.0f && height < 8.0f ? point + light.normal * (8.0f - height) : point;
+    const glm::vec3 pushed = *viewpoint;
     glm::vec3 target = light.origin;
     float distance = glm::length(target - point);
     if (distance >= light.envelope || distance <= 0.0f) {
@@ -546,13 +539,10 @@ glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3
     }
     // A grid cell faces the light's origin.
     const glm::vec3 n = normal ? *normal : (target - point) / distance;
-    // F ≤ A / (π (d − r)²) for a polygon within r of its centroid at distance d: spares the exact sum
-    // where even that is under the cut-off; no result changes.
-    if (const float far = glm::length(light.centroid - pushed) - light.radius; far > 1.0f) {
-        if (light.value * light.area / (bsp::kPi * far * far) <= lights_.areaCutoff) {
-            ++stats.culledByEnvelope;
-            return glm::vec3(0.0f);
-        }
+    if (formFactorBoundBelow(light.centroid, light.radius, light.area, light.value, pushed,
+                             lights_.areaCutoff)) {
+        ++stats.culledByEnvelope;
+        return glm::vec3(0.0f);
     }
     float factor = polygonFormFactor(pushed, n, light.vertices.data(), light.vertexCount);
     if (factor < 0.0f) {

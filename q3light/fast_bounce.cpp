@@ -188,14 +188,11 @@ bool FastBounceCut::keeps(int index, const glm::vec3& point, const glm::vec3& no
     // plane, nor between coplanar faces; within eight units of the plane the form factor is taken from
     // eight units out.
     if (!twoSided && glm::dot(l.origin - point, normal) < 0.0f) return false;
-    const float height = glm::dot(point, l.normal) - l.dist;
-    if (!l.twoSided && height < -1.0f) return false;
-    if (height > -3.0f && height < 3.0f && glm::dot(normal, l.normal) > 0.9f) return false;
-    const glm::vec3 pushed = height > -8.0f && height < 8.0f ? point + l.normal * (8.0f - height) : point;
-    // F ≤ A / (π (d − r)²) for a polygon within r of its centroid at distance d: most cuts need no more.
-    if (const float far = glm::length(l.centroid - pushed) - l.radius; far > 1.0f)
-        if (l.value * l.area / (bsp::kPi * far * far) <= tolerance_) return false;
-    float factor = polygonFormFactor(pushed, normal, vertices_.data() + l.firstVertex, int(l.vertexCount));
+    const std::optional<glm::vec3> pushed = areaLightViewpoint(l.normal, l.dist, l.twoSided, point, &normal);
+    if (!pushed) return false;
+    // Most cuts need no more than the bound.
+    if (formFactorBoundBelow(l.centroid, l.radius, l.area, l.value, *pushed, tolerance_)) return false;
+    float factor = polygonFormFactor(*pushed, normal, vertices_.data() + l.firstVertex, int(l.vertexCount));
     if (factor < 0.0f) {
         if (!(l.twoSided || twoSided)) return false;
         factor = -factor;

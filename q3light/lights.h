@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -74,6 +75,20 @@ struct AreaLight {
 // p to the vertices (edges whose |d_k × d_k+1| < 1e-4 skipped; 0 when the running sum leaves ±6.3).
 // Positive when p sees the polygon's front (its vertices clockwise from there, the BSP's winding).
 float polygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count);
+
+// q3map2's rules for an area light's polygon seen from a receiving point (its LightContributionToSample),
+// the light's plane being `lightNormal · x = lightDist` (one unit in front of the emitter): nothing reaches
+// a point over a unit behind a one-sided light's plane, nor one within three units of it whose normal
+// faces the same way (the emitter's own surface, or one coplanar with it: `normal` null skips that test);
+// within eight units the form factor is taken from eight units out, so that surfaces meeting an emitter
+// do not go black at the seam. The point to take the form factor from, or nullopt for nothing.
+std::optional<glm::vec3> areaLightViewpoint(const glm::vec3& lightNormal, float lightDist, bool lightTwoSided,
+                                            const glm::vec3& point, const glm::vec3* normal);
+
+// F ≤ A / (π (d − r)²) for a polygon of area A within r of its centroid at distance d > r + 1 from `from`:
+// true when even that bound times `value` is at most `cutoff` (the exact sum can be spared).
+bool formFactorBoundBelow(const glm::vec3& centroid, float radius, float area, float value,
+                          const glm::vec3& from, float cutoff);
 
 // A sky dome (q3map_skylight V iterations) is lit as q3map2 lights it: N = 4(it − 1)² + 1 suns of V/N
 // each (iterations at least 2), it − 1 rings of 4(it − 1) suns at elevations (k + ½) · 90°/it, the
