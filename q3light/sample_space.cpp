@@ -26,6 +26,8 @@ constexpr double kPlaneBand = 0.1;
 // Nudged points must lie this far inside open space (q3map2's VERTEX_EPSILON, as it uses for them).
 constexpr float kNudgedEpsilon = -0.125f;
 constexpr int kNudgeTries = 200;
+// Nodes a box test may visit before it gives up (a box across many planes is rarely closed).
+constexpr int kBoxNodeBudget = 256;
 
 } // namespace
 
@@ -95,12 +97,50 @@ int SampleSpace::openCluster(const glm::vec3& point, float epsilon) const {
     return cluster;
 }
 
+bool SampleSpace::boxClosed(const glm::vec3& centre, const glm::vec3& half) const {
+    int budget = kBoxNodeBudget;
+    return !bsp_.nodes.empty() && boxClosed(glm::dvec3(centre), glm::dvec3(half), 0, budget);
+}
+
+bool SampleSpace::boxClosed(const glm::dvec3& centre, const glm::dvec3& half, int node, int& budget) const {
+    auto reach = [&](const bsp::Plane& plane) { // the box's extent along the plane's normal
+        return std::abs(double(plane.normal[0])) * half.x + std::abs(double(plane.normal[1])) * half.y +
+               std::abs(double(plane.normal[2])) * half.z;
+    };
+    auto distance = [&](const bsp::Plane& plane) {
+        return double(plane.normal[0]) * centre.x + double(plane.normal[1]) * centre.y +
+               double(plane.normal[2]) * centre.z - double(plane.dist);
+    };
+    for (size_t steps = 0; steps <= bsp_.nodes.size() && node >= 0; ++steps) {
+        if (--budget < 0) return false;
+        const bsp::Node& n = bsp_.nodes[size_t(node)];
+        const bsp::Plane& plane = bsp_.planes[size_t(n.planeNum)];
+        const double d = distance(plane), r = reach(plane);
+        if (d - r > kPlaneBand) {
+            node = n.children[0];
+        } else if (d + r < -kPlaneBand) {
+            node = n.children[1];
+        } else {
+            // The box meets the plane's band: its points go either way (a point in the band to the front's
+            // leaf or else the back's), so it is closed when it is closed on both sides.
+            if (!boxClosed(centre, half, n.children[0], budget)) return false;
+            node = n.children[1];
+        }
+    }
+    if (node >= 0) return false;
+    // A solid leaf (the void, a structural brush's inside) closes all of the box there. An open leaf
+    // might too, with an opaque brush about the whole box, but the OACMP maps have no such cell.
+    return hasClusters_ && bsp_.leafs[size_t(-node - 1)].cluster < 0;
+}
+
 bool SampleSpace::samplePoint(size_t cellIndex, const glm::vec3& corner, const glm::vec3& size,
                               glm::vec3& out) const {
     if (openCluster(corner, 0.0f) >= 0) {
         out = corner;
         return true;
     }
+    // Every try lies within half the cell of the corner: where that whole box is closed, none can open.
+    if (boxClosed(corner, size * 0.5f + 0.01f)) return false;
     // The box of the tries grows from nothing to the whole cell (±size/2) in equal steps.
     for (int n = 1; n <= kNudgeTries; ++n) {
         const float step = float(n) / float(kNudgeTries);

@@ -32,8 +32,13 @@ class SampleSpace {
     // True when the ball of `radius` about `centre` touches no solid leaf: then every segment inside it is
     // open (segmentOpen), so one walk answers for all of a grid cell's shadow rays' first part.
     bool ballOpen(const glm::vec3& centre, float radius) const;
+    // True when every point of the box centre ± half (per axis) is closed (openCluster −1, any epsilon):
+    // every leaf the box reaches is solid. False where that cannot be shown (a box in an open leaf, or
+    // across too many planes): then a cell's jittered tries must be made one by one.
+    bool boxClosed(const glm::vec3& centre, const glm::vec3& half) const;
 
   private:
+    bool boxClosed(const glm::dvec3& centre, const glm::dvec3& half, int node, int& budget) const;
     int leafAt(const glm::dvec3& point, int node) const;
     bool segmentOpen(int node, const glm::dvec3& from, const glm::dvec3& to, int depth) const;
     bool ballOpen(int node, const glm::dvec3& centre, double radius, int depth) const;

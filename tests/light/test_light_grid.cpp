@@ -195,6 +195,48 @@ TEST(LightGrid, AnOpenBallHoldsOnlyOpenSegments) {
     EXPECT_GT(closed, 100);
 }
 
+// A grid cell whose box of jittered tries is closed as a whole needs none of its 200 tries: on oacmpdm5,
+// for boxes the size of its grid's cells (about points of the grid's lattice, on the planes the BSP stage
+// aligns to it, and about random points) and for small boxes, every point of a box said closed is closed
+// for both epsilons the tries use; and the test says so often, for boxes across planes too.
+TEST(LightGrid, AClosedBoxHoldsOnlyClosedPoints) {
+    const bsp::Bsp bsp = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm5.bsp"), "oacmpdm5.bsp");
+    const q3l::SampleSpace space(bsp);
+    const bsp::Model& world = bsp.models[0];
+    uint32_t state = 777;
+    auto next = [&] {
+        state = state * 1664525u + 1013904223u;
+        return float(state >> 8) / float(1u << 24);
+    };
+    int closed = 0, undecided = 0;
+    for (int k = 0; k < 8000; ++k) {
+        const glm::vec3 half = k < 4000 ? glm::vec3(32.0f, 32.0f, 64.0f) : glm::vec3(0.5f + 3.0f * next());
+        glm::vec3 centre;
+        for (int axis = 0; axis < 3; ++axis) {
+            centre[axis] =
+                world.mins[axis] - 256.0f + (world.maxs[axis] - world.mins[axis] + 512.0f) * next();
+            if (k % 2 == 0) centre[axis] = std::round(centre[axis] / 64.0f) * 64.0f;
+        }
+        if (!space.boxClosed(centre, half)) {
+            ++undecided;
+            continue;
+        }
+        ++closed;
+        for (int m = 0; m < 300; ++m) {
+            glm::vec3 p; // the corners and the faces' middles (m < 27), then points inside
+            for (int axis = 0; axis < 3; ++axis) {
+                const int digit = (m / (axis == 0 ? 1 : axis == 1 ? 3 : 9)) % 3;
+                p[axis] = centre[axis] + half[axis] * (m < 27 ? float(digit) - 1.0f : 2.0f * next() - 1.0f);
+            }
+            ASSERT_LT(space.openCluster(p, 0.0f), 0) << p.x << " " << p.y << " " << p.z;
+            ASSERT_LT(space.openCluster(p, -0.125f), 0) << p.x << " " << p.y << " " << p.z;
+        }
+    }
+    EXPECT_GT(closed, 1000);
+    EXPECT_GT(undecided, 1000);
+    std::printf("[box] %d boxes closed, %d not shown closed\n", closed, undecided);
+}
+
 // q3map2's grid ignores occluders within half a cell (64 units) of a cell's point, but not solid space: the
 // oacmpdm5 cell at (0, -1024, 0) lies on the floor under the 0.2-unit ring of a jump pad, which would shadow
 // it from every light. q3map2 2.5.17n writes 40 44 42 / 215 218 222 there (directions 17 195).
