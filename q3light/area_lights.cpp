@@ -75,24 +75,6 @@ void clipWinding(const Winding& in, int axis, float dist, Winding& front, Windin
     }
 }
 
-// The PVS cluster of a light's origin as q3map2 finds it: where the origin is in solid, it tries 64 moves
-// of up to 2 units per axis in q3map2's order, keeping each move that lands in open space (so later moves
-// start from there), and the cluster is what the last try found. −1: the light is dropped.
-int lightCluster(const Scene& scene, glm::vec3& origin) {
-    auto clusterOf = [&](const glm::vec3& p) { return scene.insideSolid(p) ? -1 : scene.clusterAt(p); };
-    int cluster = clusterOf(origin);
-    if (cluster >= 0 || !scene.hasClusters) return scene.hasClusters ? cluster : -1;
-    constexpr float kOffsets[4] = {0.0f, 0.0f, 1.0f, -1.0f}; // q3map2's "two's complement" sequence
-    for (float x : kOffsets)
-        for (float y : kOffsets)
-            for (float z : kOffsets) {
-                const glm::vec3 moved = origin + glm::vec3(x, y, z) * 2.0f;
-                cluster = clusterOf(moved);
-                if (cluster >= 0) origin = moved;
-            }
-    return cluster;
-}
-
 // A piece of an emitting surface as an AreaLight (without cluster and envelope); false when it is under
 // one square unit (or absurdly large) or its vertex normals cancel.
 bool makePiece(const Winding& w, const SurfaceMaterial& m, int surface, float value, AreaLight& out) {

@@ -126,6 +126,21 @@ LightSettings lightSettings(const LightOptions& options) {
     return s;
 }
 
+int lightCluster(const Scene& scene, glm::vec3& origin) {
+    auto clusterOf = [&](const glm::vec3& p) { return scene.insideSolid(p) ? -1 : scene.clusterAt(p); };
+    int cluster = clusterOf(origin);
+    if (cluster >= 0 || !scene.hasClusters) return scene.hasClusters ? cluster : -1;
+    constexpr float kOffsets[4] = {0.0f, 0.0f, 1.0f, -1.0f}; // q3map2's "two's complement" sequence
+    for (float x : kOffsets)
+        for (float y : kOffsets)
+            for (float z : kOffsets) {
+                const glm::vec3 moved = origin + glm::vec3(x, y, z) * 2.0f;
+                cluster = clusterOf(moved);
+                if (cluster >= 0) origin = moved;
+            }
+    return cluster;
+}
+
 LightSet createLights(const Scene& scene, const LightSettings& settings) {
     LightSet set;
     set.pointCutoff = settings.pointCutoff;
@@ -150,6 +165,7 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
         return std::nullopt;
     };
 
+    int droppedInSolid = 0;
     for (const bsp::Entity& e : scene.lightEntities) {
         const std::string classname = e.classname();
         if (classname.rfind("light", 0) != 0) continue;
@@ -216,9 +232,19 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
         }
         light.envelope =
             light.linear ? light.photons / 8000.0f / light.fade : std::sqrt(light.photons / set.pointCutoff);
-        light.cluster = scene.clusterAt(origin);
+        // As q3map2 (SetupEnvelopes): an origin in solid moves out, else the light is dropped.
+        light.cluster = lightCluster(scene, light.origin);
+        if (scene.hasClusters && light.cluster < 0) {
+            ++droppedInSolid;
+            spdlog::debug("{}: light at ({}) is in solid: dropped", settings.mapPath, e.get("origin"));
+            continue;
+        }
         set.points.push_back(light);
     }
+
+    if (droppedInSolid > 0)
+        spdlog::info("{}: {} point lights in solid dropped, as q3map2 culls them", settings.mapPath,
+                     droppedInSolid);
 
     // Sky shaders used by the map give suns and sky light, once per shader. A sky dome takes the shader's
     // colour, as a surface light does: q3map_lightRGB, else the average of its image.

@@ -70,6 +70,12 @@ struct AreaLight {
     glm::vec3 mins{0.0f}, maxs{0.0f}; // bounds of the vertices
 };
 
+// The PVS cluster of a light's origin as q3map2 finds it (SetupEnvelopes): where the origin is in solid,
+// it tries 64 moves of up to 2 units per axis in q3map2's order, keeping each move that lands in open
+// space (so later moves start from there), and the cluster is what the last try found. −1: the light is
+// dropped (in a BSP with clusters).
+int lightCluster(const Scene& scene, glm::vec3& origin);
+
 // q3map2's form factor of a polygon from a point p with unit normal n, not clipped to the point's
 // hemisphere: 1/2π · Σ_k acos(d_k · d_k+1) · n · (d_k × d_k+1) / |d_k × d_k+1| over the unit vectors d_k from
 // p to the vertices (edges whose |d_k × d_k+1| < 1e-4 skipped; 0 when the running sum leaves ±6.3).

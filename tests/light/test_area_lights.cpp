@@ -143,4 +143,28 @@ TEST(AreaLights, TestMapsHaveQ3map2sAreaLights) {
     }
 }
 
+// A point light whose origin is in solid moves out of it as q3map2 moves it, or is dropped (q3map2's
+// SetupEnvelopes culls it). On oacmpdm5 q3map2 2.5.17n reports "224 point lights … 2 culled lights"; the
+// two are the lights at (-672 16 656) and (602.4 601.0 96), the second inside the block beside the
+// jump pad at (546 706 0), whose surfaces it lit by +38 units where q3map2 leaves them dark.
+TEST(Lights, PointLightsLeftInSolidAreDroppedAsQ3map2CullsThem) {
+    const std::filesystem::path dir = q3test::tempDir("lights_in_solid");
+    for (const char* name : {"maps/oacmpdm5.bsp", "sources/maps/oacmpdm5.map"}) {
+        const std::vector<uint8_t> bytes = q3test::readOpenArena(name);
+        std::ofstream((dir / std::filesystem::path(name).filename()).string(), std::ios::binary)
+            .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    }
+    q3test::LoadedMap m = q3test::loadOpenArenaMap((dir / "oacmpdm5.bsp").string(), {"-fast"});
+    int entities = 0;
+    for (const bsp::Entity& e : m.scene->lightEntities)
+        entities += e.classname() == "light" ? 1 : 0;
+    EXPECT_EQ(entities, 224);
+    EXPECT_EQ(m.lights.points.size(), 222u);
+    for (const q3l::PointLight& light : m.lights.points) {
+        EXPECT_GT(glm::distance(light.origin, glm::vec3(-672, 16, 656)), 8.0f);
+        EXPECT_GT(glm::distance(light.origin, glm::vec3(602.381775f, 600.970825f, 96)), 8.0f);
+        EXPECT_GE(light.cluster, 0); // every kept light is in open space
+    }
+}
+
 } // namespace
