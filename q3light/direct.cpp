@@ -403,8 +403,7 @@ bool DirectLighting::applyShadowStart(const ShadowStart* start, size_t point, gl
 
 std::vector<DirectLighting::LightArrival>
 DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCandidates& candidates,
-                              DirectStats& stats, bool /*nearField*/, const ShadowStart* start,
-                              float pointFloor) const {
+                              DirectStats& stats, const ShadowStart* start, float pointFloor) const {
     std::vector<LightArrival> out;
     auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source) {
         if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color, source});

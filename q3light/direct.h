@@ -111,17 +111,16 @@ class DirectLighting {
     // surface: the receiver faces each light; an area light's form factor is taken facing its origin, as
     // q3map2's grid does), shadow rays in packets. `start`: see ShadowStart (nullptr: from the point).
     // Point lights that would bring `pointFloor` or less are skipped before their shadow ray (the grid's
-    // q3map2 cut-off). Deterministic order. (`nearField` has no effect: every area light is one shadow ray,
-    // near or far; it stays for the callers.)
+    // q3map2 cut-off). Deterministic order. Every area light is one shadow ray, near or far.
     std::vector<LightArrival> lightArrivals(std::span<const glm::vec3> points,
                                             const LightCandidates& candidates, DirectStats& stats,
-                                            bool nearField = true, const ShadowStart* start = nullptr,
+                                            const ShadowStart* start = nullptr,
                                             float pointFloor = 0.0f) const;
     // The same at one point: calls visit(directionToLight, color) per arrival.
     template <typename Visit>
     void forEachLight(const glm::vec3& point, const LightCandidates& candidates, DirectStats& stats,
-                      Visit&& visit, bool nearField = true) const {
-        for (const LightArrival& a : lightArrivals(std::span(&point, 1), candidates, stats, nearField))
+                      Visit&& visit) const {
+        for (const LightArrival& a : lightArrivals(std::span(&point, 1), candidates, stats))
             visit(a.direction, a.color);
     }
 

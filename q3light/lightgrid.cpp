@@ -178,8 +178,8 @@ class GridLighter {
                                                          const LightCandidates& candidates,
                                                          const DirectLighting::ShadowStart& start,
                                                          DirectStats& stats) const {
-        std::vector<DirectLighting::LightArrival> arrivals = lighting_.lightArrivals(
-            points, candidates, stats, /*nearField=*/false, &start, settings_.falloffTolerance);
+        std::vector<DirectLighting::LightArrival> arrivals =
+            lighting_.lightArrivals(points, candidates, stats, &start, settings_.falloffTolerance);
         // Area lights' contributions go too with `fast` (-fastgrid without -fast; -fast's own cut-off has
         // dropped them before their shadow rays).
         std::erase_if(arrivals, [&](const DirectLighting::LightArrival& a) {

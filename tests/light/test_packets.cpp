@@ -156,15 +156,14 @@ TEST(Packets, BatchedLightEqualsPointByPointOnOacmpdm8) {
             if (alone.x + alone.y + alone.z > 1.0f) ++lit;
         }
         // Arrivals: their per-point sum over lights equals the sum of forEachLight's visits.
-        const auto arrivals = lighting.lightArrivals(positions, candidates, stats, false);
+        const auto arrivals = lighting.lightArrivals(positions, candidates, stats);
         std::vector<glm::vec3> total(positions.size(), glm::vec3(0.0f));
         for (const auto& a : arrivals)
             total[a.point] += a.color;
         for (size_t k = 0; k < positions.size(); k += 5) {
             glm::vec3 visited(0.0f);
-            lighting.forEachLight(
-                positions[k], candidates, stats,
-                [&](const glm::vec3&, const glm::vec3& color) { visited += color; }, false);
+            lighting.forEachLight(positions[k], candidates, stats,
+                                  [&](const glm::vec3&, const glm::vec3& color) { visited += color; });
             if (!agree(total[k], visited)) ++arrivalsDiffering;
             ++arrivalsCompared;
         }
@@ -233,7 +232,7 @@ TEST(Packets, GridCellsInOpenSpaceAreLitAndClosedCellsAreBlack) {
                     [&](size_t, const glm::vec3& a, const glm::vec3& b) { return space.segmentOpen(a, b); }};
                 // oacmpdm5 has point lights only: those that give 1 or less do not count (lightgrid.h).
                 for (const auto& a :
-                     lighting.lightArrivals(std::span(&p, 1), lighting.allLights(), stats, false, &start))
+                     lighting.lightArrivals(std::span(&p, 1), lighting.allLights(), stats, &start))
                     if (std::max({a.color.x, a.color.y, a.color.z}) > 1.0f) arriving += a.color;
                 const float want = arriving.x + arriving.y + arriving.z;
                 // Directed light counts whole, the rest a quarter (lightgrid.h): the total lies between a
