@@ -60,11 +60,11 @@ Bounds present(const Present& p) {
 // Cases whose q3map2 fingerprint is recorded (scripts/record-parity.sh MAP SET adds one).
 std::vector<ParityCase> cases() {
     return {
-        {"oacmpdm5", "fast", present({.vertexPsnr = 28.7, .extraSurfaces = 25})},
-        {"oacmpdm5", "defaults", present({.vertexPsnr = 28.7, .extraSurfaces = 25})},
-        {"oacmpdm5", "bounce", present({.lightmapPsnr = 30.7, .vertexPsnr = 27.0, .extraSurfaces = 47})},
-        {"oacmpdm5", "super", present({.extraSurfaces = 34})},
-        {"oacmpdm5", "deluxe", present({.vertexPsnr = 28.7, .extraSurfaces = 25})},
+        {"oacmpdm5", "fast", present({.vertexPsnr = 29.0, .extraSurfaces = 24})},
+        {"oacmpdm5", "defaults", present({.vertexPsnr = 29.0, .extraSurfaces = 24})},
+        {"oacmpdm5", "bounce", present({.lightmapPsnr = 30.9, .vertexPsnr = 27.2, .extraSurfaces = 46})},
+        {"oacmpdm5", "super", present({.extraSurfaces = 32})},
+        {"oacmpdm5", "deluxe", present({.vertexPsnr = 29.0, .extraSurfaces = 24})},
         {"oacmpdm5", "dirty", present({.lightmapPsnr = 30.1, .vertexPsnr = 28.1, .extraSurfaces = 34})},
         {"oacmpdm8", "fast", present({.vertexPsnr = 26.6, .extraSurfaces = 5})},
         {"oacmpdm8", "defaults", present({.vertexPsnr = 26.5, .extraSurfaces = 5})},
