@@ -148,13 +148,7 @@ TEST(AreaLights, TestMapsHaveQ3map2sAreaLights) {
 // two are the lights at (-672 16 656) and (602.4 601.0 96), the second inside the block beside the
 // jump pad at (546 706 0), whose surfaces it lit by +38 units where q3map2 leaves them dark.
 TEST(Lights, PointLightsLeftInSolidAreDroppedAsQ3map2CullsThem) {
-    const std::filesystem::path dir = q3test::tempDir("lights_in_solid");
-    for (const char* name : {"maps/oacmpdm5.bsp", "sources/maps/oacmpdm5.map"}) {
-        const std::vector<uint8_t> bytes = q3test::readOpenArena(name);
-        std::ofstream((dir / std::filesystem::path(name).filename()).string(), std::ios::binary)
-            .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    }
-    q3test::LoadedMap m = q3test::loadOpenArenaMap((dir / "oacmpdm5.bsp").string(), {"-fast"});
+    q3test::LoadedMap m = q3test::loadShippedOacmpMap("oacmpdm5", "lights_in_solid", {"-fast"});
     int entities = 0;
     for (const bsp::Entity& e : m.scene->lightEntities)
         entities += e.classname() == "light" ? 1 : 0;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -78,6 +79,19 @@ inline LoadedMap loadOpenArenaMap(const std::string& path, std::vector<std::stri
     argv.insert(argv.end(), args.begin(), args.end());
     argv.insert(argv.end(), {"-fs_basepath", openArenaBase(), "-fs_basegame", "baseoa", path});
     return loadMapWith(std::move(argv));
+}
+
+// An OACMP map as OpenArena ships it (maps/NAME.bsp, lit, and its source sources/maps/NAME.map for the
+// lights) copied into a temporary folder `tag`, loaded as loadOpenArenaMap loads it.
+inline LoadedMap loadShippedOacmpMap(const std::string& name, const std::string& tag,
+                                     std::vector<std::string> args = {}) {
+    const std::filesystem::path dir = tempDir(tag);
+    for (const std::string& file : {"maps/" + name + ".bsp", "sources/maps/" + name + ".map"}) {
+        const std::vector<uint8_t> bytes = readOpenArena(file);
+        std::ofstream((dir / std::filesystem::path(file).filename()).string(), std::ios::binary)
+            .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    }
+    return loadOpenArenaMap((dir / (name + ".bsp")).string(), std::move(args));
 }
 
 // The stages up to the lightmap layout for a q3light command line.

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
 #include <gtest/gtest.h>
@@ -159,23 +160,40 @@ TEST(LightGrid, SegmentsStopInTheBspsSolidLeaves) {
     EXPECT_LT(space.openCluster({60, 0, 100}, 0.0f), 0); // just inside it
 }
 
+// A small deterministic generator of floats in [0, 1) (a linear congruence), for test points.
+struct UnitRandom {
+    uint32_t state;
+    float operator()() {
+        state = state * 1664525u + 1013904223u;
+        return float(state >> 8) / float(1u << 24);
+    }
+};
+
+// oacmpdm5 as OpenArena ships it and its sample space (which keeps a reference to the BSP).
+struct OacmpDm5Space {
+    bsp::Bsp bsp = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm5.bsp"), "oacmpdm5.bsp");
+    q3l::SampleSpace space{bsp};
+    // A point uniform in the world model's box grown by `margin` on every side.
+    glm::vec3 randomPoint(UnitRandom& next, float margin = 0.0f) const {
+        const bsp::Model& world = bsp.models[0];
+        glm::vec3 p;
+        for (int axis = 0; axis < 3; ++axis)
+            p[axis] =
+                world.mins[axis] - margin + (world.maxs[axis] - world.mins[axis] + 2.0f * margin) * next();
+        return p;
+    }
+};
+
 // A ball that touches no solid leaf answers for every segment inside it (the grid tests it once per cell
 // instead of each shadow ray's first half cell): on oacmpdm5, wherever ballOpen holds, every one of 64
 // segments from the centre to the ball's surface is open; and the ball is closed where some is not.
 TEST(LightGrid, AnOpenBallHoldsOnlyOpenSegments) {
-    const bsp::Bsp bsp = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm5.bsp"), "oacmpdm5.bsp");
-    const q3l::SampleSpace space(bsp);
-    const bsp::Model& world = bsp.models[0];
-    uint32_t state = 12345;
-    auto next = [&] {
-        state = state * 1664525u + 1013904223u;
-        return float(state >> 8) / float(1u << 24);
-    };
+    const OacmpDm5Space dm5;
+    const q3l::SampleSpace& space = dm5.space;
+    UnitRandom next{12345};
     int open = 0, closed = 0;
     for (int k = 0; k < 3000; ++k) {
-        glm::vec3 centre;
-        for (int axis = 0; axis < 3; ++axis)
-            centre[axis] = world.mins[axis] + (world.maxs[axis] - world.mins[axis]) * next();
+        const glm::vec3 centre = dm5.randomPoint(next);
         const float radius = 64.0f;
         bool everySegment = true;
         for (int d = 0; d < 64; ++d) {
@@ -200,24 +218,15 @@ TEST(LightGrid, AnOpenBallHoldsOnlyOpenSegments) {
 // aligns to it, and about random points) and for small boxes, every point of a box said closed is closed
 // for both epsilons the tries use; and the test says so often, for boxes across planes too.
 TEST(LightGrid, AClosedBoxHoldsOnlyClosedPoints) {
-    const bsp::Bsp bsp = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm5.bsp"), "oacmpdm5.bsp");
-    const q3l::SampleSpace space(bsp);
-    const bsp::Model& world = bsp.models[0];
-    uint32_t state = 777;
-    auto next = [&] {
-        state = state * 1664525u + 1013904223u;
-        return float(state >> 8) / float(1u << 24);
-    };
+    const OacmpDm5Space dm5;
+    UnitRandom next{777};
     int closed = 0, undecided = 0;
     for (int k = 0; k < 8000; ++k) {
         const glm::vec3 half = k < 4000 ? glm::vec3(32.0f, 32.0f, 64.0f) : glm::vec3(0.5f + 3.0f * next());
-        glm::vec3 centre;
-        for (int axis = 0; axis < 3; ++axis) {
-            centre[axis] =
-                world.mins[axis] - 256.0f + (world.maxs[axis] - world.mins[axis] + 512.0f) * next();
-            if (k % 2 == 0) centre[axis] = std::round(centre[axis] / 64.0f) * 64.0f;
-        }
-        if (!space.boxClosed(centre, half)) {
+        glm::vec3 centre = dm5.randomPoint(next, 256.0f);
+        if (k % 2 == 0) // on the grid's lattice
+            centre = glm::round(centre / 64.0f) * 64.0f;
+        if (!dm5.space.boxClosed(centre, half)) {
             ++undecided;
             continue;
         }
@@ -228,8 +237,8 @@ TEST(LightGrid, AClosedBoxHoldsOnlyClosedPoints) {
                 const int digit = (m / (axis == 0 ? 1 : axis == 1 ? 3 : 9)) % 3;
                 p[axis] = centre[axis] + half[axis] * (m < 27 ? float(digit) - 1.0f : 2.0f * next() - 1.0f);
             }
-            ASSERT_LT(space.openCluster(p, 0.0f), 0) << p.x << " " << p.y << " " << p.z;
-            ASSERT_LT(space.openCluster(p, -0.125f), 0) << p.x << " " << p.y << " " << p.z;
+            ASSERT_LT(dm5.space.openCluster(p, 0.0f), 0) << p.x << " " << p.y << " " << p.z;
+            ASSERT_LT(dm5.space.openCluster(p, -0.125f), 0) << p.x << " " << p.y << " " << p.z;
         }
     }
     EXPECT_GT(closed, 1000);
@@ -241,13 +250,7 @@ TEST(LightGrid, AClosedBoxHoldsOnlyClosedPoints) {
 // oacmpdm5 cell at (0, -1024, 0) lies on the floor under the 0.2-unit ring of a jump pad, which would shadow
 // it from every light. q3map2 2.5.17n writes 40 44 42 / 215 218 222 there (directions 17 195).
 TEST(LightGrid, CellsSeePastOccludersBesideThem) {
-    const std::filesystem::path dir = q3test::tempDir("grid_inhibit");
-    for (const char* name : {"maps/oacmpdm5.bsp", "sources/maps/oacmpdm5.map"}) {
-        const std::vector<uint8_t> bytes = q3test::readOpenArena(name);
-        std::ofstream((dir / std::filesystem::path(name).filename()).string(), std::ios::binary)
-            .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    }
-    q3test::LoadedMap m = q3test::loadOpenArenaMap((dir / "oacmpdm5.bsp").string(), {"-fast"});
+    q3test::LoadedMap m = q3test::loadShippedOacmpMap("oacmpdm5", "grid_inhibit", {"-fast"});
     const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
     const q3l::GridDimensions dims =
         q3l::gridDimensions(m.scene->worldMins, m.scene->worldMaxs, glm::vec3(64, 64, 128));

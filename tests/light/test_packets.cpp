@@ -109,17 +109,7 @@ TEST(Packets, TransmissionEqualsTheSingleRayOne) {
 // A real area- and point-lit map: the batched luxel evaluation gives what the light at each point alone
 // gives, and the grid's arrivals carry the same total light.
 TEST(Packets, BatchedLightEqualsPointByPointOnOacmpdm8) {
-    const std::filesystem::path dir = q3test::tempDir("packets");
-    const std::string bspPath = (dir / "oacmpdm8.bsp").string();
-    {
-        const std::vector<uint8_t> bytes = q3test::readOpenArena("maps/oacmpdm8.bsp");
-        std::ofstream(bspPath, std::ios::binary)
-            .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-        const std::vector<uint8_t> map = q3test::readOpenArena("sources/maps/oacmpdm8.map");
-        std::ofstream((dir / "oacmpdm8.map").string(), std::ios::binary)
-            .write(reinterpret_cast<const char*>(map.data()), std::streamsize(map.size()));
-    }
-    q3test::LoadedMap m = q3test::loadOpenArenaMap(bspPath, {"-fast"});
+    q3test::LoadedMap m = q3test::loadShippedOacmpMap("oacmpdm8", "packets", {"-fast"});
     const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
     ASSERT_GT(m.lights.points.size(), 10u);
     ASSERT_GT(m.lights.areas.size(), 10u);
@@ -187,15 +177,7 @@ namespace {
 // split into directed and ambient parts; a cell for which no open point is found stays black, so that
 // the engine, which skips all-black cells, ignores it.
 TEST(Packets, GridCellsInOpenSpaceAreLitAndClosedCellsAreBlack) {
-    const std::filesystem::path dir = q3test::tempDir("packets_grid");
-    const std::string bspPath = (dir / "oacmpdm5.bsp").string();
-    for (const char* name : {"maps/oacmpdm5.bsp", "sources/maps/oacmpdm5.map"}) {
-        const std::vector<uint8_t> bytes = q3test::readOpenArena(name);
-        const std::string to = (dir / std::filesystem::path(name).filename()).string();
-        std::ofstream(to, std::ios::binary)
-            .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    }
-    q3test::LoadedMap m = q3test::loadOpenArenaMap(bspPath, {"-fast"});
+    q3test::LoadedMap m = q3test::loadShippedOacmpMap("oacmpdm5", "packets_grid", {"-fast"});
     const q3l::DirectLighting lighting(*m.scene, m.lights, *m.tracer);
     const q3l::GridDimensions dims =
         q3l::gridDimensions(m.scene->worldMins, m.scene->worldMaxs, glm::vec3(64, 64, 128));
