@@ -39,6 +39,7 @@ using PositionKey = std::array<float, 3>;
 std::map<PositionKey, std::vector<uint32_t>> pointLightsByPosition(const LightSet& lights) {
     std::map<PositionKey, std::vector<uint32_t>> out;
     for (uint32_t i = 0; i < lights.points.size(); ++i) {
+        if (!lights.points[i].grid) continue; // nogrid
         const glm::vec3& o = lights.points[i].origin;
         out[{o.x, o.y, o.z}].push_back(i);
     }
@@ -166,7 +167,11 @@ class GridLighter {
             glm::vec3(float(dims_.counts[0] - 1) * dims_.size.x, float(dims_.counts[1] - 1) * dims_.size.y,
                       float(z) * dims_.size.z) +
             dims_.size * 0.5f;
-        return lighting_.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, stats);
+        LightCandidates candidates = lighting_.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, stats);
+        // q3map2's grid pass culls the lights without its grid flag (an entity's spawnflags 16, nogrid).
+        std::erase_if(candidates.points,
+                      [&](uint32_t index) { return !lighting_.lights().points[index].grid; });
+        return candidates;
     }
 
     // What arrives at `points` from `candidates`, all at once, so that shadow rays to each light go out in

@@ -207,6 +207,7 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
         light.photons = intensity * settings.photonsPerLightUnit * settings.scale;
         light.linear = spawnflags & 1;
         light.noAngle = spawnflags & 2;
+        light.grid = !(spawnflags & 16);
         light.fade = std::max(e.getFloat("fade").value_or(1.0f), 0.001f);
         if (!target.empty()) {
             if (auto t = findTarget(target)) {

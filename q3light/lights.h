@@ -30,12 +30,13 @@ struct PointLight {
     float photons = 0.0f;   // light · pointScale · scale
     bool linear = false;    // spawnflags 1
     bool noAngle = false;   // spawnflags 2: no cosθ term
+    bool grid = true;       // spawnflags 16 (nogrid) clears it: the light grid does not take the light
     float fade = 1.0f;      // linear falloff per map unit
     bool spot = false;
     glm::vec3 spotDirection{0.0f, 0.0f, -1.0f}; // unit, from the light toward its target
     float spotRadiusByDistance = 0.0f;          // cone radius per unit of distance along the axis
     float envelope = 0.0f;                      // beyond this distance the contribution is under the cut-off
-    int cluster = -1; // PVS cluster of the origin (-1: outside or in solid: never culled)
+    int cluster = -1; // PVS cluster of the origin (-1: a BSP without clusters: never culled)
 };
 
 struct SunLight {

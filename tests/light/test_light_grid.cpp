@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
@@ -183,6 +185,48 @@ struct OacmpDm5Space {
         return p;
     }
 };
+
+// A light with spawnflags 16 (nogrid) lights the surfaces but not the grid, as q3map2's grid pass culls a
+// light without its grid flag: on the pointlights map with the white light 300 at (-256 -256 256) made
+// nogrid, the lightmaps are the same bytes, and the cell it stood on (650, which it fills to 255
+// ambient) keeps only what the other lights bring.
+TEST(LightGrid, NogridLightsLightTheSurfacesButNotTheGrid) {
+    const bsp::Bsp normal = q3test::compileTestMap("pointlights", "-fast");
+    const std::filesystem::path dir = q3test::tempDir("nogrid");
+    std::filesystem::copy(q3test::testMapsBase(), dir, std::filesystem::copy_options::recursive);
+    const std::filesystem::path map = dir / "baseq3" / "maps" / "pointlights.map";
+    std::string text;
+    {
+        std::ifstream in(map.string());
+        text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    const std::string light = "\"origin\" \"-256 -256 256\"\n\"light\" \"300\"\n";
+    const size_t at = text.find(light);
+    ASSERT_NE(at, std::string::npos);
+    text.insert(at + light.size(), "\"spawnflags\" \"16\"\n");
+    std::ofstream(map.string()) << text;
+    std::string output;
+    ASSERT_EQ(q3test::run(q3test::q3lightBinary() + " -light -fast -fs_basepath " + dir.string() + " " +
+                              map.string(),
+                          &output),
+              0)
+        << output;
+    const bsp::Bsp nogrid = bsp::readBsp((dir / "baseq3" / "maps" / "pointlights.bsp").string());
+    EXPECT_EQ(nogrid.lightmaps, normal.lightmaps);
+    ASSERT_EQ(nogrid.lightGrid.size(), normal.lightGrid.size());
+    EXPECT_EQ(normal.lightGrid[650].ambient[0], 255);
+    EXPECT_LT(nogrid.lightGrid[650].ambient[0], 16);
+    // Cell 658, which the coloured light stands on, keeps that light; the white directed part it had from
+    // the nogrid light (8 8 8) is gone.
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(nogrid.lightGrid[658].ambient[c], normal.lightGrid[658].ambient[c], 1);
+        EXPECT_EQ(normal.lightGrid[658].directed[c], 8);
+        EXPECT_EQ(nogrid.lightGrid[658].directed[c], 0);
+    }
+    std::printf("[nogrid] cell 650 ambient %d directed %d, normally %d %d\n",
+                nogrid.lightGrid[650].ambient[0], nogrid.lightGrid[650].directed[0],
+                normal.lightGrid[650].ambient[0], normal.lightGrid[650].directed[0]);
+}
 
 // A ball that touches no solid leaf answers for every segment inside it (the grid tests it once per cell
 // instead of each shadow ray's first half cell): on oacmpdm5, wherever ballOpen holds, every one of 64
