@@ -3,7 +3,6 @@
 // leave out surface points no player can see.
 #pragma once
 
-#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "bsp/bsp.h"

@@ -72,12 +72,6 @@ Polygon2 clipToRectangle(Polygon2 polygon, float x0, float x1, float y0, float y
 // Luxel states for buried-luxel handling.
 constexpr uint8_t kLuxelFree = 0, kLuxelLifted = 1, kLuxelBuried = 2;
 
-// A point of a surface stays inside a brush when the direct pass's lift (kSampleOffset, then up to four
-// 2-unit steps along the normal) does not get it out: nothing can see it, and no ray can leave it.
-bool pointBuried(bsp::LeafCursor& cursor, const glm::vec3& point, const glm::vec3& normal) {
-    return liftOutOfSolid(cursor, point, normal).buried;
-}
-
 // Points over a block's pieces: how many of a stratified set are buried decides its visible fraction.
 constexpr int kVisibilityProbes = 32;
 
@@ -309,7 +303,8 @@ BlockVisibility blockVisibility(const GridBuild& build, const Scene& scene, cons
                     cumulative += list[k++].area;
                 const float x = float(std::clamp((target - cumulative) / double(list[k].area), 0.0, 1.0));
                 const glm::vec3 point = sampling::trianglePoint(list[k].a, list[k].b, list[k].c, {x, u.y});
-                free += pointBuried(cursor, point, list[k].normal) ? 0 : 1;
+                // Buried where the direct pass's lift leaves it in solid: nothing sees it, no ray leaves it.
+                free += liftOutOfSolid(cursor, point, list[k].normal).buried ? 0 : 1;
             }
             fraction = double(free) / kVisibilityProbes;
             out.partlyBuried[b] = free < kVisibilityProbes;
@@ -461,7 +456,7 @@ PatchSet::PatchSet(const Scene& scene, const LightmapLayout& layout, const Patch
             const SolidLift lift = liftOutOfSolid(cursor, grid.position[k], grid.normal[k]);
             if (lift.buried)
                 build.state[k] = kLuxelBuried;
-            else if (glm::length(lift.point - grid.position[k]) > 1.5f * kSampleOffset)
+            else if (lift.moved)
                 build.state[k] = kLuxelLifted;
         }
         const SurfaceMaterial& material = scene.materials[size_t(grid.surface)];
@@ -767,7 +762,7 @@ SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySee
         const float x = hi > lo ? std::clamp((u.x - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
         const PatchPiece piece = this->piece(patch, k);
         sample = {sampling::trianglePoint(piece.a, piece.b, piece.c, {x, u.y}), piece.normal};
-        if (!p.partlyBuried || !pointBuried(cursor, sample.position, sample.normal)) break;
+        if (!p.partlyBuried || !liftOutOfSolid(cursor, sample.position, sample.normal).buried) break;
     }
     return sample;
 }
