@@ -29,6 +29,12 @@ constexpr int kNudgeTries = 200;
 // Nodes a box test may visit before it gives up (a box across many planes is rarely closed).
 constexpr int kBoxNodeBudget = 256;
 
+// Signed distance of a point from a plane, in doubles (the float plane widened), map units.
+double planeDistance(const bsp::Plane& plane, const glm::dvec3& p) {
+    return double(plane.normal[0]) * p.x + double(plane.normal[1]) * p.y + double(plane.normal[2]) * p.z -
+           double(plane.dist);
+}
+
 } // namespace
 
 SampleSpace::SampleSpace(const bsp::Bsp& bsp) : bsp_(bsp), opaqueBrush_(bsp.brushes.size(), 0) {
@@ -56,9 +62,7 @@ int SampleSpace::leafAt(const glm::dvec3& p, int node) const {
     for (size_t steps = 0; steps <= bsp_.nodes.size(); ++steps) {
         if (node < 0) return -node - 1;
         const bsp::Node& n = bsp_.nodes[size_t(node)];
-        const bsp::Plane& plane = bsp_.planes[size_t(n.planeNum)];
-        const double d = double(plane.normal[0]) * p.x + double(plane.normal[1]) * p.y +
-                         double(plane.normal[2]) * p.z - double(plane.dist);
+        const double d = planeDistance(bsp_.planes[size_t(n.planeNum)], p);
         if (d > kPlaneBand) {
             node = n.children[0];
         } else if (d < -kPlaneBand) {
@@ -88,9 +92,7 @@ int SampleSpace::openCluster(const glm::vec3& point, float epsilon) const {
         for (int s = 0; s < brush.numSides && inside; ++s) {
             const bsp::Plane& plane =
                 bsp_.planes[size_t(bsp_.brushSides[size_t(brush.firstSide + s)].planeNum)];
-            const double d = double(plane.normal[0]) * p.x + double(plane.normal[1]) * p.y +
-                             double(plane.normal[2]) * p.z - double(plane.dist);
-            inside = d <= double(epsilon);
+            inside = planeDistance(plane, p) <= double(epsilon);
         }
         if (inside) return -1;
     }
@@ -107,15 +109,11 @@ bool SampleSpace::boxClosed(const glm::dvec3& centre, const glm::dvec3& half, in
         return std::abs(double(plane.normal[0])) * half.x + std::abs(double(plane.normal[1])) * half.y +
                std::abs(double(plane.normal[2])) * half.z;
     };
-    auto distance = [&](const bsp::Plane& plane) {
-        return double(plane.normal[0]) * centre.x + double(plane.normal[1]) * centre.y +
-               double(plane.normal[2]) * centre.z - double(plane.dist);
-    };
     for (size_t steps = 0; steps <= bsp_.nodes.size() && node >= 0; ++steps) {
         if (--budget < 0) return false;
         const bsp::Node& n = bsp_.nodes[size_t(node)];
         const bsp::Plane& plane = bsp_.planes[size_t(n.planeNum)];
-        const double d = distance(plane), r = reach(plane);
+        const double d = planeDistance(plane, centre), r = reach(plane);
         if (d - r > kPlaneBand) {
             node = n.children[0];
         } else if (d + r < -kPlaneBand) {
