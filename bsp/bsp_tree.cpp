@@ -32,7 +32,7 @@ int leafContaining(const Bsp& bsp, const glm::vec3& point) {
     return -1;
 }
 
-bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, BrushKind kind) {
+bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, BrushKind kind, float epsilon) {
     if (leaf < 0) return false;
     const Leaf& l = bsp.leafs[size_t(leaf)];
     for (int k = 0; k < l.numLeafBrushes; ++k) {
@@ -42,15 +42,15 @@ bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, Brus
         if (kind == BrushKind::OpaqueSolid && (contents & kContentsTranslucent)) continue;
         bool inside = true;
         for (int s = 0; s < b.numSides && inside; ++s)
-            inside = planeDistance(bsp.planes[size_t(bsp.brushSides[size_t(b.firstSide + s)].planeNum)], point) <
-                     -0.01f;
+            inside = planeDistance(bsp.planes[size_t(bsp.brushSides[size_t(b.firstSide + s)].planeNum)],
+                                   point) < epsilon;
         if (inside) return true;
     }
     return false;
 }
 
-bool insideSolidBrush(const Bsp& bsp, const glm::vec3& point, BrushKind kind) {
-    return insideLeafSolidBrush(bsp, leafContaining(bsp, point), point, kind);
+bool insideSolidBrush(const Bsp& bsp, const glm::vec3& point, BrushKind kind, float epsilon) {
+    return insideLeafSolidBrush(bsp, leafContaining(bsp, point), point, kind, epsilon);
 }
 
 LeafReach leafReach(const Bsp& bsp, const glm::vec3& point) {

@@ -25,12 +25,14 @@ int leafContaining(const Bsp& bsp, const glm::vec3& point);
 
 // True when `point` lies more than 0.01 units behind every side of one of the brushes of `kind` that leaf
 // `leaf` lists (a leaf lists every brush that touches it, so for the leaf holding the point this is
-// "inside some such brush").
-bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point,
-                          BrushKind kind = BrushKind::Solid);
+// "inside some such brush"). `epsilon` > 0: within that distance in front of every side counts too
+// (q3map2's test of a luxel's sample, LUXEL_EPSILON 0.125).
+bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, BrushKind kind = BrushKind::Solid,
+                          float epsilon = -0.01f);
 
 // Both at once: inside a brush of `kind` that the leaf holding the point lists.
-bool insideSolidBrush(const Bsp& bsp, const glm::vec3& point, BrushKind kind = BrushKind::Solid);
+bool insideSolidBrush(const Bsp& bsp, const glm::vec3& point, BrushKind kind = BrushKind::Solid,
+                      float epsilon = -0.01f);
 
 // leafContaining's leaf, and a distance (map units) within which every point takes the same walk: each
 // point that close lies on the same side of every plane the walk tested, with room for float rounding.

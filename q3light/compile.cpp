@@ -90,8 +90,8 @@ void printSummary(const LightCompile& compile, double wall) {
         (unsigned long long)d.culledByPvs, (unsigned long long)d.culledByPlane,
         (unsigned long long)d.culledByEnvelope, (unsigned long long)d.culledBySpot,
         (unsigned long long)d.sunSkipped, (unsigned long long)d.shadowRays, (unsigned long long)d.lightTests);
-    std::printf("  adaptive subsamples on %llu luxels; vertex samples %llu; grid samples %llu\n",
-                (unsigned long long)r.direct.adaptiveLuxels, (unsigned long long)r.finish.vertex.samples,
+    std::printf("  adaptive subsamples %llu; vertex samples %llu; grid samples %llu\n",
+                (unsigned long long)r.direct.adaptiveSamples, (unsigned long long)r.finish.vertex.samples,
                 (unsigned long long)r.finish.grid.samples);
 }
 

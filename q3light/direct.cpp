@@ -1,6 +1,7 @@
 #include "q3light/direct.h"
 
 #include "bsp/vec_math.h"
+#include "q3light/adaptive_samples.h"
 #include "q3light/progress.h"
 
 #include <algorithm>
@@ -277,6 +278,20 @@ glm::vec3 DirectLighting::lightAt(const glm::vec3& point, const glm::vec3& norma
 void DirectLighting::lightPoints(std::span<const SamplePoint> points, const LightCandidates& candidates,
                                  bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats,
                                  std::span<const std::array<int32_t, 4>> skyParents) const {
+    lightPointsWith(points, candidates, receiveShadows, out, stats, skyParents, nullptr);
+}
+
+void DirectLighting::lightPointsByLight(std::span<const SamplePoint> points,
+                                        const LightCandidates& candidates, bool receiveShadows,
+                                        std::span<glm::vec3> out, DirectStats& stats, const LightVisit& visit,
+                                        std::span<const std::array<int32_t, 4>> skyParents) const {
+    lightPointsWith(points, candidates, receiveShadows, out, stats, skyParents, &visit);
+}
+
+void DirectLighting::lightPointsWith(std::span<const SamplePoint> points, const LightCandidates& candidates,
+                                     bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats,
+                                     std::span<const std::array<int32_t, 4>> skyParents,
+                                     const LightVisit* visit) const {
     std::vector<int> clusters(points.size());
     for (size_t k = 0; k < points.size(); ++k) {
         clusters[k] = points[k].cluster != SamplePoint::kClusterUnknown
@@ -285,9 +300,24 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
         out[k] = glm::vec3(0.0f);
     }
     stats.samples += points.size();
+    // With a visit, the terms go to one light's values, handed to it once that light's rays are traced.
+    std::vector<glm::vec3> oneLight(visit ? points.size() : 0, glm::vec3(0.0f));
+    const std::span<glm::vec3> target = visit ? std::span<glm::vec3>(oneLight) : out;
     ShadowBatch batch(
-        tracer_, [&](const PendingShadow& p, const glm::vec3& t) { out[p.slot] += p.weight * t; },
+        tracer_, [&](const PendingShadow& p, const glm::vec3& t) { target[p.slot] += p.weight * t; },
         kInhibitRadius);
+    auto endLight = [&](std::vector<uint32_t> LightCandidates::*list, uint32_t index) {
+        if (!visit) return;
+        batch.flush();
+        LightCandidates one;
+        one.twoSided = candidates.twoSided;
+        (one.*list).push_back(index);
+        (*visit)(one, target);
+        for (size_t k = 0; k < points.size(); ++k) {
+            out[k] += target[k];
+            target[k] = glm::vec3(0.0f);
+        }
+    };
     // Light by light over all points: each light's data stays in cache and its rays go out in packets.
     for (uint32_t index : candidates.points) {
         const PointLight& light = lights_.points[index];
@@ -295,26 +325,30 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
             const SamplePoint& s = points[k];
             if (s.normal == glm::vec3(0.0f)) continue; // no sample (an occluded luxel's)
             ++stats.lightTests;
-            out[k] += pointLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided,
-                                      receiveShadows, stats,
-                                      [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                          batch.add(s.position, dir, distance, {k, weight, dir});
-                                      });
+            target[k] += pointLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided,
+                                         receiveShadows, stats,
+                                         [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                             batch.add(s.position, dir, distance, {k, weight, dir});
+                                         });
         }
+        endLight(&LightCandidates::points, index);
     }
-    lightSuns(points, clusters, candidates, receiveShadows, out, stats, skyParents);
+    std::function<void(uint32_t)> afterSun;
+    if (visit) afterSun = [&](uint32_t sun) { endLight(&LightCandidates::suns, sun); };
+    lightSuns(points, clusters, candidates, receiveShadows, target, stats, skyParents, afterSun);
     for (uint32_t index : candidates.areas) {
         const AreaLight& light = lights_.areas[index];
         for (size_t k = 0; k < points.size(); ++k) {
             const SamplePoint& s = points[k];
             if (s.normal == glm::vec3(0.0f)) continue;
             ++stats.lightTests;
-            out[k] +=
+            target[k] +=
                 areaLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided, receiveShadows,
                                stats, [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                    batch.add(s.position, dir, distance, {k, weight, dir});
                                });
         }
+        endLight(&LightCandidates::areas, index);
     }
     batch.flush();
 }
@@ -322,7 +356,8 @@ void DirectLighting::lightPoints(std::span<const SamplePoint> points, const Ligh
 void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<const int> clusters,
                                const LightCandidates& candidates, bool receiveShadows,
                                std::span<glm::vec3> out, DirectStats& stats,
-                               std::span<const std::array<int32_t, 4>> skyParents) const {
+                               std::span<const std::array<int32_t, 4>> skyParents,
+                               const std::function<void(uint32_t sun)>& afterSun) const {
     // Sun by sun over the points, 16 rays per packet: the rays of neighbouring points toward one sun are
     // parallel and traverse the BVH together. With parents, in two rounds per sun: the points without
     // parents, then the others, each from its parents' visibility where they agree. A point's visibility
@@ -387,6 +422,7 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
             }
             sky.flush();
         }
+        if (afterSun) afterSun(index);
     }
 }
 
@@ -624,24 +660,28 @@ std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid&
             glm::cross(normal, std::abs(normal.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0)));
         t = glm::cross(normal, s);
     }
-    const auto& vis = scene.bsp->visibility;
-    auto open = [&](const glm::vec3& q) -> std::optional<SamplePoint> {
-        if (!scene.hasClusters) {
-            if (scene.insideSolid(q)) return std::nullopt;
-            return SamplePoint{q, normal};
-        }
-        const int c = scene.openCluster(q);
-        if (c < 0) return std::nullopt;
-        bool seen = clusters.empty() || vis.empty();
-        for (size_t k = 0; k < clusters.size() && !seen; ++k)
-            seen = clusters[k] == c || vis.visible(c, clusters[k]);
-        if (!seen) return std::nullopt;
-        return SamplePoint{q, normal, c};
-    };
-    if (auto sample = open(p)) return sample;
+    if (auto sample = openSamplePoint(scene, clusters, p, normal, kLuxelEpsilon)) return sample;
     for (const auto& nudge : kLuxelNudges)
-        if (auto sample = open(p + s * nudge[0] + t * nudge[1])) return sample;
+        if (auto sample =
+                openSamplePoint(scene, clusters, p + s * nudge[0] + t * nudge[1], normal, kLuxelEpsilon))
+            return sample;
     return std::nullopt;
+}
+
+std::optional<SamplePoint> openSamplePoint(const Scene& scene, const std::vector<int>& clusters,
+                                           const glm::vec3& point, const glm::vec3& normal, float epsilon) {
+    if (!scene.hasClusters) {
+        if (bsp::insideSolidBrush(*scene.bsp, point, bsp::BrushKind::Solid, epsilon)) return std::nullopt;
+        return SamplePoint{point, normal};
+    }
+    const int c = scene.openCluster(point, epsilon);
+    if (c < 0) return std::nullopt;
+    const auto& vis = scene.bsp->visibility;
+    bool seen = clusters.empty() || vis.empty();
+    for (size_t k = 0; k < clusters.size() && !seen; ++k)
+        seen = clusters[k] == c || vis.visible(c, clusters[k]);
+    if (!seen) return std::nullopt;
+    return SamplePoint{point, normal, c};
 }
 
 namespace {
@@ -672,21 +712,21 @@ bool openLatticePoint(const Scene& scene, const RayTracer& tracer, const LuxelGr
 } // namespace
 
 void sampleAtLatticeCentres(LightmapLayout& layout, const Scene& scene, const RayTracer& tracer) {
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, layout.grids.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t gi = r.begin(); gi != r.end(); ++gi) {
-                LuxelGrid& g = layout.grids[gi];
-                if (!g.onLattice()) continue;
-                for (int j = 0; j < g.height; ++j)
-                    for (int i = 0; i < g.width; ++i) {
-                        const size_t k = g.index(i, j);
-                        const glm::vec3 centre = g.latticeCentre(i, j);
-                        if (g.mapped[k] && glm::distance(centre, g.samplePosition[k]) > 1e-3f &&
-                            openLatticePoint(scene, tracer, g, g.samplePosition[k], centre))
-                            g.samplePosition[k] = centre;
-                    }
-            }
-        });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, layout.grids.size(), 4),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+                              LuxelGrid& g = layout.grids[gi];
+                              if (!g.onLattice()) continue;
+                              for (int j = 0; j < g.height; ++j)
+                                  for (int i = 0; i < g.width; ++i) {
+                                      const size_t k = g.index(i, j);
+                                      const glm::vec3 centre = g.latticeCentre(i, j);
+                                      if (g.mapped[k] && glm::distance(centre, g.samplePosition[k]) > 1e-3f &&
+                                          openLatticePoint(scene, tracer, g, g.samplePosition[k], centre))
+                                          g.samplePosition[k] = centre;
+                                  }
+                          }
+                      });
 }
 
 namespace {
@@ -790,12 +830,12 @@ namespace {
 
 // Lights the luxels `luxels` (indices into the grid) with n×n samples each, all of them in one pass so
 // that their shadow rays travel in packets; each luxel gets the mean of its samples in open space, and
-// is marked occluded where none is. `lattice`: the sun rays go over skyLattice (the whole grid's first
-// pass).
+// is marked occluded where none is. The sun rays go over skyLattice. `adaptiveLevels` > 0 (-samples N:
+// N − 1): each light's values are refined at its edges before they are summed (AdaptiveSampler).
 void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std::vector<size_t>& luxels,
-                   int n, const LightCandidates& candidates, bool receiveShadows,
-                   std::vector<glm::vec3>& light, std::vector<uint8_t>& occluded, DirectStats& stats,
-                   bool lattice = false) {
+                   int n, const LightCandidates& candidates, bool receiveShadows, int adaptiveLevels,
+                   std::vector<glm::vec3>& light, std::vector<uint8_t>& occluded, LightmapDirectStats& st) {
+    DirectStats& stats = st.direct;
     const size_t perLuxel = n <= 1 ? 1 : size_t(n) * size_t(n);
     std::vector<SamplePoint> samples;
     samples.reserve(luxels.size() * perLuxel);
@@ -805,8 +845,17 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
                            int(index / size_t(g.width)), n, samples);
     std::vector<glm::vec3> values(samples.size());
     std::vector<std::array<int32_t, 4>> parents;
-    if (lattice && !candidates.suns.empty()) parents = skyLattice(g, luxels, perLuxel, samples);
-    lighting.lightPoints(samples, candidates, receiveShadows, values, stats, parents);
+    if (!candidates.suns.empty()) parents = skyLattice(g, luxels, perLuxel, samples);
+    if (adaptiveLevels > 0) {
+        AdaptiveSampler sampler(lighting, g, samples, luxels, n, adaptiveLevels, receiveShadows);
+        lighting.lightPointsByLight(
+            samples, candidates, receiveShadows, values, stats,
+            [&](const LightCandidates& one, std::span<glm::vec3> v) { sampler.refine(one, v, stats); },
+            parents);
+        st.adaptiveSamples += sampler.subsamples();
+    } else {
+        lighting.lightPoints(samples, candidates, receiveShadows, values, stats, parents);
+    }
     // A luxel takes the mean of its samples in open space; with none it is occluded.
     for (size_t k = 0; k < luxels.size(); ++k) {
         glm::vec3 sum(0.0f);
@@ -877,30 +926,8 @@ LuxelSettings luxelSettings(const LightOptions& options) {
 
 namespace {
 
-// Luxels that differ from a neighbour by more than 2 units (shadow edges), for -samples.
-std::vector<size_t> luxelsToRefine(const LuxelGrid& g, const std::vector<glm::vec3>& light,
-                                   const std::vector<uint8_t>& occluded) {
-    std::vector<uint8_t> refine(light.size(), 0);
-    auto usable = [&](size_t k) { return g.mapped[k] && !occluded[k]; };
-    for (int j = 0; j < g.height; ++j)
-        for (int i = 0; i < g.width; ++i) {
-            if (!usable(g.index(i, j))) continue;
-            const glm::vec3 c = light[g.index(i, j)];
-            for (auto [a, b] : {std::pair{1, 0}, std::pair{0, 1}}) {
-                const int x = i + a, y = j + b;
-                if (x >= g.width || y >= g.height || !usable(g.index(x, y))) continue;
-                const glm::vec3 d = glm::abs(light[g.index(x, y)] - c);
-                if (std::max({d.x, d.y, d.z}) > 2.0f) refine[g.index(i, j)] = refine[g.index(x, y)] = 1;
-            }
-        }
-    std::vector<size_t> out;
-    for (size_t index = 0; index < refine.size(); ++index)
-        if (refine[index]) out.push_back(index);
-    return out;
-}
-
-// One grid's direct light: its mapped luxels, then -samples' refinement, -filter, and the fill of the
-// occluded luxels from their neighbours.
+// One grid's direct light: its mapped luxels (refined by -samples), -filter, and the fill of the occluded
+// luxels from their neighbours.
 std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid& g,
                                  const LuxelSettings& settings, LightmapDirectStats& st) {
     const SurfaceMaterial& material = lighting.scene().materials[size_t(g.surface)];
@@ -912,15 +939,8 @@ std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid
     for (size_t index = 0; index < light.size(); ++index)
         if (g.mapped[index]) mapped.push_back(index);
     st.luxels += mapped.size();
-    lightLuxelSet(lighting, g, mapped, super, candidates, material.receiveShadows, light, occluded, st.direct,
-                  /*lattice=*/true);
-    if (settings.samples > 1) {
-        const std::vector<size_t> refined = luxelsToRefine(g, light, occluded);
-        const int n = std::max(settings.samples, super);
-        st.adaptiveLuxels += refined.size();
-        lightLuxelSet(lighting, g, refined, n == super ? n + 1 : n, candidates, material.receiveShadows,
-                      light, occluded, st.direct);
-    }
+    lightLuxelSet(lighting, g, mapped, super, candidates, material.receiveShadows,
+                  std::max(settings.samples, 1) - 1, light, occluded, st);
     if (settings.filter) gaussianFilter(g, occluded, light);
     fillOccluded(g, occluded, light);
     return light;
@@ -934,18 +954,17 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
     out.perGrid.resize(layout.grids.size());
     std::vector<LightmapDirectStats> statsOfGrid(layout.grids.size());
     ProgressBar progress("direct light", layout.grids.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, layout.grids.size(), 1),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                          for (size_t gi = r.begin(); gi != r.end(); ++gi) {
-                              out.perGrid[gi] =
-                                  lightGrid(lighting, layout.grids[gi], settings, statsOfGrid[gi]);
-                              progress.advance();
-                          }
-                      });
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, layout.grids.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+                out.perGrid[gi] = lightGrid(lighting, layout.grids[gi], settings, statsOfGrid[gi]);
+                progress.advance();
+            }
+        });
     for (const LightmapDirectStats& s : statsOfGrid) {
         stats.direct.add(s.direct);
         stats.luxels += s.luxels;
-        stats.adaptiveLuxels += s.adaptiveLuxels;
+        stats.adaptiveSamples += s.adaptiveSamples;
     }
     return out;
 }

@@ -83,6 +83,15 @@ class DirectLighting {
     void lightPoints(std::span<const SamplePoint> points, const LightCandidates& candidates,
                      bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats,
                      std::span<const std::array<int32_t, 4>> skyParents = {}) const;
+    // lightPoints one light at a time: when a light of `candidates` has reached every point, calls
+    // visit(one, values) with `one` that light alone (and candidates' twoSided) and values[k] its light at
+    // points[k], which the visit may change (-samples refines them at that light's shadow edges); out[k]
+    // gets the sum of what the visits leave. The same rays as lightPoints.
+    using LightVisit = std::function<void(const LightCandidates& one, std::span<glm::vec3> values)>;
+    void lightPointsByLight(std::span<const SamplePoint> points, const LightCandidates& candidates,
+                            bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats,
+                            const LightVisit& visit,
+                            std::span<const std::array<int32_t, 4>> skyParents = {}) const;
 
     // One light's arrival at a point: the unit direction toward the light and the colour a surface
     // facing it would get, 0–255 linear units.
@@ -136,10 +145,16 @@ class DirectLighting {
                                  float distance, DirectStats* stats);
 
   private:
+    // lightPoints and lightPointsByLight (visit nullptr: the sum only).
+    void lightPointsWith(std::span<const SamplePoint> points, const LightCandidates& candidates,
+                         bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats,
+                         std::span<const std::array<int32_t, 4>> skyParents, const LightVisit* visit) const;
     // The suns' part of lightPoints (see skyParents there); clusters[k]: points[k]'s PVS cluster.
+    // afterSun(index), when given, runs once each sun's rays are all traced.
     void lightSuns(std::span<const SamplePoint> points, std::span<const int> clusters,
                    const LightCandidates& candidates, bool receiveShadows, std::span<glm::vec3> out,
-                   DirectStats& stats, std::span<const std::array<int32_t, 4>> skyParents) const;
+                   DirectStats& stats, std::span<const std::array<int32_t, 4>> skyParents,
+                   const std::function<void(uint32_t sun)>& afterSun) const;
     // The light of one point light / area light at a point, split in two: the return value needs no
     // shadow ray; each shadowed part is handed to shadow(weight, unitDirection, distance), to be
     // multiplied by the transmission along that ray (traced at once or in a packet). `normal` nullptr: a
@@ -183,13 +198,13 @@ struct LuxelLight {
 struct LightmapDirectStats {
     DirectStats direct;
     uint64_t luxels = 0;
-    uint64_t adaptiveLuxels = 0; // luxels resampled by -samples
+    uint64_t adaptiveSamples = 0; // subsamples lit by -samples (AdaptiveSampler)
 };
 
 // How luxels are sampled.
 struct LuxelSettings {
     int super = 1;       // -super N: N×N ordered supersamples per luxel
-    int samples = 1;     // -samples N: N×N adaptive subsamples where neighbouring luxels differ
+    int samples = 1;     // -samples N: N − 1 levels of subsamples at each light's edges (AdaptiveSampler)
     bool filter = false; // -filter: 3×3 Gaussian blur of each lightmap
 };
 LuxelSettings luxelSettings(const LightOptions& options);
@@ -225,6 +240,14 @@ glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const g
 std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid& g,
                                             const std::vector<int>& clusters, const glm::vec3& onSurface,
                                             const glm::vec3& normal, float luxelScale);
+// `point` as a sample: with its PVS cluster where it is in open space (not in a world brush nor within
+// `epsilon` in front of all its sides, in a cluster, and in one that sees one of `clusters`, the surface's:
+// empty for any), else nullopt.
+std::optional<SamplePoint> openSamplePoint(const Scene& scene, const std::vector<int>& clusters,
+                                           const glm::vec3& point, const glm::vec3& normal, float epsilon);
+// q3map2's margin of a luxel's sample from solid brushes (LUXEL_EPSILON), map units; a subsample's is twice
+// it.
+constexpr float kLuxelEpsilon = 0.125f;
 
 // Moves the samplePosition of boundary luxels (those sampled on their part of the surface) of planar and
 // soup grids to their lattice centre (LuxelGrid::latticeCentre: q3map2's point, on the plane, past the

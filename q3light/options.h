@@ -104,12 +104,15 @@ class LightOptions : public settings::Container {
         1,
         1,
         16};
-    Setting<int> samples{
-        *this,
-        {{"samples"}, {}, group::Quality, "N×N adaptive subsamples where neighbouring luxels differ", "N"},
-        1,
-        1,
-        16};
+    Setting<int> samples{*this,
+                         {{"samples"},
+                          {},
+                          group::Quality,
+                          "Adaptive subsamples at each light's shadow edges, N − 1 levels deep",
+                          "N"},
+                         1,
+                         1,
+                         16};
     Setting<bool> filter{
         *this, {{"filter"}, {}, group::Quality, "3×3 Gaussian blur of each lightmap"}, false};
     Setting<bool> patchShadows{

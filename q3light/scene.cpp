@@ -118,6 +118,15 @@ int Scene::openCluster(const glm::vec3& point) const {
     return cluster < 0 || bsp::insideLeafSolidBrush(*bsp, leaf, point) ? -1 : cluster;
 }
 
+int Scene::openCluster(const glm::vec3& point, float epsilon) const {
+    const int leaf = leafAt(point);
+    if (leaf < 0) return -1;
+    const int cluster = bsp->leafs[size_t(leaf)].cluster;
+    return cluster < 0 || bsp::insideLeafSolidBrush(*bsp, leaf, point, bsp::BrushKind::Solid, epsilon)
+               ? -1
+               : cluster;
+}
+
 bool Scene::insideSolid(const glm::vec3& point) const {
     return bsp::insideSolidBrush(*bsp, point);
 }

@@ -1,0 +1,165 @@
+#include "q3light/adaptive_samples.h"
+
+#include <algorithm>
+
+namespace q3l {
+
+namespace {
+
+// q3map2's offsets of a stamp's four subsamples, in steps (× bias).
+constexpr float kStampOffsets[4][2] = {{-1.0f, -1.0f}, {1.0f, -1.0f}, {-1.0f, 1.0f}, {1.0f, 1.0f}};
+// The first level's offset: a quarter of the step to the next sample.
+constexpr float kFirstBias = 0.25f;
+// A stamp gets subsamples only where it gets more than this in some channel, summed (0–255 units).
+constexpr float kStampFloor = 4.0f;
+
+bool isSample(const SamplePoint& p) {
+    return p.normal != glm::vec3(0.0f);
+}
+
+// Whether the samples of a stamp lie on an edge of the light: partly lit, partly dark, and bright enough.
+struct StampTest {
+    int mapped = 0, lit = 0;
+    glm::vec3 total{0.0f};
+    void add(const glm::vec3& v) {
+        ++mapped;
+        if (v.x + v.y + v.z > 0.0f) ++lit;
+        total += v;
+    }
+    bool onEdge() const {
+        return lit != 0 && lit != mapped && std::max({total.x, total.y, total.z}) > kStampFloor;
+    }
+};
+
+} // namespace
+
+AdaptiveSampler::AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid& g,
+                                 std::span<const SamplePoint> samples, std::span<const size_t> luxels,
+                                 int super, int levels, bool receiveShadows)
+    : lighting_(lighting), grid_(g), samples_(samples), levels_(levels), receiveShadows_(receiveShadows),
+      width_(g.width * super), height_(g.height * super), sampleAt_(size_t(width_) * size_t(height_), -1),
+      latticeOf_(samples.size(), {0, 0}), refinedFor_(samples.size(), 0) {
+    const size_t perLuxel = size_t(super) * size_t(super);
+    for (size_t k = 0; k < luxels.size(); ++k) {
+        const int i = int(luxels[k] % size_t(g.width)), j = int(luxels[k] / size_t(g.width));
+        for (int b = 0; b < super; ++b)
+            for (int a = 0; a < super; ++a) {
+                const size_t s = k * perLuxel + size_t(b * super + a);
+                const int x = i * super + a, y = j * super + b;
+                latticeOf_[s] = {x, y};
+                if (isSample(samples[s])) sampleAt_[size_t(y) * size_t(width_) + size_t(x)] = int32_t(s);
+            }
+    }
+}
+
+int32_t AdaptiveSampler::sampleAt(int x, int y) const {
+    if (x < 0 || y < 0 || x >= width_ || y >= height_) return -1;
+    return sampleAt_[size_t(y) * size_t(width_) + size_t(x)];
+}
+
+glm::vec3 AdaptiveSampler::step(int32_t s, int axis, float sign) const {
+    const auto [x, y] = latticeOf_[size_t(s)];
+    const int at = axis == 0 ? x : y, size = axis == 0 ? width_ : height_;
+    const int dx = axis == 0 ? 1 : 0, dy = axis == 0 ? 0 : 1;
+    const glm::vec3& here = samples_[size_t(s)].position;
+    if ((at < size - 1 && sign >= 0.0f) || (at == 0 && sign <= 0.0f)) {
+        const int32_t next = sampleAt(x + dx, y + dy);
+        return next >= 0 ? samples_[size_t(next)].position - here : glm::vec3(0.0f);
+    }
+    const int32_t previous = sampleAt(x - dx, y - dy);
+    return previous >= 0 ? here - samples_[size_t(previous)].position : glm::vec3(0.0f);
+}
+
+void AdaptiveSampler::appendStamp(int32_t root, const glm::vec3& origin, float bias,
+                                  std::vector<SamplePoint>& out) const {
+    const SamplePoint& sample = samples_[size_t(root)];
+    const std::vector<int>& clusters = lighting_.surfaceClusters(grid_.surface);
+    for (const auto& offset : kStampOffsets) {
+        const glm::vec3 q = origin + step(root, 0, offset[0]) * (bias * offset[0]) +
+                            step(root, 1, offset[0]) * (bias * offset[1]);
+        const auto open =
+            openSamplePoint(lighting_.scene(), clusters, q, sample.normal, 2.0f * kLuxelEpsilon);
+        out.push_back(open ? *open : SamplePoint{q, glm::vec3(0.0f), -1});
+    }
+}
+
+void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> values, DirectStats& stats) {
+    ++lightNumber_;
+    if (std::none_of(values.begin(), values.end(), [](const glm::vec3& v) { return v != glm::vec3(0.0f); }))
+        return;
+    // The samples of the stamps on this light's edges. All stamps are judged by the first pass's values
+    // (q3map2 judges each by values its earlier stamps may have refined already).
+    std::vector<int32_t> refined;
+    for (int y = 0; y + 1 < height_; ++y)
+        for (int x = 0; x + 1 < width_; ++x) {
+            const int32_t stamp[4] = {sampleAt(x, y), sampleAt(x + 1, y), sampleAt(x, y + 1),
+                                      sampleAt(x + 1, y + 1)};
+            StampTest test;
+            for (int32_t s : stamp)
+                if (s >= 0) test.add(values[size_t(s)]);
+            if (!test.onEdge()) continue;
+            for (int32_t s : stamp)
+                if (s >= 0 && refinedFor_[size_t(s)] != lightNumber_) {
+                    refinedFor_[size_t(s)] = lightNumber_;
+                    refined.push_back(s);
+                }
+        }
+    if (refined.empty()) return;
+
+    // Level by level: each level's subsamples lit in one pass; groups of four share a parent (a refined
+    // sample for the first level, a subsample of the level above for the others).
+    struct Level {
+        std::vector<SamplePoint> points;
+        std::vector<int32_t> root;   // per group of four: the refined sample it belongs to
+        std::vector<int32_t> parent; // per group: index into the level above's points (−1: the sample)
+        std::vector<glm::vec3> light;
+    };
+    std::vector<Level> levels(1);
+    for (int32_t s : refined) {
+        appendStamp(s, samples_[size_t(s)].position, kFirstBias, levels[0].points);
+        levels[0].root.push_back(s);
+        levels[0].parent.push_back(-1);
+    }
+    float bias = kFirstBias;
+    for (int depth = 0;; ++depth) {
+        Level& level = levels.back();
+        level.light.assign(level.points.size(), glm::vec3(0.0f));
+        lighting_.lightPoints(level.points, one, receiveShadows_, level.light, stats);
+        subsamples_ += uint64_t(std::count_if(level.points.begin(), level.points.end(), isSample));
+        if (depth + 1 >= levels_) break;
+        bias *= 0.5f;
+        Level next;
+        for (size_t group = 0; group < level.root.size(); ++group) {
+            StampTest test;
+            for (size_t b = group * 4; b < group * 4 + 4; ++b)
+                if (isSample(level.points[b])) test.add(level.light[b]);
+            if (!test.onEdge()) continue;
+            for (size_t b = group * 4; b < group * 4 + 4; ++b) {
+                if (!isSample(level.points[b])) continue;
+                appendStamp(level.root[group], level.points[b].position, bias, next.points);
+                next.root.push_back(level.root[group]);
+                next.parent.push_back(int32_t(b));
+            }
+        }
+        if (next.points.empty()) break;
+        levels.push_back(std::move(next));
+    }
+    // Bottom up: each parent takes the mean of itself and its subsamples in open space.
+    for (size_t l = levels.size(); l-- > 0;) {
+        const Level& level = levels[l];
+        for (size_t group = 0; group < level.root.size(); ++group) {
+            glm::vec3& parent = level.parent[group] < 0 ? values[size_t(level.root[group])]
+                                                        : levels[l - 1].light[size_t(level.parent[group])];
+            glm::vec3 sum = parent;
+            int count = 1;
+            for (size_t b = group * 4; b < group * 4 + 4; ++b)
+                if (isSample(level.points[b])) {
+                    sum += level.light[b];
+                    ++count;
+                }
+            parent = sum / float(count);
+        }
+    }
+}
+
+} // namespace q3l

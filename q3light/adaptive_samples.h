@@ -1,0 +1,58 @@
+// -samples N: q3map2's adaptive subsampling at each light's shadow edges (the second pass of its
+// IlluminateRawLightmap), run light by light inside the direct pass (DirectLighting::lightPointsByLight).
+//
+// When one light has reached every sample of a grid, each 2×2 stamp of neighbouring samples (luxels, or
+// -super's supersamples) that this light leaves partly lit and partly dark (some sample gets nothing of it,
+// another something) and that gets over 4 units in some channel summed over the stamp lies on an edge of
+// that light: each of its samples, once per light, takes the mean of itself and four subsamples a quarter
+// of the way toward its neighbours (±¼ of the step to the next sample along each axis). A subsample stamp
+// that is itself such an edge recurses at half the offset, N − 1 levels in all. A subsample in solid or
+// out of the surface's view counts for nothing. The other lights' values stay as the first pass found
+// them. docs/lighting.md, "Adaptive samples".
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "q3light/direct.h"
+
+namespace q3l {
+
+class AdaptiveSampler {
+  public:
+    // For grid g's first-pass `samples`: super × super per luxel of `luxels` (indices into the grid), in
+    // that order, rows of supersamples first; `levels` = N − 1 levels of subsamples.
+    AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid& g, std::span<const SamplePoint> samples,
+                    std::span<const size_t> luxels, int super, int levels, bool receiveShadows);
+
+    // One light's values at the samples (`one` holds only that light), refined at its edges.
+    void refine(const LightCandidates& one, std::span<glm::vec3> values, DirectStats& stats);
+
+    uint64_t subsamples() const { return subsamples_; } // subsamples lit so far
+
+  private:
+    // The sample at supersample-lattice position (x, y), or −1 (none there, or it found no open space).
+    int32_t sampleAt(int x, int y) const;
+    // q3map2's step from sample `s` toward its neighbour along one axis of the lattice, for an offset of
+    // sign `sign` (SubmapRawLuxel: forward unless at the far end or going back; zero toward a missing
+    // neighbour). It picks the second axis's direction by the first offset's sign too, as q3map2 does.
+    glm::vec3 step(int32_t s, int axis, float sign) const;
+    // The four subsamples around `origin` at `bias` steps of sample `root` (its lattice neighbours), each
+    // with the root's normal, or no sample (zero normal) where it is not in open space.
+    void appendStamp(int32_t root, const glm::vec3& origin, float bias, std::vector<SamplePoint>& out) const;
+
+    const DirectLighting& lighting_;
+    const LuxelGrid& grid_;
+    std::span<const SamplePoint> samples_;
+    int levels_;
+    bool receiveShadows_;
+    int width_, height_;                         // of the supersample lattice
+    std::vector<int32_t> sampleAt_;              // lattice position → sample
+    std::vector<std::pair<int, int>> latticeOf_; // sample → lattice position
+    std::vector<uint32_t> refinedFor_;           // per sample: the number of the last light that refined it
+    uint32_t lightNumber_ = 0;
+    uint64_t subsamples_ = 0;
+};
+
+} // namespace q3l
