@@ -8,6 +8,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "q3light/sampling.h"
+
 namespace q3l {
 
 namespace {
@@ -114,14 +116,14 @@ std::vector<std::vector<glm::vec3>> computeDeluxeDirections(const DirectLighting
                 surfaceTextureAxes(*scene.bsp, g.surface, sAxis, tAxis);
                 for (size_t k = 0; k < directions.size(); ++k) {
                     const glm::vec3 n = g.normal[k];
-                    glm::vec3 tangent = sAxis - n * glm::dot(n, sAxis);
+                    glm::vec3 tangent = sAxis - n * glm::dot(n, sAxis), bitangent;
                     if (glm::length(tangent) < 1e-6f) {
                         // No usable texture axes: any frame about the normal.
-                        const glm::vec3 up = std::abs(n.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0);
-                        tangent = glm::cross(up, n);
+                        sampling::upVectorFrame(n, tangent, bitangent);
+                    } else {
+                        tangent = glm::normalize(tangent);
+                        bitangent = glm::cross(n, tangent);
                     }
-                    tangent = glm::normalize(tangent);
-                    glm::vec3 bitangent = glm::cross(n, tangent);
                     if (glm::dot(bitangent, tAxis) < 0.0f) bitangent = -bitangent;
                     const glm::vec3 d = directions[k];
                     directions[k] = glm::vec3(glm::dot(d, tangent), glm::dot(d, bitangent), glm::dot(d, n));

@@ -3,6 +3,7 @@
 #include "bsp/vec_math.h"
 #include "q3light/adaptive_samples.h"
 #include "q3light/progress.h"
+#include "q3light/sampling.h"
 
 #include <algorithm>
 #include <cmath>
@@ -654,11 +655,12 @@ std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid&
         s = g.sVector * luxelScale;
         t = g.tVector * luxelScale;
     } else {
-        // A patch: out along the normal, the moves half a unit along two perpendiculars.
+        // A patch: out along the normal, the moves half a unit along two perpendiculars (the frame's
+        // axes reversed, the order of the moves as it was).
         p += normal * sampleOffset(scene, g);
-        s = glm::normalize(
-            glm::cross(normal, std::abs(normal.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0)));
-        t = glm::cross(normal, s);
+        sampling::upVectorFrame(normal, s, t);
+        s = -s;
+        t = -t;
     }
     if (auto sample = openSamplePoint(scene, clusters, p, normal, kLuxelEpsilon)) return sample;
     for (const auto& nudge : kLuxelNudges)

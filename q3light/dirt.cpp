@@ -52,12 +52,6 @@ void filterFactors(const LuxelGrid& g, std::vector<float>& factors) {
 
 } // namespace
 
-void tangentFrame(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
-    const glm::vec3 up = std::abs(n.z) < 0.9f ? glm::vec3(0.0f, 0.0f, 1.0f) : glm::vec3(1.0f, 0.0f, 0.0f);
-    t = glm::normalize(glm::cross(up, n));
-    b = glm::cross(n, t);
-}
-
 DirtSettings dirtSettings(const LightOptions& options) {
     DirtSettings s;
     s.mode = options.dirtMode;
@@ -96,7 +90,7 @@ float dirtOcclusion(const RayTracer& tracer, const glm::vec3& point, const glm::
                     const std::vector<glm::vec3>& directions, float depth) {
     if (directions.empty() || depth <= 0.0f) return 0.0f;
     glm::vec3 t, b;
-    tangentFrame(normal, t, b);
+    sampling::upVectorFrame(normal, t, b);
     float sum = 0.0f;
     for (const glm::vec3& d : directions) {
         const glm::vec3 world = t * d.x + b * d.y + normal * d.z;

@@ -62,7 +62,4 @@ DirtMaps computeLuxelDirt(const Scene& scene, const RayTracer& tracer, const Lig
 std::vector<float> computeVertexDirt(const Scene& scene, const RayTracer& tracer,
                                      const DirtSettings& settings);
 
-// An orthonormal tangent frame (t, b) for the unit normal n, chosen from n alone (deterministic).
-void tangentFrame(const glm::vec3& n, glm::vec3& t, glm::vec3& b);
-
 } // namespace q3l

@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include "q3light/area_lights.h"
+#include "q3light/sampling.h"
 
 namespace q3l {
 
@@ -35,9 +36,8 @@ glm::vec3 sunDirection(float degrees, float elevation) {
 std::vector<glm::vec3> jitteredDirections(const glm::vec3& axis, float devianceDegrees, int count) {
     std::vector<glm::vec3> out;
     if (count <= 1 || devianceDegrees <= 0.0f) return {axis};
-    const glm::vec3 up = std::abs(axis.z) < 0.9f ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0);
-    const glm::vec3 u = glm::normalize(glm::cross(up, axis));
-    const glm::vec3 v = glm::cross(axis, u);
+    glm::vec3 u, v;
+    sampling::upVectorFrame(axis, u, v);
     const float maxAngle = glm::radians(devianceDegrees);
     for (int k = 0; k < count; ++k) {
         const float r = maxAngle * std::sqrt((float(k) + 0.5f) / float(count));

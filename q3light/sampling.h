@@ -148,6 +148,15 @@ inline void orthonormalBasis(const glm::vec3& n, glm::vec3& tangent, glm::vec3& 
     bitangent = glm::vec3(b, sign + n.y * n.y * a, -n.y);
 }
 
+// The other frame about unit `n`: t = normalize(up × n) with up the z axis (the x axis where |n.z| ≥ 0.9),
+// b = n × t. A branch at the cut-off, but each pass that took its directions or moves from it (dirt's
+// cones, a sun's jitter, deluxe's fallback, a patch luxel's nudges) keeps them as they were.
+inline void upVectorFrame(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
+    const glm::vec3 up = std::abs(n.z) < 0.9f ? glm::vec3(0.0f, 0.0f, 1.0f) : glm::vec3(1.0f, 0.0f, 0.0f);
+    t = glm::normalize(glm::cross(up, n));
+    b = glm::cross(n, t);
+}
+
 // Cosine-weighted direction about unit `n` (density cosθ / π) from a uniform point of the square:
 // the square's area maps to the projected solid angle, so a stratified u stays stratified in the disc.
 inline glm::vec3 cosineDirection(const glm::vec3& n, glm::vec2 u) {
