@@ -126,12 +126,16 @@ class GridLighter {
             const std::span<const glm::vec3> chunk(points.data() + begin, end - begin);
             // Shadow rays start half a cell out, where the way there is open: one test of the ball for all
             // of a point's rays where no solid leaf is that near (most cells), else one per ray.
+            // Elsewhere each ray's walk starts where the ball's parts.
             std::vector<uint8_t> ballOpen(chunk.size());
-            for (size_t k = 0; k < chunk.size(); ++k)
+            std::vector<int> ballRoot(chunk.size(), 0);
+            for (size_t k = 0; k < chunk.size(); ++k) {
                 ballOpen[k] = space_.ballOpen(chunk[k], inhibitRadius_) ? 1 : 0;
+                if (!ballOpen[k]) ballRoot[k] = space_.ballRoot(chunk[k], inhibitRadius_);
+            }
             const DirectLighting::ShadowStart start{
                 inhibitRadius_, [&](size_t k, const glm::vec3& from, const glm::vec3& to) {
-                    return ballOpen[k] != 0 || space_.segmentOpen(from, to);
+                    return ballOpen[k] != 0 || space_.segmentOpen(from, to, ballRoot[k]);
                 }};
             const std::vector<DirectLighting::LightArrival> arrivals =
                 arrivalsAt(chunk, candidates, start, stats);

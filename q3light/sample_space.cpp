@@ -186,6 +186,31 @@ bool SampleSpace::segmentOpen(int node, const glm::dvec3& from, const glm::dvec3
     return false;
 }
 
+bool SampleSpace::segmentOpen(const glm::vec3& from, const glm::vec3& to, int root) const {
+    if (!hasClusters_ || bsp_.nodes.empty()) return true;
+    return segmentOpen(root, glm::dvec3(from), glm::dvec3(to), 0);
+}
+
+int SampleSpace::ballRoot(const glm::vec3& centre, float radius) const {
+    if (!hasClusters_ || bsp_.nodes.empty()) return 0;
+    // ballOpen's tests and margin: a segment with an end at the centre and the other within the radius goes
+    // the ball's way at every node above the root (segmentOpen's band tests).
+    const glm::dvec3 c(centre);
+    const double r = double(radius) + 0.01;
+    int node = 0;
+    for (int depth = 0; depth < 4096 && node >= 0; ++depth) {
+        const bsp::Node& n = bsp_.nodes[size_t(node)];
+        const double d = planeDistance(bsp_.planes[size_t(n.planeNum)], c);
+        if (d - r >= -kPlaneBand)
+            node = n.children[0];
+        else if (d + r < -kPlaneBand)
+            node = n.children[1];
+        else
+            return node;
+    }
+    return node;
+}
+
 bool SampleSpace::ballOpen(const glm::vec3& centre, float radius) const {
     if (!hasClusters_ || bsp_.nodes.empty()) return true;
     // The margin covers the rounding of the segments' ends (a unit direction times the radius, in floats).

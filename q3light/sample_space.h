@@ -32,6 +32,12 @@ class SampleSpace {
     // True when the ball of `radius` about `centre` touches no solid leaf: then every segment inside it is
     // open (segmentOpen), so one walk answers for all of a grid cell's shadow rays' first part.
     bool ballOpen(const glm::vec3& centre, float radius) const;
+    // Where the walks of the segments inside that ball part: the first node whose plane's band the ball
+    // meets (a leaf as −1 − leaf; 0 without a tree), every node above it sending the whole ball one way.
+    // segmentOpen(from, to, root) answers as segmentOpen(from, to) for a segment in the ball, without
+    // walking the common part again.
+    int ballRoot(const glm::vec3& centre, float radius) const;
+    bool segmentOpen(const glm::vec3& from, const glm::vec3& to, int root) const;
     // True when every point of the box centre ± half (per axis) is closed (openCluster −1, any epsilon):
     // every leaf the box reaches is solid. False where that cannot be shown (a box in an open leaf, or
     // across too many planes): then a cell's jittered tries must be made one by one.
