@@ -459,12 +459,14 @@ void addIndirectToLuxels(const BounceSolution& solution, const Scene& scene, con
         for (int j = 0; j < grid.height; ++j)
             for (int i = 0; i < grid.width; ++i) {
                 const size_t k = grid.index(i, j);
-                if (!grid.mapped[k]) continue;
+                const bool ring = grid.ring(i, j);
+                if (!grid.mapped[k] && !ring) continue;
                 glm::vec3 add;
                 if (anyPatch) {
                     add = patches.interpolate(g, i, j, indirect);
                 } else {
-                    const glm::vec3 point = liftSamplePoint(scene, grid.position[k], grid.normal[k]);
+                    const glm::vec3 point = liftSamplePoint(
+                        scene, ring ? grid.latticeCentre(i, j) : grid.position[k], grid.normal[k]);
                     add = solution.indirectAt(point, grid.normal[k], gatherRays);
                     luxelGatherRays[g] += uint64_t(gatherRays);
                 }

@@ -103,8 +103,10 @@ LightCandidates DirectLighting::candidatesForGrid(const LuxelGrid& g, DirectStat
         mins = glm::min(mins, p);
         maxs = glm::max(maxs, p);
     }
-    mins -= glm::vec3(kSampleOffset + 8.0f);
-    maxs += glm::vec3(kSampleOffset + 8.0f);
+    // The ring's lattice centres lie up to a luxel past the surface (LuxelGrid::ring).
+    const float margin = kSampleOffset + 8.0f + (g.onLattice() ? g.sampleSize : 0.0f);
+    mins -= glm::vec3(margin);
+    maxs += glm::vec3(margin);
     const bsp::Surface& surface = scene_.bsp->surfaces[size_t(g.surface)];
     glm::vec3 planeNormal(0.0f);
     float planeDist = 0.0f;
@@ -759,12 +761,13 @@ void appendLuxelSamples(const Scene& scene, const RayTracer& tracer, const Luxel
             placeLuxelSample(scene, g, clusters, onSurface, normal, n <= 1 ? 1.0f : 1.0f / float(n));
         out.push_back(p ? *p : SamplePoint{onSurface, glm::vec3(0.0f), -1});
     };
+    const bool ring = g.ring(i, j);
     if (n <= 1) {
-        add(g.samplePosition[g.index(i, j)]);
+        add(ring ? g.latticeCentre(i, j) : g.samplePosition[g.index(i, j)]);
         return;
     }
     // A boundary luxel's subsamples, like its one sample (sampleAtLatticeCentres), where they are open on the
-    // lattice: q3map2's supersample points.
+    // lattice: q3map2's supersample points. A ring luxel's on the lattice.
     const size_t k = g.index(i, j);
     const bool boundary = g.onLattice() && (glm::distance(g.position[k], g.latticeCentre(i, j)) > 1e-3f ||
                                             glm::distance(g.samplePosition[k], g.position[k]) > 1e-3f);
@@ -772,6 +775,10 @@ void appendLuxelSamples(const Scene& scene, const RayTracer& tracer, const Luxel
         for (int a = 0; a < n; ++a) {
             const float du = (float(a) + 0.5f) / float(n) - 0.5f;
             const float dv = (float(b) + 0.5f) / float(n) - 0.5f;
+            if (ring) {
+                add(g.latticePoint(float(i) + du, float(j) + dv));
+                continue;
+            }
             glm::vec3 q = subLuxelPosition(g, i, j, du, dv);
             if (boundary) {
                 const glm::vec3 onLattice = g.latticePoint(float(i) + du, float(j) + dv);
@@ -872,8 +879,8 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
     }
 }
 
-// q3map2's fill of occluded luxels: each takes the mean of the lit (not occluded) mapped luxels among its
-// eight neighbours, or stays black.
+// q3map2's fill of occluded luxels: each takes the mean of the lit (not occluded) luxels (LuxelGrid::lit)
+// among its eight neighbours, or stays black.
 void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std::vector<glm::vec3>& light) {
     const std::vector<glm::vec3> lit = light;
     for (int j = 0; j < g.height; ++j)
@@ -886,7 +893,7 @@ void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std:
                     const int x = i + a, y = j + b;
                     if (x < 0 || y < 0 || x >= g.width || y >= g.height) continue;
                     const size_t k = g.index(x, y);
-                    if (!g.mapped[k] || occluded[k]) continue;
+                    if (!g.lit(x, y) || occluded[k]) continue;
                     sum += lit[k];
                     ++count;
                 }
@@ -894,11 +901,13 @@ void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std:
         }
 }
 
-// -filter: q3map2's 3×3 filter (weights 1, ½ and ¼ at the centre, edges and corners) over the lit mapped
-// luxels of the grid.
+// -filter: q3map2's 3×3 filter (weights 1, ½ and ¼ at the centre, edges and corners) over the lit
+// luxels of the grid (LuxelGrid::lit) that are not occluded.
 void gaussianFilter(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std::vector<glm::vec3>& light) {
     std::vector<glm::vec3> out(light.size());
-    auto usable = [&](size_t k) { return g.mapped[k] && !occluded[k]; };
+    auto usable = [&](size_t k) {
+        return !occluded[k] && g.lit(int(k % size_t(g.width)), int(k / size_t(g.width)));
+    };
     for (int j = 0; j < g.height; ++j)
         for (int i = 0; i < g.width; ++i) {
             if (!usable(g.index(i, j))) {
@@ -928,8 +937,8 @@ LuxelSettings luxelSettings(const LightOptions& options) {
 
 namespace {
 
-// One grid's direct light: its mapped luxels (refined by -samples), -filter, and the fill of the occluded
-// luxels from their neighbours.
+// One grid's direct light: its lit luxels (mapped and the ring, refined by -samples), -filter, and the fill
+// of the occluded luxels from their neighbours.
 std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid& g,
                                  const LuxelSettings& settings, LightmapDirectStats& st) {
     const SurfaceMaterial& material = lighting.scene().materials[size_t(g.surface)];
@@ -937,11 +946,12 @@ std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid
     std::vector<uint8_t> occluded(light.size(), 0);
     const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
     const int super = std::max(settings.super, 1);
-    std::vector<size_t> mapped;
-    for (size_t index = 0; index < light.size(); ++index)
-        if (g.mapped[index]) mapped.push_back(index);
-    st.luxels += mapped.size();
-    lightLuxelSet(lighting, g, mapped, super, candidates, material.receiveShadows,
+    std::vector<size_t> lit;
+    for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i)
+            if (g.lit(i, j)) lit.push_back(g.index(i, j));
+    st.luxels += lit.size();
+    lightLuxelSet(lighting, g, lit, super, candidates, material.receiveShadows,
                   std::max(settings.samples, 1) - 1, light, occluded, st);
     if (settings.filter) gaussianFilter(g, occluded, light);
     fillOccluded(g, occluded, light);

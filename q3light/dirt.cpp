@@ -124,9 +124,11 @@ DirtMaps computeLuxelDirt(const Scene& scene, const RayTracer& tracer, const Lig
                 for (int j = 0; j < g.height; ++j)
                     for (int i = 0; i < g.width; ++i) {
                         const size_t k = g.index(i, j);
-                        if (!g.mapped[k]) continue;
+                        const bool ring = g.ring(i, j);
+                        if (!g.mapped[k] && !ring) continue;
                         const glm::vec3 n = g.normal[k];
-                        const glm::vec3 p = liftSamplePoint(scene, g.position[k], n);
+                        const glm::vec3 p =
+                            liftSamplePoint(scene, ring ? g.latticeCentre(i, j) : g.position[k], n);
                         const uint32_t seed =
                             sampling::mix32(uint32_t(g.surface) * 0x01000193u) ^ uint32_t(k);
                         const std::vector<glm::vec3> jittered = settings.mode == 0

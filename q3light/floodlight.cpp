@@ -64,8 +64,11 @@ void addLuxelFloodlight(const Scene& scene, const RayTracer& tracer, const Light
             for (size_t gi = r.begin(); gi != r.end(); ++gi) {
                 const LuxelGrid& g = layout.grids[gi];
                 for (size_t k = 0; k < g.mapped.size(); ++k) {
-                    if (!g.mapped[k]) continue;
-                    const glm::vec3 p = liftSamplePoint(scene, g.samplePosition[k], g.normal[k]);
+                    const int i = int(k % size_t(g.width)), j = int(k / size_t(g.width));
+                    const bool ring = g.ring(i, j);
+                    if (!g.mapped[k] && !ring) continue;
+                    const glm::vec3 p = liftSamplePoint(
+                        scene, ring ? g.latticeCentre(i, j) : g.samplePosition[k], g.normal[k]);
                     const uint32_t seed = sampling::mix32(uint32_t(g.surface) * 0x27d4eb2du) ^ uint32_t(k);
                     luxels[gi][k] +=
                         light * floodlightVisibility(tracer, p, g.normal[k], settings.distance, seed);

@@ -341,6 +341,14 @@ struct SurfaceShape {
 
 } // namespace
 
+bool LuxelGrid::ring(int i, int j) const {
+    if (!onLattice() || mapped[index(i, j)]) return false;
+    for (int b = std::max(j - 1, 0); b <= std::min(j + 1, height - 1); ++b)
+        for (int a = std::max(i - 1, 0); a <= std::min(i + 1, width - 1); ++a)
+            if (mapped[index(a, b)]) return true;
+    return false;
+}
+
 glm::vec3 LuxelGrid::latticeCentre(int i, int j) const {
     if (!onLattice()) return position[index(i, j)];
     return latticePoint(float(i), float(j));

@@ -101,6 +101,14 @@ struct LuxelGrid {
     glm::vec3 latticeCentre(int i, int j) const;
     // Whether the grid has a lattice on a plane (planar and soup grids): latticePoint's precondition.
     bool onLattice() const { return projectionAxis >= 0 && planeNormal[projectionAxis] != 0.0f; }
+    // q3map2's second mapping pass of a planar raw lightmap (MapRawLightmap, "map occluded or unused
+    // luxels"): an unmapped luxel of a lattice grid beside a mapped one (of its eight neighbours) is lit
+    // as well, at its lattice centre, though no part of the surface lies in it. Its light fills its texel,
+    // which the engine's bilinear filter reads at the surface's edge. The passes about the surface itself
+    // (radiosity patches, seams, vertex colours, -approx) leave it out.
+    bool ring(int i, int j) const;
+    // Mapped or in the ring: the luxels the direct light, dirt, floodlight and bounce light.
+    bool lit(int i, int j) const { return mapped[index(i, j)] || ring(i, j); }
     // The point at lattice coordinates (u, v) (luxel centres at integers) on the grid's plane.
     glm::vec3 latticePoint(float u, float v) const;
 };

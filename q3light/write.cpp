@@ -13,8 +13,8 @@
 #include "bsp/entities.h"
 #include "q3light/deluxe.h"
 #include "q3light/external_lightmaps.h"
-#include "q3light/vertexlight.h"
 #include "q3light/lightmap_pack.h"
+#include "q3light/vertexlight.h"
 
 namespace q3l {
 
@@ -44,8 +44,12 @@ OutputSettings outputSettings(const LightOptions& options) {
     return s;
 }
 
-void dilateUnmapped(const LuxelGrid& g, std::vector<glm::vec3>& light) {
+void dilateUnmapped(const LuxelGrid& g, std::vector<glm::vec3>& light, bool keepRing) {
     std::vector<uint8_t> known(g.mapped.begin(), g.mapped.end());
+    if (keepRing)
+        for (int j = 0; j < g.height; ++j)
+            for (int i = 0; i < g.width; ++i)
+                if (g.ring(i, j)) known[g.index(i, j)] = 1;
     for (int ring = 0; ring < 2; ++ring) {
         std::vector<uint8_t> next = known;
         std::vector<glm::vec3> out = light;
@@ -106,7 +110,7 @@ StoredLight storedLight(const bsp::Bsp& bsp, const Scene& scene, const LightSet&
         std::vector<glm::vec3> light = result.luxels.perGrid[gi];
         for (glm::vec3& c : light)
             c = finalLuxelLight(c, lights, m);
-        dilateUnmapped(g, light);
+        dilateUnmapped(g, light, /*keepRing=*/true);
         const float brightness = colour.lightmapBrightness * lightmapBrightness(m);
         gridBytes[gi].resize(light.size());
         for (size_t k = 0; k < light.size(); ++k) {
@@ -176,7 +180,7 @@ std::vector<std::vector<uint8_t>> lightmapPages(const LightingResult& result, co
     std::vector<std::vector<glm::vec3>> gridDirections(layout.grids.size());
     for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
         gridDirections[gi] = result.deluxe[gi];
-        dilateUnmapped(layout.grids[gi], gridDirections[gi]);
+        dilateUnmapped(layout.grids[gi], gridDirections[gi], /*keepRing=*/false);
     }
     const auto bytesOf = [](glm::vec3 d) {
         const float length = glm::length(d);

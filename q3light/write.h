@@ -80,7 +80,7 @@ void dropApproximatedGrids(const bsp::Bsp& bsp, std::span<const LightmapRequest>
                            const std::vector<uint8_t>& approximated, LightingResult& result);
 
 // Fills unmapped luxels from their mapped neighbours (two rings), so bilinear filtering at surface edges
-// does not pull in black.
-void dilateUnmapped(const LuxelGrid& grid, std::vector<glm::vec3>& light);
+// does not pull in black. `keepRing`: the ring's luxels (LuxelGrid::ring) hold their own light already.
+void dilateUnmapped(const LuxelGrid& grid, std::vector<glm::vec3>& light, bool keepRing);
 
 } // namespace q3l
