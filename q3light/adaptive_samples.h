@@ -36,10 +36,11 @@ class AdaptiveSampler {
     int32_t sampleAt(int x, int y) const;
     // q3map2's step from sample `s` toward its neighbour along one axis of the lattice, for an offset of
     // sign `sign` (SubmapRawLuxel: forward unless at the far end or going back; zero toward a missing
-    // neighbour). It picks the second axis's direction by the first offset's sign too, as q3map2 does.
+    // neighbour).
     glm::vec3 step(int32_t s, int axis, float sign) const;
     // The four subsamples around `origin` at `bias` steps of sample `root` (its lattice neighbours), each
-    // with the root's normal, or no sample (zero normal) where it is not in open space.
+    // with the root's normal, or no sample (zero normal) where it is not in open space. The step along the
+    // second axis is picked by the first offset's sign, as q3map2 picks it.
     void appendStamp(int32_t root, const glm::vec3& origin, float bias, std::vector<SamplePoint>& out) const;
 
     const DirectLighting& lighting_;

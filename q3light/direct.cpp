@@ -879,9 +879,10 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
     }
 }
 
-// q3map2's fill of occluded luxels: each takes the mean of the lit (not occluded) luxels (LuxelGrid::lit)
-// among its eight neighbours, or stays black.
-void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std::vector<glm::vec3>& light) {
+// q3map2's fill of occluded luxels: each takes the mean of the `usable` luxels (lit, LuxelGrid::lit, and
+// not occluded) among its eight neighbours, or stays black.
+void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded,
+                  const std::vector<uint8_t>& usable, std::vector<glm::vec3>& light) {
     const std::vector<glm::vec3> lit = light;
     for (int j = 0; j < g.height; ++j)
         for (int i = 0; i < g.width; ++i) {
@@ -891,26 +892,21 @@ void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std:
             for (int b = -1; b <= 1; ++b)
                 for (int a = -1; a <= 1; ++a) {
                     const int x = i + a, y = j + b;
-                    if (x < 0 || y < 0 || x >= g.width || y >= g.height) continue;
-                    const size_t k = g.index(x, y);
-                    if (!g.lit(x, y) || occluded[k]) continue;
-                    sum += lit[k];
+                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !usable[g.index(x, y)]) continue;
+                    sum += lit[g.index(x, y)];
                     ++count;
                 }
             light[g.index(i, j)] = count > 0 ? sum / float(count) : glm::vec3(0.0f);
         }
 }
 
-// -filter: q3map2's 3×3 filter (weights 1, ½ and ¼ at the centre, edges and corners) over the lit
-// luxels of the grid (LuxelGrid::lit) that are not occluded.
-void gaussianFilter(const LuxelGrid& g, const std::vector<uint8_t>& occluded, std::vector<glm::vec3>& light) {
+// -filter: q3map2's 3×3 filter (weights 1, ½ and ¼ at the centre, edges and corners) over the `usable`
+// luxels of the grid.
+void gaussianFilter(const LuxelGrid& g, const std::vector<uint8_t>& usable, std::vector<glm::vec3>& light) {
     std::vector<glm::vec3> out(light.size());
-    auto usable = [&](size_t k) {
-        return !occluded[k] && g.lit(int(k % size_t(g.width)), int(k / size_t(g.width)));
-    };
     for (int j = 0; j < g.height; ++j)
         for (int i = 0; i < g.width; ++i) {
-            if (!usable(g.index(i, j))) {
+            if (!usable[g.index(i, j)]) {
                 out[g.index(i, j)] = light[g.index(i, j)];
                 continue;
             }
@@ -919,7 +915,7 @@ void gaussianFilter(const LuxelGrid& g, const std::vector<uint8_t>& occluded, st
             for (int b = -1; b <= 1; ++b)
                 for (int a = -1; a <= 1; ++a) {
                     const int x = i + a, y = j + b;
-                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !usable(g.index(x, y))) continue;
+                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !usable[g.index(x, y)]) continue;
                     const float w = float((2 - std::abs(a)) * (2 - std::abs(b)));
                     sum += light[g.index(x, y)] * w;
                     weight += w;
@@ -947,14 +943,20 @@ std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid
     const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
     const int super = std::max(settings.super, 1);
     std::vector<size_t> lit;
+    std::vector<uint8_t> usable(light.size(), 0); // lit and, after the pass, not occluded
     for (int j = 0; j < g.height; ++j)
         for (int i = 0; i < g.width; ++i)
-            if (g.lit(i, j)) lit.push_back(g.index(i, j));
+            if (g.lit(i, j)) {
+                lit.push_back(g.index(i, j));
+                usable[g.index(i, j)] = 1;
+            }
     st.luxels += lit.size();
     lightLuxelSet(lighting, g, lit, super, candidates, material.receiveShadows,
                   std::max(settings.samples, 1) - 1, light, occluded, st);
-    if (settings.filter) gaussianFilter(g, occluded, light);
-    fillOccluded(g, occluded, light);
+    for (size_t k = 0; k < usable.size(); ++k)
+        usable[k] = usable[k] && !occluded[k];
+    if (settings.filter) gaussianFilter(g, usable, light);
+    fillOccluded(g, occluded, usable, light);
     return light;
 }
 
