@@ -47,7 +47,9 @@ AdaptiveSampler::AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid
                 const size_t s = k * perLuxel + size_t(b * super + a);
                 const int x = i * super + a, y = j * super + b;
                 latticeOf_[s] = {x, y};
-                if (isSample(samples[s])) sampleAt_[size_t(y) * size_t(width_) + size_t(x)] = int32_t(s);
+                if (!isSample(samples[s])) continue;
+                sampleAt_[size_t(y) * size_t(width_) + size_t(x)] = int32_t(s);
+                open_.push_back(int32_t(s));
             }
     }
 }
@@ -85,8 +87,11 @@ void AdaptiveSampler::appendStamp(int32_t root, const glm::vec3& origin, float b
 
 void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> values, DirectStats& stats) {
     ++lightNumber_;
-    if (std::none_of(values.begin(), values.end(), [](const glm::vec3& v) { return v != glm::vec3(0.0f); }))
-        return;
+    // A light that leaves every sample lit, or every one dark, has no edge here.
+    size_t lit = 0;
+    for (int32_t s : open_)
+        lit += values[size_t(s)].x + values[size_t(s)].y + values[size_t(s)].z > 0.0f;
+    if (lit == 0 || lit == open_.size()) return;
     // The samples of the stamps on this light's edges. All stamps are judged by the first pass's values
     // (q3map2 judges each by values its earlier stamps may have refined already).
     std::vector<int32_t> refined;

@@ -50,6 +50,7 @@ class AdaptiveSampler {
     bool receiveShadows_;
     int width_, height_;                         // of the supersample lattice
     std::vector<int32_t> sampleAt_;              // lattice position → sample
+    std::vector<int32_t> open_;                  // the samples in open space
     std::vector<std::pair<int, int>> latticeOf_; // sample → lattice position
     std::vector<uint32_t> refinedFor_;           // per sample: the number of the last light that refined it
     uint32_t lightNumber_ = 0;
