@@ -111,13 +111,6 @@ bool Scene::outsideClusters(const glm::vec3& point) const {
     return hasClusters && clusterAt(point) < 0;
 }
 
-int Scene::openCluster(const glm::vec3& point) const {
-    const int leaf = leafAt(point);
-    if (leaf < 0) return -1;
-    const int cluster = bsp->leafs[size_t(leaf)].cluster;
-    return cluster < 0 || bsp::insideLeafSolidBrush(*bsp, leaf, point) ? -1 : cluster;
-}
-
 int Scene::openCluster(const glm::vec3& point, float epsilon) const {
     const int leaf = leafAt(point);
     if (leaf < 0) return -1;

@@ -115,10 +115,9 @@ struct Scene {
     int clusterAt(const glm::vec3& point) const;
     // True when the point lies inside a solid brush of the world model.
     bool insideSolid(const glm::vec3& point) const;
-    // The point's PVS cluster, or −1 when it is in no cluster or inside a solid brush (one walk down the
-    // tree for both: clusterAt and insideSolid).
-    int openCluster(const glm::vec3& point) const;
-    // The same with q3map2's margin: within `epsilon` in front of every side of a brush counts as inside.
+    // The point's PVS cluster, or −1 when it is in no cluster or in a solid brush: its distance from every
+    // side's plane under `epsilon` (q3map2's luxel margin 0.125: points that near in front count too). One
+    // walk down the tree for both: clusterAt and the brush test.
     int openCluster(const glm::vec3& point, float epsilon) const;
     // True when the point lies in no PVS cluster of a BSP that has clusters: inside the solid structure
     // or in the void outside the hull, where no model can stand. q3map2's grid takes such points as solid.
