@@ -17,13 +17,18 @@ bool isSample(const SamplePoint& p) {
     return p.normal != glm::vec3(0.0f);
 }
 
+// Whether a light's value lights a sample: q3map2 tests the sum of the channels.
+bool lights(const glm::vec3& v) {
+    return v.x + v.y + v.z > 0.0f;
+}
+
 // Whether the samples of a stamp lie on an edge of the light: partly lit, partly dark, and bright enough.
 struct StampTest {
     int mapped = 0, lit = 0;
     glm::vec3 total{0.0f};
     void add(const glm::vec3& v) {
         ++mapped;
-        if (v.x + v.y + v.z > 0.0f) ++lit;
+        if (lights(v)) ++lit;
         total += v;
     }
     bool onEdge() const {
@@ -90,7 +95,7 @@ void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> va
     // A light that leaves every sample lit, or every one dark, has no edge here.
     size_t lit = 0;
     for (int32_t s : open_)
-        lit += values[size_t(s)].x + values[size_t(s)].y + values[size_t(s)].z > 0.0f;
+        lit += lights(values[size_t(s)]);
     if (lit == 0 || lit == open_.size()) return;
     // The samples of the stamps on this light's edges. All stamps are judged by the first pass's values
     // (q3map2 judges each by values its earlier stamps may have refined already).

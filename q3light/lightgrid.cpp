@@ -130,8 +130,8 @@ class GridLighter {
             std::vector<uint8_t> ballOpen(chunk.size());
             std::vector<int> ballRoot(chunk.size(), 0);
             for (size_t k = 0; k < chunk.size(); ++k) {
-                ballOpen[k] = space_.ballOpen(chunk[k], inhibitRadius_) ? 1 : 0;
-                if (!ballOpen[k]) ballRoot[k] = space_.ballRoot(chunk[k], inhibitRadius_);
+                ballRoot[k] = space_.ballRoot(chunk[k], inhibitRadius_);
+                ballOpen[k] = space_.ballOpen(chunk[k], inhibitRadius_, ballRoot[k]) ? 1 : 0;
             }
             const DirectLighting::ShadowStart start{
                 inhibitRadius_, [&](size_t k, const glm::vec3& from, const glm::vec3& to) {

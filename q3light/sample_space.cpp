@@ -212,9 +212,13 @@ int SampleSpace::ballRoot(const glm::vec3& centre, float radius) const {
 }
 
 bool SampleSpace::ballOpen(const glm::vec3& centre, float radius) const {
+    return ballOpen(centre, radius, ballRoot(centre, radius));
+}
+
+bool SampleSpace::ballOpen(const glm::vec3& centre, float radius, int root) const {
     if (!hasClusters_ || bsp_.nodes.empty()) return true;
     // The margin covers the rounding of the segments' ends (a unit direction times the radius, in floats).
-    return ballOpen(0, glm::dvec3(centre), double(radius) + 0.01, 0);
+    return ballOpen(root, glm::dvec3(centre), double(radius) + 0.01, 0);
 }
 
 bool SampleSpace::ballOpen(int node, const glm::dvec3& centre, double radius, int depth) const {

@@ -38,6 +38,8 @@ class SampleSpace {
     // walking the common part again.
     int ballRoot(const glm::vec3& centre, float radius) const;
     bool segmentOpen(const glm::vec3& from, const glm::vec3& to, int root) const;
+    // ballOpen(centre, radius) walked from that ball's root (ballRoot), the part above it not walked again.
+    bool ballOpen(const glm::vec3& centre, float radius, int root) const;
     // True when every point of the box centre ± half (per axis) is closed (openCluster −1, any epsilon):
     // every leaf the box reaches is solid. False where that cannot be shown (a box in an open leaf, or
     // across too many planes): then a cell's jittered tries must be made one by one.
