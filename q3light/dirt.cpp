@@ -30,24 +30,26 @@ glm::vec3 coneDirection(float elevation, float azimuth) {
     return glm::vec3(s * std::cos(azimuth), s * std::sin(azimuth), std::cos(elevation));
 }
 
-// Box filter of the factors over the mapped luxels of the 3 × 3 neighbourhood.
-void filterFactors(const LuxelGrid& g, std::vector<float>& factors) {
-    std::vector<float> out = factors;
+// q3map2's filter of a raw lightmap's dirt, in place in scan order (so each luxel reads the filtered values
+// of the luxels before it): a lit luxel becomes the mean of itself and those of its 8 neighbours that have
+// a sample (`open`) and some light left (factor > 0).
+void filterFactors(const LuxelGrid& g, const std::vector<uint8_t>& open, std::vector<float>& factors) {
     for (int j = 0; j < g.height; ++j)
         for (int i = 0; i < g.width; ++i) {
-            if (!g.mapped[g.index(i, j)]) continue;
-            float sum = 0.0f;
-            int n = 0;
+            if (!g.lit(i, j)) continue;
+            float sum = factors[g.index(i, j)];
+            int n = 1;
             for (int b = -1; b <= 1; ++b)
                 for (int a = -1; a <= 1; ++a) {
                     const int x = i + a, y = j + b;
-                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !g.mapped[g.index(x, y)]) continue;
-                    sum += factors[g.index(x, y)];
+                    if ((a == 0 && b == 0) || x < 0 || y < 0 || x >= g.width || y >= g.height) continue;
+                    const size_t k = g.index(x, y);
+                    if (!open[k] || factors[k] <= 0.0f) continue;
+                    sum += factors[k];
                     ++n;
                 }
-            out[g.index(i, j)] = sum / float(n);
+            factors[g.index(i, j)] = sum / float(n);
         }
-    factors = std::move(out);
 }
 
 } // namespace
@@ -86,17 +88,24 @@ std::vector<glm::vec3> dirtDirections(int mode, uint32_t seed) {
     return out;
 }
 
-float dirtOcclusion(const RayTracer& tracer, const glm::vec3& point, const glm::vec3& normal,
-                    const std::vector<glm::vec3>& directions, float depth) {
+float dirtOcclusion(const RayTracer& tracer, const SampleSpace& space, const glm::vec3& point,
+                    const glm::vec3& normal, const std::vector<glm::vec3>& directions, float depth,
+                    float inhibitRadius) {
     if (directions.empty() || depth <= 0.0f) return 0.0f;
     glm::vec3 t, b;
     sampling::upVectorFrame(normal, t, b);
     float sum = 0.0f;
     for (const glm::vec3& d : directions) {
         const glm::vec3 world = t * d.x + b * d.y + normal * d.z;
-        const RayHit hit = tracer.intersect(point, world, depth);
-        if (!hit.hit || hit.sky || hit.t >= depth) continue;
-        sum += 1.0f - hit.t / depth;
+        const float solid = space.solidEntry(point, point + world * depth);
+        if (solid >= 0.0f) {
+            sum += 1.0f - std::min(solid, depth) / depth;
+            continue;
+        }
+        if (inhibitRadius >= depth) continue;
+        const RayHit hit = tracer.intersect(point + world * inhibitRadius, world, depth - inhibitRadius);
+        if (!hit.hit || hit.sky || inhibitRadius + hit.t >= depth) continue;
+        sum += 1.0f - (inhibitRadius + hit.t) / depth;
     }
     return sum / float(directions.size());
 }
@@ -107,28 +116,37 @@ float dirtFactor(float occlusion, const DirtSettings& settings) {
     return 1.0f - amount;
 }
 
-DirtMaps computeLuxelDirt(const Scene& scene, const RayTracer& tracer, const LightmapLayout& layout,
+DirtMaps computeLuxelDirt(const DirectLighting& lighting, const LightmapLayout& layout,
                           const DirtSettings& settings) {
+    const Scene& scene = lighting.scene();
     DirtMaps out;
     out.grids.resize(layout.grids.size());
     std::atomic<uint64_t> rays{0};
     const std::vector<glm::vec3> ordered = dirtDirections(0, 0);
+    const SampleSpace space(*scene.bsp);
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, layout.grids.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
             uint64_t traced = 0;
+            std::vector<uint8_t> open;
             for (size_t gi = r.begin(); gi != r.end(); ++gi) {
                 const LuxelGrid& g = layout.grids[gi];
                 std::vector<float>& factors = out.grids[gi];
                 factors.assign(size_t(g.width) * size_t(g.height), 1.0f);
                 if (skipsDirt(scene.materials[size_t(g.surface)])) continue;
+                open.assign(factors.size(), 0);
+                const std::vector<int>& clusters = lighting.surfaceClusters(g.surface);
                 for (int j = 0; j < g.height; ++j)
                     for (int i = 0; i < g.width; ++i) {
+                        if (!g.lit(i, j)) continue;
                         const size_t k = g.index(i, j);
-                        const bool ring = g.ring(i, j);
-                        if (!g.mapped[k] && !ring) continue;
+                        // At the luxel's sample, where its light is gathered; none (in solid): no light left.
                         const glm::vec3 n = g.normal[k];
-                        const glm::vec3 p =
-                            liftSamplePoint(scene, ring ? g.latticeCentre(i, j) : g.position[k], n);
+                        const auto sample = placeLuxelSample(
+                            scene, g, clusters, g.ring(i, j) ? g.latticeCentre(i, j) : g.samplePosition[k], n,
+                            1.0f);
+                        factors[k] = 0.0f;
+                        if (!sample) continue;
+                        open[k] = 1;
                         const uint32_t seed =
                             sampling::mix32(uint32_t(g.surface) * 0x01000193u) ^ uint32_t(k);
                         const std::vector<glm::vec3> jittered = settings.mode == 0
@@ -136,33 +154,15 @@ DirtMaps computeLuxelDirt(const Scene& scene, const RayTracer& tracer, const Lig
                                                                     : dirtDirections(settings.mode, seed);
                         const std::vector<glm::vec3>& directions = settings.mode == 0 ? ordered : jittered;
                         traced += directions.size();
-                        factors[k] =
-                            dirtFactor(dirtOcclusion(tracer, p, n, directions, settings.depth), settings);
+                        factors[k] = dirtFactor(
+                            dirtOcclusion(lighting.tracer(), space, sample->position, n, directions, settings.depth),
+                            settings);
                     }
-                filterFactors(g, factors);
+                filterFactors(g, open, factors);
             }
             rays += traced;
         });
     out.rays = rays.load();
-    return out;
-}
-
-std::vector<float> computeVertexDirt(const Scene& scene, const RayTracer& tracer,
-                                     const DirtSettings& settings) {
-    const bsp::Bsp& bsp = *scene.bsp;
-    std::vector<float> out(bsp.drawVerts.size(), 1.0f);
-    const std::vector<glm::vec3> ordered = dirtDirections(0, 0);
-    forEachVertexSample(
-        scene,
-        [&](size_t si) {
-            const SurfaceMaterial& m = scene.materials[si];
-            return m.mode == LightingMode::Vertex && !skipsDirt(m);
-        },
-        [&](size_t v, const glm::vec3& p, const glm::vec3& n) {
-            const std::vector<glm::vec3> directions =
-                settings.mode == 0 ? ordered : dirtDirections(settings.mode, sampling::mix32(uint32_t(v)));
-            out[v] = dirtFactor(dirtOcclusion(tracer, p, n, directions, settings.depth), settings);
-        });
     return out;
 }
 

@@ -21,8 +21,10 @@
 
 #include <glm/vec3.hpp>
 
+#include "q3light/direct.h"
 #include "q3light/lightmap_alloc.h"
 #include "q3light/options.h"
+#include "q3light/sample_space.h"
 #include "q3light/scene.h"
 #include "q3light/trace_embree.h"
 
@@ -43,8 +45,13 @@ std::vector<glm::vec3> dirtDirections(int mode, uint32_t seed);
 
 // The occlusion o at `point` (already lifted off its surface) with unit `normal`, from `directions`
 // (tangent space, as dirtDirections gives them).
-float dirtOcclusion(const RayTracer& tracer, const glm::vec3& point, const glm::vec3& normal,
-                    const std::vector<glm::vec3>& directions, float depth);
+// A ray that enters the BSP's solid space (`space`: structural brushes, sky brushes too) within `depth`
+// stops there, whatever surface lies before it, as q3map2's trace does; one that does not stops at the
+// first opaque surface that is not sky, past `inhibitRadius` (map units: q3map2's vertex traces see no
+// surface nearer than 1.5 units, its luxels' dirt traces see all).
+float dirtOcclusion(const RayTracer& tracer, const SampleSpace& space, const glm::vec3& point,
+                    const glm::vec3& normal, const std::vector<glm::vec3>& directions, float depth,
+                    float inhibitRadius = 0.0f);
 
 // The light factor f = 1 − clamp(scale · o^gain, 0, 1) for occlusion o.
 float dirtFactor(float occlusion, const DirtSettings& settings);
@@ -55,11 +62,7 @@ struct DirtMaps {
     uint64_t rays = 0;
 };
 
-DirtMaps computeLuxelDirt(const Scene& scene, const RayTracer& tracer, const LightmapLayout& layout,
+DirtMaps computeLuxelDirt(const DirectLighting& lighting, const LightmapLayout& layout,
                           const DirtSettings& settings);
-
-// Per draw vertex light factors for the vertex-lit surfaces (1 for every other vertex).
-std::vector<float> computeVertexDirt(const Scene& scene, const RayTracer& tracer,
-                                     const DirtSettings& settings);
 
 } // namespace q3l

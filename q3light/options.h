@@ -300,6 +300,12 @@ class LightOptions : public settings::Container {
         *this, {{"dirtgain"}, {}, group::Dirt, "Dirt exponent; lower is stronger", "F"}, 1.0f, 0.01f, 100.0f};
     Setting<int> dirtMode{
         *this, {{"dirtmode"}, {}, group::Dirt, "Dirt rays: 0 ordered, 1 jittered", "0|1"}, 0, 0, 1};
+    Setting<bool> debugDirt{*this,
+                            {{"dirtdebug", "debugdirt"},
+                             {},
+                             group::Dirt,
+                             "With -dirty: lightmaps show the dirt factor alone (255 where nothing is near)"},
+                            false};
 
     // ---- floodlight ----
     Setting<bool> floodlight{
@@ -526,7 +532,6 @@ class LightOptions : public settings::Container {
     Setting<bool> debugOrigin{*this, noEffect("debugorigin", "a debug colouring"), false};
     Setting<bool> debugSurfaces{*this, noEffect({"debugsurfaces", "debugsurface"}, "a debug colouring"),
                                 false};
-    Setting<bool> debugDirt{*this, noEffect({"dirtdebug", "debugdirt"}, "a debug colouring"), false};
     Setting<bool> normalMap{*this, noEffect("normalmap", "a debug colouring"), false};
     Setting<bool> debugSampleSize{*this, noEffect("debugsamplesize", "a debug listing"), false};
     Setting<bool> fillPink{*this, noEffect("fillpink", "a debug colouring of unused texels"), false};

@@ -72,17 +72,6 @@ void addGridBounce(const BounceSolution& bounce, const GridDimensions& dims,
     });
 }
 
-void addVertexDirt(const bsp::Bsp& bsp, const Scene& scene, const RayTracer& tracer,
-                   const DirtSettings& settings, std::vector<glm::vec3>& vertexLight) {
-    const std::vector<float> vertexDirt = computeVertexDirt(scene, tracer, settings);
-    for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
-        if (!isVertexLit(scene, i)) continue;
-        const bsp::Surface& s = bsp.surfaces[i];
-        for (int k = 0; k < s.numVerts; ++k)
-            vertexLight[size_t(s.firstVert + k)] *= vertexDirt[size_t(s.firstVert + k)];
-    }
-}
-
 // Light may cross a seam only where nothing stands between the two luxels' sample points.
 SeamStats stitch(const Scene& scene, const RayTracer& tracer, LightingResult& result) {
     const SeamConnected connected = [&](const glm::vec3& pa, const glm::vec3& na, const glm::vec3& pb,
@@ -184,6 +173,7 @@ DirectSettings directSettings(const LightOptions& options) {
     s.luxels = luxelSettings(options);
     s.floodlight = floodlightSettings(options);
     if (options.dirty) s.dirt = dirtSettings(options);
+    s.dirtDebug = options.dirty && options.debugDirt;
     s.deluxe = deluxeMaps(options);
     s.deluxeTangentSpace = options.deluxeMode == 1;
     return s;
@@ -192,6 +182,19 @@ DirectSettings directSettings(const LightOptions& options) {
 DirectResult lightDirect(const DirectLighting& direct, const Scene& scene, const RayTracer& tracer,
                          const LightmapLayout& layout, const DirectSettings& settings) {
     DirectResult out;
+    if (settings.dirtDebug && settings.dirt) {
+        // q3map2's -dirtdebug: the dirt map in place of the light (its debug fill, then its dirt pass).
+        timed(out.phases, "dirt", [&] { out.dirt = computeLuxelDirt(direct, layout, *settings.dirt); });
+        out.luxels.perGrid.resize(layout.grids.size());
+        for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
+            const LuxelGrid& g = layout.grids[gi];
+            out.luxels.perGrid[gi].assign(out.dirt.grids[gi].size(), glm::vec3(0.0f));
+            for (int j = 0; j < g.height; ++j)
+                for (int i = 0; i < g.width; ++i)
+                    if (g.lit(i, j)) out.luxels.perGrid[gi][g.index(i, j)] = glm::vec3(255.0f * out.dirt.grids[gi][g.index(i, j)]);
+        }
+        return out;
+    }
     timed(out.phases, "direct light",
           [&] { out.luxels = lightLuxels(direct, layout, settings.luxels, out.stats); });
     // Floodlight adds to the direct light; dirt then darkens both (and, in the bounce stage, what bounces).
@@ -200,7 +203,7 @@ DirectResult lightDirect(const DirectLighting& direct, const Scene& scene, const
               [&] { addLuxelFloodlight(scene, tracer, layout, *settings.floodlight, out.luxels.perGrid); });
     if (settings.dirt)
         timed(out.phases, "dirt", [&] {
-            out.dirt = computeLuxelDirt(scene, tracer, layout, *settings.dirt);
+            out.dirt = computeLuxelDirt(direct, layout, *settings.dirt);
             for (size_t gi = 0; gi < out.dirt.grids.size(); ++gi)
                 for (size_t k = 0; k < out.dirt.grids[gi].size(); ++k)
                     out.luxels.perGrid[gi][k] *= out.dirt.grids[gi][k];
@@ -248,10 +251,11 @@ void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& sc
     if (settings.seams) timed(stats.phases, "seams", [&] { stats.seams = stitch(scene, tracer, result); });
 
     timed(stats.phases, "vertex light", [&] {
-        result.vertexLight = computeVertexLight(direct, result.layout, result.luxels, stats.vertex);
+        // Dirt darkens a vertex's direct light only; floodlight and bounce come after it (q3map2).
+        result.vertexLight = computeVertexLight(direct, result.layout, result.luxels, stats.vertex,
+                                                settings.dirtyVertices ? &settings.dirt : nullptr);
         if (bounce) addVertexBounce(scene, *bounce, result.vertexLight);
         if (settings.floodlight) addVertexFloodlight(scene, tracer, *settings.floodlight, result.vertexLight);
-        if (settings.dirtyVertices) addVertexDirt(bsp, scene, tracer, settings.dirt, result.vertexLight);
     });
 
     if (settings.approx > 0) {

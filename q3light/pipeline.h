@@ -73,6 +73,7 @@ struct DirectSettings {
     LuxelSettings luxels;
     std::optional<FloodlightSettings> floodlight;
     std::optional<DirtSettings> dirt; // -dirty
+    bool dirtDebug = false;           // -dirtdebug: luxels hold 255 × the dirt factor, no light
     bool deluxe = false;              // -deluxe
     bool deluxeTangentSpace = false;  // -deluxemode 1
 };

@@ -186,6 +186,40 @@ bool SampleSpace::segmentOpen(int node, const glm::dvec3& from, const glm::dvec3
     return false;
 }
 
+float SampleSpace::solidEntry(const glm::vec3& from, const glm::vec3& to) const {
+    if (!hasClusters_ || bsp_.nodes.empty()) return -1.0f;
+    glm::dvec3 at(0.0);
+    if (!solidEntry(0, glm::dvec3(from), glm::dvec3(to), 0, at)) return -1.0f;
+    return float(glm::distance(at, glm::dvec3(from)));
+}
+
+bool SampleSpace::solidEntry(int node, const glm::dvec3& from, const glm::dvec3& to, int depth,
+                             glm::dvec3& at) const {
+    // segmentOpen's walk, near side first, stopping at the first solid leaf.
+    for (; depth < 4096; ++depth) {
+        if (node < 0) {
+            if (bsp_.leafs[size_t(-node - 1)].cluster != -1) return false;
+            at = from;
+            return true;
+        }
+        const bsp::Node& n = bsp_.nodes[size_t(node)];
+        const double front = planeDistance(bsp_.planes[size_t(n.planeNum)], from);
+        const double back = planeDistance(bsp_.planes[size_t(n.planeNum)], to);
+        if (front >= -kPlaneBand && back >= -kPlaneBand) {
+            node = n.children[0];
+        } else if (front < kPlaneBand && back < kPlaneBand) {
+            node = n.children[1];
+        } else {
+            const glm::dvec3 mid = from + (to - from) * (front / (front - back));
+            const int side = front < 0.0 ? 1 : 0;
+            if (solidEntry(n.children[side], from, mid, depth + 1, at)) return true;
+            return solidEntry(n.children[1 - side], mid, to, depth + 1, at);
+        }
+    }
+    at = from;
+    return true;
+}
+
 bool SampleSpace::segmentOpen(const glm::vec3& from, const glm::vec3& to, int root) const {
     if (!hasClusters_ || bsp_.nodes.empty()) return true;
     return segmentOpen(root, glm::dvec3(from), glm::dvec3(to), 0);

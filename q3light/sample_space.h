@@ -29,6 +29,10 @@ class SampleSpace {
     // True when the segment from → to crosses no solid leaf of the BSP (cluster −1): q3map2's traces stop
     // there whatever their inhibit radius. Ends within 0.1 unit of a plane count as on either side.
     bool segmentOpen(const glm::vec3& from, const glm::vec3& to) const;
+    // Where the segment from → to first enters a solid leaf, as a distance from `from` in map units (the
+    // start of the first part of its walk that lies in one; 0 when `from` does), or a negative value when
+    // it crosses none: where q3map2's TraceLine stops before it tests any triangle.
+    float solidEntry(const glm::vec3& from, const glm::vec3& to) const;
     // True when the ball of `radius` about `centre` touches no solid leaf: then every segment inside it is
     // open (segmentOpen), so one walk answers for all of a grid cell's shadow rays' first part.
     bool ballOpen(const glm::vec3& centre, float radius) const;
@@ -49,6 +53,7 @@ class SampleSpace {
     bool boxClosed(const glm::dvec3& centre, const glm::dvec3& half, int node, int& budget) const;
     int leafAt(const glm::dvec3& point, int node) const;
     bool segmentOpen(int node, const glm::dvec3& from, const glm::dvec3& to, int depth) const;
+    bool solidEntry(int node, const glm::dvec3& from, const glm::dvec3& to, int depth, glm::dvec3& at) const;
     bool ballOpen(int node, const glm::dvec3& centre, double radius, int depth) const;
     const bsp::Bsp& bsp_;
     std::vector<uint8_t> opaqueBrush_; // world brushes that no side makes translucent

@@ -11,6 +11,7 @@
 
 #include "bsp/vec_math.h"
 #include "q3light/sample_space.h"
+#include "q3light/sampling.h"
 
 namespace q3l {
 
@@ -18,6 +19,8 @@ namespace {
 
 // Vertex sample points must lie this far inside open space (q3map2's VERTEX_EPSILON).
 constexpr float kVertexEpsilon = -0.125f;
+// q3map2's vertex traces see no surface nearer than this, map units (DEFAULT_INHIBIT_RADIUS).
+constexpr float kVertexInhibitRadius = 1.5f;
 // q3map2's nudge step for vertex samples, map units (VERTEX_NUDGE).
 constexpr float kVertexNudge = 4.0f;
 // Its offsets per axis, in the order it tries them: 0, 0, 1, −1, 2 steps.
@@ -50,9 +53,9 @@ bool anyLight(const glm::vec3& c) {
 // One vertex-lit surface: the light of each of its vertices (q3map2's IlluminateVertexes, lm == nullptr).
 class VertexLitSurface {
   public:
-    VertexLitSurface(const DirectLighting& lighting, const SampleSpace& space, size_t surface,
-                     DirectStats& stats)
-        : lighting_(lighting), space_(space), surface_(surface), stats_(stats),
+    VertexLitSurface(const DirectLighting& lighting, const SampleSpace& space, const DirtSettings* dirt,
+                     size_t surface, DirectStats& stats)
+        : lighting_(lighting), space_(space), dirt_(dirt), surface_(surface), stats_(stats),
           material_(lighting.scene().materials[surface]),
           twoSided_(material_.shader && material_.shader->twoSided) {
         const bsp::Bsp& bsp = *lighting.scene().bsp;
@@ -79,6 +82,8 @@ class VertexLitSurface {
         for (int k = 0; k < s.numVerts; ++k) {
             const bsp::DrawVert& v = bsp.drawVerts[size_t(s.firstVert + k)];
             glm::vec3 light(0.0f);
+            if (dirt_ && dirt_->mode != 0)
+                dirtDirections_ = dirtDirections(dirt_->mode, sampling::mix32(uint32_t(s.firstVert + k)));
             found[size_t(k)] = vertexLight(glm::vec3(v.xyz[0], v.xyz[1], v.xyz[2]),
                                            glm::vec3(v.normal[0], v.normal[1], v.normal[2]), light);
             out[size_t(s.firstVert + k)] = light;
@@ -113,6 +118,11 @@ class VertexLitSurface {
         if (twoSided_)
             sum += lighting_.lightAt(liftSamplePoint(scene, p, -normal), -normal, candidates_,
                                      material_.receiveShadows, stats_);
+        if (dirt_)
+            sum *= dirtFactor(
+                dirtOcclusion(lighting_.tracer(), space_, p, normal, dirtDirections_, dirt_->depth,
+                                            kVertexInhibitRadius),
+                              *dirt_);
         return sum;
     }
 
@@ -147,6 +157,8 @@ class VertexLitSurface {
 
     const DirectLighting& lighting_;
     const SampleSpace& space_;
+    const DirtSettings* dirt_;               // -dirty, else nullptr
+    std::vector<glm::vec3> dirtDirections_ = dirtDirections(0, 0); // the vertex's (mode 1: per vertex)
     size_t surface_;
     DirectStats& stats_;
     const SurfaceMaterial& material_;
@@ -197,7 +209,8 @@ glm::vec3 sampleLuxels(const LuxelGrid& g, const std::vector<glm::vec3>& light, 
 }
 
 std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const LightmapLayout& layout,
-                                          const LuxelLight& luxels, DirectStats& stats) {
+                                          const LuxelLight& luxels, DirectStats& stats,
+                                          const DirtSettings* dirt) {
     const Scene& scene = lighting.scene();
     const bsp::Bsp& bsp = *scene.bsp;
     std::vector<glm::vec3> out(bsp.drawVerts.size(), glm::vec3(0.0f));
@@ -215,7 +228,7 @@ std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const 
     tbb::parallel_for(tbb::blocked_range<size_t>(0, vertexLit.size(), 1),
                       [&](const tbb::blocked_range<size_t>& r) {
                           for (size_t n = r.begin(); n != r.end(); ++n)
-                              VertexLitSurface(lighting, space, vertexLit[n], perSurface[n]).light(out);
+                              VertexLitSurface(lighting, space, dirt, vertexLit[n], perSurface[n]).light(out);
                       });
     for (const DirectStats& s : perSurface)
         stats.add(s);

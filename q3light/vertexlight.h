@@ -10,6 +10,7 @@
 #include <glm/vec3.hpp>
 
 #include "q3light/direct.h"
+#include "q3light/dirt.h"
 #include "q3light/lightmap_alloc.h"
 
 namespace q3l {
@@ -28,9 +29,12 @@ bool writesVertexColours(const Scene& scene, size_t surface);
 // its normal (and the reverse of it on two-sided shaders, cull none). Where that point is not in open
 // space (SampleSpace, 0.125 units inside) in view of the surface's PVS clusters, or gets no light, q3map2's
 // nudges are tried in order, offsets of 0, ±4, ±8 units on each axis, until one gets light; a vertex none
-// of whose points is open gets the mean of the surface's lit vertices.
+// of whose points is open gets the mean of the surface's lit vertices. With `dirt` (-dirty) each point's
+// light is darkened by the dirt there before that test (q3map2: dirt rays from the unlifted point along the
+// vertex normal, every vertex-lit shader, q3map_noDirty or not), so a vertex left black by its dirt moves.
 std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const LightmapLayout& layout,
-                                          const LuxelLight& luxels, DirectStats& stats);
+                                          const LuxelLight& luxels, DirectStats& stats,
+                                          const DirtSettings* dirt = nullptr);
 
 // The light a lightmapped vertex at grid position `vertexLuxel` (luxel centres at integers) takes from
 // its grid: the nearest luxel's, or where that is unmapped the mean of the mapped ones in the smallest

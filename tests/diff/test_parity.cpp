@@ -36,7 +36,7 @@ struct ParityCase {
 // little margin for the thread-independent but platform-dependent last bits) so that it can only get
 // better; docs/lighting.md, "Parity with q3map2", names each. The lightmaps are compared where a player can
 // see them: points buried in solid are left out (surface_mesh.h, buriedInSolid; q3map2 keeps no luxels
-// there). Not met: lightmap PSNR on oacmpdm5 with the bounce and with -dirty (30–31 dB: two 1.2-unit
+// there). Not met: lightmap PSNR on oacmpdm5 with the bounce (31.6 dB: two 1.2-unit
 // q3j/white strips at the bottom of a notch, which q3map2 samples 8 units out of it, and surfaces beside
 // point lights); vertex colours of lightmapped surfaces, which take the luxels at their surfaces' corners,
 // where q3map2 samples on the wall beside (its low outer ring, black against sky brushes: on oacmpctf1 -fast
@@ -66,18 +66,18 @@ std::vector<ParityCase> cases() {
         {"oacmpdm5", "bounce", present({.lightmapPsnr = 31.5, .vertexPsnr = 27.3, .extraSurfaces = 46})},
         {"oacmpdm5", "super", present({.extraSurfaces = 34})},
         {"oacmpdm5", "deluxe", present({.vertexPsnr = 28.9, .extraSurfaces = 25})},
-        {"oacmpdm5", "dirty", present({.lightmapPsnr = 30.3, .vertexPsnr = 28.1, .extraSurfaces = 35})},
+        {"oacmpdm5", "dirty", present({.extraSurfaces = 21})},
         {"oacmpdm8", "fast", present({.vertexPsnr = 26.6, .extraSurfaces = 5})},
         {"oacmpdm8", "defaults", present({.vertexPsnr = 26.5, .extraSurfaces = 5})},
         {"oacmpdm8", "bounce", present({.vertexPsnr = 26.5, .extraSurfaces = 13})},
         {"oacmpdm8", "deluxe", present({.vertexPsnr = 26.5, .extraSurfaces = 5})},
-        {"oacmpdm8", "dirty", present({.vertexPsnr = 26.5, .extraSurfaces = 20})},
+        {"oacmpdm8", "dirty", present({.vertexPsnr = 28.7, .extraSurfaces = 7})},
         {"oacmpdm8", "super", present({.vertexPsnr = 30.0, .extraSurfaces = 2})},
         {"oacmpctf1", "fast", present({.vertexPsnr = 29.6, .extraSurfaces = 2, .vertexMean = 2.1})},
         {"oacmpctf1", "defaults", present({.vertexPsnr = 29.5, .extraSurfaces = 2})},
         {"oacmpctf1", "bounce", present({.vertexPsnr = 29.2, .extraSurfaces = 2, .vertexMean = 2.1})},
         {"oacmpctf1", "deluxe", present({.vertexPsnr = 29.5, .extraSurfaces = 2})},
-        {"oacmpctf1", "dirty", present({.extraSurfaces = 3})},
+        {"oacmpctf1", "dirty", present({.extraSurfaces = 4})},
         {"oacmpctf1", "super", present({.extraSurfaces = 2})},
     };
 }

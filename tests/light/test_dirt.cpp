@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "q3light/dirt.h"
+#include "q3light/sampling.h"
 #include "support/test_support.h"
 
 namespace {
@@ -140,3 +141,44 @@ TEST(Dirt, FactorFormula) {
 }
 
 } // namespace
+
+// The dirt of the sun map's floor centre, lit with -dirtdebug (the lightmap holds 255 × the dirt factor):
+// the room is 1024 × 1024 × 512 with a sky ceiling, and q3map2's dirt rays stop where they enter the BSP's
+// solid space, sky brushes too. So with -dirtdepth 1024 the 49 ordered rays from 1 unit above the floor
+// reach the ceiling or a wall at distances the box gives, and every one of them counts.
+TEST(Dirt, SkyBrushesDarkenAsSolidDoesAndDirtDebugShowsTheFactor) {
+    constexpr float kDepth = 1024.0f, kHalf = 512.0f, kCeiling = 512.0f, kLift = 1.0f;
+    const glm::vec3 origin(0.0f, 0.0f, kLift);
+    glm::vec3 t, b;
+    q3l::sampling::upVectorFrame(kUp, t, b);
+    const std::vector<glm::vec3> directions = q3l::dirtDirections(0, 0);
+    float occlusion = 0.0f, skyShare = 0.0f;
+    for (const glm::vec3& d : directions) {
+        const glm::vec3 w = t * d.x + b * d.y + kUp * d.z;
+        float hit = (kCeiling - origin.z) / w.z; // the sky
+        bool sky = true;
+        for (int axis = 0; axis < 2; ++axis)
+            if (std::abs(w[axis]) > 1e-6f && (kHalf - std::abs(origin[axis])) / std::abs(w[axis]) < hit) {
+                hit = (kHalf - std::abs(origin[axis])) / std::abs(w[axis]);
+                sky = false;
+            }
+        if (hit >= kDepth) continue;
+        occlusion += 1.0f - hit / kDepth;
+        if (sky) skyShare += 1.0f - hit / kDepth;
+    }
+    occlusion /= float(directions.size());
+    skyShare /= float(directions.size());
+    const float expected = 255.0f * (1.0f - occlusion);
+    const bsp::Bsp debug = q3test::compileTestMap("sun", "-dirty -dirtdebug -dirtdepth 1024 -nogrid");
+    const float centre = luminance(sample(debug, glm::vec3(0.0f, 0.0f, 0.0f), kUp));
+    std::printf("[measured] floor centre dirt %.2f of 255, expected %.2f (the sky's part of the occlusion %.3f)\n",
+                centre, expected, skyShare);
+    ASSERT_GT(skyShare, 0.1f) << "the test needs rays that reach the sky first";
+    EXPECT_NEAR(centre, expected, 2.0f);
+    // Without -dirtdebug the same factor darkens the light: the lit floor is the plain floor times it.
+    const bsp::Bsp plain = q3test::compileTestMap("sun", "-nogrid");
+    const bsp::Bsp dirty = q3test::compileTestMap("sun", "-dirty -dirtdepth 1024 -nogrid");
+    const float plainCentre = luminance(sample(plain, glm::vec3(0.0f), kUp));
+    ASSERT_GT(plainCentre, 20.0f);
+    EXPECT_NEAR(luminance(sample(dirty, glm::vec3(0.0f), kUp)), plainCentre * centre / 255.0f, 2.0f);
+}
