@@ -154,9 +154,9 @@ DirtMaps computeLuxelDirt(const DirectLighting& lighting, const LightmapLayout& 
                                                                     : dirtDirections(settings.mode, seed);
                         const std::vector<glm::vec3>& directions = settings.mode == 0 ? ordered : jittered;
                         traced += directions.size();
-                        factors[k] = dirtFactor(
-                            dirtOcclusion(lighting.tracer(), space, sample->position, n, directions, settings.depth),
-                            settings);
+                        factors[k] = dirtFactor(dirtOcclusion(lighting.tracer(), space, sample->position, n,
+                                                              directions, settings.depth),
+                                                settings);
                     }
                 filterFactors(g, open, factors);
             }

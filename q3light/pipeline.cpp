@@ -191,7 +191,9 @@ DirectResult lightDirect(const DirectLighting& direct, const Scene& scene, const
             out.luxels.perGrid[gi].assign(out.dirt.grids[gi].size(), glm::vec3(0.0f));
             for (int j = 0; j < g.height; ++j)
                 for (int i = 0; i < g.width; ++i)
-                    if (g.lit(i, j)) out.luxels.perGrid[gi][g.index(i, j)] = glm::vec3(255.0f * out.dirt.grids[gi][g.index(i, j)]);
+                    if (g.lit(i, j))
+                        out.luxels.perGrid[gi][g.index(i, j)] =
+                            glm::vec3(255.0f * out.dirt.grids[gi][g.index(i, j)]);
         }
         return out;
     }

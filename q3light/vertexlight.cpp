@@ -119,9 +119,8 @@ class VertexLitSurface {
             sum += lighting_.lightAt(liftSamplePoint(scene, p, -normal), -normal, candidates_,
                                      material_.receiveShadows, stats_);
         if (dirt_)
-            sum *= dirtFactor(
-                dirtOcclusion(lighting_.tracer(), space_, p, normal, dirtDirections_, dirt_->depth,
-                                            kVertexInhibitRadius),
+            sum *= dirtFactor(dirtOcclusion(lighting_.tracer(), space_, p, normal, dirtDirections_,
+                                            dirt_->depth, kVertexInhibitRadius),
                               *dirt_);
         return sum;
     }
@@ -157,7 +156,7 @@ class VertexLitSurface {
 
     const DirectLighting& lighting_;
     const SampleSpace& space_;
-    const DirtSettings* dirt_;               // -dirty, else nullptr
+    const DirtSettings* dirt_;                                     // -dirty, else nullptr
     std::vector<glm::vec3> dirtDirections_ = dirtDirections(0, 0); // the vertex's (mode 1: per vertex)
     size_t surface_;
     DirectStats& stats_;

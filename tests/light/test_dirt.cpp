@@ -171,8 +171,9 @@ TEST(Dirt, SkyBrushesDarkenAsSolidDoesAndDirtDebugShowsTheFactor) {
     const float expected = 255.0f * (1.0f - occlusion);
     const bsp::Bsp debug = q3test::compileTestMap("sun", "-dirty -dirtdebug -dirtdepth 1024 -nogrid");
     const float centre = luminance(sample(debug, glm::vec3(0.0f, 0.0f, 0.0f), kUp));
-    std::printf("[measured] floor centre dirt %.2f of 255, expected %.2f (the sky's part of the occlusion %.3f)\n",
-                centre, expected, skyShare);
+    std::printf(
+        "[measured] floor centre dirt %.2f of 255, expected %.2f (the sky's part of the occlusion %.3f)\n",
+        centre, expected, skyShare);
     ASSERT_GT(skyShare, 0.1f) << "the test needs rays that reach the sky first";
     EXPECT_NEAR(centre, expected, 2.0f);
     // Without -dirtdebug the same factor darkens the light: the lit floor is the plain floor times it.
