@@ -672,6 +672,21 @@ std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid&
     return std::nullopt;
 }
 
+std::optional<SamplePoint> luxelSample(const Scene& scene, const RayTracer& tracer, const LuxelGrid& g,
+                                       const std::vector<int>& clusters, int i, int j) {
+    const size_t k = g.index(i, j);
+    if (g.onLattice()) {
+        const glm::vec3 centre = g.latticeCentre(i, j);
+        const bool ring = g.ring(i, j);
+        const bool atCentre = glm::distance(centre, g.samplePosition[k]) <= 1e-3f;
+        auto sample = placeLuxelSample(scene, g, clusters, centre, g.normal[k], 1.0f);
+        if (ring || atCentre) return sample;
+        if (sample && tracer.clearBetween(g.samplePosition[k] + planarSampleLift(scene, g), sample->position))
+            return sample;
+    }
+    return placeLuxelSample(scene, g, clusters, g.samplePosition[k], g.normal[k], 1.0f);
+}
+
 std::optional<SamplePoint> openSamplePoint(const Scene& scene, const std::vector<int>& clusters,
                                            const glm::vec3& point, const glm::vec3& normal, float epsilon) {
     if (!scene.hasClusters) {
@@ -763,7 +778,8 @@ void appendLuxelSamples(const Scene& scene, const RayTracer& tracer, const Luxel
     };
     const bool ring = g.ring(i, j);
     if (n <= 1) {
-        add(ring ? g.latticeCentre(i, j) : g.samplePosition[g.index(i, j)]);
+        const auto sample = luxelSample(scene, tracer, g, clusters, i, j);
+        out.push_back(sample ? *sample : SamplePoint{g.samplePosition[g.index(i, j)], glm::vec3(0.0f), -1});
         return;
     }
     // A boundary luxel's subsamples, like its one sample (sampleAtLatticeCentres), where they are open on the

@@ -240,6 +240,15 @@ glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const g
 std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid& g,
                                             const std::vector<int>& clusters, const glm::vec3& onSurface,
                                             const glm::vec3& normal, float luxelScale);
+// The one sample of luxel (i, j) (no supersampling), where its light and dirt are gathered: placeLuxelSample
+// from its lattice centre, as q3map2 places it, for a ring luxel, and for a boundary luxel whose lattice
+// centre or one of its nudges is open and in sight of its samplePosition (lifted as placeLuxelSample lifts
+// it: q3map2 does not look, and lights a floor's edge through a thin wall); else (every nudge in solid or
+// behind a wall, and every grid off a lattice) from its samplePosition. q3map2 has no sample where all
+// nudges are in solid (its luxel is occluded, its texels those of other surfaces); the point on the surface
+// gives such a luxel the light there.
+std::optional<SamplePoint> luxelSample(const Scene& scene, const RayTracer& tracer, const LuxelGrid& g,
+                                       const std::vector<int>& clusters, int i, int j);
 // `point` as a sample: with its PVS cluster where it is in open space (not in a world brush nor within
 // `epsilon` in front of all its sides, in a cluster, and in one that sees one of `clusters`, the surface's:
 // empty for any), else nullopt.

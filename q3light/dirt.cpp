@@ -141,9 +141,7 @@ DirtMaps computeLuxelDirt(const DirectLighting& lighting, const LightmapLayout& 
                         const size_t k = g.index(i, j);
                         // At the luxel's sample, where its light is gathered; none (in solid): no light left.
                         const glm::vec3 n = g.normal[k];
-                        const auto sample = placeLuxelSample(
-                            scene, g, clusters, g.ring(i, j) ? g.latticeCentre(i, j) : g.samplePosition[k], n,
-                            1.0f);
+                        const auto sample = luxelSample(scene, lighting.tracer(), g, clusters, i, j);
                         factors[k] = 0.0f;
                         if (!sample) continue;
                         open[k] = 1;

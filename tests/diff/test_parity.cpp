@@ -61,12 +61,12 @@ Bounds present(const Present& p) {
 // Cases whose q3map2 fingerprint is recorded (scripts/record-parity.sh MAP SET adds one).
 std::vector<ParityCase> cases() {
     return {
-        {"oacmpdm5", "fast", present({.vertexPsnr = 28.9, .extraSurfaces = 25})},
-        {"oacmpdm5", "defaults", present({.vertexPsnr = 28.9, .extraSurfaces = 25})},
-        {"oacmpdm5", "bounce", present({.lightmapPsnr = 31.5, .vertexPsnr = 27.3, .extraSurfaces = 46})},
+        {"oacmpdm5", "fast", present({.vertexPsnr = 29.2, .extraSurfaces = 23})},
+        {"oacmpdm5", "defaults", present({.vertexPsnr = 29.2, .extraSurfaces = 23})},
+        {"oacmpdm5", "bounce", present({.lightmapPsnr = 31.6, .vertexPsnr = 27.3, .extraSurfaces = 40})},
         {"oacmpdm5", "super", present({.extraSurfaces = 34})},
-        {"oacmpdm5", "deluxe", present({.vertexPsnr = 28.9, .extraSurfaces = 25})},
-        {"oacmpdm5", "dirty", present({.extraSurfaces = 21})},
+        {"oacmpdm5", "deluxe", present({.vertexPsnr = 29.2, .extraSurfaces = 23})},
+        {"oacmpdm5", "dirty", present({.extraSurfaces = 18})},
         {"oacmpdm8", "fast", present({.vertexPsnr = 26.6, .extraSurfaces = 5})},
         {"oacmpdm8", "defaults", present({.vertexPsnr = 26.5, .extraSurfaces = 5})},
         {"oacmpdm8", "bounce", present({.vertexPsnr = 26.5, .extraSurfaces = 13})},
