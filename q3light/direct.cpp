@@ -13,6 +13,7 @@
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
+#include <glm/vector_relational.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -32,10 +33,29 @@ void DirectStats::add(const DirectStats& o) {
 DirectLighting::DirectLighting(const Scene& scene, const LightSet& lights, const RayTracer& tracer)
     : scene_(scene), lights_(lights), tracer_(tracer), surfaceClusters_(scene.bsp->surfaces.size()) {
     const bsp::Bsp& bsp = *scene.bsp;
+    // A leaf counts for a surface only where its bounds meet the surface's (q3map2's test): the BSP stage
+    // lists a brush model's surfaces in a leaf without bounds, which would confine their samples to that
+    // leaf's cluster.
+    std::vector<glm::vec3> surfaceMins(bsp.surfaces.size(), glm::vec3(1e30f)),
+        surfaceMaxs(bsp.surfaces.size(), glm::vec3(-1e30f));
+    for (size_t si = 0; si < bsp.surfaces.size(); ++si) {
+        const bsp::Surface& s = bsp.surfaces[si];
+        for (int v = 0; v < s.numVerts; ++v) {
+            const glm::vec3 p = bsp::toVec3(bsp.drawVerts[size_t(s.firstVert + v)].xyz);
+            surfaceMins[si] = glm::min(surfaceMins[si], p);
+            surfaceMaxs[si] = glm::max(surfaceMaxs[si], p);
+        }
+    }
     for (const bsp::Leaf& leaf : bsp.leafs) {
         if (leaf.cluster < 0) continue;
+        const glm::vec3 leafMins(float(leaf.mins[0]), float(leaf.mins[1]), float(leaf.mins[2]));
+        const glm::vec3 leafMaxs(float(leaf.maxs[0]), float(leaf.maxs[1]), float(leaf.maxs[2]));
         for (int k = 0; k < leaf.numLeafSurfaces; ++k) {
-            auto& list = surfaceClusters_[size_t(bsp.leafSurfaces[size_t(leaf.firstLeafSurface + k)])];
+            const int32_t si = bsp.leafSurfaces[size_t(leaf.firstLeafSurface + k)];
+            if (glm::any(glm::lessThan(surfaceMaxs[size_t(si)], leafMins)) ||
+                glm::any(glm::greaterThan(surfaceMins[size_t(si)], leafMaxs)))
+                continue;
+            auto& list = surfaceClusters_[size_t(si)];
             if (std::find(list.begin(), list.end(), leaf.cluster) == list.end()) list.push_back(leaf.cluster);
         }
     }
