@@ -36,12 +36,12 @@ struct ParityCase {
 // little margin for the thread-independent but platform-dependent last bits) so that it can only get
 // better; docs/lighting.md, "Parity with q3map2", names each. The lightmaps are compared where a player can
 // see them: points buried in solid are left out (surface_mesh.h, buriedInSolid; q3map2 keeps no luxels
-// there). Not met: lightmap PSNR on oacmpdm5 with the bounce (31.6 dB: two 1.2-unit
-// q3j/white strips at the bottom of a notch, which q3map2 samples 8 units out of it, and surfaces beside
-// point lights); vertex colours of lightmapped surfaces, which take the luxels at their surfaces' corners,
-// where q3map2 samples on the wall beside (its low outer ring, black against sky brushes: on oacmpctf1 -fast
-// its 281 black vertices of lightmapped surfaces read +28.4 in q3light, which also puts the vertex mean at
-// +2.05 there).
+// there). Not met: lightmap PSNR on oacmpdm5 with the bounce (31.98 dB: the bounce's share, and two 1.2-unit
+// q3j/white strips at the bottom of a notch, which q3map2 samples 8 units out of it, through the notch's
+// wall: q3light's samples stay in sight of their surface, DirectNumerics.ThinWallDoesNotLeak); vertex colours
+// of lightmapped surfaces, which take the luxels at their surfaces' corners, where q3map2 samples on the wall
+// beside (its low outer ring, black against sky brushes: on oacmpctf1 -fast its 281 black vertices of
+// lightmapped surfaces read +28.4 in q3light, which also puts the vertex mean at +2.05 there).
 struct Present {
     double lightmapPsnr = 32.0, vertexPsnr = 30.0;
     int extraSurfaces = 0;
@@ -61,12 +61,12 @@ Bounds present(const Present& p) {
 // Cases whose q3map2 fingerprint is recorded (scripts/record-parity.sh MAP SET adds one).
 std::vector<ParityCase> cases() {
     return {
-        {"oacmpdm5", "fast", present({.vertexPsnr = 29.2, .extraSurfaces = 23})},
-        {"oacmpdm5", "defaults", present({.vertexPsnr = 29.2, .extraSurfaces = 23})},
-        {"oacmpdm5", "bounce", present({.lightmapPsnr = 31.6, .vertexPsnr = 27.3, .extraSurfaces = 40})},
-        {"oacmpdm5", "super", present({.extraSurfaces = 34})},
-        {"oacmpdm5", "deluxe", present({.vertexPsnr = 29.2, .extraSurfaces = 23})},
-        {"oacmpdm5", "dirty", present({.extraSurfaces = 18})},
+        {"oacmpdm5", "fast", present({.vertexPsnr = 29.3, .extraSurfaces = 21})},
+        {"oacmpdm5", "defaults", present({.vertexPsnr = 29.3, .extraSurfaces = 21})},
+        {"oacmpdm5", "bounce", present({.lightmapPsnr = 31.9, .vertexPsnr = 27.3, .extraSurfaces = 38})},
+        {"oacmpdm5", "super", present({.extraSurfaces = 32})},
+        {"oacmpdm5", "deluxe", present({.vertexPsnr = 29.3, .extraSurfaces = 21})},
+        {"oacmpdm5", "dirty", present({.extraSurfaces = 16})},
         {"oacmpdm8", "fast", present({.vertexPsnr = 26.6, .extraSurfaces = 5})},
         {"oacmpdm8", "defaults", present({.vertexPsnr = 26.5, .extraSurfaces = 5})},
         {"oacmpdm8", "bounce", present({.vertexPsnr = 26.5, .extraSurfaces = 13})},
