@@ -334,6 +334,7 @@ void DirectLighting::lightPointsWith(std::span<const SamplePoint> points, const 
         batch.flush();
         LightCandidates one;
         one.twoSided = candidates.twoSided;
+        one.backOfTwoSided = candidates.backOfTwoSided;
         (one.*list).push_back(index);
         (*visit)(one, target);
         for (size_t k = 0; k < points.size(); ++k) {
@@ -365,11 +366,11 @@ void DirectLighting::lightPointsWith(std::span<const SamplePoint> points, const 
             const SamplePoint& s = points[k];
             if (s.normal == glm::vec3(0.0f)) continue;
             ++stats.lightTests;
-            target[k] +=
-                areaLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided, receiveShadows,
-                               stats, [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                   batch.add(s.position, dir, distance, {k, weight, dir});
-                               });
+            target[k] += areaLightTerms(light, s.position, &s.normal, clusters[k], candidates.twoSided,
+                                        candidates.backOfTwoSided, receiveShadows, stats,
+                                        [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                            batch.add(s.position, dir, distance, {k, weight, dir});
+                                        });
         }
         endLight(&LightCandidates::areas, index);
     }
@@ -526,7 +527,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
             ++stats.lightTests;
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
             arrive(k, toLight,
-                   areaLightTerms(light, points[k], nullptr, clusters[k], false, true, stats,
+                   areaLightTerms(light, points[k], nullptr, clusters[k], false, false, true, stats,
                                   [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                       batch.add(points[k], dir, distance, {k, weight, dir, Source::Area});
                                   }),
@@ -572,7 +573,8 @@ glm::vec3 DirectLighting::pointLightTerms(const PointLight& light, const glm::ve
 template <typename Shadow>
 glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3& point,
                                          const glm::vec3* normal, int cluster, bool twoSided,
-                                         bool receiveShadows, DirectStats& stats, Shadow&& shadow) const {
+                                         bool backOfTwoSided, bool receiveShadows, DirectStats& stats,
+                                         Shadow&& shadow) const {
     // q3map2's LightContributionToSample for an area light (LightContributionToPoint for a grid cell).
     if (normal && !twoSided && glm::dot(light.origin - point, *normal) < 0.0f) { // origin behind the surface
         ++stats.culledByPlane;
@@ -608,6 +610,11 @@ glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3
         // the light's other side.
         if (!(light.twoSided || (normal && twoSided))) return glm::vec3(0.0f);
         factor = -factor;
+        target = light.origin - light.normal * 2.0f;
+        distance = glm::length(target - point);
+        if (distance >= light.envelope || distance <= 0.0f) return glm::vec3(0.0f);
+    } else if (backOfTwoSided) {
+        // What q3map2 does for a light behind a two-sided receiver's front (see LightCandidates).
         target = light.origin - light.normal * 2.0f;
         distance = glm::length(target - point);
         if (distance >= light.envelope || distance <= 0.0f) return glm::vec3(0.0f);

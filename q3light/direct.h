@@ -46,6 +46,10 @@ struct LightCandidates {
     // The receiving surface is lit from both sides (its shader has cull none): lights behind it count,
     // with |cosθ|, as q3map2 lights two-sided surfaces.
     bool twoSided = false;
+    // The points are the back of a two-sided receiver, lit on their own (vertex light): q3map2 lights such a
+    // receiver from its front only, and takes an area light behind it toward that light's origin moved 2
+    // units back through the emitter (LightContributionToSample), which the emitter then shadows.
+    bool backOfTwoSided = false;
 };
 
 // A point to light: on (just off) a surface, with its unit normal.
@@ -165,8 +169,8 @@ class DirectLighting {
                               Shadow&& shadow) const;
     template <typename Shadow>
     glm::vec3 areaLightTerms(const AreaLight& light, const glm::vec3& point, const glm::vec3* normal,
-                             int cluster, bool twoSided, bool receiveShadows, DirectStats& stats,
-                             Shadow&& shadow) const;
+                             int cluster, bool twoSided, bool backOfTwoSided, bool receiveShadows,
+                             DirectStats& stats, Shadow&& shadow) const;
 
     const Scene& scene_;
     const LightSet& lights_;

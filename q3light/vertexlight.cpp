@@ -70,6 +70,8 @@ class VertexLitSurface {
         const glm::vec3 margin(2.0f * kVertexNudge + 8.0f);
         candidates_ = lighting.candidates(mins - margin, maxs + margin,
                                           lighting.surfaceClusters(int(surface)), nullptr, 0.0f, stats);
+        backCandidates_ = candidates_;
+        backCandidates_.backOfTwoSided = true;
     }
 
     // Writes the light of the surface's vertices into out[firstVert …].
@@ -114,10 +116,15 @@ class VertexLitSurface {
         const Scene& scene = lighting_.scene();
         glm::vec3 sum = lighting_.lightAt(liftSamplePoint(scene, p, normal), normal, candidates_,
                                           material_.receiveShadows, stats_);
-        // Two-sided shaders take the light on the back as well (q3map2: |cos θ|).
-        if (twoSided_)
-            sum += lighting_.lightAt(liftSamplePoint(scene, p, -normal), -normal, candidates_,
-                                     material_.receiveShadows, stats_);
+        // Two-sided shaders take the light on the back as well (q3map2: |cos θ|), unless the back faces solid
+        // (a pad on a floor): q3map2's traces from the vertex stop there, where a lift through the solid
+        // would see the lights beyond it.
+        if (twoSided_) {
+            const SolidLift back = liftOutOfSolid(scene, p, -normal);
+            if (!back.moved)
+                sum +=
+                    lighting_.lightAt(back.point, -normal, backCandidates_, material_.receiveShadows, stats_);
+        }
         if (dirt_)
             sum *= dirtFactor(dirtOcclusion(lighting_.tracer(), space_, p, normal, dirtDirections_,
                                             dirt_->depth, kVertexInhibitRadius),
@@ -163,6 +170,7 @@ class VertexLitSurface {
     const SurfaceMaterial& material_;
     bool twoSided_;
     LightCandidates candidates_;
+    LightCandidates backCandidates_; // the back of a two-sided shader's vertex
 };
 
 } // namespace

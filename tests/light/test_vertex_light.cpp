@@ -112,6 +112,39 @@ TEST(VertexLight, TwoSidedShadersAreLitFromBehind) {
     }
 }
 
+// An emitter behind a two-sided receiver: q3map2 lights a two-sided surface from its front, and takes an area
+// light behind it toward that light's origin moved 2 units back through the emitter
+// (LightContributionToSample), which the emitter's own surface then blocks. So a two-sided vertex-lit quad
+// facing up, 8 units above a glowing floor panel, gets none of the panel's light (oacmpdm6's jump pads over
+// their glowing bases: +73 before), while the same quad one-sided and facing down is lit by it.
+TEST(VertexLight, TwoSidedShadersTakeNoAreaLightThroughTheirBack) {
+    SceneBuilder s = roomScene();
+    s.quad({-128, -64, 0.5f}, {256, 0, 0}, {0, 128, 0}, {0, 0, 1}, "textures/q3light_test/emit_white_1k");
+    const int twoSided = s.quad({-96, -32, 8.5f}, {64, 0, 0}, {0, 64, 0}, {0, 0, 1},
+                                "textures/q3light_test/vertex_twosided", kSurfNoLightmap);
+    const int facingDown = s.quad({32, -32, 8.5f}, {64, 0, 0}, {0, 64, 0}, {0, 0, -1},
+                                  "textures/q3light_test/vertex_onesided", kSurfNoLightmap);
+    const fs::path map = s.write(scenesRoot(), "twosided_emitter");
+    {
+        std::ofstream script(map.parent_path().parent_path() / "scripts" / "q3light_vertex_test.shader");
+        script << "textures/q3light_test/vertex_twosided\n{\n\tsurfaceparm nolightmap\n\tcull none\n"
+                  "\t{\n\t\tmap textures/q3light_test/gray50.tga\n\t}\n}\n";
+    }
+    // Without the panel's backsplash copy, which faces down from 23 units up and lights the quad's front.
+    const bsp::Bsp b = q3rel::compile(map, "-backsplash 0 0");
+    ASSERT_LT(b.surfaces[size_t(twoSided)].lightmapNum, 0);
+    float lit = 0.0f;
+    for (int k = 0; k < 4; ++k) {
+        lit += colourOf(b, facingDown, k) / 4.0f;
+        EXPECT_EQ(colourOf(b, twoSided, k), 0.0f) << "vertex " << k;
+    }
+    std::printf(
+        "[measured] above the glowing panel: one-sided quad facing it %.1f, two-sided quad facing away "
+        "%.1f\n",
+        lit, colourOf(b, twoSided, 0));
+    EXPECT_GT(lit, 50.0f) << "the panel lights what faces it";
+}
+
 // Sky surfaces have no lightmap: q3map2 lights their vertices like any vertex-lit surface's (so do nodraw
 // patches), where they were left as the BSP stage wrote them (here 0; in real BSPs 255).
 TEST(VertexLight, SkySurfacesGetVertexLight) {
