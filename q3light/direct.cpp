@@ -717,7 +717,7 @@ std::optional<SamplePoint> luxelSample(const Scene& scene, const RayTracer& trac
 std::optional<SamplePoint> openSamplePoint(const Scene& scene, const std::vector<int>& clusters,
                                            const glm::vec3& point, const glm::vec3& normal, float epsilon) {
     if (!scene.hasClusters) {
-        if (bsp::insideSolidBrush(*scene.bsp, point, bsp::BrushKind::Solid, epsilon)) return std::nullopt;
+        if (bsp::insideSolidBrush(*scene.bsp, point, bsp::BrushKind::OpaqueSolid, epsilon)) return std::nullopt;
         return SamplePoint{point, normal};
     }
     const int c = scene.openCluster(point, epsilon);

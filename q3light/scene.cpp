@@ -115,7 +115,7 @@ int Scene::openCluster(const glm::vec3& point, float epsilon) const {
     const int leaf = leafAt(point);
     if (leaf < 0) return -1;
     const int cluster = bsp->leafs[size_t(leaf)].cluster;
-    return cluster < 0 || bsp::insideLeafSolidBrush(*bsp, leaf, point, bsp::BrushKind::Solid, epsilon)
+    return cluster < 0 || bsp::insideLeafSolidBrush(*bsp, leaf, point, bsp::BrushKind::OpaqueSolid, epsilon)
                ? -1
                : cluster;
 }

@@ -115,7 +115,8 @@ struct Scene {
     int clusterAt(const glm::vec3& point) const;
     // True when the point lies inside a solid brush of the world model.
     bool insideSolid(const glm::vec3& point) const;
-    // The point's PVS cluster, or −1 when it is in no cluster or in a solid brush: its distance from every
+    // The point's PVS cluster, or −1 when it is in no cluster or in an opaque solid brush (q3map2's
+    // opaqueBrushes: a translucent one, glass or a grate, does not close space): its distance from every
     // side's plane under `epsilon` (q3map2's luxel margin 0.125: points that near in front count too). One
     // walk down the tree for both: clusterAt and the brush test.
     int openCluster(const glm::vec3& point, float epsilon) const;
