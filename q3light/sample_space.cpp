@@ -163,27 +163,8 @@ bool SampleSpace::segmentOpen(const glm::vec3& from, const glm::vec3& to) const 
 }
 
 bool SampleSpace::segmentOpen(int node, const glm::dvec3& from, const glm::dvec3& to, int depth) const {
-    // A validated tree is far shallower; a cyclic one must not recurse without end.
-    for (; depth < 4096; ++depth) {
-        if (node < 0) return bsp_.leafs[size_t(-node - 1)].cluster != -1;
-        const bsp::Node& n = bsp_.nodes[size_t(node)];
-        const bsp::Plane& plane = bsp_.planes[size_t(n.planeNum)];
-        const glm::dvec3 normal(plane.normal[0], plane.normal[1], plane.normal[2]);
-        const double front = glm::dot(normal, from) - double(plane.dist);
-        const double back = glm::dot(normal, to) - double(plane.dist);
-        if (front >= -kPlaneBand && back >= -kPlaneBand) {
-            node = n.children[0];
-        } else if (front < kPlaneBand && back < kPlaneBand) {
-            node = n.children[1];
-        } else {
-            // Crosses the plane: the near side up to the crossing, then the far side from there.
-            const glm::dvec3 mid = from + (to - from) * (front / (front - back));
-            const int side = front < 0.0 ? 1 : 0;
-            if (!segmentOpen(n.children[side], from, mid, depth + 1)) return false;
-            return segmentOpen(n.children[1 - side], mid, to, depth + 1);
-        }
-    }
-    return false;
+    glm::dvec3 at(0.0);
+    return !solidEntry(node, from, to, depth, at);
 }
 
 float SampleSpace::solidEntry(const glm::vec3& from, const glm::vec3& to) const {
@@ -195,7 +176,8 @@ float SampleSpace::solidEntry(const glm::vec3& from, const glm::vec3& to) const 
 
 bool SampleSpace::solidEntry(int node, const glm::dvec3& from, const glm::dvec3& to, int depth,
                              glm::dvec3& at) const {
-    // segmentOpen's walk, near side first, stopping at the first solid leaf.
+    // Near side first, stopping at the first solid leaf. A validated tree is far shallower; a cyclic one
+    // must not recurse without end.
     for (; depth < 4096; ++depth) {
         if (node < 0) {
             if (bsp_.leafs[size_t(-node - 1)].cluster != -1) return false;
@@ -210,6 +192,7 @@ bool SampleSpace::solidEntry(int node, const glm::dvec3& from, const glm::dvec3&
         } else if (front < kPlaneBand && back < kPlaneBand) {
             node = n.children[1];
         } else {
+            // Crosses the plane: the near side up to the crossing, then the far side from there.
             const glm::dvec3 mid = from + (to - from) * (front / (front - back));
             const int side = front < 0.0 ? 1 : 0;
             if (solidEntry(n.children[side], from, mid, depth + 1, at)) return true;

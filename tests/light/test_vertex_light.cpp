@@ -83,6 +83,13 @@ TEST(VertexLight, VertexLitSurfacesAreLitAtTheirVerticesNudgedAsQ3map2Does) {
     expectByte(colourOf(b, decal, 2), (want0 + want1 + want3) / 3.0f, "corner 2, in solid: the mean");
 }
 
+// The scenes' script with textures/q3light_test/vertex_twosided: vertex lit, cull none.
+void writeTwoSidedShader(const fs::path& map) {
+    std::ofstream script(map.parent_path().parent_path() / "scripts" / "q3light_vertex_test.shader");
+    script << "textures/q3light_test/vertex_twosided\n{\n\tsurfaceparm nolightmap\n\tcull none\n"
+              "\t{\n\t\tmap textures/q3light_test/gray50.tga\n\t}\n}\n";
+}
+
 // A shader with cull none is lit from both sides (q3map2's twoSided: |cos θ|): a vertex-lit quad facing
 // down, under the light, gets the light on its back; the same quad one-sided gets nothing.
 TEST(VertexLight, TwoSidedShadersAreLitFromBehind) {
@@ -94,11 +101,7 @@ TEST(VertexLight, TwoSidedShadersAreLitFromBehind) {
     const glm::vec3 light(0, 0, 200);
     s.light(light, kIntensity);
     const fs::path map = s.write(scenesRoot(), "twosided");
-    {
-        std::ofstream script(map.parent_path().parent_path() / "scripts" / "q3light_vertex_test.shader");
-        script << "textures/q3light_test/vertex_twosided\n{\n\tsurfaceparm nolightmap\n\tcull none\n"
-                  "\t{\n\t\tmap textures/q3light_test/gray50.tga\n\t}\n}\n";
-    }
+    writeTwoSidedShader(map);
     const bsp::Bsp b = q3rel::compile(map, "");
     ASSERT_LT(b.surfaces[size_t(twoSided)].lightmapNum, 0);
     ASSERT_LT(b.surfaces[size_t(oneSided)].lightmapNum, 0);
@@ -125,11 +128,7 @@ TEST(VertexLight, TwoSidedShadersTakeNoAreaLightThroughTheirBack) {
     const int facingDown = s.quad({32, -32, 8.5f}, {64, 0, 0}, {0, 64, 0}, {0, 0, -1},
                                   "textures/q3light_test/vertex_onesided", kSurfNoLightmap);
     const fs::path map = s.write(scenesRoot(), "twosided_emitter");
-    {
-        std::ofstream script(map.parent_path().parent_path() / "scripts" / "q3light_vertex_test.shader");
-        script << "textures/q3light_test/vertex_twosided\n{\n\tsurfaceparm nolightmap\n\tcull none\n"
-                  "\t{\n\t\tmap textures/q3light_test/gray50.tga\n\t}\n}\n";
-    }
+    writeTwoSidedShader(map);
     // Without the panel's backsplash copy, which faces down from 23 units up and lights the quad's front.
     const bsp::Bsp b = q3rel::compile(map, "-backsplash 0 0");
     ASSERT_LT(b.surfaces[size_t(twoSided)].lightmapNum, 0);
