@@ -255,6 +255,12 @@ template <typename Sink> class ShadowBatch {
         }
         push({origin + dir * inhibit_, dir, distance - inhibit_}, pending);
     }
+    // The sky shader the rays toward the sky must reach (SunLight::skyShader); the rays before go first.
+    void setSkyShader(int32_t shader) {
+        if (shader == skyShader_) return;
+        flush();
+        skyShader_ = shader;
+    }
     // Toward the sky (a batch made with RayTarget::Sky).
     void addToSky(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
         push({origin + dir * inhibit_, dir, RayTracer::kBeyondMapDistance}, pending);
@@ -263,7 +269,7 @@ template <typename Sink> class ShadowBatch {
         if (count_ == 0) return;
         glm::vec3 transmission[RayTracer::kPacketSize];
         if (target_ == RayTarget::Sky)
-            tracer_.skyTransmission(rays_, count_, transmission);
+            tracer_.skyTransmission(rays_, count_, transmission, skyShader_);
         else
             tracer_.transmission(rays_, count_, transmission);
         for (int i = 0; i < count_; ++i)
@@ -282,6 +288,7 @@ template <typename Sink> class ShadowBatch {
     Sink sink_;
     float inhibit_;
     RayTarget target_;
+    int32_t skyShader_ = -1;
     ShadowRay rays_[RayTracer::kPacketSize];
     PendingShadow pending_[RayTracer::kPacketSize];
     int count_ = 0;
@@ -413,6 +420,7 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
     auto known = [&](int32_t k) { return stamp[size_t(k)] == sunNumber || stamp[size_t(k)] == kNeverLit; };
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
+        sky.setSkyShader(sun.skyShader);
         ++sunNumber;
         for (int round = 0; round < 2; ++round) {
             for (uint32_t k : rounds[round]) {
@@ -511,6 +519,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
         0.0f, RayTarget::Sky);
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
+        sky.setSkyShader(sun.skyShader);
         for (size_t k = 0; k < points.size(); ++k) {
             if (!seesSky(clusters[k])) continue;
             ++stats.shadowRays;
@@ -717,7 +726,8 @@ std::optional<SamplePoint> luxelSample(const Scene& scene, const RayTracer& trac
 std::optional<SamplePoint> openSamplePoint(const Scene& scene, const std::vector<int>& clusters,
                                            const glm::vec3& point, const glm::vec3& normal, float epsilon) {
     if (!scene.hasClusters) {
-        if (bsp::insideSolidBrush(*scene.bsp, point, bsp::BrushKind::OpaqueSolid, epsilon)) return std::nullopt;
+        if (bsp::insideSolidBrush(*scene.bsp, point, bsp::BrushKind::OpaqueSolid, epsilon))
+            return std::nullopt;
         return SamplePoint{point, normal};
     }
     const int c = scene.openCluster(point, epsilon);

@@ -123,6 +123,7 @@ LightSettings lightSettings(const LightOptions& options) {
     s.minLight = options.minLight;
     s.minVertexLight = options.minVertexLight.isSet() ? options.minVertexLight : options.minLight;
     s.minGridLight = options.minGridLight.isSet() ? options.minGridLight : options.minLight;
+    s.oneSky = options.oneSky;
     return s;
 }
 
@@ -250,9 +251,15 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
     // Sky shaders used by the map give suns and sky light, once per shader. A sky dome takes the shader's
     // colour, as a surface light does: q3map_lightRGB, else the average of its image.
     std::map<const bsp::ShaderDef*, glm::vec3> skyShaders;
-    for (const SurfaceMaterial& m : scene.materials)
-        if (m.sky && m.shader) skyShaders.emplace(m.shader, m.reflectance);
+    std::map<const bsp::ShaderDef*, int32_t> skyShaderRecord; // its BSP shader, for multisky
+    for (size_t i = 0; i < scene.materials.size(); ++i) {
+        const SurfaceMaterial& m = scene.materials[i];
+        if (!m.sky || !m.shader) continue;
+        skyShaders.emplace(m.shader, m.reflectance);
+        skyShaderRecord.emplace(m.shader, scene.bsp->surfaces[i].shaderNum);
+    }
     for (const auto& [shader, average] : skyShaders) {
+        const size_t firstSun = set.suns.size();
         for (const bsp::SunParams& sun : shader->suns)
             addSun(set, sunDirection(sun.degrees, sun.elevation), normalizeColor(sun.color),
                    sun.intensity * settings.skyScale * settings.scale, sun.deviance, sun.samples,
@@ -266,6 +273,9 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
                              probes == scene.skyProbes.end() ? nullptr : &probes->second))
                 set.suns.push_back(sun);
         }
+        if (!settings.oneSky)
+            for (size_t k = firstSun; k < set.suns.size(); ++k)
+                set.suns[k].skyShader = skyShaderRecord.at(shader);
     }
     // Emitting surfaces become q3map2's area lights (area_lights.cpp).
     addAreaLights(set, scene, settings);

@@ -43,6 +43,10 @@ struct SunLight {
     glm::vec3 direction{0.0f, 0.0f, 1.0f}; // unit, toward the sun
     glm::vec3 color{1.0f};                 // largest channel 1
     float intensity = 0.0f;                // E for a surface facing the sun
+    // The BSP shader of the sky that emits it (q3map_sun, q3map_skyLight): q3map2's multisky lets it in
+    // only through that sky's surfaces, where a ray's nearest sky surface has that shader. -1: any sky
+    // (a sun of no sky shader, or -onesky).
+    int32_t skyShader = -1;
 };
 
 // An area light as q3map2 makes one (RadSubdivideDiffuseLight): a triangle of an emitting surface (a
@@ -136,6 +140,7 @@ struct LightSettings {
     glm::vec3 worldColor{1.0f};          // worldspawn _color, as written (q3map2 does not normalise it)
     float ambient = 0.0f;                // worldspawn _ambient, 0–255 units
     float minLight = 0.0f, minVertexLight = 0.0f, minGridLight = 0.0f;
+    bool oneSky = false; // -onesky: every sky lets every sun in
 };
 LightSettings lightSettings(const LightOptions& options);
 

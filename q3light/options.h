@@ -500,7 +500,13 @@ class LightOptions : public settings::Container {
     Setting<bool> styles{*this, pending({"style", "styles"}, "", "Light styles"), false};
     Setting<bool> noSurf{*this, pending("nosurf", "", "Trace against BSP nodes only"), false};
     Setting<bool> noTrace{*this, pending("notrace", "", "No shadows"), false};
-    Setting<bool> oneSky{*this, pending("onesky", "", "Every sky emits all suns and sky lights"), false};
+    Setting<bool> oneSky{
+        *this,
+        {{"onesky"},
+         {},
+         group::Scales,
+         "Every sky lets in every shader's suns and sky light (else only its own, q3map2's multisky)"},
+        false};
     Setting<bool> q3Falloff{*this, pending("q3", "", "Non-linear falloff by default (Quake 3)"), false};
     Setting<bool> wolfFalloff{*this, pending("wolf", "", "Linear falloff by default (W:ET)"), false};
     Setting<bool> randomSamples{*this, pending("randomsamples", "", "Random supersamples"), false};

@@ -54,12 +54,13 @@ glm::vec3 normalizedColor(glm::vec3 c) {
 }
 
 void appendTriangle(OccluderMesh& mesh, const glm::vec3& a, const glm::vec3& b, const glm::vec3& c,
-                    glm::vec2 sta, glm::vec2 stb, glm::vec2 stc, int surface) {
+                    glm::vec2 sta, glm::vec2 stb, glm::vec2 stc, int surface, int shader) {
     const uint32_t base = uint32_t(mesh.positions.size());
     mesh.positions.insert(mesh.positions.end(), {a, b, c});
     mesh.st.insert(mesh.st.end(), {sta, stb, stc});
     mesh.indices.insert(mesh.indices.end(), {base, base + 1, base + 2});
     mesh.triangleSurface.push_back(surface);
+    mesh.triangleShader.push_back(shader);
 }
 
 } // namespace
@@ -430,7 +431,8 @@ void addSurfaceOccluders(Scene& scene, bool patchShadows) {
                 const bsp::DrawVert &a = verts[size_t(idx[0])], &b = verts[size_t(idx[1])],
                                     &c = verts[size_t(idx[2])];
                 appendTriangle(target, bsp::toVec3(a.xyz), bsp::toVec3(b.xyz), bsp::toVec3(c.xyz),
-                               {a.st[0], a.st[1]}, {b.st[0], b.st[1]}, {c.st[0], c.st[1]}, int(i));
+                               {a.st[0], a.st[1]}, {b.st[0], b.st[1]}, {c.st[0], c.st[1]}, int(i),
+                               surface.shaderNum);
             }
         } else if (surface.surfaceType == bsp::SurfacePatch && (patchShadows || m.sky) &&
                    surface.patchWidth >= 3 && surface.patchHeight >= 3) {
@@ -439,7 +441,8 @@ void addSurfaceOccluders(Scene& scene, bool patchShadows) {
             for (size_t k = 0; k + 2 < mesh.indices.size(); k += 3) {
                 const PatchPoint &a = mesh.vertices[mesh.indices[k]], &b = mesh.vertices[mesh.indices[k + 1]],
                                  &c = mesh.vertices[mesh.indices[k + 2]];
-                appendTriangle(target, a.position, b.position, c.position, a.st, b.st, c.st, int(i));
+                appendTriangle(target, a.position, b.position, c.position, a.st, b.st, c.st, int(i),
+                               surface.shaderNum);
             }
         }
     }
@@ -463,7 +466,8 @@ void addBrushOccluders(Scene& scene) {
                 sideShader >= 0 && (bsp.shaders[size_t(sideShader)].surfaceFlags & flags::SurfSky);
             OccluderMesh& target = skySide ? scene.sky : scene.opaque;
             for (size_t k = 1; k + 1 < w.size(); ++k)
-                appendTriangle(target, glm::vec3(w[0]), glm::vec3(w[k]), glm::vec3(w[k + 1]), {}, {}, {}, -1);
+                appendTriangle(target, glm::vec3(w[0]), glm::vec3(w[k]), glm::vec3(w[k + 1]), {}, {}, {}, -1,
+                               sideShader);
         }
     }
 }

@@ -88,6 +88,7 @@ struct OccluderMesh {
     std::vector<glm::vec2> st;            // texture coordinates (filtering occluders)
     std::vector<uint32_t> indices;        // 3 per triangle
     std::vector<int32_t> triangleSurface; // BSP surface of each triangle; -1 for brush faces
+    std::vector<int32_t> triangleShader;  // BSP shader of each triangle (the brush side's for a brush face)
     size_t triangleCount() const { return indices.size() / 3; }
 };
 

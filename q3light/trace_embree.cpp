@@ -290,7 +290,7 @@ glm::vec3 RayTracer::skyTransmission(const glm::vec3& origin, const glm::vec3& d
     return out;
 }
 
-void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out) const {
+void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out, int32_t skyShader) const {
     const Impl& s = *impl_;
     count = std::clamp(count, 0, kPacketSize);
     s.rays.local() += uint64_t(count);
@@ -316,6 +316,9 @@ void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out
     for (int i = 0; i < kPacketSize; ++i) {
         const bool reachesSky = toSky.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
         if (i < count && s.hasSky && !reachesSky) valid[i] = 0;
+        if (i < count && reachesSky && skyShader >= 0 &&
+            s.scene->sky.triangleShader[toSky.hit.primID[i]] != skyShader)
+            valid[i] = 0;
         const ShadowRay& r = rays[i < count ? i : 0];
         segment[i] = {r.origin, r.dir, reachesSky ? toSky.ray.tfar[i] : kBeyondMapDistance};
         out[i < count ? i : 0] = glm::vec3(0.0f);

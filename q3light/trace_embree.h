@@ -48,7 +48,9 @@ class RayTracer {
     // must reach a sky surface (or leave the world) before any opaque one.
     glm::vec3 skyTransmission(const glm::vec3& origin, const glm::vec3& dir) const;
     // The same for up to kPacketSize rays at once (their `distance` is ignored), as one Embree packet.
-    void skyTransmission(const ShadowRay* rays, int count, glm::vec3* out) const;
+    // `skyShader` >= 0: a ray gets through only where its nearest sky surface has that BSP shader (q3map2's
+    // multisky: a sun shines in through its own sky only).
+    void skyTransmission(const ShadowRay* rays, int count, glm::vec3* out, int32_t skyShader = -1) const;
     // Farther than any two points of a map (coordinates are bounded by ±65536 and a little): a ray this long
     // leaves the map from anywhere (sky rays, bounce rays).
     static constexpr float kBeyondMapDistance = 4.0e5f;
