@@ -1,19 +1,20 @@
 // Dirt mapping (-dirty): ambient-occlusion-like darkening of the light in corners and crevices, as q3map2's
-// dirtmapping does it. At each luxel, rays leave its point on the surface (LuxelGrid::position, lifted off
-// it: the centre, or a boundary luxel's nearest surface point) in a cone of half-angle 88° about the
-// surface normal; a ray that hits an opaque (non-sky) surface at distance t < depth counts 1 − t/depth,
-// so near occluders weigh most and anything beyond -dirtdepth nothing:
+// dirtmapping does it. At each lit luxel, rays leave its sample point (luxelSample: where its direct light
+// is gathered) in a cone of half-angle 88° about the luxel normal. A ray stops where it enters the BSP's
+// solid space (sky brushes too), else at the first opaque surface that is not sky; stopped at distance
+// t < depth it counts 1 − t/depth, so near occluders weigh most and anything beyond -dirtdepth nothing:
 //
-//   occlusion o = (1/N) Σ_rays [hit at t < depth] · (1 − t / depth)            ∈ [0, 1]
+//   occlusion o = (1/N) Σ_rays [stopped at t < depth] · (1 − t / depth)        ∈ [0, 1]
 //   dirt      a = clamp(scale · clamp(o, 0, 1)^gain, 0, 1)                       (-dirtscale, -dirtgain)
 //   factor    f = 1 − a                                                          multiplies the light
 //
-// The factors of a grid are then box-filtered over the 3 × 3 mapped neighbours of each luxel (as q3map2
-// does), so the ray pattern does not show. Mode 0 (ordered) uses the same 49 directions everywhere: the
-// normal plus 16 azimuths × 3 elevation rings at 14.7°, 44° and 73.3° from the normal (uniform in the
-// angle). Mode 1 (random) uses 64 directions, 4 rings × 16 azimuths, each jittered within its cell by a
-// hash of the surface and luxel: noise instead of banding, and the same result for any thread count.
-// Shaders with q3map_noDirty get f = 1.
+// A luxel without a sample has f = 0. The factors of a grid are then filtered in place as q3map2 does:
+// each lit luxel the mean of itself and its 3 × 3 neighbours that have a sample and f > 0, so the ray
+// pattern does not show. Mode 0 (ordered) uses the same 49 directions everywhere: the normal plus 16
+// azimuths × 3 elevation rings at 14.7°, 44° and 73.3° from the normal (uniform in the angle). Mode 1
+// (random) uses 64 directions, 4 rings × 16 azimuths, each jittered within its cell by a hash of the
+// surface and luxel: noise instead of banding, and the same result for any thread count. Shaders with
+// q3map_noDirty get f = 1. Vertex-lit vertices take their dirt in the vertex light (vertexlight.h).
 #pragma once
 
 #include <cstdint>
