@@ -614,16 +614,14 @@ glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3
         return glm::vec3(0.0f);
     }
     float factor = polygonFormFactor(pushed, n, light.vertices.data(), light.vertexCount);
-    if (factor < 0.0f) {
-        // The back of the polygon: only a two-sided light or receiver sees it, toward an origin moved to
-        // the light's other side.
-        if (!(light.twoSided || (normal && twoSided))) return glm::vec3(0.0f);
-        factor = -factor;
-        target = light.origin - light.normal * 2.0f;
-        distance = glm::length(target - point);
-        if (distance >= light.envelope || distance <= 0.0f) return glm::vec3(0.0f);
-    } else if (backOfTwoSided) {
-        // What q3map2 does for a light behind a two-sided receiver's front (see LightCandidates).
+    // The back of the polygon (only a two-sided light or receiver sees it), and a light behind a two-sided
+    // receiver's front (see LightCandidates::backOfTwoSided): toward an origin moved to the light's other
+    // side.
+    if (factor < 0.0f || backOfTwoSided) {
+        if (factor < 0.0f) {
+            if (!(light.twoSided || (normal && twoSided))) return glm::vec3(0.0f);
+            factor = -factor;
+        }
         target = light.origin - light.normal * 2.0f;
         distance = glm::length(target - point);
         if (distance >= light.envelope || distance <= 0.0f) return glm::vec3(0.0f);
