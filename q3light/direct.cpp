@@ -1,5 +1,6 @@
 #include "q3light/direct.h"
 
+#include "bsp/bsp_tree.h"
 #include "bsp/vec_math.h"
 #include "q3light/adaptive_samples.h"
 #include "q3light/progress.h"
@@ -9,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <span>
 
 #include <glm/common.hpp>
@@ -261,9 +263,18 @@ template <typename Sink> class ShadowBatch {
         flush();
         skyShader_ = shader;
     }
+    // Sky rays whose start (the inhibit radius out) lies in one of these BSP's solid leaves are blocked:
+    // q3map2 stops there, whatever sky surface lies beyond the solid (the far face of the brush a point on
+    // a sky face looks into).
+    void setSolidLeaves(const bsp::Bsp* bsp) { solidLeaves_ = bsp; }
     // Toward the sky (a batch made with RayTarget::Sky).
     void addToSky(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
-        push({origin + dir * inhibit_, dir, RayTracer::kBeyondMapDistance}, pending);
+        const glm::vec3 start = origin + dir * inhibit_;
+        if (solidLeaves_ && inSolidLeaf(start)) {
+            sink_(pending, glm::vec3(0.0f));
+            return;
+        }
+        push({start, dir, RayTracer::kBeyondMapDistance}, pending);
     }
     void flush() {
         if (count_ == 0) return;
@@ -278,6 +289,11 @@ template <typename Sink> class ShadowBatch {
     }
 
   private:
+    bool inSolidLeaf(const glm::vec3& point) {
+        if (!cursor_) cursor_.emplace(*solidLeaves_);
+        const int leaf = cursor_->leaf(point);
+        return leaf < 0 || solidLeaves_->leafs[size_t(leaf)].cluster < 0;
+    }
     void push(const ShadowRay& ray, const PendingShadow& pending) {
         rays_[count_] = ray;
         pending_[count_] = pending;
@@ -289,6 +305,8 @@ template <typename Sink> class ShadowBatch {
     float inhibit_;
     RayTarget target_;
     int32_t skyShader_ = -1;
+    const bsp::Bsp* solidLeaves_ = nullptr;
+    std::optional<bsp::LeafCursor> cursor_;
     ShadowRay rays_[RayTracer::kPacketSize];
     PendingShadow pending_[RayTracer::kPacketSize];
     int count_ = 0;
@@ -417,6 +435,7 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
             }
         },
         kInhibitRadius, RayTarget::Sky);
+    if (scene_.hasClusters) sky.setSolidLeaves(scene_.bsp);
     auto known = [&](int32_t k) { return stamp[size_t(k)] == sunNumber || stamp[size_t(k)] == kNeverLit; };
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];

@@ -449,6 +449,9 @@ void addSurfaceOccluders(Scene& scene, bool patchShadows) {
 }
 
 // Occluders from the world's solid brushes: caulked faces are not drawn surfaces but still block light.
+// A sky brush's faces block too: q3map2 stops a ray where it enters the brush's solid leaf, so only a drawn
+// sky surface met before that lets the sky in (from a point on a sky face, whose surface lies inside the
+// inhibit radius, the sky behind is solid).
 void addBrushOccluders(Scene& scene) {
     const bsp::Bsp& bsp = *scene.bsp;
     if (bsp.models.empty()) return;
@@ -462,12 +465,9 @@ void addBrushOccluders(Scene& scene) {
             const auto& w = faces[size_t(s)];
             if (w.size() < 3) continue;
             const int32_t sideShader = bsp.brushSides[size_t(brush.firstSide + s)].shaderNum;
-            const bool skySide =
-                sideShader >= 0 && (bsp.shaders[size_t(sideShader)].surfaceFlags & flags::SurfSky);
-            OccluderMesh& target = skySide ? scene.sky : scene.opaque;
             for (size_t k = 1; k + 1 < w.size(); ++k)
-                appendTriangle(target, glm::vec3(w[0]), glm::vec3(w[k]), glm::vec3(w[k + 1]), {}, {}, {}, -1,
-                               sideShader);
+                appendTriangle(scene.opaque, glm::vec3(w[0]), glm::vec3(w[k]), glm::vec3(w[k + 1]), {}, {},
+                               {}, -1, sideShader);
         }
     }
 }

@@ -147,6 +147,9 @@ struct RayTracer::Impl {
     RTCScene filtering = nullptr; // filtering surfaces; nullptr when there are none
     FilterData filterData;
     bool hasOpaque = false, hasSky = false;
+    // Per opaque triangle: a face of a sky brush (a ray that meets it has reached the sky, as one that
+    // meets the drawn sky surface in its plane; it blocks only the sky test, skyTransmission).
+    std::vector<uint8_t> skyBrushFace;
     mutable tbb::enumerable_thread_specific<uint64_t> rays{0};
 
     ~Impl() {
@@ -183,6 +186,13 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
     }
     s.hasOpaque = scene.opaque.triangleCount() > 0;
     s.hasSky = scene.sky.triangleCount() > 0;
+    s.skyBrushFace.assign(scene.opaque.triangleCount(), 0);
+    for (size_t t = 0; t < scene.opaque.triangleCount(); ++t) {
+        const int32_t shader = t < scene.opaque.triangleShader.size() ? scene.opaque.triangleShader[t] : -1;
+        s.skyBrushFace[t] = t < scene.opaque.triangleSurface.size() && scene.opaque.triangleSurface[t] < 0 &&
+                            scene.bsp && shader >= 0 && size_t(shader) < scene.bsp->shaders.size() &&
+                            (scene.bsp->shaders[size_t(shader)].surfaceFlags & flags::SurfSky);
+    }
     rtcCommitScene(s.blockers);
     rtcCommitScene(s.opaqueOnly);
     rtcCommitScene(s.skyOnly);
@@ -252,8 +262,11 @@ void RayTracer::transmission(const ShadowRay* rays, int count, glm::vec3* out) c
 }
 
 bool RayTracer::clearBetween(const glm::vec3& a, const glm::vec3& b) const {
+    // Between, not at the ends: a face through `b` (a sample on the plane of a wall it touches) does not
+    // count, as the tracer's start offset leaves out one through `a`.
     const float distance = glm::length(b - a);
-    return distance <= startOffset(a) || !intersect(a, (b - a) / distance, distance).hit;
+    const float reach = distance - startOffset(b);
+    return reach <= startOffset(a) || !intersect(a, (b - a) / distance, reach).hit;
 }
 
 RayHit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& dir, float distance) const {
@@ -270,8 +283,9 @@ RayHit RayTracer::intersect(const glm::vec3& origin, const glm::vec3& dir, float
     if (rayHit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return out;
     out.hit = true;
     out.t = rayHit.ray.tfar;
-    out.sky = rayHit.hit.geomID == kSkyGeometry;
-    const OccluderMesh& mesh = out.sky ? s.scene->sky : s.scene->opaque;
+    const bool skyMesh = rayHit.hit.geomID == kSkyGeometry;
+    out.sky = skyMesh || s.skyBrushFace[rayHit.hit.primID];
+    const OccluderMesh& mesh = skyMesh ? s.scene->sky : s.scene->opaque;
     out.surface = mesh.triangleSurface[rayHit.hit.primID];
     out.primitive = rayHit.hit.primID;
     glm::vec3 n(rayHit.hit.Ng_x, rayHit.hit.Ng_y, rayHit.hit.Ng_z);
@@ -320,7 +334,10 @@ void RayTracer::skyTransmission(const ShadowRay* rays, int count, glm::vec3* out
             s.scene->sky.triangleShader[toSky.hit.primID[i]] != skyShader)
             valid[i] = 0;
         const ShadowRay& r = rays[i < count ? i : 0];
-        segment[i] = {r.origin, r.dir, reachesSky ? toSky.ray.tfar[i] : kBeyondMapDistance};
+        // Up to the sky surface, less a start offset: the face of its sky brush lies in the same plane.
+        const float toSurface =
+            reachesSky ? toSky.ray.tfar[i] - startOffset(r.origin + r.dir * toSky.ray.tfar[i]) : 0.0f;
+        segment[i] = {r.origin, r.dir, reachesSky ? std::max(toSurface, 0.0f) : kBeyondMapDistance};
         out[i < count ? i : 0] = glm::vec3(0.0f);
     }
     // The same rays (origins, directions, start offsets: lane by lane from the first packet), up to the sky.

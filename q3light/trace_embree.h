@@ -56,7 +56,8 @@ class RayTracer {
     static constexpr float kBeyondMapDistance = 4.0e5f;
     // Nearest blocker (opaque or sky) along the ray, up to `distance`.
     RayHit intersect(const glm::vec3& origin, const glm::vec3& dir, float distance) const;
-    // True when no blocker lies between the two points (points closer than startOffset(a) always are).
+    // True when no blocker lies between the two points, leaving out the start offset at each end (faces
+    // through either point; points that close always are).
     bool clearBetween(const glm::vec3& a, const glm::vec3& b) const;
 
     // Rays traced so far by this tracer (all threads), for the summary.

@@ -50,7 +50,7 @@ TEST(Srf, EveryTestMapAgreesWithItsBsp) {
         EXPECT_EQ(srf->defaults.longestCurve, 0.0f);
         EXPECT_TRUE(srf->defaults.shader.empty());
     }
-    EXPECT_EQ(maps, 11);
+    EXPECT_EQ(maps, 13);
 }
 
 TEST(Srf, SunMapValues) {

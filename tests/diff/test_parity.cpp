@@ -36,12 +36,12 @@ struct ParityCase {
 // little margin for the thread-independent but platform-dependent last bits) so that it can only get
 // better; docs/lighting.md, "Parity with q3map2", names each. The lightmaps are compared where a player can
 // see them: points buried in solid are left out (surface_mesh.h, buriedInSolid; q3map2 keeps no luxels
-// there). Not met: lightmap PSNR on oacmpdm5 with the bounce (31.98 dB: the bounce's share, and two 1.2-unit
-// q3j/white strips at the bottom of a notch, which q3map2 samples 8 units out of it, through the notch's
-// wall: q3light's samples stay in sight of their surface, DirectNumerics.ThinWallDoesNotLeak); vertex colours
-// of lightmapped surfaces, which take the luxels at their surfaces' corners, where q3map2 samples on the wall
-// beside (its low outer ring, black against sky brushes: on oacmpctf1 -fast its 281 black vertices of
-// lightmapped surfaces read +28.4 in q3light, which also puts the vertex mean at +2.05 there).
+// there). Not met: surfaces off by more than 12 on oacmpdm5 (8 with -fast; 29 and 32 with the bounce and
+// -super 2: thin strips, surfaces beside point lights; two 1.2-unit q3j/white strips at the bottom of a
+// notch, which q3map2 samples 8 units out of it, through the notch's wall: q3light's samples stay in sight of
+// their surface, DirectNumerics.ThinWallDoesNotLeak); vertex colours on oacmpdm8 (its sky surfaces' vertices,
+// which no player sees: q3map2 writes one colour for most of a surface's) and of lightmapped surfaces, which
+// take the luxels at their surfaces' corners, where q3map2 samples on the wall beside.
 struct Present {
     double lightmapPsnr = 32.0, vertexPsnr = 30.0;
     int extraSurfaces = 0;
@@ -61,22 +61,22 @@ Bounds present(const Present& p) {
 // Cases whose q3map2 fingerprint is recorded (scripts/record-parity.sh MAP SET adds one).
 std::vector<ParityCase> cases() {
     return {
-        {"oacmpdm5", "fast", present({.vertexPsnr = 29.3, .extraSurfaces = 21})},
-        {"oacmpdm5", "defaults", present({.vertexPsnr = 29.3, .extraSurfaces = 21})},
-        {"oacmpdm5", "bounce", present({.lightmapPsnr = 31.9, .vertexPsnr = 27.3, .extraSurfaces = 38})},
+        {"oacmpdm5", "fast", present({.extraSurfaces = 8})},
+        {"oacmpdm5", "defaults", present({.extraSurfaces = 8})},
+        {"oacmpdm5", "bounce", present({.vertexPsnr = 27.7, .extraSurfaces = 29})},
         {"oacmpdm5", "super", present({.extraSurfaces = 32})},
-        {"oacmpdm5", "deluxe", present({.vertexPsnr = 29.3, .extraSurfaces = 21})},
-        {"oacmpdm5", "dirty", present({.extraSurfaces = 16})},
-        {"oacmpdm8", "fast", present({.vertexPsnr = 26.6, .extraSurfaces = 5})},
-        {"oacmpdm8", "defaults", present({.vertexPsnr = 26.5, .extraSurfaces = 5})},
-        {"oacmpdm8", "bounce", present({.vertexPsnr = 26.5, .extraSurfaces = 13})},
-        {"oacmpdm8", "deluxe", present({.vertexPsnr = 26.5, .extraSurfaces = 5})},
-        {"oacmpdm8", "dirty", present({.vertexPsnr = 28.7, .extraSurfaces = 7})},
-        {"oacmpdm8", "super", present({.vertexPsnr = 30.0, .extraSurfaces = 2})},
-        {"oacmpctf1", "fast", present({.vertexPsnr = 29.6, .extraSurfaces = 2, .vertexMean = 2.1})},
-        {"oacmpctf1", "defaults", present({.vertexPsnr = 29.5, .extraSurfaces = 2})},
-        {"oacmpctf1", "bounce", present({.vertexPsnr = 29.2, .extraSurfaces = 2, .vertexMean = 2.1})},
-        {"oacmpctf1", "deluxe", present({.vertexPsnr = 29.5, .extraSurfaces = 2})},
+        {"oacmpdm5", "deluxe", present({.extraSurfaces = 8})},
+        {"oacmpdm5", "dirty", present({.extraSurfaces = 7})},
+        {"oacmpdm8", "fast", present({.vertexPsnr = 28.6})},
+        {"oacmpdm8", "defaults", present({.vertexPsnr = 28.4})},
+        {"oacmpdm8", "bounce", present({.vertexPsnr = 28.6, .extraSurfaces = 7})},
+        {"oacmpdm8", "deluxe", present({.vertexPsnr = 28.4})},
+        {"oacmpdm8", "dirty", present({.extraSurfaces = 2})},
+        {"oacmpdm8", "super", present({.extraSurfaces = 2})},
+        {"oacmpctf1", "fast", present({.extraSurfaces = 2})},
+        {"oacmpctf1", "defaults", present({.extraSurfaces = 2})},
+        {"oacmpctf1", "bounce", present({.vertexPsnr = 29.9, .extraSurfaces = 2})},
+        {"oacmpctf1", "deluxe", present({.extraSurfaces = 2})},
         {"oacmpctf1", "dirty", present({.extraSurfaces = 4})},
         {"oacmpctf1", "super", present({.extraSurfaces = 2})},
     };

@@ -164,8 +164,8 @@ TEST(BounceLinearity, ScaleOptionScalesTheBouncedLightNotTheReflectance) {
     }
 }
 
-// The binary: stress_bright's interior after 8 bounces with r = ρ reads the series, 64.4, and with every
-// light scaled by 0.25 a quarter of it (q3map2: 16.0).
+// The binary: stress_bright's interior after 8 bounces with r = ρ reads about the series, 64.4 (q3map2
+// 2.5.17n: 64.0 at these four points), and with every light scaled by 0.25 a quarter of it (q3map2: 16.0).
 TEST(BounceLinearity, BinaryStressBrightScaledByAQuarterReadsAQuarter) {
     const std::vector<std::pair<glm::vec3, glm::vec3>> probes = {{{0, 0, 0}, {0, 0, 1}},
                                                                  {{0, 0, 512}, {0, 0, -1}},
@@ -184,8 +184,11 @@ TEST(BounceLinearity, BinaryStressBrightScaledByAQuarterReadsAQuarter) {
     };
     const double full = probeMean("1"), quarter = probeMean("0.25");
     std::printf("stress_bright interior: %.2f at -scale 1, %.2f at -scale 0.25\n", full, quarter);
-    // 7.5 (1 − r⁹) / (1 − r) = 64.4; the direct pass's edge luxels read low, bytes round: ±4 %.
-    EXPECT_NEAR(full, 64.4, 0.04 * 64.4);
+    // The bounced light (all but the direct 7.5) within 5 % of q3map2's (64.0 − 7.5), as the radiosity
+    // issue asks; the series 7.5 (1 − r⁹) / (1 − r) = 64.4 within 6 % (the edge luxels, sampled on the
+    // walls' planes as q3map2 samples them, read low and bounce less).
+    EXPECT_NEAR(full - 7.5, 64.0 - 7.5, 0.05 * (64.0 - 7.5));
+    EXPECT_NEAR(full, 64.4, 0.06 * 64.4);
     EXPECT_NEAR(quarter, full / 4, 0.04 * full / 4 + 0.5);
 }
 

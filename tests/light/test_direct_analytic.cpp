@@ -303,7 +303,9 @@ TEST(DirectAnalytic, FurnaceDirectLightIsUniformInsideTheFaces) {
     // Six emitting faces, backsplash off: each inner point sees emitters over its whole hemisphere, so
     // E = 0.75 · 50 · ΣF = 37.5 everywhere more than 8 units from a wall. Nearer, q3map2's model takes a
     // wall's form factor from 8 units out of that wall (its "pushed origin", so that surfaces meeting an
-    // emitter do not go black at the seam): the sum is no longer exact there, a little low.
+    // emitter do not go black at the seam): the sum is no longer exact there, a little low. At a corner,
+    // whose luxel is sampled on both walls' planes, q3map2 reads 27 (2.5.17n, `-backsplash 0 0`, all four
+    // corners).
     const bsp::Bsp lit = q3test::compileTestMap("furnace", "-backsplash 0 0");
     int checked = 0;
     for (int b = -256; b <= 256; b += 32)
@@ -311,11 +313,12 @@ TEST(DirectAnalytic, FurnaceDirectLightIsUniformInsideTheFaces) {
             const auto got = q3test::lightmapAt(lit, glm::vec3(float(a), float(b), 0.0f), {0, 0, 1});
             if (!got) continue;
             const bool inside = std::abs(a) < 240 && std::abs(b) < 240;
+            const bool corner = std::abs(a) == 256 && std::abs(b) == 256;
             if (inside)
                 expectNear(*got, glm::vec3(37.5f), 1.0f,
                            "furnace floor " + std::to_string(a) + " " + std::to_string(b));
             else
-                EXPECT_GT(got->x, 0.85f * 37.5f) << "furnace floor " << a << " " << b;
+                EXPECT_GT(got->x, corner ? 27.0f - 1.0f : 0.85f * 37.5f) << "furnace floor " << a << " " << b;
             EXPECT_LE(got->x, 38.0f);
             ++checked;
         }

@@ -145,16 +145,18 @@ TEST(NoCollapse, EveryRawLightmapKeepsItsOwnTexels) {
 }
 
 TEST(Approx, UniformSurfacesBecomeVertexLit) {
-    // The furnace without backsplash: 37.5 inside the faces and a little less at their edges (q3map2's
-    // pushed origin near the walls: 33 at the corners), so every face is within 6 of its vertex light.
-    const bsp::Bsp uniform = q3test::compileTestMap("furnace", "-nogrid -backsplash 0 0 -approx 6");
+    // The furnace without backsplash: 37.5 inside the faces and less at their edges (q3map2's pushed
+    // origin near the walls; 27 at the corners, sampled on both walls' planes, as q3map2 reads them), so
+    // every face is within 12 of its vertex light.
+    const bsp::Bsp uniform = q3test::compileTestMap("furnace", "-nogrid -backsplash 0 0 -approx 12");
     int lit = 0;
     for (const bsp::Surface& s : uniform.surfaces) {
         if (s.surfaceType != bsp::SurfacePlanar) continue;
         EXPECT_EQ(s.lightmapNum, bsp::kLightmapByVertex);
         for (int k = 0; k < s.numVerts; ++k) {
             const bsp::DrawVert& v = uniform.drawVerts[size_t(s.firstVert + k)];
-            EXPECT_NEAR(v.color[0], 35.0, 3.0);
+            EXPECT_GE(v.color[0], 26);
+            EXPECT_LE(v.color[0], 38);
             ++lit;
         }
     }
