@@ -137,6 +137,12 @@ std::string summaryText(const DiffReport& report, const std::string& oldPath, co
     text += "  surfaces compared: " + std::to_string(report.surfaces.size()) +
             ", lightmap pages: " + std::to_string(report.oldPages) + " old, " +
             std::to_string(report.newPages) + " new\n";
+    std::snprintf(line, sizeof line,
+                  "  luxel noise (p75 |luxel - mean of 8 neighbours|): %.2f old, %.2f new over the surfaces' "
+                  "rectangles; %.2f old, %.2f new within the surfaces\n",
+                  report.oldNoise.p75, report.newNoise.p75, report.oldNoiseWithin.p75,
+                  report.newNoiseWithin.p75);
+    text += line;
 
     const size_t shown = std::min(report.worst.size(), size_t(std::max(worstCount, 0)));
     if (shown > 0) {

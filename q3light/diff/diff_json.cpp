@@ -34,6 +34,8 @@ nlohmann::ordered_json reportToJson(const DiffReport& report, const std::string&
     json["pass"] = violations.empty();
     json["violations"] = violations;
     json["pages"] = {{"old", report.oldPages}, {"new", report.newPages}};
+    json["noise"] = {{"old", {{"p75", report.oldNoise.p75}, {"p75Within", report.oldNoiseWithin.p75}}},
+                     {"new", {{"p75", report.newNoise.p75}, {"p75Within", report.newNoiseWithin.p75}}}};
     json["lightmap"] = figuresToJson(report.lightmap);
     json["vertex"] = figuresToJson(report.vertex);
 

@@ -133,6 +133,10 @@ DiffReport compareLighting(const bsp::Bsp& oldBsp, const bsp::Bsp& newBsp, const
     report.threshold = options.threshold;
     report.oldPages = oldBsp.numLightmaps();
     report.newPages = newBsp.numLightmaps();
+    report.oldNoise = luxelNoise(oldBsp);
+    report.newNoise = luxelNoise(newBsp);
+    report.oldNoiseWithin = luxelNoiseWithinSurfaces(oldBsp);
+    report.newNoiseWithin = luxelNoiseWithinSurfaces(newBsp);
     FigureAccumulator lightmapTotal(options.threshold);
     FigureAccumulator vertexTotal(options.threshold);
 

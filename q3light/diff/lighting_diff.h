@@ -14,6 +14,7 @@
 
 #include "bsp/bsp.h"
 #include "q3light/diff/diff_stats.h"
+#include "q3light/diff/luxel_noise.h"
 
 namespace q3l::diff {
 
@@ -69,12 +70,15 @@ struct GridDiff {
 struct DiffReport {
     double threshold = 8.0;
     int oldPages = 0, newPages = 0;
+    // Luxel-scale noise of each file's lightmaps: over each surface's lightmap rectangle (the figure of
+    // ../shared/peer/noise.py) and within the surfaces' own texels (luxel_noise.h).
+    LuxelNoise oldNoise, newNoise, oldNoiseWithin, newNoiseWithin;
     DiffFigures lightmap; // every sample of every surface lightmapped in both files, but buried ones
     // Lightmap samples left out because they are buried in solid (surface_mesh.h, buriedInSolid), and the
     // lightmapped surfaces wholly buried (not in `surfaces`).
     uint64_t buriedSamples = 0;
     int buriedSurfaces = 0;
-    DiffFigures vertex;   // vertex colours of the surfaces lit by vertex (not lightmapped) in both files
+    DiffFigures vertex; // vertex colours of the surfaces lit by vertex (not lightmapped) in both files
     GridDiff grid;
     std::vector<SurfaceDiff> surfaces;        // every compared surface, by surface index
     std::vector<size_t> worst;                // indexes into `surfaces` with RMSE > 0, worst RMSE first

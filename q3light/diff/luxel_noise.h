@@ -21,4 +21,11 @@ struct LuxelNoise {
 // 128 × 128 pages in the lightmaps lump only (external pages are not read).
 LuxelNoise luxelNoise(const bsp::Bsp& bsp);
 
+// The same high-pass, over the texels that lie inside one surface with their 8 neighbours: a texel belongs
+// to a surface when its centre lies in one of the surface's triangles in lightmap space (a patch's control
+// grid quads), and to none where two surfaces claim it. luxelNoise's rectangles also take in whatever a
+// packer put inside a surface's rectangle: q3light packs small surfaces into the corners that large ones
+// leave free, so that its rectangles hold other surfaces' texels and their edges count as noise.
+LuxelNoise luxelNoiseWithinSurfaces(const bsp::Bsp& bsp);
+
 } // namespace q3l::diff

@@ -14,6 +14,7 @@
 #include "q3light/diff/fingerprint.h"
 #include "q3light/diff/geometry_check.h"
 #include "q3light/diff/lighting_diff.h"
+#include "q3light/diff/luxel_noise.h"
 #include "q3light/diff/surface_mesh.h"
 #include "tests/support/test_support.h"
 
@@ -228,6 +229,47 @@ bsp::Bsp rampPage() {
         map.drawVerts.push_back(vert);
     }
     return map;
+}
+
+// A page with two uniform surfaces: a triangle A (100) and, in the corner of A's rectangle that A leaves
+// free, a square B (200), as a packer that fills such corners places them.
+TEST(LuxelNoise, WithinSurfacesLeavesOutWhatAnotherSurfacePutInARectangle) {
+    bsp::Bsp map;
+    map.lightmaps.assign(bsp::kLightmapBytes, 0);
+    auto addSurface = [&](std::vector<glm::vec2> corners) { // texel coordinates, a fan
+        bsp::Surface surface{};
+        surface.surfaceType = bsp::SurfacePlanar;
+        surface.lightmapNum = 0;
+        surface.firstVert = int(map.drawVerts.size());
+        surface.numVerts = int(corners.size());
+        surface.firstIndex = int(map.drawIndexes.size());
+        for (const glm::vec2 c : corners) {
+            bsp::DrawVert vert{};
+            vert.lightmap[0] = c.x / 128.0f;
+            vert.lightmap[1] = c.y / 128.0f;
+            map.drawVerts.push_back(vert);
+        }
+        for (int k = 1; k + 1 < int(corners.size()); ++k)
+            for (int v : {0, k, k + 1})
+                map.drawIndexes.push_back(v);
+        surface.numIndexes = int(map.drawIndexes.size()) - surface.firstIndex;
+        map.surfaces.push_back(surface);
+    };
+    addSurface({{0, 0}, {40, 0}, {0, 40}});
+    addSurface({{28, 28}, {38, 28}, {38, 38}, {28, 38}});
+    for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 40; ++x)
+            for (int c = 0; c < 3; ++c) {
+                const bool inA = float(x) + 0.5f + float(y) + 0.5f <= 40.0f;
+                const bool inB = x >= 28 && x < 38 && y >= 28 && y < 38;
+                luxel(map, 0, x, y, c) = inB ? 200 : inA ? 100 : 0;
+            }
+    const q3l::diff::LuxelNoise rectangles = q3l::diff::luxelNoise(map);
+    const q3l::diff::LuxelNoise within = q3l::diff::luxelNoiseWithinSurfaces(map);
+    // A's rectangle takes in B's edges (and its own diagonal); within the surfaces all is uniform.
+    EXPECT_GT(rectangles.rms, 10.0);
+    EXPECT_GT(within.values, 3u * 500u);
+    EXPECT_EQ(within.rms, 0.0);
 }
 
 TEST(LightmapSampler, BilinearInsideTheSurfaceTexelsAndClampedAtTheirBorder) {
