@@ -559,7 +559,8 @@ PatchMemory PatchSet::memory() const {
                    vectorBytes(gridPieceCodes_) + vectorBytes(gridPieceCdf_) + vectorBytes(memberBlocks_) +
                    vectorBytes(gridOfSurface_) + vectorBytes(planarRecords_) +
                    vectorBytes(triangleRecordStart_) + vectorBytes(triangleRecords_) +
-                   cellMapBytes(curvedCells_) + vectorBytes(blocks_) + vectorBytes(luxelArea_) +
+                   cellMapBytes(curvedCells_) + cellMapBytes(curvedGridCells_) +
+                   vectorBytes(curvedGridCellSize_) + vectorBytes(blocks_) + vectorBytes(luxelArea_) +
                    vectorBytes(buried_);
     for (size_t g = 0; g < gridPieceCorners_.size(); ++g)
         m.patchBytes += vectorBytes(gridPieceCorners_[g]) + vectorBytes(gridPieceNormals_[g]) +
@@ -633,6 +634,29 @@ void PatchSet::buildLocator() {
             }
     }
     curvedCellSize_ = std::min(curvedSpacing, 1024.0f);
+    curvedGridCellSize_.assign(layout_->grids.size(), 0.0f);
+    for (size_t g = 0; g < layout_->grids.size(); ++g) {
+        if (locatedType(g) != bsp::SurfacePatch) continue;
+        const LuxelGrid& grid = layout_->grids[g];
+        float spacing = 1.0f;
+        for (int j = 0; j < grid.height; ++j)
+            for (int i = 0; i < grid.width; ++i) {
+                const glm::vec3 p = grid.position[grid.index(i, j)];
+                if (i + 1 < grid.width)
+                    spacing = std::max(spacing, glm::length(grid.position[grid.index(i + 1, j)] - p));
+                if (j + 1 < grid.height)
+                    spacing = std::max(spacing, glm::length(grid.position[grid.index(i, j + 1)] - p));
+            }
+        const float cell = std::min(spacing, 1024.0f);
+        curvedGridCellSize_[g] = cell;
+        for (int j = 0; j < grid.height; ++j)
+            for (int i = 0; i < grid.width; ++i) {
+                const glm::vec3 p = grid.position[grid.index(i, j)];
+                curvedGridCells_[curvedGridCellKey(g, gridCell(p.x, cell), gridCell(p.y, cell),
+                                                   gridCell(p.z, cell))]
+                    .push_back(uint32_t(grid.index(i, j)));
+            }
+    }
 
     for (size_t g = 0; g < layout_->grids.size(); ++g) {
         const LuxelGrid& grid = layout_->grids[g];
@@ -798,15 +822,22 @@ int PatchSet::locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit
     const int g = gridOfSurface(hit.surface);
     int patch = g >= 0 ? locateOnGrid(size_t(g), point, dir) : -1;
     // Else a brush face (the solid side of a drawn face), or a surface without patches over a lightmapped
-    // one; patch meshes only where they occlude.
-    if (patch < 0) patch = locateCoplanar(point, dir, hit.normal, hit.primitive);
-    if (patch < 0 && curvedReceivers_) patch = locateCurved(point, dir, -1);
+    // one; patch meshes only where they occlude. A hit on a patch mesh's back lands nowhere.
+    const bool curvedHit =
+        g >= 0 &&
+        scene_->bsp->surfaces[size_t(layout_->grids[size_t(g)].surface)].surfaceType == bsp::SurfacePatch;
+    if (patch < 0 && !curvedHit) patch = locateCoplanar(point, dir, hit.normal, hit.primitive);
+    if (patch < 0 && !curvedHit && curvedReceivers_) patch = locateCurved(point, dir, -1);
     // A landing on a buried part came from inside the brush: it lands nowhere (the visible area is all the
     // patch counts).
     if (patch >= 0 && patches_[size_t(patch)].partlyBuried &&
         liftOutOfSolid(*scene_, point, hit.normal).buried)
         return -1;
     return patch;
+}
+
+uint64_t PatchSet::curvedGridCellKey(size_t grid, int64_t x, int64_t y, int64_t z) {
+    return sampling::hashCombine(uint64_t(grid), gridCellKey(x, y, z));
 }
 
 int PatchSet::locateOnGrid(size_t g, const glm::vec3& point, const glm::vec3& dir) const {
@@ -869,6 +900,7 @@ int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const
 }
 
 int PatchSet::locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const {
+    if (onlyGrid >= 0) return locateOnCurvedGrid(size_t(onlyGrid), point, dir);
     if (curvedCells_.empty()) return -1;
     const int64_t cx = gridCell(point.x, curvedCellSize_), cy = gridCell(point.y, curvedCellSize_),
                   cz = gridCell(point.z, curvedCellSize_);
@@ -898,6 +930,33 @@ int PatchSet::locateCurved(const glm::vec3& point, const glm::vec3& dir, int onl
     if (bestGrid < 0) return -1;
     const LuxelGrid& grid = layout_->grids[size_t(bestGrid)];
     return patchAtLuxel(size_t(bestGrid), bestLuxel % grid.width, bestLuxel / grid.width);
+}
+
+int PatchSet::locateOnCurvedGrid(size_t g, const glm::vec3& point, const glm::vec3& dir) const {
+    const float cell = g < curvedGridCellSize_.size() ? curvedGridCellSize_[g] : 0.0f;
+    if (!(cell > 0.0f)) return -1;
+    const LuxelGrid& grid = layout_->grids[g];
+    const int64_t cx = gridCell(point.x, cell), cy = gridCell(point.y, cell), cz = gridCell(point.z, cell);
+    float bestDistance2 = cell * cell;
+    int bestLuxel = -1;
+    for (int64_t z = cz - 1; z <= cz + 1; ++z)
+        for (int64_t y = cy - 1; y <= cy + 1; ++y)
+            for (int64_t x = cx - 1; x <= cx + 1; ++x) {
+                const auto it = curvedGridCells_.find(curvedGridCellKey(g, x, y, z));
+                if (it == curvedGridCells_.end()) continue;
+                for (const uint32_t luxel : it->second) {
+                    if (glm::dot(grid.normal[luxel], dir) >= 0.0f) continue;
+                    const glm::vec3 d = grid.position[luxel] - point;
+                    const float distance2 = glm::dot(d, d);
+                    // Ties: the lower luxel, so that the answer does not depend on the cells' order.
+                    if (distance2 < bestDistance2 || (distance2 == bestDistance2 && int(luxel) < bestLuxel)) {
+                        bestDistance2 = distance2;
+                        bestLuxel = int(luxel);
+                    }
+                }
+            }
+    if (bestLuxel < 0) return -1;
+    return patchAtLuxel(g, bestLuxel % grid.width, bestLuxel / grid.width);
 }
 
 glm::vec3 PatchSet::meanOverPatch(size_t patch, const std::vector<glm::vec3>& luxelValues) const {

@@ -148,6 +148,8 @@ class PatchSet {
                        uint32_t triangle) const;
     void buildTriangleRecords();
     int locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const;
+    int locateOnCurvedGrid(size_t grid, const glm::vec3& point, const glm::vec3& dir) const;
+    static uint64_t curvedGridCellKey(size_t grid, int64_t x, int64_t y, int64_t z);
     int patchAtLuxel(size_t grid, int i, int j) const;
 
     const Scene* scene_;
@@ -190,6 +192,10 @@ class PatchSet {
     // Only while building: records by the cells (side cellSize_) their bounds overlap.
     std::unordered_map<uint64_t, std::vector<uint32_t>> planarCells_; // indices into planarRecords_
     std::unordered_map<uint64_t, std::vector<std::pair<uint32_t, uint32_t>>> curvedCells_; // (grid, luxel)
+    // The same per grid, in cells of that grid's own luxel spacing (a search within one grid: the global
+    // cells take the coarsest grid's spacing, and on maps with many patches hold thousands of luxels each).
+    std::vector<float> curvedGridCellSize_; // per grid; 0 for grids that are not curved
+    std::unordered_map<uint64_t, std::vector<uint32_t>> curvedGridCells_; // (grid, cell) → luxels
 };
 
 } // namespace q3l
