@@ -114,6 +114,31 @@ PatchPoint evaluatePatch(std::span<const bsp::DrawVert> controls, int width, int
     return {e.position, normal, e.st, e.lightmap};
 }
 
+int subdivisionsWithin(std::span<const bsp::DrawVert> controls, int width, int height, float deviation,
+                       int base, int most) {
+    checkPatchShape(controls.size(), width, height);
+    const int spansU = (width - 1) / 2, spansV = (height - 1) / 2;
+    int n = std::max(base, 1);
+    for (; n < most; n *= 2) {
+        float worst = 0.0f;
+        const float step = 1.0f / float(n);
+        for (int r = 0; r < spansV * n && worst <= deviation; ++r)
+            for (int c = 0; c < spansU * n && worst <= deviation; ++c) {
+                const float u0 = float(c) * step, v0 = float(r) * step;
+                const glm::vec3 flat =
+                    0.25f * (evaluatePatch(controls, width, height, u0, v0).position +
+                             evaluatePatch(controls, width, height, u0 + step, v0).position +
+                             evaluatePatch(controls, width, height, u0, v0 + step).position +
+                             evaluatePatch(controls, width, height, u0 + step, v0 + step).position);
+                const glm::vec3 curved =
+                    evaluatePatch(controls, width, height, u0 + 0.5f * step, v0 + 0.5f * step).position;
+                worst = std::max(worst, glm::length(curved - flat));
+            }
+        if (worst <= deviation) break;
+    }
+    return std::min(n, std::max(most, 1));
+}
+
 PatchMesh tessellatePatch(std::span<const bsp::DrawVert> controls, int width, int height, int subdivisions) {
     checkPatchShape(controls.size(), width, height);
     if (subdivisions < 1)

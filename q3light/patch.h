@@ -46,6 +46,13 @@ struct PatchMesh {
 // control grid or subdivisions < 1 (as do the other functions here).
 PatchMesh tessellatePatch(std::span<const bsp::DrawVert> controls, int width, int height, int subdivisions);
 
+// The segments per subpatch edge, from `base` doubling up to `most`, at which the flat tessellation lies
+// within `deviation` map units of the curved surface (checked at every quad's centre): occluders tessellated
+// that fine do not shadow the luxels sampled 1 unit off the curved surface. q3map2 has no such gap: its
+// luxels lie on the same flat tessellation it traces against.
+int subdivisionsWithin(std::span<const bsp::DrawVert> controls, int width, int height, float deviation,
+                       int base = 8, int most = 64);
+
 // Length in map units of the longest control row and column (u direction, v direction), measured along
 // the curve; used to size patch lightmaps.
 glm::vec2 patchArcLengths(std::span<const bsp::DrawVert> controls, int width, int height);

@@ -412,6 +412,9 @@ void probeSkyBoxes(Scene& scene, const bsp::FileSystem& fs, const std::string& b
     }
 }
 
+// How far a patch occluder's facets may lie from its curved surface, map units.
+constexpr float kOccluderDeviation = 0.25f;
+
 // Occluders from the drawn surfaces (patches tessellated with -patchshadows, and always for the sky).
 void addSurfaceOccluders(Scene& scene, bool patchShadows) {
     const bsp::Bsp& bsp = *scene.bsp;
@@ -436,8 +439,13 @@ void addSurfaceOccluders(Scene& scene, bool patchShadows) {
             }
         } else if (surface.surfaceType == bsp::SurfacePatch && (patchShadows || m.sky) &&
                    surface.patchWidth >= 3 && surface.patchHeight >= 3) {
+            // Fine enough that the facets stay within a quarter unit of the curved surface its luxels are
+            // sampled 1 unit off (at 8 segments a wide curved band lay up to 2.5 units inside its own arc
+            // and shadowed all of it).
+            const int subdivisions = subdivisionsWithin(verts, surface.patchWidth, surface.patchHeight,
+                                                        kOccluderDeviation, scene.patchSubdivisions);
             const PatchMesh mesh =
-                tessellatePatch(verts, surface.patchWidth, surface.patchHeight, scene.patchSubdivisions);
+                tessellatePatch(verts, surface.patchWidth, surface.patchHeight, subdivisions);
             for (size_t k = 0; k + 2 < mesh.indices.size(); k += 3) {
                 const PatchPoint &a = mesh.vertices[mesh.indices[k]], &b = mesh.vertices[mesh.indices[k + 1]],
                                  &c = mesh.vertices[mesh.indices[k + 2]];

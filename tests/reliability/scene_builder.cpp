@@ -115,6 +115,18 @@ int SceneBuilder::flatPatch(const glm::vec3& corner, const glm::vec3& u, const g
     return int(bsp_.surfaces.size()) - 1;
 }
 
+int SceneBuilder::patch(const std::array<glm::vec3, 9>& controls, const std::array<glm::vec3, 9>& normals,
+                        const std::string& shader) {
+    bsp::Surface s = unlitSurface(shaderIndex(shader, 0, kContentsSolid), bsp::SurfacePatch,
+                                  int32_t(bsp_.drawVerts.size()), 9);
+    s.patchWidth = 3;
+    s.patchHeight = 3;
+    for (size_t k = 0; k < 9; ++k)
+        bsp_.drawVerts.push_back(vertex(controls[k], glm::normalize(normals[k])));
+    bsp_.surfaces.push_back(s);
+    return int(bsp_.surfaces.size()) - 1;
+}
+
 int SceneBuilder::solidBox(const glm::vec3& mins, const glm::vec3& maxs) {
     bsp::Brush b{};
     b.firstSide = int32_t(bsp_.brushSides.size());
@@ -282,8 +294,8 @@ std::optional<glm::vec3> lightmapOfSurfaceAt(const bsp::Bsp& b, int surface, con
                     bu = 1 - bv - bw;
         if (bu < -1e-4f || bv < -1e-4f || bw < -1e-4f) continue;
         return q3test::samplePage(b, s.lightmapNum,
-                          bu * v[0]->lightmap[0] + bv * v[1]->lightmap[0] + bw * v[2]->lightmap[0],
-                          bu * v[0]->lightmap[1] + bv * v[1]->lightmap[1] + bw * v[2]->lightmap[1]);
+                                  bu * v[0]->lightmap[0] + bv * v[1]->lightmap[0] + bw * v[2]->lightmap[0],
+                                  bu * v[0]->lightmap[1] + bv * v[1]->lightmap[1] + bw * v[2]->lightmap[1]);
     }
     return std::nullopt;
 }

@@ -3,6 +3,7 @@
 // the same entities, in a copy of maps/testmaps so that the q3light_test shaders and textures resolve.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -26,6 +27,9 @@ class SceneBuilder {
     // A flat 3×3 patch over the same parallelogram (control points on it), facing `normal`.
     int flatPatch(const glm::vec3& corner, const glm::vec3& u, const glm::vec3& v, const glm::vec3& normal,
                   const std::string& shader = "textures/q3light_test/gray50");
+    // A 3×3 patch of the given control points (row-major, 3 a row) and their normals.
+    int patch(const std::array<glm::vec3, 9>& controls, const std::array<glm::vec3, 9>& normals,
+              const std::string& shader = "textures/q3light_test/gray50");
     // An axis-aligned solid brush (blocks light; not drawn). Returns the brush index.
     int solidBox(const glm::vec3& mins, const glm::vec3& maxs);
     // A solid box with its six faces drawn as quads facing out.
