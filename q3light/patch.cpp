@@ -119,19 +119,25 @@ int subdivisionsWithin(std::span<const bsp::DrawVert> controls, int width, int h
     checkPatchShape(controls.size(), width, height);
     const int spansU = (width - 1) / 2, spansV = (height - 1) / 2;
     int n = std::max(base, 1);
+    std::vector<glm::vec3> corners;
     for (; n < most; n *= 2) {
-        float worst = 0.0f;
+        // The facets' corners once, then each quad's centre against the mean of its corners.
+        const int columns = spansU * n + 1, rows = spansV * n + 1;
         const float step = 1.0f / float(n);
-        for (int r = 0; r < spansV * n && worst <= deviation; ++r)
-            for (int c = 0; c < spansU * n && worst <= deviation; ++c) {
-                const float u0 = float(c) * step, v0 = float(r) * step;
-                const glm::vec3 flat =
-                    0.25f * (evaluatePatch(controls, width, height, u0, v0).position +
-                             evaluatePatch(controls, width, height, u0 + step, v0).position +
-                             evaluatePatch(controls, width, height, u0, v0 + step).position +
-                             evaluatePatch(controls, width, height, u0 + step, v0 + step).position);
+        corners.resize(size_t(columns) * size_t(rows));
+        for (int r = 0; r < rows; ++r)
+            for (int c = 0; c < columns; ++c)
+                corners[size_t(r) * size_t(columns) + size_t(c)] =
+                    evaluatePatch(controls, width, height, float(c) * step, float(r) * step).position;
+        float worst = 0.0f;
+        for (int r = 0; r + 1 < rows && worst <= deviation; ++r)
+            for (int c = 0; c + 1 < columns && worst <= deviation; ++c) {
+                const size_t k = size_t(r) * size_t(columns) + size_t(c);
+                const glm::vec3 flat = 0.25f * (corners[k] + corners[k + 1] + corners[k + size_t(columns)] +
+                                                corners[k + size_t(columns) + 1]);
                 const glm::vec3 curved =
-                    evaluatePatch(controls, width, height, u0 + 0.5f * step, v0 + 0.5f * step).position;
+                    evaluatePatch(controls, width, height, (float(c) + 0.5f) * step, (float(r) + 0.5f) * step)
+                        .position;
                 worst = std::max(worst, glm::length(curved - flat));
             }
         if (worst <= deviation) break;

@@ -559,7 +559,7 @@ PatchMemory PatchSet::memory() const {
                    vectorBytes(gridPieceCodes_) + vectorBytes(gridPieceCdf_) + vectorBytes(memberBlocks_) +
                    vectorBytes(gridOfSurface_) + vectorBytes(planarRecords_) +
                    vectorBytes(triangleRecordStart_) + vectorBytes(triangleRecords_) +
-                   cellMapBytes(curvedCells_) + cellMapBytes(curvedGridCells_) +
+                   cellMapBytes(curvedGridsByCell_) + cellMapBytes(curvedGridCells_) +
                    vectorBytes(curvedGridCellSize_) + vectorBytes(blocks_) + vectorBytes(luxelArea_) +
                    vectorBytes(buried_);
     for (size_t g = 0; g < gridPieceCorners_.size(); ++g)
@@ -618,22 +618,6 @@ void PatchSet::buildLocator() {
         if (grid.surface < 0 || blocks_[g].empty()) return -1;
         return int(bsp.surfaces[size_t(grid.surface)].surfaceType);
     };
-    float curvedSpacing = 8.0f;
-    for (size_t g = 0; g < layout_->grids.size(); ++g) {
-        if (locatedType(g) != bsp::SurfacePatch) continue;
-        const LuxelGrid& grid = layout_->grids[g];
-        for (int j = 0; j < grid.height; ++j)
-            for (int i = 0; i < grid.width; ++i) {
-                const glm::vec3 p = grid.position[grid.index(i, j)];
-                if (i + 1 < grid.width)
-                    curvedSpacing =
-                        std::max(curvedSpacing, glm::length(grid.position[grid.index(i + 1, j)] - p));
-                if (j + 1 < grid.height)
-                    curvedSpacing =
-                        std::max(curvedSpacing, glm::length(grid.position[grid.index(i, j + 1)] - p));
-            }
-    }
-    curvedCellSize_ = std::min(curvedSpacing, 1024.0f);
     curvedGridCellSize_.assign(layout_->grids.size(), 0.0f);
     for (size_t g = 0; g < layout_->grids.size(); ++g) {
         if (locatedType(g) != bsp::SurfacePatch) continue;
@@ -649,13 +633,23 @@ void PatchSet::buildLocator() {
             }
         const float cell = std::min(spacing, 1024.0f);
         curvedGridCellSize_[g] = cell;
+        glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
         for (int j = 0; j < grid.height; ++j)
             for (int i = 0; i < grid.width; ++i) {
                 const glm::vec3 p = grid.position[grid.index(i, j)];
+                lo = glm::min(lo, p);
+                hi = glm::max(hi, p);
                 curvedGridCells_[curvedGridCellKey(g, gridCell(p.x, cell), gridCell(p.y, cell),
                                                    gridCell(p.z, cell))]
                     .push_back(uint32_t(grid.index(i, j)));
             }
+        // The grid in every coarse cell its luxels reach (their search radius, a cell, around its bounds).
+        lo -= glm::vec3(cell);
+        hi += glm::vec3(cell);
+        for (int64_t z = gridCell(lo.z, kCurvedGridCell); z <= gridCell(hi.z, kCurvedGridCell); ++z)
+            for (int64_t y = gridCell(lo.y, kCurvedGridCell); y <= gridCell(hi.y, kCurvedGridCell); ++y)
+                for (int64_t x = gridCell(lo.x, kCurvedGridCell); x <= gridCell(hi.x, kCurvedGridCell); ++x)
+                    curvedGridsByCell_[gridCellKey(x, y, z)].push_back(uint32_t(g));
     }
 
     for (size_t g = 0; g < layout_->grids.size(); ++g) {
@@ -665,13 +659,6 @@ void PatchSet::buildLocator() {
         if (type == bsp::SurfacePatch) {
             // Rays land on patch meshes only where they occlude (-patchshadows).
             curvedReceivers_ = curvedReceivers_ || patches_[size_t(blocks.nearestPatch[0])].receives;
-            for (int j = 0; j < grid.height; ++j)
-                for (int i = 0; i < grid.width; ++i) {
-                    const glm::vec3 p = grid.position[grid.index(i, j)];
-                    curvedCells_[gridCellKey(gridCell(p.x, curvedCellSize_), gridCell(p.y, curvedCellSize_),
-                                             gridCell(p.z, curvedCellSize_))]
-                        .push_back({uint32_t(g), uint32_t(grid.index(i, j))});
-                }
         } else if (type == bsp::SurfacePlanar) {
             glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
             for (int32_t p : blocks.patchOfBlock) {
@@ -901,38 +888,38 @@ int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const
 
 int PatchSet::locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const {
     if (onlyGrid >= 0) return locateOnCurvedGrid(size_t(onlyGrid), point, dir);
-    if (curvedCells_.empty()) return -1;
-    const int64_t cx = gridCell(point.x, curvedCellSize_), cy = gridCell(point.y, curvedCellSize_),
-                  cz = gridCell(point.z, curvedCellSize_);
-    float bestDistance2 = curvedCellSize_ * curvedCellSize_;
+    // The grids whose luxels reach the point's coarse cell, ascending: the nearest luxel of all of them.
+    const auto it = curvedGridsByCell_.find(gridCellKey(gridCell(point.x, kCurvedGridCell),
+                                                        gridCell(point.y, kCurvedGridCell),
+                                                        gridCell(point.z, kCurvedGridCell)));
+    if (it == curvedGridsByCell_.end()) return -1;
+    float bestDistance2 = std::numeric_limits<float>::infinity();
     int bestGrid = -1, bestLuxel = -1;
-    for (int64_t z = cz - 1; z <= cz + 1; ++z)
-        for (int64_t y = cy - 1; y <= cy + 1; ++y)
-            for (int64_t x = cx - 1; x <= cx + 1; ++x) {
-                const auto it = curvedCells_.find(gridCellKey(x, y, z));
-                if (it == curvedCells_.end()) continue;
-                for (const auto& [g, luxel] : it->second) {
-                    if (onlyGrid >= 0 && int(g) != onlyGrid) continue;
-                    const LuxelGrid& grid = layout_->grids[g];
-                    if (glm::dot(grid.normal[luxel], dir) >= 0.0f) continue;
-                    const glm::vec3 d = grid.position[luxel] - point;
-                    const float distance2 = glm::dot(d, d);
-                    // Ties: the lower (grid, luxel), so the answer does not depend on the cells' order.
-                    if (distance2 < bestDistance2 ||
-                        (distance2 == bestDistance2 &&
-                         std::pair(int(g), int(luxel)) < std::pair(bestGrid, bestLuxel))) {
-                        bestDistance2 = distance2;
-                        bestGrid = int(g);
-                        bestLuxel = int(luxel);
-                    }
-                }
-            }
+    for (const uint32_t g : it->second) {
+        float distance2 = 0.0f;
+        const int luxel = nearestCurvedLuxel(g, point, dir, distance2);
+        // Ties: the lower grid (the list is ascending, the luxel is the grid's lowest at that distance).
+        if (luxel >= 0 && distance2 < bestDistance2) {
+            bestDistance2 = distance2;
+            bestGrid = int(g);
+            bestLuxel = luxel;
+        }
+    }
     if (bestGrid < 0) return -1;
     const LuxelGrid& grid = layout_->grids[size_t(bestGrid)];
     return patchAtLuxel(size_t(bestGrid), bestLuxel % grid.width, bestLuxel / grid.width);
 }
 
 int PatchSet::locateOnCurvedGrid(size_t g, const glm::vec3& point, const glm::vec3& dir) const {
+    float distance2 = 0.0f;
+    const int luxel = nearestCurvedLuxel(g, point, dir, distance2);
+    if (luxel < 0) return -1;
+    const LuxelGrid& grid = layout_->grids[g];
+    return patchAtLuxel(g, luxel % grid.width, luxel / grid.width);
+}
+
+int PatchSet::nearestCurvedLuxel(size_t g, const glm::vec3& point, const glm::vec3& dir,
+                                 float& distance2) const {
     const float cell = g < curvedGridCellSize_.size() ? curvedGridCellSize_[g] : 0.0f;
     if (!(cell > 0.0f)) return -1;
     const LuxelGrid& grid = layout_->grids[g];
@@ -947,16 +934,16 @@ int PatchSet::locateOnCurvedGrid(size_t g, const glm::vec3& point, const glm::ve
                 for (const uint32_t luxel : it->second) {
                     if (glm::dot(grid.normal[luxel], dir) >= 0.0f) continue;
                     const glm::vec3 d = grid.position[luxel] - point;
-                    const float distance2 = glm::dot(d, d);
+                    const float d2 = glm::dot(d, d);
                     // Ties: the lower luxel, so that the answer does not depend on the cells' order.
-                    if (distance2 < bestDistance2 || (distance2 == bestDistance2 && int(luxel) < bestLuxel)) {
-                        bestDistance2 = distance2;
+                    if (d2 < bestDistance2 || (d2 == bestDistance2 && int(luxel) < bestLuxel)) {
+                        bestDistance2 = d2;
                         bestLuxel = int(luxel);
                     }
                 }
             }
-    if (bestLuxel < 0) return -1;
-    return patchAtLuxel(g, bestLuxel % grid.width, bestLuxel / grid.width);
+    distance2 = bestDistance2;
+    return bestLuxel;
 }
 
 glm::vec3 PatchSet::meanOverPatch(size_t patch, const std::vector<glm::vec3>& luxelValues) const {

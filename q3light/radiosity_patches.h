@@ -149,6 +149,9 @@ class PatchSet {
     void buildTriangleRecords();
     int locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const;
     int locateOnCurvedGrid(size_t grid, const glm::vec3& point, const glm::vec3& dir) const;
+    // The nearest luxel of curved grid `grid` facing `dir` within a cell of its spacing (−1: none), and its
+    // squared distance.
+    int nearestCurvedLuxel(size_t grid, const glm::vec3& point, const glm::vec3& dir, float& distance2) const;
     static uint64_t curvedGridCellKey(size_t grid, int64_t x, int64_t y, int64_t z);
     int patchAtLuxel(size_t grid, int i, int j) const;
 
@@ -170,8 +173,11 @@ class PatchSet {
     std::vector<int32_t> gridOfSurface_;
 
     // Locator: planar grids by the hit triangle (through the cells, side cellSize_, their bounds overlap);
-    // luxels of patch grids by the cell (side curvedCellSize_) they lie in.
-    float cellSize_ = 64.0f, curvedCellSize_ = 32.0f;
+    // luxels of patch grids by grid and by a cell of that grid's luxel spacing (curvedGridCells_), and the
+    // patch grids by the coarse cells (side kCurvedGridCell) their luxels reach, for a hit that names no
+    // grid.
+    float cellSize_ = 64.0f;
+    static constexpr float kCurvedGridCell = 256.0f;
     bool curvedReceivers_ = false; // some patch grid occludes, so rays can land on it
     // What the coplanar search reads of a planar grid, packed (the hot path of brush-face hits).
     struct PlanarRecord {
@@ -191,11 +197,11 @@ class PatchSet {
     std::vector<uint32_t> triangleRecordStart_, triangleRecords_;
     // Only while building: records by the cells (side cellSize_) their bounds overlap.
     std::unordered_map<uint64_t, std::vector<uint32_t>> planarCells_; // indices into planarRecords_
-    std::unordered_map<uint64_t, std::vector<std::pair<uint32_t, uint32_t>>> curvedCells_; // (grid, luxel)
-    // The same per grid, in cells of that grid's own luxel spacing (a search within one grid: the global
-    // cells take the coarsest grid's spacing, and on maps with many patches hold thousands of luxels each).
-    std::vector<float> curvedGridCellSize_; // per grid; 0 for grids that are not curved
-    std::unordered_map<uint64_t, std::vector<uint32_t>> curvedGridCells_; // (grid, cell) → luxels
+    // One set of cells for all patch grids would take the coarsest grid's spacing (up to 1024 units) and, on
+    // maps with many patches, hold thousands of luxels each.
+    std::vector<float> curvedGridCellSize_; // per grid: its largest luxel spacing; 0 for grids not curved
+    std::unordered_map<uint64_t, std::vector<uint32_t>> curvedGridCells_;   // (grid, cell) → luxels
+    std::unordered_map<uint64_t, std::vector<uint32_t>> curvedGridsByCell_; // coarse cell → grids, ascending
 };
 
 } // namespace q3l
