@@ -823,8 +823,12 @@ int PatchSet::locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit
     return patch;
 }
 
-uint64_t PatchSet::curvedGridCellKey(size_t grid, int64_t x, int64_t y, int64_t z) {
-    return sampling::hashCombine(uint64_t(grid), gridCellKey(x, y, z));
+std::pair<uint32_t, uint64_t> PatchSet::curvedGridCellKey(size_t grid, int64_t x, int64_t y, int64_t z) {
+    return {uint32_t(grid), gridCellKey(x, y, z)};
+}
+
+size_t PatchSet::GridCellHash::operator()(const std::pair<uint32_t, uint64_t>& key) const {
+    return size_t(sampling::hashCombine(key.first, key.second));
 }
 
 int PatchSet::locateOnGrid(size_t g, const glm::vec3& point, const glm::vec3& dir) const {

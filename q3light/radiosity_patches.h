@@ -152,7 +152,7 @@ class PatchSet {
     // The nearest luxel of curved grid `grid` facing `dir` within a cell of its spacing (−1: none), and its
     // squared distance.
     int nearestCurvedLuxel(size_t grid, const glm::vec3& point, const glm::vec3& dir, float& distance2) const;
-    static uint64_t curvedGridCellKey(size_t grid, int64_t x, int64_t y, int64_t z);
+    static std::pair<uint32_t, uint64_t> curvedGridCellKey(size_t grid, int64_t x, int64_t y, int64_t z);
     int patchAtLuxel(size_t grid, int i, int j) const;
 
     const Scene* scene_;
@@ -200,7 +200,11 @@ class PatchSet {
     // One set of cells for all patch grids would take the coarsest grid's spacing (up to 1024 units) and, on
     // maps with many patches, hold thousands of luxels each.
     std::vector<float> curvedGridCellSize_; // per grid: its largest luxel spacing; 0 for grids not curved
-    std::unordered_map<uint64_t, std::vector<uint32_t>> curvedGridCells_;   // (grid, cell) → luxels
+    struct GridCellHash {
+        size_t operator()(const std::pair<uint32_t, uint64_t>& key) const;
+    };
+    std::unordered_map<std::pair<uint32_t, uint64_t>, std::vector<uint32_t>, GridCellHash>
+        curvedGridCells_;                                                   // (grid, cell) → luxels
     std::unordered_map<uint64_t, std::vector<uint32_t>> curvedGridsByCell_; // coarse cell → grids, ascending
 };
 

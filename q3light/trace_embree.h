@@ -13,11 +13,13 @@ namespace q3l {
 
 struct RayHit {
     bool hit = false;
-    float t = 0.0f;                  // distance along the unit direction, map units
-    int surface = -1;                // BSP surface (-1: a brush face)
-    bool sky = false;                // the hit is a sky surface
-    glm::vec3 normal{0};             // geometric normal of the hit triangle, unit, facing the ray origin
-    uint32_t primitive = UINT32_MAX; // the hit triangle's index in its mesh (scene.sky if sky, else opaque)
+    float t = 0.0f;      // distance along the unit direction, map units
+    int surface = -1;    // BSP surface (-1: a brush face)
+    bool sky = false;    // the hit is a sky surface or a face of a sky brush
+    glm::vec3 normal{0}; // geometric normal of the hit triangle, unit, facing the ray origin
+    // The hit triangle's index in its mesh: scene.sky for a drawn sky surface, else scene.opaque (a sky
+    // brush's face included).
+    uint32_t primitive = UINT32_MAX;
 };
 
 // One shadow ray of a packet: from `origin` along unit `dir` for `distance` map units.
