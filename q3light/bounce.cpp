@@ -94,7 +94,8 @@ std::string BounceStats::summary() const {
 
 BounceSettings bounceSettings(const LightOptions& options) {
     BounceSettings settings;
-    settings.maxBounces = std::max(options.bounce.value(), 0);
+    // q3map2's -sunonly drops its bounce lights too (they are not suns).
+    settings.maxBounces = options.sunOnly ? 0 : std::max(options.bounce.value(), 0);
     settings.bounceScale = effectiveBounceScale(options);
     // -fast halves the rays (options.cpp): docs/performance.md measures 23.8 % of the mean indirect light as
     // RMS error at 32 rays against 17.5 % at 64 on oacmpdm5 (0.47 against 0.35 lightmap units), for 56 %

@@ -185,7 +185,10 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
         return false;
     };
     LightCandidates c;
-    for (uint32_t i = 0; i < lights_.points.size(); ++i) {
+    // -sunonly: q3map2 lights surfaces and the grid with its suns alone.
+    const size_t points = lights_.sunOnly ? 0 : lights_.points.size();
+    const size_t areas = lights_.sunOnly ? 0 : lights_.areas.size();
+    for (uint32_t i = 0; i < points; ++i) {
         const PointLight& l = lights_.points[i];
         if (planeNormal && glm::dot(*planeNormal, l.origin) - planeDist <= 0.0f) {
             ++stats.culledByPlane;
@@ -193,7 +196,7 @@ LightCandidates DirectLighting::candidates(const glm::vec3& mins, const glm::vec
         }
         if (!outOfReach(l.origin, l.envelope, l.cluster)) c.points.push_back(i);
     }
-    for (uint32_t i = 0; i < lights_.areas.size(); ++i) {
+    for (uint32_t i = 0; i < areas; ++i) {
         const AreaLight& l = lights_.areas[i];
         // As q3map2 culls for a planar lightmap: an area light facing the same way as the surface does not
         // light it (even one at another height), nor one whose origin is over a unit behind its plane.

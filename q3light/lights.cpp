@@ -112,6 +112,8 @@ LightSettings lightSettings(const LightOptions& options) {
     LightSettings s;
     s.mapPath = options.mapPath;
     s.photonsPerLightUnit = photonsPerLightUnit(options);
+    s.sphericalScale = options.sphericalScale;
+    s.spotScale = options.spotScale;
     s.areaLightScale = areaLightScale(options);
     s.skyScale = options.skyScale;
     s.scale = options.scale;
@@ -124,6 +126,7 @@ LightSettings lightSettings(const LightOptions& options) {
     s.minVertexLight = options.minVertexLight.isSet() ? options.minVertexLight : options.minLight;
     s.minGridLight = options.minGridLight.isSet() ? options.minGridLight : options.minLight;
     s.oneSky = options.oneSky;
+    s.sunOnly = options.sunOnly;
     return s;
 }
 
@@ -146,6 +149,7 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
     LightSet set;
     set.pointCutoff = settings.pointCutoff;
     set.areaCutoff = settings.areaCutoff;
+    set.sunOnly = settings.sunOnly;
 
     // Worldspawn ambient and minimum light (the option table reads the keys), as q3map2's LightWorld takes
     // them: _color as written, not normalised (black: white); _minvertexlight and _mingridlight default to
@@ -227,6 +231,8 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
                 }
             }
         }
+        // q3map2's -spotscale and -sphericalscale (a target that is missing leaves a point light).
+        light.photons *= light.spot ? settings.spotScale : settings.sphericalScale;
         if (light.photons < 0.0f) {
             spdlog::warn("{}: light at ({}) has a negative value; skipped", settings.mapPath,
                          e.get("origin"));

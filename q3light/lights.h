@@ -125,12 +125,16 @@ struct LightSet {
     float pointCutoff = 1.0f;
     // An area light's: the falloff tolerance with -fast, else q3light's own 0.05 (q3map2 keeps all).
     float areaCutoff = 0.05f;
+    // -sunonly: surfaces and the light grid take the suns alone (DirectLighting::candidates).
+    bool sunOnly = false;
 };
 
 // What createLights takes from the options (scales resolved: products with q3map2's defaults).
 struct LightSettings {
     std::string mapPath;                 // for messages
     float photonsPerLightUnit = 7500.0f; // point lights: photons per unit of "light" (× -pointscale)
+    float sphericalScale = 1.0f;         // -sphericalscale: point lights without a target
+    float spotScale = 1.0f;              // -spotscale: spotlights
     float areaLightScale = 0.25f;        // × -areascale
     float skyScale = 1.0f;               // -skyscale
     float scale = 1.0f;                  // -scale: every light
@@ -140,7 +144,8 @@ struct LightSettings {
     glm::vec3 worldColor{1.0f};          // worldspawn _color, as written (q3map2 does not normalise it)
     float ambient = 0.0f;                // worldspawn _ambient, 0–255 units
     float minLight = 0.0f, minVertexLight = 0.0f, minGridLight = 0.0f;
-    bool oneSky = false; // -onesky: every sky lets every sun in
+    bool oneSky = false;  // -onesky: every sky lets every sun in
+    bool sunOnly = false; // -sunonly (LightSet::sunOnly)
 };
 LightSettings lightSettings(const LightOptions& options);
 

@@ -229,6 +229,21 @@ class LightOptions : public settings::Container {
                                "Multiplies point lights' photons (7500 per unit of 'light')",
                                "F"},
                               1.0f};
+    Setting<bool> sunOnly{
+        *this,
+        {{"sunonly"}, {}, group::Scales, "Only the sun and sky light: no point, area or bounced light"},
+        false};
+    Setting<float> sphericalScale{*this,
+                                  {{"sphericalscale", "spherical"},
+                                   {},
+                                   group::Scales,
+                                   "Multiplies point lights without a target (spotlights keep their photons)",
+                                   "F"},
+                                  1.0f};
+    Setting<float> spotScale{
+        *this,
+        {{"spotscale", "spot"}, {}, group::Scales, "Multiplies spotlights (point lights with a target)", "F"},
+        1.0f};
     Setting<float> areaScale{
         *this,
         {{"areascale", "area"}, {}, group::Scales, "Multiplies area lights' scale (q3map2's 0.25)", "F"},
@@ -514,9 +529,6 @@ class LightOptions : public settings::Container {
         *this, pending("rawlightmapsizelimit", "N", "Largest lightmap of a surface, luxels"), 0};
     Setting<int> samplesSearchBoxSize{
         *this, pending("samplessearchboxsize", "N", "Search box (1–4) of -samples"), 0};
-    Setting<float> sphericalScale{
-        *this, pending({"sphericalscale", "spherical"}, "F", "Scales spherical point lights"), 1.0f};
-    Setting<float> spotScale{*this, pending({"spotscale", "spot"}, "F", "Scales spotlights"), 1.0f};
     Setting<bool> srgb{*this, pending("sRGB", "", "Colours, textures and lightmaps in sRGB"), false};
     Setting<bool> srgbColor{*this, pending("sRGBcolor", "", "Shader and light colours in sRGB"), false};
     Setting<bool> srgbLight{*this, pending("sRGBlight", "", "Lightmaps written in sRGB"), false};
@@ -525,7 +537,6 @@ class LightOptions : public settings::Container {
     Setting<bool> noSrgbColor{*this, pending("nosRGBcolor", "", "Shader and light colours linear"), false};
     Setting<bool> noSrgbLight{*this, pending("nosRGBlight", "", "Lightmaps written linear"), false};
     Setting<bool> noSrgbTex{*this, pending("nosRGBtex", "", "Textures linear"), false};
-    Setting<bool> sunOnly{*this, pending("sunonly", "", "Only sun light"), false};
     Setting<float> thresh{*this, pending("thresh", "F", "Triangle subdivision threshold"), 0.0f};
     Setting<bool> triSoup{*this, pending("trisoup", "", "Brush faces as triangle soup"), false};
     Setting<bool> custInfoParms{*this, pending("custinfoparms", "", "Read scripts/custinfoparms.txt"), false};

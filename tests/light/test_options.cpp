@@ -1,7 +1,11 @@
 // The command line's light scales follow q3map2: -pointscale, -areascale, -skyscale, -bouncescale and
 // -scale multiply the defaults (7500 photons per unit of "light", 0.25, 1, 0.25), so a build menu written
 // for q3map2 lights the same. -bouncescale 1.81333 is the shared README's "r = ρ".
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <sstream>
 #include <string>
@@ -11,6 +15,7 @@
 
 #include "q3light/bounce.h"
 #include "q3light/options.h"
+#include "reliability/scene_builder.h"
 #include "support/test_support.h"
 
 namespace {
@@ -167,4 +172,54 @@ TEST(LightOptions, NoVertexTakesAnOptionalValue) {
     EXPECT_TRUE(valued.noVertex);
     EXPECT_EQ(valued.noVertexLight.value(), 0.5f);
     EXPECT_EQ(valued.input, "maps/x.map");
+}
+
+namespace {
+
+// Two closed rooms: a point light 128 over the floor of one, a spotlight (a light with a target straight
+// below) over the other; the floor under each, -fast, with the extra options.
+std::pair<float, float> floorsUnderPointAndSpot(const std::string& options) {
+    q3rel::SceneBuilder s;
+    s.room({-640, -128, 0}, {-384, 128, 256});
+    s.room({384, -128, 0}, {640, 128, 256});
+    s.light({-512, 0, 128}, 100);
+    bsp::Entity spot;
+    spot.set("classname", "light");
+    spot.set("origin", "512 0 128");
+    spot.set("light", "100");
+    spot.set("target", "below");
+    s.entity(spot);
+    bsp::Entity target;
+    target.set("classname", "info_null");
+    target.set("origin", "512 0 0");
+    target.set("targetname", "below");
+    s.entity(target);
+    const std::filesystem::path map = s.write(
+        q3test::tempDir("point_and_spot_" + std::to_string(std::hash<std::string>{}(options))), "pointspot");
+    const bsp::Bsp lit = q3rel::compile(map, "-fast -nogrid " + options);
+    const auto point = q3test::lightmapAt(lit, {-512, 0, 0}, {0, 0, 1});
+    const auto under = q3test::lightmapAt(lit, {512, 0, 0}, {0, 0, 1});
+    EXPECT_TRUE(point && under) << options;
+    return {point ? point->x : -1.0f, under ? under->x : -1.0f};
+}
+
+} // namespace
+
+// q3map2's -sphericalscale multiplies the point lights without a target, -spotscale the spotlights (and
+// -pointscale both); -sunonly keeps the sun and sky light alone.
+TEST(LightOptions, SpotScaleAndSphericalScaleEachTakeTheirLightsAndSunOnlyTheSun) {
+    const auto [point, spot] = floorsUnderPointAndSpot("");
+    std::printf("[measured] floor under the point light %.1f, under the spotlight %.1f\n", point, spot);
+    ASSERT_GT(point, 20.0f);
+    ASSERT_GT(spot, 20.0f);
+    ASSERT_LT(std::max(point, spot), 120.0f); // doubled, still under white
+    const auto [pointS, spotS] = floorsUnderPointAndSpot("-spotscale 2");
+    EXPECT_NEAR(pointS, point, 1.0f);
+    EXPECT_NEAR(spotS, 2.0f * spot, 1.5f);
+    const auto [pointP, spotP] = floorsUnderPointAndSpot("-sphericalscale 2");
+    EXPECT_NEAR(pointP, 2.0f * point, 1.5f);
+    EXPECT_NEAR(spotP, spot, 1.0f);
+    const auto [pointSun, spotSun] = floorsUnderPointAndSpot("-sunonly");
+    EXPECT_EQ(pointSun, 0.0f);
+    EXPECT_EQ(spotSun, 0.0f);
 }
