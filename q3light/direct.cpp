@@ -343,6 +343,7 @@ void DirectLighting::lightPointsWith(std::span<const SamplePoint> points, const 
                                      bool receiveShadows, std::span<glm::vec3> out, DirectStats& stats,
                                      std::span<const std::array<int32_t, 4>> skyParents,
                                      const LightVisit* visit) const {
+    receiveShadows = receiveShadows && !lights_.noShadows; // -notrace
     std::vector<int> clusters(points.size());
     for (size_t k = 0; k < points.size(); ++k) {
         clusters[k] = points[k].cluster != SamplePoint::kClusterUnknown
@@ -421,7 +422,8 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
     std::vector<int> stamp(lattice ? points.size() : 0, -1);
     std::vector<uint32_t> rounds[2]; // points without parents, points with
     for (size_t k = 0; k < points.size(); ++k) {
-        if (points[k].normal == glm::vec3(0.0f) || !seesSky(clusters[k])) {
+        // Without shadows a sun reaches every point, as in q3map2 (which tests no PVS for suns).
+        if (points[k].normal == glm::vec3(0.0f) || (receiveShadows && !seesSky(clusters[k]))) {
             if (lattice) stamp[k] = kNeverLit;
             continue;
         }
@@ -517,6 +519,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
     std::vector<int> clusters(points.size());
     for (size_t k = 0; k < points.size(); ++k)
         clusters[k] = scene_.clusterAt(points[k]);
+    const bool shadows = !lights_.noShadows; // -notrace
     for (uint32_t index : candidates.points) {
         const PointLight& light = lights_.points[index];
         for (size_t k = 0; k < points.size(); ++k) {
@@ -524,7 +527,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
             arrive(
                 k, toLight,
-                pointLightTerms(light, points[k], nullptr, clusters[k], false, true, stats,
+                pointLightTerms(light, points[k], nullptr, clusters[k], false, shadows, stats,
                                 [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                     if (std::max({weight.x, weight.y, weight.z}) <= pointFloor) return;
                                     batch.add(points[k], dir, distance, {k, weight, toLight, Source::Point});
@@ -543,6 +546,10 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
         const SunLight& sun = lights_.suns[index];
         sky.setSkyShader(sun.skyShader);
         for (size_t k = 0; k < points.size(); ++k) {
+            if (!shadows) {
+                arrive(k, sun.direction, sun.color * sun.intensity, Source::Sun);
+                continue;
+            }
             if (!seesSky(clusters[k])) continue;
             ++stats.shadowRays;
             glm::vec3 origin = points[k];
@@ -558,7 +565,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
             ++stats.lightTests;
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
             arrive(k, toLight,
-                   areaLightTerms(light, points[k], nullptr, clusters[k], false, false, true, stats,
+                   areaLightTerms(light, points[k], nullptr, clusters[k], false, false, shadows, stats,
                                   [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
                                       batch.add(points[k], dir, distance, {k, weight, dir, Source::Area});
                                   }),

@@ -127,6 +127,7 @@ LightSettings lightSettings(const LightOptions& options) {
     s.minGridLight = options.minGridLight.isSet() ? options.minGridLight : options.minLight;
     s.oneSky = options.oneSky;
     s.sunOnly = options.sunOnly;
+    s.noShadows = options.noTrace;
     return s;
 }
 
@@ -150,6 +151,7 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
     set.pointCutoff = settings.pointCutoff;
     set.areaCutoff = settings.areaCutoff;
     set.sunOnly = settings.sunOnly;
+    set.noShadows = settings.noShadows;
 
     // Worldspawn ambient and minimum light (the option table reads the keys), as q3map2's LightWorld takes
     // them: _color as written, not normalised (black: white); _minvertexlight and _mingridlight default to

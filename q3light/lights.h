@@ -127,6 +127,8 @@ struct LightSet {
     float areaCutoff = 0.05f;
     // -sunonly: surfaces and the light grid take the suns alone (DirectLighting::candidates).
     bool sunOnly = false;
+    // -notrace: no shadow rays for surfaces and the grid; every sun reaches every point.
+    bool noShadows = false;
 };
 
 // What createLights takes from the options (scales resolved: products with q3map2's defaults).
@@ -144,8 +146,9 @@ struct LightSettings {
     glm::vec3 worldColor{1.0f};          // worldspawn _color, as written (q3map2 does not normalise it)
     float ambient = 0.0f;                // worldspawn _ambient, 0–255 units
     float minLight = 0.0f, minVertexLight = 0.0f, minGridLight = 0.0f;
-    bool oneSky = false;  // -onesky: every sky lets every sun in
-    bool sunOnly = false; // -sunonly (LightSet::sunOnly)
+    bool oneSky = false;    // -onesky: every sky lets every sun in
+    bool sunOnly = false;   // -sunonly (LightSet::sunOnly)
+    bool noShadows = false; // -notrace (LightSet::noShadows)
 };
 LightSettings lightSettings(const LightOptions& options);
 

@@ -229,6 +229,10 @@ class LightOptions : public settings::Container {
                                "Multiplies point lights' photons (7500 per unit of 'light')",
                                "F"},
                               1.0f};
+    Setting<bool> noTrace{
+        *this,
+        {{"notrace"}, {}, group::Scales, "No shadows: every light and sun reaches every point it faces"},
+        false};
     Setting<bool> sunOnly{
         *this,
         {{"sunonly"}, {}, group::Scales, "Only the sun and sky light: no point, area or bounced light"},
@@ -514,7 +518,6 @@ class LightOptions : public settings::Container {
     Setting<bool> noStyles{*this, pending({"nostyle", "nostyles"}, "", "No light styles"), false};
     Setting<bool> styles{*this, pending({"style", "styles"}, "", "Light styles"), false};
     Setting<bool> noSurf{*this, pending("nosurf", "", "Trace against BSP nodes only"), false};
-    Setting<bool> noTrace{*this, pending("notrace", "", "No shadows"), false};
     Setting<bool> oneSky{
         *this,
         {{"onesky"},

@@ -2,6 +2,7 @@
 // -scale multiply the defaults (7500 photons per unit of "light", 0.25, 1, 0.25), so a build menu written
 // for q3map2 lights the same. -bouncescale 1.81333 is the shared README's "r = ρ".
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -222,4 +223,23 @@ TEST(LightOptions, SpotScaleAndSphericalScaleEachTakeTheirLightsAndSunOnlyTheSun
     const auto [pointSun, spotSun] = floorsUnderPointAndSpot("-sunonly");
     EXPECT_EQ(pointSun, 0.0f);
     EXPECT_EQ(spotSun, 0.0f);
+}
+
+// -notrace: no shadows, as q3map2's (its traces test no occlusion): a point light behind a wall lights the
+// floor beyond it as if the wall were not there, E = photons · cosθ / d² (lights.h).
+TEST(LightOptions, NoTraceCastsNoShadows) {
+    q3rel::SceneBuilder s;
+    s.room({-256, -128, 0}, {256, 128, 256});
+    s.solidBox({-8, -128, 0}, {8, 128, 256}); // a wall across the room
+    s.light({-72, 0, 128}, 100);
+    const std::filesystem::path map = s.write(q3test::tempDir("notrace"), "notrace");
+    const glm::vec3 beyond(72, 0, 0), up(0, 0, 1);
+    const auto shadowed = q3test::lightmapAt(q3rel::compile(map, "-fast -nogrid"), beyond, up);
+    const auto open = q3test::lightmapAt(q3rel::compile(map, "-fast -nogrid -notrace"), beyond, up);
+    ASSERT_TRUE(shadowed && open);
+    const double d = std::hypot(144.0, 128.0), expected = 100 * 7500.0 * (128.0 / d) / (d * d);
+    std::printf("[measured] floor beyond the wall: %.1f, with -notrace %.1f (expected %.1f)\n", shadowed->x,
+                open->x, expected);
+    EXPECT_EQ(shadowed->x, 0.0f);
+    EXPECT_NEAR(open->x, expected, 1.0);
 }
