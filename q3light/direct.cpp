@@ -109,6 +109,8 @@ float DirectLighting::pointLightValue(const PointLight& light, const glm::vec3& 
         if (offAxis > coneRadius - 32.0f) spotFactor = (coneRadius - offAxis) / 32.0f;
     }
     const float angle = light.noAngle ? 1.0f : cosTheta;
+    if (light.extraDistance > 0.0f)
+        distance = std::sqrt(distance * distance + light.extraDistance * light.extraDistance);
     float value;
     if (light.linear) {
         value = light.photons / 8000.0f * angle - light.fade * distance;

@@ -113,6 +113,7 @@ LightSettings lightSettings(const LightOptions& options) {
     s.mapPath = options.mapPath;
     s.photonsPerLightUnit = photonsPerLightUnit(options);
     s.sphericalScale = options.sphericalScale;
+    s.extraDistance = std::max(options.extraDist.value(), 0.0f);
     s.spotScale = options.spotScale;
     s.areaLightScale = areaLightScale(options);
     s.skyScale = options.skyScale;
@@ -216,6 +217,8 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
         light.noAngle = spawnflags & 2;
         light.grid = !(spawnflags & 16);
         light.fade = std::max(e.getFloat("fade").value_or(1.0f), 0.001f);
+        light.extraDistance = e.getFloat("_extradist").value_or(settings.extraDistance);
+        if (!std::isfinite(light.extraDistance) || light.extraDistance < 0.0f) light.extraDistance = 0.0f;
         if (!target.empty()) {
             if (auto t = findTarget(target)) {
                 const glm::vec3 axis = *t - origin;

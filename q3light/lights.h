@@ -32,6 +32,9 @@ struct PointLight {
     bool noAngle = false;   // spawnflags 2: no cosθ term
     bool grid = true;       // spawnflags 16 (nogrid) clears it: the light grid does not take the light
     float fade = 1.0f;      // linear falloff per map unit
+    // _extradist / -extradist: the distance the falloff takes is √(d² + e²), map units (q3map2's soft
+    // hot spots).
+    float extraDistance = 0.0f;
     bool spot = false;
     glm::vec3 spotDirection{0.0f, 0.0f, -1.0f}; // unit, from the light toward its target
     float spotRadiusByDistance = 0.0f;          // cone radius per unit of distance along the axis
@@ -136,6 +139,7 @@ struct LightSettings {
     std::string mapPath;                 // for messages
     float photonsPerLightUnit = 7500.0f; // point lights: photons per unit of "light" (× -pointscale)
     float sphericalScale = 1.0f;         // -sphericalscale: point lights without a target
+    float extraDistance = 0.0f;          // -extradist: point lights' default _extradist, map units
     float spotScale = 1.0f;              // -spotscale: spotlights
     float areaLightScale = 0.25f;        // × -areascale
     float skyScale = 1.0f;               // -skyscale

@@ -229,6 +229,13 @@ class LightOptions : public settings::Container {
                                "Multiplies point lights' photons (7500 per unit of 'light')",
                                "F"},
                               1.0f};
+    Setting<float> extraDist{*this,
+                             {{"extradist"},
+                              {},
+                              group::Scales,
+                              "Point lights fall off over √(d² + F²) (a light's _extradist wins), map units",
+                              "F"},
+                             0.0f};
     Setting<bool> noTrace{
         *this,
         {{"notrace"}, {}, group::Scales, "No shadows: every light and sun reaches every point it faces"},
@@ -511,7 +518,6 @@ class LightOptions : public settings::Container {
     Setting<bool> dark{*this, pending("dark", "", "Darken lightmap seams"), false};
     Setting<std::string> extLmHackSize{
         *this, pending("extlmhacksize", "N", "External lightmaps referenced by generated shaders"), ""};
-    Setting<float> extraDist{*this, pending("extradist", "F", "Extra distance for lights, map units"), 0.0f};
     Setting<std::string> lightAngleHl{*this, pending("lightanglehl", "0|1", "Half-Lambert angle attenuation"),
                                       ""};
     Setting<bool> lowQuality{*this, pending("lowquality", "", "Low quality floodlight"), false};

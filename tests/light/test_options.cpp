@@ -243,3 +243,17 @@ TEST(LightOptions, NoTraceCastsNoShadows) {
     EXPECT_EQ(shadowed->x, 0.0f);
     EXPECT_NEAR(open->x, expected, 1.0);
 }
+
+// -extradist E: point lights fall off over √(d² + E²), as q3map2's (soft hot spots): stress_huge's light
+// 128 over the floor's centre gives photons / (128² + 128²) there, half of what it gives without.
+TEST(LightOptions, ExtraDistSoftensThePointLightFalloff) {
+    const glm::vec3 floorCentre = glm::vec3(60000.0f) + glm::vec3(0, 0, -128.0f);
+    const auto base =
+        q3test::lightmapAt(q3test::compileTestMap("stress_huge", "-fast"), floorCentre, {0, 0, 1});
+    const auto soft = q3test::lightmapAt(q3test::compileTestMap("stress_huge", "-fast -extradist 128"),
+                                         floorCentre, {0, 0, 1});
+    ASSERT_TRUE(base && soft);
+    std::printf("[measured] stress_huge floor centre %.1f, with -extradist 128 %.1f\n", base->x, soft->x);
+    EXPECT_GT(base->x, 60.0f);
+    EXPECT_NEAR(soft->x, base->x / 2.0f, 1.0f);
+}
