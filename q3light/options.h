@@ -213,6 +213,12 @@ class LightOptions : public settings::Container {
                               group::Lightmaps,
                               "No lightmap stored as one texel or sharing an identical one's texels"},
                              false};
+    Setting<bool> border{*this,
+                         {{"border"},
+                          {},
+                          group::Lightmaps,
+                          "Each lightmap's outermost mapped luxels red (debugging, q3map2's)"},
+                         false};
     Setting<bool> noLightmaps{*this, {{"nolm"}, {}, group::Lightmaps, "Do not compute lightmaps"}, false};
     Setting<bool> noVertex{*this, {{"novertex"}, {}, group::Lightmaps, "Do not compute vertex light"}, false};
     Setting<bool> noGrid{*this, {{"nogrid"}, {}, group::Lightmaps, "Do not compute the light grid"}, false};
@@ -507,7 +513,6 @@ class LightOptions : public settings::Container {
     Setting<float> subdivisions{*this, pending("subdivisions", "F", "Multiplier of patch subdivisions"),
                                 1.0f};
     // Light-stage options of q3map2 that change the lighting: not implemented yet.
-    Setting<bool> border{*this, pending("border", "", "Red border on lightmaps (debugging)"), false};
     Setting<float> bounceColorRatio{
         *this, pending("bouncecolorratio", "F", "0–1: how much bounced light takes the texture's colour"),
         1.0f};

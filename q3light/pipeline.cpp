@@ -244,8 +244,28 @@ FinishSettings finishSettings(const LightOptions& options) {
     s.gridLight.ambientDirectionality = options.gridAmbientDirectionality;
     s.gridLight.fast = options.fast || options.faster || options.fastGrid;
     s.bounceGrid = options.bounceGrid;
+    s.border = options.border;
     return s;
 }
+
+namespace {
+
+// q3map2's -border: each lightmap's outermost row and column of mapped luxels become pure red (255 0 0),
+// so that the designer sees where every surface's lightmap ends.
+void markLightmapBorders(const LightmapLayout& layout, LuxelLight& luxels) {
+    for (size_t g = 0; g < layout.grids.size() && g < luxels.perGrid.size(); ++g) {
+        const LuxelGrid& grid = layout.grids[g];
+        std::vector<glm::vec3>& light = luxels.perGrid[g];
+        for (int j = 0; j < grid.height; ++j)
+            for (int i = 0; i < grid.width; ++i) {
+                const size_t k = grid.index(i, j);
+                const bool edge = i == 0 || j == 0 || i == grid.width - 1 || j == grid.height - 1;
+                if (edge && k < light.size() && grid.mapped[k]) light[k] = glm::vec3(255.0f, 0.0f, 0.0f);
+            }
+    }
+}
+
+} // namespace
 
 void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& scene, const RayTracer& tracer,
                     const BounceSolution* bounce, const FinishSettings& settings,
@@ -259,6 +279,8 @@ void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& sc
         if (bounce) addVertexBounce(scene, *bounce, result.vertexLight);
         if (settings.floodlight) addVertexFloodlight(scene, tracer, *settings.floodlight, result.vertexLight);
     });
+
+    if (settings.border) markLightmapBorders(result.layout, result.luxels);
 
     if (settings.approx > 0) {
         const std::vector<uint8_t> approximable =

@@ -106,6 +106,7 @@ struct FinishSettings {
     glm::vec3 gridSize{64.0f, 64.0f, 128.0f};
     GridSettings gridLight;  // how cells are split and scaled, -fast's cut-off
     bool bounceGrid = false; // -bouncegrid
+    bool border = false;     // -border: every lightmap's outermost mapped luxels red (debugging)
 };
 FinishSettings finishSettings(const LightOptions& options);
 struct FinishStats {

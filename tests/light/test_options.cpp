@@ -257,3 +257,34 @@ TEST(LightOptions, ExtraDistSoftensThePointLightFalloff) {
     EXPECT_GT(base->x, 60.0f);
     EXPECT_NEAR(soft->x, base->x / 2.0f, 1.0f);
 }
+
+// -border: q3map2's debugging border, each lightmap's outermost mapped luxels pure red; the rest as lit.
+TEST(LightOptions, BorderPaintsEachLightmapsOutermostLuxelsRed) {
+    const bsp::Bsp plain = q3test::compileTestMap("furnace", "-fast -nogrid -backsplash 0 0");
+    const bsp::Bsp bordered = q3test::compileTestMap("furnace", "-fast -nogrid -backsplash 0 0 -border");
+    auto redTexels = [](const bsp::Bsp& m) {
+        int n = 0;
+        for (size_t t = 0; t + 2 < m.lightmaps.size(); t += 3)
+            n += m.lightmaps[t] == 255 && m.lightmaps[t + 1] == 0 && m.lightmaps[t + 2] == 0;
+        return n;
+    };
+    EXPECT_EQ(redTexels(plain), 0);
+    EXPECT_GT(redTexels(bordered), 100);
+    // Inside a face, away from its lightmap's edge, nothing changes.
+    const auto a = q3test::lightmapAt(plain, {0, 0, 0}, {0, 0, 1});
+    const auto b = q3test::lightmapAt(bordered, {0, 0, 0}, {0, 0, 1});
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(*a, *b);
+    // Every surface's lightmap rectangle has red texels on its edge.
+    for (const bsp::Surface& s : bordered.surfaces) {
+        if (s.lightmapNum < 0 || s.lightmapWidth < 3 || s.lightmapHeight < 3) continue;
+        int red = 0;
+        for (int x = s.lightmapX; x < s.lightmapX + s.lightmapWidth; ++x)
+            for (const int y : {s.lightmapY, s.lightmapY + s.lightmapHeight - 1}) {
+                const uint8_t* t = bordered.lightmaps.data() + size_t(s.lightmapNum) * bsp::kLightmapBytes +
+                                   (size_t(y) * bsp::kLightmapSize + size_t(x)) * 3;
+                red += t[0] == 255 && t[1] == 0 && t[2] == 0;
+            }
+        EXPECT_GT(red, 0);
+    }
+}
