@@ -814,7 +814,7 @@ int PatchSet::locate(const glm::vec3& origin, const glm::vec3& dir, const RayHit
         g >= 0 &&
         scene_->bsp->surfaces[size_t(layout_->grids[size_t(g)].surface)].surfaceType == bsp::SurfacePatch;
     if (patch < 0 && !curvedHit) patch = locateCoplanar(point, dir, hit.normal, hit.primitive);
-    if (patch < 0 && !curvedHit && curvedReceivers_) patch = locateCurved(point, dir, -1);
+    if (patch < 0 && !curvedHit && curvedReceivers_) patch = locateCurved(point, dir);
     // A landing on a buried part came from inside the brush: it lands nowhere (the visible area is all the
     // patch counts).
     if (patch >= 0 && patches_[size_t(patch)].partlyBuried &&
@@ -833,7 +833,7 @@ size_t PatchSet::GridCellHash::operator()(const std::pair<uint32_t, uint64_t>& k
 
 int PatchSet::locateOnGrid(size_t g, const glm::vec3& point, const glm::vec3& dir) const {
     const LuxelGrid& grid = layout_->grids[g];
-    if (grid.projectionAxis < 0) return locateCurved(point, dir, int(g));
+    if (grid.projectionAxis < 0) return locateOnCurvedGrid(g, point, dir);
     const auto [sAxis, tAxis] = projectedAxes(grid.projectionAxis);
     const float i = (point[sAxis] - grid.worldOrigin[sAxis]) / grid.sampleSize;
     const float j = (point[tAxis] - grid.worldOrigin[tAxis]) / grid.sampleSize;
@@ -890,8 +890,7 @@ int PatchSet::locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const
     return best;
 }
 
-int PatchSet::locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const {
-    if (onlyGrid >= 0) return locateOnCurvedGrid(size_t(onlyGrid), point, dir);
+int PatchSet::locateCurved(const glm::vec3& point, const glm::vec3& dir) const {
     // The grids whose luxels reach the point's coarse cell, ascending: the nearest luxel of all of them.
     const auto it = curvedGridsByCell_.find(gridCellKey(gridCell(point.x, kCurvedGridCell),
                                                         gridCell(point.y, kCurvedGridCell),

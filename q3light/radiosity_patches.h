@@ -147,7 +147,8 @@ class PatchSet {
     int locateCoplanar(const glm::vec3& point, const glm::vec3& dir, const glm::vec3& faceNormal,
                        uint32_t triangle) const;
     void buildTriangleRecords();
-    int locateCurved(const glm::vec3& point, const glm::vec3& dir, int onlyGrid) const;
+    // The nearest facing luxel of any patch grid near `point` (a hit that names no grid).
+    int locateCurved(const glm::vec3& point, const glm::vec3& dir) const;
     int locateOnCurvedGrid(size_t grid, const glm::vec3& point, const glm::vec3& dir) const;
     // The nearest luxel of curved grid `grid` facing `dir` within a cell of its spacing (−1: none), and its
     // squared distance.
