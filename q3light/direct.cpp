@@ -108,7 +108,8 @@ float DirectLighting::pointLightValue(const PointLight& light, const glm::vec3& 
         // A soft edge over the outer 32 units of the cone.
         if (offAxis > coneRadius - 32.0f) spotFactor = (coneRadius - offAxis) / 32.0f;
     }
-    const float angle = light.noAngle ? 1.0f : cosTheta;
+    float angle = light.noAngle ? 1.0f : angleTerm(cosTheta, light.halfLambert);
+    if (light.angleScale != 0.0f) angle = std::min(angle / light.angleScale, 1.0f);
     if (light.extraDistance > 0.0f)
         distance = std::sqrt(distance * distance + light.extraDistance * light.extraDistance);
     float value;
@@ -459,7 +460,8 @@ void DirectLighting::lightSuns(std::span<const SamplePoint> points, std::span<co
                     }
                     continue;
                 }
-                const glm::vec3 value = sun.color * (sun.intensity * cosTheta);
+                const glm::vec3 value =
+                    sun.color * (sun.intensity * angleTerm(cosTheta, lights_.halfLambert));
                 if (!receiveShadows) {
                     out[k] += value;
                     continue;
@@ -713,7 +715,7 @@ glm::vec3 planarSampleLift(const Scene& scene, const LuxelGrid& g) {
 
 std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid& g,
                                             const std::vector<int>& clusters, const glm::vec3& onSurface,
-                                            const glm::vec3& normal, float luxelScale) {
+                                            const glm::vec3& normal, float luxelScale, bool nudges) {
     glm::vec3 p = onSurface;
     glm::vec3 s(0.0f), t(0.0f);
     if (g.projectionAxis >= 0) {
@@ -730,6 +732,7 @@ std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid&
         t = -t;
     }
     if (auto sample = openSamplePoint(scene, clusters, p, normal, kLuxelEpsilon)) return sample;
+    if (!nudges) return std::nullopt;
     for (const auto& nudge : kLuxelNudges)
         if (auto sample =
                 openSamplePoint(scene, clusters, p + s * nudge[0] + t * nudge[1], normal, kLuxelEpsilon))
@@ -738,18 +741,18 @@ std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid&
 }
 
 std::optional<SamplePoint> luxelSample(const Scene& scene, const RayTracer& tracer, const LuxelGrid& g,
-                                       const std::vector<int>& clusters, int i, int j) {
+                                       const std::vector<int>& clusters, int i, int j, bool nudges) {
     const size_t k = g.index(i, j);
     if (g.onLattice()) {
         const glm::vec3 centre = g.latticeCentre(i, j);
         const bool ring = g.ring(i, j);
         const bool atCentre = glm::distance(centre, g.samplePosition[k]) <= 1e-3f;
-        auto sample = placeLuxelSample(scene, g, clusters, centre, g.normal[k], 1.0f);
+        auto sample = placeLuxelSample(scene, g, clusters, centre, g.normal[k], 1.0f, nudges);
         if (ring || atCentre) return sample;
         if (sample && tracer.clearBetween(g.samplePosition[k] + planarSampleLift(scene, g), sample->position))
             return sample;
     }
-    return placeLuxelSample(scene, g, clusters, g.samplePosition[k], g.normal[k], 1.0f);
+    return placeLuxelSample(scene, g, clusters, g.samplePosition[k], g.normal[k], 1.0f, nudges);
 }
 
 std::optional<SamplePoint> openSamplePoint(const Scene& scene, const std::vector<int>& clusters,
@@ -834,17 +837,17 @@ glm::vec3 subLuxelPosition(const LuxelGrid& g, int i, int j, float du, float dv)
 // The sample points of luxel (i, j), appended to `out`: its samplePosition, or n×n ordered subsamples, each
 // placed by placeLuxelSample; one that finds no open space gets a zero normal (no sample).
 void appendLuxelSamples(const Scene& scene, const RayTracer& tracer, const LuxelGrid& g,
-                        const std::vector<int>& clusters, int i, int j, int n,
+                        const std::vector<int>& clusters, int i, int j, int n, bool nudges,
                         std::vector<SamplePoint>& out) {
     const glm::vec3 normal = g.normal[g.index(i, j)];
     auto add = [&](const glm::vec3& onSurface) {
         const auto p =
-            placeLuxelSample(scene, g, clusters, onSurface, normal, n <= 1 ? 1.0f : 1.0f / float(n));
+            placeLuxelSample(scene, g, clusters, onSurface, normal, n <= 1 ? 1.0f : 1.0f / float(n), nudges);
         out.push_back(p ? *p : SamplePoint{onSurface, glm::vec3(0.0f), -1});
     };
     const bool ring = g.ring(i, j);
     if (n <= 1) {
-        const auto sample = luxelSample(scene, tracer, g, clusters, i, j);
+        const auto sample = luxelSample(scene, tracer, g, clusters, i, j, nudges);
         out.push_back(sample ? *sample : SamplePoint{g.samplePosition[g.index(i, j)], glm::vec3(0.0f), -1});
         return;
     }
@@ -924,8 +927,9 @@ namespace {
 // is marked occluded where none is. The sun rays go over skyLattice. `adaptiveLevels` > 0 (-samples N:
 // N − 1): each light's values are refined at its edges before they are summed (AdaptiveSampler).
 void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std::vector<size_t>& luxels,
-                   int n, const LightCandidates& candidates, bool receiveShadows, int adaptiveLevels,
-                   std::vector<glm::vec3>& light, std::vector<uint8_t>& occluded, LightmapDirectStats& st) {
+                   int n, bool nudges, const LightCandidates& candidates, bool receiveShadows,
+                   int adaptiveLevels, std::vector<glm::vec3>& light, std::vector<uint8_t>& occluded,
+                   LightmapDirectStats& st) {
     DirectStats& stats = st.direct;
     const size_t perLuxel = n <= 1 ? 1 : size_t(n) * size_t(n);
     std::vector<SamplePoint> samples;
@@ -933,7 +937,7 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
     const std::vector<int>& clusters = lighting.surfaceClusters(g.surface);
     for (size_t index : luxels)
         appendLuxelSamples(lighting.scene(), lighting.tracer(), g, clusters, int(index % size_t(g.width)),
-                           int(index / size_t(g.width)), n, samples);
+                           int(index / size_t(g.width)), n, nudges, samples);
     std::vector<glm::vec3> values(samples.size());
     std::vector<std::array<int32_t, 4>> parents;
     if (!candidates.suns.empty()) parents = skyLattice(g, luxels, perLuxel, samples);
@@ -962,9 +966,10 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
 }
 
 // q3map2's fill of occluded luxels: each takes the mean of the `usable` luxels (lit, LuxelGrid::lit, and
-// not occluded) among its eight neighbours, or stays black.
+// not occluded) among its eight neighbours, or stays black. `dark` (-dark) counts two black ones more
+// where there is any.
 void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded,
-                  const std::vector<uint8_t>& usable, std::vector<glm::vec3>& light) {
+                  const std::vector<uint8_t>& usable, bool dark, std::vector<glm::vec3>& light) {
     const std::vector<glm::vec3> lit = light;
     for (int j = 0; j < g.height; ++j)
         for (int i = 0; i < g.width; ++i) {
@@ -978,6 +983,7 @@ void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded,
                     sum += lit[g.index(x, y)];
                     ++count;
                 }
+            if (dark && count > 0) count += 2;
             light[g.index(i, j)] = count > 0 ? sum / float(count) : glm::vec3(0.0f);
         }
 }
@@ -1010,7 +1016,7 @@ void gaussianFilter(const LuxelGrid& g, const std::vector<uint8_t>& usable, std:
 } // namespace
 
 LuxelSettings luxelSettings(const LightOptions& options) {
-    return {options.super, options.samples, options.filter};
+    return {options.super, options.samples, options.filter, options.dark};
 }
 
 namespace {
@@ -1033,12 +1039,12 @@ std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid
                 usable[g.index(i, j)] = 1;
             }
     st.luxels += lit.size();
-    lightLuxelSet(lighting, g, lit, super, candidates, material.receiveShadows,
+    lightLuxelSet(lighting, g, lit, super, !settings.dark, candidates, material.receiveShadows,
                   std::max(settings.samples, 1) - 1, light, occluded, st);
     for (size_t k = 0; k < usable.size(); ++k)
         usable[k] = usable[k] && !occluded[k];
     if (settings.filter) gaussianFilter(g, usable, light);
-    fillOccluded(g, occluded, usable, light);
+    fillOccluded(g, occluded, usable, settings.dark, light);
     return light;
 }
 

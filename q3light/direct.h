@@ -210,6 +210,9 @@ struct LuxelSettings {
     int super = 1;       // -super N: N×N ordered supersamples per luxel
     int samples = 1;     // -samples N: N − 1 levels of subsamples at each light's edges (AdaptiveSampler)
     bool filter = false; // -filter: 3×3 Gaussian blur of each lightmap
+    // -dark: a luxel whose sample is in solid is not moved out (it is occluded), and an occluded luxel's
+    // fill counts two black neighbours more: q3map2's dark seams.
+    bool dark = false;
 };
 LuxelSettings luxelSettings(const LightOptions& options);
 
@@ -240,10 +243,10 @@ glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const g
 // or in a cluster that none of `clusters`, the surface's, sees), the first of q3map2's eight moves of half
 // a luxel (× luxelScale for supersamples; half a unit on patches) in the plane that lands in open space;
 // nullopt when none does: q3map2's occluded luxel, which takes its lit neighbours' mean afterwards. The
-// sample comes with its PVS cluster.
+// sample comes with its PVS cluster. Without `nudges` (-dark) a sample in solid is occluded at once.
 std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid& g,
                                             const std::vector<int>& clusters, const glm::vec3& onSurface,
-                                            const glm::vec3& normal, float luxelScale);
+                                            const glm::vec3& normal, float luxelScale, bool nudges = true);
 // The one sample of luxel (i, j) (no supersampling), where its light and dirt are gathered: placeLuxelSample
 // from its lattice centre, as q3map2 places it, for a ring luxel, and for a boundary luxel whose lattice
 // centre or one of its nudges is open and in sight of its samplePosition (lifted as placeLuxelSample lifts
@@ -252,7 +255,7 @@ std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid&
 // nudges are in solid (its luxel is occluded, its texels those of other surfaces); the point on the surface
 // gives such a luxel the light there.
 std::optional<SamplePoint> luxelSample(const Scene& scene, const RayTracer& tracer, const LuxelGrid& g,
-                                       const std::vector<int>& clusters, int i, int j);
+                                       const std::vector<int>& clusters, int i, int j, bool nudges = true);
 // `point` as a sample: with its PVS cluster where it is in open space (not in a world brush nor within
 // `epsilon` in front of all its sides, in a cluster, and in one that sees one of `clusters`, the surface's:
 // empty for any), else nullopt.

@@ -108,6 +108,13 @@ std::vector<SunLight> skyDomeSuns(float value, int iterations, const glm::vec3& 
 // q3map2's falloff tolerance: the smallest contribution its "fast" lights keep, 0–255 units.
 constexpr float kQ3map2FalloffTolerance = 1.0f;
 
+float angleTerm(float cosTheta, bool halfLambert) {
+    if (!halfLambert) return cosTheta;
+    if (cosTheta <= 0.001f) return 0.0f;
+    const float h = std::min(cosTheta, 1.0f) * 0.5f + 0.5f;
+    return h * h;
+}
+
 LightSettings lightSettings(const LightOptions& options) {
     LightSettings s;
     s.mapPath = options.mapPath;
@@ -129,6 +136,8 @@ LightSettings lightSettings(const LightOptions& options) {
     s.oneSky = options.oneSky;
     s.sunOnly = options.sunOnly;
     s.noShadows = options.noTrace;
+    s.wolfFalloff = options.wolfFalloff && !options.q3Falloff;
+    s.halfLambert = options.lightAngleHl != 0;
     return s;
 }
 
@@ -153,6 +162,7 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
     set.areaCutoff = settings.areaCutoff;
     set.sunOnly = settings.sunOnly;
     set.noShadows = settings.noShadows;
+    set.halfLambert = settings.halfLambert;
 
     // Worldspawn ambient and minimum light (the option table reads the keys), as q3map2's LightWorld takes
     // them: _color as written, not normalised (black: white); _minvertexlight and _mingridlight default to
@@ -213,8 +223,19 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
         light.origin = origin;
         light.color = color;
         light.photons = intensity * settings.photonsPerLightUnit * settings.scale;
-        light.linear = spawnflags & 1;
-        light.noAngle = spawnflags & 2;
+        // q3map2's flags: Quake 3's lights take the angle term unless linear (spawnflags 1) or spawnflags 2;
+        // -wolf's are linear without it unless spawnflags 1 (1/d², angle) or 2 (angle).
+        if (settings.wolfFalloff) {
+            light.linear = !(spawnflags & 1);
+            light.noAngle = !(spawnflags & 3);
+        } else {
+            light.linear = spawnflags & 1;
+            light.noAngle = spawnflags & 3;
+        }
+        light.angleScale = e.getFloat("_anglescale").value_or(0.0f);
+        if (!std::isfinite(light.angleScale)) light.angleScale = 0.0f;
+        if (light.angleScale != 0.0f) light.noAngle = false;
+        light.halfLambert = settings.halfLambert;
         light.grid = !(spawnflags & 16);
         light.fade = std::max(e.getFloat("fade").value_or(1.0f), 0.001f);
         light.extraDistance = e.getFloat("_extradist").value_or(settings.extraDistance);

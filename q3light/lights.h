@@ -1,8 +1,10 @@
 // The lights of a map, built from the light entities, the sky shaders and the emitting surfaces.
 //
 // Units: every contribution is in q3map2's lightmap units (0–255 before gamma/compensate), linear.
-//   point light     E = photons · cosθ / max(d, 16)²         photons = light · pointScale · scale
-//   linear light    E = max(0, photons / 8000 · cosθ − fade · d)
+//   point light     E = photons · a / max(d, 16)²            photons = light · pointScale · scale
+//   linear light    E = max(0, photons / 8000 · a − fade · d)
+//     a, the angle term: cosθ, or 1 for a light without one (q3map2: a linear light, spawnflags 2; -wolf
+//     inverts), min(1, cosθ / _anglescale) with _anglescale, ((cosθ + 1) / 2)² with -lightanglehl 1
 //   sun             E = intensity · cosθ                     where the ray toward the sun reaches sky
 //   area light      E = 3 · areaScale · V · F(p → piece)      q3map2's pieces of an emitter, one shadow ray
 //   each
@@ -25,13 +27,15 @@
 namespace q3l {
 
 struct PointLight {
-    glm::vec3 origin{0.0f}; // map units
-    glm::vec3 color{1.0f};  // largest channel 1
-    float photons = 0.0f;   // light · pointScale · scale
-    bool linear = false;    // spawnflags 1
-    bool noAngle = false;   // spawnflags 2: no cosθ term
-    bool grid = true;       // spawnflags 16 (nogrid) clears it: the light grid does not take the light
-    float fade = 1.0f;      // linear falloff per map unit
+    glm::vec3 origin{0.0f};   // map units
+    glm::vec3 color{1.0f};    // largest channel 1
+    float photons = 0.0f;     // light · pointScale · scale
+    bool linear = false;      // spawnflags 1 (-wolf: unless spawnflags 1)
+    bool noAngle = false;     // no cosθ term: a linear light, spawnflags 2 (-wolf: neither flag 1 nor 2)
+    float angleScale = 0.0f;  // _anglescale: the angle term is min(1, cosθ / angleScale) (0: cosθ)
+    bool halfLambert = false; // -lightanglehl 1: the angle term is ((cosθ + 1) / 2)²
+    bool grid = true;         // spawnflags 16 (nogrid) clears it: the light grid does not take the light
+    float fade = 1.0f;        // linear falloff per map unit
     // _extradist / -extradist: the distance the falloff takes is √(d² + e²), map units (q3map2's soft
     // hot spots).
     float extraDistance = 0.0f;
@@ -132,7 +136,14 @@ struct LightSet {
     bool sunOnly = false;
     // -notrace: no shadow rays for surfaces and the grid; every sun reaches every point.
     bool noShadows = false;
+    // -lightanglehl 1: suns' angle term ((cosθ + 1) / 2)², cosθ ≤ 0.001 giving none (point lights carry
+    // their own flag).
+    bool halfLambert = false;
 };
+
+// q3map2's angle term of a point light or sun at a surface, for cosθ > 0: cosθ, or with half-Lambert
+// ((cosθ + 1) / 2)² (0 where cosθ ≤ 0.001, a coplanar light).
+float angleTerm(float cosTheta, bool halfLambert);
 
 // What createLights takes from the options (scales resolved: products with q3map2's defaults).
 struct LightSettings {
@@ -150,9 +161,11 @@ struct LightSettings {
     glm::vec3 worldColor{1.0f};          // worldspawn _color, as written (q3map2 does not normalise it)
     float ambient = 0.0f;                // worldspawn _ambient, 0–255 units
     float minLight = 0.0f, minVertexLight = 0.0f, minGridLight = 0.0f;
-    bool oneSky = false;    // -onesky: every sky lets every sun in
-    bool sunOnly = false;   // -sunonly (LightSet::sunOnly)
-    bool noShadows = false; // -notrace (LightSet::noShadows)
+    bool oneSky = false;      // -onesky: every sky lets every sun in
+    bool sunOnly = false;     // -sunonly (LightSet::sunOnly)
+    bool noShadows = false;   // -notrace (LightSet::noShadows)
+    bool wolfFalloff = false; // -wolf: lights linear by default, spawnflags 1 makes them 1/d² (-q3 undoes)
+    bool halfLambert = false; // -lightanglehl 1
 };
 LightSettings lightSettings(const LightOptions& options);
 

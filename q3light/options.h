@@ -115,6 +115,13 @@ class LightOptions : public settings::Container {
                          16};
     Setting<bool> filter{
         *this, {{"filter"}, {}, group::Quality, "3×3 Gaussian blur of each lightmap"}, false};
+    Setting<bool> dark{*this,
+                       {{"dark"},
+                        {},
+                        group::Quality,
+                        "Dark seams: luxels in solid stay there (occluded) and take their lit neighbours' "
+                        "mean with two black ones"},
+                       false};
     Setting<bool> patchShadows{
         *this, {{"patchshadows"}, {}, group::Quality, "Curved patches cast shadows"}, false};
     Setting<float> sampleSize{*this,
@@ -250,6 +257,26 @@ class LightOptions : public settings::Container {
         *this,
         {{"sunonly"}, {}, group::Scales, "Only the sun and sky light: no point, area or bounced light"},
         false};
+    Setting<bool> wolfFalloff{*this,
+                              {{"wolf"},
+                               {},
+                               group::Scales,
+                               "Wolfenstein's light model: point lights linear without the angle term unless "
+                               "spawnflags 1 (1/d², angle) or 2 (angle)"},
+                              false};
+    Setting<bool> q3Falloff{
+        *this,
+        {{"q3"}, {}, group::Scales, "Quake 3's light model (the default; wins over -wolf, as in q3map2)"},
+        false};
+    Setting<int> lightAngleHl{*this,
+                              {{"lightanglehl"},
+                               {},
+                               group::Scales,
+                               "1: half-Lambert angle term ((cosθ + 1) / 2)² for point lights and suns",
+                               "0|1"},
+                              0,
+                              0,
+                              1};
     Setting<float> sphericalScale{*this,
                                   {{"sphericalscale", "spherical"},
                                    {},
@@ -520,11 +547,8 @@ class LightOptions : public settings::Container {
     Setting<bool> cheap{*this, pending("cheap", "", "Stop vertex light at white"), false};
     Setting<bool> cheapGrid{*this, pending("cheapgrid", "", "Stop grid light at white"), false};
     Setting<bool> cpma{*this, pending("cpma", "", "CPMA vertex lighting mode"), false};
-    Setting<bool> dark{*this, pending("dark", "", "Darken lightmap seams"), false};
     Setting<std::string> extLmHackSize{
         *this, pending("extlmhacksize", "N", "External lightmaps referenced by generated shaders"), ""};
-    Setting<std::string> lightAngleHl{*this, pending("lightanglehl", "0|1", "Half-Lambert angle attenuation"),
-                                      ""};
     Setting<bool> lowQuality{*this, pending("lowquality", "", "Low quality floodlight"), false};
     Setting<bool> noStyles{*this, pending({"nostyle", "nostyles"}, "", "No light styles"), false};
     Setting<bool> styles{*this, pending({"style", "styles"}, "", "Light styles"), false};
@@ -536,8 +560,6 @@ class LightOptions : public settings::Container {
          group::Scales,
          "Every sky lets in every shader's suns and sky light (else only its own, q3map2's multisky)"},
         false};
-    Setting<bool> q3Falloff{*this, pending("q3", "", "Non-linear falloff by default (Quake 3)"), false};
-    Setting<bool> wolfFalloff{*this, pending("wolf", "", "Linear falloff by default (W:ET)"), false};
     Setting<bool> randomSamples{*this, pending("randomsamples", "", "Random supersamples"), false};
     Setting<int> rawLightmapSizeLimit{
         *this, pending("rawlightmapsizelimit", "N", "Largest lightmap of a surface, luxels"), 0};

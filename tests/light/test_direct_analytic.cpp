@@ -62,7 +62,8 @@ glm::vec3 pointLightAt(const TestLight& l, glm::vec3 p, glm::vec3 n) {
     const float cosTheta = glm::dot(n, d / dist);
     if (cosTheta <= 0.0f) return glm::vec3(0.0f);
     const float photons = l.light * 7500.0f;
-    float value = l.linear ? photons / 8000.0f * cosTheta - dist
+    // A linear light (spawnflags 1) has no angle term in q3map2's Quake 3 model.
+    float value = l.linear ? photons / 8000.0f - dist
                            : photons * cosTheta / (std::max(dist, 16.0f) * std::max(dist, 16.0f));
     if (l.spot) {
         const glm::vec3 axis = glm::normalize(l.target - l.origin);

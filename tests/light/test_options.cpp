@@ -288,3 +288,100 @@ TEST(LightOptions, BorderPaintsEachLightmapsOutermostLuxelsRed) {
         EXPECT_GT(red, 0);
     }
 }
+
+namespace {
+
+// A 512 × 256 × 256 room with one light 127 units over the floor's sample plane (the floor at z 0, its
+// samples 1 unit up), spawnflags as given; returns the lit BSP.
+bsp::Bsp roomWithOneLight(const std::string& tag, float intensity, int spawnflags, const std::string& args) {
+    q3rel::SceneBuilder s;
+    s.room({-256, -128, 0}, {256, 128, 256});
+    bsp::Entity e;
+    e.set("classname", "light");
+    e.set("origin", "0 0 128");
+    e.set("light", std::to_string(int(intensity)));
+    if (spawnflags != 0) e.set("spawnflags", std::to_string(spawnflags));
+    s.entity(e);
+    return q3rel::compile(s.write(q3test::tempDir(tag), tag), "-fast -nogrid " + args);
+}
+
+// The floor's light at (x, 0, 0), red channel.
+float floorAt(const bsp::Bsp& m, float x) {
+    const auto v = q3test::lightmapAt(m, {x, 0, 0}, {0, 0, 1});
+    EXPECT_TRUE(v) << x;
+    return v ? v->x : -1.0f;
+}
+
+} // namespace
+
+// q3map2's Quake 3 light model: a linear light (spawnflags 1) has no angle term, E = photons / 8000 − d
+// (lights.h); -wolf makes every light linear without one unless spawnflags 1 (1/d², angle) or 2 (angle), and
+// -q3 wins over it. Floor points 96 units off the light's foot, d = √(96² + 127²).
+TEST(LightOptions, LinearLightsHaveNoAngleTermAndWolfMakesThemTheDefault) {
+    const double d = std::hypot(96.0, 127.0), c = 127.0 / d, photons = 300.0 * 7500.0;
+    const double inverseSquare = photons * c / (d * d), linear = photons / 8000.0 - d,
+                 linearAngled = photons / 8000.0 * c - d;
+    const float q3 = floorAt(roomWithOneLight("q3default", 300, 0, ""), 96);
+    const float q3Linear = floorAt(roomWithOneLight("q3linear", 300, 1, ""), 96);
+    const float wolf = floorAt(roomWithOneLight("wolfdefault", 300, 0, "-wolf"), 96);
+    const float wolfAngled = floorAt(roomWithOneLight("wolfangled", 300, 2, "-wolf"), 96);
+    const float wolfSquare = floorAt(roomWithOneLight("wolfsquare", 300, 1, "-wolf"), 96);
+    const float wolfQ3 = floorAt(roomWithOneLight("wolfq3", 300, 0, "-wolf -q3"), 96);
+    std::printf("[measured] 96 off the light: q3 %.1f (%.1f), q3 linear %.1f (%.1f), wolf %.1f, wolf "
+                "spawnflags 2 %.1f (%.1f), wolf spawnflags 1 %.1f, -wolf -q3 %.1f\n",
+                q3, inverseSquare, q3Linear, linear, wolf, wolfAngled, linearAngled, wolfSquare, wolfQ3);
+    EXPECT_NEAR(q3, inverseSquare, 1.5);
+    EXPECT_NEAR(q3Linear, linear, 1.5);
+    EXPECT_NEAR(wolf, linear, 1.5);
+    EXPECT_NEAR(wolfAngled, linearAngled, 1.5);
+    EXPECT_NEAR(wolfSquare, inverseSquare, 1.5);
+    EXPECT_NEAR(wolfQ3, inverseSquare, 1.5);
+}
+
+// -lightanglehl 1: q3map2's half-Lambert angle term ((cosθ + 1) / 2)² instead of cosθ.
+TEST(LightOptions, LightAngleHalfLambertWidensTheAngleTerm) {
+    const bsp::Bsp lambert = roomWithOneLight("lambert", 1000, 0, "");
+    const bsp::Bsp half = roomWithOneLight("halflambert", 1000, 0, "-lightanglehl 1");
+    for (const double x : {160.0, 192.0}) {
+        const double d = std::hypot(x, 127.0), c = 127.0 / d, falloff = 1000.0 * 7500.0 / (d * d);
+        const float a = floorAt(lambert, float(x)), b = floorAt(half, float(x));
+        std::printf("[measured] %g off the light: %.1f (%.1f), half-Lambert %.1f (%.1f)\n", x, a, falloff * c,
+                    b, falloff * (c + 1) * (c + 1) / 4);
+        EXPECT_NEAR(a, falloff * c, 1.5);
+        EXPECT_NEAR(b, falloff * (c + 1) * (c + 1) / 4, 1.5);
+    }
+}
+
+// -dark: q3map2's dark seams. A luxel whose sample lies in solid (the floor's luxels under a pillar's side)
+// is not moved out; it is occluded and takes its lit neighbours' mean with two black ones counted, so
+// the floor along the pillar's foot reads darker than without; away from it nothing changes.
+TEST(LightOptions, DarkSeamsDarkenTheLuxelsAlongASolidsFoot) {
+    q3rel::SceneBuilder s;
+    s.room({-256, -128, 0}, {256, 128, 256});
+    s.solidBox({-20, -20, 0}, {20, 20, 256}); // a pillar whose faces lie off the luxel lattice
+    s.light({-128, 0, 128}, 300);
+    s.light({128, 0, 128}, 300);
+    const std::filesystem::path map = s.write(q3test::tempDir("dark"), "dark");
+    const bsp::Bsp plain = q3rel::compile(map, "-fast -nogrid");
+    const bsp::Bsp dark = q3rel::compile(map, "-fast -nogrid -dark");
+    double plainFoot = 0, darkFoot = 0;
+    int n = 0;
+    for (float y = -16; y <= 16; y += 8)
+        for (const float x : {-22.0f, 22.0f}) {
+            const auto a = q3test::lightmapAt(plain, {x, y, 0}, {0, 0, 1});
+            const auto b = q3test::lightmapAt(dark, {x, y, 0}, {0, 0, 1});
+            ASSERT_TRUE(a && b) << x << " " << y;
+            plainFoot += a->x;
+            darkFoot += b->x;
+            ++n;
+        }
+    std::printf("[measured] floor along the pillar's foot: %.1f, with -dark %.1f\n", plainFoot / n,
+                darkFoot / n);
+    EXPECT_LT(darkFoot, 0.95 * plainFoot);
+    for (const float x : {-128.0f, 128.0f}) {
+        const auto a = q3test::lightmapAt(plain, {x, 64, 0}, {0, 0, 1});
+        const auto b = q3test::lightmapAt(dark, {x, 64, 0}, {0, 0, 1});
+        ASSERT_TRUE(a && b);
+        EXPECT_EQ(*a, *b);
+    }
+}
