@@ -137,8 +137,19 @@ class GridLighter {
                 inhibitRadius_, [&](size_t k, const glm::vec3& from, const glm::vec3& to) {
                     return ballOpen[k] != 0 || space_.segmentOpen(from, to, ballRoot[k]);
                 }};
-            const std::vector<DirectLighting::LightArrival> arrivals =
-                arrivalsAt(chunk, candidates, start, stats);
+            std::vector<DirectLighting::LightArrival> arrivals = arrivalsAt(chunk, candidates, start, stats);
+            // Floodlight: a directed part along +z among the arrivals, an ambient part beside them.
+            std::vector<glm::vec3> floodAmbient;
+            if (settings_.floodlight) {
+                floodAmbient.resize(chunk.size());
+                for (size_t k = 0; k < chunk.size(); ++k) {
+                    const GridFloodlight f =
+                        gridFloodlight(lighting_.tracer(), space_, chunk[k], *settings_.floodlight);
+                    arrivals.push_back(
+                        {k, glm::vec3(0.0f, 0.0f, 1.0f), f.directed, DirectLighting::Source::Sun});
+                    floodAmbient[k] = f.ambient;
+                }
+            }
             // The arrivals grouped by point of the chunk.
             std::vector<size_t> first(chunk.size() + 1, 0);
             for (const auto& a : arrivals)
@@ -151,10 +162,12 @@ class GridLighter {
                 for (size_t i = 0; i < arrivals.size(); ++i)
                     order[next[arrivals[i].point]++] = i;
             }
-            for (size_t k = 0; k < chunk.size(); ++k)
-                cells[cellOfPoint[begin + k]] =
-                    splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
-                              coincidentLight(lightsByPosition_, lighting_.lights(), chunk[k]), settings_);
+            for (size_t k = 0; k < chunk.size(); ++k) {
+                GridCellLight& cell = cells[cellOfPoint[begin + k]];
+                cell = splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
+                                 coincidentLight(lightsByPosition_, lighting_.lights(), chunk[k]), settings_);
+                if (!floodAmbient.empty()) cell.ambient += floodAmbient[k];
+            }
         }
     }
 

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -14,6 +15,7 @@
 #include "bsp/bsp.h"
 #include "q3light/colour.h"
 #include "q3light/direct.h"
+#include "q3light/floodlight.h"
 #include "q3light/sample_space.h"
 
 namespace q3l {
@@ -50,6 +52,7 @@ struct GridSettings {
     float ambientDirectionality = 0.0f;
     bool fast = false;             // area lights' contributions ≤ falloffTolerance dropped too
     float falloffTolerance = 1.0f; // 0–255 units
+    std::optional<FloodlightSettings> floodlight; // -floodlight: q3map2's grid takes it (floodlight.h)
 };
 constexpr float kGridAmbientShare = 0.25f;
 

@@ -384,6 +384,12 @@ class LightOptions : public settings::Container {
         {240.0f, 240.0f, 255.0f, 1024.0f, 128.0f},
         {0.0f, 0.0f, 0.0f, 1e-6f, 0.0f},
         {1e9f, 1e9f, 1e9f, 1e9f, 1e9f}};
+    Setting<bool> lowQuality{*this,
+                             {{"lowquality"},
+                              {},
+                              group::Floodlight,
+                              "Floodlight with 16 rays instead of 64 (q3map2's traces none: no floodlight)"},
+                             false};
 
     // ---- radiosity ----
     Setting<int> bounce{
@@ -549,7 +555,6 @@ class LightOptions : public settings::Container {
     Setting<bool> cpma{*this, pending("cpma", "", "CPMA vertex lighting mode"), false};
     Setting<std::string> extLmHackSize{
         *this, pending("extlmhacksize", "N", "External lightmaps referenced by generated shaders"), ""};
-    Setting<bool> lowQuality{*this, pending("lowquality", "", "Low quality floodlight"), false};
     Setting<bool> noStyles{*this, pending({"nostyle", "nostyles"}, "", "No light styles"), false};
     Setting<bool> styles{*this, pending({"style", "styles"}, "", "Light styles"), false};
     Setting<bool> noSurf{*this, pending("nosurf", "", "Trace against BSP nodes only"), false};

@@ -179,8 +179,8 @@ DirectSettings directSettings(const LightOptions& options) {
     return s;
 }
 
-DirectResult lightDirect(const DirectLighting& direct, const Scene& scene, const RayTracer& tracer,
-                         const LightmapLayout& layout, const DirectSettings& settings) {
+DirectResult lightDirect(const DirectLighting& direct, const LightmapLayout& layout,
+                         const DirectSettings& settings) {
     DirectResult out;
     if (settings.dirtDebug && settings.dirt) {
         // q3map2's -dirtdebug: the dirt map in place of the light (its debug fill, then its dirt pass).
@@ -202,7 +202,7 @@ DirectResult lightDirect(const DirectLighting& direct, const Scene& scene, const
     // Floodlight adds to the direct light; dirt then darkens both (and, in the bounce stage, what bounces).
     if (settings.floodlight)
         timed(out.phases, "floodlight",
-              [&] { addLuxelFloodlight(scene, tracer, layout, *settings.floodlight, out.luxels.perGrid); });
+              [&] { addLuxelFloodlight(direct, layout, *settings.floodlight, out.luxels.perGrid); });
     if (settings.dirt)
         timed(out.phases, "dirt", [&] {
             out.dirt = computeLuxelDirt(direct, layout, *settings.dirt);
@@ -243,6 +243,7 @@ FinishSettings finishSettings(const LightOptions& options) {
     s.gridLight.directionality = options.gridDirectionality;
     s.gridLight.ambientDirectionality = options.gridAmbientDirectionality;
     s.gridLight.fast = options.fast || options.faster || options.fastGrid;
+    s.gridLight.floodlight = s.floodlight;
     s.bounceGrid = options.bounceGrid;
     s.border = options.border;
     return s;
@@ -360,7 +361,7 @@ void LightCompile::runStage(Stage stage) {
         break;
     case Stage::Direct: {
         const DirectSettings settings = directSettings(options_);
-        DirectResult direct = lightDirect(*direct_, *scene_, *tracer_, result_.layout, settings);
+        DirectResult direct = lightDirect(*direct_, result_.layout, settings);
         result_.luxels = std::move(direct.luxels);
         result_.deluxe = std::move(direct.deluxe);
         dirt_ = std::move(direct.dirt);

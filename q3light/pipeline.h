@@ -85,8 +85,8 @@ struct DirectResult {
     LightmapDirectStats stats;
     PhaseTimes phases;
 };
-DirectResult lightDirect(const DirectLighting& direct, const Scene& scene, const RayTracer& tracer,
-                         const LightmapLayout& layout, const DirectSettings& settings);
+DirectResult lightDirect(const DirectLighting& direct, const LightmapLayout& layout,
+                         const DirectSettings& settings);
 
 // ---- bounce: radiosity added to the luxels (darkened by dirt like the rest) ----
 // Returns the solution (kept for vertex-lit surfaces and the grid); nullopt without -bounce.

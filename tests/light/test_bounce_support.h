@@ -49,8 +49,7 @@ struct LoadedMap {
 
     // The direct stage's luxels (direct light, floodlight, dirt) with the map's options.
     void lightDirect() {
-        direct =
-            q3l::lightDirect(compile->direct(), *scene, *tracer, layout, q3l::directSettings(options)).luxels;
+        direct = q3l::lightDirect(compile->direct(), layout, q3l::directSettings(options)).luxels;
     }
 };
 

@@ -50,18 +50,21 @@ bsp::Bsp compileWithWorldspawn(const std::string& name, const std::string& key, 
     return bsp::readBsp(bspPath);
 }
 
-TEST(Floodlight, OpenCourtGetsNearlyItsIntensity) {
-    // The sun map: a court open to the sky; floodlight rays that reach the sky count as open.
+TEST(Floodlight, OpenCourtTakesQ3map2sShareOfItsIntensity) {
+    // The sun map: a court under a sky brush. q3map2's lightmap floodlight traces stop where they enter the
+    // sky brush's solid, so even the court's centre gets a share of the intensity by distance: with
+    // `-floodlight` (intensity 128, blue channel 1) q3map2 2.5.17n adds 76 at the centre and 32.6 at
+    // (-500, -500) (pair.sh sun -floodlight, 173 → 249 and 205.6): shares 0.594 and 0.255.
     const bsp::Bsp plain = q3test::compileTestMap("sun", "-nogrid");
     const bsp::Bsp flood = compileWithWorldspawn("sun", "_floodlight", "255 255 255 1024 40", "-nogrid");
     const glm::vec3 centre(0.0f, 0.0f, 0.0f), corner(-500.0f, -500.0f, 0.0f);
     const float addedCentre = luminance(sample(flood, centre)) - luminance(sample(plain, centre));
     const float addedCorner = luminance(sample(flood, corner)) - luminance(sample(plain, corner));
-    std::printf("[measured] sun court, floodlight 40: +%.2f at the centre, +%.2f in a corner\n", addedCentre,
-                addedCorner);
-    EXPECT_GT(addedCentre, 0.8f * 40.0f);
-    EXPECT_LT(addedCentre, 40.0f + 1.0f);
-    EXPECT_LT(addedCorner, addedCentre - 5.0f) << "walls within the flood distance shade the corner";
+    std::printf("[measured] sun court, floodlight 40: +%.2f at the centre, +%.2f in a corner (q3map2 %.2f, "
+                "%.2f)\n",
+                addedCentre, addedCorner, 0.594 * 40, 0.255 * 40);
+    EXPECT_NEAR(addedCentre, 0.594f * 40.0f, 1.0f);
+    EXPECT_NEAR(addedCorner, 0.255f * 40.0f, 1.0f);
 }
 
 TEST(Floodlight, ClosedRoomAndColour) {
