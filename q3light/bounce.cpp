@@ -97,6 +97,8 @@ BounceSettings bounceSettings(const LightOptions& options) {
     // q3map2's -sunonly drops its bounce lights too (they are not suns).
     settings.maxBounces = options.sunOnly ? 0 : std::max(options.bounce.value(), 0);
     settings.bounceScale = effectiveBounceScale(options);
+    settings.colorRatio = options.bounceColorRatio;
+    settings.bounceOnly = options.bounceOnly;
     // -fast halves the rays (options.cpp): docs/performance.md measures 23.8 % of the mean indirect light as
     // RMS error at 32 rays against 17.5 % at 64 on oacmpdm5 (0.47 against 0.35 lightmap units), for 56 %
     // of the time.
@@ -109,12 +111,15 @@ BounceSettings bounceSettings(const LightOptions& options) {
     return settings;
 }
 
-glm::vec3 effectiveReflectance(const SurfaceMaterial& material, float bounceScale) {
-    return material.reflectance * material.bounceScale * bounceScale * (562.5f / 255.0f);
+glm::vec3 effectiveReflectance(const SurfaceMaterial& material, float bounceScale, float colorRatio) {
+    // -bouncecolorratio: the texture's colour mixed with its grey, (r + g + b) / 3, as q3map2 mixes them.
+    const glm::vec3& c = material.reflectance;
+    const glm::vec3 coloured = c * colorRatio + glm::vec3((c.x + c.y + c.z) / 3.0f * (1.0f - colorRatio));
+    return coloured * material.bounceScale * bounceScale * (562.5f / 255.0f);
 }
 
 glm::vec3 effectiveReflectance(const SurfaceMaterial& material, const LightOptions& options) {
-    return effectiveReflectance(material, effectiveBounceScale(options));
+    return effectiveReflectance(material, effectiveBounceScale(options), options.bounceColorRatio);
 }
 
 bool reflectsLight(const SurfaceMaterial& material) {
@@ -186,7 +191,7 @@ std::vector<glm::vec3> patchReflectance(const Scene& scene, const PatchSet& patc
     for (size_t p = 0; p < patches.size(); ++p) {
         const SurfaceMaterial& material = scene.materials[size_t(patches[p].surface)];
         if (!reflectsLight(material)) continue;
-        const glm::vec3 r = effectiveReflectance(material, settings.bounceScale);
+        const glm::vec3 r = effectiveReflectance(material, settings.bounceScale, settings.colorRatio);
         if (!(r.x < 1.0f && r.y < 1.0f && r.z < 1.0f) && settings.maxBounces > 0)
             throw std::runtime_error(fmt::format(
                 "shader {}: effective reflectance ({:.4f} {:.4f} {:.4f}) >= 1 (reflectance × "

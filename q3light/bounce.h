@@ -50,7 +50,9 @@ struct BounceSettings {
     // patches × their share of the area) gather instead: tiny patches and slivers would be speckled by a
     // few landings. 0: none.
     double minLandings = 64.0;
-    float bounceScale = 0.25f;    // -bouncescale
+    float bounceScale = 0.25f; // -bouncescale
+    float colorRatio = 1.0f;   // -bouncecolorratio: 1 the texture's colour, 0 its grey
+    bool bounceOnly = false;   // -bounceonly: the lightmaps keep the bounced light alone (lightBounce)
     // -fast, -faster, -fastbounce: q3map2's -fast cut-off of bounced light (fast_bounce.h): a ray between
     // two surfaces counts only where q3map2 keeps that bounce light's contribution, F · value above
     // `falloffTolerance` (0–255 units).
@@ -66,8 +68,8 @@ BounceSettings bounceSettings(const LightOptions& options);
 
 struct BounceStats {
     int patches = 0;
-    int iterations = 0;        // bounces done
-    uint64_t rays = 0;         // form-factor and gather rays
+    int iterations = 0;   // bounces done
+    uint64_t rays = 0;    // form-factor and gather rays
     uint64_t cutRays = 0; // of them, shot rays whose landing the -fast cut-off dropped (gathers not counted)
     double unshotFraction = 0; // unshot power left / first-bounce power, at the stop
     // Per bounce done: the unshot power it shot, over the first bounce's (the emitted power): 1, then
@@ -128,7 +130,7 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
                            LuxelLight& luxels, const BounceSettings& settings, BounceStats& stats);
 
 // The effective reflectance r of a material, per channel (see the header comment).
-glm::vec3 effectiveReflectance(const SurfaceMaterial& material, float bounceScale);
+glm::vec3 effectiveReflectance(const SurfaceMaterial& material, float bounceScale, float colorRatio = 1.0f);
 glm::vec3 effectiveReflectance(const SurfaceMaterial& material, const LightOptions& options);
 // Whether a surface re-emits light at all: sky and translucent surfaces do not.
 bool reflectsLight(const SurfaceMaterial& material);

@@ -186,7 +186,8 @@ ExternalLightmapStats storeExternalLightmaps(bsp::Bsp& bsp, const Scene& scene, 
             if (usesLightmap) {
                 const std::string name = paths.mapName + "/" + shaderTextHash(probe);
                 if (name.size() >= sizeof(original.name))
-                    throw bsp::FormatError(paths.scriptPath.string(), "generated shader name too long: " + name);
+                    throw bsp::FormatError(paths.scriptPath.string(),
+                                           "generated shader name too long: " + name);
                 bool unused = false;
                 const std::string text = externalShaderText(scene.materials[i].shader, originalName, name,
                                                             paths.imageName(page), unused);

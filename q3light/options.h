@@ -420,6 +420,21 @@ class LightOptions : public settings::Container {
                               "q3map2's -fast cut-off for bounced light only (implied by -fast): each bounce "
                               "light's contribution of 1.0 or less dropped"},
                              false};
+    Setting<float> bounceColorRatio{*this,
+                                    {{"bouncecolorratio"},
+                                     {},
+                                     group::Bounce,
+                                     "How much bounced light takes the texture's colour: 1 all, 0 its grey",
+                                     "F"},
+                                    1.0f,
+                                    0.0f,
+                                    1.0f};
+    Setting<bool> bounceOnly{*this,
+                             {{"bounceonly"},
+                              {},
+                              group::Bounce,
+                              "With -bounce: lightmaps and vertex colours hold the bounced light alone"},
+                             false};
     Setting<bool> bounceGrid{
         *this, {{"bouncegrid"}, {}, group::Bounce, "Add bounced light to the light grid"}, false};
     Setting<float> bounceTolerance{
@@ -546,10 +561,6 @@ class LightOptions : public settings::Container {
     Setting<float> subdivisions{*this, pending("subdivisions", "F", "Multiplier of patch subdivisions"),
                                 1.0f};
     // Light-stage options of q3map2 that change the lighting: not implemented yet.
-    Setting<float> bounceColorRatio{
-        *this, pending("bouncecolorratio", "F", "0–1: how much bounced light takes the texture's colour"),
-        1.0f};
-    Setting<bool> bounceOnly{*this, pending("bounceonly", "", "Only compute radiosity"), false};
     Setting<bool> cheap{*this, pending("cheap", "", "Stop vertex light at white"), false};
     Setting<bool> cheapGrid{*this, pending("cheapgrid", "", "Stop grid light at white"), false};
     Setting<bool> cpma{*this, pending("cpma", "", "CPMA vertex lighting mode"), false};

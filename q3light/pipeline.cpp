@@ -222,9 +222,15 @@ std::optional<BounceSolution> lightBounce(const Scene& scene, const RayTracer& t
     if (settings.maxBounces <= 0) return std::nullopt;
     // Dirt applies to all light, bounced light too: what the bounce adds is darkened like the rest.
     std::vector<std::vector<glm::vec3>> beforeBounce;
-    if (!dirt.grids.empty()) beforeBounce = luxels.perGrid;
+    if (!dirt.grids.empty() || settings.bounceOnly) beforeBounce = luxels.perGrid;
     std::optional<BounceSolution> solution(solveBounce(scene, tracer, layout, luxels, settings, stats));
     if (!dirt.grids.empty()) darkenAddedLight(dirt, beforeBounce, luxels);
+    // -bounceonly: the lightmaps keep the bounced light alone, as q3map2 stores them.
+    if (settings.bounceOnly)
+        for (size_t gi = 0; gi < luxels.perGrid.size(); ++gi)
+            for (size_t k = 0; k < luxels.perGrid[gi].size(); ++k)
+                luxels.perGrid[gi][k] =
+                    glm::max(luxels.perGrid[gi][k] - beforeBounce[gi][k], glm::vec3(0.0f));
     return solution;
 }
 
@@ -246,6 +252,7 @@ FinishSettings finishSettings(const LightOptions& options) {
     s.gridLight.floodlight = s.floodlight;
     s.bounceGrid = options.bounceGrid;
     s.border = options.border;
+    s.bounceOnly = options.bounceOnly;
     return s;
 }
 
@@ -277,8 +284,17 @@ void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& sc
         // Dirt darkens a vertex's direct light only; floodlight and bounce come after it (q3map2).
         result.vertexLight = computeVertexLight(direct, result.layout, result.luxels, stats.vertex,
                                                 settings.dirtyVertices ? &settings.dirt : nullptr);
+        // -bounceonly (with a bounce): vertex-lit surfaces keep their bounced light alone too, without the
+        // floodlight of q3map2's first pass.
+        const bool bounceOnly = bounce && settings.bounceOnly;
+        if (bounceOnly)
+            for (size_t si = 0; si < bsp.surfaces.size(); ++si)
+                if (isVertexLit(scene, si))
+                    for (int k = 0; k < bsp.surfaces[si].numVerts; ++k)
+                        result.vertexLight[size_t(bsp.surfaces[si].firstVert + k)] = glm::vec3(0.0f);
         if (bounce) addVertexBounce(scene, *bounce, result.vertexLight);
-        if (settings.floodlight) addVertexFloodlight(scene, tracer, *settings.floodlight, result.vertexLight);
+        if (settings.floodlight && !bounceOnly)
+            addVertexFloodlight(scene, tracer, *settings.floodlight, result.vertexLight);
     });
 
     if (settings.border) markLightmapBorders(result.layout, result.luxels);

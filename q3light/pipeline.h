@@ -107,6 +107,7 @@ struct FinishSettings {
     GridSettings gridLight;  // how cells are split and scaled, -fast's cut-off
     bool bounceGrid = false; // -bouncegrid
     bool border = false;     // -border: every lightmap's outermost mapped luxels red (debugging)
+    bool bounceOnly = false; // -bounceonly: vertex-lit surfaces keep only their bounced light
 };
 FinishSettings finishSettings(const LightOptions& options);
 struct FinishStats {

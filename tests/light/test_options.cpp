@@ -385,3 +385,53 @@ TEST(LightOptions, DarkSeamsDarkenTheLuxelsAlongASolidsFoot) {
         EXPECT_EQ(*a, *b);
     }
 }
+
+// -bouncecolorratio: q3map2 mixes each texture's colour with its grey, (r + g + b) / 3, before it reflects
+// light: at 0 the Cornell box's red and green walls bounce grey light. The floor beside the red wall: its
+// bounced light (bounce 2 − bounce 0) is red at ratio 1, neutral at 0.
+TEST(LightOptions, BounceColorRatioZeroBouncesGreyLight) {
+    q3l::SurfaceMaterial red;
+    red.reflectance = glm::vec3(200, 30, 30) / 255.0f;
+    const glm::vec3 grey = q3l::effectiveReflectance(red, 0.25f, 0.0f);
+    EXPECT_NEAR(grey.x, grey.y, 1e-6f);
+    EXPECT_NEAR(grey.x, 260.0f / 3.0f / 255.0f * 0.25f * 562.5f / 255.0f, 1e-5f);
+    const glm::vec3 floor(40, 276, 0), up(0, 0, 1);
+    const auto direct = q3test::lightmapAt(q3test::compileTestMap("cornell_bright", ""), floor, up);
+    const auto coloured =
+        q3test::lightmapAt(q3test::compileTestMap("cornell_bright", "-bounce 2"), floor, up);
+    const auto greyed = q3test::lightmapAt(
+        q3test::compileTestMap("cornell_bright", "-bounce 2 -bouncecolorratio 0"), floor, up);
+    ASSERT_TRUE(direct && coloured && greyed);
+    const glm::vec3 a = *coloured - *direct, b = *greyed - *direct;
+    std::printf("[measured] bounced light beside the red wall: %.1f %.1f %.1f, ratio 0: %.1f %.1f %.1f\n",
+                a.x, a.y, a.z, b.x, b.y, b.z);
+    EXPECT_GT(a.x, 1.3f * a.y);
+    EXPECT_GT(b.x, 2.0f);
+    EXPECT_NEAR(b.x, b.y, 0.1f * b.x + 1.0f);
+}
+
+// -bounceonly: the lightmaps hold the bounced light alone, as q3map2 stores them. In the furnace (direct
+// 37.5 everywhere, backsplash off) one bounce gives 37.5 · r, r = 0.5515 · 0.9 (q3map2: 18 on the floor,
+// pair.sh furnace -backsplash 0 0 -bounce 1 -bounceonly), and the rest of the image equals the bounce
+// 1 result minus the direct one.
+TEST(LightOptions, BounceOnlyKeepsTheBouncedLightAlone) {
+    const std::string base = "-backsplash 0 0 -nogrid ";
+    const bsp::Bsp direct = q3test::compileTestMap("furnace", base);
+    const bsp::Bsp bounced = q3test::compileTestMap("furnace", base + "-bounce 1");
+    const bsp::Bsp only = q3test::compileTestMap("furnace", base + "-bounce 1 -bounceonly");
+    const double expected = 37.5 * 0.5515 * 0.9;
+    double sum = 0;
+    int n = 0;
+    for (float x = -192; x <= 192; x += 96)
+        for (float y = -192; y <= 192; y += 96) {
+            const glm::vec3 p(x, y, 0), up(0, 0, 1);
+            const auto a = q3test::lightmapAt(direct, p, up), b = q3test::lightmapAt(bounced, p, up),
+                       c = q3test::lightmapAt(only, p, up);
+            ASSERT_TRUE(a && b && c) << x << " " << y;
+            EXPECT_NEAR(c->x, b->x - a->x, 1.5f) << x << " " << y;
+            sum += c->x;
+            ++n;
+        }
+    std::printf("[measured] furnace floor, -bounce 1 -bounceonly: %.2f (37.5 r = %.2f)\n", sum / n, expected);
+    EXPECT_NEAR(sum / n, expected, 0.1 * expected);
+}
