@@ -236,6 +236,7 @@ struct PendingShadow {
     glm::vec3 weight;                                              // light carried when nothing blocks
     glm::vec3 direction;                                           // toward the light (for arrivals)
     DirectLighting::Source source = DirectLighting::Source::Point; // (for arrivals)
+    uint32_t light = 0;                                            // (for arrivals: LightArrival::light)
 };
 
 // q3map2 ignores what a luxel's or vertex's shadow ray meets within 1.5 units of its start (its inhibit
@@ -501,25 +502,31 @@ std::vector<DirectLighting::LightArrival>
 DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCandidates& candidates,
                               DirectStats& stats, const ShadowStart* start, float pointFloor) const {
     std::vector<LightArrival> out;
+    uint32_t order = 0; // the current light's place among the candidates: points, suns, areas
+    auto arriveFrom = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source,
+                          uint32_t light) {
+        if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color, source, light});
+    };
     auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source) {
-        if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color, source});
+        arriveFrom(k, direction, color, source, order);
     };
     ShadowBatch shadowRays(tracer_, [&](const PendingShadow& p, const glm::vec3& t) {
-        arrive(p.slot, p.direction, p.weight * t, p.source);
+        arriveFrom(p.slot, p.direction, p.weight * t, p.source, p.light);
     });
     // Shadow rays through `start` (ShadowStart) first.
     struct StartedBatch {
         decltype(shadowRays)& rays;
         const ShadowStart* start;
-        decltype(arrive)& unshadowed;
+        decltype(arriveFrom)& unshadowed;
         void add(glm::vec3 origin, const glm::vec3& dir, float distance, const PendingShadow& pending) {
             if (!applyShadowStart(start, pending.slot, origin, dir, distance)) return;
             if (distance <= 0.0f)
-                return unshadowed(pending.slot, pending.direction, pending.weight, pending.source);
+                return unshadowed(pending.slot, pending.direction, pending.weight, pending.source,
+                                  pending.light);
             rays.add(origin, dir, distance, pending);
         }
         void flush() { rays.flush(); }
-    } batch{shadowRays, start, arrive};
+    } batch{shadowRays, start, arriveFrom};
     std::vector<int> clusters(points.size());
     for (size_t k = 0; k < points.size(); ++k)
         clusters[k] = scene_.clusterAt(points[k]);
@@ -529,21 +536,22 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.lightTests;
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
-            arrive(
-                k, toLight,
-                pointLightTerms(light, points[k], nullptr, clusters[k], false, shadows, stats,
-                                [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                    if (std::max({weight.x, weight.y, weight.z}) <= pointFloor) return;
-                                    batch.add(points[k], dir, distance, {k, weight, toLight, Source::Point});
-                                }),
-                Source::Point);
+            arrive(k, toLight,
+                   pointLightTerms(
+                       light, points[k], nullptr, clusters[k], false, shadows, stats,
+                       [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                           if (std::max({weight.x, weight.y, weight.z}) <= pointFloor) return;
+                           batch.add(points[k], dir, distance, {k, weight, toLight, Source::Point, order});
+                       }),
+                   Source::Point);
         }
+        ++order;
     }
     // A grid cell takes each sun whole, without a cosine, as q3map2's grid does (a sky dome's suns too).
     ShadowBatch sky(
         tracer_,
         [&](const PendingShadow& p, const glm::vec3& t) {
-            arrive(p.slot, p.direction, p.weight * t, p.source);
+            arriveFrom(p.slot, p.direction, p.weight * t, p.source, p.light);
         },
         0.0f, RayTarget::Sky);
     for (uint32_t index : candidates.suns) {
@@ -559,8 +567,10 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
             glm::vec3 origin = points[k];
             float distance = RayTracer::kBeyondMapDistance;
             if (!applyShadowStart(start, k, origin, sun.direction, distance)) continue;
-            sky.addToSky(origin, sun.direction, {k, sun.color * sun.intensity, sun.direction, Source::Sun});
+            sky.addToSky(origin, sun.direction,
+                         {k, sun.color * sun.intensity, sun.direction, Source::Sun, order});
         }
+        ++order;
     }
     sky.flush();
     for (uint32_t index : candidates.areas) {
@@ -568,13 +578,15 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.lightTests;
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
-            arrive(k, toLight,
-                   areaLightTerms(light, points[k], nullptr, clusters[k], false, false, shadows, stats,
-                                  [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
-                                      batch.add(points[k], dir, distance, {k, weight, dir, Source::Area});
-                                  }),
-                   Source::Area);
+            arrive(
+                k, toLight,
+                areaLightTerms(light, points[k], nullptr, clusters[k], false, false, shadows, stats,
+                               [&](const glm::vec3& weight, const glm::vec3& dir, float distance) {
+                                   batch.add(points[k], dir, distance, {k, weight, dir, Source::Area, order});
+                               }),
+                Source::Area);
         }
+        ++order;
     }
     batch.flush();
     return out;

@@ -105,6 +105,7 @@ class DirectLighting {
         glm::vec3 direction; // unit, toward the light's origin
         glm::vec3 color;
         Source source = Source::Point;
+        uint32_t light = 0; // the light's place among the candidates (points, suns, areas in turn)
     };
     // Where shadow rays start (the light grid's, as q3map2's grid traces them with an inhibit radius of
     // half a cell): occluders nearer than `radius` to the point are not seen, but the first `radius` units

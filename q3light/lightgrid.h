@@ -53,6 +53,8 @@ struct GridSettings {
     bool fast = false;             // area lights' contributions ≤ falloffTolerance dropped too
     float falloffTolerance = 1.0f; // 0–255 units
     std::optional<FloodlightSettings> floodlight; // -floodlight: q3map2's grid takes it (floodlight.h)
+    // -cheapgrid (and -cheap): a cell takes its lights in order only until every channel reaches 255.
+    bool cheap = false;
 };
 constexpr float kGridAmbientShare = 0.25f;
 

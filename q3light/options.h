@@ -226,6 +226,16 @@ class LightOptions : public settings::Container {
                           group::Lightmaps,
                           "Each lightmap's outermost mapped luxels red (debugging, q3map2's)"},
                          false};
+    Setting<bool> cheap{*this,
+                        {{"cheap"},
+                         {},
+                         group::Lightmaps,
+                         "Vertex light (and the grid's) summed light by light only until white"},
+                        false};
+    Setting<bool> cheapGrid{
+        *this,
+        {{"cheapgrid"}, {}, group::Grid, "The grid's light summed light by light only until white"},
+        false};
     Setting<bool> noLightmaps{*this, {{"nolm"}, {}, group::Lightmaps, "Do not compute lightmaps"}, false};
     Setting<bool> noVertex{*this, {{"novertex"}, {}, group::Lightmaps, "Do not compute vertex light"}, false};
     Setting<bool> noGrid{*this, {{"nogrid"}, {}, group::Lightmaps, "Do not compute the light grid"}, false};
@@ -561,8 +571,6 @@ class LightOptions : public settings::Container {
     Setting<float> subdivisions{*this, pending("subdivisions", "F", "Multiplier of patch subdivisions"),
                                 1.0f};
     // Light-stage options of q3map2 that change the lighting: not implemented yet.
-    Setting<bool> cheap{*this, pending("cheap", "", "Stop vertex light at white"), false};
-    Setting<bool> cheapGrid{*this, pending("cheapgrid", "", "Stop grid light at white"), false};
     Setting<bool> cpma{*this, pending("cpma", "", "CPMA vertex lighting mode"), false};
     Setting<std::string> extLmHackSize{
         *this, pending("extlmhacksize", "N", "External lightmaps referenced by generated shaders"), ""};

@@ -108,6 +108,7 @@ struct FinishSettings {
     bool bounceGrid = false; // -bouncegrid
     bool border = false;     // -border: every lightmap's outermost mapped luxels red (debugging)
     bool bounceOnly = false; // -bounceonly: vertex-lit surfaces keep only their bounced light
+    bool cheap = false;      // -cheap: vertex light summed only until white (computeVertexLight)
 };
 FinishSettings finishSettings(const LightOptions& options);
 struct FinishStats {

@@ -50,12 +50,21 @@ bool anyLight(const glm::vec3& c) {
     return c.x > 0.0f || c.y > 0.0f || c.z > 0.0f;
 }
 
+// q3map2's light list is in the reverse of the order it creates lights (entities, then surfaces): area
+// lights first, then suns, then point lights, each kind from its last. The key of the one light of `one`.
+uint64_t cheapOrder(const LightCandidates& one) {
+    constexpr uint64_t kKind = uint64_t(1) << 32;
+    if (!one.areas.empty()) return 0 * kKind + (kKind - 1 - one.areas[0]);
+    if (!one.suns.empty()) return 1 * kKind + (kKind - 1 - one.suns[0]);
+    return 2 * kKind + (kKind - 1 - (one.points.empty() ? 0 : one.points[0]));
+}
+
 // One vertex-lit surface: the light of each of its vertices (q3map2's IlluminateVertexes, lm == nullptr).
 class VertexLitSurface {
   public:
     VertexLitSurface(const DirectLighting& lighting, const SampleSpace& space, const DirtSettings* dirt,
-                     size_t surface, DirectStats& stats)
-        : lighting_(lighting), space_(space), dirt_(dirt), surface_(surface), stats_(stats),
+                     bool cheap, size_t surface, DirectStats& stats)
+        : lighting_(lighting), space_(space), dirt_(dirt), cheap_(cheap), surface_(surface), stats_(stats),
           material_(lighting.scene().materials[surface]),
           twoSided_(material_.shader && material_.shader->twoSided) {
         const bsp::Bsp& bsp = *lighting.scene().bsp;
@@ -112,18 +121,36 @@ class VertexLitSurface {
                            [&](int c) { return c == cluster || vis.visible(cluster, c); });
     }
 
+    // The lights at a sample point; with cheap_ only until white, in q3map2's order (cheapOrder).
+    glm::vec3 lightsAt(const glm::vec3& point, const glm::vec3& normal, const LightCandidates& candidates) {
+        if (!cheap_) return lighting_.lightAt(point, normal, candidates, material_.receiveShadows, stats_);
+        const SamplePoint sample{point, normal};
+        glm::vec3 light(0.0f);
+        std::vector<std::pair<uint64_t, glm::vec3>> each;
+        lighting_.lightPointsByLight(std::span(&sample, 1), candidates, material_.receiveShadows,
+                                     std::span(&light, 1), stats_,
+                                     [&](const LightCandidates& one, std::span<glm::vec3> values) {
+                                         if (values[0] != glm::vec3(0.0f))
+                                             each.emplace_back(cheapOrder(one), values[0]);
+                                     });
+        std::sort(each.begin(), each.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+        glm::vec3 sum(0.0f);
+        for (const auto& [order, value] : each) {
+            if (sum.x >= 255.0f && sum.y >= 255.0f && sum.z >= 255.0f) break;
+            sum += value;
+        }
+        return sum;
+    }
+
     glm::vec3 lightAt(const glm::vec3& p, const glm::vec3& normal) {
         const Scene& scene = lighting_.scene();
-        glm::vec3 sum = lighting_.lightAt(liftSamplePoint(scene, p, normal), normal, candidates_,
-                                          material_.receiveShadows, stats_);
+        glm::vec3 sum = lightsAt(liftSamplePoint(scene, p, normal), normal, candidates_);
         // Two-sided shaders take the light on the back as well (q3map2: |cos θ|), unless the back faces solid
         // (a pad on a floor): q3map2's traces from the vertex stop there, where a lift through the solid
         // would see the lights beyond it.
         if (twoSided_) {
             const SolidLift back = liftOutOfSolid(scene, p, -normal);
-            if (!back.moved)
-                sum +=
-                    lighting_.lightAt(back.point, -normal, backCandidates_, material_.receiveShadows, stats_);
+            if (!back.moved) sum += lightsAt(back.point, -normal, backCandidates_);
         }
         if (dirt_)
             sum *= dirtFactor(dirtOcclusion(lighting_.tracer(), space_, p, normal, dirtDirections_,
@@ -164,6 +191,7 @@ class VertexLitSurface {
     const DirectLighting& lighting_;
     const SampleSpace& space_;
     const DirtSettings* dirt_;                                     // -dirty, else nullptr
+    bool cheap_;                                                   // -cheap
     std::vector<glm::vec3> dirtDirections_ = dirtDirections(0, 0); // the vertex's (mode 1: per vertex)
     size_t surface_;
     DirectStats& stats_;
@@ -217,7 +245,7 @@ glm::vec3 sampleLuxels(const LuxelGrid& g, const std::vector<glm::vec3>& light, 
 
 std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const LightmapLayout& layout,
                                           const LuxelLight& luxels, DirectStats& stats,
-                                          const DirtSettings* dirt) {
+                                          const DirtSettings* dirt, bool cheap) {
     const Scene& scene = lighting.scene();
     const bsp::Bsp& bsp = *scene.bsp;
     std::vector<glm::vec3> out(bsp.drawVerts.size(), glm::vec3(0.0f));
@@ -232,11 +260,11 @@ std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const 
         if (isVertexLit(scene, i) && bsp.surfaces[i].numVerts > 0) vertexLit.push_back(i);
     const SampleSpace space(bsp);
     std::vector<DirectStats> perSurface(vertexLit.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, vertexLit.size(), 1),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                          for (size_t n = r.begin(); n != r.end(); ++n)
-                              VertexLitSurface(lighting, space, dirt, vertexLit[n], perSurface[n]).light(out);
-                      });
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, vertexLit.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t n = r.begin(); n != r.end(); ++n)
+                VertexLitSurface(lighting, space, dirt, cheap, vertexLit[n], perSurface[n]).light(out);
+        });
     for (const DirectStats& s : perSurface)
         stats.add(s);
     return out;

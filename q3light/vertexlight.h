@@ -32,9 +32,12 @@ bool writesVertexColours(const Scene& scene, size_t surface);
 // of whose points is open gets the mean of the surface's lit vertices. With `dirt` (-dirty) each point's
 // light is darkened by the dirt there before that test (q3map2: dirt rays from the unlifted point along the
 // vertex normal, every vertex-lit shader, q3map_noDirty or not), so a vertex left black by its dirt moves.
+// `cheap` (-cheap): a point's lights are summed in the light set's order (point lights, suns, area lights)
+// only until every channel reaches 255, as q3map2's cheap mode stops (the rest would change an overbright
+// vertex's hue when its colour is scaled into bytes).
 std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const LightmapLayout& layout,
                                           const LuxelLight& luxels, DirectStats& stats,
-                                          const DirtSettings* dirt = nullptr);
+                                          const DirtSettings* dirt = nullptr, bool cheap = false);
 
 // The light a lightmapped vertex at grid position `vertexLuxel` (luxel centres at integers) takes from
 // its grid: the nearest luxel's, or where that is unmapped the mean of the mapped ones in the smallest

@@ -16,6 +16,7 @@
 
 #include "q3light/bounce.h"
 #include "q3light/options.h"
+#include "q3light/scene.h"
 #include "reliability/scene_builder.h"
 #include "support/test_support.h"
 
@@ -434,4 +435,72 @@ TEST(LightOptions, BounceOnlyKeepsTheBouncedLightAlone) {
         }
     std::printf("[measured] furnace floor, -bounce 1 -bounceonly: %.2f (37.5 r = %.2f)\n", sum / n, expected);
     EXPECT_NEAR(sum / n, expected, 0.1 * expected);
+}
+
+namespace {
+
+// A room with a vertex-lit plate (surfaceparm nolightmap) on a block, beside a blue light of 1000 and,
+// after it in the entity list, a white light of 2000: the box's vertices get more than 255 of white.
+// q3map2 takes its lights in the reverse of their entity order: the white one first.
+std::filesystem::path cheapScene() {
+    q3rel::SceneBuilder s;
+    s.room({-256, -256, 0}, {256, 256, 256});
+    s.solidBox({-32, -32, 0}, {32, 32, 64});
+    s.quad({-32, -32, 64}, {64, 0, 0}, {0, 64, 0}, {0, 0, 1}, "textures/q3light_test/white",
+           q3l::flags::SurfNoLightmap);
+    s.light({0, 96, 128}, 1000, "0 0 1");
+    s.light({0, 0, 128}, 2000);
+    return s.write(q3test::tempDir("cheap"), "cheap");
+}
+
+} // namespace
+
+// -cheap: q3map2 stops summing a vertex's lights once every channel reaches 255, so the blue light that
+// it takes after the white one no longer tints the plate's vertices (their bytes keep red = green = 255);
+// without it the colour is scaled into bytes by its blue and red drops.
+TEST(LightOptions, CheapStopsVertexLightAtWhite) {
+    const std::filesystem::path map = cheapScene();
+    const bsp::Bsp full = q3rel::compile(map, "-fast -nogrid");
+    const bsp::Bsp cheap = q3rel::compile(map, "-fast -nogrid -cheap");
+    int tinted = 0, white = 0, top = 0;
+    for (size_t i = 0; i < full.surfaces.size(); ++i) {
+        const bsp::Surface& s = full.surfaces[i];
+        if (s.lightmapNum >= 0) continue; // the vertex-lit plate
+        for (int k = 0; k < s.numVerts; ++k) {
+            const bsp::DrawVert& a = full.drawVerts[size_t(s.firstVert + k)];
+            const bsp::DrawVert& b = cheap.drawVerts[size_t(s.firstVert + k)];
+            ++top;
+            tinted += a.color[2] == 255 && a.color[0] < 250;
+            white += b.color[0] == 255 && b.color[1] == 255 && b.color[2] == 255;
+        }
+    }
+    std::printf("[measured] plate vertices: %d, tinted without -cheap %d, white with it %d\n", top, tinted,
+                white);
+    ASSERT_GT(top, 0);
+    EXPECT_GT(tinted, 0);
+    EXPECT_EQ(white, top);
+}
+
+// -cheapgrid: the same stop in each light grid cell: the cells near the white light lose the blue one, the
+// others keep it.
+TEST(LightOptions, CheapGridStopsGridLightAtWhite) {
+    const std::filesystem::path map = cheapScene();
+    const bsp::Bsp full = q3rel::compile(map, "-fast");
+    const bsp::Bsp cheap = q3rel::compile(map, "-fast -cheapgrid");
+    ASSERT_EQ(full.lightGrid.size(), cheap.lightGrid.size());
+    // Bytes are scaled by their largest channel: a cell that drops the blue light reads whiter, its red
+    // byte never lower than before.
+    int changed = 0;
+    for (size_t c = 0; c < full.lightGrid.size(); ++c) {
+        const bsp::GridPoint &a = full.lightGrid[c], &b = cheap.lightGrid[c];
+        bool differs = false;
+        for (int k = 0; k < 3; ++k)
+            differs = differs || a.ambient[k] != b.ambient[k] || a.directed[k] != b.directed[k];
+        EXPECT_GE(int(b.directed[0]) + 1, int(a.directed[0])) << c;
+        EXPECT_LE(int(b.directed[2]) - int(b.directed[0]), int(a.directed[2]) - int(a.directed[0]) + 1) << c;
+        changed += differs;
+    }
+    std::printf("[measured] grid cells changed by -cheapgrid: %d of %zu\n", changed, full.lightGrid.size());
+    EXPECT_GT(changed, 0);
+    EXPECT_LT(changed, int(full.lightGrid.size()));
 }
