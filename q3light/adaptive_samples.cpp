@@ -1,6 +1,11 @@
 #include "q3light/adaptive_samples.h"
 
 #include <algorithm>
+#include <cmath>
+
+#include <glm/gtc/constants.hpp>
+
+#include "q3light/sampling.h"
 
 namespace q3l {
 
@@ -40,8 +45,8 @@ struct StampTest {
 
 AdaptiveSampler::AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid& g,
                                  std::span<const SamplePoint> samples, std::span<const size_t> luxels,
-                                 int super, int levels, bool receiveShadows)
-    : lighting_(lighting), grid_(g), samples_(samples), levels_(levels), receiveShadows_(receiveShadows),
+                                 int super, const AdaptiveSettings& settings, bool receiveShadows)
+    : lighting_(lighting), grid_(g), samples_(samples), settings_(settings), receiveShadows_(receiveShadows),
       width_(g.width * super), height_(g.height * super), sampleAt_(size_t(width_) * size_t(height_), -1),
       latticeOf_(samples.size(), {0, 0}), refinedFor_(samples.size(), 0) {
     const size_t perLuxel = size_t(super) * size_t(super);
@@ -115,6 +120,7 @@ void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> va
                 }
         }
     if (refined.empty()) return;
+    if (settings_.random > 0) return refineRandomly(one, refined, values, stats);
 
     // Level by level: each level's subsamples lit in one pass; groups of four share a parent (a refined
     // sample for the first level, a subsample of the level above for the others).
@@ -125,18 +131,18 @@ void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> va
         std::vector<glm::vec3> light;
     };
     std::vector<Level> levels(1);
+    float bias = kFirstBias * settings_.searchBox;
     for (int32_t s : refined) {
-        appendStamp(s, samples_[size_t(s)].position, kFirstBias, levels[0].points);
+        appendStamp(s, samples_[size_t(s)].position, bias, levels[0].points);
         levels[0].root.push_back(s);
         levels[0].parent.push_back(-1);
     }
-    float bias = kFirstBias;
     for (int depth = 0;; ++depth) {
         Level& level = levels.back();
         level.light.assign(level.points.size(), glm::vec3(0.0f));
         lighting_.lightPoints(level.points, one, receiveShadows_, level.light, stats);
         subsamples_ += uint64_t(std::count_if(level.points.begin(), level.points.end(), isSample));
-        if (depth + 1 >= levels_) break;
+        if (depth + 1 >= settings_.levels) break;
         bias *= 0.5f;
         Level next;
         for (size_t group = 0; group < level.root.size(); ++group) {
@@ -169,6 +175,47 @@ void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> va
                 }
             parent = sum / float(count);
         }
+    }
+}
+
+void AdaptiveSampler::refineRandomly(const LightCandidates& one, const std::vector<int32_t>& refined,
+                                     std::span<glm::vec3> values, DirectStats& stats) {
+    // q3map2's GaussLikeRandom: a direction, and a radius of sigma · 2.7386 · (1 − √(1 − √u)).
+    const float sigma = 0.5f * settings_.searchBox;
+    const std::vector<int>& clusters = lighting_.surfaceClusters(grid_.surface);
+    const size_t n = size_t(settings_.random);
+    std::vector<SamplePoint> points;
+    points.reserve(refined.size() * n);
+    for (int32_t s : refined) {
+        const SamplePoint& sample = samples_[size_t(s)];
+        for (size_t b = 0; b < n; ++b) {
+            const uint64_t key = sampling::hashCombine(
+                sampling::hashCombine(uint64_t(grid_.surface) * 0x9e3779b97f4a7c15ull + uint64_t(s),
+                                      lightNumber_),
+                b);
+            const float angle = sampling::unitFloatFromKey(key * 2) * 2.0f * glm::pi<float>();
+            const float radius =
+                sigma * 2.73861278752581783822f *
+                (1.0f - std::sqrt(1.0f - std::sqrt(sampling::unitFloatFromKey(key * 2 + 1))));
+            const float dx = radius * std::cos(angle), dy = radius * std::sin(angle);
+            const glm::vec3 q = sample.position + step(s, 0, dx) * dx + step(s, 1, dx) * dy;
+            const auto open =
+                openSamplePoint(lighting_.scene(), clusters, q, sample.normal, 2.0f * kLuxelEpsilon);
+            points.push_back(open ? *open : SamplePoint{q, glm::vec3(0.0f), -1});
+        }
+    }
+    std::vector<glm::vec3> light(points.size(), glm::vec3(0.0f));
+    lighting_.lightPoints(points, one, receiveShadows_, light, stats);
+    for (size_t r = 0; r < refined.size(); ++r) {
+        glm::vec3 sum(0.0f);
+        int mapped = 0;
+        for (size_t b = r * n; b < (r + 1) * n; ++b)
+            if (isSample(points[b])) {
+                sum += light[b];
+                ++mapped;
+            }
+        subsamples_ += uint64_t(mapped);
+        if (mapped > 0) values[size_t(refined[r])] = sum / float(mapped);
     }
 }
 

@@ -8,7 +8,10 @@
 // of the way toward its neighbours (±¼ of the step to the next sample along each axis). A subsample stamp
 // that is itself such an edge recurses at half the offset, N − 1 levels in all. A subsample in solid or
 // out of the surface's view counts for nothing. The other lights' values stay as the first pass found
-// them. docs/lighting.md, "Adaptive samples".
+// them. -samplessearchboxsize S multiplies the offsets by S. -randomsamples: each sample of an edge stamp
+// takes instead the mean of `random` subsamples (q3map2's RandomSubsampleRawLuxel) at q3map2's Gauss-like
+// offsets, up to 0.5 · S · 2.74 steps, drawn from a hash of the sample, the light and the subsample (the
+// same on every run). docs/lighting.md, "Adaptive samples".
 #pragma once
 
 #include <cstdint>
@@ -19,12 +22,21 @@
 
 namespace q3l {
 
+// How a stamp on a light's edge is refined.
+struct AdaptiveSettings {
+    int levels = 0;         // -samples N: N − 1 levels of subsamples
+    float searchBox = 1.0f; // -samplessearchboxsize S (1–4): the offsets × S
+    int random = 0;         // -randomsamples: this many random subsamples instead of the levels (0: off)
+    bool active() const { return levels > 0 || random > 0; }
+};
+
 class AdaptiveSampler {
   public:
     // For grid g's first-pass `samples`: super × super per luxel of `luxels` (indices into the grid), in
-    // that order, rows of supersamples first; `levels` = N − 1 levels of subsamples.
+    // that order, rows of supersamples first.
     AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid& g, std::span<const SamplePoint> samples,
-                    std::span<const size_t> luxels, int super, int levels, bool receiveShadows);
+                    std::span<const size_t> luxels, int super, const AdaptiveSettings& settings,
+                    bool receiveShadows);
 
     // One light's values at the samples (`one` holds only that light), refined at its edges.
     void refine(const LightCandidates& one, std::span<glm::vec3> values, DirectStats& stats);
@@ -42,11 +54,14 @@ class AdaptiveSampler {
     // with the root's normal, or no sample (zero normal) where it is not in open space. The step along the
     // second axis is picked by the first offset's sign, as q3map2 picks it.
     void appendStamp(int32_t root, const glm::vec3& origin, float bias, std::vector<SamplePoint>& out) const;
+    // -randomsamples: the refined samples' values become the means of their random subsamples.
+    void refineRandomly(const LightCandidates& one, const std::vector<int32_t>& refined,
+                        std::span<glm::vec3> values, DirectStats& stats);
 
     const DirectLighting& lighting_;
     const LuxelGrid& grid_;
     std::span<const SamplePoint> samples_;
-    int levels_;
+    AdaptiveSettings settings_;
     bool receiveShadows_;
     int width_, height_;                         // of the supersample lattice
     std::vector<int32_t> sampleAt_;              // lattice position → sample

@@ -936,12 +936,12 @@ namespace {
 
 // Lights the luxels `luxels` (indices into the grid) with n×n samples each, all of them in one pass so
 // that their shadow rays travel in packets; each luxel gets the mean of its samples in open space, and
-// is marked occluded where none is. The sun rays go over skyLattice. `adaptiveLevels` > 0 (-samples N:
-// N − 1): each light's values are refined at its edges before they are summed (AdaptiveSampler).
+// is marked occluded where none is. The sun rays go over skyLattice. With `adaptive` active (-samples N > 1,
+// -randomsamples) each light's values are refined at its edges before they are summed (AdaptiveSampler).
 void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std::vector<size_t>& luxels,
                    int n, bool nudges, const LightCandidates& candidates, bool receiveShadows,
-                   int adaptiveLevels, std::vector<glm::vec3>& light, std::vector<uint8_t>& occluded,
-                   LightmapDirectStats& st) {
+                   const AdaptiveSettings& adaptive, std::vector<glm::vec3>& light,
+                   std::vector<uint8_t>& occluded, LightmapDirectStats& st) {
     DirectStats& stats = st.direct;
     const size_t perLuxel = n <= 1 ? 1 : size_t(n) * size_t(n);
     std::vector<SamplePoint> samples;
@@ -953,8 +953,8 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
     std::vector<glm::vec3> values(samples.size());
     std::vector<std::array<int32_t, 4>> parents;
     if (!candidates.suns.empty()) parents = skyLattice(g, luxels, perLuxel, samples);
-    if (adaptiveLevels > 0) {
-        AdaptiveSampler sampler(lighting, g, samples, luxels, n, adaptiveLevels, receiveShadows);
+    if (adaptive.active()) {
+        AdaptiveSampler sampler(lighting, g, samples, luxels, n, adaptive, receiveShadows);
         lighting.lightPointsByLight(
             samples, candidates, receiveShadows, values, stats,
             [&](const LightCandidates& one, std::span<glm::vec3> v) { sampler.refine(one, v, stats); },
@@ -1028,7 +1028,15 @@ void gaussianFilter(const LuxelGrid& g, const std::vector<uint8_t>& usable, std:
 } // namespace
 
 LuxelSettings luxelSettings(const LightOptions& options) {
-    return {options.super, options.samples, options.filter, options.dark};
+    LuxelSettings s{options.super, options.samples, options.filter, options.dark};
+    s.samplesSearchBox = options.samplesSearchBoxSize.isSet()
+                             ? float(std::clamp(options.samplesSearchBoxSize.value(), 1, 4))
+                             : 1.0f;
+    if (options.randomSamples) {
+        const int n = options.samples;
+        s.randomSamples = n <= 2 ? 16 : n == 3 ? 64 : n == 4 ? 256 : n;
+    }
+    return s;
 }
 
 namespace {
@@ -1052,7 +1060,9 @@ std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid
             }
     st.luxels += lit.size();
     lightLuxelSet(lighting, g, lit, super, !settings.dark, candidates, material.receiveShadows,
-                  std::max(settings.samples, 1) - 1, light, occluded, st);
+                  AdaptiveSettings{std::max(settings.samples, 1) - 1, settings.samplesSearchBox,
+                                   settings.randomSamples},
+                  light, occluded, st);
     for (size_t k = 0; k < usable.size(); ++k)
         usable[k] = usable[k] && !occluded[k];
     if (settings.filter) gaussianFilter(g, usable, light);

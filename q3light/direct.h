@@ -214,6 +214,10 @@ struct LuxelSettings {
     // -dark: a luxel whose sample is in solid is not moved out (it is occluded), and an occluded luxel's
     // fill counts two black neighbours more: q3map2's dark seams.
     bool dark = false;
+    float samplesSearchBox = 1.0f; // -samplessearchboxsize S: -samples' offsets × S
+    // -randomsamples: random subsamples at the shadow edges, as many as q3map2 takes for -samples N
+    // (16 for N ≤ 2, 64 for 3, 256 for 4, else N); 0: off.
+    int randomSamples = 0;
 };
 LuxelSettings luxelSettings(const LightOptions& options);
 

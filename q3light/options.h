@@ -113,6 +113,19 @@ class LightOptions : public settings::Container {
                          1,
                          1,
                          16};
+    Setting<bool> randomSamples{*this,
+                                {{"randomsamples"},
+                                 {},
+                                 group::Quality,
+                                 "At shadow edges, random subsamples instead of -samples' levels (16 for "
+                                 "-samples 1 or 2, 64 for 3, 256 for 4)"},
+                                false};
+    Setting<int> samplesSearchBoxSize{
+        *this,
+        {{"samplessearchboxsize"}, {}, group::Quality, "Scales -samples' subsample offsets (1 to 4)", "S"},
+        1,
+        1,
+        4};
     Setting<bool> filter{
         *this, {{"filter"}, {}, group::Quality, "3×3 Gaussian blur of each lightmap"}, false};
     Setting<bool> dark{*this,
@@ -584,11 +597,8 @@ class LightOptions : public settings::Container {
          group::Scales,
          "Every sky lets in every shader's suns and sky light (else only its own, q3map2's multisky)"},
         false};
-    Setting<bool> randomSamples{*this, pending("randomsamples", "", "Random supersamples"), false};
     Setting<int> rawLightmapSizeLimit{
         *this, pending("rawlightmapsizelimit", "N", "Largest lightmap of a surface, luxels"), 0};
-    Setting<int> samplesSearchBoxSize{
-        *this, pending("samplessearchboxsize", "N", "Search box (1–4) of -samples"), 0};
     Setting<bool> srgb{*this, pending("sRGB", "", "Colours, textures and lightmaps in sRGB"), false};
     Setting<bool> srgbColor{*this, pending("sRGBcolor", "", "Shader and light colours in sRGB"), false};
     Setting<bool> srgbLight{*this, pending("sRGBlight", "", "Lightmaps written in sRGB"), false};

@@ -504,3 +504,61 @@ TEST(LightOptions, CheapGridStopsGridLightAtWhite) {
     EXPECT_GT(changed, 0);
     EXPECT_LT(changed, int(full.lightGrid.size()));
 }
+
+namespace {
+
+// Texels of two compiles of the same map (the same packing) that differ by more than `by` units.
+std::vector<size_t> differingTexels(const bsp::Bsp& a, const bsp::Bsp& b, int by = 1) {
+    std::vector<size_t> out;
+    EXPECT_EQ(a.lightmaps.size(), b.lightmaps.size());
+    for (size_t t = 0; t < std::min(a.lightmaps.size(), b.lightmaps.size()); ++t)
+        if (std::abs(int(a.lightmaps[t]) - int(b.lightmaps[t])) > by) out.push_back(t / 3);
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+}
+
+} // namespace
+
+// -samplessearchboxsize S and -randomsamples change only what -samples refines: the luxels on the pillar's
+// shadow edges in the pointlights map (the stamps -samples picks, within two texels of what -samples 2
+// changes at all). S = 1 is the default; random subsamples are the same on every run
+// and for any thread count.
+TEST(LightOptions, SearchBoxAndRandomSamplesRefineOnlyTheShadowEdges) {
+    const std::string base = "-fast -nogrid ";
+    const bsp::Bsp plain = q3test::compileTestMap("pointlights", base);
+    const bsp::Bsp adaptive = q3test::compileTestMap("pointlights", base + "-samples 2");
+    const std::vector<size_t> edges = differingTexels(plain, adaptive, 0);
+    ASSERT_GT(edges.size(), 20u);
+    // Within two texels of those -samples 2 changes (in the page).
+    std::vector<uint8_t> near(plain.lightmaps.size() / 3, 0);
+    for (size_t t : edges) {
+        const size_t page = t / (bsp::kLightmapSize * bsp::kLightmapSize);
+        const int x = int(t % bsp::kLightmapSize), y = int(t / bsp::kLightmapSize % bsp::kLightmapSize);
+        for (int b = std::max(y - 2, 0); b <= std::min(y + 2, bsp::kLightmapSize - 1); ++b)
+            for (int a = std::max(x - 2, 0); a <= std::min(x + 2, bsp::kLightmapSize - 1); ++a)
+                near[page * bsp::kLightmapSize * bsp::kLightmapSize + size_t(b) * bsp::kLightmapSize +
+                     size_t(a)] = 1;
+    }
+    auto onEdges = [&](const std::vector<size_t>& texels) {
+        size_t inside = 0;
+        for (size_t t : texels)
+            inside += near[t];
+        return inside;
+    };
+    EXPECT_EQ(q3test::compileTestMap("pointlights", base + "-samples 2 -samplessearchboxsize 1").lightmaps,
+              adaptive.lightmaps);
+    const bsp::Bsp wider = q3test::compileTestMap("pointlights", base + "-samples 2 -samplessearchboxsize 2");
+    const std::vector<size_t> widened = differingTexels(plain, wider);
+    const bsp::Bsp random = q3test::compileTestMap("pointlights", base + "-randomsamples -threads 1");
+    const std::vector<size_t> randomised = differingTexels(plain, random);
+    std::printf(
+        "[measured] texels refined: -samples 2 %zu, with search box 2 %zu (%zu of them in the first), "
+        "-randomsamples %zu (%zu)\n",
+        edges.size(), widened.size(), onEdges(widened), randomised.size(), onEdges(randomised));
+    EXPECT_GT(differingTexels(adaptive, wider).size(), 0u);
+    EXPECT_GE(onEdges(widened), widened.size() * 95 / 100); // seams carry a few a texel further
+    EXPECT_GT(randomised.size(), 20u);
+    EXPECT_GE(onEdges(randomised), randomised.size() * 95 / 100);
+    EXPECT_EQ(q3test::compileTestMap("pointlights", base + "-randomsamples -threads 2").lightmaps,
+              random.lightmaps);
+}
