@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -145,6 +146,29 @@ std::array<float, 4> Image::average() const {
     if (texels == 0) return mean;
     for (int c = 0; c < 4; ++c)
         mean[size_t(c)] = float(sum[size_t(c)] / (255.0 * double(texels)));
+    return mean;
+}
+
+std::array<float, 4> Image::linearAverage() const {
+    static const std::array<double, 256> decoded = [] {
+        std::array<double, 256> t{};
+        for (int b = 0; b < 256; ++b) {
+            const double c = b / 255.0;
+            t[size_t(b)] = c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+        }
+        return t;
+    }();
+    std::array<double, 4> sum{};
+    const size_t texels = size_t(width) * size_t(height);
+    for (size_t i = 0; i < texels && i * 4 + 3 < rgba.size(); ++i) {
+        for (int c = 0; c < 3; ++c)
+            sum[size_t(c)] += decoded[rgba[i * 4 + size_t(c)]];
+        sum[3] += rgba[i * 4 + 3] / 255.0;
+    }
+    std::array<float, 4> mean{};
+    if (texels == 0) return mean;
+    for (int c = 0; c < 4; ++c)
+        mean[size_t(c)] = float(sum[size_t(c)] / double(texels));
     return mean;
 }
 

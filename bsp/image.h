@@ -21,6 +21,8 @@ struct Image {
     const uint8_t* texel(int x, int y) const { return &rgba[(size_t(y) * width + x) * 4]; }
     // Mean colour in 0..1, sRGB-encoded values averaged as stored (as q3map2 does for lightimage).
     std::array<float, 4> average() const;
+    // The same of the colour channels decoded from sRGB to linear (alpha as stored).
+    std::array<float, 4> linearAverage() const;
 };
 
 // Decodes the bytes of an image file (PNG, JPEG, BMP or TGA, chosen by the bytes' signature; at most 2^24

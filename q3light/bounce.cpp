@@ -108,6 +108,7 @@ BounceSettings bounceSettings(const LightOptions& options) {
     settings.tolerance = double(options.bounceTolerance.value());
     settings.seed = BounceSettings::kDefaultSeed ^ uint64_t(options.bounceSeed.value());
     settings.fastCut = options.fast || options.faster || options.fastBounce;
+    settings.falloffTolerance = falloffTolerance(options);
     return settings;
 }
 

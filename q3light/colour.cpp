@@ -32,9 +32,28 @@ std::array<uint8_t, 3> ColourPipeline::toBytes(glm::vec3 light, float brightness
     // The clamp keeps the hue, after compensate: -compensate 2 keeps values up to 510 apart.
     if (const float m = std::max({c.x, c.y, c.z}); m > 255.0f) c *= 255.0f / m;
     std::array<uint8_t, 3> out;
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < 3; ++k) {
+        if (srgb) {
+            out[size_t(k)] = uint8_t(std::clamp(
+                std::floor(srgbFromLinear(std::clamp(c[k], 0.0f, 255.0f) / 255.0f) * 255.0f + 0.5f), 0.0f,
+                255.0f));
+            continue;
+        }
         out[size_t(k)] = uint8_t(std::clamp(c[k], 0.0f, 255.0f)); // truncated: a byte b holds [b, b + 1)
+    }
     return out;
+}
+
+float linearFromSrgb(float c) {
+    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+float srgbFromLinear(float c) {
+    return c <= 0.0031308f ? c * 12.92f : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+}
+
+glm::vec3 linearFromSrgb(const glm::vec3& c) {
+    return {linearFromSrgb(c.x), linearFromSrgb(c.y), linearFromSrgb(c.z)};
 }
 
 } // namespace q3l

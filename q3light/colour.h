@@ -10,6 +10,7 @@
 //   c ← c / compensate                       -compensate
 //   c ← c · 255 / m where m > 255            the clamp keeps the hue
 //   byte ← ⌊c⌋                               truncated, as q3map2 stores it
+//   (-sRGBlight: byte ← ⌊255 · srgb(c / 255) + ½⌋ instead, the sRGB encoding of the linear value)
 #pragma once
 
 #include <array>
@@ -27,6 +28,7 @@ struct ColourPipeline {
     float saturation = 1.0f;
     float lightmapBrightness = 1.0f; // -brightness: every lightmap's brightness before its shader's
     float vertexScale = 1.0f;        // -vertexscale: every vertex colour's before its shader's
+    bool srgb = false;               // -sRGBlight: bytes sRGB-encoded
 
     // `light` in linear 0–255 units (any value; NaN and negatives become 0).
     std::array<uint8_t, 3> toBytes(glm::vec3 light, float brightness = 1.0f) const;
@@ -34,5 +36,10 @@ struct ColourPipeline {
 
 // q3map2's -contrast C (clamped to ±255) as the factor k.
 float contrastFactor(float contrast);
+
+// The sRGB transfer function and its inverse, on 0..1 values (IEC 61966-2-1, q3map2's constants).
+float linearFromSrgb(float c);
+float srgbFromLinear(float c);
+glm::vec3 linearFromSrgb(const glm::vec3& c);
 
 } // namespace q3l

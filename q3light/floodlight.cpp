@@ -1,4 +1,5 @@
 #include "q3light/floodlight.h"
+#include "q3light/colour.h"
 
 #include <algorithm>
 #include <array>
@@ -50,7 +51,10 @@ std::optional<FloodlightSettings> floodlightSettings(const LightOptions& options
     const bool fromWorldspawn = options.floodlightParameters.source() == settings::Source::Worldspawn;
     if (!options.floodlight && !fromWorldspawn) return std::nullopt;
     FloodlightSettings s;
-    s.color = normalizedColor(glm::vec3(v[0], v[1], v[2]));
+    glm::vec3 color(v[0], v[1], v[2]);
+    // -sRGBcolor: decoded as q3map2 decodes it, the key's values as written, the default as 0..1.
+    if (srgbModes(options).colours) color = linearFromSrgb(fromWorldspawn ? color : color / 255.0f);
+    s.color = normalizedColor(color);
     s.distance = v[3];
     s.intensity = v[4];
     s.lowQuality = options.lowQuality;

@@ -1,4 +1,5 @@
 #include "q3light/lights.h"
+#include "q3light/colour.h"
 
 #include <algorithm>
 #include <cmath>
@@ -105,9 +106,6 @@ std::vector<SunLight> skyDomeSuns(float value, int iterations, const glm::vec3& 
     return suns;
 }
 
-// q3map2's falloff tolerance: the smallest contribution its "fast" lights keep, 0–255 units.
-constexpr float kQ3map2FalloffTolerance = 1.0f;
-
 float angleTerm(float cosTheta, bool halfLambert) {
     if (!halfLambert) return cosTheta;
     if (cosTheta <= 0.001f) return 0.0f;
@@ -127,8 +125,10 @@ LightSettings lightSettings(const LightOptions& options) {
     s.scale = options.scale;
     s.fast = options.fast || options.faster;
     s.areaCutoff = qualityTier(options).cutoff;
-    s.pointCutoff = options.noFastPoint ? s.areaCutoff : kQ3map2FalloffTolerance;
+    s.pointCutoff = options.noFastPoint ? s.areaCutoff : falloffTolerance(options);
+    s.srgbColours = srgbModes(options).colours;
     s.worldColor = options.worldColor;
+    if (srgbModes(options).colours) s.worldColor = linearFromSrgb(s.worldColor);
     s.ambient = options.ambient;
     s.minLight = options.minLight;
     s.minVertexLight = options.minVertexLight.isSet() ? options.minVertexLight : options.minLight;
@@ -202,7 +202,7 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
                          e.get("origin"));
             continue;
         }
-        const glm::vec3 color = normalizeColor(rawColor);
+        const glm::vec3 color = normalizeColor(settings.srgbColours ? linearFromSrgb(rawColor) : rawColor);
         intensity *= entityScale;
         if (intensity == 0.0f) continue;
         const int spawnflags = e.getInt("spawnflags").value_or(0);
@@ -287,17 +287,20 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
     for (size_t i = 0; i < scene.materials.size(); ++i) {
         const SurfaceMaterial& m = scene.materials[i];
         if (!m.sky || !m.shader) continue;
-        skyShaders.emplace(m.shader, m.reflectance);
+        skyShaders.emplace(m.shader, m.imageAverage);
         skyShaderRecord.emplace(m.shader, scene.bsp->surfaces[i].shaderNum);
     }
     for (const auto& [shader, average] : skyShaders) {
         const size_t firstSun = set.suns.size();
         for (const bsp::SunParams& sun : shader->suns)
-            addSun(set, sunDirection(sun.degrees, sun.elevation), normalizeColor(sun.color),
+            addSun(set, sunDirection(sun.degrees, sun.elevation),
+                   normalizeColor(settings.srgbColours ? linearFromSrgb(sun.color) : sun.color),
                    sun.intensity * settings.skyScale * settings.scale, sun.deviance, sun.samples,
                    "shader " + shader->name + ": q3map_sun(Ext) samples");
         if (shader->skyLight && shader->skyLight->value > 0.0f) {
-            const glm::vec3 color = normalizeColor(shader->lightRGB ? *shader->lightRGB : average);
+            glm::vec3 raw = shader->lightRGB ? *shader->lightRGB : average;
+            if (shader->lightRGB && settings.srgbColours) raw = linearFromSrgb(raw);
+            const glm::vec3 color = normalizeColor(raw);
             const auto probes = scene.skyProbes.find(shader);
             for (const SunLight& sun :
                  skyDomeSuns(shader->skyLight->value * settings.skyScale * settings.scale,

@@ -166,6 +166,7 @@ struct LightSettings {
     bool noShadows = false;   // -notrace (LightSet::noShadows)
     bool wolfFalloff = false; // -wolf: lights linear by default, spawnflags 1 makes them 1/d² (-q3 undoes)
     bool halfLambert = false; // -lightanglehl 1
+    bool srgbColours = false; // -sRGBcolor: _color, q3map_sun and q3map_lightRGB colours decoded from sRGB
 };
 LightSettings lightSettings(const LightOptions& options);
 

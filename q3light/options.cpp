@@ -1,5 +1,7 @@
 #include "q3light/options.h"
 
+#include "q3light/colour.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
@@ -196,10 +198,19 @@ LightOptions& LightOptions::operator=(const LightOptions& other) {
     return *this;
 }
 
+SrgbModes srgbModes(const LightOptions& o) {
+    auto mode = [&](bool on, bool off) { return (o.srgb || (on && !off)) && !o.noSrgb; };
+    return {mode(o.srgbLight, o.noSrgbLight), mode(o.srgbTex, o.noSrgbTex), mode(o.srgbColor, o.noSrgbColor)};
+}
+
+float falloffTolerance(const LightOptions& o) {
+    return srgbModes(o).lightmaps ? linearFromSrgb(1.0f / 255.0f) * 255.0f : 1.0f;
+}
+
 QualityTier qualityTier(const LightOptions& o) {
     QualityTier t;
     if (o.fast || o.faster) {
-        t.cutoff = 1.0f;
+        t.cutoff = falloffTolerance(o);
         t.gatherRays = 32;
     }
     return t;

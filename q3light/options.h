@@ -371,6 +371,29 @@ class LightOptions : public settings::Container {
         0.0f,
         1e3f};
 
+    // q3map2 reads these switches in a fixed order whatever their order on the line: each -sRGBx, then its
+    // -nosRGBx, then -sRGB, then -nosRGB (srgbModes).
+    Setting<bool> srgbLight{
+        *this, {{"sRGBlight"}, {}, group::Colour, "Lightmap, vertex and grid bytes sRGB-encoded"}, false};
+    Setting<bool> noSrgbLight{
+        *this, {{"nosRGBlight"}, {}, group::Colour, "Bytes linear (the default)"}, false};
+    Setting<bool> srgbTex{
+        *this,
+        {{"sRGBtex"}, {}, group::Colour, "Textures sRGB: their colours decoded to linear for bounced light"},
+        false};
+    Setting<bool> noSrgbTex{
+        *this, {{"nosRGBtex"}, {}, group::Colour, "Textures linear (the default)"}, false};
+    Setting<bool> srgbColor{*this,
+                            {{"sRGBcolor"},
+                             {},
+                             group::Colour,
+                             "Light, sun, sky, floodlight and worldspawn colours sRGB: decoded to linear"},
+                            false};
+    Setting<bool> noSrgbColor{
+        *this, {{"nosRGBcolor"}, {}, group::Colour, "Colours linear (the default)"}, false};
+    Setting<bool> srgb{*this, {{"sRGB"}, {}, group::Colour, "-sRGBlight, -sRGBtex and -sRGBcolor"}, false};
+    Setting<bool> noSrgb{*this, {{"nosRGB"}, {}, group::Colour, "All three linear"}, false};
+
     // ---- dirt mapping ----
     Setting<bool> dirty{
         *this, {{"dirty"}, {}, group::Dirt, "Dirt mapping: darken light in corners and crevices"}, false};
@@ -599,14 +622,6 @@ class LightOptions : public settings::Container {
         false};
     Setting<int> rawLightmapSizeLimit{
         *this, pending("rawlightmapsizelimit", "N", "Largest lightmap of a surface, luxels"), 0};
-    Setting<bool> srgb{*this, pending("sRGB", "", "Colours, textures and lightmaps in sRGB"), false};
-    Setting<bool> srgbColor{*this, pending("sRGBcolor", "", "Shader and light colours in sRGB"), false};
-    Setting<bool> srgbLight{*this, pending("sRGBlight", "", "Lightmaps written in sRGB"), false};
-    Setting<bool> srgbTex{*this, pending("sRGBtex", "", "Textures in sRGB"), false};
-    Setting<bool> noSrgb{*this, pending("nosRGB", "", "Colours, textures and lightmaps linear"), false};
-    Setting<bool> noSrgbColor{*this, pending("nosRGBcolor", "", "Shader and light colours linear"), false};
-    Setting<bool> noSrgbLight{*this, pending("nosRGBlight", "", "Lightmaps written linear"), false};
-    Setting<bool> noSrgbTex{*this, pending("nosRGBtex", "", "Textures linear"), false};
     Setting<float> thresh{*this, pending("thresh", "F", "Triangle subdivision threshold"), 0.0f};
     Setting<bool> triSoup{*this, pending("trisoup", "", "Brush faces as triangle soup"), false};
     Setting<bool> custInfoParms{*this, pending("custinfoparms", "", "Read scripts/custinfoparms.txt"), false};
@@ -700,6 +715,18 @@ struct QualityTier {
     int gatherRays = 64; // radiosity gather rays per patch
 };
 QualityTier qualityTier(const LightOptions& options);
+
+// The sRGB switches resolved as q3map2 resolves them.
+struct SrgbModes {
+    bool lightmaps = false; // bytes sRGB-encoded
+    bool textures = false;  // texture colours decoded (bounce)
+    bool colours = false;   // entity and shader colours decoded
+};
+SrgbModes srgbModes(const LightOptions& options);
+
+// q3map2's falloff tolerance, 0–255 linear units: 1.0, or what one sRGB byte step is in linear units with
+// -sRGBlight (0.077).
+float falloffTolerance(const LightOptions& options);
 
 // Parses argv (argv[0] is the program). Throws std::runtime_error with a one-line message on bad usage.
 // Returns nullopt when --help was printed.

@@ -249,6 +249,7 @@ FinishSettings finishSettings(const LightOptions& options) {
     s.gridLight.directionality = options.gridDirectionality;
     s.gridLight.ambientDirectionality = options.gridAmbientDirectionality;
     s.gridLight.fast = options.fast || options.faster || options.fastGrid;
+    s.gridLight.falloffTolerance = falloffTolerance(options);
     s.gridLight.floodlight = s.floodlight;
     s.bounceGrid = options.bounceGrid;
     s.border = options.border;

@@ -1,4 +1,5 @@
 #include "q3light/scene.h"
+#include "q3light/colour.h"
 
 #include <algorithm>
 #include <cctype>
@@ -25,7 +26,8 @@ namespace {
 // Colour of a material: the average of its colour image (lightimage, editor image or first stage), as
 // the texture stores it, in 0..1.
 struct ImageColor {
-    glm::vec3 average{0.5f};
+    glm::vec3 average{0.5f};       // of the texels as stored
+    glm::vec3 linearAverage{0.5f}; // of the texels decoded from sRGB (-sRGBtex)
     bool found = false;
 };
 
@@ -38,6 +40,8 @@ ImageColor averageImageColor(const bsp::FileSystem& fs, const std::string& image
         if (auto image = bsp::loadTexture(fs, imageName)) {
             const auto avg = image->average();
             color.average = glm::vec3(avg[0], avg[1], avg[2]);
+            const auto linear = image->linearAverage();
+            color.linearAverage = glm::vec3(linear[0], linear[1], linear[2]);
             color.found = true;
         }
     } catch (const bsp::FormatError& e) {
@@ -135,6 +139,8 @@ SceneSettings sceneSettings(const LightOptions& options) {
     s.decodeReflectance = options.bounce > 0;
     s.backsplashFraction = options.backsplash.value()[0];
     s.backsplashDistance = options.backsplash.value()[1];
+    s.srgbColours = srgbModes(options).colours;
+    s.srgbTextures = srgbModes(options).textures;
     return s;
 }
 
@@ -213,7 +219,7 @@ std::map<std::string, ImageColor> surfaceImageColors(const bsp::Bsp& bsp, const 
         }
     });
     for (size_t k = 0; k < lookedUp.size(); ++k)
-        colorCache.emplace(lookedUp[k], ImageColor{glm::vec3(0.5f), found[k] != 0});
+        colorCache.emplace(lookedUp[k], ImageColor{glm::vec3(0.5f), glm::vec3(0.5f), found[k] != 0});
     return colorCache;
 }
 
@@ -268,8 +274,10 @@ void resolveShaderLighting(SurfaceMaterial& m, const ImageColor& color, const Sc
         if (m.shader->bounceScale) m.bounceScale = *m.shader->bounceScale;
         if (m.shader->surfaceLight && *m.shader->surfaceLight > 0.0f) {
             m.surfaceLight = *m.shader->surfaceLight;
-            m.emitColor =
-                m.shader->lightRGB ? normalizedColor(*m.shader->lightRGB) : normalizedColor(color.average);
+            m.emitColor = m.shader->lightRGB
+                              ? normalizedColor(settings.srgbColours ? linearFromSrgb(*m.shader->lightRGB)
+                                                                     : *m.shader->lightRGB)
+                              : normalizedColor(color.average);
         }
         if (m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f)
             m.lightSubdivide = *m.shader->lightSubdivide;
@@ -364,7 +372,9 @@ void resolveMaterials(Scene& scene, const bsp::ShaderLibrary& shaders, const bsp
         const std::string colorImage = m.shader ? m.shader->colorImage() : m.shaderName;
         const bool firstLook = warnedImages.insert(colorImage).second;
         const ImageColor color = averageImageColor(fs, colorImage, colorCache);
-        m.reflectance = color.average;
+        m.imageAverage = color.average;
+        // q3map2 decodes a texel for the bounce's colour only (-sRGBtex), not for an emitter's or a sky's.
+        m.reflectance = settings.srgbTextures ? color.linearAverage : color.average;
         if (!color.found && firstLook && m.mode != LightingMode::None &&
             !(m.surfaceFlags & flags::SurfNoDraw))
             spdlog::warn("{}: shader {}: image {} not found in the game's files; using 50 % grey for its "

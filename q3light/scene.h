@@ -62,11 +62,12 @@ struct SurfaceMaterial {
     bool lightFilter = false; // tints by the texel colour
     float sampleSize = 16.0f; // map units per luxel
     std::optional<glm::vec3> lightmapAxis;
-    glm::vec3 reflectance{
-        0.5f};                 // 0..1 average colour of the shader's colour image (decoded with -bounce only)
-    float bounceScale = 1.0f;  // q3map_bounceScale
-    float surfaceLight = 0.0f; // q3map_surfacelight value (0: not an emitter)
-    glm::vec3 emitColor{1.0f}; // emission colour, largest channel 1
+    glm::vec3 reflectance{0.5f};     // 0..1 average colour of the shader's colour image (decoded with -bounce
+                                     // only; -sRGBtex: linear)
+    glm::vec3 imageAverage{0.5f};    // 0..1 the same as stored (a sky's colour)
+    float bounceScale = 1.0f;        // q3map_bounceScale
+    float surfaceLight = 0.0f;       // q3map_surfacelight value (0: not an emitter)
+    glm::vec3 emitColor{1.0f};       // emission colour, largest channel 1
     float lightSubdivide = 999.0f;   // q3map_lightSubdivide: largest side of an area light's bounds
     bool twoSided = false;           // cull none / disable / twosided, or fog: lit and emitting both ways
     float sampleOffset = 1.0f;       // q3map_lightmapSampleOffset: a luxel's light is gathered this far out
@@ -137,6 +138,8 @@ struct SceneSettings {
     bool decodeReflectance = false;   // -bounce: every surface's colour image is averaged
     float backsplashFraction = 0.05f; // -backsplash F D (shaders' q3map_backsplash win)
     float backsplashDistance = 23.0f; // map units
+    bool srgbColours = false;         // -sRGBcolor: q3map_lightRGB decoded from sRGB
+    bool srgbTextures = false;        // -sRGBtex: reflectance from the images' texels decoded from sRGB
 };
 SceneSettings sceneSettings(const LightOptions& options);
 

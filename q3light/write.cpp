@@ -27,6 +27,7 @@ ColourPipeline colourPipeline(const LightOptions& options) {
     c.saturation = options.saturation;
     c.lightmapBrightness = options.brightness;
     c.vertexScale = options.vertexScale;
+    c.srgb = srgbModes(options).lightmaps;
     return c;
 }
 

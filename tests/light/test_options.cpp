@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "q3light/bounce.h"
+#include "q3light/colour.h"
 #include "q3light/options.h"
 #include "q3light/scene.h"
 #include "reliability/scene_builder.h"
@@ -561,4 +562,53 @@ TEST(LightOptions, SearchBoxAndRandomSamplesRefineOnlyTheShadowEdges) {
     EXPECT_GE(onEdges(randomised), randomised.size() * 95 / 100);
     EXPECT_EQ(q3test::compileTestMap("pointlights", base + "-randomsamples -threads 2").lightmaps,
               random.lightmaps);
+}
+
+// The sRGB switches as q3map2 reads them: in a fixed order (each -sRGBx, its -nosRGBx, -sRGB, -nosRGB),
+// whatever their order on the line; -sRGBlight encodes the bytes (a linear 55.4 is sRGB 128) and makes the
+// falloff tolerance one sRGB step in linear units.
+TEST(LightOptions, SrgbSwitchesResolveAsQ3map2s) {
+    const auto none = q3l::srgbModes(parse({}));
+    EXPECT_FALSE(none.lightmaps || none.textures || none.colours);
+    const auto light = q3l::srgbModes(parse({"-sRGBlight"}));
+    EXPECT_TRUE(light.lightmaps);
+    EXPECT_FALSE(light.textures || light.colours);
+    const auto all = q3l::srgbModes(parse({"-nosRGBtex", "-sRGB"}));
+    EXPECT_TRUE(all.lightmaps && all.textures && all.colours);
+    const auto off = q3l::srgbModes(parse({"-sRGB", "-nosRGB"}));
+    EXPECT_FALSE(off.lightmaps || off.textures || off.colours);
+    const auto mixed = q3l::srgbModes(parse({"-sRGBcolor", "-sRGBtex", "-nosRGBtex"}));
+    EXPECT_TRUE(mixed.colours);
+    EXPECT_FALSE(mixed.textures || mixed.lightmaps);
+    EXPECT_NEAR(q3l::falloffTolerance(parse({"-sRGBlight"})), 255.0f / 255.0f / 12.92f, 1e-5f);
+    EXPECT_EQ(q3l::falloffTolerance(parse({})), 1.0f);
+    q3l::ColourPipeline encode;
+    encode.srgb = true;
+    EXPECT_EQ(encode.toBytes(glm::vec3(55.4f))[0], 128);
+    EXPECT_EQ(encode.toBytes(glm::vec3(255.0f))[0], 255);
+    EXPECT_EQ(q3l::ColourPipeline{}.toBytes(glm::vec3(55.4f))[0], 55);
+}
+
+// The binary: the furnace's 37.5 inside the faces is sRGB byte 107 with -sRGBlight (q3map2: 107, pair.sh
+// furnace -backsplash 0 0 -sRGBlight); -sRGBcolor decodes a light's _color, so "1 0.5 0.25" lights with
+// (1, 0.214, 0.0508).
+TEST(LightOptions, SrgbLightEncodesTheBytesAndSrgbColorDecodesTheColours) {
+    const auto furnace = q3test::lightmapAt(
+        q3test::compileTestMap("furnace", "-backsplash 0 0 -nogrid -sRGBlight"), {100, 50, 0}, {0, 0, 1});
+    ASSERT_TRUE(furnace);
+    EXPECT_NEAR(furnace->x, 107.0f, 1.0f);
+    q3rel::SceneBuilder s;
+    s.room({-256, -128, 0}, {256, 128, 256});
+    s.light({0, 0, 128}, 300, "1 0.5 0.25");
+    const std::filesystem::path map = s.write(q3test::tempDir("srgbcolor"), "srgbcolor");
+    const auto plain = q3test::lightmapAt(q3rel::compile(map, "-fast -nogrid"), {0, 0, 0}, {0, 0, 1});
+    const auto decoded =
+        q3test::lightmapAt(q3rel::compile(map, "-fast -nogrid -sRGBcolor"), {0, 0, 0}, {0, 0, 1});
+    ASSERT_TRUE(plain && decoded);
+    std::printf("[measured] under the light: %.1f %.1f %.1f, with -sRGBcolor %.1f %.1f %.1f\n", plain->x,
+                plain->y, plain->z, decoded->x, decoded->y, decoded->z);
+    EXPECT_NEAR(plain->y / plain->x, 0.5f, 0.02f);
+    EXPECT_NEAR(decoded->x, plain->x, 1.0f);
+    EXPECT_NEAR(decoded->y / decoded->x, q3l::linearFromSrgb(0.5f), 0.02f);
+    EXPECT_NEAR(decoded->z / decoded->x, q3l::linearFromSrgb(0.25f), 0.02f);
 }
