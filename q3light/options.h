@@ -250,7 +250,16 @@ class LightOptions : public settings::Container {
         {{"cheapgrid"}, {}, group::Grid, "The grid's light summed light by light only until white"},
         false};
     Setting<bool> noLightmaps{*this, {{"nolm"}, {}, group::Lightmaps, "Do not compute lightmaps"}, false};
-    Setting<bool> noVertex{*this, {{"novertex"}, {}, group::Lightmaps, "Do not compute vertex light"}, false};
+    Setting<bool> noVertex{
+        *this,
+        {{"novertex"},
+         {},
+         group::Lightmaps,
+         "No vertex light: vertex-lit surfaces get the constant 127.5 × V (-novertex V, V 0–1; "
+         "1 without it), as q3map2 writes them"},
+        false};
+    Setting<float> noVertexLight{
+        *this, {{}, {}, group::Lightmaps, "-novertex V: the constant's V", "V"}, 1.0f, 0.0f, 1.0f};
     Setting<bool> noGrid{*this, {{"nogrid"}, {}, group::Lightmaps, "Do not compute the light grid"}, false};
     Setting<bool> keepLights{
         *this,
@@ -582,15 +591,7 @@ class LightOptions : public settings::Container {
 
     // ---- q3map2 options not implemented, or with no effect in this version ----
     // Accepted so that build menus keep working; each is named in a one-line note when given.
-    Setting<float> noVertexLight{*this,
-                                 {{},
-                                  {},
-                                  group::Pending,
-                                  "-novertex V: the constant vertex light (0–1) q3map2 writes instead",
-                                  "V",
-                                  Status::Pending,
-                                  "not implemented yet: no effect"},
-                                 0.0f};
+
     // Common options of q3map2 that a light compile does not use.
     Setting<std::string> connect{*this, noEffect("connect", "q3light reports to no editor", "ADDRESS"), ""};
     Setting<bool> force{*this, noEffect("force", "a broken BSP is an error"), false};

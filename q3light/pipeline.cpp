@@ -255,6 +255,7 @@ FinishSettings finishSettings(const LightOptions& options) {
     s.border = options.border;
     s.bounceOnly = options.bounceOnly;
     s.cheap = options.cheap;
+    if (options.noVertex) s.constantVertexLight = options.noVertexLight.value();
     s.gridLight.cheap = options.cheap || options.cheapGrid;
     return s;
 }
@@ -291,6 +292,15 @@ void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& sc
         // -bounceonly (with a bounce): vertex-lit surfaces keep their bounced light alone too, without the
         // floodlight of q3map2's first pass.
         const bool bounceOnly = bounce && settings.bounceOnly;
+        // -novertex [V]: vertex-lit surfaces take 127.5 · V instead of their light, as q3map2 writes them.
+        if (settings.constantVertexLight) {
+            for (size_t si = 0; si < bsp.surfaces.size(); ++si)
+                if (isVertexLit(scene, si))
+                    for (int k = 0; k < bsp.surfaces[si].numVerts; ++k)
+                        result.vertexLight[size_t(bsp.surfaces[si].firstVert + k)] =
+                            glm::vec3(127.5f * *settings.constantVertexLight);
+            return;
+        }
         if (bounceOnly)
             for (size_t si = 0; si < bsp.surfaces.size(); ++si)
                 if (isVertexLit(scene, si))

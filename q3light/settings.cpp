@@ -30,7 +30,9 @@ SettingBase::SettingBase(Container& owner, Declaration declaration) : declaratio
 }
 
 const std::string& SettingBase::name() const {
-    return declaration_.names.empty() ? declaration_.worldspawnKeys.front() : declaration_.names.front();
+    static const std::string unnamed = "(value)";
+    if (!declaration_.names.empty()) return declaration_.names.front();
+    return declaration_.worldspawnKeys.empty() ? unnamed : declaration_.worldspawnKeys.front();
 }
 
 void SettingBase::fail(const std::string& problem) const {

@@ -37,7 +37,6 @@ OutputSettings outputSettings(const LightOptions& options) {
     s.external = externalLightmaps(options);
     s.outputPath = options.outputPath;
     s.lightmapDir = options.lightmapDir;
-    s.vertexColours = !options.noVertex;
     s.keepLights = options.keepLights;
     s.commandLine = options.commandLine;
     s.backup = !options.noBackup;
@@ -272,7 +271,7 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
     // StoreSurfaceLightmaps): the surface's own ambient (its .srf ambientColor, which the BSP stage sets
     // from its entity's _ambient; worldspawn _ambient alone reaches only the grid), raised per channel to
     // _minvertexlight, scaled by q3map_vertexScale.
-    if (settings.vertexColours) {
+    {
         for (size_t i = 0; i < bsp.surfaces.size(); ++i) {
             if (!writesVertexColours(scene, i)) continue;
             const SurfaceMaterial& m = scene.materials[i];

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -611,4 +612,31 @@ TEST(LightOptions, SrgbLightEncodesTheBytesAndSrgbColorDecodesTheColours) {
     EXPECT_NEAR(decoded->x, plain->x, 1.0f);
     EXPECT_NEAR(decoded->y / decoded->x, q3l::linearFromSrgb(0.5f), 0.02f);
     EXPECT_NEAR(decoded->z / decoded->x, q3l::linearFromSrgb(0.25f), 0.02f);
+}
+
+// -novertex [V]: vertex-lit surfaces get the constant 127.5 · V instead of their light, as q3map2 writes
+// them (pair.sh oacmpdm5 -fast -novertex and -novertex 0.5: vertex colours equal to q3map2's); lightmaps
+// and lightmapped surfaces' vertex colours do not change.
+TEST(LightOptions, NoVertexWritesQ3map2sConstant) {
+    const std::filesystem::path map = cheapScene();
+    const bsp::Bsp lit = q3rel::compile(map, "-fast -nogrid");
+    const bsp::Bsp half = q3rel::compile(map, "-fast -nogrid -novertex 0.5");
+    const bsp::Bsp none = q3rel::compile(map, "-fast -nogrid -novertex");
+    EXPECT_EQ(half.lightmaps, lit.lightmaps);
+    int plate = 0;
+    for (size_t i = 0; i < lit.surfaces.size(); ++i) {
+        const bsp::Surface& s = lit.surfaces[i];
+        for (int k = 0; k < s.numVerts; ++k) {
+            const size_t v = size_t(s.firstVert + k);
+            if (s.lightmapNum >= 0) {
+                EXPECT_EQ(std::memcmp(half.drawVerts[v].color, lit.drawVerts[v].color, 3), 0);
+                continue;
+            }
+            ++plate;
+            EXPECT_EQ(half.drawVerts[v].color[0], 63);
+            EXPECT_EQ(half.drawVerts[v].color[2], 63);
+            EXPECT_EQ(none.drawVerts[v].color[1], 127);
+        }
+    }
+    EXPECT_EQ(plate, 4);
 }
