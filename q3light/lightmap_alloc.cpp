@@ -940,7 +940,7 @@ LuxelGrid patchGrid(const bsp::Bsp& bsp, const LightmapRequest& request, int pag
 
 // Grids of one raw lightmap group, built on its lattice.
 void buildGroup(const bsp::Bsp& bsp, std::span<const LightmapRequest> requests,
-                const std::vector<SurfaceShape>& shapes, const RawGroup& group, int pageSize,
+                const std::vector<SurfaceShape>& shapes, const RawGroup& group, int pageSize, int planarLimit,
                 std::vector<LuxelGrid>& grids, RawLightmap& raw) {
     const SurfaceShape& first = shapes[group.members[0]];
     raw.grids.assign(group.members.begin(), group.members.end());
@@ -955,7 +955,7 @@ void buildGroup(const bsp::Bsp& bsp, std::span<const LightmapRequest> requests,
         Lattice lattice;
         lattice.axis = first.axis;
         // Kept float-representable: grid.sampleSize is a float and must reproduce the lattice.
-        lattice.sampleSize = double(float(rawSampleSize(first.sampleSize, group.lo, group.hi, pageSize)));
+        lattice.sampleSize = double(float(rawSampleSize(first.sampleSize, group.lo, group.hi, planarLimit)));
         const double ss = lattice.sampleSize;
         lattice.originS = first.hasPlane ? group.lo[sAxis] : std::floor(group.lo[sAxis] / ss) * ss;
         lattice.originT = first.hasPlane ? group.lo[tAxis] : std::floor(group.lo[tAxis] / ss) * ss;
@@ -1042,8 +1042,8 @@ void placeGrids(LightmapLayout& layout) {
         }
 }
 
-LightmapLayout allocateLightmaps(const bsp::Bsp& bsp, std::span<const LightmapRequest> requests,
-                                 int pageSize) {
+LightmapLayout allocateLightmaps(const bsp::Bsp& bsp, std::span<const LightmapRequest> requests, int pageSize,
+                                 int sizeLimit) {
     if (pageSize < 4) throw std::invalid_argument("lightmap page size " + std::to_string(pageSize) + " < 4");
     for (const LightmapRequest& request : requests)
         checkRequest(bsp, request);
@@ -1063,10 +1063,12 @@ LightmapLayout allocateLightmaps(const bsp::Bsp& bsp, std::span<const LightmapRe
 
     LightmapLayout layout;
     layout.pageSize = pageSize;
+    layout.sizeLimit = sizeLimit;
     layout.grids.resize(requests.size());
     layout.raws.resize(groups.size());
+    const int planarLimit = sizeLimit > 0 ? std::min(pageSize, std::max(sizeLimit, 2)) : pageSize;
     tbb::parallel_for(size_t(0), groups.size(), [&](size_t g) {
-        buildGroup(bsp, requests, shapes, groups[g], pageSize, layout.grids, layout.raws[g]);
+        buildGroup(bsp, requests, shapes, groups[g], pageSize, planarLimit, layout.grids, layout.raws[g]);
     });
     for (size_t r = 0; r < layout.raws.size(); ++r)
         for (int g : layout.raws[r].grids)

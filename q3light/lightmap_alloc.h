@@ -126,6 +126,7 @@ struct RawLightmap {
 
 struct LightmapLayout {
     int pageSize = bsp::kLightmapSize;
+    int sizeLimit = 0; // -rawlightmapsizelimit (allocateLightmaps)
     int numPages = 0;
     std::vector<LuxelGrid> grids;  // one per request, same order
     std::vector<RawLightmap> raws; // in q3map2's order of creation
@@ -136,8 +137,10 @@ struct LightmapLayout {
 // the same input gives the same layout. Throws std::invalid_argument for a request naming a missing
 // surface, a surface type other than planar/patch/triangles, a non-positive sample size, a malformed
 // surface, or pageSize < 4.
+// `sizeLimit` > 0 (-rawlightmapsizelimit N): a planar raw lightmap's sample size grows until it spans at
+// most that many luxels along each axis too.
 LightmapLayout allocateLightmaps(const bsp::Bsp& bsp, std::span<const LightmapRequest> requests,
-                                 int pageSize = bsp::kLightmapSize);
+                                 int pageSize = bsp::kLightmapSize, int sizeLimit = 0);
 
 // The alphabetically first shader name of a raw lightmap's surfaces (its place in the packing order).
 std::string rawLightmapShader(const bsp::Bsp& bsp, const LightmapLayout& layout, size_t raw);

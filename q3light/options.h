@@ -227,6 +227,17 @@ class LightOptions : public settings::Container {
         0,
         0,
         1};
+    Setting<int> rawLightmapSizeLimit{
+        *this,
+        {{"rawlightmapsizelimit"},
+         {},
+         group::Lightmaps,
+         "No planar surface's lightmap spans more than N luxels: its luxels grow "
+         "(0: only the page limits it)",
+         "N"},
+        0,
+        0,
+        8192};
     Setting<bool> noCollapse{*this,
                              {{"nocollapse"},
                               {},
@@ -621,8 +632,6 @@ class LightOptions : public settings::Container {
          group::Scales,
          "Every sky lets in every shader's suns and sky light (else only its own, q3map2's multisky)"},
         false};
-    Setting<int> rawLightmapSizeLimit{
-        *this, pending("rawlightmapsizelimit", "N", "Largest lightmap of a surface, luxels"), 0};
     Setting<float> thresh{*this, pending("thresh", "F", "Triangle subdivision threshold"), 0.0f};
     Setting<bool> triSoup{*this, pending("trisoup", "", "Brush faces as triangle soup"), false};
     Setting<bool> custInfoParms{*this, pending("custinfoparms", "", "Read scripts/custinfoparms.txt"), false};

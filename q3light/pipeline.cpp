@@ -142,7 +142,13 @@ MapInput loadMapInput(LightOptions& options) {
 }
 
 LayoutSettings layoutSettings(const LightOptions& options) {
-    return {options.sampleScale, options.minSampleSize, options.lightmapSize, shadeAngleDegrees(options)};
+    LayoutSettings s;
+    s.sampleScale = options.sampleScale;
+    s.minSampleSize = options.minSampleSize;
+    s.pageSize = options.lightmapSize;
+    s.rawSizeLimit = std::max(options.rawLightmapSizeLimit.value(), 0);
+    s.shadeAngleDegrees = shadeAngleDegrees(options);
+    return s;
 }
 
 LightmapLayout layoutLightmaps(bsp::Bsp& bsp, const Scene& scene, const RayTracer& tracer,
@@ -163,7 +169,7 @@ LightmapLayout layoutLightmaps(bsp::Bsp& bsp, const Scene& scene, const RayTrace
         if (m.shader && m.shader->lightmapBrightness) request.brightness = *m.shader->lightmapBrightness;
         requests.push_back(request);
     }
-    LightmapLayout layout = allocateLightmaps(bsp, requests, settings.pageSize);
+    LightmapLayout layout = allocateLightmaps(bsp, requests, settings.pageSize, settings.rawSizeLimit);
     sampleAtLatticeCentres(layout, scene, tracer);
     return layout;
 }

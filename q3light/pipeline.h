@@ -59,6 +59,7 @@ struct LayoutSettings {
     float sampleScale = 1.0f;    // -samplescale
     float minSampleSize = 1.0f;  // -minsamplesize, map units
     int pageSize = 128;          // -lightmapsize, texels
+    int rawSizeLimit = 0;        // -rawlightmapsizelimit N: no raw lightmap wider than N luxels (0: none)
     float shadeAngleDegrees = 0; // -shade / -shadeangle (0: by shader)
 };
 LayoutSettings layoutSettings(const LightOptions& options);

@@ -395,7 +395,7 @@ void dropApproximatedGrids(const bsp::Bsp& bsp, std::span<const LightmapRequest>
     }
     result.vertexLitByApprox = dropped;
     if (kept.size() == requests.size()) return;
-    LightmapLayout layout = allocateLightmaps(bsp, kept, result.layout.pageSize);
+    LightmapLayout layout = allocateLightmaps(bsp, kept, result.layout.pageSize, result.layout.sizeLimit);
     LuxelLight luxels;
     std::vector<std::vector<glm::vec3>> deluxe;
     for (size_t n = 0; n < kept.size(); ++n) {

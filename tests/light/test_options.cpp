@@ -640,3 +640,24 @@ TEST(LightOptions, NoVertexWritesQ3map2sConstant) {
     }
     EXPECT_EQ(plate, 4);
 }
+
+// -rawlightmapsizelimit N: q3map2 grows a raw lightmap's sample size until it spans at most N luxels
+// (pair.sh oacmpdm5 -fast -rawlightmapsizelimit 32: 5 pages in q3map2, 4 in q3light, lightmaps 39.2 dB):
+// the furnace's 512-unit faces, 33 luxels wide at 16 units, fit in 8 with the limit 8.
+TEST(LightOptions, RawLightmapSizeLimitGrowsTheLuxels) {
+    auto widest = [](const bsp::Bsp& m) {
+        int w = 0;
+        for (const bsp::Surface& s : m.surfaces)
+            if (s.lightmapNum >= 0 && s.surfaceType == bsp::SurfacePlanar)
+                w = std::max({w, s.lightmapWidth, s.lightmapHeight});
+        return w;
+    };
+    const bsp::Bsp plain = q3test::compileTestMap("furnace", "-fast -nogrid -nocollapse");
+    const bsp::Bsp limited =
+        q3test::compileTestMap("furnace", "-fast -nogrid -nocollapse -rawlightmapsizelimit 8");
+    std::printf("[measured] widest planar lightmap: %d, with the limit 8: %d\n", widest(plain),
+                widest(limited));
+    EXPECT_GT(widest(plain), 30);
+    EXPECT_LE(widest(limited), 8);
+    EXPECT_GE(widest(limited), 6);
+}
