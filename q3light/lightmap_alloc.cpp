@@ -31,8 +31,6 @@ constexpr float kFootprintTolerance = 1e-4f;
 constexpr int kBucketSize = 8;
 // q3map2's EQUAL_EPSILON: lightmap axes and planes that agree this closely are the same.
 constexpr double kSameEpsilon = 0.001;
-// q3map2's default patch subdivisions (-subdivisions): the tessellation depth of patch lightmap sizing.
-constexpr int kPatchSubdivisions = 8;
 // q3map2's tessellation never grows a patch mesh to this many columns or rows (MAX_EXPANDED_AXIS).
 constexpr int kMaxTessellation = 128;
 // Mesh columns (rows) that deviate less than this from a straight line through their neighbours, in map
@@ -809,7 +807,7 @@ float controlCurveLength(glm::vec3 a, glm::vec3 b, glm::vec3 c) {
 
 // q3map2's tessellation depth for measuring a patch (IterationsForCurve of its longest control curve, which
 // the BSP stage takes over the control rows and columns that start a subpatch, the last ones excepted).
-int patchIterations(std::span<const bsp::DrawVert> controls, int width, int height) {
+int patchIterations(std::span<const bsp::DrawVert> controls, int width, int height, int subdivisions) {
     float longest = 0.0f;
     const auto at = [&](int column, int row) {
         return bsp::toVec3(controls[size_t(row) * width + column].xyz);
@@ -820,7 +818,7 @@ int patchIterations(std::span<const bsp::DrawVert> controls, int width, int heig
             longest = std::max(longest, controlCurveLength(at(j, i), at(j, i + 1), at(j, i + 2)));
         }
     int iterations = 0;
-    while (iterations < 3 && float(kPatchSubdivisions * 16 * (1 << iterations)) < longest)
+    while (iterations < 3 && float(subdivisions * 16 * (1 << iterations)) < longest)
         ++iterations;
     return iterations;
 }
@@ -849,8 +847,9 @@ float distanceToLine(glm::vec3 p, glm::vec3 a, glm::vec3 b) {
 // q3map2's patch lightmap lengths (AddPatchToRawLightmap): on its tessellation, less the columns and rows
 // that are straight in every row (column), the sum over the columns of each one's longest chord, and over
 // the rows likewise.
-glm::vec2 patchLightmapLengths(std::span<const bsp::DrawVert> controls, int width, int height) {
-    const int iterations = patchIterations(controls, width, height);
+glm::vec2 patchLightmapLengths(std::span<const bsp::DrawVert> controls, int width, int height,
+                               int subdivisions) {
+    const int iterations = patchIterations(controls, width, height, subdivisions);
     const std::vector<float> us = tessellationParameters(width, iterations);
     const std::vector<float> vs = tessellationParameters(height, iterations);
     std::vector<std::vector<glm::vec3>> mesh(vs.size()); // [row][column]
@@ -897,7 +896,8 @@ LuxelGrid patchGrid(const bsp::Bsp& bsp, const LightmapRequest& request, int pag
     const bsp::Surface& surface = bsp.surfaces[request.surface];
     const auto controls = surfaceVertices(bsp, surface);
     const int controlWidth = surface.patchWidth, controlHeight = surface.patchHeight;
-    const glm::vec2 length = patchLightmapLengths(controls, controlWidth, controlHeight);
+    const glm::vec2 length =
+        patchLightmapLengths(controls, controlWidth, controlHeight, request.patchSubdivisions);
     const auto luxels = [&](float l, int controlCount) {
         const double count = std::ceil(double(l) / double(request.sampleSize)) + 1.0;
         const double atLeast =

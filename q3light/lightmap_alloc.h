@@ -60,6 +60,7 @@ struct LightmapRequest {
     bool receiveShadows = true; // _receiveShadows
     glm::vec3 ambient{0.0f};    // .srf ambientColor
     float brightness = 1.0f;    // q3map_lightmapBrightness
+    int patchSubdivisions = 8;  // -subdivisions: a patch's tessellation (q3map2's IterationsForCurve)
 };
 
 struct LuxelGrid {

@@ -137,6 +137,17 @@ class LightOptions : public settings::Container {
                        false};
     Setting<bool> patchShadows{
         *this, {{"patchshadows"}, {}, group::Quality, "Curved patches cast shadows"}, false};
+    Setting<int> subdivisions{
+        *this,
+        {{"subdivisions"},
+         {},
+         group::Quality,
+         "Patch subdivisions: a patch's tessellation for its lightmap and light doubles "
+         "while its longest curve exceeds 16 × N × 2^k units (q3map2's default 8)",
+         "N"},
+        8,
+        1,
+        1024};
     Setting<float> sampleSize{*this,
                               {{"samplesize"},
                                {},
@@ -616,8 +627,6 @@ class LightOptions : public settings::Container {
     Setting<std::string> pakPath{*this, noEffect("fs_pakpath", "the game is read from -fs_basepath", "PATH"),
                                  ""};
     Setting<std::string> maxMapDrawSurfs{*this, noEffect("maxmapdrawsurfs", "a BSP-stage limit", "N"), ""};
-    Setting<float> subdivisions{*this, pending("subdivisions", "F", "Multiplier of patch subdivisions"),
-                                1.0f};
     // Light-stage options of q3map2 that change the lighting: not implemented yet.
     Setting<bool> cpma{*this, pending("cpma", "", "CPMA vertex lighting mode"), false};
     Setting<std::string> extLmHackSize{

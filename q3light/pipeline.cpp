@@ -147,6 +147,7 @@ LayoutSettings layoutSettings(const LightOptions& options) {
     s.minSampleSize = options.minSampleSize;
     s.pageSize = options.lightmapSize;
     s.rawSizeLimit = std::max(options.rawLightmapSizeLimit.value(), 0);
+    s.patchSubdivisions = options.subdivisions;
     s.shadeAngleDegrees = shadeAngleDegrees(options);
     return s;
 }
@@ -167,6 +168,7 @@ LightmapLayout layoutLightmaps(bsp::Bsp& bsp, const Scene& scene, const RayTrace
         request.receiveShadows = m.receiveShadows;
         request.ambient = m.ambient;
         if (m.shader && m.shader->lightmapBrightness) request.brightness = *m.shader->lightmapBrightness;
+        request.patchSubdivisions = settings.patchSubdivisions;
         requests.push_back(request);
     }
     LightmapLayout layout = allocateLightmaps(bsp, requests, settings.pageSize, settings.rawSizeLimit);

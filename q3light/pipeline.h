@@ -60,6 +60,7 @@ struct LayoutSettings {
     float minSampleSize = 1.0f;  // -minsamplesize, map units
     int pageSize = 128;          // -lightmapsize, texels
     int rawSizeLimit = 0;        // -rawlightmapsizelimit N: no raw lightmap wider than N luxels (0: none)
+    int patchSubdivisions = 8;   // -subdivisions
     float shadeAngleDegrees = 0; // -shade / -shadeangle (0: by shader)
 };
 LayoutSettings layoutSettings(const LightOptions& options);

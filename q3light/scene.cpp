@@ -141,6 +141,7 @@ SceneSettings sceneSettings(const LightOptions& options) {
     s.backsplashDistance = options.backsplash.value()[1];
     s.srgbColours = srgbModes(options).colours;
     s.srgbTextures = srgbModes(options).textures;
+    s.patchSubdivisions = options.subdivisions;
     return s;
 }
 
@@ -302,9 +303,9 @@ void resolveShaderLighting(SurfaceMaterial& m, const ImageColor& color, const Sc
 }
 
 // q3map2 tessellates a patch 2^(k+1) segments per subpatch, k = 0..3 by its longest curve over
-// 128, 256, 512 units (IterationsForCurve with its 8 patch subdivisions).
+// 16 N, 32 N, 64 N units (IterationsForCurve with its N patch subdivisions, -subdivisions, 8 by default).
 int patchIterations(const bsp::Bsp& bsp, const bsp::Surface& surface,
-                    const std::optional<bsp::SurfaceExtra>& extra) {
+                    const std::optional<bsp::SurfaceExtra>& extra, int subdivisions) {
     float longest = extra && extra->longestCurve ? *extra->longestCurve : 0.0f;
     if (longest <= 0.0f && surface.patchWidth >= 3 && surface.patchHeight >= 3) {
         const glm::vec2 arcs =
@@ -313,7 +314,7 @@ int patchIterations(const bsp::Bsp& bsp, const bsp::Surface& surface,
         longest = std::max(arcs.x, arcs.y);
     }
     int iterations = 0;
-    while (iterations < 3 && 128.0f * float(1 << iterations) < longest)
+    while (iterations < 3 && 16.0f * float(subdivisions) * float(1 << iterations) < longest)
         ++iterations;
     return iterations;
 }
@@ -383,7 +384,7 @@ void resolveMaterials(Scene& scene, const bsp::ShaderLibrary& shaders, const bsp
                          m.shader && m.shader->surfaceLight ? " and white for its light" : "");
         resolveShaderLighting(m, color, settings);
         if (surface.surfaceType == bsp::SurfacePatch)
-            m.patchIterations = patchIterations(bsp, surface, extra);
+            m.patchIterations = patchIterations(bsp, surface, extra, settings.patchSubdivisions);
 
         // Filtering occluders need their texture.
         if ((m.alphaShadow || m.lightFilter) && m.castShadows)

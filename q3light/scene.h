@@ -140,6 +140,7 @@ struct SceneSettings {
     float backsplashDistance = 23.0f; // map units
     bool srgbColours = false;         // -sRGBcolor: q3map_lightRGB decoded from sRGB
     bool srgbTextures = false;        // -sRGBtex: reflectance from the images' texels decoded from sRGB
+    int patchSubdivisions = 8;        // -subdivisions (q3map2's IterationsForCurve)
 };
 SceneSettings sceneSettings(const LightOptions& options);
 

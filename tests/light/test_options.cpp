@@ -661,3 +661,33 @@ TEST(LightOptions, RawLightmapSizeLimitGrowsTheLuxels) {
     EXPECT_LE(widest(limited), 8);
     EXPECT_GE(widest(limited), 6);
 }
+
+// -subdivisions N: q3map2's patch tessellation for a patch's lightmap (IterationsForCurve): with N = 1 a
+// hairpin curve (arc length 1190) is measured along a fine mesh, with N = 512 along the two chords through
+// its middle (1145), so its lightmap is shorter. pair.sh oacmpdm8 -fast -subdivisions 4: 41.2 dB, 15
+// pages (q3map2 16), as without it.
+TEST(LightOptions, SubdivisionsSetThePatchTessellation) {
+    q3rel::SceneBuilder s;
+    s.room({-64, -64, -64}, {1088, 640, 320});
+    std::array<glm::vec3, 9> controls{}, normals{};
+    const glm::vec3 arc[3] = {{0, 0, 0}, {1024, 256, 0}, {0, 512, 0}};
+    for (int row = 0; row < 3; ++row)
+        for (int c = 0; c < 3; ++c) {
+            controls[size_t(row * 3 + c)] = arc[c] + glm::vec3(0, 0, 128.0f * float(row));
+            normals[size_t(row * 3 + c)] = glm::vec3(-1, 0, 0);
+        }
+    const int patch = s.patch(controls, normals);
+    s.light({128, 128, 128}, 500);
+    const std::filesystem::path map = s.write(q3test::tempDir("subdivisions"), "subdivisions");
+    auto length = [&](const std::string& options) {
+        const bsp::Bsp lit = q3rel::compile(map, "-fast -nogrid " + options);
+        const bsp::Surface& p = lit.surfaces[size_t(patch)];
+        return std::max(p.lightmapWidth, p.lightmapHeight);
+    };
+    const int fine = length("-subdivisions 1"), coarse = length("-subdivisions 512"), standard = length("");
+    std::printf("[measured] patch lightmap: %d luxels with -subdivisions 1, %d by default, %d with 512\n",
+                fine, standard, coarse);
+    EXPECT_GE(fine, coarse + 2);
+    EXPECT_GE(fine, standard);
+    EXPECT_GE(standard, coarse);
+}
