@@ -271,6 +271,13 @@ class LightOptions : public settings::Container {
         *this,
         {{"cheapgrid"}, {}, group::Grid, "The grid's light summed light by light only until white"},
         false};
+    Setting<bool> cpma{*this,
+                       {{"cpma"},
+                        {},
+                        group::Lightmaps,
+                        "Challenge ProMode's vertex light: lightmapped surfaces' vertex colours lit at the "
+                        "vertices without shadows, not read from their luxels"},
+                       false};
     Setting<bool> noLightmaps{*this, {{"nolm"}, {}, group::Lightmaps, "Do not compute lightmaps"}, false};
     Setting<bool> noVertex{
         *this,
@@ -628,7 +635,6 @@ class LightOptions : public settings::Container {
                                  ""};
     Setting<std::string> maxMapDrawSurfs{*this, noEffect("maxmapdrawsurfs", "a BSP-stage limit", "N"), ""};
     // Light-stage options of q3map2 that change the lighting: not implemented yet.
-    Setting<bool> cpma{*this, pending("cpma", "", "CPMA vertex lighting mode"), false};
     Setting<std::string> extLmHackSize{
         *this, pending("extlmhacksize", "N", "External lightmaps referenced by generated shaders"), ""};
     Setting<bool> noStyles{*this, pending({"nostyle", "nostyles"}, "", "No light styles"), false};

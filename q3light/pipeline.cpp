@@ -263,6 +263,7 @@ FinishSettings finishSettings(const LightOptions& options) {
     s.border = options.border;
     s.bounceOnly = options.bounceOnly;
     s.cheap = options.cheap;
+    s.cpma = options.cpma;
     if (options.noVertex) s.constantVertexLight = options.noVertexLight.value();
     s.gridLight.cheap = options.cheap || options.cheapGrid;
     return s;
@@ -294,9 +295,9 @@ void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& sc
 
     timed(stats.phases, "vertex light", [&] {
         // Dirt darkens a vertex's direct light only; floodlight and bounce come after it (q3map2).
-        result.vertexLight =
-            computeVertexLight(direct, result.layout, result.luxels, stats.vertex,
-                               settings.dirtyVertices ? &settings.dirt : nullptr, settings.cheap);
+        result.vertexLight = computeVertexLight(direct, result.layout, result.luxels, stats.vertex,
+                                                settings.dirtyVertices ? &settings.dirt : nullptr,
+                                                settings.cheap, settings.cpma);
         // -bounceonly (with a bounce): vertex-lit surfaces keep their bounced light alone too, without the
         // floodlight of q3map2's first pass.
         const bool bounceOnly = bounce && settings.bounceOnly;

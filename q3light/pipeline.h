@@ -111,6 +111,7 @@ struct FinishSettings {
     bool border = false;     // -border: every lightmap's outermost mapped luxels red (debugging)
     bool bounceOnly = false; // -bounceonly: vertex-lit surfaces keep only their bounced light
     bool cheap = false;      // -cheap: vertex light summed only until white (computeVertexLight)
+    bool cpma = false;       // -cpma: lightmapped surfaces' vertices lit unshadowed (computeVertexLight)
     std::optional<float> constantVertexLight; // -novertex [V]: vertex-lit surfaces get 127.5 · V
 };
 FinishSettings finishSettings(const LightOptions& options);

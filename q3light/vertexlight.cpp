@@ -63,9 +63,9 @@ uint64_t cheapOrder(const LightCandidates& one) {
 class VertexLitSurface {
   public:
     VertexLitSurface(const DirectLighting& lighting, const SampleSpace& space, const DirtSettings* dirt,
-                     bool cheap, size_t surface, DirectStats& stats)
+                     bool cheap, bool unshadowed, size_t surface, DirectStats& stats)
         : lighting_(lighting), space_(space), dirt_(dirt), cheap_(cheap), surface_(surface), stats_(stats),
-          material_(lighting.scene().materials[surface]),
+          material_(lighting.scene().materials[surface]), shadows_(material_.receiveShadows && !unshadowed),
           twoSided_(material_.shader && material_.shader->twoSided) {
         const bsp::Bsp& bsp = *lighting.scene().bsp;
         const bsp::Surface& s = bsp.surfaces[surface];
@@ -123,13 +123,12 @@ class VertexLitSurface {
 
     // The lights at a sample point; with cheap_ only until white, in q3map2's order (cheapOrder).
     glm::vec3 lightsAt(const glm::vec3& point, const glm::vec3& normal, const LightCandidates& candidates) {
-        if (!cheap_) return lighting_.lightAt(point, normal, candidates, material_.receiveShadows, stats_);
+        if (!cheap_) return lighting_.lightAt(point, normal, candidates, shadows_, stats_);
         const SamplePoint sample{point, normal};
         glm::vec3 light(0.0f);
         std::vector<std::pair<uint64_t, glm::vec3>> each;
-        lighting_.lightPointsByLight(std::span(&sample, 1), candidates, material_.receiveShadows,
-                                     std::span(&light, 1), stats_,
-                                     [&](const LightCandidates& one, std::span<glm::vec3> values) {
+        lighting_.lightPointsByLight(std::span(&sample, 1), candidates, shadows_, std::span(&light, 1),
+                                     stats_, [&](const LightCandidates& one, std::span<glm::vec3> values) {
                                          if (values[0] != glm::vec3(0.0f))
                                              each.emplace_back(cheapOrder(one), values[0]);
                                      });
@@ -196,6 +195,7 @@ class VertexLitSurface {
     size_t surface_;
     DirectStats& stats_;
     const SurfaceMaterial& material_;
+    bool shadows_; // the material's, unless unshadowed (-cpma on a lightmapped surface)
     bool twoSided_;
     LightCandidates candidates_;
     LightCandidates backCandidates_; // the back of a two-sided shader's vertex
@@ -245,7 +245,7 @@ glm::vec3 sampleLuxels(const LuxelGrid& g, const std::vector<glm::vec3>& light, 
 
 std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const LightmapLayout& layout,
                                           const LuxelLight& luxels, DirectStats& stats,
-                                          const DirtSettings* dirt, bool cheap) {
+                                          const DirtSettings* dirt, bool cheap, bool cpma) {
     const Scene& scene = lighting.scene();
     const bsp::Bsp& bsp = *scene.bsp;
     std::vector<glm::vec3> out(bsp.drawVerts.size(), glm::vec3(0.0f));
@@ -257,14 +257,19 @@ std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const 
     }
     std::vector<size_t> vertexLit;
     for (size_t i = 0; i < bsp.surfaces.size(); ++i)
-        if (isVertexLit(scene, i) && bsp.surfaces[i].numVerts > 0) vertexLit.push_back(i);
+        if ((isVertexLit(scene, i) || (cpma && scene.materials[i].mode == LightingMode::Lightmap)) &&
+            bsp.surfaces[i].numVerts > 0)
+            vertexLit.push_back(i);
     const SampleSpace space(bsp);
     std::vector<DirectStats> perSurface(vertexLit.size());
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, vertexLit.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t n = r.begin(); n != r.end(); ++n)
-                VertexLitSurface(lighting, space, dirt, cheap, vertexLit[n], perSurface[n]).light(out);
-        });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, vertexLit.size(), 1),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t n = r.begin(); n != r.end(); ++n)
+                              VertexLitSurface(lighting, space, dirt, cheap,
+                                               scene.materials[vertexLit[n]].mode == LightingMode::Lightmap,
+                                               vertexLit[n], perSurface[n])
+                                  .light(out);
+                      });
     for (const DirectStats& s : perSurface)
         stats.add(s);
     return out;

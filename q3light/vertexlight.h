@@ -35,9 +35,12 @@ bool writesVertexColours(const Scene& scene, size_t surface);
 // `cheap` (-cheap): a point's lights are summed in the light set's order (point lights, suns, area lights)
 // only until every channel reaches 255, as q3map2's cheap mode stops (the rest would change an overbright
 // vertex's hue when its colour is scaled into bytes).
+// `cpma` (-cpma, q3map2's vertex light for Challenge ProMode): lightmapped surfaces' vertices are lit
+// as vertex-lit ones are, without shadows, instead of reading their luxels.
 std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const LightmapLayout& layout,
                                           const LuxelLight& luxels, DirectStats& stats,
-                                          const DirtSettings* dirt = nullptr, bool cheap = false);
+                                          const DirtSettings* dirt = nullptr, bool cheap = false,
+                                          bool cpma = false);
 
 // The light a lightmapped vertex at grid position `vertexLuxel` (luxel centres at integers) takes from
 // its grid: the nearest luxel's, or where that is unmapped the mean of the mapped ones in the smallest

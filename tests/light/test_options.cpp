@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include "bsp/vec_math.h"
 #include "q3light/bounce.h"
 #include "q3light/colour.h"
 #include "q3light/options.h"
@@ -690,4 +691,35 @@ TEST(LightOptions, SubdivisionsSetThePatchTessellation) {
     EXPECT_GE(fine, coarse + 2);
     EXPECT_GE(fine, standard);
     EXPECT_GE(standard, coarse);
+}
+
+// -cpma: q3map2 lights lightmapped surfaces' vertices as it lights vertex-lit ones, without shadows, instead
+// of reading their luxels (pair.sh oacmpdm5 -fast -cpma: the option moves q3map2's lightmapped vertex
+// colours by +7.04, q3light's are within 1.17 of q3map2's on the mean). A floor corner behind a wall from
+// the light: dark from its luxel, lit through the wall with -cpma, E = photons · cosθ / d².
+TEST(LightOptions, CpmaLightsLightmappedVerticesUnshadowed) {
+    q3rel::SceneBuilder s;
+    s.room({-256, -128, 0}, {256, 128, 256});
+    s.solidBox({-8, -128, 0}, {8, 128, 256});
+    s.light({-72, 0, 128}, 1000);
+    const std::filesystem::path map = s.write(q3test::tempDir("cpma"), "cpma");
+    const glm::vec3 corner(256, 128, 0);
+    auto cornerColour = [&](const bsp::Bsp& m) {
+        for (const bsp::Surface& surface : m.surfaces)
+            for (int k = 0; k < surface.numVerts; ++k) {
+                const bsp::DrawVert& v = m.drawVerts[size_t(surface.firstVert + k)];
+                if (surface.lightmapNum >= 0 && v.normal[2] > 0.9f &&
+                    glm::distance(bsp::toVec3(v.xyz), corner) < 0.01f)
+                    return float(v.color[0]);
+            }
+        return -1.0f;
+    };
+    const float plain = cornerColour(q3rel::compile(map, "-fast -nogrid"));
+    const float cpma = cornerColour(q3rel::compile(map, "-fast -nogrid -cpma"));
+    const glm::vec3 toLight = glm::vec3(-72, 0, 128) - corner;
+    const float d = glm::length(toLight), expected = 1000.0f * 7500.0f * (toLight.z / d) / (d * d);
+    std::printf("[measured] floor corner behind the wall: %.0f, with -cpma %.0f (expected %.1f)\n", plain,
+                cpma, expected);
+    EXPECT_EQ(plain, 0.0f);
+    EXPECT_NEAR(cpma, expected, 2.0f);
 }
