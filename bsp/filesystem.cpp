@@ -1,5 +1,7 @@
 #include "bsp/filesystem.h"
 
+#include <fnmatch.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
@@ -182,16 +184,22 @@ std::string normalizeVirtualPath(const std::string& path) {
     return out;
 }
 
-FileSystem::FileSystem(const FileSystemOptions& options) : impl_(std::make_unique<Impl>()) {
+FileSystem::FileSystem(const FileSystemOptions& options, const std::vector<std::string>& forbiddenPatterns)
+    : impl_(std::make_unique<Impl>()) {
     std::vector<std::string> games;
     if (!options.game.empty() && options.game != options.baseGame) games.push_back(options.game);
     games.push_back(options.baseGame);
 
+    const auto forbidden = [&](const std::string& name) {
+        return std::any_of(forbiddenPatterns.begin(), forbiddenPatterns.end(), [&](const std::string& p) {
+            return fnmatch(p.c_str(), name.c_str(), FNM_CASEFOLD) == 0;
+        });
+    };
     for (const std::string& basePath : options.basePaths) {
         for (const std::string& game : games) {
             std::error_code ec;
             const fs::path folder = fs::absolute(fs::path(basePath) / game, ec).lexically_normal();
-            if (ec || !fs::is_directory(folder, ec)) continue;
+            if (ec || !fs::is_directory(folder, ec) || forbidden(game)) continue;
             impl_->searchFolders.push_back(folder.string());
 
             // Plain files first, then the pk3s, the name that sorts last first.
@@ -199,7 +207,9 @@ FileSystem::FileSystem(const FileSystemOptions& options) : impl_(std::make_uniqu
             std::vector<fs::path> pk3s;
             for (const auto& entry : fs::directory_iterator(folder, ec)) {
                 std::error_code typeError;
-                if (entry.is_regular_file(typeError) && toLower(entry.path().extension().string()) == ".pk3")
+                if (entry.is_regular_file(typeError) &&
+                    toLower(entry.path().extension().string()) == ".pk3" &&
+                    !forbidden(entry.path().filename().string()))
                     pk3s.push_back(entry.path());
             }
             std::sort(pk3s.begin(), pk3s.end(), [](const fs::path& a, const fs::path& b) {

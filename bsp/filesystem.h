@@ -27,7 +27,9 @@ struct FilePrefix {
 class FileSystem {
   public:
     // Opens every pk3 under each <basePath>/<game folder>. An unreadable pk3 throws FormatError naming it.
-    explicit FileSystem(const FileSystemOptions& options);
+    // `forbidden` (-fs_forbiddenpath): pk3s and game folders whose name matches one of these shell patterns
+    // ("pak?.pk3", case-insensitive) are not read.
+    explicit FileSystem(const FileSystemOptions& options, const std::vector<std::string>& forbidden = {});
     ~FileSystem();
     FileSystem(FileSystem&&) noexcept;
     FileSystem& operator=(FileSystem&&) noexcept;

@@ -72,6 +72,14 @@ class LightOptions : public settings::Container {
         *this, {{"fs_game"}, {}, group::Files, "Mod folder searched before the base game", "DIR"}, ""};
     Setting<std::string> gameName{
         *this, {{"game"}, {}, group::Files, "quake3 (baseq3) or openarena / oa (baseoa)", "NAME"}, ""};
+    Setting<std::vector<std::string>> forbiddenPaths{
+        *this,
+        {{"fs_forbiddenpath"},
+         {},
+         group::Files,
+         "Pk3s and game folders matching this shell pattern are not read (pak?.pk3; repeatable)",
+         "PATTERN"},
+        {}};
     Setting<bool> noBackup{
         *this, {{"no-backup"}, {}, group::Files, "Do not keep the overwritten BSP as FILE.bsp.bak"}, false};
 
@@ -197,10 +205,11 @@ class LightOptions : public settings::Container {
     // ---- lightmaps and outputs ----
     Setting<int> lightmapSize{
         *this,
-        {{"lightmapsize"},
+        {{"lightmapsize", "extlmhacksize"},
          {},
          group::Lightmaps,
-         "Lightmap page side, a power of two from 128 to 8192 (above 128: stored as external images)",
+         "Lightmap page side, a power of two from 128 to 8192 (above 128: external images that a generated "
+         "shader references, what q3map2's -extlmhacksize does for Quake 3)",
          "N"},
         128,
         128,
@@ -624,8 +633,6 @@ class LightOptions : public settings::Container {
     // Common options of q3map2 that a light compile does not use.
     Setting<std::string> connect{*this, noEffect("connect", "q3light reports to no editor", "ADDRESS"), ""};
     Setting<bool> force{*this, noEffect("force", "a broken BSP is an error"), false};
-    Setting<std::vector<std::string>> forbiddenPaths{
-        *this, pending("fs_forbiddenpath", "PATTERN", "Pak or folder pattern to ignore (repeatable)"), {}};
     Setting<std::string> home{*this, noEffect("fs_home", "the game is read from -fs_basepath", "DIR"), ""};
     Setting<std::string> homeBase{*this, noEffect("fs_homebase", "the game is read from -fs_basepath", "DIR"),
                                   ""};
@@ -635,11 +642,11 @@ class LightOptions : public settings::Container {
                                  ""};
     Setting<std::string> maxMapDrawSurfs{*this, noEffect("maxmapdrawsurfs", "a BSP-stage limit", "N"), ""};
     // Light-stage options of q3map2 that change the lighting: not implemented yet.
-    Setting<std::string> extLmHackSize{
-        *this, pending("extlmhacksize", "N", "External lightmaps referenced by generated shaders"), ""};
     Setting<bool> noStyles{*this, pending({"nostyle", "nostyles"}, "", "No light styles"), false};
     Setting<bool> styles{*this, pending({"style", "styles"}, "", "Light styles"), false};
-    Setting<bool> noSurf{*this, pending("nosurf", "", "Trace against BSP nodes only"), false};
+    Setting<bool> noSurf{
+        *this, noEffect("nosurf", "q3light always traces the surfaces (q3map2's BSP-nodes-only speed hack)"),
+        false};
     Setting<bool> oneSky{
         *this,
         {{"onesky"},
@@ -647,9 +654,21 @@ class LightOptions : public settings::Container {
          group::Scales,
          "Every sky lets in every shader's suns and sky light (else only its own, q3map2's multisky)"},
         false};
-    Setting<float> thresh{*this, pending("thresh", "F", "Triangle subdivision threshold"), 0.0f};
-    Setting<bool> triSoup{*this, pending("trisoup", "", "Brush faces as triangle soup"), false};
-    Setting<bool> custInfoParms{*this, pending("custinfoparms", "", "Read scripts/custinfoparms.txt"), false};
+    Setting<float> thresh{
+        *this,
+        noEffect("thresh", "q3light maps luxels to triangles exactly (q3map2's subdivision precision)", "F"),
+        0.0f};
+    Setting<bool> triSoup{*this,
+                          {{"trisoup"},
+                           {},
+                           group::Lightmaps,
+                           "Brush faces written as triangle soups lit by their vertex colours (the lightmaps "
+                           "stay in the BSP)"},
+                          false};
+    Setting<bool> custInfoParms{
+        *this,
+        noEffect("custinfoparms", "surface flags come from the BSP, which the BSP stage wrote with them"),
+        false};
     // Debugging and memory switches: accepted with a note.
     Setting<bool> debug{*this, noEffect("debug", "a debug colouring"), false};
     Setting<bool> debugAxis{*this, noEffect("debugaxis", "a debug colouring"), false};

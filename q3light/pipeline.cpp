@@ -134,7 +134,8 @@ MapInput loadMapInput(LightOptions& options) {
     in.lightEntities = loadLightEntities(options, bspEntities);
     in.srf = bsp::readSrfIfPresent(std::filesystem::path(options.bspPath).replace_extension(".srf").string());
     in.files = std::make_unique<bsp::FileSystem>(
-        bsp::FileSystemOptions{options.basePaths, options.baseGame, options.game});
+        bsp::FileSystemOptions{options.basePaths, options.baseGame, options.game},
+        options.forbiddenPaths.value());
     in.shaders = std::make_unique<bsp::ShaderLibrary>(bsp::ShaderLibrary::loadAll(*in.files));
     // A BSP lit before with -external points at generated shaders: back to the shaders it was built with.
     restoreBaseShaders(*in.bsp, *in.shaders);

@@ -41,6 +41,7 @@ OutputSettings outputSettings(const LightOptions& options) {
     s.commandLine = options.commandLine;
     s.backup = !options.noBackup;
     s.collapse = !options.noCollapse;
+    s.triangleSoup = options.triSoup;
     return s;
 }
 
@@ -288,6 +289,15 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
             }
         }
     }
+
+    // -trisoup: brush faces written as triangle soups lit by their vertex colours, as q3map2 writes them
+    // (the lightmap pages stay).
+    if (settings.triangleSoup)
+        for (bsp::Surface& s : bsp.surfaces)
+            if (s.surfaceType == bsp::SurfacePlanar) {
+                s.surfaceType = bsp::SurfaceTriangles;
+                s.lightmapNum = -1;
+            }
 
     // Light grid.
     if (result.hasGrid)

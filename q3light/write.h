@@ -45,14 +45,15 @@ ColourPipeline colourPipeline(const LightOptions& options);
 
 // What the write stage takes from the options.
 struct OutputSettings {
-    ColourPipeline colour;   // -gamma, -exposure, -compensate
-    bool external = false;   // -external, or -lightmapsize above 128
-    std::string outputPath;  // where the BSP goes
-    std::string lightmapDir; // -lightmapdir (empty: maps/<map>)
-    bool keepLights = false; // -keeplights / worldspawn _keepLights
-    std::string commandLine; // recorded in worldspawn
-    bool backup = true;      // keep the overwritten BSP as .bak
-    bool collapse = true;    // not -nocollapse: one-colour and identical lightmaps share texels
+    ColourPipeline colour;     // -gamma, -exposure, -compensate
+    bool external = false;     // -external, or -lightmapsize above 128
+    std::string outputPath;    // where the BSP goes
+    std::string lightmapDir;   // -lightmapdir (empty: maps/<map>)
+    bool keepLights = false;   // -keeplights / worldspawn _keepLights
+    std::string commandLine;   // recorded in worldspawn
+    bool backup = true;        // keep the overwritten BSP as .bak
+    bool collapse = true;      // not -nocollapse: one-colour and identical lightmaps share texels
+    bool triangleSoup = false; // -trisoup: planar surfaces written as vertex-lit triangle soups
 };
 OutputSettings outputSettings(const LightOptions& options);
 

@@ -114,6 +114,14 @@ TEST(FileSystem, SearchOrderWithModsLooseFilesAndCase) {
     EXPECT_EQ(baseOnly.list("maps/deep", ".bsp"), std::vector<std::string>{"maps/deep/x.bsp"});
     EXPECT_EQ(baseOnly.describe("scripts/c.shader"), (base / "baseq3" / "scripts" / "C.Shader").string());
 
+    // -fs_forbiddenpath: a pattern drops the pk3s (or game folders) it matches, case-insensitively.
+    const bsp::FileSystem withoutPak1(bsp::FileSystemOptions{{base.string()}, "baseq3", ""}, {"pak1.pk?"});
+    EXPECT_EQ(readText(withoutPak1, "scripts/a.shader"), "pak0");
+    EXPECT_EQ(readText(withoutPak1, "scripts/c.shader"), "loose base");
+    const bsp::FileSystem withoutMod(bsp::FileSystemOptions{{base.string()}, "baseq3", "mod"}, {"MOD"});
+    EXPECT_EQ(withoutMod.searchFolders().size(), 1u);
+    EXPECT_EQ(readText(withoutMod, "scripts/b.shader"), "pak0");
+
     const bsp::FileSystem withMod(bsp::FileSystemOptions{{base.string()}, "baseq3", "mod"});
     ASSERT_EQ(withMod.searchFolders().size(), 2u);
     EXPECT_EQ(fs::path(withMod.searchFolders()[0]).filename(), "mod");

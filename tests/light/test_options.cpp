@@ -723,3 +723,25 @@ TEST(LightOptions, CpmaLightsLightmappedVerticesUnshadowed) {
     EXPECT_EQ(plain, 0.0f);
     EXPECT_NEAR(cpma, expected, 2.0f);
 }
+
+// -trisoup: q3map2 writes brush faces as triangle soups lit by their vertex colours (pair.sh oacmpdm5 -fast
+// -trisoup: vertex colours +0.24 / 31.6 dB over 20169 samples); the colours are those the faces' vertices
+// read from their luxels.
+TEST(LightOptions, TriSoupWritesBrushFacesAsVertexLitSoups) {
+    const bsp::Bsp plain = q3test::compileTestMap("furnace", "-fast -nogrid -backsplash 0 0");
+    const bsp::Bsp soup = q3test::compileTestMap("furnace", "-fast -nogrid -backsplash 0 0 -trisoup");
+    ASSERT_EQ(plain.surfaces.size(), soup.surfaces.size());
+    int faces = 0;
+    for (size_t i = 0; i < plain.surfaces.size(); ++i) {
+        if (plain.surfaces[i].surfaceType != bsp::SurfacePlanar) continue;
+        ++faces;
+        EXPECT_EQ(soup.surfaces[i].surfaceType, bsp::SurfaceTriangles);
+        EXPECT_EQ(soup.surfaces[i].lightmapNum, -1);
+        for (int k = 0; k < plain.surfaces[i].numVerts; ++k) {
+            const size_t v = size_t(plain.surfaces[i].firstVert + k);
+            EXPECT_EQ(std::memcmp(plain.drawVerts[v].color, soup.drawVerts[v].color, 3), 0);
+            EXPECT_GT(soup.drawVerts[v].color[0], 20);
+        }
+    }
+    EXPECT_EQ(faces, 6);
+}
