@@ -79,6 +79,12 @@ class VertexLitSurface {
         const glm::vec3 margin(2.0f * kVertexNudge + 8.0f);
         candidates_ = lighting.candidates(mins - margin, maxs + margin,
                                           lighting.surfaceClusters(int(surface)), nullptr, 0.0f, stats);
+        // q3map_forceSunlight: q3map2's vertex light takes the suns without shadows there.
+        if (material_.shader && material_.shader->find("q3map_forcesunlight")) {
+            forcedSuns_.twoSided = candidates_.twoSided;
+            forcedSuns_.suns = std::move(candidates_.suns);
+            candidates_.suns.clear();
+        }
         backCandidates_ = candidates_;
         backCandidates_.backOfTwoSided = true;
     }
@@ -143,7 +149,9 @@ class VertexLitSurface {
 
     glm::vec3 lightAt(const glm::vec3& p, const glm::vec3& normal) {
         const Scene& scene = lighting_.scene();
-        glm::vec3 sum = lightsAt(liftSamplePoint(scene, p, normal), normal, candidates_);
+        const glm::vec3 lifted = liftSamplePoint(scene, p, normal);
+        glm::vec3 sum = lightsAt(lifted, normal, candidates_);
+        if (!forcedSuns_.suns.empty()) sum += lighting_.lightAt(lifted, normal, forcedSuns_, false, stats_);
         // Two-sided shaders take the light on the back as well (q3map2: |cos θ|), unless the back faces solid
         // (a pad on a floor): q3map2's traces from the vertex stop there, where a lift through the solid
         // would see the lights beyond it.
@@ -199,6 +207,7 @@ class VertexLitSurface {
     bool twoSided_;
     LightCandidates candidates_;
     LightCandidates backCandidates_; // the back of a two-sided shader's vertex
+    LightCandidates forcedSuns_;     // q3map_forceSunlight: the suns, taken unshadowed
 };
 
 } // namespace

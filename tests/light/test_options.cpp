@@ -745,3 +745,32 @@ TEST(LightOptions, TriSoupWritesBrushFacesAsVertexLitSoups) {
     }
     EXPECT_EQ(faces, 6);
 }
+
+// q3map_forceSunlight: q3map2's vertex light takes the suns without shadows on such a shader (OpenArena's
+// sky shaders have it: their vertex colours, oacmpdm8 -fast 27.0 → 48.0 dB against q3map2). Two vertex-lit
+// plates under a block that shades them from the sun (200 at 60° elevation): the plain one is dark, the
+// forced one gets 200 · sin 60° = 173.2.
+TEST(LightOptions, ForceSunlightLightsVerticesWithoutShadows) {
+    q3rel::SceneBuilder s;
+    s.room({-256, -256, 0}, {256, 256, 512});
+    s.quad({-256, -256, 500}, {512, 0, 0}, {0, 512, 0}, {0, 0, -1}, "textures/q3light_test/sky",
+           q3l::flags::SurfSky);
+    s.solidBox({-200, -200, 200}, {200, 200, 216});
+    s.quad({-100, -50, 0}, {64, 0, 0}, {0, 64, 0}, {0, 0, 1}, "textures/q3light_test/white",
+           q3l::flags::SurfNoLightmap);
+    s.quad({36, -50, 0}, {64, 0, 0}, {0, 64, 0}, {0, 0, 1}, "textures/q3light_test/white_forcesun",
+           q3l::flags::SurfNoLightmap);
+    const bsp::Bsp lit = q3rel::compile(s.write(q3test::tempDir("forcesun"), "forcesun"), "-fast -nogrid");
+    float plain = -1, forced = -1;
+    for (const bsp::Surface& surface : lit.surfaces) {
+        if (surface.lightmapNum >= 0) continue;
+        const std::string shader = lit.shaders[size_t(surface.shaderNum)].nameString();
+        const float c = lit.drawVerts[size_t(surface.firstVert)].color[0];
+        if (shader == "textures/q3light_test/white") plain = c;
+        if (shader == "textures/q3light_test/white_forcesun") forced = c;
+    }
+    std::printf("[measured] shaded plates' vertices: %.0f, with q3map_forceSunlight %.0f (sun 173.2)\n",
+                plain, forced);
+    EXPECT_EQ(plain, 0.0f);
+    EXPECT_NEAR(forced, 173.2f, 1.5f);
+}
