@@ -263,9 +263,9 @@ FinishSettings finishSettings(const LightOptions& options) {
     s.bounceGrid = options.bounceGrid;
     s.border = options.border;
     s.bounceOnly = options.bounceOnly;
-    s.cheap = options.cheap;
-    s.cpma = options.cpma;
-    if (options.noVertex) s.constantVertexLight = options.noVertexLight.value();
+    s.vertex.cheap = options.cheap;
+    s.vertex.cpma = options.cpma;
+    if (options.noVertex) s.vertex.constantLight = options.noVertexLight.value();
     s.gridLight.cheap = options.cheap || options.cheapGrid;
     return s;
 }
@@ -296,21 +296,14 @@ void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& sc
 
     timed(stats.phases, "vertex light", [&] {
         // Dirt darkens a vertex's direct light only; floodlight and bounce come after it (q3map2).
-        result.vertexLight = computeVertexLight(direct, result.layout, result.luxels, stats.vertex,
-                                                settings.dirtyVertices ? &settings.dirt : nullptr,
-                                                settings.cheap, settings.cpma);
+        VertexLightSettings vertex = settings.vertex;
+        if (settings.dirtyVertices) vertex.dirt = &settings.dirt;
+        result.vertexLight = computeVertexLight(direct, result.layout, result.luxels, stats.vertex, vertex);
+        // -novertex [V]: the constant alone, no bounce or floodlight on it.
+        if (vertex.constantLight) return;
         // -bounceonly (with a bounce): vertex-lit surfaces keep their bounced light alone too, without the
         // floodlight of q3map2's first pass.
         const bool bounceOnly = bounce && settings.bounceOnly;
-        // -novertex [V]: vertex-lit surfaces take 127.5 · V instead of their light, as q3map2 writes them.
-        if (settings.constantVertexLight) {
-            for (size_t si = 0; si < bsp.surfaces.size(); ++si)
-                if (isVertexLit(scene, si))
-                    for (int k = 0; k < bsp.surfaces[si].numVerts; ++k)
-                        result.vertexLight[size_t(bsp.surfaces[si].firstVert + k)] =
-                            glm::vec3(127.5f * *settings.constantVertexLight);
-            return;
-        }
         if (bounceOnly)
             for (size_t si = 0; si < bsp.surfaces.size(); ++si)
                 if (isVertexLit(scene, si))

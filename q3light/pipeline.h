@@ -31,6 +31,7 @@
 #include "q3light/scene.h"
 #include "q3light/seams.h"
 #include "q3light/trace_embree.h"
+#include "q3light/vertexlight.h"
 #include "q3light/write.h"
 
 namespace q3l {
@@ -106,13 +107,11 @@ struct FinishSettings {
     ColourPipeline colour; // for -approx's byte comparison
     bool grid = true;      // not -nogrid
     glm::vec3 gridSize{64.0f, 64.0f, 128.0f};
-    GridSettings gridLight;  // how cells are split and scaled, -fast's cut-off
-    bool bounceGrid = false; // -bouncegrid
-    bool border = false;     // -border: every lightmap's outermost mapped luxels red (debugging)
-    bool bounceOnly = false; // -bounceonly: vertex-lit surfaces keep only their bounced light
-    bool cheap = false;      // -cheap: vertex light summed only until white (computeVertexLight)
-    bool cpma = false;       // -cpma: lightmapped surfaces' vertices lit unshadowed (computeVertexLight)
-    std::optional<float> constantVertexLight; // -novertex [V]: vertex-lit surfaces get 127.5 · V
+    GridSettings gridLight;     // how cells are split and scaled, -fast's cut-off
+    bool bounceGrid = false;    // -bouncegrid
+    bool border = false;        // -border: every lightmap's outermost mapped luxels red (debugging)
+    bool bounceOnly = false;    // -bounceonly: vertex-lit surfaces keep only their bounced light
+    VertexLightSettings vertex; // -cheap, -cpma, -novertex V (its dirt: dirtyVertices and dirt above)
 };
 FinishSettings finishSettings(const LightOptions& options);
 struct FinishStats {

@@ -254,7 +254,7 @@ glm::vec3 sampleLuxels(const LuxelGrid& g, const std::vector<glm::vec3>& light, 
 
 std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const LightmapLayout& layout,
                                           const LuxelLight& luxels, DirectStats& stats,
-                                          const DirtSettings* dirt, bool cheap, bool cpma) {
+                                          const VertexLightSettings& settings) {
     const Scene& scene = lighting.scene();
     const bsp::Bsp& bsp = *scene.bsp;
     std::vector<glm::vec3> out(bsp.drawVerts.size(), glm::vec3(0.0f));
@@ -266,15 +266,21 @@ std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const 
     }
     std::vector<size_t> vertexLit;
     for (size_t i = 0; i < bsp.surfaces.size(); ++i)
-        if ((isVertexLit(scene, i) || (cpma && scene.materials[i].mode == LightingMode::Lightmap)) &&
-            bsp.surfaces[i].numVerts > 0)
+        if (isVertexLit(scene, i) && settings.constantLight) {
+            const bsp::Surface& s = bsp.surfaces[i];
+            for (int k = 0; k < s.numVerts; ++k)
+                out[size_t(s.firstVert + k)] = glm::vec3(127.5f * *settings.constantLight);
+        } else if ((isVertexLit(scene, i) ||
+                    (settings.cpma && scene.materials[i].mode == LightingMode::Lightmap)) &&
+                   bsp.surfaces[i].numVerts > 0) {
             vertexLit.push_back(i);
+        }
     const SampleSpace space(bsp);
     std::vector<DirectStats> perSurface(vertexLit.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, vertexLit.size(), 1),
                       [&](const tbb::blocked_range<size_t>& r) {
                           for (size_t n = r.begin(); n != r.end(); ++n)
-                              VertexLitSurface(lighting, space, dirt, cheap,
+                              VertexLitSurface(lighting, space, settings.dirt, settings.cheap,
                                                scene.materials[vertexLit[n]].mode == LightingMode::Lightmap,
                                                vertexLit[n], perSurface[n])
                                   .light(out);

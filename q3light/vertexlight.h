@@ -4,6 +4,7 @@
 // luxel is off the surface the mean of the mapped luxels in the smallest square around it that has any.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include <glm/vec2.hpp>
@@ -32,15 +33,22 @@ bool writesVertexColours(const Scene& scene, size_t surface);
 // of whose points is open gets the mean of the surface's lit vertices. With `dirt` (-dirty) each point's
 // light is darkened by the dirt there before that test (q3map2: dirt rays from the unlifted point along the
 // vertex normal, every vertex-lit shader, q3map_noDirty or not), so a vertex left black by its dirt moves.
-// `cheap` (-cheap): a point's lights are summed in the light set's order (point lights, suns, area lights)
-// only until every channel reaches 255, as q3map2's cheap mode stops (the rest would change an overbright
-// vertex's hue when its colour is scaled into bytes).
-// `cpma` (-cpma, q3map2's vertex light for Challenge ProMode): lightmapped surfaces' vertices are lit
-// as vertex-lit ones are, without shadows, instead of reading their luxels.
+// A shader with q3map_forceSunlight takes the suns there without shadows.
+struct VertexLightSettings {
+    const DirtSettings* dirt = nullptr; // -dirty: see above
+    // -cheap: a point's lights are summed in q3map2's order of its lights (area lights, suns, point
+    // lights, each from its last) only until every channel reaches 255, as its cheap mode stops (the rest
+    // would change an overbright vertex's hue when its colour is scaled into bytes).
+    bool cheap = false;
+    // -cpma (q3map2's vertex light for Challenge ProMode): lightmapped surfaces' vertices are lit as
+    // vertex-lit ones are, without shadows, instead of reading their luxels.
+    bool cpma = false;
+    // -novertex [V]: vertex-lit surfaces are not lit; their vertices get 127.5 · V, as q3map2 writes them.
+    std::optional<float> constantLight;
+};
 std::vector<glm::vec3> computeVertexLight(const DirectLighting& lighting, const LightmapLayout& layout,
                                           const LuxelLight& luxels, DirectStats& stats,
-                                          const DirtSettings* dirt = nullptr, bool cheap = false,
-                                          bool cpma = false);
+                                          const VertexLightSettings& settings = {});
 
 // The light a lightmapped vertex at grid position `vertexLuxel` (luxel centres at integers) takes from
 // its grid: the nearest luxel's, or where that is unmapped the mean of the mapped ones in the smallest
