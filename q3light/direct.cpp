@@ -236,7 +236,7 @@ struct PendingShadow {
     glm::vec3 weight;                                              // light carried when nothing blocks
     glm::vec3 direction;                                           // toward the light (for arrivals)
     DirectLighting::Source source = DirectLighting::Source::Point; // (for arrivals)
-    uint32_t light = 0;                                            // (for arrivals: LightArrival::light)
+    uint64_t light = 0;                                            // (for arrivals: its q3map2 order)
 };
 
 // q3map2 ignores what a luxel's or vertex's shadow ray meets within 1.5 units of its start (its inhibit
@@ -502,9 +502,9 @@ std::vector<DirectLighting::LightArrival>
 DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCandidates& candidates,
                               DirectStats& stats, const ShadowStart* start, float pointFloor) const {
     std::vector<LightArrival> out;
-    uint32_t order = 0; // the current light's place among the candidates: points, suns, areas
+    uint64_t order = 0; // the current light's q3map2LightOrder
     auto arriveFrom = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source,
-                          uint32_t light) {
+                          uint64_t light) {
         if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color, source, light});
     };
     auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source) {
@@ -533,6 +533,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
     const bool shadows = !lights_.noShadows; // -notrace
     for (uint32_t index : candidates.points) {
         const PointLight& light = lights_.points[index];
+        order = q3map2LightOrder(Source::Point, index);
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.lightTests;
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
@@ -545,7 +546,6 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
                        }),
                    Source::Point);
         }
-        ++order;
     }
     // A grid cell takes each sun whole, without a cosine, as q3map2's grid does (a sky dome's suns too).
     ShadowBatch sky(
@@ -556,6 +556,7 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
         0.0f, RayTarget::Sky);
     for (uint32_t index : candidates.suns) {
         const SunLight& sun = lights_.suns[index];
+        order = q3map2LightOrder(Source::Sun, index);
         sky.setSkyShader(sun.skyShader);
         for (size_t k = 0; k < points.size(); ++k) {
             if (!shadows) {
@@ -570,11 +571,11 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
             sky.addToSky(origin, sun.direction,
                          {k, sun.color * sun.intensity, sun.direction, Source::Sun, order});
         }
-        ++order;
     }
     sky.flush();
     for (uint32_t index : candidates.areas) {
         const AreaLight& light = lights_.areas[index];
+        order = q3map2LightOrder(Source::Area, index);
         for (size_t k = 0; k < points.size(); ++k) {
             ++stats.lightTests;
             const glm::vec3 toLight = glm::normalize(light.origin - points[k]);
@@ -586,7 +587,6 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
                                }),
                 Source::Area);
         }
-        ++order;
     }
     batch.flush();
     return out;

@@ -105,8 +105,15 @@ class DirectLighting {
         glm::vec3 direction; // unit, toward the light's origin
         glm::vec3 color;
         Source source = Source::Point;
-        uint32_t light = 0; // the light's place among the candidates (points, suns, areas in turn)
+        uint64_t q3map2Order = 0; // the light's place in q3map2's light list (q3map2LightOrder)
     };
+    // q3map2's light list is the reverse of the order it creates its lights (entities, then surfaces):
+    // area lights first, then suns, then point lights, each kind from its last. The key of light `index`
+    // of that kind in the LightSet; smaller comes first (-cheap and -cheapgrid stop in this order).
+    static uint64_t q3map2LightOrder(Source kind, uint32_t index) {
+        const uint64_t rank = kind == Source::Area ? 0 : kind == Source::Sun ? 1 : 2;
+        return (rank << 32) + (uint64_t(0xffffffffu) - index);
+    }
     // Where shadow rays start (the light grid's, as q3map2's grid traces them with an inhibit radius of
     // half a cell): occluders nearer than `radius` to the point are not seen, but the first `radius` units
     // of the ray must not cross solid space, `open(point, from, to)` (q3map2 stops there in the BSP's solid

@@ -60,19 +60,11 @@ glm::vec3 coincidentLight(const std::map<PositionKey, std::vector<uint32_t>>& by
     return sum;
 }
 
-// q3map2's cheap grid: each point's arrivals in q3map2's order of its lights (the reverse of the order it
-// creates them: area lights, then suns, then point lights, each kind from its last), dropped once what came
-// before has reached 255 in every channel. `suns` and `areas`: how many of each kind the candidates hold
-// (LightArrival::light counts points, suns, areas in turn).
-void keepUntilWhite(std::vector<DirectLighting::LightArrival>& arrivals, size_t points, uint32_t pointLights,
-                    uint32_t suns) {
-    auto rank = [&](uint32_t light) {
-        if (light >= pointLights + suns) return uint64_t(~light);                // areas, last first
-        if (light >= pointLights) return (uint64_t(1) << 33) + uint64_t(~light); // suns
-        return (uint64_t(2) << 33) + uint64_t(~light);                           // points
-    };
-    std::stable_sort(arrivals.begin(), arrivals.end(), [&](const auto& a, const auto& b) {
-        return a.point != b.point ? a.point < b.point : rank(a.light) < rank(b.light);
+// q3map2's cheap grid: each point's arrivals in q3map2's order of its lights
+// (DirectLighting::q3map2LightOrder), dropped once what came before has reached 255 in every channel.
+void keepUntilWhite(std::vector<DirectLighting::LightArrival>& arrivals, size_t points) {
+    std::stable_sort(arrivals.begin(), arrivals.end(), [](const auto& a, const auto& b) {
+        return a.point != b.point ? a.point < b.point : a.q3map2Order < b.q3map2Order;
     });
     std::vector<glm::vec3> sum(points, glm::vec3(0.0f));
     std::erase_if(arrivals, [&](const DirectLighting::LightArrival& a) {
@@ -232,9 +224,7 @@ class GridLighter {
                              (settings_.fast && a.source == DirectLighting::Source::Area);
             return cut && std::max({a.color.x, a.color.y, a.color.z}) <= settings_.falloffTolerance;
         });
-        if (settings_.cheap)
-            keepUntilWhite(arrivals, points.size(), uint32_t(candidates.points.size()),
-                           uint32_t(candidates.suns.size()));
+        if (settings_.cheap) keepUntilWhite(arrivals, points.size());
         return arrivals;
     }
 

@@ -50,13 +50,12 @@ bool anyLight(const glm::vec3& c) {
     return c.x > 0.0f || c.y > 0.0f || c.z > 0.0f;
 }
 
-// q3map2's light list is in the reverse of the order it creates lights (entities, then surfaces): area
-// lights first, then suns, then point lights, each kind from its last. The key of the one light of `one`.
+// The place of the one light of `one` in q3map2's light list.
 uint64_t cheapOrder(const LightCandidates& one) {
-    constexpr uint64_t kKind = uint64_t(1) << 32;
-    if (!one.areas.empty()) return 0 * kKind + (kKind - 1 - one.areas[0]);
-    if (!one.suns.empty()) return 1 * kKind + (kKind - 1 - one.suns[0]);
-    return 2 * kKind + (kKind - 1 - (one.points.empty() ? 0 : one.points[0]));
+    using Source = DirectLighting::Source;
+    if (!one.areas.empty()) return DirectLighting::q3map2LightOrder(Source::Area, one.areas[0]);
+    if (!one.suns.empty()) return DirectLighting::q3map2LightOrder(Source::Sun, one.suns[0]);
+    return DirectLighting::q3map2LightOrder(Source::Point, one.points.empty() ? 0 : one.points[0]);
 }
 
 // One vertex-lit surface: the light of each of its vertices (q3map2's IlluminateVertexes, lm == nullptr).
