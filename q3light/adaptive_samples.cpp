@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <glm/gtc/constants.hpp>
 
@@ -45,9 +46,11 @@ struct StampTest {
 
 AdaptiveSampler::AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid& g,
                                  std::span<const SamplePoint> samples, std::span<const size_t> luxels,
-                                 int super, const AdaptiveSettings& settings, bool receiveShadows)
-    : lighting_(lighting), grid_(g), samples_(samples), settings_(settings), receiveShadows_(receiveShadows),
-      width_(g.width * super), height_(g.height * super), sampleAt_(size_t(width_) * size_t(height_), -1),
+                                 int super, const AdaptiveSettings& settings, bool receiveShadows,
+                                 std::vector<int> lightClusters)
+    : lighting_(lighting), grid_(g), lightClusters_(std::move(lightClusters)), samples_(samples),
+      settings_(settings), receiveShadows_(receiveShadows), width_(g.width * super),
+      height_(g.height * super), sampleAt_(size_t(width_) * size_t(height_), -1),
       latticeOf_(samples.size(), {0, 0}), refinedFor_(samples.size(), 0) {
     const size_t perLuxel = size_t(super) * size_t(super);
     for (size_t k = 0; k < luxels.size(); ++k) {
@@ -85,7 +88,7 @@ glm::vec3 AdaptiveSampler::step(int32_t s, int axis, float sign) const {
 void AdaptiveSampler::appendStamp(int32_t root, const glm::vec3& origin, float bias,
                                   std::vector<SamplePoint>& out) const {
     const SamplePoint& sample = samples_[size_t(root)];
-    const std::vector<int>& clusters = lighting_.surfaceClusters(grid_.surface);
+    const std::vector<int>& clusters = lightClusters_;
     for (const auto& offset : kStampOffsets) {
         const glm::vec3 q = origin + step(root, 0, offset[0]) * (bias * offset[0]) +
                             step(root, 1, offset[0]) * (bias * offset[1]);
@@ -182,7 +185,7 @@ void AdaptiveSampler::refineRandomly(const LightCandidates& one, const std::vect
                                      std::span<glm::vec3> values, DirectStats& stats) {
     // q3map2's GaussLikeRandom: a direction, and a radius of sigma · 2.7386 · (1 − √(1 − √u)).
     const float sigma = 0.5f * settings_.searchBox;
-    const std::vector<int>& clusters = lighting_.surfaceClusters(grid_.surface);
+    const std::vector<int>& clusters = lightClusters_;
     const size_t n = size_t(settings_.random);
     std::vector<SamplePoint> points;
     points.reserve(refined.size() * n);

@@ -33,10 +33,11 @@ struct AdaptiveSettings {
 class AdaptiveSampler {
   public:
     // For grid g's first-pass `samples`: super × super per luxel of `luxels` (indices into the grid), in
-    // that order, rows of supersamples first.
+    // that order, rows of supersamples first. Subsamples lie in open space that sees one of
+    // `lightClusters` (the raw lightmap's, DirectLighting::rawLightmapClusters, as q3map2 places them).
     AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid& g, std::span<const SamplePoint> samples,
                     std::span<const size_t> luxels, int super, const AdaptiveSettings& settings,
-                    bool receiveShadows);
+                    bool receiveShadows, std::vector<int> lightClusters);
 
     // One light's values at the samples (`one` holds only that light), refined at its edges.
     void refine(const LightCandidates& one, std::span<glm::vec3> values, DirectStats& stats);
@@ -60,6 +61,7 @@ class AdaptiveSampler {
 
     const DirectLighting& lighting_;
     const LuxelGrid& grid_;
+    std::vector<int> lightClusters_;
     std::span<const SamplePoint> samples_;
     AdaptiveSettings settings_;
     bool receiveShadows_;

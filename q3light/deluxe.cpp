@@ -83,7 +83,7 @@ std::vector<std::vector<glm::vec3>> computeDeluxeDirections(const DirectLighting
                 std::vector<glm::vec3>& directions = out[gi];
                 directions.assign(g.normal.begin(), g.normal.end());
                 DirectStats stats;
-                const LightCandidates candidates = lighting.candidatesForGrid(g, stats);
+                const LightCandidates candidates = lighting.candidatesForGrid(layout, g, stats);
                 // The mapped luxels a run at a time, so that their shadow rays go in packets.
                 std::vector<size_t> luxels;
                 std::vector<glm::vec3> points;

@@ -122,7 +122,20 @@ float DirectLighting::pointLightValue(const PointLight& light, const glm::vec3& 
     return std::max(value, 0.0f) * spotFactor;
 }
 
-LightCandidates DirectLighting::candidatesForGrid(const LuxelGrid& g, DirectStats& stats) const {
+std::vector<int> DirectLighting::rawLightmapClusters(const LightmapLayout& layout, const LuxelGrid& g) const {
+    if (g.raw < 0) return surfaceClusters(g.surface);
+    std::vector<int> clusters;
+    for (int member : layout.raws[size_t(g.raw)].grids) {
+        const std::vector<int>& own = surfaceClusters(layout.grids[size_t(member)].surface);
+        clusters.insert(clusters.end(), own.begin(), own.end());
+    }
+    std::sort(clusters.begin(), clusters.end());
+    clusters.erase(std::unique(clusters.begin(), clusters.end()), clusters.end());
+    return clusters;
+}
+
+LightCandidates DirectLighting::candidatesForGrid(const LightmapLayout& layout, const LuxelGrid& g,
+                                                  DirectStats& stats) const {
     glm::vec3 mins(1e30f), maxs(-1e30f);
     for (const glm::vec3& p : g.position) {
         mins = glm::min(mins, p);
@@ -144,8 +157,8 @@ LightCandidates DirectLighting::candidatesForGrid(const LuxelGrid& g, DirectStat
             planar = planar && glm::dot(n, planeNormal) > 0.9999f;
         planeDist = glm::dot(planeNormal, g.position[0]) - 1.0f;
     }
-    LightCandidates c =
-        candidates(mins, maxs, surfaceClusters(g.surface), planar ? &planeNormal : nullptr, planeDist, stats);
+    LightCandidates c = candidates(mins, maxs, rawLightmapClusters(layout, g),
+                                   planar ? &planeNormal : nullptr, planeDist, stats);
     c.twoSided = twoSided;
     return c;
 }
@@ -938,9 +951,9 @@ namespace {
 // that their shadow rays travel in packets; each luxel gets the mean of its samples in open space, and
 // is marked occluded where none is. The sun rays go over skyLattice. With `adaptive` active (-samples N > 1,
 // -randomsamples) each light's values are refined at its edges before they are summed (AdaptiveSampler).
-void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std::vector<size_t>& luxels,
-                   int n, bool nudges, const LightCandidates& candidates, bool receiveShadows,
-                   const AdaptiveSettings& adaptive, std::vector<glm::vec3>& light,
+void lightLuxelSet(const DirectLighting& lighting, const LightmapLayout& layout, const LuxelGrid& g,
+                   const std::vector<size_t>& luxels, int n, bool nudges, const LightCandidates& candidates,
+                   bool receiveShadows, const AdaptiveSettings& adaptive, std::vector<glm::vec3>& light,
                    std::vector<uint8_t>& occluded, LightmapDirectStats& st) {
     DirectStats& stats = st.direct;
     const size_t perLuxel = n <= 1 ? 1 : size_t(n) * size_t(n);
@@ -954,7 +967,8 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
     std::vector<std::array<int32_t, 4>> parents;
     if (!candidates.suns.empty()) parents = skyLattice(g, luxels, perLuxel, samples);
     if (adaptive.active()) {
-        AdaptiveSampler sampler(lighting, g, samples, luxels, n, adaptive, receiveShadows);
+        AdaptiveSampler sampler(lighting, g, samples, luxels, n, adaptive, receiveShadows,
+                                lighting.rawLightmapClusters(layout, g));
         lighting.lightPointsByLight(
             samples, candidates, receiveShadows, values, stats,
             [&](const LightCandidates& one, std::span<glm::vec3> v) { sampler.refine(one, v, stats); },
@@ -1043,12 +1057,12 @@ namespace {
 
 // One grid's direct light: its lit luxels (mapped and the ring, refined by -samples), -filter, and the fill
 // of the occluded luxels from their neighbours.
-std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid& g,
-                                 const LuxelSettings& settings, LightmapDirectStats& st) {
+std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LightmapLayout& layout,
+                                 const LuxelGrid& g, const LuxelSettings& settings, LightmapDirectStats& st) {
     const SurfaceMaterial& material = lighting.scene().materials[size_t(g.surface)];
     std::vector<glm::vec3> light(size_t(g.width) * size_t(g.height), glm::vec3(0.0f));
     std::vector<uint8_t> occluded(light.size(), 0);
-    const LightCandidates candidates = lighting.candidatesForGrid(g, st.direct);
+    const LightCandidates candidates = lighting.candidatesForGrid(layout, g, st.direct);
     const int super = std::max(settings.super, 1);
     std::vector<size_t> lit;
     std::vector<uint8_t> usable(light.size(), 0); // lit and, after the pass, not occluded
@@ -1059,7 +1073,7 @@ std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LuxelGrid
                 usable[g.index(i, j)] = 1;
             }
     st.luxels += lit.size();
-    lightLuxelSet(lighting, g, lit, super, !settings.dark, candidates, material.receiveShadows,
+    lightLuxelSet(lighting, layout, g, lit, super, !settings.dark, candidates, material.receiveShadows,
                   AdaptiveSettings{std::max(settings.samples, 1) - 1, settings.samplesSearchBox,
                                    settings.randomSamples},
                   light, occluded, st);
@@ -1081,7 +1095,7 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, layout.grids.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t gi = r.begin(); gi != r.end(); ++gi) {
-                out.perGrid[gi] = lightGrid(lighting, layout.grids[gi], settings, statsOfGrid[gi]);
+                out.perGrid[gi] = lightGrid(lighting, layout, layout.grids[gi], settings, statsOfGrid[gi]);
                 progress.advance();
             }
         });

@@ -68,9 +68,11 @@ class DirectLighting {
     // (empty: unknown, no PVS culling), optionally only from the front of `plane` (normal, dist).
     LightCandidates candidates(const glm::vec3& mins, const glm::vec3& maxs, const std::vector<int>& clusters,
                                const glm::vec3* planeNormal, float planeDist, DirectStats& stats) const;
-    // The candidates of a luxel grid: its luxels' bound (plus the sample offset and 8 units), its
-    // surface's PVS clusters, and its plane where the surface is flat (all luxel normals equal).
-    LightCandidates candidatesForGrid(const LuxelGrid& grid, DirectStats& stats) const;
+    // The candidates of a luxel grid of `layout`: its luxels' bound (plus the sample offset and 8 units),
+    // its raw lightmap's PVS clusters (rawLightmapClusters), and its plane where the surface is flat (all
+    // luxel normals equal).
+    LightCandidates candidatesForGrid(const LightmapLayout& layout, const LuxelGrid& grid,
+                                      DirectStats& stats) const;
     // All lights (for the light grid and vertices without a useful bound).
     LightCandidates allLights() const;
 
@@ -151,6 +153,11 @@ class DirectLighting {
 
     // Per surface: the PVS clusters of the leafs that hold it.
     const std::vector<int>& surfaceClusters(int surface) const { return surfaceClusters_[size_t(surface)]; }
+    // The PVS clusters of a grid's raw lightmap, those of all its surfaces (q3map2's light clusters of a
+    // raw lightmap): q3map2 culls a raw lightmap's lights and places its supersamples with them, so a
+    // surface that no leaf's bounds meet (its own list empty) takes those of the surfaces beside it on
+    // the lattice. Sorted, without repeats; a grid without a raw lightmap: its surface's.
+    std::vector<int> rawLightmapClusters(const LightmapLayout& layout, const LuxelGrid& grid) const;
 
     // Point light, spot and linear falloff, without shadow: 0–255 units for a surface with cosθ = `cosTheta`.
     static float pointLightValue(const PointLight& light, const glm::vec3& point, float cosTheta,

@@ -5,7 +5,7 @@
 #   scripts/record-parity.sh                 # every map and option set
 #   scripts/record-parity.sh oacmpdm8 fast   # one map, one option set
 #
-# Inputs: maps/parity/MAP.{bsp,srf}, what q3map2 2.5.17n's BSP stage made of the OACMP .map sources
+# Maps: oacmpdm5, oacmpdm8 and oacmpctf1 with every set, oacmpdm6 with -fast. Inputs: maps/parity/MAP.{bsp,srf}, what q3map2 2.5.17n's BSP stage made of the OACMP .map sources
 # (`-bsp -meta`, then `-vis -saveprt`: the unlit BSP Radiant's light stage gets), and the .map itself from
 # OpenArena's z_oacmp-volume1-v3.pk3 (its light entities). q3map2 lights a copy with each option set;
 # `q3light fingerprint` keeps per-surface means and samples, vertex colours, grid cells, page count and
@@ -34,10 +34,14 @@ declare -A SETS=(
   [deluxe]="-deluxe"
   [dirty]="-dirty"
 )
-MAPS=(oacmpdm5 oacmpdm8 oacmpctf1)
+MAPS=(oacmpdm5 oacmpdm8 oacmpctf1 oacmpdm6)
 [[ $# -ge 1 ]] && MAPS=("$1")
 NAMES=(fast defaults bounce super deluxe dirty)
 [[ $# -ge 2 ]] && NAMES=("$2")
+# The issue's three maps take every set; the others (not tuned to) `-fast` only.
+setsOf() { # MAP, the number of the script's arguments
+  if [[ $2 -lt 2 && $1 != oacmpdm5 && $1 != oacmpdm8 && $1 != oacmpctf1 ]]; then echo fast; else echo "${NAMES[@]}"; fi
+}
 
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
@@ -50,7 +54,7 @@ for f in "$OA"/baseoa/*.pk3; do unzip -Z1 "$f" 2>/dev/null | grep -i '^scripts/.
 
 for map in "${MAPS[@]}"; do
   mkdir -p "$ROOT/tests/diff/data/parity/$map"
-  for name in "${NAMES[@]}"; do
+  for name in $(setsOf "$map" $#); do
     opts=${SETS[$name]}
     d=${KEEP:-$WORK}/$map-$name
     start=$(date +%s.%N)

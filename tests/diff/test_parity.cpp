@@ -43,7 +43,7 @@ struct ParityCase {
 // which no player sees: q3map2 writes one colour for most of a surface's) and of lightmapped surfaces, which
 // take the luxels at their surfaces' corners, where q3map2 samples on the wall beside.
 struct Present {
-    double lightmapPsnr = 32.0, vertexPsnr = 30.0;
+    double lightmapPsnr = 32.0, vertexPsnr = 30.0, gridPsnr = 30.0;
     int extraSurfaces = 0;
     double lightmapMean = 1.0, vertexMean = 2.0, noiseAbove = 0.5;
 };
@@ -51,6 +51,7 @@ Bounds present(const Present& p) {
     Bounds b;
     b.lightmapPsnr = p.lightmapPsnr;
     b.vertexPsnr = p.vertexPsnr;
+    b.gridPsnr = p.gridPsnr;
     b.extraSurfaces = p.extraSurfaces;
     b.lightmapMean = p.lightmapMean;
     b.vertexMean = p.vertexMean;
@@ -79,6 +80,10 @@ std::vector<ParityCase> cases() {
         {"oacmpctf1", "deluxe", present({.extraSurfaces = 2})},
         {"oacmpctf1", "dirty", present({.extraSurfaces = 4})},
         {"oacmpctf1", "super", present({.extraSurfaces = 2})},
+        // Not one of the three: the suite's check that the causes found hold beyond them. Its many
+        // area lights and sky leave more to find (docs/lighting.md, "Parity with q3map2").
+        {"oacmpdm6", "fast",
+         present({.lightmapPsnr = 29.8, .vertexPsnr = 22.2, .gridPsnr = 29.0, .extraSurfaces = 66})},
     };
 }
 

@@ -18,7 +18,7 @@ TEST(LatticeRing, RingLuxelsHoldTheLightAtTheirLatticeCentres) {
     for (size_t gi = 0; gi < m.layout.grids.size(); ++gi) {
         const q3l::LuxelGrid& g = m.layout.grids[gi];
         q3l::DirectStats candidateStats;
-        const q3l::LightCandidates candidates = direct.candidatesForGrid(g, candidateStats);
+        const q3l::LightCandidates candidates = direct.candidatesForGrid(m.layout, g, candidateStats);
         const bool receiveShadows = m.scene->materials[size_t(g.surface)].receiveShadows;
         for (int j = 0; j < g.height; ++j)
             for (int i = 0; i < g.width; ++i) {

@@ -127,7 +127,7 @@ TEST(Packets, BatchedLightEqualsPointByPointOnOacmpdm8) {
     for (size_t gi = 0; gi < m.layout.grids.size(); gi += 7) {
         const q3l::LuxelGrid& g = m.layout.grids[gi];
         q3l::DirectStats stats;
-        const q3l::LightCandidates candidates = lighting.candidatesForGrid(g, stats);
+        const q3l::LightCandidates candidates = lighting.candidatesForGrid(m.layout, g, stats);
         std::vector<q3l::SamplePoint> points;
         for (size_t k = 0; k < g.position.size(); ++k)
             if (g.mapped[k])
