@@ -289,20 +289,22 @@ template <typename Sink> class ShadowBatch {
     void setSolidLeaves(const bsp::Bsp* bsp) { solidLeaves_ = bsp; }
     // Toward the sky (a batch made with RayTarget::Sky).
     void addToSky(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
-        const glm::vec3 start = origin + dir * inhibit_;
-        if (solidLeaves_ && inSolidLeaf(start)) {
-            sink_(pending, glm::vec3(0.0f));
-            return;
-        }
-        push({start, dir, RayTracer::kBeyondMapDistance}, pending);
+        push({origin + dir * inhibit_, dir, RayTracer::kBeyondMapDistance}, pending);
     }
     void flush() {
         if (count_ == 0) return;
         glm::vec3 transmission[RayTracer::kPacketSize];
-        if (target_ == RayTarget::Sky)
+        if (target_ == RayTarget::Sky) {
             tracer_.skyTransmission(rays_, count_, transmission, skyShader_);
-        else
+            // The solid-leaf test of the starts after the rays: most rays meet a wall before the sky, and a
+            // walk of the tree costs more than a ray (on oacmpctf1's sky dome, four times the rays' time).
+            if (solidLeaves_)
+                for (int i = 0; i < count_; ++i)
+                    if (transmission[i] != glm::vec3(0.0f) && inSolidLeaf(rays_[i].origin))
+                        transmission[i] = glm::vec3(0.0f);
+        } else {
             tracer_.transmission(rays_, count_, transmission);
+        }
         for (int i = 0; i < count_; ++i)
             sink_(pending_[i], transmission[i]);
         count_ = 0;
