@@ -242,7 +242,8 @@ void resolveFlagsAndMode(SurfaceMaterial& m, const bsp::Surface& surface, bool n
                           surface.surfaceType == bsp::SurfaceTriangles;
     if (!drawable || m.sky || (sf & flags::SurfNoDraw))
         m.mode = LightingMode::None;
-    else if (sf & (flags::SurfNoLightmap | flags::SurfPointLight))
+    else if ((sf & (flags::SurfNoLightmap | flags::SurfPointLight)) ||
+             surface.surfaceType == bsp::SurfaceTriangles) // q3map2 vertex-lights every triangle soup
         m.mode = LightingMode::Vertex;
     else
         m.mode = LightingMode::Lightmap;

@@ -66,8 +66,12 @@ TEST_P(RealMapLighting, LightsCompletely) {
     for (size_t i = 0; i < lit.surfaces.size(); ++i) {
         const bsp::Surface& s = lit.surfaces[i];
         const bsp::Shader& shader = lit.shaders[size_t(s.shaderNum)];
-        const bool drawable = s.surfaceType == bsp::SurfacePlanar || s.surfaceType == bsp::SurfacePatch ||
-                              s.surfaceType == bsp::SurfaceTriangles;
+        // q3map2 lightmaps faces and patches; every triangle soup (misc_models) is vertex lit.
+        if (s.surfaceType == bsp::SurfaceTriangles) {
+            EXPECT_LT(s.lightmapNum, 0) << map.name << " surface " << i << " (" << shader.nameString() << ")";
+            continue;
+        }
+        const bool drawable = s.surfaceType == bsp::SurfacePlanar || s.surfaceType == bsp::SurfacePatch;
         const bool wantsLightmap =
             drawable && !(shader.surfaceFlags & (q3l::flags::SurfSky | q3l::flags::SurfNoDraw |
                                                  q3l::flags::SurfNoLightmap | q3l::flags::SurfPointLight));

@@ -184,3 +184,83 @@ TEST(VertexLight, LightmappedVerticesTakeTheLuxelUnderThem) {
 }
 
 } // namespace
+
+namespace {
+
+// q3map2 2.5.17n `-light -fast` on oacmpdm1 (its BSP stage's output of the OACMP source, pair.sh), recorded
+// 2026-12-18: the colours of torch vertices (misc_models of models/mapobjects/cosmoflash/torch1), warm from
+// the flame in each torch's bowl.
+struct RecordedVertex {
+    glm::vec3 position, normal; // to 0.1 unit and 0.01: a torch has several vertices at one point
+    glm::ivec3 colour;
+};
+const RecordedVertex kTorchVertices[] = {
+    {{511.2f, 1569.8f, 146.3f}, {-0.53f, -0.75f, -0.41f}, {63, 40, 24}},
+    {{512.8f, -1569.8f, 146.3f}, {0.53f, 0.75f, -0.41f}, {51, 31, 18}},
+    {{704.8f, -1569.8f, 146.3f}, {0.53f, 0.75f, -0.41f}, {51, 31, 18}},
+    {{2497.8f, 416.8f, -173.7f}, {-0.75f, 0.53f, -0.41f}, {62, 29, 18}},
+    {{1792.8f, -1569.8f, 146.3f}, {0.53f, 0.75f, -0.41f}, {51, 31, 18}},
+    {{1984.8f, -1569.8f, 146.3f}, {0.53f, 0.75f, -0.41f}, {51, 31, 18}},
+    {{2176.8f, -1569.8f, 146.3f}, {0.53f, 0.75f, -0.41f}, {49, 29, 15}},
+    {{2175.2f, 1569.8f, 146.3f}, {-0.53f, -0.75f, -0.41f}, {64, 41, 26}},
+    {{1983.2f, 1569.8f, 146.3f}, {-0.53f, -0.75f, -0.41f}, {64, 41, 26}},
+    {{383.2f, 1377.8f, 146.3f}, {-0.53f, -0.75f, -0.41f}, {63, 40, 24}},
+    {{895.2f, 1569.8f, 146.3f}, {-0.53f, -0.75f, -0.41f}, {64, 41, 26}},
+    {{703.2f, 1569.8f, 146.3f}, {-0.53f, -0.75f, -0.41f}, {65, 42, 27}},
+};
+
+} // namespace
+
+// q3map2 lightmaps faces and patches only: every triangle soup (a misc_model's surfaces) is vertex lit
+// (IlluminateVertexes), whatever its shader says. OpenArena's 85 lit BSPs hold 6041 triangle soups, none
+// with a lightmap. q3light had lightmapped them: oacmpdm1's torches read (35 17 17) from luxels the torch's
+// own triangles shadow, where q3map2's vertices read (90 42 26) (pair.sh: vertex colours -13.6 / 20.2 dB).
+TEST(VertexLight, TriangleSoupsAreVertexLitAsQ3map2LightsThem) {
+    const fs::path dir = q3test::tempDir("vertex_light_soups");
+    for (const std::string& file :
+         {std::string("maps/oacmpdm1.bsp"), std::string("sources/maps/oacmpdm1.map")}) {
+        const std::vector<uint8_t> bytes = q3test::readOpenArena(file);
+        std::ofstream((dir / fs::path(file).filename()).string(), std::ios::binary)
+            .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    }
+    const std::string bspPath = (dir / "oacmpdm1.bsp").string();
+    const std::string command = q3test::q3lightBinary() + " -light -fast -threads 2 -fs_basepath " +
+                                q3test::openArenaBase() + " -fs_basegame baseoa " + bspPath + " > " +
+                                (dir / "light.log").string() + " 2>&1";
+    ASSERT_EQ(q3test::run(command), 0) << command;
+    const bsp::Bsp lit = bsp::readBsp(bspPath);
+    int soups = 0;
+    for (const bsp::Surface& s : lit.surfaces)
+        if (s.surfaceType == bsp::SurfaceTriangles) {
+            ++soups;
+            EXPECT_EQ(s.lightmapNum, bsp::kLightmapByVertex);
+        }
+    EXPECT_GT(soups, 20); // 26 torches and statues
+    int found = 0;
+    double sum = 0.0, worst = 0.0;
+    // The torches' vertices (other surfaces share some of their positions).
+    std::vector<const bsp::DrawVert*> torch;
+    for (const bsp::Surface& s : lit.surfaces)
+        if (std::string(lit.shaders[size_t(s.shaderNum)].name) == "models/mapobjects/cosmoflash/torch1")
+            for (int k = 0; k < s.numVerts; ++k)
+                torch.push_back(&lit.drawVerts[size_t(s.firstVert + k)]);
+    for (const RecordedVertex& r : kTorchVertices)
+        for (const bsp::DrawVert* v : torch)
+            if (glm::distance(glm::vec3(v->xyz[0], v->xyz[1], v->xyz[2]), r.position) < 0.1f &&
+                glm::dot(glm::normalize(glm::vec3(v->normal[0], v->normal[1], v->normal[2])),
+                         glm::normalize(r.normal)) > 0.999f) {
+                ++found;
+                for (int c = 0; c < 3; ++c) {
+                    const double d = double(v->color[c]) - double(r.colour[c]);
+                    sum += d;
+                    worst = std::max(worst, std::abs(d));
+                }
+                break;
+            }
+    ASSERT_EQ(found, int(std::size(kTorchVertices)));
+    const double mean = sum / (3.0 * found);
+    std::printf("[measured] oacmpdm1 torch vertices against q3map2's: mean %+.2f, largest %.0f\n", mean,
+                worst);
+    EXPECT_LE(std::abs(mean), 2.0);
+    EXPECT_LE(worst, 6.0);
+}
