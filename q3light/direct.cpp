@@ -767,6 +767,34 @@ std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid&
     return std::nullopt;
 }
 
+namespace {
+
+// Whether a point of a planar grid's plane lies on its surface, seen along the projection axis (edges
+// included): on one of the surface's index triangles.
+bool overSurface(const Scene& scene, const LuxelGrid& g, const glm::vec3& point) {
+    const bsp::Bsp& bsp = *scene.bsp;
+    const bsp::Surface& s = bsp.surfaces[size_t(g.surface)];
+    const int a = (g.projectionAxis + 1) % 3, b = (g.projectionAxis + 2) % 3;
+    const glm::dvec2 q(point[a], point[b]);
+    for (int t = 0; t + 2 < s.numIndexes; t += 3) {
+        glm::dvec2 v[3];
+        for (int c = 0; c < 3; ++c) {
+            const int32_t index = bsp.drawIndexes[size_t(s.firstIndex + t + c)];
+            const float* x = bsp.drawVerts[size_t(s.firstVert + index)].xyz;
+            v[c] = glm::dvec2(x[a], x[b]);
+        }
+        const glm::dvec2 e0 = v[1] - v[0], e1 = v[2] - v[0], d = q - v[0];
+        const double area = e0.x * e1.y - e0.y * e1.x;
+        if (std::abs(area) < 1e-9) continue;
+        const double u = (d.x * e1.y - d.y * e1.x) / area, w = (e0.x * d.y - e0.y * d.x) / area;
+        constexpr double kEdge = 1e-6;
+        if (u >= -kEdge && w >= -kEdge && u + w <= 1.0 + kEdge) return true;
+    }
+    return false;
+}
+
+} // namespace
+
 std::optional<SamplePoint> luxelSample(const Scene& scene, const RayTracer& tracer, const LuxelGrid& g,
                                        const std::vector<int>& clusters, int i, int j, bool nudges) {
     const size_t k = g.index(i, j);
@@ -776,6 +804,11 @@ std::optional<SamplePoint> luxelSample(const Scene& scene, const RayTracer& trac
         const bool atCentre = glm::distance(centre, g.samplePosition[k]) <= 1e-3f;
         auto sample = placeLuxelSample(scene, g, clusters, centre, g.normal[k], 1.0f, nudges);
         if (ring || atCentre) return sample;
+        // The lattice centre itself, open and over the surface (a luxel whose part of the surface a hole or
+        // a post splits): q3map2's sample, which no nudge moved past an edge.
+        if (sample && sample->position == centre + planarSampleLift(scene, g) &&
+            overSurface(scene, g, centre))
+            return sample;
         if (sample && tracer.clearBetween(g.samplePosition[k] + planarSampleLift(scene, g), sample->position))
             return sample;
     }

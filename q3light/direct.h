@@ -267,8 +267,9 @@ std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid&
                                             const std::vector<int>& clusters, const glm::vec3& onSurface,
                                             const glm::vec3& normal, float luxelScale, bool nudges = true);
 // The one sample of luxel (i, j) (no supersampling), where its light and dirt are gathered: placeLuxelSample
-// from its lattice centre, as q3map2 places it, for a ring luxel, and for a boundary luxel whose lattice
-// centre or one of its nudges is open and in sight of its samplePosition (lifted as placeLuxelSample lifts
+// from its lattice centre, as q3map2 places it, for a ring luxel, for a luxel whose open lattice centre lies
+// over its surface (a luxel that a post or a hole cuts), and for a boundary luxel whose lattice centre or
+// one of its nudges is open and in sight of its samplePosition (lifted as placeLuxelSample lifts
 // it: q3map2 does not look, and lights a floor's edge through a thin wall); else (every nudge in solid or
 // behind a wall, and every grid off a lattice) from its samplePosition. q3map2 has no sample where all
 // nudges are in solid (its luxel is occluded, its texels those of other surfaces); the point on the surface

@@ -68,10 +68,10 @@ std::vector<ParityCase> cases() {
         {"oacmpdm5", "super", present({.extraSurfaces = 32})},
         {"oacmpdm5", "deluxe", present({.extraSurfaces = 8})},
         {"oacmpdm5", "dirty", present({.extraSurfaces = 7})},
-        {"oacmpdm8", "fast", present({.vertexPsnr = 28.6})},
-        {"oacmpdm8", "defaults", present({.vertexPsnr = 28.4})},
-        {"oacmpdm8", "bounce", present({.vertexPsnr = 28.6, .extraSurfaces = 7})},
-        {"oacmpdm8", "deluxe", present({.vertexPsnr = 28.4})},
+        {"oacmpdm8", "fast", present({.vertexPsnr = 29.0})},
+        {"oacmpdm8", "defaults", present({.vertexPsnr = 28.8})},
+        {"oacmpdm8", "bounce", present({.vertexPsnr = 29.0, .extraSurfaces = 7})},
+        {"oacmpdm8", "deluxe", present({.vertexPsnr = 28.8})},
         {"oacmpdm8", "dirty", present({.extraSurfaces = 2})},
         {"oacmpdm8", "super", present({.extraSurfaces = 2})},
         {"oacmpctf1", "fast", present({.extraSurfaces = 2})},
@@ -83,7 +83,7 @@ std::vector<ParityCase> cases() {
         // Not one of the three: the suite's check that the causes found hold beyond them. Its many
         // area lights and sky leave more to find (docs/lighting.md, "Parity with q3map2").
         {"oacmpdm6", "fast",
-         present({.lightmapPsnr = 29.8, .vertexPsnr = 22.2, .gridPsnr = 29.0, .extraSurfaces = 66})},
+         present({.lightmapPsnr = 30.3, .vertexPsnr = 22.2, .gridPsnr = 29.0, .extraSurfaces = 63})},
     };
 }
 
