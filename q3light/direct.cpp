@@ -985,10 +985,12 @@ namespace {
 // Lights the luxels `luxels` (indices into the grid) with n×n samples each, all of them in one pass so
 // that their shadow rays travel in packets; each luxel gets the mean of its samples in open space, and
 // is marked occluded where none is. The sun rays go over skyLattice. With `adaptive` active (-samples N > 1,
-// -randomsamples) each light's values are refined at its edges before they are summed (AdaptiveSampler).
-void lightLuxelSet(const DirectLighting& lighting, const LightmapLayout& layout, const LuxelGrid& g,
-                   const std::vector<size_t>& luxels, int n, bool nudges, const LightCandidates& candidates,
-                   bool receiveShadows, const AdaptiveSettings& adaptive, std::vector<glm::vec3>& light,
+// -randomsamples) each light's values are refined at its edges before they are summed (AdaptiveSampler,
+// its subsamples in sight of `lightClusters`, the raw lightmap's).
+void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std::vector<size_t>& luxels,
+                   int n, bool nudges, const LightCandidates& candidates,
+                   const std::vector<int>& lightClusters, bool receiveShadows,
+                   const AdaptiveSettings& adaptive, std::vector<glm::vec3>& light,
                    std::vector<uint8_t>& occluded, LightmapDirectStats& st) {
     DirectStats& stats = st.direct;
     const size_t perLuxel = n <= 1 ? 1 : size_t(n) * size_t(n);
@@ -1002,8 +1004,7 @@ void lightLuxelSet(const DirectLighting& lighting, const LightmapLayout& layout,
     std::vector<std::array<int32_t, 4>> parents;
     if (!candidates.suns.empty()) parents = skyLattice(g, luxels, perLuxel, samples);
     if (adaptive.active()) {
-        AdaptiveSampler sampler(lighting, g, samples, luxels, n, adaptive, receiveShadows,
-                                lighting.rawLightmapClusters(layout, g));
+        AdaptiveSampler sampler(lighting, g, samples, luxels, n, adaptive, receiveShadows, lightClusters);
         lighting.lightPointsByLight(
             samples, candidates, receiveShadows, values, stats,
             [&](const LightCandidates& one, std::span<glm::vec3> v) { sampler.refine(one, v, stats); },
@@ -1108,7 +1109,8 @@ std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LightmapL
                 usable[g.index(i, j)] = 1;
             }
     st.luxels += lit.size();
-    lightLuxelSet(lighting, layout, g, lit, super, !settings.dark, candidates, material.receiveShadows,
+    lightLuxelSet(lighting, g, lit, super, !settings.dark, candidates,
+                  lighting.rawLightmapClusters(layout, g), material.receiveShadows,
                   AdaptiveSettings{std::max(settings.samples, 1) - 1, settings.samplesSearchBox,
                                    settings.randomSamples},
                   light, occluded, st);
