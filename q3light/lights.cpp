@@ -156,109 +156,114 @@ int lightCluster(const Scene& scene, glm::vec3& origin) {
     return cluster;
 }
 
-LightSet createLights(const Scene& scene, const LightSettings& settings) {
-    LightSet set;
-    set.pointCutoff = settings.pointCutoff;
-    set.areaCutoff = settings.areaCutoff;
-    set.sunOnly = settings.sunOnly;
-    set.noShadows = settings.noShadows;
-    set.halfLambert = settings.halfLambert;
+namespace {
 
-    // Worldspawn ambient and minimum light (the option table reads the keys), as q3map2's LightWorld takes
-    // them: _color as written, not normalised (black: white); _minvertexlight and _mingridlight default to
-    // _minlight (lightSettings).
-    glm::vec3 color = settings.worldColor;
-    if (color == glm::vec3(0.0f)) color = glm::vec3(1.0f);
-    set.ambient = color * settings.ambient;
-    set.minLight = color * settings.minLight;
-    set.minVertexLight = color * settings.minVertexLight;
-    set.minGridLight = color * settings.minGridLight;
+// The origin of the entity (of the BSP or the .map) named `name`: a spotlight's or a sun's target.
+std::optional<glm::vec3> targetOrigin(const Scene& scene, const std::string& name) {
+    for (const auto* list : {&scene.entities, &scene.lightEntities})
+        for (const bsp::Entity& e : *list)
+            if (e.get("targetname") == name)
+                if (auto o = e.getVec3("origin")) return o;
+    return std::nullopt;
+}
 
-    // Target lookup for spotlights and suns: entities of the BSP and of the .map.
-    auto findTarget = [&](const std::string& name) -> std::optional<glm::vec3> {
-        for (const auto* list : {&scene.entities, &scene.lightEntities})
-            for (const bsp::Entity& e : *list)
-                if (e.get("targetname") == name)
-                    if (auto o = e.getVec3("origin")) return o;
-        return std::nullopt;
-    };
+// What every light entity gives, read and checked: false (warned) when it is skipped.
+struct EntityLight {
+    glm::vec3 origin{0.0f};
+    float intensity = 0.0f; // _light × scale
+    glm::vec3 color{1.0f};  // largest channel 1
+    int spawnflags = 0;
+    std::string target;
+};
+bool readLightEntity(const bsp::Entity& e, const LightSettings& settings, EntityLight& out) {
+    out.origin = e.getVec3("origin").value_or(glm::vec3(0.0f));
+    out.intensity = e.getFloat("_light").value_or(e.getFloat("light").value_or(300.0f));
+    const glm::vec3 rawColor = e.getColor("_color").value_or(glm::vec3(1.0f));
+    const float entityScale = e.getFloat("scale").value_or(1.0f);
+    if (!finite(out.origin) || !std::isfinite(out.intensity) || !finite(rawColor) ||
+        !std::isfinite(entityScale)) {
+        spdlog::warn("{}: light at ({}) has a non-finite origin, value or colour; skipped", settings.mapPath,
+                     e.get("origin"));
+        return false;
+    }
+    if (rawColor.x < 0 || rawColor.y < 0 || rawColor.z < 0) {
+        spdlog::warn("{}: light at ({}) has a negative colour; skipped", settings.mapPath, e.get("origin"));
+        return false;
+    }
+    out.color = normalizeColor(settings.srgbColours ? linearFromSrgb(rawColor) : rawColor);
+    out.intensity *= entityScale;
+    out.spawnflags = e.getInt("spawnflags").value_or(0);
+    out.target = e.get("target");
+    return true;
+}
 
+// The point or spot light of a light entity, before its envelope and cluster: q3map2's flags, falloff
+// keys, spotlight cone and -spotscale / -sphericalscale.
+PointLight pointLightOf(const bsp::Entity& e, const EntityLight& in, const Scene& scene,
+                        const LightSettings& settings) {
+    PointLight light;
+    light.origin = in.origin;
+    light.color = in.color;
+    light.photons = in.intensity * settings.photonsPerLightUnit * settings.scale;
+    // q3map2's flags: Quake 3's lights take the angle term unless linear (spawnflags 1) or spawnflags 2;
+    // -wolf's are linear without it unless spawnflags 1 (1/d², angle) or 2 (angle).
+    if (settings.wolfFalloff) {
+        light.linear = !(in.spawnflags & 1);
+        light.noAngle = !(in.spawnflags & 3);
+    } else {
+        light.linear = in.spawnflags & 1;
+        light.noAngle = in.spawnflags & 3;
+    }
+    light.angleScale = e.getFloat("_anglescale").value_or(0.0f);
+    if (!std::isfinite(light.angleScale)) light.angleScale = 0.0f;
+    if (light.angleScale != 0.0f) light.noAngle = false;
+    light.halfLambert = settings.halfLambert;
+    light.grid = !(in.spawnflags & 16);
+    light.fade = std::max(e.getFloat("fade").value_or(1.0f), 0.001f);
+    light.extraDistance = e.getFloat("_extradist").value_or(settings.extraDistance);
+    if (!std::isfinite(light.extraDistance) || light.extraDistance < 0.0f) light.extraDistance = 0.0f;
+    if (!in.target.empty()) {
+        if (auto t = targetOrigin(scene, in.target)) {
+            const glm::vec3 axis = *t - in.origin;
+            const float distance = glm::length(axis);
+            float radius = e.getFloat("radius").value_or(64.0f);
+            if (!std::isfinite(radius) || radius < 0.0f) {
+                spdlog::warn("{}: spotlight at ({}) has a negative or non-finite radius; using 64",
+                             settings.mapPath, e.get("origin"));
+                radius = 64.0f;
+            }
+            if (distance > 0.0f) {
+                light.spot = true;
+                light.spotDirection = axis / distance;
+                light.spotRadiusByDistance = (radius + 16.0f) / distance;
+            }
+        }
+    }
+    // q3map2's -spotscale and -sphericalscale (a target that is missing leaves a point light).
+    light.photons *= light.spot ? settings.spotScale : settings.sphericalScale;
+    return light;
+}
+
+// The .map's light entities: suns (_sun 1), point lights and spotlights.
+void addEntityLights(LightSet& set, const Scene& scene, const LightSettings& settings) {
     int droppedInSolid = 0;
     for (const bsp::Entity& e : scene.lightEntities) {
-        const std::string classname = e.classname();
-        if (classname.rfind("light", 0) != 0) continue;
-        const glm::vec3 origin = e.getVec3("origin").value_or(glm::vec3(0.0f));
-        float intensity = e.getFloat("_light").value_or(e.getFloat("light").value_or(300.0f));
-        const glm::vec3 rawColor = e.getColor("_color").value_or(glm::vec3(1.0f));
-        const float entityScale = e.getFloat("scale").value_or(1.0f);
-        if (!finite(origin) || !std::isfinite(intensity) || !finite(rawColor) ||
-            !std::isfinite(entityScale)) {
-            spdlog::warn("{}: light at ({}) has a non-finite origin, value or colour; skipped",
-                         settings.mapPath, e.get("origin"));
-            continue;
-        }
-        if (rawColor.x < 0 || rawColor.y < 0 || rawColor.z < 0) {
-            spdlog::warn("{}: light at ({}) has a negative colour; skipped", settings.mapPath,
-                         e.get("origin"));
-            continue;
-        }
-        const glm::vec3 color = normalizeColor(settings.srgbColours ? linearFromSrgb(rawColor) : rawColor);
-        intensity *= entityScale;
-        if (intensity == 0.0f) continue;
-        const int spawnflags = e.getInt("spawnflags").value_or(0);
-        const std::string target = e.get("target");
+        if (e.classname().rfind("light", 0) != 0) continue;
+        EntityLight in;
+        if (!readLightEntity(e, settings, in) || in.intensity == 0.0f) continue;
 
         // Sun entity: a light with _sun 1 shines along light → target, from infinitely far.
         if (e.getInt("_sun").value_or(0) != 0) {
             glm::vec3 dir(0.0f, 0.0f, 1.0f);
-            if (auto t = findTarget(target); t && glm::length(origin - *t) > 0.0f)
-                dir = glm::normalize(origin - *t);
-            addSun(set, dir, color, intensity * settings.skyScale * settings.scale,
+            if (auto t = targetOrigin(scene, in.target); t && glm::length(in.origin - *t) > 0.0f)
+                dir = glm::normalize(in.origin - *t);
+            addSun(set, dir, in.color, in.intensity * settings.skyScale * settings.scale,
                    e.getFloat("_deviance").value_or(0.0f), e.getInt("_samples").value_or(1),
                    settings.mapPath + ": _sun light at (" + e.get("origin") + ") _samples");
             continue;
         }
 
-        PointLight light;
-        light.origin = origin;
-        light.color = color;
-        light.photons = intensity * settings.photonsPerLightUnit * settings.scale;
-        // q3map2's flags: Quake 3's lights take the angle term unless linear (spawnflags 1) or spawnflags 2;
-        // -wolf's are linear without it unless spawnflags 1 (1/d², angle) or 2 (angle).
-        if (settings.wolfFalloff) {
-            light.linear = !(spawnflags & 1);
-            light.noAngle = !(spawnflags & 3);
-        } else {
-            light.linear = spawnflags & 1;
-            light.noAngle = spawnflags & 3;
-        }
-        light.angleScale = e.getFloat("_anglescale").value_or(0.0f);
-        if (!std::isfinite(light.angleScale)) light.angleScale = 0.0f;
-        if (light.angleScale != 0.0f) light.noAngle = false;
-        light.halfLambert = settings.halfLambert;
-        light.grid = !(spawnflags & 16);
-        light.fade = std::max(e.getFloat("fade").value_or(1.0f), 0.001f);
-        light.extraDistance = e.getFloat("_extradist").value_or(settings.extraDistance);
-        if (!std::isfinite(light.extraDistance) || light.extraDistance < 0.0f) light.extraDistance = 0.0f;
-        if (!target.empty()) {
-            if (auto t = findTarget(target)) {
-                const glm::vec3 axis = *t - origin;
-                const float distance = glm::length(axis);
-                float radius = e.getFloat("radius").value_or(64.0f);
-                if (!std::isfinite(radius) || radius < 0.0f) {
-                    spdlog::warn("{}: spotlight at ({}) has a negative or non-finite radius; using 64",
-                                 settings.mapPath, e.get("origin"));
-                    radius = 64.0f;
-                }
-                if (distance > 0.0f) {
-                    light.spot = true;
-                    light.spotDirection = axis / distance;
-                    light.spotRadiusByDistance = (radius + 16.0f) / distance;
-                }
-            }
-        }
-        // q3map2's -spotscale and -sphericalscale (a target that is missing leaves a point light).
-        light.photons *= light.spot ? settings.spotScale : settings.sphericalScale;
+        PointLight light = pointLightOf(e, in, scene, settings);
         if (light.photons < 0.0f) {
             spdlog::warn("{}: light at ({}) has a negative value; skipped", settings.mapPath,
                          e.get("origin"));
@@ -275,13 +280,14 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
         }
         set.points.push_back(light);
     }
-
     if (droppedInSolid > 0)
         spdlog::info("{}: {} point lights in solid dropped, as q3map2 culls them", settings.mapPath,
                      droppedInSolid);
+}
 
-    // Sky shaders used by the map give suns and sky light, once per shader. A sky dome takes the shader's
-    // colour, as a surface light does: q3map_lightRGB, else the average of its image.
+// Sky shaders used by the map give suns and sky light, once per shader. A sky dome takes the shader's
+// colour, as a surface light does: q3map_lightRGB, else the average of its image.
+void addSkyLights(LightSet& set, const Scene& scene, const LightSettings& settings) {
     std::map<const bsp::ShaderDef*, glm::vec3> skyShaders;
     std::map<const bsp::ShaderDef*, int32_t> skyShaderRecord; // its BSP shader, for multisky
     for (size_t i = 0; i < scene.materials.size(); ++i) {
@@ -312,6 +318,30 @@ LightSet createLights(const Scene& scene, const LightSettings& settings) {
             for (size_t k = firstSun; k < set.suns.size(); ++k)
                 set.suns[k].skyShader = skyShaderRecord.at(shader);
     }
+}
+
+} // namespace
+
+LightSet createLights(const Scene& scene, const LightSettings& settings) {
+    LightSet set;
+    set.pointCutoff = settings.pointCutoff;
+    set.areaCutoff = settings.areaCutoff;
+    set.sunOnly = settings.sunOnly;
+    set.noShadows = settings.noShadows;
+    set.halfLambert = settings.halfLambert;
+
+    // Worldspawn ambient and minimum light (the option table reads the keys), as q3map2's LightWorld takes
+    // them: _color as written, not normalised (black: white); _minvertexlight and _mingridlight default to
+    // _minlight (lightSettings).
+    glm::vec3 color = settings.worldColor;
+    if (color == glm::vec3(0.0f)) color = glm::vec3(1.0f);
+    set.ambient = color * settings.ambient;
+    set.minLight = color * settings.minLight;
+    set.minVertexLight = color * settings.minVertexLight;
+    set.minGridLight = color * settings.minGridLight;
+
+    addEntityLights(set, scene, settings);
+    addSkyLights(set, scene, settings);
     // Emitting surfaces become q3map2's area lights (area_lights.cpp).
     addAreaLights(set, scene, settings);
     return set;
