@@ -1,6 +1,7 @@
 #include "bsp/shader_script.h"
 
 #include <algorithm>
+#include <iterator>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -55,14 +56,26 @@ bool isWord(const Token& token) {
     return !token.end && !token.isBrace();
 }
 
+// The keywords of a stage (the engine's ParseStage): each starts a directive of its own, also on the line
+// of another, as the engine and q3map2 read a stage token by token ("{ map $lightmap blendfunc filter }").
+bool isStageKeyword(std::string_view word) {
+    static constexpr std::string_view kKeywords[] = {
+        "map",       "clampmap", "animmap",  "videomap", "alphafunc", "depthfunc", "detail",
+        "blendfunc", "rgbgen",   "alphagen", "tcgen",    "texgen",    "tcmod",     "depthwrite"};
+    return std::any_of(std::begin(kKeywords), std::end(kKeywords),
+                       [&](std::string_view k) { return equalsIgnoreCase(word, k); });
+}
+
 // A directive is its keyword and the words after it on the same line (q3map2 ignores the rest of a
-// line after a directive's arguments, so "q3map_nonplanar q3map_shadeangle 179" sets no shade angle).
-ShaderDirective parseDirective(Lexer& lexer) {
+// line after a shader's directive, so "q3map_nonplanar q3map_shadeangle 179" sets no shade angle); in a
+// stage (`inStage`) a stage keyword on that line starts the next directive.
+ShaderDirective parseDirective(Lexer& lexer, bool inStage = false) {
     const Token keyword = lexer.take();
     ShaderDirective directive;
     directive.keyword = toLower(keyword.text);
     directive.line = keyword.line;
-    while (isWord(lexer.peek()) && lexer.peek().line == keyword.line)
+    while (isWord(lexer.peek()) && lexer.peek().line == keyword.line &&
+           !(inStage && isStageKeyword(lexer.peek().text)))
         directive.args.emplace_back(lexer.take().text);
     return directive;
 }
@@ -223,7 +236,7 @@ void parseStage(Lexer& lexer, ShaderDef& shader, int openLine, const ScriptError
             skipBlock(lexer);
             continue;
         }
-        stage.directives.push_back(parseDirective(lexer));
+        stage.directives.push_back(parseDirective(lexer, true));
         applyStageDirective(stage, stage.directives.back());
     }
     errors.add(openLine, "unterminated stage in shader " + cutForMessage(shader.name));

@@ -265,6 +265,39 @@ TEST(ShaderScript, OpenArenaSpotChecks) {
     EXPECT_EQ(button->lightImage, "textures/gothic_button/timbutton2.jpg");
 }
 
+// A stage's directives are read token by token, as the engine and q3map2 read them: several on one line
+// are several directives. OpenArena's models.shader (pak6-patch088.pk3) writes its torch's lightmap stage so
+// ("{\t\tmap $lightmap \t\tblendfunc filter\t\trgbGen identity\t}"); read as one "map" directive, the stage
+// had no blend, and q3view drew the torch white over its texture.
+TEST(ShaderScript, AStageLineMayHoldSeveralDirectives) {
+    bsp::ShaderLibrary library;
+    library.addScript("models/torch{\n{\n map models/torch.tga\n rgbGen identity\n}\n"
+                      "{\t\tmap $lightmap \t\tblendfunc filter\t\trgbGen identity\t}\n}\n"
+                      "textures/next\n{\n q3map_nonplanar q3map_shadeangle 179\n surfaceparm trans\n}\n",
+                      "scripts/inline.shader");
+    EXPECT_TRUE(library.errors().empty());
+    const bsp::ShaderDef* torch = library.find("models/torch");
+    ASSERT_NE(torch, nullptr);
+    ASSERT_EQ(torch->stages.size(), 2u);
+    const bsp::ShaderStage& lightmap = torch->stages[1];
+    EXPECT_EQ(lightmap.map, "$lightmap");
+    EXPECT_EQ(lightmap.blendFunc, "filter");
+    ASSERT_EQ(lightmap.directives.size(), 3u);
+    EXPECT_EQ(lightmap.directives[0].keyword, "map");
+    EXPECT_EQ(lightmap.directives[0].args, std::vector<std::string>{"$lightmap"});
+    EXPECT_EQ(lightmap.directives[2].keyword, "rgbgen");
+    // Outside stages a directive still ends its line, as q3map2 reads a shader's body.
+    const bsp::ShaderDef* next = library.find("textures/next");
+    ASSERT_NE(next, nullptr);
+    EXPECT_FALSE(next->shadeAngle.has_value());
+    EXPECT_TRUE(next->hasSurfaceParm("trans"));
+    // The OpenArena torch as shipped.
+    const bsp::ShaderDef* shipped = openArenaShaders().find("models/mapobjects/cosmoflash/torch1");
+    ASSERT_NE(shipped, nullptr);
+    ASSERT_EQ(shipped->stages.size(), 2u);
+    EXPECT_EQ(shipped->stages[1].blendFunc, "filter");
+}
+
 TEST(ShaderScript, AnalyticTestShaders) {
     const bsp::FileSystem fs(bsp::FileSystemOptions{{q3test::testMapsBase()}, "baseq3", ""});
     const bsp::ShaderLibrary library = bsp::ShaderLibrary::loadAll(fs);
