@@ -1027,29 +1027,6 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
     }
 }
 
-// q3map2's fill of occluded luxels: each takes the mean of the `usable` luxels (lit, LuxelGrid::lit, and
-// not occluded) among its eight neighbours, or stays black. `dark` (-dark) counts two black ones more
-// where there is any.
-void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded,
-                  const std::vector<uint8_t>& usable, bool dark, std::vector<glm::vec3>& light) {
-    const std::vector<glm::vec3> lit = light;
-    for (int j = 0; j < g.height; ++j)
-        for (int i = 0; i < g.width; ++i) {
-            if (!occluded[g.index(i, j)]) continue;
-            glm::vec3 sum(0.0f);
-            int count = 0;
-            for (int b = -1; b <= 1; ++b)
-                for (int a = -1; a <= 1; ++a) {
-                    const int x = i + a, y = j + b;
-                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !usable[g.index(x, y)]) continue;
-                    sum += lit[g.index(x, y)];
-                    ++count;
-                }
-            if (dark && count > 0) count += 2;
-            light[g.index(i, j)] = count > 0 ? sum / float(count) : glm::vec3(0.0f);
-        }
-}
-
 // -filter: q3map2's 3×3 filter (weights 1, ½ and ¼ at the centre, edges and corners) over the `usable`
 // luxels of the grid.
 void gaussianFilter(const LuxelGrid& g, const std::vector<uint8_t>& usable, std::vector<glm::vec3>& light) {

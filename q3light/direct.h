@@ -266,6 +266,30 @@ glm::vec3 liftSamplePoint(const Scene& scene, const glm::vec3& position, const g
 std::optional<SamplePoint> placeLuxelSample(const Scene& scene, const LuxelGrid& g,
                                             const std::vector<int>& clusters, const glm::vec3& onSurface,
                                             const glm::vec3& normal, float luxelScale, bool nudges = true);
+// q3map2's fill of occluded luxels: each takes the mean of the `usable` luxels (lit, LuxelGrid::lit, and
+// not occluded) among its eight neighbours, or stays 0. `dark` (-dark) counts two black ones more where
+// there is any. `Value`: a luxel's light (glm::vec3) or a factor of it (float, the floodlight's).
+template <typename Value>
+void fillOccluded(const LuxelGrid& g, const std::vector<uint8_t>& occluded,
+                  const std::vector<uint8_t>& usable, bool dark, std::vector<Value>& values) {
+    const std::vector<Value> lit = values;
+    for (int j = 0; j < g.height; ++j)
+        for (int i = 0; i < g.width; ++i) {
+            if (!occluded[g.index(i, j)]) continue;
+            Value sum(0);
+            int count = 0;
+            for (int b = -1; b <= 1; ++b)
+                for (int a = -1; a <= 1; ++a) {
+                    const int x = i + a, y = j + b;
+                    if (x < 0 || y < 0 || x >= g.width || y >= g.height || !usable[g.index(x, y)]) continue;
+                    sum += lit[g.index(x, y)];
+                    ++count;
+                }
+            if (dark && count > 0) count += 2;
+            values[g.index(i, j)] = count > 0 ? sum / float(count) : Value(0);
+        }
+}
+
 // The one sample of luxel (i, j) (no supersampling), where its light and dirt are gathered: placeLuxelSample
 // from its lattice centre, as q3map2 places it, for a ring luxel, for a luxel whose open lattice centre lies
 // over its surface (a luxel that a post or a hole cuts), and for a boundary luxel whose lattice centre or

@@ -117,7 +117,7 @@ void addLuxelFloodlight(const DirectLighting& lighting, const LightmapLayout& la
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, layout.grids.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
             std::vector<float> f;
-            std::vector<uint8_t> sampled;
+            std::vector<uint8_t> sampled, unsampled;
             for (size_t gi = r.begin(); gi != r.end(); ++gi) {
                 const LuxelGrid& g = layout.grids[gi];
                 const std::vector<int>& clusters = lighting.surfaceClusters(g.surface);
@@ -136,20 +136,11 @@ void addLuxelFloodlight(const DirectLighting& lighting, const LightmapLayout& la
                     }
                 // A luxel without a sample (in solid) takes its sampled neighbours' mean, as q3map2 fills it
                 // after its floodlight pass.
+                unsampled.assign(g.mapped.size(), 0);
                 for (int j = 0; j < g.height; ++j)
-                    for (int i = 0; i < g.width; ++i) {
-                        const size_t k = g.index(i, j);
-                        if (!g.lit(i, j) || sampled[k]) continue;
-                        float sum = 0.0f;
-                        int count = 0;
-                        for (int b = std::max(j - 1, 0); b <= std::min(j + 1, g.height - 1); ++b)
-                            for (int a = std::max(i - 1, 0); a <= std::min(i + 1, g.width - 1); ++a)
-                                if (sampled[g.index(a, b)]) {
-                                    sum += f[g.index(a, b)];
-                                    ++count;
-                                }
-                        if (count > 0) f[k] = sum / float(count);
-                    }
+                    for (int i = 0; i < g.width; ++i)
+                        unsampled[g.index(i, j)] = g.lit(i, j) && !sampled[g.index(i, j)];
+                fillOccluded(g, unsampled, sampled, false, f);
                 for (size_t k = 0; k < f.size(); ++k)
                     luxels[gi][k] += light * f[k];
             }
