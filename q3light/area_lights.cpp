@@ -259,9 +259,66 @@ float polygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3*
     return float(total / (2.0 * 3.14159265358979));
 }
 
+namespace {
+
+// The normals of q3map2's subdivided patch mesh (SubdivideMesh2): each pass halves every span of three
+// vertices, rows first then columns, and a new vertex takes the normalised sum of the two it lies between
+// (the first of them where that sum vanishes), as de Casteljau's construction takes their midpoint. The
+// positions then move onto the curve (PutMeshOnCurve); the normals stay. They are not the surface's
+// normals: q3map2 never recomputes them (MakeMeshNormals is left out), and a piece's normal is the mean of
+// its corners'. On a U-shaped strip they differ from du × dv by up to a few degrees, enough to move a
+// receiver beside the strip across the piece's "behind the plane" line (areaLightViewpoint).
+std::vector<glm::vec3> subdividedControlNormals(std::span<const bsp::DrawVert> controls, int width,
+                                                int height, int iterations) {
+    std::vector<std::vector<glm::vec3>> grid(size_t(height),
+                                             std::vector<glm::vec3>(size_t(width), glm::vec3(0.0f)));
+    for (int r = 0; r < height; ++r)
+        for (int c = 0; c < width; ++c) {
+            const float* n = controls[size_t(r) * size_t(width) + size_t(c)].normal;
+            grid[size_t(r)][size_t(c)] = glm::vec3(n[0], n[1], n[2]);
+        }
+    auto between = [](const glm::vec3& a, const glm::vec3& b) {
+        const glm::vec3 sum = a + b;
+        const float length = glm::length(sum);
+        return length > 0.0f ? sum / length : a;
+    };
+    // One pass over a line of normals: every span (a, b, c) becomes (a, ab, (ab)(bc), bc, c).
+    auto halve = [&](const std::vector<glm::vec3>& line) {
+        std::vector<glm::vec3> out{line[0]};
+        for (size_t j = 0; j + 2 < line.size(); j += 2) {
+            const glm::vec3 ab = between(line[j], line[j + 1]), bc = between(line[j + 1], line[j + 2]);
+            out.insert(out.end(), {ab, between(ab, bc), bc, line[j + 2]});
+        }
+        return out;
+    };
+    for (int pass = 0; pass < std::clamp(iterations, 0, 3); ++pass) {
+        for (auto& row : grid)
+            row = halve(row);
+        const size_t columns = grid[0].size();
+        std::vector<std::vector<glm::vec3>> next;
+        for (size_t c = 0; c < columns; ++c) {
+            std::vector<glm::vec3> column;
+            for (const auto& row : grid)
+                column.push_back(row[c]);
+            column = halve(column);
+            next.resize(column.size(), std::vector<glm::vec3>(columns));
+            for (size_t r = 0; r < column.size(); ++r)
+                next[r][c] = column[r];
+        }
+        grid = std::move(next);
+    }
+    std::vector<glm::vec3> out;
+    for (const auto& row : grid)
+        out.insert(out.end(), row.begin(), row.end());
+    return out;
+}
+
+} // namespace
+
 PatchGrid q3map2PatchGrid(std::span<const bsp::DrawVert> controls, int width, int height, int iterations) {
     const int steps = 2 << std::clamp(iterations, 0, 3);
     const PatchMesh mesh = tessellatePatch(controls, width, height, steps);
+    const std::vector<glm::vec3> meshNormals = subdividedControlNormals(controls, width, height, iterations);
     std::vector<int> columns(size_t(mesh.columns)), rows(size_t(mesh.rows));
     for (int c = 0; c < mesh.columns; ++c)
         columns[size_t(c)] = c;
@@ -300,9 +357,9 @@ PatchGrid q3map2PatchGrid(std::span<const bsp::DrawVert> controls, int width, in
     g.rows = int(rows.size());
     for (int r : rows)
         for (int c : columns) {
-            const PatchPoint& v = mesh.vertices[size_t(r) * size_t(mesh.columns) + size_t(c)];
-            g.positions.push_back(v.position);
-            g.normals.push_back(v.normal);
+            const size_t k = size_t(r) * size_t(mesh.columns) + size_t(c);
+            g.positions.push_back(mesh.vertices[k].position);
+            g.normals.push_back(meshNormals[k]); // the same grid as mesh.vertices
         }
     return g;
 }

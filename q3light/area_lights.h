@@ -44,7 +44,8 @@ std::vector<AreaLight> surfacePieces(const bsp::Bsp& bsp, int surface, const Sur
 struct PatchGrid {
     int columns = 0, rows = 0;
     std::vector<glm::vec3> positions;
-    std::vector<glm::vec3> normals; // unit
+    std::vector<glm::vec3>
+        normals; // unit: q3map2's subdivided control normals, not the surface's (area_lights.cpp)
 };
 PatchGrid q3map2PatchGrid(std::span<const bsp::DrawVert> controls, int width, int height, int iterations);
 

@@ -3,6 +3,7 @@
 // q3map_lightSubdivide, one light per piece with its backsplash copy; at a point, the unclipped polygon
 // form factor (from eight units out of the light's plane when nearer), one shadow ray to the piece's origin.
 // The references are closed forms and q3map2's rules written out again here.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -123,6 +124,51 @@ TEST(AreaLights, PatchMeshDropsStraightRowsAndColumns) {
     const q3l::PatchGrid flat = q3l::q3map2PatchGrid(controls, 3, 3, 2);
     EXPECT_EQ(flat.columns, 2);
     EXPECT_EQ(flat.rows, 2);
+}
+
+// A patch emitter's pieces face along q3map2's mesh normals: SubdivideMesh2 gives each new vertex the
+// normalised sum of the two it halves, and nothing recomputes them from the surface (MakeMeshNormals is
+// left out of TessellatedMesh). On the quarter cylinder above, with its controls' normals pointing at the
+// axis, the first inner vertex of a row (u = ¼) takes the normal at 202.5°, where the surface's own normal
+// is at 198.4°.
+TEST(AreaLights, PatchMeshNormalsAreTheSubdividedControlNormals) {
+    std::vector<bsp::DrawVert> controls(9);
+    const glm::vec3 bend[3] = {{64, 0, 0}, {64, 64, 0}, {0, 64, 0}};
+    const glm::vec3 inward[3] = {{-1, 0, 0}, glm::normalize(glm::vec3(-1, -1, 0)), {0, -1, 0}};
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+            bsp::DrawVert& v = controls[size_t(r * 3 + c)];
+            for (int a = 0; a < 3; ++a) {
+                v.xyz[a] = bend[c][a];
+                v.normal[a] = inward[c][a];
+            }
+            v.xyz[2] = float(r) * 64.0f;
+        }
+    const q3l::PatchGrid g = q3l::q3map2PatchGrid(controls, 3, 3, 1);
+    ASSERT_EQ(g.columns, 5);
+    const double degrees = std::atan2(double(g.normals[1].y), double(g.normals[1].x)) * 180.0 / kPi + 360.0;
+    EXPECT_NEAR(degrees, 202.5, 0.01);
+    EXPECT_NEAR(std::atan2(double(g.normals[2].y), double(g.normals[2].x)) * 180.0 / kPi + 360.0, 225.0,
+                0.01);
+    // The surface's normal at u = ¼, B'(¼) = 1.5 (P1 − P0) + 0.5 (P2 − P1) turned a quarter inward, is not
+    // it.
+    const glm::vec3 tangent = 1.5f * (bend[1] - bend[0]) + 0.5f * (bend[2] - bend[1]);
+    const double surface = std::atan2(double(tangent.x), double(-tangent.y)) * 180.0 / kPi + 360.0;
+    EXPECT_NEAR(surface, 198.43, 0.01);
+    EXPECT_GT(std::abs(degrees - surface), 4.0);
+}
+
+// On oacmpdm8 a glowing strip (q3j/white_glowing_2k, y = -806.25, x from -440 to 392, z 17 to 24) ends beside
+// the arm of a U-shaped glowing patch. With the surface's normals the arm's piece faced 1.9° off -x and the
+// strip's corner luxel, 0.03 units in front of the arm's plane, took 147 of its light; with q3map2's mesh
+// normals that luxel lies behind the piece's plane by more than the one unit q3map2 allows, as in q3map2,
+// whose vertices there read (27 30 31) and (28 32 33) (q3map2 2.5.17n, -fast, the input of maps/parity).
+TEST(AreaLights, AGlowingStripBesideAPatchArmReadsQ3map2sColours) {
+    const bsp::Bsp lit = q3test::lightParityMap("oacmpdm8", "-fast", "area_lights_patch_arm");
+    const double worst = q3test::stripEndsDifference(lit, 17.25f, {27, 30, 31}, {28, 32, 33});
+    std::printf("[measured] oacmpdm8 strip beside the patch arm: largest difference from q3map2 %.0f\n",
+                worst);
+    EXPECT_LE(worst, 4.0);
 }
 
 // Recorded figures of q3map2 2.5.17n (its log's "diffuse (area) lights" and "total lights") on the test

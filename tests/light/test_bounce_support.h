@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -198,5 +199,37 @@ struct SyntheticScene {
         tracer = std::make_unique<q3l::RayTracer>(*scene);
     }
 };
+
+// oacmpdm8's glowing strips along y = -806.25 (q3j/white_glowing_2k, x from -440 to 392; the one whose lower
+// edge lies at z = `bottom`): the largest difference of its four vertex colours from q3map2's, `atStart` at
+// x = -440 and `atEnd` at x = 392 (0–255). The strips end beside the arm of a U-shaped glowing patch.
+inline double stripEndsDifference(const bsp::Bsp& lit, float bottom, std::array<int, 3> atStart,
+                                  std::array<int, 3> atEnd) {
+    int found = 0;
+    double worst = 0.0;
+    for (const bsp::Surface& s : lit.surfaces) {
+        if (std::string(lit.shaders[size_t(s.shaderNum)].name) != "textures/q3j/white_glowing_2k" ||
+            s.numVerts != 4)
+            continue;
+        bool strip = true;
+        float low = 1e9f;
+        for (int k = 0; k < 4; ++k) {
+            const float* p = lit.drawVerts[size_t(s.firstVert + k)].xyz;
+            strip = strip && std::abs(p[1] + 806.25f) < 0.01f &&
+                    (std::abs(p[0] + 440.0f) < 0.01f || std::abs(p[0] - 392.0f) < 0.01f);
+            low = std::min(low, p[2]);
+        }
+        if (!strip || std::abs(low - bottom) > 0.01f) continue;
+        for (int k = 0; k < 4; ++k) {
+            const bsp::DrawVert& v = lit.drawVerts[size_t(s.firstVert + k)];
+            const std::array<int, 3>& q3map2 = v.xyz[0] < 0.0f ? atStart : atEnd;
+            ++found;
+            for (int c = 0; c < 3; ++c)
+                worst = std::max(worst, std::abs(double(v.color[c]) - double(q3map2[size_t(c)])));
+        }
+    }
+    EXPECT_EQ(found, 4) << "the strip at z = " << bottom;
+    return worst;
+}
 
 } // namespace q3test

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <memory>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -237,6 +238,22 @@ bsp::Bsp compileTestMap(const std::string& name, const std::string& args, std::s
     if (output) *output = text;
     EXPECT_EQ(status, 0) << command << "\n" << text;
     return bsp::readBsp((dir / "baseq3" / "maps" / (name + ".bsp")).string());
+}
+
+bsp::Bsp lightParityMap(const std::string& name, const std::string& args, const std::string& tag) {
+    const fs::path dir = tempDir(tag);
+    for (const char* ext : {".bsp", ".srf"})
+        fs::copy_file(sourceDir() / "maps/parity" / (name + ext), dir / (name + ext),
+                      fs::copy_options::overwrite_existing);
+    const std::vector<uint8_t> source = readOpenArena("sources/maps/" + name + ".map");
+    std::ofstream((dir / (name + ".map")).string(), std::ios::binary)
+        .write(reinterpret_cast<const char*>(source.data()), std::streamsize(source.size()));
+    const std::string bspPath = (dir / (name + ".bsp")).string();
+    const std::string command = q3lightBinary() + " -light -threads 2 " + args + " -fs_basepath " +
+                                openArenaBase() + " -fs_basegame baseoa " + bspPath + " > " +
+                                (dir / "light.log").string() + " 2>&1";
+    EXPECT_EQ(run(command), 0) << command;
+    return bsp::readBsp(bspPath);
 }
 
 } // namespace q3test

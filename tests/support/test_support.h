@@ -69,6 +69,11 @@ double surfaceLuxelSize(const bsp::Bsp& bsp, const bsp::Surface& surface, int pa
 // `q3light -light ARGS -fs_basepath TMP maps/NAME.map`, reads the result. Fails the test on a non-zero exit.
 bsp::Bsp compileTestMap(const std::string& name, const std::string& args, std::string* output = nullptr);
 
+// The BSP q3light makes of an unlit OACMP map of maps/parity (q3map2's own BSP stage's output, with the
+// .map source from OpenArena beside it): `q3light -light -threads 2 ARGS` in a temp folder named after `tag`.
+// Fails the test on a non-zero exit.
+bsp::Bsp lightParityMap(const std::string& name, const std::string& args, const std::string& tag);
+
 // Path of the built q3light binary.
 std::string q3lightBinary();
 
