@@ -46,25 +46,32 @@ struct StampTest {
 
 AdaptiveSampler::AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid& g,
                                  std::span<const SamplePoint> samples, std::span<const size_t> luxels,
-                                 int super, const AdaptiveSettings& settings, bool receiveShadows,
-                                 std::vector<int> lightClusters)
+                                 std::span<const std::pair<int, int>> neighbours, int super,
+                                 const AdaptiveSettings& settings, bool receiveShadows,
+                                 std::vector<int> lightClusters, const RawLightmap* raw)
     : lighting_(lighting), grid_(g), lightClusters_(std::move(lightClusters)), samples_(samples),
-      settings_(settings), receiveShadows_(receiveShadows), width_(g.width * super),
-      height_(g.height * super), sampleAt_(size_t(width_) * size_t(height_), -1),
+      settings_(settings), receiveShadows_(receiveShadows), width_((g.width + 2) * super),
+      height_((g.height + 2) * super), super_(super), rawX_(raw ? g.rawX : 0), rawY_(raw ? g.rawY : 0),
+      rawWidth_(raw ? raw->width : g.width), rawHeight_(raw ? raw->height : g.height),
+      own_(luxels.size() * size_t(super) * size_t(super)), sampleAt_(size_t(width_) * size_t(height_), -1),
       latticeOf_(samples.size(), {0, 0}), refinedFor_(samples.size(), 0) {
     const size_t perLuxel = size_t(super) * size_t(super);
-    for (size_t k = 0; k < luxels.size(); ++k) {
-        const int i = int(luxels[k] % size_t(g.width)), j = int(luxels[k] / size_t(g.width));
+    // Luxel (i, j) of the grid (i, j ≥ -1) at lattice (i + 1, j + 1) × super.
+    auto place = [&](size_t first, int i, int j) {
         for (int b = 0; b < super; ++b)
             for (int a = 0; a < super; ++a) {
-                const size_t s = k * perLuxel + size_t(b * super + a);
-                const int x = i * super + a, y = j * super + b;
+                const size_t s = first + size_t(b * super + a);
+                const int x = (i + 1) * super + a, y = (j + 1) * super + b;
                 latticeOf_[s] = {x, y};
                 if (!isSample(samples[s])) continue;
                 sampleAt_[size_t(y) * size_t(width_) + size_t(x)] = int32_t(s);
                 open_.push_back(int32_t(s));
             }
-    }
+    };
+    for (size_t k = 0; k < luxels.size(); ++k)
+        place(k * perLuxel, int(luxels[k] % size_t(g.width)), int(luxels[k] / size_t(g.width)));
+    for (size_t k = 0; k < neighbours.size() && own_ + (k + 1) * perLuxel <= samples.size(); ++k)
+        place(own_ + k * perLuxel, neighbours[k].first, neighbours[k].second);
 }
 
 int32_t AdaptiveSampler::sampleAt(int x, int y) const {
@@ -74,7 +81,9 @@ int32_t AdaptiveSampler::sampleAt(int x, int y) const {
 
 glm::vec3 AdaptiveSampler::step(int32_t s, int axis, float sign) const {
     const auto [x, y] = latticeOf_[size_t(s)];
-    const int at = axis == 0 ? x : y, size = axis == 0 ? width_ : height_;
+    // q3map2 turns at the raw lightmap's edges (SubmapRawLuxel).
+    const int at = (axis == 0 ? x + rawX_ * super_ : y + rawY_ * super_) - super_;
+    const int size = (axis == 0 ? rawWidth_ : rawHeight_) * super_;
     const int dx = axis == 0 ? 1 : 0, dy = axis == 0 ? 0 : 1;
     const glm::vec3& here = samples_[size_t(s)].position;
     if ((at < size - 1 && sign >= 0.0f) || (at == 0 && sign <= 0.0f)) {
@@ -117,7 +126,7 @@ void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> va
                 if (s >= 0) test.add(values[size_t(s)]);
             if (!test.onEdge()) continue;
             for (int32_t s : stamp)
-                if (s >= 0 && refinedFor_[size_t(s)] != lightNumber_) {
+                if (s >= 0 && size_t(s) < own_ && refinedFor_[size_t(s)] != lightNumber_) {
                     refinedFor_[size_t(s)] = lightNumber_;
                     refined.push_back(s);
                 }

@@ -16,9 +16,11 @@
 
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "q3light/direct.h"
+#include "q3light/lightmap_alloc.h"
 
 namespace q3l {
 
@@ -33,11 +35,16 @@ struct AdaptiveSettings {
 class AdaptiveSampler {
   public:
     // For grid g's first-pass `samples`: super × super per luxel of `luxels` (indices into the grid), in
-    // that order, rows of supersamples first. Subsamples lie in open space that sees one of
-    // `lightClusters` (the raw lightmap's, DirectLighting::rawLightmapClusters, as q3map2 places them).
+    // that order, rows of supersamples first; then as many per luxel of `neighbours`, the raw lightmap's
+    // luxels beside the grid that other grids light (grid coordinates from -1 to width / height): their
+    // light judges the stamps that reach over the grid's edge, as q3map2's stamps run over the whole raw
+    // lightmap (`raw`, whose edges q3map2's steps turn at; nullptr: the grid's), and they are not refined.
+    // Subsamples lie in open space that sees one of `lightClusters` (the raw lightmap's,
+    // DirectLighting::rawLightmapClusters, as q3map2 places them).
     AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid& g, std::span<const SamplePoint> samples,
-                    std::span<const size_t> luxels, int super, const AdaptiveSettings& settings,
-                    bool receiveShadows, std::vector<int> lightClusters);
+                    std::span<const size_t> luxels, std::span<const std::pair<int, int>> neighbours,
+                    int super, const AdaptiveSettings& settings, bool receiveShadows,
+                    std::vector<int> lightClusters, const RawLightmap* raw);
 
     // One light's values at the samples (`one` holds only that light), refined at its edges.
     void refine(const LightCandidates& one, std::span<glm::vec3> values, DirectStats& stats);
@@ -65,7 +72,10 @@ class AdaptiveSampler {
     std::span<const SamplePoint> samples_;
     AdaptiveSettings settings_;
     bool receiveShadows_;
-    int width_, height_;                         // of the supersample lattice
+    int width_, height_;                         // of the supersample lattice, one luxel around the grid
+    int super_;                                  // supersamples per luxel along each axis
+    int rawX_, rawY_, rawWidth_, rawHeight_;     // the grid's place in the raw lightmap's lattice, luxels
+    size_t own_;                                 // samples [0, own_) are the grid's, the rest neighbours
     std::vector<int32_t> sampleAt_;              // lattice position → sample
     std::vector<int32_t> open_;                  // the samples in open space
     std::vector<std::pair<int, int>> latticeOf_; // sample → lattice position

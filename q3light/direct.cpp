@@ -982,13 +982,97 @@ std::vector<std::array<int32_t, 4>> skyLattice(const LuxelGrid& g, const std::ve
 
 namespace {
 
+// The n×n samples of a luxel of a lattice grid's ring at (i, j), which may lie past the grid's rectangle: the
+// lattice points of its subluxels placed by placeLuxelSample, as appendLuxelSamples places a ring luxel's.
+void appendRingSamples(const Scene& scene, const LuxelGrid& g, const std::vector<int>& clusters, int i, int j,
+                       int n, bool nudges, std::vector<SamplePoint>& out) {
+    const int count = std::max(n, 1);
+    for (int b = 0; b < count; ++b)
+        for (int a = 0; a < count; ++a) {
+            const float du = count <= 1 ? 0.0f : (float(a) + 0.5f) / float(count) - 0.5f;
+            const float dv = count <= 1 ? 0.0f : (float(b) + 0.5f) / float(count) - 0.5f;
+            const glm::vec3 onPlane = g.latticePoint(float(i) + du, float(j) + dv);
+            const auto p = placeLuxelSample(scene, g, clusters, onPlane, g.planeNormal,
+                                            count <= 1 ? 1.0f : 1.0f / float(count), nudges);
+            out.push_back(p ? *p : SamplePoint{onPlane, glm::vec3(0.0f), -1});
+        }
+}
+
+// Luxels of other grids beside a grid, in its lattice (i from -1 to width, j from -1 to height), with their
+// samples, n×n per luxel in the order of `luxels`.
+struct RawNeighbours {
+    std::vector<std::pair<int, int>> luxels;
+    std::vector<SamplePoint> samples;
+};
+
+// The raw lightmap's luxels beside grid g (of its eight neighbours, within one luxel of g's lit ones) that
+// g does not light and another grid of the raw lightmap does, each with that grid's n×n samples: q3map2
+// judges -samples' stamps over the raw lightmap, across its surfaces, so a light that reaches a luxel of the
+// surface next door refines the luxels beside it (a strip's end beside the wall it runs into).
+RawNeighbours rawNeighbours(const DirectLighting& lighting, const LightmapLayout& layout, const LuxelGrid& g,
+                            int n, bool nudges) {
+    RawNeighbours out;
+    if (g.raw < 0 || size_t(g.raw) >= layout.raws.size()) return out;
+    const RawLightmap& raw = layout.raws[size_t(g.raw)];
+    // The grid whose sample a raw luxel takes: the first that maps it, else the first whose ring holds it
+    // (q3map2 maps its surfaces' luxels first, then the ring around all of them).
+    auto owner = [&](int x, int y) -> std::pair<const LuxelGrid*, std::pair<int, int>> {
+        const LuxelGrid* ring = nullptr;
+        std::pair<int, int> ringAt{0, 0};
+        for (int gi : raw.grids) {
+            const LuxelGrid& o = layout.grids[size_t(gi)];
+            const int i = x - o.rawX, j = y - o.rawY;
+            if (&o == &g || i < 0 || j < 0 || i >= o.width || j >= o.height) continue;
+            if (o.mapped[o.index(i, j)]) return {&o, {i, j}};
+            if (!ring && o.ring(i, j)) ring = &o, ringAt = {i, j};
+        }
+        return {ring, ringAt};
+    };
+    auto besideMapped = [&](int i, int j) {
+        for (int b = -1; b <= 1; ++b)
+            for (int a = -1; a <= 1; ++a) {
+                const int x = i + a, y = j + b;
+                if (x >= 0 && y >= 0 && x < g.width && y < g.height && g.mapped[g.index(x, y)]) return true;
+            }
+        return false;
+    };
+    for (int j = -1; j <= g.height; ++j)
+        for (int i = -1; i <= g.width; ++i) {
+            const bool inside = i >= 0 && j >= 0 && i < g.width && j < g.height;
+            if (inside && g.lit(i, j)) continue;
+            bool beside = false;
+            for (int b = -1; b <= 1 && !beside; ++b)
+                for (int a = -1; a <= 1 && !beside; ++a) {
+                    const int x = i + a, y = j + b;
+                    beside = x >= 0 && y >= 0 && x < g.width && y < g.height && g.lit(x, y);
+                }
+            if (!beside) continue;
+            const int x = g.rawX + i, y = g.rawY + j;
+            if (x < 0 || y < 0 || x >= raw.width || y >= raw.height) continue;
+            const auto [o, at] = owner(x, y);
+            if (o) {
+                out.luxels.emplace_back(i, j);
+                appendLuxelSamples(lighting.scene(), lighting.tracer(), *o,
+                                   lighting.surfaceClusters(o->surface), at.first, at.second, n, nudges,
+                                   out.samples);
+            } else if (!inside && g.onLattice() && besideMapped(i, j)) {
+                // q3map2's ring of the raw lightmap reaches past the grid's rectangle.
+                out.luxels.emplace_back(i, j);
+                appendRingSamples(lighting.scene(), g, lighting.surfaceClusters(g.surface), i, j, n, nudges,
+                                  out.samples);
+            }
+        }
+    return out;
+}
+
 // Lights the luxels `luxels` (indices into the grid) with n×n samples each, all of them in one pass so
 // that their shadow rays travel in packets; each luxel gets the mean of its samples in open space, and
 // is marked occluded where none is. The sun rays go over skyLattice. With `adaptive` active (-samples N > 1,
 // -randomsamples) each light's values are refined at its edges before they are summed (AdaptiveSampler,
-// its subsamples in sight of `lightClusters`, the raw lightmap's).
-void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std::vector<size_t>& luxels,
-                   int n, bool nudges, const LightCandidates& candidates,
+// its subsamples in sight of `lightClusters`, the raw lightmap's), the edges judged with the raw lightmap's
+// luxels beside the grid (rawNeighbours, from `layout`) lit too.
+void lightLuxelSet(const DirectLighting& lighting, const LightmapLayout& layout, const LuxelGrid& g,
+                   const std::vector<size_t>& luxels, int n, bool nudges, const LightCandidates& candidates,
                    const std::vector<int>& lightClusters, bool receiveShadows,
                    const AdaptiveSettings& adaptive, std::vector<glm::vec3>& light,
                    std::vector<uint8_t>& occluded, LightmapDirectStats& st) {
@@ -1000,17 +1084,26 @@ void lightLuxelSet(const DirectLighting& lighting, const LuxelGrid& g, const std
     for (size_t index : luxels)
         appendLuxelSamples(lighting.scene(), lighting.tracer(), g, clusters, int(index % size_t(g.width)),
                            int(index / size_t(g.width)), n, nudges, samples);
-    std::vector<glm::vec3> values(samples.size());
     std::vector<std::array<int32_t, 4>> parents;
     if (!candidates.suns.empty()) parents = skyLattice(g, luxels, perLuxel, samples);
+    std::vector<glm::vec3> values;
     if (adaptive.active()) {
-        AdaptiveSampler sampler(lighting, g, samples, luxels, n, adaptive, receiveShadows, lightClusters);
+        // The neighbours' samples go after the grid's own; their light only judges the stamps.
+        const RawNeighbours neighbours = rawNeighbours(lighting, layout, g, n, nudges);
+        samples.insert(samples.end(), neighbours.samples.begin(), neighbours.samples.end());
+        if (!parents.empty()) parents.resize(samples.size(), {-1, -1, -1, -1});
+        values.assign(samples.size(), glm::vec3(0.0f));
+        const RawLightmap* raw =
+            g.raw >= 0 && size_t(g.raw) < layout.raws.size() ? &layout.raws[size_t(g.raw)] : nullptr;
+        AdaptiveSampler sampler(lighting, g, samples, luxels, neighbours.luxels, n, adaptive, receiveShadows,
+                                lightClusters, raw);
         lighting.lightPointsByLight(
             samples, candidates, receiveShadows, values, stats,
             [&](const LightCandidates& one, std::span<glm::vec3> v) { sampler.refine(one, v, stats); },
             parents);
         st.adaptiveSamples += sampler.subsamples();
     } else {
+        values.assign(samples.size(), glm::vec3(0.0f));
         lighting.lightPoints(samples, candidates, receiveShadows, values, stats, parents);
     }
     // A luxel takes the mean of its samples in open space; with none it is occluded.
@@ -1086,7 +1179,7 @@ std::vector<glm::vec3> lightGrid(const DirectLighting& lighting, const LightmapL
                 usable[g.index(i, j)] = 1;
             }
     st.luxels += lit.size();
-    lightLuxelSet(lighting, g, lit, super, !settings.dark, candidates,
+    lightLuxelSet(lighting, layout, g, lit, super, !settings.dark, candidates,
                   lighting.rawLightmapClusters(layout, g), material.receiveShadows,
                   AdaptiveSettings{std::max(settings.samples, 1) - 1, settings.samplesSearchBox,
                                    settings.randomSamples},

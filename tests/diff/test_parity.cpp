@@ -70,7 +70,7 @@ std::vector<ParityCase> cases() {
         {"oacmpdm5", "dirty", present({.extraSurfaces = 7})},
         {"oacmpdm8", "fast", present({})},
         {"oacmpdm8", "defaults", present({})},
-        {"oacmpdm8", "bounce", present({.vertexPsnr = 28.9, .extraSurfaces = 7})},
+        {"oacmpdm8", "bounce", present({.vertexPsnr = 29.2, .extraSurfaces = 7})},
         {"oacmpdm8", "deluxe", present({})},
         {"oacmpdm8", "dirty", present({.extraSurfaces = 2})},
         {"oacmpdm8", "super", present({.extraSurfaces = 2})},

@@ -156,4 +156,22 @@ TEST(AdaptiveSamples, DeeperLevelsConverge) {
     EXPECT_LT(d34, d23);
 }
 
+// q3map2 judges -samples' stamps over the raw lightmap, across its surfaces: on oacmpdm8 the strips' end
+// luxels beside the arm of a U-shaped glowing patch lie behind the arm's piece (AreaLights tests), but the
+// wall's luxel next to them in the same raw lightmap (another surface, or the raw lightmap's ring past the
+// strip's rectangle) is in front of it, so the stamp is partly lit and the end luxels take subsamples a
+// quarter luxel out, where the arm reaches. Judged within each surface's own luxels they were not refined:
+// (27 28 29) and (22 23 23) where q3map2 reads (76 79 81) and (59 60 61) (q3map2 2.5.17n, -fast -samples 2,
+// the input of maps/parity).
+TEST(AdaptiveSamples, StampsReachOverTheSurfaceNextDoor) {
+    const bsp::Bsp lit = q3test::lightParityMap("oacmpdm8", "-fast -samples 2", "adaptive_raw_neighbours");
+    const double lower = q3test::stripEndsDifference(lit, 17.25f, {76, 79, 81}, {77, 81, 82});
+    const double upper = q3test::stripEndsDifference(lit, 248.0f, {59, 60, 61}, {58, 59, 59});
+    std::printf(
+        "[measured] oacmpdm8 strips' ends with -samples 2: largest difference from q3map2 %.0f, %.0f\n",
+        lower, upper);
+    EXPECT_LE(lower, 4.0);
+    EXPECT_LE(upper, 4.0);
+}
+
 } // namespace
