@@ -1005,8 +1005,9 @@ struct RawNeighbours {
     std::vector<SamplePoint> samples;
 };
 
-// The raw lightmap's luxels beside grid g (of its eight neighbours, within one luxel of g's lit ones) that
-// g does not light and another grid of the raw lightmap does, each with that grid's n×n samples: q3map2
+// The raw lightmap's luxels beside grid g (among the eight neighbours of g's lit ones) that g does not
+// light: those another grid of the raw lightmap lights, with that grid's n×n samples, and those of the raw
+// lightmap's ring past g's rectangle (beside a mapped luxel of g), sampled at their lattice points. q3map2
 // judges -samples' stamps over the raw lightmap, across its surfaces, so a light that reaches a luxel of the
 // surface next door refines the luxels beside it (a strip's end beside the wall it runs into).
 RawNeighbours rawNeighbours(const DirectLighting& lighting, const LightmapLayout& layout, const LuxelGrid& g,
