@@ -293,11 +293,13 @@ void shootBounces(const PatchSet& patches, const RayTracer& tracer, const std::v
             stats.rays += rayCount[p];
         }
         const double quantum = maxRayPower > 0.0 ? maxRayPower / kQuantaPerMaxRay : 1.0;
-        // q3map2 cuts each bounce's lights anew from the light they re-emit (fast_bounce.h).
+        // q3map2 cuts each bounce's lights anew from the light they re-emit (fast_bounce.h); where they
+        // cut as the first bounce's did, the first cut serves.
         std::optional<FastBounceCut> laterCut;
         if (firstCut && bounce > 1) {
             const std::vector<std::vector<glm::vec3>> emitted = luxelsFromPatches(patches, unshot);
-            laterCut.emplace(scene, patches, settings.bounceScale, settings.falloffTolerance, &emitted);
+            if (!firstCut->cutsAsFor(scene, patches, settings.bounceScale, emitted))
+                laterCut.emplace(scene, patches, settings.bounceScale, settings.falloffTolerance, &emitted);
         }
         const FastBounceCut* cut = laterCut ? &*laterCut : firstCut;
         for (auto& a : landed)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <span>
 
@@ -72,14 +73,15 @@ bool steepGradient(std::span<const glm::vec3> polygon, const LuxelGrid& grid,
 
 } // namespace
 
-FastBounceCut::FastBounceCut(const Scene& scene, const PatchSet& patches, float bounceScale, float tolerance,
-                             const std::vector<std::vector<glm::vec3>>* emitted)
-    : tolerance_(tolerance) {
+namespace {
+
+// q3map2's bounce lights of every surface that has patches (empty for the others), each surface's on its
+// own (in parallel), in surface order: the same for any thread count.
+std::vector<std::vector<AreaLight>> bounceLights(const Scene& scene, const PatchSet& patches, float bounceScale,
+                                                 const std::vector<std::vector<glm::vec3>>* emitted) {
     const bsp::Bsp& bsp = *scene.bsp;
-    const size_t surfaces = bsp.surfaces.size();
-    // Each surface's pieces on their own (in parallel), then in surface order: the same for any thread count.
-    std::vector<std::vector<AreaLight>> ofSurface(surfaces);
-    tbb::parallel_for(size_t(0), surfaces, [&](size_t s) {
+    std::vector<std::vector<AreaLight>> ofSurface(bsp.surfaces.size());
+    tbb::parallel_for(size_t(0), bsp.surfaces.size(), [&](size_t s) {
         const SurfaceMaterial& m = scene.materials[s];
         if (patches.gridOfSurface(int(s)) < 0 || m.sky || m.translucent || !(m.bounceScale > 0.0f)) return;
         const float side = m.shader && m.shader->lightSubdivide && *m.shader->lightSubdivide > 0.0f
@@ -96,29 +98,26 @@ FastBounceCut::FastBounceCut(const Scene& scene, const PatchSet& patches, float 
         ofSurface[s] =
             surfacePieces(bsp, int(s), m, side, kBounceLightValue * m.bounceScale * bounceScale, &finer);
     });
+    return ofSurface;
+}
+
+template <typename T> bool sameBits(const T& a, const T& b) {
+    return std::memcmp(&a, &b, sizeof(T)) == 0;
+}
+
+} // namespace
+
+FastBounceCut::FastBounceCut(const Scene& scene, const PatchSet& patches, float bounceScale, float tolerance,
+                             const std::vector<std::vector<glm::vec3>>* emitted)
+    : tolerance_(tolerance) {
+    const size_t surfaces = scene.bsp->surfaces.size();
+    std::vector<std::vector<AreaLight>> ofSurface = bounceLights(scene, patches, bounceScale, emitted);
     std::vector<uint32_t> surfaceStart(surfaces + 1, 0);
     std::vector<glm::vec3> mins, maxs;
     for (size_t s = 0; s < surfaces; ++s) {
         surfaceStart[s] = uint32_t(pieces_.size());
         for (const AreaLight& l : ofSurface[s]) {
-            Piece piece;
-            piece.firstVertex = uint32_t(vertices_.size());
-            piece.vertexCount = uint32_t(l.vertexCount);
-            glm::vec3 newell(0.0f);
-            for (int i = 0; i < l.vertexCount; ++i) {
-                vertices_.push_back(l.vertices[size_t(i)]);
-                newell += glm::cross(l.vertices[size_t(i)], l.vertices[size_t((i + 1) % l.vertexCount)]);
-            }
-            piece.normal = l.normal;
-            piece.dist = l.dist;
-            piece.origin = l.origin;
-            piece.value = l.value;
-            piece.centroid = l.centroid;
-            piece.radius = l.radius;
-            piece.faceNormal = bsp::safeNormalize(newell);
-            piece.area = l.area;
-            piece.twoSided = l.twoSided;
-            pieces_.push_back(piece);
+            pieces_.push_back(pieceOf(l, vertices_));
             mins.push_back(l.mins);
             maxs.push_back(l.maxs);
         }
@@ -148,6 +147,52 @@ FastBounceCut::FastBounceCut(const Scene& scene, const PatchSet& patches, float 
         patchPieces_.insert(patchPieces_.end(), list.begin(), list.end());
     }
     patchPieceStart_.push_back(uint32_t(patchPieces_.size()));
+}
+
+FastBounceCut::Piece FastBounceCut::pieceOf(const AreaLight& l, std::vector<glm::vec3>& vertices) {
+    Piece piece;
+    piece.firstVertex = uint32_t(vertices.size());
+    piece.vertexCount = uint32_t(l.vertexCount);
+    glm::vec3 newell(0.0f);
+    for (int i = 0; i < l.vertexCount; ++i) {
+        vertices.push_back(l.vertices[size_t(i)]);
+        newell += glm::cross(l.vertices[size_t(i)], l.vertices[size_t((i + 1) % l.vertexCount)]);
+    }
+    piece.normal = l.normal;
+    piece.dist = l.dist;
+    piece.origin = l.origin;
+    piece.value = l.value;
+    piece.centroid = l.centroid;
+    piece.radius = l.radius;
+    piece.faceNormal = bsp::safeNormalize(newell);
+    piece.area = l.area;
+    piece.twoSided = l.twoSided;
+    return piece;
+}
+
+bool FastBounceCut::cutsAsFor(const Scene& scene, const PatchSet& patches, float bounceScale,
+                              const std::vector<std::vector<glm::vec3>>& emitted) const {
+    // The pieces are listed in surface order, so equal lists of pieces make equal cuts (the patches' lists
+    // depend on the pieces alone). Compared bit for bit: the same cut, not a close one.
+    std::vector<glm::vec3> vertices;
+    vertices.reserve(vertices_.size());
+    size_t next = 0;
+    for (const std::vector<AreaLight>& lights : bounceLights(scene, patches, bounceScale, &emitted))
+        for (const AreaLight& l : lights) {
+            if (next >= pieces_.size()) return false;
+            const Piece piece = pieceOf(l, vertices), &own = pieces_[next++];
+            const bool same =
+                piece.firstVertex == own.firstVertex && piece.vertexCount == own.vertexCount &&
+                sameBits(piece.normal, own.normal) && sameBits(piece.dist, own.dist) &&
+                sameBits(piece.origin, own.origin) && sameBits(piece.value, own.value) &&
+                sameBits(piece.centroid, own.centroid) && sameBits(piece.radius, own.radius) &&
+                sameBits(piece.faceNormal, own.faceNormal) && sameBits(piece.area, own.area) &&
+                piece.twoSided == own.twoSided &&
+                std::memcmp(vertices.data() + piece.firstVertex, vertices_.data() + own.firstVertex,
+                            sizeof(glm::vec3) * piece.vertexCount) == 0;
+            if (!same) return false;
+        }
+    return next == pieces_.size();
 }
 
 float FastBounceCut::outside(const Piece& piece, const glm::vec3& point) const {

@@ -26,6 +26,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "q3light/lights.h"
 #include "q3light/radiosity_patches.h"
 #include "q3light/scene.h"
 
@@ -56,6 +57,12 @@ class FastBounceCut {
     // (`twoSided`: lit from both sides). False for piece −1.
     bool keeps(int piece, const glm::vec3& point, const glm::vec3& normal, bool twoSided) const;
 
+    // Whether the cut of a later bounce that re-emits `emitted` (as for the constructor) is this one, piece
+    // for piece: q3map2 halves pieces only where the re-emitted light passes white, which later bounces
+    // seldom reach, so their cut is mostly the first one's and need not be built again.
+    bool cutsAsFor(const Scene& scene, const PatchSet& patches, float bounceScale,
+                   const std::vector<std::vector<glm::vec3>>& emitted) const;
+
     size_t pieceCount() const { return pieces_.size(); }
     size_t bytes() const;
 
@@ -73,6 +80,8 @@ class FastBounceCut {
         float area = 0.0f;          // square map units
         bool twoSided = false;      // emits to both sides (cull none, fog)
     };
+    // The piece of a bounce light, its vertices appended to `vertices`.
+    static Piece pieceOf(const AreaLight& light, std::vector<glm::vec3>& vertices);
     // How far `point` lies outside `piece` (0 inside), along its plane and off it.
     float outside(const Piece& piece, const glm::vec3& point) const;
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <deque>
+#include <initializer_list>
 #include <limits>
 
 #include <glm/common.hpp>
@@ -40,11 +41,32 @@ std::array<int, 2> projectedAxes(int axis) {
     return {0, 1};
 }
 
+// A convex polygon on the stack (the clipping runs per luxel of every surface: no allocations). Each clip
+// adds at most one corner: a triangle clipped to a block has at most 7, that clipped to a luxel 11.
+class Polygon2 {
+  public:
+    static constexpr size_t kCapacity = 24;
+    Polygon2() = default;
+    Polygon2(std::initializer_list<glm::vec2> corners) {
+        for (const glm::vec2& c : corners)
+            push_back(c);
+    }
+    void push_back(const glm::vec2& corner) {
+        if (count_ < kCapacity) corners_[count_++] = corner;
+    }
+    size_t size() const { return count_; }
+    const glm::vec2& operator[](size_t k) const { return corners_[k]; }
+    const glm::vec2* begin() const { return corners_.data(); }
+    const glm::vec2* end() const { return corners_.data() + count_; }
+
+  private:
+    std::array<glm::vec2, kCapacity> corners_;
+    size_t count_ = 0;
+};
+
 // Clips a convex 2D polygon to lo <= p[axis] (sign +1) or p[axis] <= hi (sign −1).
-using Polygon2 = std::vector<glm::vec2>;
 Polygon2 clipPolygon(const Polygon2& polygon, int axis, float bound, float sign) {
     Polygon2 out;
-    out.reserve(polygon.size() + 1);
     for (size_t k = 0; k < polygon.size(); ++k) {
         const glm::vec2 a = polygon[k], b = polygon[(k + 1) % polygon.size()];
         const float da = sign * (a[axis] - bound), db = sign * (b[axis] - bound);
@@ -67,6 +89,12 @@ Polygon2 clipToRectangle(Polygon2 polygon, float x0, float x1, float y0, float y
     polygon = clipPolygon(polygon, 0, x1, -1.0f);
     polygon = clipPolygon(polygon, 1, y0, 1.0f);
     return clipPolygon(polygon, 1, y1, -1.0f);
+}
+
+// Off the surface by a quarter of the tracer's start offset: above the float rounding of the point, so that
+// grazing rays do not re-hit the surface, yet close enough not to skip the corners around.
+glm::vec3 offSurface(const SurfaceSample& sample) {
+    return sample.position + sample.normal * (0.25f * RayTracer::startOffset(sample.position));
 }
 
 // Luxel states for buried-luxel handling.
@@ -772,8 +800,11 @@ SurfaceSample PatchSet::samplePoint(size_t patch, glm::vec2 u, uint64_t retrySee
         const float lo = k > 0 ? cdf[k - 1] : 0.0f, hi = cdf[k];
         const float x = hi > lo ? std::clamp((u.x - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
         const PatchPiece piece = this->piece(patch, k);
-        sample = {sampling::trianglePoint(piece.a, piece.b, piece.c, {x, u.y}), piece.normal};
-        if (!p.partlyBuried || !liftOutOfSolid(cursor, sample.position, sample.normal).buried) break;
+        sample = {sampling::trianglePoint(piece.a, piece.b, piece.c, {x, u.y}), piece.normal, std::nullopt};
+        if (!p.partlyBuried) break;
+        const SolidLift lift = liftOutOfSolid(cursor, sample.position, sample.normal);
+        sample.rayOrigin = lift.moved ? lift.point : offSurface(sample);
+        if (!lift.buried) break;
     }
     return sample;
 }
@@ -783,16 +814,15 @@ SurfaceSample PatchSet::pulledInside(size_t patch, const SurfaceSample& sample) 
     const float distance = glm::length(toCentre);
     const float pull = std::min(2.0f * RayTracer::startOffset(sample.position) + 0.02f, 0.5f * distance);
     if (!(distance > 0.0f)) return sample;
-    return {sample.position + toCentre * (pull / distance), sample.normal};
+    return {sample.position + toCentre * (pull / distance), sample.normal, std::nullopt};
 }
 
 glm::vec3 PatchSet::rayOrigin(size_t patch, const SurfaceSample& sample) const {
-    // Off the surface by a quarter of the tracer's start offset: above the float rounding of the point, so
-    // that grazing rays do not re-hit the surface, yet close enough not to skip the corners around.
-    const glm::vec3 origin =
-        sample.position + sample.normal * (0.25f * RayTracer::startOffset(sample.position));
+    const glm::vec3 origin = offSurface(sample);
     if (!patches_[patch].nearSolid) return origin;
-    // Out of a brush the way the direct pass lifts its sample points (the solid test needs some depth).
+    // Out of a brush the way the direct pass lifts its sample points (the solid test needs some depth);
+    // samplePoint lifted the points of a partly buried patch already.
+    if (sample.rayOrigin) return *sample.rayOrigin;
     const SolidLift lift = liftOutOfSolid(*scene_, sample.position, sample.normal);
     return lift.moved ? lift.point : origin;
 }

@@ -21,6 +21,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <unordered_map>
 #include <vector>
@@ -93,6 +94,9 @@ struct PatchMemory {
 struct SurfaceSample {
     glm::vec3 position{0.0f};
     glm::vec3 normal{0.0f}; // unit geometric normal of the piece it lies on
+    // Where its ray starts, when samplePoint found that already (lifting a partly buried patch's points
+    // out of solid): rayOrigin's answer.
+    std::optional<glm::vec3> rayOrigin;
 };
 
 class PatchSet {
