@@ -32,21 +32,31 @@ int leafContaining(const Bsp& bsp, const glm::vec3& point) {
     return -1;
 }
 
-bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, BrushKind kind, float epsilon) {
-    if (leaf < 0) return false;
+bool insideBrush(const Bsp& bsp, int brush, const glm::vec3& point, float epsilon) {
+    if (brush < 0) return false;
+    const Brush& b = bsp.brushes[size_t(brush)];
+    for (int s = 0; s < b.numSides; ++s)
+        if (!(planeDistance(bsp.planes[size_t(bsp.brushSides[size_t(b.firstSide + s)].planeNum)], point) <
+              epsilon))
+            return false;
+    return true;
+}
+
+int leafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, BrushKind kind, float epsilon) {
+    if (leaf < 0) return -1;
     const Leaf& l = bsp.leafs[size_t(leaf)];
     for (int k = 0; k < l.numLeafBrushes; ++k) {
-        const Brush& b = bsp.brushes[size_t(bsp.leafBrushes[size_t(l.firstLeafBrush + k)])];
-        const int32_t contents = bsp.shaders[size_t(b.shaderNum)].contentFlags;
+        const int brush = bsp.leafBrushes[size_t(l.firstLeafBrush + k)];
+        const int32_t contents = bsp.shaders[size_t(bsp.brushes[size_t(brush)].shaderNum)].contentFlags;
         if (!(contents & kContentsSolid)) continue;
         if (kind == BrushKind::OpaqueSolid && (contents & kContentsTranslucent)) continue;
-        bool inside = true;
-        for (int s = 0; s < b.numSides && inside; ++s)
-            inside = planeDistance(bsp.planes[size_t(bsp.brushSides[size_t(b.firstSide + s)].planeNum)],
-                                   point) < epsilon;
-        if (inside) return true;
+        if (insideBrush(bsp, brush, point, epsilon)) return brush;
     }
-    return false;
+    return -1;
+}
+
+bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, BrushKind kind, float epsilon) {
+    return leafSolidBrush(bsp, leaf, point, kind, epsilon) >= 0;
 }
 
 bool insideSolidBrush(const Bsp& bsp, const glm::vec3& point, BrushKind kind, float epsilon) {

@@ -30,6 +30,13 @@ int leafContaining(const Bsp& bsp, const glm::vec3& point);
 bool insideLeafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, BrushKind kind = BrushKind::Solid,
                           float epsilon = -0.01f);
 
+// The first brush of `kind` that leaf `leaf` lists and that holds `point` as insideLeafSolidBrush tests it
+// (−1: none).
+int leafSolidBrush(const Bsp& bsp, int leaf, const glm::vec3& point, BrushKind kind = BrushKind::Solid,
+                   float epsilon = -0.01f);
+// Whether `point` lies more than 0.01 units behind every side of brush `brush` (false for −1).
+bool insideBrush(const Bsp& bsp, int brush, const glm::vec3& point, float epsilon = -0.01f);
+
 // Both at once: inside a brush of `kind` that the leaf holding the point lists.
 bool insideSolidBrush(const Bsp& bsp, const glm::vec3& point, BrushKind kind = BrushKind::Solid,
                       float epsilon = -0.01f);
@@ -52,6 +59,11 @@ class LeafCursor {
     bool insideSolidBrush(const glm::vec3& point, BrushKind kind = BrushKind::Solid) {
         return insideLeafSolidBrush(*bsp_, leaf(point), point, kind);
     }
+    // insideSolidBrush's brush: the first the point's leaf lists that holds it (−1: none).
+    int solidBrushAt(const glm::vec3& point, BrushKind kind = BrushKind::Solid) {
+        return leafSolidBrush(*bsp_, leaf(point), point, kind);
+    }
+    const Bsp& bsp() const { return *bsp_; }
 
   private:
     const Bsp* bsp_;

@@ -694,12 +694,19 @@ glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3
     return glm::vec3(0.0f);
 }
 
+constexpr float kInsideMargin = 1.0f;
+
 SolidLift liftOutOfSolid(bsp::LeafCursor& cursor, const glm::vec3& position, const glm::vec3& normal) {
     SolidLift lift{position + normal * kSampleOffset};
-    lift.buried = lift.moved = cursor.insideSolidBrush(lift.point);
+    int brush = cursor.solidBrushAt(lift.point);
+    lift.buried = lift.moved = brush >= 0;
     for (int step = 0; step < 4 && lift.buried; ++step) {
         lift.point += normal * 2.0f;
-        lift.buried = cursor.insideSolidBrush(lift.point);
+        // A step still inside the brush that held the last point is in solid without a walk of the tree:
+        // the leaf that holds it lists that brush (a leaf lists every brush reaching into it).
+        if (bsp::insideBrush(cursor.bsp(), brush, lift.point, -kInsideMargin)) continue;
+        brush = cursor.solidBrushAt(lift.point);
+        lift.buried = brush >= 0;
     }
     return lift;
 }
