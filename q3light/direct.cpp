@@ -694,6 +694,8 @@ glm::vec3 DirectLighting::areaLightTerms(const AreaLight& light, const glm::vec3
     return glm::vec3(0.0f);
 }
 
+// How deep inside the last step's brush a lift's next step must be to count as in solid without a walk:
+// the leaves of oacmpdm5 leave out a brush that reaches into them by under 0.1 units.
 constexpr float kInsideMargin = 1.0f;
 
 SolidLift liftOutOfSolid(bsp::LeafCursor& cursor, const glm::vec3& position, const glm::vec3& normal) {
