@@ -83,10 +83,43 @@ LeafReach leafReach(const Bsp& bsp, const glm::vec3& point) {
 }
 
 int LeafCursor::leaf(const glm::vec3& point) {
-    if (reach_.clearance > 0.0f && glm::distance(point, from_) < reach_.clearance) return reach_.leaf;
-    from_ = point;
-    reach_ = leafReach(*bsp_, point);
-    return reach_.leaf;
+    const Bsp& bsp = *bsp_;
+    if (bsp.nodes.empty()) return bsp.leafs.empty() ? -1 : 0;
+    // The last walk's steps while the point falls on the same sides of their planes.
+    int step = 0;
+    while (step < steps_ && (planeDistance(path_[step].plane, point) >= 0.0f ? 0 : 1) == path_[step].side)
+        ++step;
+    if (steps_ > 0 && step == steps_ && complete_) return leaf_;
+    // Walk on from the first step it leaves (or past the kept ones, or from the root), as leafContaining
+    // walks: at most nodes.size() + 1 nodes in all.
+    int child = 0;
+    if (step < steps_) {
+        Step& s = path_[step];
+        s.side = 1 - s.side;
+        child = s.children[s.side];
+        steps_ = step + 1;
+        complete_ = true;
+    } else if (steps_ > 0) {
+        child = path_[steps_ - 1].children[path_[steps_ - 1].side];
+    } else {
+        complete_ = true;
+    }
+    for (size_t visited = size_t(steps_); child >= 0; ++visited) {
+        if (visited > bsp.nodes.size()) { // a cyclic tree: leafContaining's answer, and nothing kept
+            steps_ = 0;
+            complete_ = false;
+            return leaf_ = -1;
+        }
+        const Node& n = bsp.nodes[size_t(child)];
+        const Plane& plane = bsp.planes[size_t(n.planeNum)];
+        const int side = planeDistance(plane, point) >= 0.0f ? 0 : 1;
+        if (steps_ < kKeptSteps && complete_)
+            path_[steps_++] = {plane, {n.children[0], n.children[1]}, side};
+        else
+            complete_ = false;
+        child = n.children[side];
+    }
+    return leaf_ = -child - 1;
 }
 
 } // namespace bsp

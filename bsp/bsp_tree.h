@@ -49,9 +49,11 @@ struct LeafReach {
 };
 LeafReach leafReach(const Bsp& bsp, const glm::vec3& point);
 
-// Point queries over nearby points (the steps of a lift out of solid, probes over a patch): a point
-// within the clearance of the last walk's start takes that walk's leaf without walking the tree again.
-// The answers are leafContaining's and insideSolidBrush's, exactly.
+// Point queries over nearby points (the steps of a lift out of solid, probes over a patch, a grid's
+// luxels): the cursor keeps the planes of its last walk, and a point follows them while it falls on the
+// sides the last one did, then walks on from where it leaves them. The same plane tests in the same order
+// as leafContaining's walk, so the answers are leafContaining's and insideSolidBrush's, exactly; what it
+// saves is the walk's loads from node to plane to node (a point near the last takes most of its path).
 class LeafCursor {
   public:
     explicit LeafCursor(const Bsp& bsp) : bsp_(&bsp) {}
@@ -66,9 +68,19 @@ class LeafCursor {
     const Bsp& bsp() const { return *bsp_; }
 
   private:
+    // One node of the last walk: its plane, its children, and the side the walk took (0 front, 1 back).
+    struct Step {
+        Plane plane;
+        int32_t children[2];
+        int32_t side;
+    };
+    // Walks deeper than this keep their first steps only (the OACMP maps' trees are 13 deep on the mean).
+    static constexpr int kKeptSteps = 64;
     const Bsp* bsp_;
-    glm::vec3 from_{0.0f};
-    LeafReach reach_; // clearance 0: no walk yet
+    Step path_[kKeptSteps];
+    int steps_ = 0;        // kept steps of the last walk
+    int leaf_ = -1;        // where it ended
+    bool complete_ = false; // all its steps are kept (else it goes on from path_[steps_ − 1])
 };
 
 } // namespace bsp

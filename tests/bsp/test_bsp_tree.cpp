@@ -75,7 +75,7 @@ TEST(BspTree, ACursorGivesTheWalksAnswersOverRunsOfNearbyPoints) {
         dir = glm::normalize(dir);
         const float step = std::pow(10.0f, 2.0f * unit(random) - 1.0f) * 0.8f; // 0.008 … 8 units
         glm::vec3 p = start, walkStart = start;
-        bsp::LeafReach reach; // of the walk the cursor last made, to count the points it served without one
+        bsp::LeafReach reach; // of the last walk here: the points a ball of its clearance would serve too
         for (int k = 0; k < 12; ++k, p += dir * step) {
             const int leaf = cursor.leaf(p);
             ASSERT_EQ(leaf, bsp::leafContaining(map, p)) << p.x << " " << p.y << " " << p.z;
@@ -119,3 +119,42 @@ TEST(BspTree, OpenLeafOfAPointHoldsItInItsBox) {
 }
 
 } // namespace
+
+TEST(BspTree, OneCursorGivesTheWalksAnswersOverJumpsAndSteps) {
+    // One cursor for every point: jumps across the map (its kept path left near the root) between runs of
+    // small steps (left deep down), and points exactly on the grid-aligned planes.
+    const bsp::Bsp map = bsp::parseBsp(q3test::readOpenArena("maps/oacmpdm8.bsp"), "oacmpdm8.bsp");
+    std::mt19937 random(29);
+    std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+    bsp::LeafCursor cursor(map);
+    int points = 0;
+    for (const glm::vec3& start : pointsInTheWorld(map, 31, 3000)) {
+        const glm::vec3 dir = glm::normalize(glm::vec3(unit(random), unit(random), unit(random)));
+        glm::vec3 p = random() % 4 == 0 ? glm::round(start / 16.0f) * 16.0f : start;
+        for (int k = 0; k < 4; ++k, p += dir * 2.0f, ++points) {
+            ASSERT_EQ(cursor.leaf(p), bsp::leafContaining(map, p)) << p.x << " " << p.y << " " << p.z;
+            ASSERT_EQ(cursor.insideSolidBrush(p), bsp::insideSolidBrush(map, p));
+        }
+    }
+    EXPECT_EQ(points, 12000);
+}
+
+TEST(BspTree, APointAUnitInsideABrushIsInSolidByItsLeaf) {
+    // What a lift out of solid counts on when it skips the walk for a step still inside the last brush
+    // (direct.cpp's liftOutOfSolid): the leaf holding a point a unit or more inside a solid brush lists it.
+    for (const char* name : {"maps/oacmpdm5.bsp", "maps/oacmpdm8.bsp", "maps/oacmpctf1.bsp"}) {
+        const bsp::Bsp map = bsp::parseBsp(q3test::readOpenArena(name), name);
+        int deep = 0;
+        for (const glm::vec3& p : pointsInTheWorld(map, 37, 40000)) {
+            const int leaf = bsp::leafContaining(map, p);
+            const bsp::Model& world = map.models[0];
+            for (int b = world.firstBrush; b < world.firstBrush + world.numBrushes; ++b) {
+                const int32_t contents = map.shaders[size_t(map.brushes[size_t(b)].shaderNum)].contentFlags;
+                if (!(contents & bsp::kContentsSolid) || !bsp::insideBrush(map, b, p, -1.0f)) continue;
+                ++deep;
+                ASSERT_TRUE(bsp::insideLeafSolidBrush(map, leaf, p)) << name << " " << p.x << " " << p.y;
+            }
+        }
+        EXPECT_GT(deep, 1000) << name;
+    }
+}
