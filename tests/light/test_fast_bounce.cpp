@@ -2,6 +2,7 @@
 // plates map's emitter and against the series in a room where nothing is cut.
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -75,6 +76,34 @@ TEST(FastBounceCut, KeepsAPieceWhereItsFormFactorTimesItsValueExceedsTheToleranc
     EXPECT_FALSE(strict.keeps(strict.pieceAt(size_t(emitterPatch), patch.centre),
                               glm::vec3(centre) - up * float(0.99 * threshold), up, false));
     EXPECT_EQ(cut.keeps(-1, glm::vec3(centre) - up * 10.0f, up, false), false);
+}
+
+// A later bounce reuses the first bounce's cut where its pieces come out the same (FastBounceCut::cutsAsFor):
+// under light that nowhere passes white, the gradient test halves nothing, so the cut is the geometric one;
+// a hot spot on the emitter halves its pieces there, and the cut differs.
+TEST(FastBounceCut, ALaterBounceCutsAsTheFirstUnlessItsLightPassesWhite) {
+    LoadedMap m = loadBounceMap("plates");
+    const q3l::PatchSet patches(*m.scene, m.layout);
+    const q3l::FastBounceCut first(*m.scene, patches, 0.25f, 1.0f);
+    std::vector<std::vector<glm::vec3>> emitted(m.layout.grids.size());
+    for (size_t g = 0; g < emitted.size(); ++g)
+        emitted[g].assign(size_t(m.layout.grids[g].width) * size_t(m.layout.grids[g].height), glm::vec3(20.0f));
+    EXPECT_TRUE(first.cutsAsFor(*m.scene, patches, 0.25f, emitted));
+    const q3l::FastBounceCut dim(*m.scene, patches, 0.25f, 1.0f, &emitted);
+    EXPECT_EQ(dim.pieceCount(), first.pieceCount());
+
+    int emitterGrid = -1;
+    for (size_t p = 0; p < patches.size() && emitterGrid < 0; ++p)
+        if (m.scene->materials[size_t(patches[p].surface)].shaderName.find("emit_white") != std::string::npos)
+            emitterGrid = patches[p].grid;
+    ASSERT_GE(emitterGrid, 0);
+    const q3l::LuxelGrid& grid = m.layout.grids[size_t(emitterGrid)];
+    for (int j = 0; j < grid.height; ++j)
+        for (int i = 0; i < grid.width; ++i)
+            emitted[size_t(emitterGrid)][grid.index(i, j)] = glm::vec3((i + j) % 2 ? 0.0f : 5000.0f);
+    const q3l::FastBounceCut hot(*m.scene, patches, 0.25f, 1.0f, &emitted);
+    EXPECT_GT(hot.pieceCount(), first.pieceCount());
+    EXPECT_FALSE(first.cutsAsFor(*m.scene, patches, 0.25f, emitted));
 }
 
 } // namespace
