@@ -107,6 +107,17 @@ class TypedFieldFiller {
             if (need(d, 1)) shader_.surfaceLight = number(d, 0);
         } else if (k == "q3map_lightrgb") {
             if (need(d, 3)) shader_.lightRGB = glm::vec3(number(d, 0), number(d, 1), number(d, 2));
+        } else if (k == "q3map_lightstyle") {
+            // q3map2 clamps to 0..255 and takes 255 (no style) as steady.
+            if (need(d, 1)) {
+                const float v = number(d, 0);
+                const int style = std::isfinite(v) ? int(std::clamp(v, 0.0f, 255.0f)) : 0;
+                shader_.lightStyle = style == 255 ? 0 : style;
+            }
+        } else if (k == "q3map_stylemarker") {
+            shader_.styleMarker = 1;
+        } else if (k == "q3map_stylemarker2") {
+            shader_.styleMarker = 2;
         } else if (k == "q3map_lightimage") {
             if (need(d, 1)) shader_.lightImage = d.args[0];
         } else if (k == "qer_editorimage") {

@@ -70,6 +70,8 @@ struct ShaderDef {
     bool noVertexLight = false;               // q3map_noVertexLight: the light stage leaves vertex colours alone
     bool twoSided = false;                    // cull none / disable / twosided: lit from both sides
     bool noDirty = false;                     // q3map_noDirty
+    int lightStyle = 0;                       // q3map_lightStyle: its area lights' style (0: steady)
+    int styleMarker = 0;                      // q3map_styleMarker 1, q3map_styleMarker2 2 (else 0)
     bool hasLightmapStage() const;
     // The image the light compiler averages for reflectance/emission colour: lightImage, else the
     // editor image, else the first stage map that is not $lightmap, else the shader name itself.

@@ -398,6 +398,7 @@ void addAreaLights(LightSet& set, const Scene& scene, const LightSettings& setti
                 l.cluster = lightCluster(scene, l.origin);
                 if (scene.hasClusters && l.cluster < 0) continue; // q3map2 drops lights left in solid
                 l.envelope = envelopeOf(l, set.areaCutoff, q3map2Envelope);
+                l.style = settings.styles && m.shader ? m.shader->lightStyle : 0;
                 set.areas.push_back(l);
             }
         }

@@ -63,6 +63,14 @@ void setName(char (&field)[64], const std::string& name) {
 
 } // namespace
 
+std::string shaderDirectiveText(const std::string& keyword, const std::vector<std::string>& args) {
+    return directiveLine(keyword, args);
+}
+
+std::string implicitImageName(const std::string& shaderName) {
+    return implicitImage(shaderName);
+}
+
 std::string ExternalLightmapPaths::imageName(int page) const {
     char file[32];
     std::snprintf(file, sizeof(file), "lm_%04d.tga", page);

@@ -58,6 +58,11 @@ std::string externalShaderText(const bsp::ShaderDef* shader, const std::string& 
                                const std::string& generatedName, const std::string& lightmapImage,
                                bool& usesLightmap);
 
+// A shader directive as the shader lexer reads it back (arguments with a space or brace quoted).
+std::string shaderDirectiveText(const std::string& keyword, const std::vector<std::string>& args);
+// The image of a shader without a script: its name, with .tga when it has no extension.
+std::string implicitImageName(const std::string& shaderName);
+
 // 32 hex digits (upper case) hashing `text`, deterministic.
 std::string shaderTextHash(const std::string& text);
 

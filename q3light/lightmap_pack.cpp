@@ -42,6 +42,9 @@ class BitPage {
           bits_(size_t(size) * size_t(words_), 0), reach_(size_t(size) * size_t(levels_) * size_t(words_), 0),
           fresh_(size_t(size), 1), free_(int64_t(size) * size) {}
     int words() const { return words_; }
+    bool get(int x, int y) const {
+        return (bits_[size_t(y) * size_t(words_) + size_t(x / kWordBits)] >> (x % kWordBits)) & 1;
+    }
     int64_t freeTexels() const { return free_; }
     void set(int x, int y) {
         Word& w = bits_[size_t(y) * size_t(words_) + size_t(x / kWordBits)];
@@ -171,6 +174,37 @@ std::optional<std::array<int, 2>> findPlace(BitPage& page, const PreparedStamp& 
     return std::nullopt;
 }
 
+// Whether the stamp fits the page at (x, y): inside it, and its used texels on free ones.
+bool fitsAt(const BitPage& page, const PreparedStamp& stamp, int pageSize, int x, int y) {
+    if (x < 0 || y < 0 || x + stamp.width > pageSize || y + stamp.height > pageSize) return false;
+    if (page.freeTexels() < stamp.usedCount) return false;
+    for (const Run& run : stamp.runs)
+        for (int k = 0; k < run.length; ++k)
+            if (page.get(x + run.begin + k, y + run.row)) return false;
+    return true;
+}
+
+// q3map2's places for a style layer (packStamps): the leader's position on any page, then that position
+// moved by half a page, then the raster search; nullopt: a new page.
+std::optional<StampPlacement> followerPlace(std::vector<BitPage>& pages, const PreparedStamp& stamp,
+                                            const StampPlacement& leader, int pageSize, SearchRows& rows) {
+    for (size_t p = 0; p < pages.size(); ++p)
+        if (fitsAt(pages[p], stamp, pageSize, leader.x, leader.y))
+            return StampPlacement{int(p), leader.x, leader.y, leader.transposed};
+    const int half = pageSize / 2;
+    for (size_t p = 0; p < pages.size(); ++p)
+        for (int sy = -1; sy <= 1; ++sy)
+            for (int sx = -1; sx <= 1; ++sx) {
+                const int x = leader.x + sx * half, y = leader.y + sy * half;
+                if (fitsAt(pages[p], stamp, pageSize, x, y))
+                    return StampPlacement{int(p), x, y, leader.transposed};
+            }
+    for (size_t p = 0; p < pages.size(); ++p)
+        if (const auto place = findPlace(pages[p], stamp, pageSize, rows))
+            return StampPlacement{int(p), (*place)[0], (*place)[1], leader.transposed};
+    return std::nullopt;
+}
+
 void stampOnto(BitPage& page, const PreparedStamp& stamp, int x, int y) {
     for (const Run& run : stamp.runs)
         for (int k = 0; k < run.length; ++k)
@@ -249,6 +283,27 @@ void mergeGroup(std::vector<LitRawLightmap>& raws, size_t root, const std::vecto
         raws[f].texels = r.texels;
 }
 
+// Each raw lightmap's style layers (follows ≥ 0) right after it in the packing order, in their order.
+void insertStyleLayers(const std::vector<LitRawLightmap>& raws, std::vector<size_t>& order) {
+    std::vector<std::vector<size_t>> layersOf(raws.size());
+    bool any = false;
+    for (size_t k = 0; k < raws.size(); ++k)
+        if (raws[k].follows >= 0) {
+            if (size_t(raws[k].follows) >= raws.size() || raws[size_t(raws[k].follows)].follows >= 0)
+                throw std::invalid_argument("lit raw lightmap: a style layer of no raw lightmap");
+            layersOf[size_t(raws[k].follows)].push_back(k);
+            any = true;
+        }
+    if (!any) return;
+    std::vector<size_t> withLayers;
+    withLayers.reserve(raws.size());
+    for (size_t k : order) {
+        withLayers.push_back(k);
+        withLayers.insert(withLayers.end(), layersOf[k].begin(), layersOf[k].end());
+    }
+    order = std::move(withLayers);
+}
+
 } // namespace
 
 StampPacking packStamps(std::span<const Stamp> stamps, int pageSize, bool allowTranspose) {
@@ -258,6 +313,21 @@ StampPacking packStamps(std::span<const Stamp> stamps, int pageSize, bool allowT
     std::vector<BitPage> pages;
     SearchRows rows((pageSize + kWordBits - 1) / kWordBits);
     for (size_t k = 0; k < stamps.size(); ++k) {
+        if (const int leader = stamps[k].follows; leader >= 0) {
+            if (size_t(leader) >= k) throw std::invalid_argument("lightmap stamp follows a later one");
+            const StampPlacement& l = out.placements[size_t(leader)];
+            const PreparedStamp prepared = prepare(stamps[k], pageSize, l.transposed);
+            const auto place = followerPlace(pages, prepared, l, pageSize, rows);
+            StampPlacement& at = out.placements[k];
+            if (place) {
+                at = *place;
+            } else {
+                pages.emplace_back(pageSize);
+                at = {int(pages.size() - 1), l.x, l.y, l.transposed};
+            }
+            stampOnto(pages[size_t(at.page)], prepared, at.x, at.y);
+            continue;
+        }
         std::array<std::optional<PreparedStamp>, 2> orientations{prepare(stamps[k], pageSize, false)};
         if (allowTranspose && stamps[k].width != stamps[k].height)
             orientations[1] = prepare(stamps[k], pageSize, true);
@@ -331,7 +401,7 @@ LitPacking packLitLightmaps(std::vector<LitRawLightmap>& raws, int pageSize,
 
     std::vector<size_t> order;
     for (size_t k = 0; k < raws.size(); ++k)
-        if (out.sharesWith[k] < 0) order.push_back(k);
+        if (out.sharesWith[k] < 0 && raws[k].follows < 0) order.push_back(k);
     std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
         const LitRawLightmap &ra = raws[a], &rb = raws[b];
         if (const int c = ra.shaderName.compare(rb.shaderName); c != 0) return c < 0;
@@ -340,10 +410,15 @@ LitPacking packLitLightmaps(std::vector<LitRawLightmap>& raws, int pageSize,
         if (areaA != areaB) return areaA > areaB;
         return a < b;
     });
+    insertStyleLayers(raws, order);
     std::vector<Stamp> stamps;
     stamps.reserve(order.size());
-    for (size_t k : order)
+    std::vector<int> stampOf(raws.size(), -1);
+    for (size_t k : order) {
+        stampOf[k] = int(stamps.size());
         stamps.push_back(raws[k].stamp);
+        if (raws[k].follows >= 0) stamps.back().follows = stampOf[size_t(raws[k].follows)];
+    }
     const StampPacking packed = packStamps(stamps, pageSize);
     out.numPages = packed.numPages;
     for (size_t n = 0; n < order.size(); ++n) {

@@ -18,6 +18,8 @@ namespace q3l {
 struct Stamp {
     int width = 0, height = 0;
     std::vector<uint8_t> used; // width × height, row-major: 1 where the texel is needed; empty: all
+    // A light style's layer of an earlier stamp (its index): placed where that one is if it can (packStamps).
+    int follows = -1;
 };
 
 struct StampPlacement {
@@ -34,6 +36,10 @@ struct StampPacking {
 // position in raster order (rows top to bottom, in each row left to right) where none of its used texels
 // meets a used texel of the page, as it is or (transposing allowed, not square) transposed, whichever
 // position comes first (as it is on a tie); a stamp that fits nowhere opens a new page. Deterministic.
+// A stamp that follows another (a style layer) keeps that one's orientation and is placed as q3map2 places
+// style lightmaps: at the other's position on the first page where it fits there, else at that position
+// moved by half a page in x and/or y (offsets -1, 0, 1, y outer) on the first page where that fits, else
+// by the raster search, else on a new page at the other's position.
 // Throws std::invalid_argument for a stamp larger than the page, with a used mask of the wrong size, or
 // without used texels, or pageSize < 1.
 StampPacking packStamps(std::span<const Stamp> stamps, int pageSize, bool allowTranspose = true);
@@ -45,6 +51,7 @@ struct LitRawLightmap {
     Stamp stamp;
     std::vector<Texel> texels; // stamp.width × stamp.height
     std::string shaderName;    // packing order (surfaces of one shader share pages)
+    int follows = -1;          // a style layer of this earlier raw lightmap (packed right after it)
 };
 
 struct LitPackingOptions {
@@ -74,7 +81,8 @@ struct LitPacking {
 //    by both differ by less than 3 per channel, with (|Δr| + |Δg| + |Δb|) / 768 at most 0.0025 on average
 //    over all their texels, share the first one's place; the shared texels become the mean of the group,
 //    and the group's stamp is the union of their used texels;
-//  - the rest is packed with packStamps, ordered by shader name, then by area (largest first), then index.
+//  - the rest is packed with packStamps, ordered by shader name, then by area (largest first), then index;
+//    a style layer (follows ≥ 0, which needs both options off) right after its raw lightmap.
 // Rewrites `raws[k].texels` where collapsing or sharing changed them (a solid one's texel 0 holds its
 // colour). Deterministic.
 LitPacking packLitLightmaps(std::vector<LitRawLightmap>& raws, int pageSize,

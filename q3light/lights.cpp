@@ -12,6 +12,7 @@
 #include <glm/trigonometric.hpp>
 #include <spdlog/spdlog.h>
 
+#include "bsp/error.h"
 #include "q3light/area_lights.h"
 #include "q3light/sampling.h"
 
@@ -127,6 +128,7 @@ LightSettings lightSettings(const LightOptions& options) {
     s.areaCutoff = qualityTier(options).cutoff;
     s.pointCutoff = options.noFastPoint ? s.areaCutoff : falloffTolerance(options);
     s.srgbColours = srgbModes(options).colours;
+    s.styles = lightStyles(options);
     s.worldColor = options.worldColor;
     if (srgbModes(options).colours) s.worldColor = linearFromSrgb(s.worldColor);
     s.ambient = options.ambient;
@@ -245,10 +247,25 @@ PointLight pointLightOf(const bsp::Entity& e, const EntityLight& in, const Scene
 }
 
 // The .map's light entities: suns (_sun 1), point lights and spotlights.
+// A light entity's _style or style key (q3map2 reads _style first): 0 without one.
+int lightStyleOf(const bsp::Entity& e, size_t entityIndex, const LightSettings& settings) {
+    const std::string_view key = e.has("_style") ? "_style" : "style";
+    if (!e.has(key)) return 0;
+    const std::optional<int> style = e.getInt(key);
+    if (!style || *style < 0 || *style > kMaxLightStyle)
+        throw bsp::FormatError(settings.mapPath,
+                               "entity " + std::to_string(entityIndex) + " (" + e.classname() + " at " +
+                                   e.get("origin") + "): " + std::string(key) + " \"" + e.get(key) +
+                                   "\" is not a light style 0.." + std::to_string(kMaxLightStyle));
+    return *style;
+}
+
 void addEntityLights(LightSet& set, const Scene& scene, const LightSettings& settings) {
     int droppedInSolid = 0;
-    for (const bsp::Entity& e : scene.lightEntities) {
+    for (size_t entityIndex = 0; entityIndex < scene.lightEntities.size(); ++entityIndex) {
+        const bsp::Entity& e = scene.lightEntities[entityIndex];
         if (e.classname().rfind("light", 0) != 0) continue;
+        const int style = lightStyleOf(e, entityIndex, settings);
         EntityLight in;
         if (!readLightEntity(e, settings, in) || in.intensity == 0.0f) continue;
 
@@ -278,6 +295,7 @@ void addEntityLights(LightSet& set, const Scene& scene, const LightSettings& set
             spdlog::debug("{}: light at ({}) is in solid: dropped", settings.mapPath, e.get("origin"));
             continue;
         }
+        light.style = settings.styles ? style : 0;
         set.points.push_back(light);
     }
     if (droppedInSolid > 0)

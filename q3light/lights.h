@@ -44,6 +44,7 @@ struct PointLight {
     float spotRadiusByDistance = 0.0f;          // cone radius per unit of distance along the axis
     float envelope = 0.0f;                      // beyond this distance the contribution is under the cut-off
     int cluster = -1; // PVS cluster of the origin (-1: a BSP without clusters: never culled)
+    int style = 0;    // _style / style: 0 steady, 1..254 lit into that style's layer (light_styles.h)
 };
 
 struct SunLight {
@@ -80,6 +81,7 @@ struct AreaLight {
     int surface = -1;
     int cluster = -1;                 // PVS cluster of the origin
     glm::vec3 mins{0.0f}, maxs{0.0f}; // bounds of the vertices
+    int style = 0;                    // its shader's q3map_lightStyle (0 steady)
 };
 
 // The PVS cluster of a light's origin as q3map2 finds it (SetupEnvelopes): where the origin is in solid,
@@ -167,10 +169,15 @@ struct LightSettings {
     bool wolfFalloff = false; // -wolf: lights linear by default, spawnflags 1 makes them 1/d² (-q3 undoes)
     bool halfLambert = false; // -lightanglehl 1
     bool srgbColours = false; // -sRGBcolor: _color, q3map_sun and q3map_lightRGB colours decoded from sRGB
+    bool styles = true;       // not -nostyle: lights keep their styles (else every light is steady)
 };
 LightSettings lightSettings(const LightOptions& options);
 
+// The largest light style: q3map2's 255 means "no style".
+constexpr int kMaxLightStyle = 254;
+
 // Builds all lights. Warns (spdlog) about lights that are malformed (NaN, negative radius) and skips them.
+// Throws bsp::FormatError naming the .map and the entity for a style key outside 0..kMaxLightStyle.
 LightSet createLights(const Scene& scene, const LightSettings& settings);
 
 } // namespace q3l

@@ -258,6 +258,19 @@ class LightOptions : public settings::Container {
         0,
         0,
         8192};
+    Setting<bool> styles{*this,
+                         {{"style", "styles"},
+                          {},
+                          group::Lightmaps,
+                          "Light styles (the default): styled lights in lightmap layers of their own, drawn "
+                          "by generated shaders; wins over -nostyle, as in q3map2"},
+                         false};
+    Setting<bool> noStyles{*this,
+                           {{"nostyle", "nostyles"},
+                            {},
+                            group::Lightmaps,
+                            "No light styles: styled lights lit steady into the lightmap"},
+                           false};
     Setting<bool> noCollapse{*this,
                              {{"nocollapse"},
                               {},
@@ -642,8 +655,6 @@ class LightOptions : public settings::Container {
                                  ""};
     Setting<std::string> maxMapDrawSurfs{*this, noEffect("maxmapdrawsurfs", "a BSP-stage limit", "N"), ""};
     // Light-stage options of q3map2 that change the lighting: not implemented yet.
-    Setting<bool> noStyles{*this, pending({"nostyle", "nostyles"}, "", "No light styles"), false};
-    Setting<bool> styles{*this, pending({"style", "styles"}, "", "Light styles"), false};
     Setting<bool> noSurf{
         *this, noEffect("nosurf", "q3light always traces the surfaces (q3map2's BSP-nodes-only speed hack)"),
         false};
@@ -745,6 +756,10 @@ inline float shadeAngleDegrees(const LightOptions& o) {
 }
 inline bool deluxeMaps(const LightOptions& o) {
     return o.deluxe && !o.noDeluxe;
+}
+// Light styles on: the default, -nostyle turns them off, -style anywhere on again (q3map2 reads -style last).
+inline bool lightStyles(const LightOptions& o) {
+    return !o.noStyles || o.styles;
 }
 // Pages larger than the BSP's 128 only exist as external images (as in q3map2).
 inline bool externalLightmaps(const LightOptions& o) {

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <utility>
 
 #include <glm/geometric.hpp>
 #include <spdlog/spdlog.h>
@@ -99,6 +100,38 @@ template <typename Work> void timed(PhaseTimes& phases, const char* name, Work&&
     work();
     phases.emplace_back(name,
                         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+}
+
+// The styled lights out of `lights`; with external lightmaps (whose generated shaders would have to carry
+// the style stages too, not done) they stay steady, with a warning.
+std::vector<StyleLights> separateStyledLights(LightSet& lights, bool external) {
+    if (external) {
+        bool any = false;
+        for (PointLight& p : lights.points)
+            any = std::exchange(p.style, 0) != 0 || any;
+        for (AreaLight& a : lights.areas)
+            any = std::exchange(a.style, 0) != 0 || any;
+        if (any)
+            spdlog::warn("light styles with external lightmaps are not supported: styled lights lit steady");
+        return {};
+    }
+    return takeStyledLights(lights);
+}
+
+// The styles' layers after the direct pass, darkened by dirt as the steady light is.
+void lightStyles(const Scene& scene, const RayTracer& tracer, std::span<const StyleLights> styleLights,
+                 const DirectSettings& settings, const DirtMaps& dirt, LightingResult& result,
+                 LightmapDirectStats& stats, PhaseTimes& phases) {
+    if (styleLights.empty()) return;
+    timed(phases, "light styles", [&] {
+        int dropped = 0;
+        result.styles =
+            lightStyleLayers(scene, tracer, styleLights, result.layout, settings.luxels, stats, dropped);
+        for (LuxelLight& layer : result.styles.light)
+            for (size_t gi = 0; gi < dirt.grids.size(); ++gi)
+                for (size_t k = 0; k < dirt.grids[gi].size(); ++k)
+                    layer.perGrid[gi][k] *= dirt.grids[gi][k];
+    });
 }
 
 } // namespace
@@ -382,6 +415,7 @@ void LightCompile::runStage(Stage stage) {
         break;
     case Stage::Lights:
         lights_ = createLights(*scene_, lightSettings(options_));
+        styleLights_ = separateStyledLights(lights_, externalLightmaps(options_));
         direct_ = std::make_unique<DirectLighting>(*scene_, lights_, *tracer_);
         spdlog::info("{} surfaces, {} occluder triangles ({} sky, {} filtering); {} point lights, {} suns, "
                      "{} area-light triangles",
@@ -401,16 +435,25 @@ void LightCompile::runStage(Stage stage) {
         report_.direct = direct.stats;
         report_.floodlight = settings.floodlight;
         directPhases_ = std::move(direct.phases);
+        lightStyles(*scene_, *tracer_, styleLights_, settings, dirt_, result_, report_.direct, directPhases_);
         break;
     }
     case Stage::Bounce:
         bounce_ = lightBounce(*scene_, *tracer_, result_.layout, bounceSettings(options_), dirt_,
                               result_.luxels, report_.bounce);
         break;
-    case Stage::Finish:
-        finishLighting(*input_.bsp, *direct_, *scene_, *tracer_, bounce_ ? &*bounce_ : nullptr,
-                       finishSettings(options_), requests_, result_, report_.finish);
+    case Stage::Finish: {
+        FinishSettings settings = finishSettings(options_);
+        // -approx re-packs the grids, which the style layers are not remapped for: off with styles (q3map2
+        // does not approximate styled lightmaps either).
+        if (!result_.styles.empty() && settings.approx > 0) {
+            spdlog::warn("-approx is not applied to a map with light styles");
+            settings.approx = 0;
+        }
+        finishLighting(*input_.bsp, *direct_, *scene_, *tracer_, bounce_ ? &*bounce_ : nullptr, settings,
+                       requests_, result_, report_.finish);
         break;
+    }
     case Stage::Write:
         report_.stored = writeLitMap(*input_.bsp, *scene_, lights_, result_, outputSettings(options_));
         break;

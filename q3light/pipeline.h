@@ -24,6 +24,7 @@
 #include "q3light/direct.h"
 #include "q3light/dirt.h"
 #include "q3light/floodlight.h"
+#include "q3light/light_styles.h"
 #include "q3light/lightgrid.h"
 #include "q3light/lightmap_alloc.h"
 #include "q3light/lights.h"
@@ -156,6 +157,8 @@ class LightCompile {
     const DirtMaps& dirt() const { return dirt_; }
     const std::optional<BounceSolution>& bounce() const { return bounce_; }
     const std::vector<LightmapRequest>& requests() const { return requests_; }
+    // The styled lights, taken out of lights() (light_styles.h).
+    const std::vector<StyleLights>& styleLights() const { return styleLights_; }
 
     // What the summary prints.
     struct Report {
@@ -178,6 +181,7 @@ class LightCompile {
     std::unique_ptr<Scene> scene_;
     std::unique_ptr<RayTracer> tracer_;
     LightSet lights_;
+    std::vector<StyleLights> styleLights_;
     std::unique_ptr<DirectLighting> direct_;
     std::vector<LightmapRequest> requests_;
     LightingResult result_;

@@ -14,6 +14,7 @@
 #include "q3light/deluxe.h"
 #include "q3light/external_lightmaps.h"
 #include "q3light/lightmap_pack.h"
+#include "q3light/style_shaders.h"
 #include "q3light/vertexlight.h"
 
 namespace q3l {
@@ -94,12 +95,67 @@ constexpr float kSharedTexelTolerance = 2.0f;
 
 // What is stored: the grids grouped as they share texels, and each group's bytes. A grid's bytes are its
 // final light (filled past its mapped luxels for filtering) through the byte conversion with its lightmap
-// brightness; a group's, per luxel of its raw lightmap, the mean of its grids' there.
+// brightness; a group's, per luxel of its raw lightmap, the mean of its grids' there. The style layers of
+// each group follow (appendStyleLayers).
 struct StoredLight {
     std::vector<StoredLightmap> stored;
-    std::vector<LitRawLightmap> lit; // one per stored lightmap
+    std::vector<LitRawLightmap> lit; // one per stored lightmap, then the style layers (follows ≥ 0)
     std::vector<int> storedOfGrid;   // per grid
+    // Per style layer (lit[stored.size() + n]): its style.
+    std::vector<int> layerStyle;
 };
+
+// A grid's bytes from its light: filled past its mapped luxels, then the byte conversion.
+std::vector<glm::vec3> gridBytesOf(const LuxelGrid& g, std::vector<glm::vec3> light, float brightness,
+                                   const ColourPipeline& colour) {
+    dilateUnmapped(g, light, /*keepRing=*/true);
+    std::vector<glm::vec3> bytes(light.size());
+    for (size_t k = 0; k < light.size(); ++k) {
+        const auto b = colour.toBytes(light[k], brightness);
+        bytes[k] = glm::vec3(b[0], b[1], b[2]);
+    }
+    return bytes;
+}
+
+// The style layers of every stored lightmap whose raw lightmap has them, appended to light.lit: the
+// style's light alone (no ambient or minimum light, as q3map2's), bytes as the steady light's.
+void appendStyleLayers(const Scene& scene, const LightingResult& result, const ColourPipeline& colour,
+                       StoredLight& light) {
+    const LightmapLayout& layout = result.layout;
+    const StyleLayers& styles = result.styles;
+    std::vector<std::vector<std::vector<glm::vec3>>> bytesOfStyle(styles.styles.size());
+    const auto gridBytes = [&](size_t k) -> const std::vector<std::vector<glm::vec3>>& {
+        if (bytesOfStyle[k].empty()) {
+            bytesOfStyle[k].resize(layout.grids.size());
+            for (size_t gi = 0; gi < layout.grids.size(); ++gi) {
+                const LuxelGrid& g = layout.grids[gi];
+                const SurfaceMaterial& m = scene.materials[size_t(g.surface)];
+                bytesOfStyle[k][gi] = gridBytesOf(g, styles.light[k].perGrid[gi],
+                                                  colour.lightmapBrightness * lightmapBrightness(m), colour);
+            }
+        }
+        return bytesOfStyle[k];
+    };
+    const size_t storedCount = light.stored.size();
+    for (size_t u = 0; u < storedCount; ++u) {
+        const StoredLightmap& stored = light.stored[u];
+        if (!styles.styled(stored.raw)) continue;
+        for (const int k : styles.layersOfRaw[size_t(stored.raw)]) {
+            if (k < 0) break;
+            const std::vector<glm::vec3> texels = composeStoredLightmap(layout, stored, gridBytes(size_t(k)));
+            LitRawLightmap layer;
+            layer.stamp = light.lit[u].stamp;
+            layer.shaderName = light.lit[u].shaderName;
+            layer.follows = int(u);
+            layer.texels.resize(texels.size());
+            for (size_t t = 0; t < texels.size(); ++t)
+                for (int c = 0; c < 3; ++c)
+                    layer.texels[t][size_t(c)] = uint8_t(std::clamp(std::lround(texels[t][c]), 0L, 255L));
+            light.lit.push_back(std::move(layer));
+            light.layerStyle.push_back(styles.styles[size_t(k)]);
+        }
+    }
+}
 
 StoredLight storedLight(const bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
                         const LightingResult& result, const ColourPipeline& colour) {
@@ -139,7 +195,46 @@ StoredLight storedLight(const bsp::Bsp& bsp, const Scene& scene, const LightSet&
             for (int c = 0; c < 3; ++c)
                 lit.texels[k][size_t(c)] = uint8_t(std::clamp(std::lround(texels[k][c]), 0L, 255L));
     }
+    appendStyleLayers(scene, result, colour, out);
     return out;
+}
+
+// The style layers' pages and shaders (style_shaders.h): the pages that hold a layer as images, and for
+// each surface of a styled lightmap its generated shader.
+void storeStyles(bsp::Bsp& bsp, const Scene& scene, const LightingResult& result, const StoredLight& light,
+                 const LitPacking& packing, const std::vector<std::vector<uint8_t>>& pages,
+                 const OutputSettings& settings, StoreSummary& summary) {
+    const LightmapLayout& layout = result.layout;
+    const size_t first = light.stored.size();
+    const int pagesPerLightmap = result.deluxe.empty() ? 1 : 2;
+    std::vector<std::vector<SurfaceStyleLayer>> layersOfStored(first);
+    std::vector<uint8_t> holdsLayer(size_t(packing.numPages), 0);
+    for (size_t n = first; n < light.lit.size(); ++n) {
+        const size_t u = size_t(light.lit[n].follows);
+        layersOfStored[u].push_back(
+            {light.layerStyle[n - first], packing.placements[n], packing.placements[u]});
+        holdsLayer[size_t(packing.placements[n].page)] = 1;
+    }
+    std::map<int, std::vector<SurfaceStyleLayer>> layersOfSurface;
+    for (size_t g = 0; g < layout.grids.size(); ++g) {
+        const int u = light.storedOfGrid[g];
+        if (u >= 0 && !layersOfStored[size_t(u)].empty())
+            layersOfSurface[layout.grids[g].surface] = layersOfStored[size_t(u)];
+    }
+    std::vector<std::vector<uint8_t>> lightPages;
+    std::vector<int> stylePages;
+    for (int p = 0; p < packing.numPages; ++p) {
+        lightPages.push_back(pages[size_t(p * pagesPerLightmap)]);
+        if (holdsLayer[size_t(p)]) stylePages.push_back(p);
+    }
+    const StyleStoreStats stats =
+        storeStyleShaders(bsp, scene, layout.pageSize, lightPages, stylePages, layersOfSurface,
+                          styleWaves(scene.entities), externalLightmapPaths(settings.outputPath, ""));
+    summary.styleLayers = int(light.lit.size() - first);
+    summary.styleImages = stats.images;
+    summary.styleShaders = stats.shaders;
+    spdlog::info("light styles: {} layers, {} pages written as images, {} shaders generated for {} surfaces",
+                 summary.styleLayers, stats.images, stats.shaders, stats.surfaces);
 }
 
 // The lightmap pages (RGB, rows top to bottom) in lump order: with -deluxe each light page is followed by
@@ -235,7 +330,8 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
     // ones sharing texels (docs/lightmaps.md). Shared texels would need shared directions too: with -deluxe
     // only one-colour ones collapse (as in q3map2).
     StoredLight light = storedLight(bsp, scene, lights, result, colour);
-    const LitPackingOptions packingOptions{settings.collapse, settings.collapse && !deluxe};
+    const bool collapse = settings.collapse && light.layerStyle.empty(); // styles: q3map2's -nocollapse
+    const LitPackingOptions packingOptions{collapse, collapse && !deluxe};
     const LitPacking packing = packLitLightmaps(light.lit, side, packingOptions);
     summary.lightmapPages = packing.numPages;
     spdlog::info("lightmaps: {} raw lightmaps ({} luxels) for {} surfaces, stored as {} stamps: {} of one "
@@ -266,6 +362,8 @@ StoreSummary storeLighting(bsp::Bsp& bsp, const Scene& scene, const LightSet& li
         bsp.lightmaps.reserve(pages.size() * size_t(side) * size_t(side) * 3);
         for (const std::vector<uint8_t>& page : pages)
             bsp.lightmaps.insert(bsp.lightmaps.end(), page.begin(), page.end());
+        if (!light.layerStyle.empty())
+            storeStyles(bsp, scene, result, light, packing, pages, settings, summary);
     }
 
     // Vertex colours, on every surface but flares and q3map_noVertexLight shaders, drawn or not (q3map2's

@@ -10,6 +10,7 @@
 #include "bsp/bsp.h"
 #include "q3light/colour.h"
 #include "q3light/direct.h"
+#include "q3light/light_styles.h"
 #include "q3light/lightgrid.h"
 #include "q3light/lightmap_alloc.h"
 #include "q3light/lights.h"
@@ -20,7 +21,8 @@ namespace q3l {
 
 struct LightingResult {
     LightmapLayout layout;
-    LuxelLight luxels; // final linear light per luxel (direct + bounce), no ambient
+    LuxelLight luxels;  // final linear light per luxel (direct + bounce), no ambient
+    StyleLayers styles; // the light styles' layers (light_styles.h); empty without styled lights
     // -deluxe: per luxel unit light direction of every grid (layout order), world or tangent space; empty
     // without -deluxe.
     std::vector<std::vector<glm::vec3>> deluxe;
@@ -39,6 +41,9 @@ struct StoreSummary {
     bool external = false;
     int externalImages = 0;  // lm_NNNN.tga files written
     int externalShaders = 0; // shaders generated
+    int styleLayers = 0;     // light style layers stored
+    int styleImages = 0;     // pages holding them, written as maps/<map>/lm_NNNN.tga
+    int styleShaders = 0;    // shaders generated to draw them
 };
 
 ColourPipeline colourPipeline(const LightOptions& options);

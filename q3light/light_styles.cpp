@@ -1,0 +1,95 @@
+#include "q3light/light_styles.h"
+
+#include <algorithm>
+#include <map>
+
+#include <spdlog/spdlog.h>
+
+namespace q3l {
+
+namespace {
+
+// A set with the cut-offs and switches of `from` and no lights.
+LightSet emptyLike(const LightSet& from) {
+    LightSet s;
+    s.pointCutoff = from.pointCutoff;
+    s.areaCutoff = from.areaCutoff;
+    s.sunOnly = from.sunOnly;
+    s.noShadows = from.noShadows;
+    s.halfLambert = from.halfLambert;
+    return s;
+}
+
+// Whether any luxel of the grids of `raw` gets light from `light` (q3map2 takes a style's layer only where
+// its light lit something).
+bool reachesRaw(const RawLightmap& raw, const LuxelLight& light) {
+    for (int g : raw.grids)
+        for (const glm::vec3& c : light.perGrid[size_t(g)])
+            if (c.x != 0.0f || c.y != 0.0f || c.z != 0.0f) return true;
+    return false;
+}
+
+} // namespace
+
+std::vector<StyleLights> takeStyledLights(LightSet& lights) {
+    std::map<int, StyleLights> byStyle;
+    const auto groupOf = [&](int style) -> LightSet& {
+        auto [it, fresh] = byStyle.try_emplace(style);
+        if (fresh) {
+            it->second.style = style;
+            it->second.lights = emptyLike(lights);
+        }
+        return it->second.lights;
+    };
+    for (const PointLight& p : lights.points)
+        if (p.style != 0) groupOf(p.style).points.push_back(p);
+    for (const AreaLight& a : lights.areas)
+        if (a.style != 0) groupOf(a.style).areas.push_back(a);
+    std::erase_if(lights.points, [](const PointLight& p) { return p.style != 0; });
+    std::erase_if(lights.areas, [](const AreaLight& a) { return a.style != 0; });
+    std::vector<StyleLights> out;
+    for (auto& [style, group] : byStyle)
+        out.push_back(std::move(group));
+    return out;
+}
+
+StyleLayers lightStyleLayers(const Scene& scene, const RayTracer& tracer, std::span<const StyleLights> styles,
+                             const LightmapLayout& layout, const LuxelSettings& settings,
+                             LightmapDirectStats& stats, int& dropped) {
+    StyleLayers out;
+    dropped = 0;
+    out.layersOfRaw.assign(layout.raws.size(), {-1, -1, -1});
+    for (const StyleLights& s : styles) {
+        const DirectLighting direct(scene, s.lights, tracer);
+        out.styles.push_back(s.style);
+        out.light.push_back(lightLuxels(direct, layout, settings, stats));
+    }
+    for (size_t r = 0; r < layout.raws.size(); ++r) {
+        std::array<int, kStyleLayers>& layers = out.layersOfRaw[r];
+        size_t taken = 0;
+        for (size_t k = 0; k < out.styles.size(); ++k) {
+            if (!reachesRaw(layout.raws[r], out.light[k])) continue;
+            if (taken == layers.size()) {
+                ++dropped;
+                break;
+            }
+            layers[taken++] = int(k);
+        }
+    }
+    // A grid's light in a style it has no layer for is dropped: zero it so nothing reads it.
+    for (size_t k = 0; k < out.styles.size(); ++k)
+        for (size_t g = 0; g < layout.grids.size(); ++g) {
+            const int raw = layout.grids[g].raw;
+            const bool kept = raw >= 0 && std::ranges::find(out.layersOfRaw[size_t(raw)], int(k)) !=
+                                              out.layersOfRaw[size_t(raw)].end();
+            if (!kept)
+                std::fill(out.light[k].perGrid[g].begin(), out.light[k].perGrid[g].end(), glm::vec3(0.0f));
+        }
+    if (dropped > 0)
+        spdlog::warn("{} raw lightmaps are reached by more than {} light styles: the styles past the {}th "
+                     "are dropped there (q3map2's per-surface style limit)",
+                     dropped, kStyleLayers, kStyleLayers);
+    return out;
+}
+
+} // namespace q3l
