@@ -76,20 +76,24 @@ StyleLayers lightStyleLayers(const Scene& scene, const RayTracer& tracer, std::s
             layers[taken++] = int(k);
         }
     }
-    // A grid's light in a style it has no layer for is dropped: zero it so nothing reads it.
     for (size_t k = 0; k < out.styles.size(); ++k)
-        for (size_t g = 0; g < layout.grids.size(); ++g) {
-            const int raw = layout.grids[g].raw;
-            const bool kept = raw >= 0 && std::ranges::find(out.layersOfRaw[size_t(raw)], int(k)) !=
-                                              out.layersOfRaw[size_t(raw)].end();
-            if (!kept)
-                std::fill(out.light[k].perGrid[g].begin(), out.light[k].perGrid[g].end(), glm::vec3(0.0f));
-        }
+        keepStyleLayer(layout, out, k);
     if (dropped > 0)
-        spdlog::warn("{} raw lightmaps are reached by more than {} light styles: the styles past the {}th "
-                     "are dropped there (q3map2's per-surface style limit)",
-                     dropped, kStyleLayers, kStyleLayers);
+        spdlog::warn(
+            "{} raw lightmaps are reached by more than {} light styles: the styles after the first {} "
+            "are dropped there (q3map2's per-surface style limit)",
+            dropped, kStyleLayers, kStyleLayers);
     return out;
+}
+
+void keepStyleLayer(const LightmapLayout& layout, StyleLayers& layers, size_t k) {
+    for (size_t g = 0; g < layout.grids.size(); ++g) {
+        const int raw = layout.grids[g].raw;
+        const bool kept = raw >= 0 && std::ranges::find(layers.layersOfRaw[size_t(raw)], int(k)) !=
+                                          layers.layersOfRaw[size_t(raw)].end();
+        if (!kept)
+            std::fill(layers.light[k].perGrid[g].begin(), layers.light[k].perGrid[g].end(), glm::vec3(0.0f));
+    }
 }
 
 } // namespace q3l

@@ -6,8 +6,8 @@
 // - each raw lightmap has up to kStyleLayers layers besides the steady one; the styles take them in
 //   ascending order (q3map2 sorts its lights by style), a style only where its light reaches a luxel of
 //   the raw lightmap; a style beyond the last layer is dropped there (a warning);
-// - a layer holds its style's light alone: no ambient, minimum light or floodlight (those are steady), and
-//   no bounce; dirt darkens it like the steady light;
+// - a layer holds its style's light alone: no ambient, minimum light or floodlight (those are steady); the
+//   style's light bounces into its own layers (pipeline.cpp); dirt darkens it like the steady light;
 // - vertex colours and the light grid keep the steady light only (IBSP stores one of each).
 #pragma once
 
@@ -54,5 +54,8 @@ struct StyleLayers {
 StyleLayers lightStyleLayers(const Scene& scene, const RayTracer& tracer, std::span<const StyleLights> styles,
                              const LightmapLayout& layout, const LuxelSettings& settings,
                              LightmapDirectStats& stats, int& dropped);
+
+// Zeroes style k's light on the grids whose raw lightmap has no layer for it.
+void keepStyleLayer(const LightmapLayout& layout, StyleLayers& layers, size_t k);
 
 } // namespace q3l

@@ -276,6 +276,22 @@ std::optional<BounceSolution> lightBounce(const Scene& scene, const RayTracer& t
     return solution;
 }
 
+namespace {
+
+// Each style's light bounces on its own into its layers (q3map2 makes its bounce lights of a style from the
+// luxels of that style's layers): the solver is linear in the light it starts from. Light a raw lightmap
+// has no layer for is dropped there, as the direct pass dropped it.
+void bounceStyleLayers(const Scene& scene, const RayTracer& tracer, const BounceSettings& settings,
+                       const DirtMaps& dirt, LightingResult& result) {
+    for (size_t k = 0; k < result.styles.light.size(); ++k) {
+        BounceStats stats;
+        lightBounce(scene, tracer, result.layout, settings, dirt, result.styles.light[k], stats);
+        keepStyleLayer(result.layout, result.styles, k);
+    }
+}
+
+} // namespace
+
 FinishSettings finishSettings(const LightOptions& options) {
     FinishSettings s;
     s.seams = !options.noSeams;
@@ -441,6 +457,7 @@ void LightCompile::runStage(Stage stage) {
     case Stage::Bounce:
         bounce_ = lightBounce(*scene_, *tracer_, result_.layout, bounceSettings(options_), dirt_,
                               result_.luxels, report_.bounce);
+        if (bounce_) bounceStyleLayers(*scene_, *tracer_, bounceSettings(options_), dirt_, result_);
         break;
     case Stage::Finish: {
         FinishSettings settings = finishSettings(options_);

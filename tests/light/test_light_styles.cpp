@@ -151,13 +151,17 @@ TEST(LightStyles, StyledLightsGetLayersAndGeneratedShadersAsQ3map2s) {
     EXPECT_GE(surfaceWithShader(c.bsp, "textures/q3light_test/gray50"), 0);
 }
 
-TEST(LightStyles, LayersMatchQ3map2sRecordedLight) {
-    const Compiled c = lightTestMap("styles", "-fast", "parity");
-    ASSERT_EQ(c.status, 0) << c.output;
+// The steady lightmap and the layers of every surface drawn by a generated shader against q3map2's recorded
+// means (`reference`, in tests/light/data): each within `tolerance` of 255. Returns the largest difference.
+double expectLayersMatchQ3map2(const std::string& args, const std::string& reference, double tolerance,
+                               const std::string& tag) {
+    const Compiled c = lightTestMap("styles", args, tag);
+    EXPECT_EQ(c.status, 0) << c.output;
+    if (c.status != 0) return 1e9;
     bsp::ShaderLibrary library;
     library.addScript(readText(scriptOf(c)), "scripts/q3map2_styles.shader");
-    std::ifstream in(q3test::sourceDir() / "tests" / "light" / "data" / "q3map2_styles.txt");
-    ASSERT_TRUE(in) << "tests/light/data/q3map2_styles.txt";
+    std::ifstream in(q3test::sourceDir() / "tests" / "light" / "data" / reference);
+    EXPECT_TRUE(in) << reference;
     std::string line;
     int compared = 0;
     double worst = 0.0;
@@ -167,14 +171,14 @@ TEST(LightStyles, LayersMatchQ3map2sRecordedLight) {
         int surface = 0, layer = 0, style = 0;
         glm::vec3 reference;
         row >> surface >> layer >> style >> reference.r >> reference.g >> reference.b;
-        ASSERT_LT(size_t(surface), c.bsp.surfaces.size());
+        if (size_t(surface) >= c.bsp.surfaces.size()) return 1e9;
         const bsp::Surface& s = c.bsp.surfaces[size_t(surface)];
-        ASSERT_TRUE(generated(c.bsp, s)) << "surface " << surface;
-        ASSERT_GE(s.lightmapNum, 0);
+        EXPECT_TRUE(generated(c.bsp, s)) << "surface " << surface;
+        if (!generated(c.bsp, s) || s.lightmapNum < 0) return 1e9;
         glm::vec2 shift(0.0f);
         if (layer > 0) {
             const auto stages = styleStages(*library.find(c.bsp.shaders[size_t(s.shaderNum)].nameString()));
-            ASSERT_LE(size_t(layer), stages.size());
+            if (size_t(layer) > stages.size()) return 1e9;
             // The layer of the recorded style: its waveform (worldspawn's for style 1, else the default).
             EXPECT_EQ(stages[size_t(layer - 1)].rgbGen,
                       style == 1 ? "wave sin 0.5 0.5 0 1" : "wave noise 0.5 1 0 5.37");
@@ -183,15 +187,26 @@ TEST(LightStyles, LayersMatchQ3map2sRecordedLight) {
         const glm::vec3 mine = meanLight(c.bsp, s, shift);
         for (int ch = 0; ch < 3; ++ch) {
             worst = std::max(worst, double(std::abs(mine[ch] - reference[ch])));
-            // q3map2's layers and q3light's agree to within 1.5 of 255 per surface (measured: 1.1 at worst,
-            // style 1 on the wall next to it, 40.0 against 38.9).
-            EXPECT_NEAR(mine[ch], reference[ch], 1.5) << "surface " << surface << " layer " << layer;
+            EXPECT_NEAR(mine[ch], reference[ch], tolerance) << "surface " << surface << " layer " << layer;
         }
         ++compared;
     }
     EXPECT_EQ(compared, 24);
-    std::printf("styles: %d surface layers compared with q3map2's, worst mean difference %.2f\n", compared,
-                worst);
+    std::printf("styles %s: %d surface layers compared with q3map2's, worst mean difference %.2f\n",
+                args.c_str(), compared, worst);
+    return worst;
+}
+
+// Direct light: within 1.5 of 255 per surface and layer (measured: 1.08 at worst, style 1 on the wall next
+// to it, 40.0 against 38.9).
+TEST(LightStyles, LayersMatchQ3map2sRecordedLight) {
+    EXPECT_LT(expectLayersMatchQ3map2("-fast", "q3map2_styles.txt", 1.5, "parity"), 1.5);
+}
+
+// Each style's light bounces into its own layers, as in q3map2: within 2.5 (measured: 2.03 at worst, style
+// 1 on the floor, 21.6 against 19.5; without the layers' bounce style 1 read 10.9 low on the mean).
+TEST(LightStyles, StyledLightBouncesIntoItsLayersAsQ3map2s) {
+    EXPECT_LT(expectLayersMatchQ3map2("-fast -bounce 2", "q3map2_styles_bounce2.txt", 2.5, "bounce"), 2.5);
 }
 
 TEST(LightStyles, StyledLightStaysOutOfTheSteadyLightmapAndNoStyleLightsItSteady) {
