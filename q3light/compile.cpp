@@ -49,6 +49,16 @@ void printSummary(const LightCompile& compile, double wall) {
         "  surfaces %zu (lightmapped %zu), luxels %llu in %d pages, lights %zu point + %zu sun + %zu area\n",
         compile.bsp().surfaces.size(), result.layout.grids.size(), (unsigned long long)r.direct.luxels,
         r.stored.lightmapPages, lights.points.size(), lights.suns.size(), lights.areas.size());
+    if (!compile.styleLights().empty()) {
+        size_t styled = 0;
+        for (const StyleLights& style : compile.styleLights())
+            styled += style.lights.points.size() + style.lights.areas.size();
+        std::printf(
+            "  light styles: %zu styled lights (point and area pieces) in %zu styles, %d layers, %d page "
+            "images, %d shaders\n",
+            styled, compile.styleLights().size(), r.stored.styleLayers, r.stored.styleImages,
+            r.stored.styleShaders);
+    }
     std::printf(
         "  rays %llu (%.2f M/s over the whole run), grid %d×%d×%d, peak memory %.0f MiB, threads %d\n",
         (unsigned long long)rays, wall > 0 ? double(rays) / wall / 1e6 : 0.0, result.gridDimensions.counts[0],

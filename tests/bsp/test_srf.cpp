@@ -50,7 +50,7 @@ TEST(Srf, EveryTestMapAgreesWithItsBsp) {
         EXPECT_EQ(srf->defaults.longestCurve, 0.0f);
         EXPECT_TRUE(srf->defaults.shader.empty());
     }
-    EXPECT_EQ(maps, 13);
+    EXPECT_EQ(maps, 14); // with styles (light styles)
 }
 
 TEST(Srf, SunMapValues) {
