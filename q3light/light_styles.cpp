@@ -53,6 +53,15 @@ std::vector<StyleLights> takeStyledLights(LightSet& lights) {
     return out;
 }
 
+LightSet mergedStyleLights(std::span<const StyleLights> styles) {
+    LightSet all = styles.empty() ? LightSet{} : emptyLike(styles.front().lights);
+    for (const StyleLights& s : styles) {
+        all.points.insert(all.points.end(), s.lights.points.begin(), s.lights.points.end());
+        all.areas.insert(all.areas.end(), s.lights.areas.begin(), s.lights.areas.end());
+    }
+    return all;
+}
+
 StyleLayers lightStyleLayers(const Scene& scene, const RayTracer& tracer, std::span<const StyleLights> styles,
                              const LightmapLayout& layout, const LuxelSettings& settings,
                              LightmapDirectStats& stats, int& dropped) {

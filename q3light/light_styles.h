@@ -8,7 +8,8 @@
 //   the raw lightmap; a style beyond the last layer is dropped there (a warning);
 // - a layer holds its style's light alone: no ambient, minimum light or floodlight (those are steady); the
 //   style's light bounces into its own layers (pipeline.cpp); dirt darkens it like the steady light;
-// - vertex colours and the light grid keep the steady light only (IBSP stores one of each).
+// - vertex colours and the light grid keep the steady light only (IBSP stores one of each); styled lights
+//   turn the grid's direction, as q3map2's.
 #pragma once
 
 #include <array>
@@ -34,6 +35,9 @@ struct StyleLights {
 // Moves every styled point and area light out of `lights` (the steady ones keep their order), grouped by
 // style, ascending, each group in the order the lights had.
 std::vector<StyleLights> takeStyledLights(LightSet& lights);
+
+// All the styles' lights in one set (for the light grid's direction).
+LightSet mergedStyleLights(std::span<const StyleLights> styles);
 
 // The styles' light on the luxels.
 struct StyleLayers {

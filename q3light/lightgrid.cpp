@@ -76,9 +76,29 @@ void keepUntilWhite(std::vector<DirectLighting::LightArrival>& arrivals, size_t 
 }
 
 // Splits one cell's arrivals (first..last in `order`) into directed and ambient parts (lightgrid.h), plus
-// `undirected` light that arrives from no direction.
+// `undirected` light that arrives from no direction. Arrivals from index `styledFrom` on are light styles'
+// (of `styled`): they turn the direction only (q3map2 sums every light's direction, then keeps the steady
+// light alone), but for the styles past the first three at the cell, which q3map2 adds to the steady light
+// (its grid point has four style slots).
 GridCellLight splitCell(const std::vector<DirectLighting::LightArrival>& arrivals, const size_t* order,
-                        size_t count, const glm::vec3& undirected, const GridSettings& settings) {
+                        size_t count, const glm::vec3& undirected, const GridSettings& settings,
+                        size_t styledFrom, const LightSet* styled) {
+    std::vector<int> cellStyles; // ascending; the first three have slots of their own
+    const auto styleOf = [&](const DirectLighting::LightArrival& a) {
+        const uint32_t index = 0xffffffffu - uint32_t(a.q3map2Order & 0xffffffffu);
+        return a.source == DirectLighting::Source::Area ? styled->areas[index].style
+                                                        : styled->points[index].style;
+    };
+    if (styled)
+        for (size_t i = 0; i < count; ++i)
+            if (order[i] >= styledFrom) cellStyles.push_back(styleOf(arrivals[order[i]]));
+    std::sort(cellStyles.begin(), cellStyles.end());
+    cellStyles.erase(std::unique(cellStyles.begin(), cellStyles.end()), cellStyles.end());
+    const auto steady = [&](size_t i) {
+        if (order[i] < styledFrom) return true;
+        const auto slot = std::lower_bound(cellStyles.begin(), cellStyles.end(), styleOf(arrivals[order[i]]));
+        return slot - cellStyles.begin() >= 3;
+    };
     GridCellLight cell;
     cell.open = true;
     glm::vec3 weighted(0.0f);
@@ -89,6 +109,7 @@ GridCellLight splitCell(const std::vector<DirectLighting::LightArrival>& arrival
     const float length = glm::length(weighted);
     if (length > 0.0f) cell.direction = weighted / length;
     for (size_t i = 0; i < count; ++i) {
+        if (!steady(i)) continue;
         const auto& c = arrivals[order[i]];
         float along = glm::dot(c.direction, cell.direction);
         // Along the dominant direction within float rounding: whole (a lone sun's 200 must not become 199).
@@ -112,9 +133,10 @@ namespace {
 // What lights the grid, built once; lightSlice lights one z slice of cells.
 class GridLighter {
   public:
-    GridLighter(const DirectLighting& lighting, const GridDimensions& dims, const GridSettings& settings)
-        : lighting_(lighting), dims_(dims), settings_(settings), space_(*lighting.scene().bsp),
-          lightsByPosition_(pointLightsByPosition(lighting.lights())),
+    GridLighter(const DirectLighting& lighting, const DirectLighting* styled, const GridDimensions& dims,
+                const GridSettings& settings)
+        : lighting_(lighting), styled_(styled), dims_(dims), settings_(settings),
+          space_(*lighting.scene().bsp), lightsByPosition_(pointLightsByPosition(lighting.lights())),
           inhibitRadius_(0.5f * std::max({dims.size.x, dims.size.y, dims.size.z})) {}
     GridLighter(const GridLighter&) = delete;
     GridLighter& operator=(const GridLighter&) = delete;
@@ -135,7 +157,9 @@ class GridLighter {
             }
         // In chunks of points, so that what arrives at them (a few hundred lights a cell on a sky-lit map)
         // is held for a few rows at a time, not the whole slice.
-        const LightCandidates candidates = sliceCandidates(z, stats);
+        const LightCandidates candidates = sliceCandidates(lighting_, z, stats);
+        const LightCandidates styledCandidates =
+            styled_ ? sliceCandidates(*styled_, z, stats) : LightCandidates{};
         for (size_t begin = 0; begin < points.size(); begin += kPointsPerChunk) {
             const size_t end = std::min(points.size(), begin + kPointsPerChunk);
             const std::span<const glm::vec3> chunk(points.data() + begin, end - begin);
@@ -152,7 +176,8 @@ class GridLighter {
                 inhibitRadius_, [&](size_t k, const glm::vec3& from, const glm::vec3& to) {
                     return ballOpen[k] != 0 || space_.segmentOpen(from, to, ballRoot[k]);
                 }};
-            std::vector<DirectLighting::LightArrival> arrivals = arrivalsAt(chunk, candidates, start, stats);
+            std::vector<DirectLighting::LightArrival> arrivals =
+                arrivalsAt(lighting_, chunk, candidates, start, stats, settings_.cheap);
             // Floodlight: a directed part along +z among the arrivals, an ambient part beside them.
             std::vector<glm::vec3> floodAmbient;
             if (settings_.floodlight) {
@@ -164,6 +189,11 @@ class GridLighter {
                         {k, glm::vec3(0.0f, 0.0f, 1.0f), f.directed, DirectLighting::Source::Sun});
                     floodAmbient[k] = f.ambient;
                 }
+            }
+            const size_t styledFrom = arrivals.size();
+            if (styled_) {
+                const auto styled = arrivalsAt(*styled_, chunk, styledCandidates, start, stats, false);
+                arrivals.insert(arrivals.end(), styled.begin(), styled.end());
             }
             // The arrivals grouped by point of the chunk.
             std::vector<size_t> first(chunk.size() + 1, 0);
@@ -180,7 +210,8 @@ class GridLighter {
             for (size_t k = 0; k < chunk.size(); ++k) {
                 GridCellLight& cell = cells[cellOfPoint[begin + k]];
                 cell = splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
-                                 coincidentLight(lightsByPosition_, lighting_.lights(), chunk[k]), settings_);
+                                 coincidentLight(lightsByPosition_, lighting_.lights(), chunk[k]), settings_,
+                                 styledFrom, styled_ ? &styled_->lights() : nullptr);
                 if (!floodAmbient.empty()) cell.ambient += floodAmbient[k];
             }
         }
@@ -191,7 +222,7 @@ class GridLighter {
     static constexpr size_t kPointsPerChunk = 256;
 
     // The lights that may reach slice z (its cells' points stay within half a cell of their corners).
-    LightCandidates sliceCandidates(int z, DirectStats& stats) const {
+    LightCandidates sliceCandidates(const DirectLighting& lighting, int z, DirectStats& stats) const {
         const glm::vec3 sliceMins =
             dims_.origin + glm::vec3(0.0f, 0.0f, float(z) * dims_.size.z) - dims_.size * 0.5f;
         const glm::vec3 sliceMaxs =
@@ -199,10 +230,10 @@ class GridLighter {
             glm::vec3(float(dims_.counts[0] - 1) * dims_.size.x, float(dims_.counts[1] - 1) * dims_.size.y,
                       float(z) * dims_.size.z) +
             dims_.size * 0.5f;
-        LightCandidates candidates = lighting_.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, stats);
+        LightCandidates candidates = lighting.candidates(sliceMins, sliceMaxs, {}, nullptr, 0.0f, stats);
         // q3map2's grid pass culls the lights without its grid flag (an entity's spawnflags 16, nogrid).
         std::erase_if(candidates.points,
-                      [&](uint32_t index) { return !lighting_.lights().points[index].grid; });
+                      [&](uint32_t index) { return !lighting.lights().points[index].grid; });
         return candidates;
     }
 
@@ -211,12 +242,13 @@ class GridLighter {
     // -fast's cut-off on them is the light set's); then q3map2's cut-off for light entities
     // (GridSettings), on what arrives (a light's colour has a largest channel of 1, so that channel is its
     // value).
-    std::vector<DirectLighting::LightArrival> arrivalsAt(std::span<const glm::vec3> points,
+    std::vector<DirectLighting::LightArrival> arrivalsAt(const DirectLighting& lighting,
+                                                         std::span<const glm::vec3> points,
                                                          const LightCandidates& candidates,
                                                          const DirectLighting::ShadowStart& start,
-                                                         DirectStats& stats) const {
+                                                         DirectStats& stats, bool cheap) const {
         std::vector<DirectLighting::LightArrival> arrivals =
-            lighting_.lightArrivals(points, candidates, stats, &start, settings_.falloffTolerance);
+            lighting.lightArrivals(points, candidates, stats, &start, settings_.falloffTolerance);
         // Area lights' contributions go too with `fast` (-fastgrid without -fast; -fast's own cut-off has
         // dropped them before their shadow rays).
         std::erase_if(arrivals, [&](const DirectLighting::LightArrival& a) {
@@ -224,11 +256,12 @@ class GridLighter {
                              (settings_.fast && a.source == DirectLighting::Source::Area);
             return cut && std::max({a.color.x, a.color.y, a.color.z}) <= settings_.falloffTolerance;
         });
-        if (settings_.cheap) keepUntilWhite(arrivals, points.size());
+        if (cheap) keepUntilWhite(arrivals, points.size());
         return arrivals;
     }
 
     const DirectLighting& lighting_;
+    const DirectLighting* styled_; // the light styles' lights: the direction only (splitCell)
     const GridDimensions& dims_;
     const GridSettings& settings_;
     const SampleSpace space_;
@@ -239,9 +272,10 @@ class GridLighter {
 } // namespace
 
 std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, const GridDimensions& dims,
-                                            DirectStats& stats, const GridSettings& settings) {
+                                            DirectStats& stats, const GridSettings& settings,
+                                            const DirectLighting* styled) {
     std::vector<GridCellLight> cells(dims.total());
-    const GridLighter lighter(lighting, dims, settings);
+    const GridLighter lighter(lighting, styled, dims, settings);
     const int slices = dims.counts[2];
     std::vector<DirectStats> perSlice(static_cast<size_t>(slices));
     ProgressBar progress("light grid", size_t(slices));

@@ -69,8 +69,11 @@ struct GridCellLight {
 // cell's point, only solid space (q3map2's grid traces with that inhibit radius, so a model's light is not
 // cut by the detail, decals and models right beside it); sky surfaces that close count as not reached.
 // Deterministic.
+// `styled`: the light styles' lights (light_styles.h), which turn a cell's direction only: q3map2 sums every
+// light's direction before it keeps the steady light alone (IBSP's grid has one style).
 std::vector<GridCellLight> computeLightGrid(const DirectLighting& lighting, const GridDimensions& dims,
-                                            DirectStats& stats, const GridSettings& settings = {});
+                                            DirectStats& stats, const GridSettings& settings = {},
+                                            const DirectLighting* styled = nullptr);
 
 // The engine decodes a direction from its byte pair as x = cos(lat)·sin(lng), y = sin(lat)·sin(lng),
 // z = cos(lng), each byte · 2π/256. q3map2 encodes with its own scale, byte = trunc(degrees · 255/360)

@@ -340,7 +340,8 @@ void markLightmapBorders(const LightmapLayout& layout, LuxelLight& luxels) {
 
 void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& scene, const RayTracer& tracer,
                     const BounceSolution* bounce, const FinishSettings& settings,
-                    std::span<const LightmapRequest> requests, LightingResult& result, FinishStats& stats) {
+                    std::span<const LightmapRequest> requests, LightingResult& result, FinishStats& stats,
+                    const DirectLighting* styled) {
     if (settings.seams) timed(stats.phases, "seams", [&] { stats.seams = stitch(scene, tracer, result); });
 
     timed(stats.phases, "vertex light", [&] {
@@ -376,7 +377,8 @@ void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& sc
     if (settings.grid)
         timed(stats.phases, "light grid", [&] {
             result.gridDimensions = gridDimensions(scene.worldMins, scene.worldMaxs, settings.gridSize);
-            result.grid = computeLightGrid(direct, result.gridDimensions, stats.grid, settings.gridLight);
+            result.grid =
+                computeLightGrid(direct, result.gridDimensions, stats.grid, settings.gridLight, styled);
             if (bounce && settings.bounceGrid) addGridBounce(*bounce, result.gridDimensions, result.grid);
             result.hasGrid = true;
         });
@@ -432,6 +434,10 @@ void LightCompile::runStage(Stage stage) {
     case Stage::Lights:
         lights_ = createLights(*scene_, lightSettings(options_));
         styleLights_ = separateStyledLights(lights_, externalLightmaps(options_));
+        if (!styleLights_.empty()) {
+            styledLights_ = mergedStyleLights(styleLights_);
+            styledDirect_ = std::make_unique<DirectLighting>(*scene_, styledLights_, *tracer_);
+        }
         direct_ = std::make_unique<DirectLighting>(*scene_, lights_, *tracer_);
         spdlog::info("{} surfaces, {} occluder triangles ({} sky, {} filtering); {} point lights, {} suns, "
                      "{} area-light triangles",
@@ -468,7 +474,7 @@ void LightCompile::runStage(Stage stage) {
             settings.approx = 0;
         }
         finishLighting(*input_.bsp, *direct_, *scene_, *tracer_, bounce_ ? &*bounce_ : nullptr, settings,
-                       requests_, result_, report_.finish);
+                       requests_, result_, report_.finish, styledDirect_.get());
         break;
     }
     case Stage::Write:

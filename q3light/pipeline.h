@@ -122,9 +122,11 @@ struct FinishStats {
     PhaseTimes phases;
 };
 // Fills result.vertexLight, result.grid, and re-packs result.layout for -approx.
+// `styled`: the light styles' lights, for the grid's direction (computeLightGrid).
 void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& scene, const RayTracer& tracer,
                     const BounceSolution* bounce, const FinishSettings& settings,
-                    std::span<const LightmapRequest> requests, LightingResult& result, FinishStats& stats);
+                    std::span<const LightmapRequest> requests, LightingResult& result, FinishStats& stats,
+                    const DirectLighting* styled = nullptr);
 
 // ---- write: into the BSP, atomically, keeping the old file as .bak ----
 StoreSummary writeLitMap(bsp::Bsp& bsp, const Scene& scene, const LightSet& lights,
@@ -182,6 +184,8 @@ class LightCompile {
     std::unique_ptr<RayTracer> tracer_;
     LightSet lights_;
     std::vector<StyleLights> styleLights_;
+    LightSet styledLights_;                        // all of styleLights_ in one set, for the grid
+    std::unique_ptr<DirectLighting> styledDirect_; // of styledLights_; null without styled lights
     std::unique_ptr<DirectLighting> direct_;
     std::vector<LightmapRequest> requests_;
     LightingResult result_;

@@ -3,7 +3,9 @@
 // q3light_test/plain, walls and ceiling q3light_test/marked with q3map_styleMarker, a pillar of
 // q3light_test/gray50 without one) lit by q3light, against q3map2's output recorded in
 // tests/light/data/q3map2_styles.txt (scripts/q3map2-styles-reference.py).
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -14,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "bsp/shader_script.h"
+#include "q3light/lightgrid.h"
 #include "support/test_support.h"
 
 namespace {
@@ -207,6 +210,51 @@ TEST(LightStyles, LayersMatchQ3map2sRecordedLight) {
 // 1 on the floor, 21.6 against 19.5; without the layers' bounce style 1 read 10.9 low on the mean).
 TEST(LightStyles, StyledLightBouncesIntoItsLayersAsQ3map2s) {
     EXPECT_LT(expectLayersMatchQ3map2("-fast -bounce 2", "q3map2_styles_bounce2.txt", 2.5, "bounce"), 2.5);
+}
+
+// The light grid keeps the steady light, but styled lights turn its direction, and a cell's styles past
+// the first three count as steady (q3map2's four style slots per grid point), as in q3map2's grid
+// (tests/light/data/q3map2_styles_grid.txt). Measured: direction 0.06° on the mean over the cells lit in
+// both (42° when styled light did not turn it), directed and ambient mean |Δ| 0.14 and 0.04 (6.2 low on
+// the directed part without the fourth style).
+TEST(LightStyles, GridTakesStyledDirectionsAsQ3map2s) {
+    const Compiled c = lightTestMap("styles", "-fast", "grid");
+    ASSERT_EQ(c.status, 0) << c.output;
+    std::ifstream in(q3test::sourceDir() / "tests" / "light" / "data" / "q3map2_styles_grid.txt");
+    ASSERT_TRUE(in);
+    std::vector<uint8_t> reference;
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#') continue;
+        for (size_t k = 0; k + 1 < line.size(); k += 2)
+            reference.push_back(uint8_t(std::stoi(line.substr(k, 2), nullptr, 16)));
+    }
+    ASSERT_EQ(reference.size(), c.bsp.lightGrid.size() * sizeof(bsp::GridPoint));
+    double angle = 0.0, directed = 0.0, ambient = 0.0;
+    int lit = 0;
+    for (size_t i = 0; i < c.bsp.lightGrid.size(); ++i) {
+        bsp::GridPoint q3map2;
+        std::memcpy(&q3map2, reference.data() + i * sizeof(bsp::GridPoint), sizeof q3map2);
+        const bsp::GridPoint& mine = c.bsp.lightGrid[i];
+        for (int ch = 0; ch < 3; ++ch) {
+            directed += std::abs(int(mine.directed[ch]) - int(q3map2.directed[ch]));
+            ambient += std::abs(int(mine.ambient[ch]) - int(q3map2.ambient[ch]));
+        }
+        if (mine.directed[0] + mine.directed[1] + mine.directed[2] == 0 ||
+            q3map2.directed[0] + q3map2.directed[1] + q3map2.directed[2] == 0)
+            continue;
+        const float cosine =
+            glm::dot(q3l::decodeGridDirection(mine.latLong), q3l::decodeGridDirection(q3map2.latLong));
+        angle += std::acos(std::clamp(double(cosine), -1.0, 1.0)) * 180.0 / 3.14159265358979;
+        ++lit;
+    }
+    const double cells = double(c.bsp.lightGrid.size()) * 3.0;
+    ASSERT_GT(lit, 100);
+    EXPECT_LT(angle / lit, 1.0);
+    EXPECT_LT(directed / cells, 0.5);
+    EXPECT_LT(ambient / cells, 0.5);
+    std::printf("styles grid: direction %.2f deg over %d cells, |directed| %.2f, |ambient| %.2f\n",
+                angle / lit, lit, directed / cells, ambient / cells);
 }
 
 TEST(LightStyles, StyledLightStaysOutOfTheSteadyLightmapAndNoStyleLightsItSteady) {
