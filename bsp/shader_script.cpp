@@ -140,6 +140,7 @@ class TypedFieldFiller {
                 sun.deviance = number(d, 6);
             if (extended && d.args.size() >= 8 && parseWholeNumber(d.args[7], ignored))
                 sun.samples = std::max(1, toInt(number(d, 7)));
+            sun.style = shader_.lightStyle;
             shader_.suns.push_back(sun);
         } else if (k == "q3map_skylight") {
             if (need(d, 2)) shader_.skyLight = SkyLightParams{number(d, 0), toInt(number(d, 1))};

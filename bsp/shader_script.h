@@ -35,6 +35,7 @@ struct SunParams {
     float elevation = 0.0f; // degrees above the horizon
     float deviance = 0.0f;  // q3map_sunExt: degrees of jitter (soft shadows)
     int samples = 1;        // q3map_sunExt: number of jittered suns
+    int style = 0;          // the q3map_lightStyle read before it (q3map2 takes the style then)
 };
 
 struct SkyLightParams {

@@ -45,8 +45,11 @@ std::vector<StyleLights> takeStyledLights(LightSet& lights) {
         if (p.style != 0) groupOf(p.style).points.push_back(p);
     for (const AreaLight& a : lights.areas)
         if (a.style != 0) groupOf(a.style).areas.push_back(a);
+    for (const SunLight& sun : lights.suns)
+        if (sun.style != 0) groupOf(sun.style).suns.push_back(sun);
     std::erase_if(lights.points, [](const PointLight& p) { return p.style != 0; });
     std::erase_if(lights.areas, [](const AreaLight& a) { return a.style != 0; });
+    std::erase_if(lights.suns, [](const SunLight& sun) { return sun.style != 0; });
     std::vector<StyleLights> out;
     for (auto& [style, group] : byStyle)
         out.push_back(std::move(group));
@@ -58,6 +61,7 @@ LightSet mergedStyleLights(std::span<const StyleLights> styles) {
     for (const StyleLights& s : styles) {
         all.points.insert(all.points.end(), s.lights.points.begin(), s.lights.points.end());
         all.areas.insert(all.areas.end(), s.lights.areas.begin(), s.lights.areas.end());
+        all.suns.insert(all.suns.end(), s.lights.suns.begin(), s.lights.suns.end());
     }
     return all;
 }

@@ -1,7 +1,7 @@
 // Light styles (q3map2's light styles for IBSP): a light with a style 1..254 (an entity's _style / style
-// key, an emitter shader's q3map_lightStyle) is not lit into the steady lightmap but into a layer of its
-// own, which the game blends over it with a waveform (write: extra pages and a generated shader per
-// surface, style_shaders.h). The rules, as q3map2's:
+// key, also a _sun entity's; a sky or emitter shader's q3map_lightStyle) is not lit into the steady lightmap
+// but into a layer of its own, which the game blends over it with a waveform (write: extra pages and a
+// generated shader per surface, style_shaders.h). The rules, as q3map2's:
 //
 // - each raw lightmap has up to kStyleLayers layers besides the steady one; the styles take them in
 //   ascending order (q3map2 sorts its lights by style), a style only where its light reaches a luxel of
@@ -29,10 +29,10 @@ constexpr int kStyleLayers = 3; // q3map2's MAX_LIGHTMAPS (4) less the steady on
 // The lights of one style.
 struct StyleLights {
     int style = 0;
-    LightSet lights; // its point and area lights (no suns, ambient or minimum light); the set's cut-offs
+    LightSet lights; // its point, area and sun lights (no ambient or minimum light); the set's cut-offs
 };
 
-// Moves every styled point and area light out of `lights` (the steady ones keep their order), grouped by
+// Moves every styled point, area and sun light out of `lights` (the steady ones keep their order), grouped by
 // style, ascending, each group in the order the lights had.
 std::vector<StyleLights> takeStyledLights(LightSet& lights);
 

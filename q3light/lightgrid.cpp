@@ -86,8 +86,9 @@ GridCellLight splitCell(const std::vector<DirectLighting::LightArrival>& arrival
     std::vector<int> cellStyles; // ascending; the first three have slots of their own
     const auto styleOf = [&](const DirectLighting::LightArrival& a) {
         const uint32_t index = 0xffffffffu - uint32_t(a.q3map2Order & 0xffffffffu);
-        return a.source == DirectLighting::Source::Area ? styled->areas[index].style
-                                                        : styled->points[index].style;
+        return a.source == DirectLighting::Source::Area  ? styled->areas[index].style
+               : a.source == DirectLighting::Source::Sun ? styled->suns[index].style
+                                                         : styled->points[index].style;
     };
     if (styled)
         for (size_t i = 0; i < count; ++i)

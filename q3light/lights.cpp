@@ -274,9 +274,12 @@ void addEntityLights(LightSet& set, const Scene& scene, const LightSettings& set
             glm::vec3 dir(0.0f, 0.0f, 1.0f);
             if (auto t = targetOrigin(scene, in.target); t && glm::length(in.origin - *t) > 0.0f)
                 dir = glm::normalize(in.origin - *t);
+            const size_t firstSun = set.suns.size();
             addSun(set, dir, in.color, in.intensity * settings.skyScale * settings.scale,
                    e.getFloat("_deviance").value_or(0.0f), e.getInt("_samples").value_or(1),
                    settings.mapPath + ": _sun light at (" + e.get("origin") + ") _samples");
+            for (size_t k = firstSun; k < set.suns.size(); ++k)
+                set.suns[k].style = settings.styles ? style : 0;
             continue;
         }
 
@@ -316,11 +319,16 @@ void addSkyLights(LightSet& set, const Scene& scene, const LightSettings& settin
     }
     for (const auto& [shader, average] : skyShaders) {
         const size_t firstSun = set.suns.size();
-        for (const bsp::SunParams& sun : shader->suns)
+        for (const bsp::SunParams& sun : shader->suns) {
+            const size_t firstOfThis = set.suns.size();
             addSun(set, sunDirection(sun.degrees, sun.elevation),
                    normalizeColor(settings.srgbColours ? linearFromSrgb(sun.color) : sun.color),
                    sun.intensity * settings.skyScale * settings.scale, sun.deviance, sun.samples,
                    "shader " + shader->name + ": q3map_sun(Ext) samples");
+            for (size_t k = firstOfThis; k < set.suns.size(); ++k)
+                set.suns[k].style = settings.styles ? sun.style : 0;
+        }
+        const size_t firstDomeSun = set.suns.size();
         if (shader->skyLight && shader->skyLight->value > 0.0f) {
             glm::vec3 raw = shader->lightRGB ? *shader->lightRGB : average;
             if (shader->lightRGB && settings.srgbColours) raw = linearFromSrgb(raw);
@@ -335,6 +343,9 @@ void addSkyLights(LightSet& set, const Scene& scene, const LightSettings& settin
         if (!settings.oneSky)
             for (size_t k = firstSun; k < set.suns.size(); ++k)
                 set.suns[k].skyShader = skyShaderRecord.at(shader);
+        // A dome takes the shader's style whichever line comes first (q3map2 makes it after the parse).
+        for (size_t k = firstDomeSun; k < set.suns.size(); ++k)
+            set.suns[k].style = settings.styles ? shader->lightStyle : 0;
     }
 }
 

@@ -55,6 +55,7 @@ struct SunLight {
     // only through that sky's surfaces, where a ray's nearest sky surface has that shader. -1: any sky
     // (a sun of no sky shader, or -onesky).
     int32_t skyShader = -1;
+    int style = 0; // a _sun entity's _style / style, a sky shader's q3map_lightStyle (0 steady)
 };
 
 // An area light as q3map2 makes one (RadSubdivideDiffuseLight): a triangle of an emitting surface (a

@@ -279,6 +279,31 @@ TEST(LightStyles, StyledLightStaysOutOfTheSteadyLightmapAndNoStyleLightsItSteady
     EXPECT_TRUE(fs::exists(scriptOf(both)));
 }
 
+// q3map_lightStyle: an emitter's area lights and a sky's dome take the shader's style; a q3map_sun takes
+// the style read before its line, as q3map2 reads it (measured on the sun map: q3map_lightStyle 4 before
+// q3map_sun leaves q3map2's and q3light's steady lightmaps black; after it the sun stays steady in both).
+TEST(LightStyles, ShaderLightStyleAndTheSunsBeforeAndAfterIt) {
+    bsp::ShaderLibrary library;
+    library.addScript("textures/a\n{\n\tq3map_lightStyle 4\n\tq3map_sun 1 1 1 200 45 60\n}\n"
+                      "textures/b\n{\n\tq3map_sun 1 1 1 200 45 60\n\tq3map_lightStyle 4\n}\n"
+                      "textures/c\n{\n\tq3map_lightStyle 255\n\tq3map_styleMarker2\n}\n"
+                      "textures/d\n{\n\tq3map_lightStyle 300\n\tq3map_styleMarker\n}\n",
+                      "scripts/test.shader");
+    ASSERT_TRUE(library.errors().empty());
+    const bsp::ShaderDef* a = library.find("textures/a");
+    const bsp::ShaderDef* b = library.find("textures/b");
+    ASSERT_TRUE(a && b && a->suns.size() == 1 && b->suns.size() == 1);
+    EXPECT_EQ(a->lightStyle, 4);
+    EXPECT_EQ(a->suns[0].style, 4);
+    EXPECT_EQ(b->lightStyle, 4);
+    EXPECT_EQ(b->suns[0].style, 0);
+    // 255 is q3map2's "no style": steady; above it clamps to 255, steady too.
+    EXPECT_EQ(library.find("textures/c")->lightStyle, 0);
+    EXPECT_EQ(library.find("textures/c")->styleMarker, 2);
+    EXPECT_EQ(library.find("textures/d")->lightStyle, 0);
+    EXPECT_EQ(library.find("textures/d")->styleMarker, 1);
+}
+
 TEST(LightStyles, AStyleOutOfRangeIsAnErrorNamingTheEntity) {
     const fs::path source = q3test::tempDir("styles_bad_source");
     fs::copy(q3test::testMapsBase(), source, fs::copy_options::recursive);
