@@ -52,9 +52,9 @@ void printSummary(const LightCompile& compile, double wall) {
     if (!compile.styleLights().empty()) {
         size_t styled = 0;
         for (const StyleLights& style : compile.styleLights())
-            styled += style.lights.points.size() + style.lights.areas.size();
+            styled += style.lights.points.size() + style.lights.areas.size() + style.lights.suns.size();
         std::printf(
-            "  light styles: %zu styled lights (point and area pieces) in %zu styles, %d layers, %d page "
+            "  light styles: %zu styled lights (points, area pieces, suns) in %zu styles, %d layers, %d page "
             "images, %d shaders\n",
             styled, compile.styleLights().size(), r.stored.styleLayers, r.stored.styleImages,
             r.stored.styleShaders);
