@@ -107,7 +107,7 @@ BounceSettings bounceSettings(const LightOptions& options) {
     settings.patchSize = options.bouncePatch;
     settings.tolerance = double(options.bounceTolerance.value());
     settings.seed = BounceSettings::kDefaultSeed ^ uint64_t(options.bounceSeed.value());
-    settings.fastCut = options.fast || options.faster || options.fastBounce;
+    settings.fastCut = qualityTier(options).fast || options.fastBounce;
     settings.falloffTolerance = falloffTolerance(options);
     return settings;
 }

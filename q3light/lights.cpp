@@ -124,8 +124,9 @@ LightSettings lightSettings(const LightOptions& options) {
     s.areaLightScale = areaLightScale(options);
     s.skyScale = options.skyScale;
     s.scale = options.scale;
-    s.fast = options.fast || options.faster;
-    s.areaCutoff = qualityTier(options).cutoff;
+    const QualityTier tier = qualityTier(options);
+    s.fast = tier.fast;
+    s.areaCutoff = tier.cutoff;
     s.pointCutoff = options.noFastPoint ? s.areaCutoff : falloffTolerance(options);
     s.srgbColours = srgbModes(options).colours;
     s.styles = lightStyles(options);

@@ -113,7 +113,7 @@ void bindSettings(CLI::App& app, LightOptions& options) {
 
 // Derived values and the -fast tiers; input paths.
 void resolve(LightOptions& o) {
-    if (o.fast || o.faster) {
+    if (qualityTier(o).fast) {
         o.bounceRays.setDerivedDefault(32);
         // q3map2's -fast bounce comes from pieces of up to 256 units at their mean colour, cut where they
         // add little (fast_bounce.h): it varies slowly, and 32-unit patches match it as closely as 16-unit
@@ -209,7 +209,8 @@ float falloffTolerance(const LightOptions& o) {
 
 QualityTier qualityTier(const LightOptions& o) {
     QualityTier t;
-    if (o.fast || o.faster) {
+    t.fast = o.fast || o.faster;
+    if (t.fast) {
         t.cutoff = falloffTolerance(o);
         t.gatherRays = 32;
     }

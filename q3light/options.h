@@ -768,6 +768,9 @@ inline bool externalLightmaps(const LightOptions& o) {
 
 // What -fast and -faster change beyond the option defaults they set (resolved here only).
 struct QualityTier {
+    // -fast or -faster: q3map2's fast flags (area lights' cut-off, and the bounce's and the grid's, which
+    // -fastbounce and -fastgrid also set alone).
+    bool fast = false;
     // Area (and with -nofastpoint point) contributions at or under this (0–255 units) are dropped:
     // q3map2's falloff tolerance (1.0) with -fast or -faster; without, a small cut-off of q3light's own.
     float cutoff = 0.05f;

@@ -306,7 +306,7 @@ FinishSettings finishSettings(const LightOptions& options) {
     s.gridLight.ambientScale = options.gridAmbientScale;
     s.gridLight.directionality = options.gridDirectionality;
     s.gridLight.ambientDirectionality = options.gridAmbientDirectionality;
-    s.gridLight.fast = options.fast || options.faster || options.fastGrid;
+    s.gridLight.fast = qualityTier(options).fast || options.fastGrid;
     s.gridLight.falloffTolerance = falloffTolerance(options);
     s.gridLight.floodlight = s.floodlight;
     s.bounceGrid = options.bounceGrid;
