@@ -34,6 +34,13 @@ std::vector<bsp::Entity> loadLightEntities(const LightOptions& options,
     return bspEntities;
 }
 
+// Every luxel's light × its dirt factor.
+void darkenByDirt(const DirtMaps& dirt, LuxelLight& light) {
+    for (size_t gi = 0; gi < dirt.grids.size(); ++gi)
+        for (size_t k = 0; k < dirt.grids[gi].size(); ++k)
+            light.perGrid[gi][k] *= dirt.grids[gi][k];
+}
+
 // `after` × dirt where the light was added after the dirt factors were taken: what a stage added to
 // `before` is darkened like the rest.
 void darkenAddedLight(const DirtMaps& dirt, const std::vector<std::vector<glm::vec3>>& before,
@@ -128,9 +135,7 @@ void lightStyles(const Scene& scene, const RayTracer& tracer, std::span<const St
         result.styles =
             lightStyleLayers(scene, tracer, styleLights, result.layout, settings.luxels, stats, dropped);
         for (LuxelLight& layer : result.styles.light)
-            for (size_t gi = 0; gi < dirt.grids.size(); ++gi)
-                for (size_t k = 0; k < dirt.grids[gi].size(); ++k)
-                    layer.perGrid[gi][k] *= dirt.grids[gi][k];
+            darkenByDirt(dirt, layer);
     });
 }
 
@@ -248,9 +253,7 @@ DirectResult lightDirect(const DirectLighting& direct, const LightmapLayout& lay
     if (settings.dirt)
         timed(out.phases, "dirt", [&] {
             out.dirt = computeLuxelDirt(direct, layout, *settings.dirt);
-            for (size_t gi = 0; gi < out.dirt.grids.size(); ++gi)
-                for (size_t k = 0; k < out.dirt.grids[gi].size(); ++k)
-                    out.luxels.perGrid[gi][k] *= out.dirt.grids[gi][k];
+            darkenByDirt(out.dirt, out.luxels);
         });
     if (settings.deluxe)
         timed(out.phases, "deluxe",
