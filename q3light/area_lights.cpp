@@ -130,22 +130,6 @@ AreaLight backsplashOf(const AreaLight& piece, float fraction, float distance) {
     return splash;
 }
 
-// Where a light's contribution stops counting. With q3map2's -fast tolerance: its own search, the first
-// distance from 100 units on, in steps of 10 along the normal, where the form factor times the value is at
-// or under the tolerance. Otherwise a bound: F ≤ A / (π (d − r)²) from anywhere (d from the centroid).
-float envelopeOf(const AreaLight& l, float cutoff, bool q3map2Search) {
-    if (l.value <= 0.0f || cutoff <= 0.0f) return kFarthest;
-    if (q3map2Search) {
-        for (float radius = 100.0f; radius < kFarthest; radius += kEnvelopeStep) {
-            const glm::vec3 p = l.origin + l.normal * radius;
-            const float f = std::abs(polygonFormFactor(p, -l.normal, l.vertices.data(), l.vertexCount));
-            if (f * l.value <= cutoff) return radius;
-        }
-        return kFarthest;
-    }
-    return l.radius + std::sqrt(l.value * l.area / (bsp::kPi * cutoff)) + glm::length(l.origin - l.centroid);
-}
-
 // The polygons q3map2 subdivides for one emitting surface: its index triangles, or its patch mesh's quads.
 std::vector<Winding> emitterPolygons(const bsp::Bsp& bsp, int surfaceIndex, const SurfaceMaterial& m) {
     const bsp::Surface& s = bsp.surfaces[size_t(surfaceIndex)];
@@ -221,6 +205,19 @@ void subdivide(const Winding& w, float largestSide, std::vector<Winding>& out, c
 }
 
 } // namespace
+
+float envelopeOf(const AreaLight& l, float cutoff, bool q3map2Search) {
+    if (l.value <= 0.0f || cutoff <= 0.0f) return kFarthest;
+    if (q3map2Search) {
+        for (float radius = 100.0f; radius < kFarthest; radius += kEnvelopeStep) {
+            const glm::vec3 p = l.origin + l.normal * radius;
+            const float f = std::abs(polygonFormFactor(p, -l.normal, l.vertices.data(), l.vertexCount));
+            if (f * l.value <= cutoff) return radius;
+        }
+        return kFarthest;
+    }
+    return l.radius + std::sqrt(l.value * l.area / (bsp::kPi * cutoff)) + glm::length(l.origin - l.centroid);
+}
 
 std::optional<glm::vec3> areaLightViewpoint(const glm::vec3& lightNormal, float lightDist, bool lightTwoSided,
                                             const glm::vec3& point, const glm::vec3* normal) {

@@ -23,6 +23,12 @@ namespace q3l {
 // q3map2 drops them.
 void addAreaLights(LightSet& set, const Scene& scene, const LightSettings& settings);
 
+// Where an area light's contribution stops counting (its envelope, map units from its origin). With
+// q3map2's -fast tolerance (`q3map2Search`): its own search, the first distance from 100 units on, in steps
+// of 10 along the normal, where the form factor times the value is at or under `cutoff`. Otherwise a bound:
+// F ≤ A / (π (d − r)²) from anywhere (d from the centroid).
+float envelopeOf(const AreaLight& light, float cutoff, bool q3map2Search);
+
 // The bounce's extra test (RadSubdivideDiffuseLight's colour gradient): a piece for which `split` returns
 // true is cut again at half the side, down to `smallestSide`.
 struct PieceRefinement {

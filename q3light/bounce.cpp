@@ -15,6 +15,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "q3light/bounce_lights.h"
 #include "q3light/sampling.h"
 
 namespace q3l {
@@ -406,6 +407,15 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             stats.iterations > 0
                 ? reflectance[p] * (radiosity[p] + indirect[p] - (capped ? unshot[p] : glm::vec3(0.0f)))
                 : glm::vec3(0.0f);
+    if (stats.iterations > 0) {
+        // The bounce lights are the cut's pieces; without -fast they are cut for that alone.
+        std::optional<FastBounceCut> lookup;
+        if (!cut)
+            lookup.emplace(scene, patches, settings.bounceScale, settings.falloffTolerance, &luxels.perGrid);
+        solution.lights_ = bounceLightSet(scene, patches, cut ? *cut : *lookup, radiosity,
+                                          settings.fastCut ? settings.falloffTolerance : QualityTier{}.cutoff,
+                                          settings.fastCut);
+    }
     const PatchMemory memory = patches.memory();
     spdlog::debug("bounce: patch tables {:.1f} MiB, solver {:.1f} MiB, luxel tables {:.1f} MiB",
                   double(memory.patchBytes) / 1048576.0, double(count * kSolverBytesPerPatch) / 1048576.0,

@@ -95,6 +95,9 @@ class BounceSolution {
     // from it gets N bounces like the patches do.
     std::span<const glm::vec3> radiosity() const { return radiosity_; }
 
+    // q3map2's bounce lights of this solution (bounce_lights.h): what vertex-lit surfaces are lit by.
+    const LightSet& lights() const { return lights_; }
+
     // Indirect light arriving at `point` (a sample point already lifted off its surface) on a surface with
     // unit `normal`, 0–255 units: the mean radiosity of the patches that `rays` cosine-weighted rays
     // land on. Deterministic (the stream is seeded by the point and normal); thread-safe.
@@ -120,6 +123,7 @@ class BounceSolution {
     PatchSet patches_;
     std::optional<FastBounceCut> fastCut_; // with settings.fastCut
     std::vector<glm::vec3> indirect_, radiosity_;
+    LightSet lights_;
     uint64_t seed_ = 0;
 };
 

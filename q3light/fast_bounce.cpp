@@ -71,15 +71,12 @@ bool steepGradient(std::span<const glm::vec3> polygon, const LuxelGrid& grid,
            gradient.z > kBounceLightMaxGradient;
 }
 
-} // namespace
-
-namespace {
-
-// q3map2's bounce lights of every surface that has patches (empty for the others), each surface's on its
-// own (in parallel), in surface order: the same for any thread count.
-std::vector<std::vector<AreaLight>> bounceLights(const Scene& scene, const PatchSet& patches, float bounceScale,
-                                                 const std::vector<std::vector<glm::vec3>>* emitted) {
+// q3map2's bounce lights (RadCreateDiffuseLights): the pieces of every surface that has patches and
+// reflects light (not sky, translucent or of q3map_bounceScale 0), in surface order.
+std::vector<AreaLight> bounceLightPieces(const Scene& scene, const PatchSet& patches, float bounceScale,
+                                         const std::vector<std::vector<glm::vec3>>* emitted) {
     const bsp::Bsp& bsp = *scene.bsp;
+    // Each surface's on its own (in parallel), then joined in surface order: the same for any thread count.
     std::vector<std::vector<AreaLight>> ofSurface(bsp.surfaces.size());
     tbb::parallel_for(size_t(0), bsp.surfaces.size(), [&](size_t s) {
         const SurfaceMaterial& m = scene.materials[s];
@@ -98,7 +95,12 @@ std::vector<std::vector<AreaLight>> bounceLights(const Scene& scene, const Patch
         ofSurface[s] =
             surfacePieces(bsp, int(s), m, side, kBounceLightValue * m.bounceScale * bounceScale, &finer);
     });
-    return ofSurface;
+    std::vector<AreaLight> pieces;
+    for (std::vector<AreaLight>& lights : ofSurface) {
+        pieces.insert(pieces.end(), lights.begin(), lights.end());
+        lights = {};
+    }
+    return pieces;
 }
 
 template <typename T> bool sameBits(const T& a, const T& b) {
@@ -111,17 +113,19 @@ FastBounceCut::FastBounceCut(const Scene& scene, const PatchSet& patches, float 
                              const std::vector<std::vector<glm::vec3>>* emitted)
     : tolerance_(tolerance) {
     const size_t surfaces = scene.bsp->surfaces.size();
-    std::vector<std::vector<AreaLight>> ofSurface = bounceLights(scene, patches, bounceScale, emitted);
+    const std::vector<AreaLight> lights = bounceLightPieces(scene, patches, bounceScale, emitted);
+    // The pieces come in surface order: surface s's are [surfaceStart[s], surfaceStart[s + 1]).
     std::vector<uint32_t> surfaceStart(surfaces + 1, 0);
     std::vector<glm::vec3> mins, maxs;
+    size_t next = 0;
     for (size_t s = 0; s < surfaces; ++s) {
         surfaceStart[s] = uint32_t(pieces_.size());
-        for (const AreaLight& l : ofSurface[s]) {
+        for (; next < lights.size() && size_t(lights[next].surface) == s; ++next) {
+            const AreaLight& l = lights[next];
             pieces_.push_back(pieceOf(l, vertices_));
             mins.push_back(l.mins);
             maxs.push_back(l.maxs);
         }
-        ofSurface[s] = {};
     }
     surfaceStart[surfaces] = uint32_t(pieces_.size());
 
@@ -167,7 +171,31 @@ FastBounceCut::Piece FastBounceCut::pieceOf(const AreaLight& l, std::vector<glm:
     piece.faceNormal = bsp::safeNormalize(newell);
     piece.area = l.area;
     piece.twoSided = l.twoSided;
+    piece.surface = l.surface;
     return piece;
+}
+
+AreaLight FastBounceCut::light(size_t index) const {
+    const Piece& piece = pieces_[index];
+    AreaLight l;
+    l.vertexCount = int(piece.vertexCount);
+    l.mins = glm::vec3(std::numeric_limits<float>::max());
+    l.maxs = glm::vec3(-std::numeric_limits<float>::max());
+    for (uint32_t i = 0; i < piece.vertexCount; ++i) {
+        l.vertices[i] = vertices_[piece.firstVertex + i];
+        l.mins = glm::min(l.mins, l.vertices[i]);
+        l.maxs = glm::max(l.maxs, l.vertices[i]);
+    }
+    l.normal = piece.normal;
+    l.origin = piece.origin;
+    l.dist = piece.dist;
+    l.centroid = piece.centroid;
+    l.radius = piece.radius;
+    l.area = piece.area;
+    l.value = piece.value;
+    l.twoSided = piece.twoSided;
+    l.surface = piece.surface;
+    return l;
 }
 
 bool FastBounceCut::cutsAsFor(const Scene& scene, const PatchSet& patches, float bounceScale,
@@ -177,21 +205,19 @@ bool FastBounceCut::cutsAsFor(const Scene& scene, const PatchSet& patches, float
     std::vector<glm::vec3> vertices;
     vertices.reserve(vertices_.size());
     size_t next = 0;
-    for (const std::vector<AreaLight>& lights : bounceLights(scene, patches, bounceScale, &emitted))
-        for (const AreaLight& l : lights) {
-            if (next >= pieces_.size()) return false;
-            const Piece piece = pieceOf(l, vertices), &own = pieces_[next++];
-            const bool same =
-                piece.firstVertex == own.firstVertex && piece.vertexCount == own.vertexCount &&
-                sameBits(piece.normal, own.normal) && sameBits(piece.dist, own.dist) &&
-                sameBits(piece.origin, own.origin) && sameBits(piece.value, own.value) &&
-                sameBits(piece.centroid, own.centroid) && sameBits(piece.radius, own.radius) &&
-                sameBits(piece.faceNormal, own.faceNormal) && sameBits(piece.area, own.area) &&
-                piece.twoSided == own.twoSided &&
-                std::memcmp(vertices.data() + piece.firstVertex, vertices_.data() + own.firstVertex,
-                            sizeof(glm::vec3) * piece.vertexCount) == 0;
-            if (!same) return false;
-        }
+    for (const AreaLight& l : bounceLightPieces(scene, patches, bounceScale, &emitted)) {
+        if (next >= pieces_.size()) return false;
+        const Piece piece = pieceOf(l, vertices), &own = pieces_[next++];
+        const bool same = piece.firstVertex == own.firstVertex && piece.vertexCount == own.vertexCount &&
+                          sameBits(piece.normal, own.normal) && sameBits(piece.dist, own.dist) &&
+                          sameBits(piece.origin, own.origin) && sameBits(piece.value, own.value) &&
+                          sameBits(piece.centroid, own.centroid) && sameBits(piece.radius, own.radius) &&
+                          sameBits(piece.faceNormal, own.faceNormal) && sameBits(piece.area, own.area) &&
+                          piece.twoSided == own.twoSided &&
+                          std::memcmp(vertices.data() + piece.firstVertex, vertices_.data() + own.firstVertex,
+                                      sizeof(glm::vec3) * piece.vertexCount) == 0;
+        if (!same) return false;
+    }
     return next == pieces_.size();
 }
 

@@ -51,7 +51,7 @@ class FastBounceCut {
                   const std::vector<std::vector<glm::vec3>>* emitted = nullptr);
 
     // The piece that holds `point` of patch `patch` (the nearest of the pieces its bounds meet); −1 when
-    // none does (its surface's pieces are all under one square unit).
+    // none does (its surface's pieces are all under one square unit). Pieces are numbered in surface order.
     int pieceAt(size_t patch, const glm::vec3& point) const;
     // Whether q3map2 keeps piece `piece`'s contribution at `point` of a surface with unit `normal`
     // (`twoSided`: lit from both sides). False for piece −1.
@@ -64,6 +64,9 @@ class FastBounceCut {
                    const std::vector<std::vector<glm::vec3>>& emitted) const;
 
     size_t pieceCount() const { return pieces_.size(); }
+    // Piece `piece` as q3map2's bounce light (value 562.5 · q3map_bounceScale · bounceScale, white, no
+    // cluster, no envelope).
+    AreaLight light(size_t piece) const;
     size_t bytes() const;
 
   private:
@@ -79,6 +82,7 @@ class FastBounceCut {
         glm::vec3 faceNormal{0.0f}; // unit, from the vertices' winding (for the point-in-piece test)
         float area = 0.0f;          // square map units
         bool twoSided = false;      // emits to both sides (cull none, fog)
+        int surface = -1;
     };
     // The piece of a bounce light, its vertices appended to `vertices`.
     static Piece pieceOf(const AreaLight& light, std::vector<glm::vec3>& vertices);

@@ -52,13 +52,19 @@ void darkenAddedLight(const DirtMaps& dirt, const std::vector<std::vector<glm::v
         }
 }
 
-// Vertex-lit surfaces gather the solved radiosity at each vertex (lightmapped ones read their luxels).
-void addVertexBounce(const Scene& scene, const BounceSolution& bounce, std::vector<glm::vec3>& vertexLight) {
-    forEachVertexSample(
-        scene, [&](size_t si) { return isVertexLit(scene, si); },
-        [&](size_t v, const glm::vec3& p, const glm::vec3& n) {
-            vertexLight[v] += bounce.indirectAt(p, n, 64);
-        });
+// Vertex-lit surfaces take the bounce as q3map2 gives it: lit by its bounce lights (bounce_lights.h) as
+// by emitters (lightmapped ones read their luxels, which hold their bounce already).
+void addVertexBounce(const Scene& scene, const RayTracer& tracer, const BounceSolution& bounce,
+                     const LightingResult& result, std::vector<glm::vec3>& vertexLight, DirectStats& stats) {
+    const DirectLighting lighting(scene, bounce.lights(), tracer);
+    const std::vector<glm::vec3> bounced = computeVertexLight(lighting, result.layout, result.luxels, stats);
+    const bsp::Bsp& bsp = *scene.bsp;
+    for (size_t si = 0; si < bsp.surfaces.size(); ++si)
+        if (isVertexLit(scene, si))
+            for (int k = 0; k < bsp.surfaces[si].numVerts; ++k) {
+                const size_t v = size_t(bsp.surfaces[si].firstVert + k);
+                vertexLight[v] += bounced[v];
+            }
 }
 
 // -bouncegrid: each cell's incoming bounced light split into directed and ambient parts the way the
@@ -362,7 +368,7 @@ void finishLighting(bsp::Bsp& bsp, const DirectLighting& direct, const Scene& sc
                 if (isVertexLit(scene, si))
                     for (int k = 0; k < bsp.surfaces[si].numVerts; ++k)
                         result.vertexLight[size_t(bsp.surfaces[si].firstVert + k)] = glm::vec3(0.0f);
-        if (bounce) addVertexBounce(scene, *bounce, result.vertexLight);
+        if (bounce) addVertexBounce(scene, tracer, *bounce, result, result.vertexLight, stats.vertex);
         if (settings.floodlight && !bounceOnly)
             addVertexFloodlight(scene, tracer, *settings.floodlight, result.vertexLight);
     });

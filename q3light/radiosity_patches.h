@@ -143,6 +143,9 @@ class PatchSet {
     // grid's blocks; blocks without a patch drop out (the others' weights renormalised), and where all
     // four are missing the block's nearest patch gives it. Zero for a grid without patches.
     glm::vec3 interpolate(size_t grid, int i, int j, std::span<const glm::vec3> perPatch) const;
+    // The patch of the block that holds luxel (i, j) of `grid`, or the block's nearest one (−1: the grid
+    // has no patches).
+    int patchAtLuxel(size_t grid, int i, int j) const;
 
   private:
     void buildLocator();
@@ -158,7 +161,6 @@ class PatchSet {
     // squared distance.
     int nearestCurvedLuxel(size_t grid, const glm::vec3& point, const glm::vec3& dir, float& distance2) const;
     static std::pair<uint32_t, uint64_t> curvedGridCellKey(size_t grid, int64_t x, int64_t y, int64_t z);
-    int patchAtLuxel(size_t grid, int i, int j) const;
 
     const Scene* scene_;
     const LightmapLayout* layout_;

@@ -38,10 +38,9 @@ struct ParityCase {
 // there). Not met: surfaces off by more than 12 on oacmpdm5 (8 with -fast; 29 and 32 with the bounce and
 // -super 2: thin strips, surfaces beside point lights; two 1.2-unit q3j/white strips at the bottom of a
 // notch, which q3map2 samples 8 units out of it, through the notch's wall: q3light's samples stay in sight of
-// their surface, DirectNumerics.ThinWallDoesNotLeak); vertex colours with the bounce on oacmpdm5 and oacmpdm8
-// (jump pads' and sky surfaces' vertices, which no player sees: their shaders never read them) and of
-// lightmapped surfaces, which take the luxels at their surfaces' corners, where q3map2 samples on the wall
-// beside.
+// their surface, DirectNumerics.ThinWallDoesNotLeak); vertex colours with the bounce on oacmpdm5 and oacmpdm8,
+// of lightmapped surfaces, which take the luxels at their surfaces' corners, where q3map2 samples on the
+// wall beside (the vertex-lit ones take q3map2's bounce lights: bounce_lights.h).
 struct Present {
     double lightmapPsnr = 32.0, vertexPsnr = 30.0, gridPsnr = 30.0;
     int extraSurfaces = 0;
@@ -64,13 +63,13 @@ std::vector<ParityCase> cases() {
     return {
         {"oacmpdm5", "fast", present({.extraSurfaces = 8})},
         {"oacmpdm5", "defaults", present({.extraSurfaces = 8})},
-        {"oacmpdm5", "bounce", present({.vertexPsnr = 27.7, .extraSurfaces = 29})},
+        {"oacmpdm5", "bounce", present({.vertexPsnr = 28.5, .extraSurfaces = 29})},
         {"oacmpdm5", "super", present({.extraSurfaces = 32})},
         {"oacmpdm5", "deluxe", present({.extraSurfaces = 8})},
         {"oacmpdm5", "dirty", present({.extraSurfaces = 7})},
         {"oacmpdm8", "fast", present({})},
         {"oacmpdm8", "defaults", present({})},
-        {"oacmpdm8", "bounce", present({.vertexPsnr = 29.2, .extraSurfaces = 7})},
+        {"oacmpdm8", "bounce", present({.vertexPsnr = 29.5, .extraSurfaces = 7})},
         {"oacmpdm8", "deluxe", present({})},
         {"oacmpdm8", "dirty", present({.extraSurfaces = 2})},
         {"oacmpdm8", "super", present({.extraSurfaces = 2})},

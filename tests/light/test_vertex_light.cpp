@@ -264,3 +264,52 @@ TEST(VertexLight, TriangleSoupsAreVertexLitAsQ3map2LightsThem) {
     EXPECT_LE(std::abs(mean), 2.0);
     EXPECT_LE(worst, 6.0);
 }
+
+// q3map2 lights vertex-lit surfaces' bounce with its bounce lights (bounce_lights.h), not by gathering at
+// the vertex. Recorded with q3map2 2.5.17n, `-fast -bounce 2` on its own BSP-stage output: on oacmpdm8 the
+// sky wall at x = −1597 (surface 399) takes up to +13 of bounced light at its lowest vertices, seen from
+// eight units out; on oacmpdm5 the underside of the jump pad at (0 1336 0) (surface 255, cull none, 0.1
+// units over its base, facing the floor) takes +45 to +66. Gathering at the vertices gave neither any.
+TEST(VertexLight, VertexLitSurfacesTakeTheBounceFromQ3map2sBounceLights) {
+    const auto vertexColours = [](const bsp::Bsp& lit, int surface) {
+        const bsp::Surface& s = lit.surfaces[size_t(surface)];
+        std::vector<std::array<int, 3>> out;
+        for (int k = 0; k < s.numVerts; ++k) {
+            const uint8_t* c = lit.drawVerts[size_t(s.firstVert + k)].color;
+            out.push_back({c[0], c[1], c[2]});
+        }
+        return out;
+    };
+    const std::vector<std::array<int, 3>> skyQ3map2 = {{34, 51, 62}, {28, 42, 51}, {31, 43, 51}, {27, 40, 49},
+                                                       {27, 41, 49}, {27, 40, 49}, {33, 49, 59}};
+    const auto sky =
+        vertexColours(q3test::lightParityMap("oacmpdm8", "-fast -bounce 2", "vertex_bounce_dm8"), 399);
+    ASSERT_EQ(sky.size(), skyQ3map2.size());
+    int skyWorst = 0;
+    for (size_t k = 0; k < sky.size(); ++k)
+        for (int c = 0; c < 3; ++c)
+            skyWorst = std::max(skyWorst, std::abs(sky[k][size_t(c)] - skyQ3map2[k][size_t(c)]));
+    std::printf("[measured] oacmpdm8 sky wall's vertex colours: largest difference from q3map2 %d\n",
+                skyWorst);
+    EXPECT_LE(skyWorst, 2);
+
+    const std::vector<std::array<int, 3>> padQ3map2 = {
+        {123, 126, 126}, {201, 203, 204}, {146, 149, 149}, {176, 179, 182}, {200, 203, 206}, {190, 192, 192},
+        {136, 137, 138}, {200, 202, 203}, {166, 168, 171}, {201, 204, 207}, {129, 132, 135}, {110, 112, 115},
+        {191, 192, 193}, {112, 112, 113}, {167, 170, 173}, {84, 86, 89}};
+    const auto pad =
+        vertexColours(q3test::lightParityMap("oacmpdm5", "-fast -bounce 2", "vertex_bounce_dm5"), 255);
+    ASSERT_EQ(pad.size(), padQ3map2.size());
+    double padMean = 0.0;
+    int padWorst = 0;
+    for (size_t k = 0; k < pad.size(); ++k)
+        for (int c = 0; c < 3; ++c) {
+            const int d = pad[k][size_t(c)] - padQ3map2[k][size_t(c)];
+            padMean += double(d) / double(3 * pad.size());
+            padWorst = std::max(padWorst, std::abs(d));
+        }
+    std::printf("[measured] oacmpdm5 jump pad's underside: mean difference from q3map2 %+.1f, largest %d\n",
+                padMean, padWorst);
+    EXPECT_LE(std::abs(padMean), 6.0);
+    EXPECT_LE(padWorst, 24);
+}

@@ -1,0 +1,34 @@
+// The bounce's light on vertex-lit surfaces, as q3map2 gives it.
+//
+// q3map2 does not gather at vertices: each bounce it turns the light the surfaces re-emit into area lights
+// (RadCreateDiffuseLights: the pieces of every reflecting surface, fast_bounce.h, each coloured by the mean
+// of ρ · L / 255 over its sample points) and lights every vertex with them as it lights vertices with an
+// emitter (the eight-unit viewpoint, the two-sided rules, one shadow ray to the piece's origin). The light
+// is linear in the pieces' colours, so the sum over the bounces is one set of pieces coloured by what the
+// solved radiosity re-emits over all of them, r (E + bounces 1..N−1): the radiosity a gathering point sees.
+// A vertex 0.1 units under a thin jump pad's top, facing the floor, gets the floor's light from eight units
+// out, as in q3map2, where rays from the vertex itself see the floor's radiosity 0.1 units away (and, with
+// -fast, q3map2's rule of the light behind a one-sided receiver cuts it). See docs/radiosity.md.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "q3light/fast_bounce.h"
+#include "q3light/lights.h"
+#include "q3light/radiosity_patches.h"
+#include "q3light/scene.h"
+
+namespace q3l {
+
+// The lights of a solved radiosity: every piece of `pieces` (FastBounceCut::light) as an area light whose
+// colour × value is the mean over the mapped luxels it holds of `radiosity` (per patch, 0–255 units,
+// interpolated at the luxels), with its PVS cluster and its envelope for `areaCutoff` (q3map2's search with
+// `q3map2Envelope`). Pieces that hold no luxel, whose light is under q3map2's RADIOSITY_MIN, or whose
+// origin stays in solid are left out. The set has no other lights; its areaCutoff is `areaCutoff`.
+LightSet bounceLightSet(const Scene& scene, const PatchSet& patches, const FastBounceCut& pieces,
+                        std::span<const glm::vec3> radiosity, float areaCutoff, bool q3map2Envelope);
+
+} // namespace q3l
