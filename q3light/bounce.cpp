@@ -29,7 +29,10 @@ constexpr uint32_t kRaysPerTask = 512;
 constexpr double kQuantaPerMaxRay = 1073741824.0; // 2^30
 
 // Stream tags, so that the shooting, gathering and ray-count streams of one patch are independent.
-constexpr uint64_t kShootTag = 1, kGatherTag = 2, kRouletteTag = 3;
+// Points per side of a gathering patch at which bounce lights are taken (one: its centre; the light of a
+// patch is interpolated between patch centres anyway).
+constexpr int kBounceLightPointsPerSide = 1;
+constexpr uint64_t kShootTag = 1, kGatherTag = 2, kRouletteTag = 3, kBounceLightTag = 4;
 
 uint64_t patchStream(uint64_t seed, uint64_t tag, uint64_t patch, uint64_t bounce) {
     return sampling::hashCombine(sampling::hashCombine(sampling::hashCombine(seed, tag), patch), bounce);
@@ -415,6 +418,8 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
         solution.lights_ = bounceLightSet(scene, patches, cut ? *cut : *lookup, radiosity,
                                           settings.fastCut ? settings.falloffTolerance : QualityTier{}.cutoff,
                                           settings.fastCut);
+        spdlog::debug("bounce: {} bounce lights, at {:.2f} s", solution.lights_.areas.size(),
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
     const PatchMemory memory = patches.memory();
     spdlog::debug("bounce: patch tables {:.1f} MiB, solver {:.1f} MiB, luxel tables {:.1f} MiB",
@@ -435,9 +440,16 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
     std::vector<uint32_t> gatherers;
     for (size_t p = 0; p < count; ++p)
         if (!collects[p]) gatherers.push_back(uint32_t(p));
+    // Of them, those on surfaces out of the tracer (patch meshes without -patchshadows) are lit as q3map2
+    // lights them, by its bounce lights (bounce_lights.h): no ray can see those surfaces, so what they
+    // send to each other reaches them that way only, and what q3map2 gives them is its lights' light.
+    const std::vector<uint8_t> traced = tracedSurfaces(patches);
+    std::vector<uint32_t> rayGatherers, lightGatherers;
+    for (uint32_t p : gatherers)
+        (traced[size_t(patches[p].surface)] ? rayGatherers : lightGatherers).push_back(p);
     if (stats.iterations > 0) {
-        tbb::parallel_for(size_t(0), gatherers.size(), [&](size_t k) {
-            const uint32_t p = gatherers[k];
+        tbb::parallel_for(size_t(0), rayGatherers.size(), [&](size_t k) {
+            const uint32_t p = rayGatherers[k];
             const bool twoSided = scene.materials[size_t(patches[p].surface)].twoSided;
             const uint64_t streamSeed = patchStream(settings.seed, kGatherTag, p, 0);
             const sampling::RayStream stream(streamSeed);
@@ -452,9 +464,27 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             }
             indirect[p] = sum / float(gatherRays);
         });
-        stats.rays += uint64_t(gatherers.size()) * uint64_t(gatherRays);
-        spdlog::debug("bounce: {} patches gathered {} rays each, at {:.2f} s", gatherers.size(), gatherRays,
-                      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        stats.rays += uint64_t(rayGatherers.size()) * uint64_t(gatherRays);
+        const uint64_t lightSeed = patchStream(settings.seed, kBounceLightTag, 0, 0);
+        // The ray gatherers' rays do not see the surfaces out of the tracer either: their bounce lights add
+        // what those send.
+        const LightSet untraced = untracedBounceLights(solution.lights_, traced);
+        if (!untraced.areas.empty() && !rayGatherers.empty()) {
+            const DirectLighting lighting(scene, untraced, tracer);
+            stats.rays += addLightAtPatches(patches, lighting, rayGatherers, kBounceLightPointsPerSide,
+                                            lightSeed, indirect);
+        }
+        if (!lightGatherers.empty()) {
+            const DirectLighting lighting(scene, solution.lights_, tracer);
+            stats.rays += addLightAtPatches(patches, lighting, lightGatherers, kBounceLightPointsPerSide,
+                                            lightSeed, indirect);
+        }
+        spdlog::debug(
+            "bounce: {} patches gathered {} rays each, {} lit by {} bounce lights ({} of surfaces out "
+            "of the tracer), at {:.2f} s",
+            rayGatherers.size(), gatherRays, lightGatherers.size(), solution.lights_.areas.size(),
+            untraced.areas.size(),
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
     addIndirectToLuxels(solution, scene, layout, gatherRays, luxels, stats);
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

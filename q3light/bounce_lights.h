@@ -16,6 +16,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "q3light/direct.h"
 #include "q3light/fast_bounce.h"
 #include "q3light/lights.h"
 #include "q3light/radiosity_patches.h"
@@ -24,11 +25,28 @@
 namespace q3l {
 
 // The lights of a solved radiosity: every piece of `pieces` (FastBounceCut::light) as an area light whose
-// colour × value is the mean over the mapped luxels it holds of `radiosity` (per patch, 0–255 units,
-// interpolated at the luxels), with its PVS cluster and its envelope for `areaCutoff` (q3map2's search with
-// `q3map2Envelope`). Pieces that hold no luxel, whose light is under q3map2's RADIOSITY_MIN, or whose
-// origin stays in solid are left out. The set has no other lights; its areaCutoff is `areaCutoff`.
+// colour × value is the mean of `radiosity` (per patch, 0–255 units, interpolated at the luxels) at its
+// RadSample points' luxels (a curved patch's piece: over the luxels it holds), with its PVS cluster and its
+// envelope for `areaCutoff` (q3map2's search with `q3map2Envelope`). Pieces that hold no mapped luxel,
+// whose light is under q3map2's RADIOSITY_MIN, or whose origin stays in solid are left out. The set has no other lights; its areaCutoff is `areaCutoff`.
 LightSet bounceLightSet(const Scene& scene, const PatchSet& patches, const FastBounceCut& pieces,
                         std::span<const glm::vec3> radiosity, float areaCutoff, bool q3map2Envelope);
+
+// Per BSP surface: 1 where rays can land on its patches (it occludes), else 0 (patch meshes without
+// -patchshadows, brush models without _castShadows, translucent and unlightmapped surfaces).
+std::vector<uint8_t> tracedSurfaces(const PatchSet& patches);
+
+// The lights of `lights` on the surfaces that `traced` marks 0. Their patches shoot, but no ray sees them;
+// q3map2's bounce lights of them reach everything that opaque geometry does not shadow, other patches and a
+// patch's own other side included.
+LightSet untracedBounceLights(const LightSet& lights, std::span<const uint8_t> traced);
+
+// Adds to indirect[p] of every patch p in `receivers` the light of `lighting` (with shadows) at
+// `pointsPerSide`² stratified points over the patch, lifted off it as the gathers' are (their mean).
+// Deterministic for any thread count (each patch's points from `seed` and its index); returns the shadow
+// rays traced.
+uint64_t addLightAtPatches(const PatchSet& patches, const DirectLighting& lighting,
+                           std::span<const uint32_t> receivers, int pointsPerSide, uint64_t seed,
+                           std::vector<glm::vec3>& indirect);
 
 } // namespace q3l

@@ -27,38 +27,31 @@ bool boundsMeet(const glm::vec3& aMin, const glm::vec3& aMax, const glm::vec3& b
            bMin.z <= aMax.z;
 }
 
-// q3map2's RadSample points of a polygon: in each triangle of its fan, the barycentric blends (i, j, k) /
-// (i + j + k) for i, j, k in 1..5, at most 150 in all.
-template <typename Visit> void gradientSamples(std::span<const glm::vec3> polygon, Visit&& visit) {
-    constexpr int kGranularity = 6, kMaxSamples = 150;
-    int samples = 0;
-    for (size_t v = 1; v + 1 < polygon.size(); ++v)
-        for (int i = 1; i < kGranularity; ++i)
-            for (int j = 1; j < kGranularity; ++j)
-                for (int k = 1; k < kGranularity; ++k) {
-                    if (samples >= kMaxSamples) return;
-                    const float sum = float(i + j + k);
-                    if (visit((polygon[0] * float(i) + polygon[v] * float(j) + polygon[v + 1] * float(k)) /
-                              sum))
-                        ++samples;
-                }
+} // namespace
+
+std::optional<size_t> projectedLuxel(const LuxelGrid& grid, const glm::vec3& point) {
+    const float s2 = glm::dot(grid.sVector, grid.sVector), t2 = glm::dot(grid.tVector, grid.tVector);
+    if (grid.projectionAxis < 0 || !(s2 > 0.0f) || !(t2 > 0.0f) || grid.width <= 0 || grid.height <= 0)
+        return std::nullopt;
+    const glm::vec3 d = point - grid.worldOrigin;
+    const int i = std::clamp(int(std::lround(glm::dot(d, grid.sVector) / s2)), 0, grid.width - 1);
+    const int j = std::clamp(int(std::lround(glm::dot(d, grid.tVector) / t2)), 0, grid.height - 1);
+    return grid.index(i, j);
 }
+
+namespace {
 
 // Whether q3map2 halves a piece of a projected grid's surface: (max − min) · max over its sample points
 // of ρ · L / 255, L the light of the luxel under each (mapped luxels only), above the limit in a channel.
 bool steepGradient(std::span<const glm::vec3> polygon, const LuxelGrid& grid,
                    const std::vector<glm::vec3>& light, const glm::vec3& reflectance) {
-    const float s2 = glm::dot(grid.sVector, grid.sVector), t2 = glm::dot(grid.tVector, grid.tVector);
-    if (!(s2 > 0.0f) || !(t2 > 0.0f) || light.size() != size_t(grid.width) * size_t(grid.height))
-        return false;
+    if (light.size() != size_t(grid.width) * size_t(grid.height)) return false;
     glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
     bool any = false;
-    gradientSamples(polygon, [&](const glm::vec3& p) {
-        const glm::vec3 d = p - grid.worldOrigin;
-        const int i = std::clamp(int(std::lround(glm::dot(d, grid.sVector) / s2)), 0, grid.width - 1);
-        const int j = std::clamp(int(std::lround(glm::dot(d, grid.tVector) / t2)), 0, grid.height - 1);
-        const size_t k = grid.index(i, j);
-        if (!grid.mapped[k]) return false;
+    radSamplePoints(polygon, [&](const glm::vec3& p) {
+        const std::optional<size_t> luxel = projectedLuxel(grid, p);
+        if (!luxel || !grid.mapped[*luxel]) return false;
+        const size_t k = *luxel;
         const glm::vec3 c = reflectance * light[k] / 255.0f;
         lo = glm::min(lo, c);
         hi = glm::max(hi, c);

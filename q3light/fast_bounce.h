@@ -22,6 +22,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
+#include <span>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -40,6 +42,28 @@ constexpr float kBounceLightMaxGradient = 0.75f;
 // q3map2's bounce light value per unit of q3map_bounceScale × bounceScale: RADIOSITY_VALUE 500 × 0.375 ×
 // formFactorValueScale 3 (the same 562.5 as in the effective reflectance).
 constexpr float kBounceLightValue = 562.5f;
+
+// q3map2's RadSample points of a polygon (a bounce light's piece): in each triangle of its fan, the
+// barycentric blends (i, j, k) / (i + j + k) for i, j, k in 1..5, at most 150 that count: `visit(point)`
+// returns whether the point counted (q3map2 counts those over a mapped luxel).
+template <typename Visit> void radSamplePoints(std::span<const glm::vec3> polygon, Visit&& visit) {
+    constexpr int kGranularity = 6, kMaxSamples = 150;
+    int samples = 0;
+    for (size_t v = 1; v + 1 < polygon.size(); ++v)
+        for (int i = 1; i < kGranularity; ++i)
+            for (int j = 1; j < kGranularity; ++j)
+                for (int k = 1; k < kGranularity; ++k) {
+                    if (samples >= kMaxSamples) return;
+                    const float sum = float(i + j + k);
+                    if (visit((polygon[0] * float(i) + polygon[v] * float(j) + polygon[v + 1] * float(k)) /
+                              sum))
+                        ++samples;
+                }
+}
+
+// The luxel (its index) of a projected grid under `point`: the nearest of its lattice, clamped to the
+// grid; nullopt for a grid without a projection (a curved patch's).
+std::optional<size_t> projectedLuxel(const LuxelGrid& grid, const glm::vec3& point);
 
 class FastBounceCut {
   public:

@@ -35,12 +35,12 @@ struct ParityCase {
 // little margin for the thread-independent but platform-dependent last bits) so that it can only get
 // better; docs/lighting.md, "Parity with q3map2", names each. The lightmaps are compared where a player can
 // see them: points buried in solid are left out (surface_mesh.h, buriedInSolid; q3map2 keeps no luxels
-// there). Not met: surfaces off by more than 12 on oacmpdm5 (8 with -fast; 29 and 32 with the bounce and
+// there). Not met: surfaces off by more than 12 on oacmpdm5 (8 with -fast; 28 and 32 with the bounce and
 // -super 2: thin strips, surfaces beside point lights; two 1.2-unit q3j/white strips at the bottom of a
 // notch, which q3map2 samples 8 units out of it, through the notch's wall: q3light's samples stay in sight of
-// their surface, DirectNumerics.ThinWallDoesNotLeak); vertex colours with the bounce on oacmpdm5 and oacmpdm8,
-// of lightmapped surfaces, which take the luxels at their surfaces' corners, where q3map2 samples on the
-// wall beside (the vertex-lit ones take q3map2's bounce lights: bounce_lights.h).
+// their surface, DirectNumerics.ThinWallDoesNotLeak); vertex colours with the bounce on oacmpdm5 and
+// oacmpdm8, of lightmapped surfaces, which take the luxels at their surfaces' corners, where q3map2 samples
+// on the wall beside (the vertex-lit ones take q3map2's bounce lights: bounce_lights.h).
 struct Present {
     double lightmapPsnr = 32.0, vertexPsnr = 30.0, gridPsnr = 30.0;
     int extraSurfaces = 0;
@@ -63,13 +63,13 @@ std::vector<ParityCase> cases() {
     return {
         {"oacmpdm5", "fast", present({.extraSurfaces = 8})},
         {"oacmpdm5", "defaults", present({.extraSurfaces = 8})},
-        {"oacmpdm5", "bounce", present({.vertexPsnr = 28.5, .extraSurfaces = 29})},
+        {"oacmpdm5", "bounce", present({.vertexPsnr = 28.5, .extraSurfaces = 28})},
         {"oacmpdm5", "super", present({.extraSurfaces = 32})},
         {"oacmpdm5", "deluxe", present({.extraSurfaces = 8})},
         {"oacmpdm5", "dirty", present({.extraSurfaces = 7})},
         {"oacmpdm8", "fast", present({})},
         {"oacmpdm8", "defaults", present({})},
-        {"oacmpdm8", "bounce", present({.vertexPsnr = 29.5, .extraSurfaces = 7})},
+        {"oacmpdm8", "bounce", present({.vertexPsnr = 29.5, .extraSurfaces = 5})},
         {"oacmpdm8", "deluxe", present({})},
         {"oacmpdm8", "dirty", present({.extraSurfaces = 2})},
         {"oacmpdm8", "super", present({.extraSurfaces = 2})},

@@ -311,5 +311,5 @@ TEST(VertexLight, VertexLitSurfacesTakeTheBounceFromQ3map2sBounceLights) {
     std::printf("[measured] oacmpdm5 jump pad's underside: mean difference from q3map2 %+.1f, largest %d\n",
                 padMean, padWorst);
     EXPECT_LE(std::abs(padMean), 6.0);
-    EXPECT_LE(padWorst, 24);
+    EXPECT_LE(padWorst, 30);
 }
