@@ -96,6 +96,19 @@ std::vector<AreaLight> bounceLightPieces(const Scene& scene, const PatchSet& pat
     return pieces;
 }
 
+// The fields a piece shares with the AreaLight it is made of (either way).
+template <typename From, typename To> void copyLightFields(const From& from, To& to) {
+    to.normal = from.normal;
+    to.dist = from.dist;
+    to.origin = from.origin;
+    to.value = from.value;
+    to.centroid = from.centroid;
+    to.radius = from.radius;
+    to.area = from.area;
+    to.twoSided = from.twoSided;
+    to.surface = from.surface;
+}
+
 template <typename T> bool sameBits(const T& a, const T& b) {
     return std::memcmp(&a, &b, sizeof(T)) == 0;
 }
@@ -155,16 +168,8 @@ FastBounceCut::Piece FastBounceCut::pieceOf(const AreaLight& l, std::vector<glm:
         vertices.push_back(l.vertices[size_t(i)]);
         newell += glm::cross(l.vertices[size_t(i)], l.vertices[size_t((i + 1) % l.vertexCount)]);
     }
-    piece.normal = l.normal;
-    piece.dist = l.dist;
-    piece.origin = l.origin;
-    piece.value = l.value;
-    piece.centroid = l.centroid;
-    piece.radius = l.radius;
+    copyLightFields(l, piece);
     piece.faceNormal = bsp::safeNormalize(newell);
-    piece.area = l.area;
-    piece.twoSided = l.twoSided;
-    piece.surface = l.surface;
     return piece;
 }
 
@@ -179,15 +184,7 @@ AreaLight FastBounceCut::light(size_t index) const {
         l.mins = glm::min(l.mins, l.vertices[i]);
         l.maxs = glm::max(l.maxs, l.vertices[i]);
     }
-    l.normal = piece.normal;
-    l.origin = piece.origin;
-    l.dist = piece.dist;
-    l.centroid = piece.centroid;
-    l.radius = piece.radius;
-    l.area = piece.area;
-    l.value = piece.value;
-    l.twoSided = piece.twoSided;
-    l.surface = piece.surface;
+    copyLightFields(piece, l);
     return l;
 }
 
