@@ -54,7 +54,7 @@ AdaptiveSampler::AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid
       height_((g.height + 2) * super), super_(super), rawX_(raw ? g.rawX : 0), rawY_(raw ? g.rawY : 0),
       rawWidth_(raw ? raw->width : g.width), rawHeight_(raw ? raw->height : g.height),
       own_(luxels.size() * size_t(super) * size_t(super)), sampleAt_(size_t(width_) * size_t(height_), -1),
-      latticeOf_(samples.size(), {0, 0}), refinedFor_(samples.size(), 0) {
+      litAt_(sampleAt_.size(), 0), latticeOf_(samples.size(), {0, 0}), refinedFor_(samples.size(), 0) {
     const size_t perLuxel = size_t(super) * size_t(super);
     // Luxel (i, j) of the grid (i, j ≥ -1) at lattice (i + 1, j + 1) × super.
     auto place = [&](size_t first, int i, int j) {
@@ -111,14 +111,22 @@ void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> va
     ++lightNumber_;
     // A light that leaves every sample lit, or every one dark, has no edge here.
     size_t lit = 0;
-    for (int32_t s : open_)
-        lit += lights(values[size_t(s)]);
+    for (int32_t s : open_) {
+        const bool on = lights(values[size_t(s)]);
+        lit += on;
+        const auto [x, y] = latticeOf_[size_t(s)];
+        litAt_[size_t(y) * size_t(width_) + size_t(x)] = on ? kLit : kDark;
+    }
     if (lit == 0 || lit == open_.size()) return;
     // The samples of the stamps on this light's edges. All stamps are judged by the first pass's values
-    // (q3map2 judges each by values its earlier stamps may have refined already).
+    // (q3map2 judges each by values its earlier stamps may have refined already). Only a stamp with a lit
+    // and a dark sample can be on an edge: the lattice's flags find those without reading the values.
     std::vector<int32_t> refined;
-    for (int y = 0; y + 1 < height_; ++y)
+    for (int y = 0; y + 1 < height_; ++y) {
+        const uint8_t* row = &litAt_[size_t(y) * size_t(width_)];
+        const uint8_t* below = row + width_;
         for (int x = 0; x + 1 < width_; ++x) {
+            if ((row[x] | row[x + 1] | below[x] | below[x + 1]) != (kLit | kDark)) continue;
             const int32_t stamp[4] = {sampleAt(x, y), sampleAt(x + 1, y), sampleAt(x, y + 1),
                                       sampleAt(x + 1, y + 1)};
             StampTest test;
@@ -131,6 +139,7 @@ void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> va
                     refined.push_back(s);
                 }
         }
+    }
     if (refined.empty()) return;
     if (settings_.random > 0) return refineRandomly(one, refined, values, stats);
 

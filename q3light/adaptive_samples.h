@@ -72,12 +72,16 @@ class AdaptiveSampler {
     std::span<const SamplePoint> samples_;
     AdaptiveSettings settings_;
     bool receiveShadows_;
-    int width_, height_;                         // of the supersample lattice, one luxel around the grid
-    int super_;                                  // supersamples per luxel along each axis
-    int rawX_, rawY_, rawWidth_, rawHeight_;     // the grid's place in the raw lightmap's lattice, luxels
-    size_t own_;                                 // samples [0, own_) are the grid's, the rest neighbours
-    std::vector<int32_t> sampleAt_;              // lattice position → sample
-    std::vector<int32_t> open_;                  // the samples in open space
+    int width_, height_;                     // of the supersample lattice, one luxel around the grid
+    int super_;                              // supersamples per luxel along each axis
+    int rawX_, rawY_, rawWidth_, rawHeight_; // the grid's place in the raw lightmap's lattice, luxels
+    size_t own_;                             // samples [0, own_) are the grid's, the rest neighbours
+    std::vector<int32_t> sampleAt_;          // lattice position → sample
+    std::vector<int32_t> open_;              // the samples in open space
+    // Lattice position → whether the current light lights its sample (kLit), not (kDark), or none is there
+    // (0).
+    static constexpr uint8_t kDark = 1, kLit = 2;
+    std::vector<uint8_t> litAt_;
     std::vector<std::pair<int, int>> latticeOf_; // sample → lattice position
     std::vector<uint32_t> refinedFor_;           // per sample: the number of the last light that refined it
     uint32_t lightNumber_ = 0;
