@@ -275,7 +275,7 @@ template <typename Sink> class ShadowBatch {
             sink_(pending, glm::vec3(1.0f));
             return;
         }
-        push({origin + dir * inhibit_, dir, distance - inhibit_}, pending);
+        push(origin + dir * inhibit_, dir, distance - inhibit_, pending);
     }
     // The sky shader the rays toward the sky must reach (SunLight::skyShader); the rays before go first.
     void setSkyShader(int32_t shader) {
@@ -289,7 +289,7 @@ template <typename Sink> class ShadowBatch {
     void setSolidLeaves(const bsp::Bsp* bsp) { solidLeaves_ = bsp; }
     // Toward the sky (a batch made with RayTarget::Sky).
     void addToSky(const glm::vec3& origin, const glm::vec3& dir, const PendingShadow& pending) {
-        push({origin + dir * inhibit_, dir, RayTracer::kBeyondMapDistance}, pending);
+        push(origin + dir * inhibit_, dir, RayTracer::kBeyondMapDistance, pending);
     }
     void flush() {
         if (count_ == 0) return;
@@ -316,9 +316,19 @@ template <typename Sink> class ShadowBatch {
         const int leaf = cursor_->leaf(point);
         return leaf < 0 || solidLeaves_->leafs[size_t(leaf)].cluster < 0;
     }
-    void push(const ShadowRay& ray, const PendingShadow& pending) {
-        rays_[count_] = ray;
-        pending_[count_] = pending;
+    // Field by field: a whole-struct copy from a temporary on the stack stalled on its store forwarding
+    // (a third of the sky rays' time on oacmpctf1).
+    void push(const glm::vec3& origin, const glm::vec3& dir, float distance, const PendingShadow& pending) {
+        ShadowRay& ray = rays_[count_];
+        ray.origin = origin;
+        ray.dir = dir;
+        ray.distance = distance;
+        PendingShadow& waiting = pending_[count_];
+        waiting.slot = pending.slot;
+        waiting.weight = pending.weight;
+        waiting.direction = pending.direction;
+        waiting.source = pending.source;
+        waiting.light = pending.light;
         if (++count_ == RayTracer::kPacketSize) flush();
     }
 
