@@ -219,21 +219,6 @@ float envelopeOf(const AreaLight& l, float cutoff, bool q3map2Search) {
     return l.radius + std::sqrt(l.value * l.area / (bsp::kPi * cutoff)) + glm::length(l.origin - l.centroid);
 }
 
-std::optional<glm::vec3> areaLightViewpoint(const glm::vec3& lightNormal, float lightDist, bool lightTwoSided,
-                                            const glm::vec3& point, const glm::vec3* normal) {
-    const float height = glm::dot(point, lightNormal) - lightDist;
-    if (!lightTwoSided && height < -1.0f) return std::nullopt;
-    if (normal && height > -3.0f && height < 3.0f && glm::dot(*normal, lightNormal) > 0.9f)
-        return std::nullopt;
-    return height > -8.0f && height < 8.0f ? point + lightNormal * (8.0f - height) : point;
-}
-
-bool formFactorBoundBelow(const glm::vec3& centroid, float radius, float area, float value,
-                          const glm::vec3& from, float cutoff) {
-    const float far = glm::length(centroid - from) - radius;
-    return far > 1.0f && value * area / (bsp::kPi * far * far) <= cutoff;
-}
-
 float polygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3* polygon, int count) {
     std::array<glm::vec3, kMaxAreaLightVertices + 1> d;
     count = std::min(count, kMaxAreaLightVertices);

@@ -18,9 +18,11 @@
 #include <string>
 #include <vector>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "bsp/vec_math.h"
 #include "q3light/options.h"
 #include "q3light/scene.h"
 
@@ -103,13 +105,25 @@ float polygonFormFactor(const glm::vec3& p, const glm::vec3& n, const glm::vec3*
 // faces the same way (the emitter's own surface, or one coplanar with it: `normal` null skips that test);
 // within eight units the form factor is taken from eight units out, so that surfaces meeting an emitter
 // do not go black at the seam. The point to take the form factor from, or nullopt for nothing.
-std::optional<glm::vec3> areaLightViewpoint(const glm::vec3& lightNormal, float lightDist, bool lightTwoSided,
-                                            const glm::vec3& point, const glm::vec3* normal);
+// Inline, as is the bound below: called per point and area light, and an out-of-line std::optional<vec3>
+// came back through the stack with a stalled store forwarding (3 % of oacmpctf1's CPU).
+inline std::optional<glm::vec3> areaLightViewpoint(const glm::vec3& lightNormal, float lightDist,
+                                                   bool lightTwoSided, const glm::vec3& point,
+                                                   const glm::vec3* normal) {
+    const float height = glm::dot(point, lightNormal) - lightDist;
+    if (!lightTwoSided && height < -1.0f) return std::nullopt;
+    if (normal && height > -3.0f && height < 3.0f && glm::dot(*normal, lightNormal) > 0.9f)
+        return std::nullopt;
+    return height > -8.0f && height < 8.0f ? point + lightNormal * (8.0f - height) : point;
+}
 
 // F ≤ A / (π (d − r)²) for a polygon of area A within r of its centroid at distance d > r + 1 from `from`:
 // true when even that bound times `value` is at most `cutoff` (the exact sum can be spared).
-bool formFactorBoundBelow(const glm::vec3& centroid, float radius, float area, float value,
-                          const glm::vec3& from, float cutoff);
+inline bool formFactorBoundBelow(const glm::vec3& centroid, float radius, float area, float value,
+                                 const glm::vec3& from, float cutoff) {
+    const float far = glm::length(centroid - from) - radius;
+    return far > 1.0f && value * area / (bsp::kPi * far * far) <= cutoff;
+}
 
 // A sky dome (q3map_skylight V iterations) is lit as q3map2 lights it: N = 4(it − 1)² + 1 suns of V/N
 // each (iterations at least 2), it − 1 rings of 4(it − 1) suns at elevations (k + ½) · 90°/it, the
