@@ -54,7 +54,8 @@ AdaptiveSampler::AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid
       height_((g.height + 2) * super), super_(super), rawX_(raw ? g.rawX : 0), rawY_(raw ? g.rawY : 0),
       rawWidth_(raw ? raw->width : g.width), rawHeight_(raw ? raw->height : g.height),
       own_(luxels.size() * size_t(super) * size_t(super)), sampleAt_(size_t(width_) * size_t(height_), -1),
-      litAt_(sampleAt_.size(), 0), latticeOf_(samples.size(), {0, 0}), refinedFor_(samples.size(), 0) {
+      litAt_(sampleAt_.size(), 0), latticeOf_(samples.size(), {0, 0}), refinedFor_(samples.size(), 0),
+      firstStampOf_(samples.size(), -1) {
     const size_t perLuxel = size_t(super) * size_t(super);
     // Luxel (i, j) of the grid (i, j ≥ -1) at lattice (i + 1, j + 1) × super.
     auto place = [&](size_t first, int i, int j) {
@@ -107,6 +108,15 @@ void AdaptiveSampler::appendStamp(int32_t root, const glm::vec3& origin, float b
     }
 }
 
+void AdaptiveSampler::appendFirstStamp(int32_t root, std::vector<SamplePoint>& out) {
+    int32_t& first = firstStampOf_[size_t(root)];
+    if (first < 0) {
+        first = int32_t(firstStamps_.size());
+        appendStamp(root, samples_[size_t(root)].position, kFirstBias * settings_.searchBox, firstStamps_);
+    }
+    out.insert(out.end(), firstStamps_.begin() + first, firstStamps_.begin() + first + 4);
+}
+
 void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> values, DirectStats& stats) {
     ++lightNumber_;
     // A light that leaves every sample lit, or every one dark, has no edge here.
@@ -154,7 +164,7 @@ void AdaptiveSampler::refine(const LightCandidates& one, std::span<glm::vec3> va
     std::vector<Level> levels(1);
     float bias = kFirstBias * settings_.searchBox;
     for (int32_t s : refined) {
-        appendStamp(s, samples_[size_t(s)].position, bias, levels[0].points);
+        appendFirstStamp(s, levels[0].points);
         levels[0].root.push_back(s);
         levels[0].parent.push_back(-1);
     }

@@ -62,6 +62,9 @@ class AdaptiveSampler {
     // with the root's normal, or no sample (zero normal) where it is not in open space. The step along the
     // second axis is picked by the first offset's sign, as q3map2 picks it.
     void appendStamp(int32_t root, const glm::vec3& origin, float bias, std::vector<SamplePoint>& out) const;
+    // appendStamp at the first level's bias around sample `root` itself: the same for every light that
+    // refines the sample, so made once (its open-space tests are a walk of the BSP tree per subsample).
+    void appendFirstStamp(int32_t root, std::vector<SamplePoint>& out);
     // -randomsamples: the refined samples' values become the means of their random subsamples.
     void refineRandomly(const LightCandidates& one, const std::vector<int32_t>& refined,
                         std::span<glm::vec3> values, DirectStats& stats);
@@ -84,6 +87,8 @@ class AdaptiveSampler {
     std::vector<uint8_t> litAt_;
     std::vector<std::pair<int, int>> latticeOf_; // sample → lattice position
     std::vector<uint32_t> refinedFor_;           // per sample: the number of the last light that refined it
+    std::vector<int32_t> firstStampOf_;          // per sample: its first stamp in firstStamps_, or −1
+    std::vector<SamplePoint> firstStamps_;       // four subsamples per stamp made
     uint32_t lightNumber_ = 0;
     uint64_t subsamples_ = 0;
 };
