@@ -213,11 +213,6 @@ RayTracer::RayTracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
 
 RayTracer::~RayTracer() = default;
 
-float RayTracer::startOffset(const glm::vec3& origin) {
-    const float magnitude = std::max({std::abs(origin.x), std::abs(origin.y), std::abs(origin.z)});
-    return 0.02f + magnitude * 4e-6f;
-}
-
 glm::vec3 RayTracer::transmission(const glm::vec3& origin, const glm::vec3& dir, float distance) const {
     const Impl& s = *impl_;
     ++s.rays.local();

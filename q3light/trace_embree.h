@@ -2,6 +2,8 @@
 // triangles) and the filtering surfaces (alphashadow / lightfilter), which attenuate instead of block.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 
@@ -66,8 +68,12 @@ class RayTracer {
     uint64_t raysTraced() const;
 
     // Smallest distance a ray starts from its origin, scaled to the magnitude of the coordinates so that
-    // float precision far from the origin (±65536) does not make a surface shadow itself.
-    static float startOffset(const glm::vec3& origin);
+    // float precision far from the origin (±65536) does not make a surface shadow itself. Inline: every
+    // ray's lane asks it.
+    static float startOffset(const glm::vec3& origin) {
+        const float magnitude = std::max({std::abs(origin.x), std::abs(origin.y), std::abs(origin.z)});
+        return 0.02f + magnitude * 4e-6f;
+    }
 
   private:
     struct Impl;
