@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <optional>
 #include <span>
 
@@ -1219,9 +1220,16 @@ LuxelLight lightLuxels(const DirectLighting& lighting, const LightmapLayout& lay
     out.perGrid.resize(layout.grids.size());
     std::vector<LightmapDirectStats> statsOfGrid(layout.grids.size());
     ProgressBar progress("direct light", layout.grids.size());
+    // The largest grids first, so that the last to finish are small ones: each grid is lit on its own, in
+    // any order, with the same result.
+    std::vector<size_t> order(layout.grids.size());
+    std::iota(order.begin(), order.end(), size_t(0));
+    auto luxels = [&](size_t gi) { return size_t(layout.grids[gi].width) * size_t(layout.grids[gi].height); };
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return luxels(a) > luxels(b); });
     tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, layout.grids.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t gi = r.begin(); gi != r.end(); ++gi) {
+        tbb::blocked_range<size_t>(0, order.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t k = r.begin(); k != r.end(); ++k) {
+                const size_t gi = order[k];
                 out.perGrid[gi] = lightGrid(lighting, layout, layout.grids[gi], settings, statsOfGrid[gi]);
                 progress.advance();
             }

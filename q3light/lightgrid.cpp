@@ -161,64 +161,78 @@ class GridLighter {
         const LightCandidates candidates = sliceCandidates(lighting_, z, stats);
         const LightCandidates styledCandidates =
             styled_ ? sliceCandidates(*styled_, z, stats) : LightCandidates{};
-        for (size_t begin = 0; begin < points.size(); begin += kPointsPerChunk) {
+        // The chunks in parallel too: a slice's share of the work varies, and slices alone leave one
+        // thread with the last of them. Each chunk lights its own cells, so the order does not matter.
+        const size_t chunks = (points.size() + kPointsPerChunk - 1) / kPointsPerChunk;
+        std::vector<DirectStats> perChunk(chunks);
+        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+            const size_t begin = c * kPointsPerChunk;
             const size_t end = std::min(points.size(), begin + kPointsPerChunk);
-            const std::span<const glm::vec3> chunk(points.data() + begin, end - begin);
-            // Shadow rays start half a cell out, where the way there is open: one test of the ball for all
-            // of a point's rays where no solid leaf is that near (most cells), else one per ray.
-            // Elsewhere each ray's walk starts where the ball's parts.
-            std::vector<uint8_t> ballOpen(chunk.size());
-            std::vector<int> ballRoot(chunk.size(), 0);
-            for (size_t k = 0; k < chunk.size(); ++k) {
-                ballRoot[k] = space_.ballRoot(chunk[k], inhibitRadius_);
-                ballOpen[k] = space_.ballOpen(chunk[k], inhibitRadius_, ballRoot[k]) ? 1 : 0;
-            }
-            const DirectLighting::ShadowStart start{
-                inhibitRadius_, [&](size_t k, const glm::vec3& from, const glm::vec3& to) {
-                    return ballOpen[k] != 0 || space_.segmentOpen(from, to, ballRoot[k]);
-                }};
-            std::vector<DirectLighting::LightArrival> arrivals =
-                arrivalsAt(lighting_, chunk, candidates, start, stats, settings_.cheap);
-            // Floodlight: a directed part along +z among the arrivals, an ambient part beside them.
-            std::vector<glm::vec3> floodAmbient;
-            if (settings_.floodlight) {
-                floodAmbient.resize(chunk.size());
-                for (size_t k = 0; k < chunk.size(); ++k) {
-                    const GridFloodlight f =
-                        gridFloodlight(lighting_.tracer(), space_, chunk[k], *settings_.floodlight);
-                    arrivals.push_back(
-                        {k, glm::vec3(0.0f, 0.0f, 1.0f), f.directed, DirectLighting::Source::Sun});
-                    floodAmbient[k] = f.ambient;
-                }
-            }
-            const size_t styledFrom = arrivals.size();
-            if (styled_) {
-                const auto styled = arrivalsAt(*styled_, chunk, styledCandidates, start, stats, false);
-                arrivals.insert(arrivals.end(), styled.begin(), styled.end());
-            }
-            // The arrivals grouped by point of the chunk.
-            std::vector<size_t> first(chunk.size() + 1, 0);
-            for (const auto& a : arrivals)
-                ++first[a.point + 1];
-            for (size_t k = 0; k < chunk.size(); ++k)
-                first[k + 1] += first[k];
-            std::vector<size_t> order(arrivals.size());
-            {
-                std::vector<size_t> next(first.begin(), first.end() - 1);
-                for (size_t i = 0; i < arrivals.size(); ++i)
-                    order[next[arrivals[i].point]++] = i;
-            }
-            for (size_t k = 0; k < chunk.size(); ++k) {
-                GridCellLight& cell = cells[cellOfPoint[begin + k]];
-                cell = splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
-                                 coincidentLight(lightsByPosition_, lighting_.lights(), chunk[k]), settings_,
-                                 styledFrom, styled_ ? &styled_->lights() : nullptr);
-                if (!floodAmbient.empty()) cell.ambient += floodAmbient[k];
-            }
-        }
+            lightChunk(std::span<const glm::vec3>(points.data() + begin, end - begin),
+                       std::span<const size_t>(cellOfPoint.data() + begin, end - begin), candidates,
+                       styledCandidates, cells, perChunk[c]);
+        });
+        for (const DirectStats& s : perChunk)
+            stats.add(s);
     }
 
   private:
+    // One chunk of a slice's points (cells cellOfPoint).
+    void lightChunk(std::span<const glm::vec3> chunk, std::span<const size_t> cellOfPoint,
+                    const LightCandidates& candidates, const LightCandidates& styledCandidates,
+                    std::vector<GridCellLight>& cells, DirectStats& stats) const {
+        // Shadow rays start half a cell out, where the way there is open: one test of the ball for all
+        // of a point's rays where no solid leaf is that near (most cells), else one per ray.
+        // Elsewhere each ray's walk starts where the ball's parts.
+        std::vector<uint8_t> ballOpen(chunk.size());
+        std::vector<int> ballRoot(chunk.size(), 0);
+        for (size_t k = 0; k < chunk.size(); ++k) {
+            ballRoot[k] = space_.ballRoot(chunk[k], inhibitRadius_);
+            ballOpen[k] = space_.ballOpen(chunk[k], inhibitRadius_, ballRoot[k]) ? 1 : 0;
+        }
+        const DirectLighting::ShadowStart start{
+            inhibitRadius_, [&](size_t k, const glm::vec3& from, const glm::vec3& to) {
+                return ballOpen[k] != 0 || space_.segmentOpen(from, to, ballRoot[k]);
+            }};
+        std::vector<DirectLighting::LightArrival> arrivals =
+            arrivalsAt(lighting_, chunk, candidates, start, stats, settings_.cheap);
+        // Floodlight: a directed part along +z among the arrivals, an ambient part beside them.
+        std::vector<glm::vec3> floodAmbient;
+        if (settings_.floodlight) {
+            floodAmbient.resize(chunk.size());
+            for (size_t k = 0; k < chunk.size(); ++k) {
+                const GridFloodlight f =
+                    gridFloodlight(lighting_.tracer(), space_, chunk[k], *settings_.floodlight);
+                arrivals.push_back({k, glm::vec3(0.0f, 0.0f, 1.0f), f.directed, DirectLighting::Source::Sun});
+                floodAmbient[k] = f.ambient;
+            }
+        }
+        const size_t styledFrom = arrivals.size();
+        if (styled_) {
+            const auto styled = arrivalsAt(*styled_, chunk, styledCandidates, start, stats, false);
+            arrivals.insert(arrivals.end(), styled.begin(), styled.end());
+        }
+        // The arrivals grouped by point of the chunk.
+        std::vector<size_t> first(chunk.size() + 1, 0);
+        for (const auto& a : arrivals)
+            ++first[a.point + 1];
+        for (size_t k = 0; k < chunk.size(); ++k)
+            first[k + 1] += first[k];
+        std::vector<size_t> order(arrivals.size());
+        {
+            std::vector<size_t> next(first.begin(), first.end() - 1);
+            for (size_t i = 0; i < arrivals.size(); ++i)
+                order[next[arrivals[i].point]++] = i;
+        }
+        for (size_t k = 0; k < chunk.size(); ++k) {
+            GridCellLight& cell = cells[cellOfPoint[k]];
+            cell = splitCell(arrivals, order.data() + first[k], first[k + 1] - first[k],
+                             coincidentLight(lightsByPosition_, lighting_.lights(), chunk[k]), settings_,
+                             styledFrom, styled_ ? &styled_->lights() : nullptr);
+            if (!floodAmbient.empty()) cell.ambient += floodAmbient[k];
+        }
+    }
+
     // Cells lit at once: enough for full packets of shadow rays toward each light.
     static constexpr size_t kPointsPerChunk = 256;
 
