@@ -228,9 +228,14 @@ float FastBounceCut::outside(const Piece& piece, const glm::vec3& point) const {
 
 int FastBounceCut::pieceAt(size_t patch, const glm::vec3& point) const {
     if (patch + 1 >= patchPieceStart_.size()) return -1;
+    // A patch within one piece: that piece, which the search below finds for any finite point (its
+    // distance outside is finite) without the distance.
+    const uint32_t begin = patchPieceStart_[patch], end = patchPieceStart_[patch + 1];
+    if (end == begin + 1 && std::isfinite(point.x) && std::isfinite(point.y) && std::isfinite(point.z))
+        return int(patchPieces_[begin]);
     int best = -1;
     float bestOutside = std::numeric_limits<float>::max();
-    for (uint32_t k = patchPieceStart_[patch]; k < patchPieceStart_[patch + 1]; ++k) {
+    for (uint32_t k = begin; k < end; ++k) {
         const float d = outside(pieces_[patchPieces_[k]], point);
         if (d < bestOutside) {
             bestOutside = d;
