@@ -531,7 +531,14 @@ DirectLighting::lightArrivals(std::span<const glm::vec3> points, const LightCand
     uint64_t order = 0; // the current light's q3map2LightOrder
     auto arriveFrom = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source,
                           uint64_t light) {
-        if (color.x + color.y + color.z > 0.0f) out.push_back({k, direction, color, source, light});
+        if (!(color.x + color.y + color.z > 0.0f)) return;
+        // Field by field: a braced temporary's copy stalled on its store forwarding (2 % of oacmpdm8's CPU).
+        LightArrival& arrival = out.emplace_back();
+        arrival.point = k;
+        arrival.direction = direction;
+        arrival.color = color;
+        arrival.source = source;
+        arrival.q3map2Order = light;
     };
     auto arrive = [&](size_t k, const glm::vec3& direction, const glm::vec3& color, Source source) {
         arriveFrom(k, direction, color, source, order);
