@@ -28,20 +28,10 @@ struct LumpEntry {
 
 // Record size of each lump (1 for byte lumps).
 constexpr std::array<size_t, kLumpCount> kRecordSize = {
-    1, // entities
-    sizeof(Shader),
-    sizeof(Plane),
-    sizeof(Node),
-    sizeof(Leaf),
-    sizeof(int32_t),
-    sizeof(int32_t),
-    sizeof(Model),
-    sizeof(Brush),
-    sizeof(BrushSide),
-    sizeof(DrawVert),
-    sizeof(int32_t),
-    sizeof(Fog),
-    sizeof(Surface),
+    1,                 // entities
+    sizeof(Shader),    sizeof(Plane),     sizeof(Node),      sizeof(Leaf),     sizeof(int32_t),
+    sizeof(int32_t),   sizeof(Model),     sizeof(Brush),     sizeof(BrushSide), sizeof(DrawVert),
+    sizeof(int32_t),   sizeof(Fog),       sizeof(Surface),
     1,                 // lightmaps (whole pages are checked separately)
     sizeof(GridPoint), //
     1,                 // visibility
@@ -83,27 +73,21 @@ std::string fmt(const char* format, auto... args) {
     return buffer;
 }
 
-bool finite3(const float* v) {
-    return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
-}
+bool finite3(const float* v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
 
-std::string boundedName(const char (&name)[64]) {
-    return std::string(name, strnlen(name, 64));
-}
+std::string boundedName(const char (&name)[64]) { return std::string(name, strnlen(name, 64)); }
 
 } // namespace
 
 const char* lumpName(int lump) {
     static constexpr const char* kNames[kLumpCount] = {
-        "entities",    "shaders",  "planes",    "nodes",      "leafs",     "leafsurfaces",
-        "leafbrushes", "models",   "brushes",   "brushsides", "drawverts", "drawindexes",
-        "fogs",        "surfaces", "lightmaps", "lightgrid",  "visibility"};
+        "entities",  "shaders",    "planes",      "nodes",    "leafs",    "leafsurfaces",
+        "leafbrushes", "models",   "brushes",     "brushsides", "drawverts", "drawindexes",
+        "fogs",      "surfaces",   "lightmaps",   "lightgrid", "visibility"};
     return lump >= 0 && lump < kLumpCount ? kNames[lump] : "?";
 }
 
-std::string Shader::nameString() const {
-    return boundedName(name);
-}
+std::string Shader::nameString() const { return boundedName(name); }
 
 std::string Bsp::shaderName(int surfaceIndex) const {
     const Surface& s = surfaces.at(size_t(surfaceIndex));
@@ -112,8 +96,8 @@ std::string Bsp::shaderName(int surfaceIndex) const {
 
 Bsp parseBsp(std::span<const uint8_t> bytes, const std::string& name) {
     if (bytes.size() < kHeaderSize)
-        throw FormatError(
-            name, fmt("truncated: %zu bytes is smaller than the %zu-byte header", bytes.size(), kHeaderSize));
+        throw FormatError(name, fmt("truncated: %zu bytes is smaller than the %zu-byte header", bytes.size(),
+                                    kHeaderSize));
     if (std::memcmp(bytes.data(), "IBSP", 4) != 0) {
         std::string magic;
         for (int i = 0; i < 4; ++i)
@@ -145,8 +129,7 @@ Bsp parseBsp(std::span<const uint8_t> bytes, const std::string& name) {
     std::array<int32_t, kLumpCount> order;
     for (int i = 0; i < kLumpCount; ++i)
         order[i] = i;
-    std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int b) { return lumps[a].offset < lumps[b].offset; });
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return lumps[a].offset < lumps[b].offset; });
     int previous = -1;
     for (int k = 0; k < kLumpCount; ++k) {
         const int i = order[k];
@@ -175,8 +158,8 @@ Bsp parseBsp(std::span<const uint8_t> bytes, const std::string& name) {
         auto v = lumpBytes(LumpVisibility);
         if (!v.empty()) {
             if (v.size() < 8)
-                throw FormatError(
-                    name, fmt("visibility lump of %zu bytes is shorter than its 8-byte header", v.size()));
+                throw FormatError(name, fmt("visibility lump of %zu bytes is shorter than its 8-byte header",
+                                            v.size()));
             std::memcpy(&bsp.visibility.numClusters, v.data(), 4);
             std::memcpy(&bsp.visibility.clusterBytes, v.data() + 4, 4);
             const auto& vis = bsp.visibility;
@@ -199,8 +182,7 @@ Bsp parseBsp(std::span<const uint8_t> bytes, const std::string& name) {
         if (lumps[i].length > 0) firstData = std::min(firstData, size_t(lumps[i].offset));
     }
     if (firstData < bytes.size() || firstData == bytes.size()) {
-        layout.headerGap.assign(bytes.begin() + kHeaderSize,
-                                bytes.begin() + std::max(firstData, kHeaderSize));
+        layout.headerGap.assign(bytes.begin() + kHeaderSize, bytes.begin() + std::max(firstData, kHeaderSize));
     }
     for (int k = 0; k < kLumpCount; ++k) {
         const int i = order[k];
@@ -403,10 +385,9 @@ std::vector<uint8_t> serializeBsp(const Bsp& bsp) {
     // Lump order: the original file's, else q3map2's order.
     std::array<int32_t, kLumpCount> order = bsp.layout.order;
     if (!bsp.layout.valid)
-        order = {LumpShaders,    LumpPlanes,       LumpLeafs,       LumpNodes,     LumpBrushes,
-                 LumpBrushSides, LumpLeafSurfaces, LumpLeafBrushes, LumpModels,    LumpDrawVerts,
-                 LumpSurfaces,   LumpVisibility,   LumpLightmaps,   LumpLightGrid, LumpEntities,
-                 LumpFogs,       LumpDrawIndexes};
+        order = {LumpShaders,    LumpPlanes,      LumpLeafs,       LumpNodes,     LumpBrushes,   LumpBrushSides,
+                 LumpLeafSurfaces, LumpLeafBrushes, LumpModels,    LumpDrawVerts, LumpSurfaces,  LumpVisibility,
+                 LumpLightmaps,  LumpLightGrid,   LumpEntities,    LumpFogs,      LumpDrawIndexes};
 
     std::vector<uint8_t> out(kHeaderSize);
     std::memcpy(out.data(), "IBSP", 4);
@@ -467,8 +448,7 @@ void writeFileAtomic(const std::string& path, std::span<const uint8_t> bytes) {
     name.push_back('\0');
     const int fd = mkstemp(name.data());
     if (fd < 0)
-        throw FormatError(path,
-                          std::string("cannot create a temporary file beside it: ") + std::strerror(errno));
+        throw FormatError(path, std::string("cannot create a temporary file beside it: ") + std::strerror(errno));
     const std::string tmp(name.data());
     auto failWith = [&](const std::string& what) {
         const int saved = errno;

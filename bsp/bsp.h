@@ -16,9 +16,9 @@ namespace bsp {
 
 constexpr int kBspVersion = 46;
 constexpr int kLumpCount = 17;
-constexpr int kLightmapSize = 128;                                // internal lightmap page, luxels
-constexpr int kLightmapBytes = kLightmapSize * kLightmapSize * 3; // one RGB page
-constexpr int kMaxLightmapsPerSurface = 1;                        // IBSP stores one style
+constexpr int kLightmapSize = 128;                                     // internal lightmap page, luxels
+constexpr int kLightmapBytes = kLightmapSize * kLightmapSize * 3;      // one RGB page
+constexpr int kMaxLightmapsPerSurface = 1;                             // IBSP stores one style
 
 enum Lump : int {
     LumpEntities = 0,
@@ -53,9 +53,9 @@ enum SurfaceType : int32_t {
 };
 
 // Special lightmapNum values.
-constexpr int32_t kLightmapNone = -1;     // no lightmap, no vertex light
-constexpr int32_t kLightmapWhite = -2;    // white image
-constexpr int32_t kLightmapByVertex = -3; // vertex lit; also what the BSP stage leaves
+constexpr int32_t kLightmapNone = -1;       // no lightmap, no vertex light
+constexpr int32_t kLightmapWhite = -2;      // white image
+constexpr int32_t kLightmapByVertex = -3;   // vertex lit; also what the BSP stage leaves
 constexpr int32_t kLightmap2D = -4;
 
 struct Shader {
@@ -113,7 +113,7 @@ struct DrawVert {
     float st[2];       // texture coordinates
     float lightmap[2]; // lightmap page coordinates, 0..1
     float normal[3];
-    uint8_t color[4]; // vertex light, 0..255 after the colour pipeline
+    uint8_t color[4];  // vertex light, 0..255 after the colour pipeline
 };
 
 struct Fog {
@@ -176,10 +176,10 @@ struct Visibility {
 
 // How the lumps lay in the file that was read; used to write an unchanged file back byte for byte.
 struct FileLayout {
-    std::array<int32_t, kLumpCount> order{};               // lumps by ascending original offset
+    std::array<int32_t, kLumpCount> order{};        // lumps by ascending original offset
     std::array<std::vector<uint8_t>, kLumpCount> trailing; // bytes between a lump's end and the next
-    std::array<int32_t, kLumpCount> emptyOffset{};         // header offset of lumps of length 0
-    std::vector<uint8_t> headerGap;                        // bytes between the header and the first lump
+    std::array<int32_t, kLumpCount> emptyOffset{};  // header offset of lumps of length 0
+    std::vector<uint8_t> headerGap;                  // bytes between the header and the first lump
     bool valid = false;
 };
 

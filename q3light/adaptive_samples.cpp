@@ -54,7 +54,7 @@ AdaptiveSampler::AdaptiveSampler(const DirectLighting& lighting, const LuxelGrid
       height_((g.height + 2) * super), super_(super), rawX_(raw ? g.rawX : 0), rawY_(raw ? g.rawY : 0),
       rawWidth_(raw ? raw->width : g.width), rawHeight_(raw ? raw->height : g.height),
       own_(luxels.size() * size_t(super) * size_t(super)), sampleAt_(size_t(width_) * size_t(height_), -1),
-      litAt_(sampleAt_.size(), 0), latticeOf_(samples.size(), {0, 0}), refinedFor_(samples.size(), 0),
+      latticeOf_(samples.size(), {0, 0}), refinedFor_(samples.size(), 0), litAt_(sampleAt_.size(), 0),
       firstStampOf_(samples.size(), -1) {
     const size_t perLuxel = size_t(super) * size_t(super);
     // Luxel (i, j) of the grid (i, j ≥ -1) at lattice (i + 1, j + 1) × super.

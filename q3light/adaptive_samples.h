@@ -75,22 +75,21 @@ class AdaptiveSampler {
     std::span<const SamplePoint> samples_;
     AdaptiveSettings settings_;
     bool receiveShadows_;
-    int width_, height_;                     // of the supersample lattice, one luxel around the grid
-    int super_;                              // supersamples per luxel along each axis
-    int rawX_, rawY_, rawWidth_, rawHeight_; // the grid's place in the raw lightmap's lattice, luxels
-    size_t own_;                             // samples [0, own_) are the grid's, the rest neighbours
-    std::vector<int32_t> sampleAt_;          // lattice position → sample
-    std::vector<int32_t> open_;              // the samples in open space
-    // Lattice position → whether the current light lights its sample (kLit), not (kDark), or none is there
-    // (0).
-    static constexpr uint8_t kDark = 1, kLit = 2;
-    std::vector<uint8_t> litAt_;
+    int width_, height_;                         // of the supersample lattice, one luxel around the grid
+    int super_;                                  // supersamples per luxel along each axis
+    int rawX_, rawY_, rawWidth_, rawHeight_;     // the grid's place in the raw lightmap's lattice, luxels
+    size_t own_;                                 // samples [0, own_) are the grid's, the rest neighbours
+    std::vector<int32_t> sampleAt_;              // lattice position → sample
+    std::vector<int32_t> open_;                  // the samples in open space
     std::vector<std::pair<int, int>> latticeOf_; // sample → lattice position
     std::vector<uint32_t> refinedFor_;           // per sample: the number of the last light that refined it
-    std::vector<int32_t> firstStampOf_;          // per sample: its first stamp in firstStamps_, or −1
-    std::vector<SamplePoint> firstStamps_;       // four subsamples per stamp made
+    std::vector<uint8_t> litAt_;           // lattice position → kLit, kDark (the current light), 0: none
+    std::vector<int32_t> firstStampOf_;    // per sample: its first stamp in firstStamps_, or −1
+    std::vector<SamplePoint> firstStamps_; // four subsamples per stamp made
     uint32_t lightNumber_ = 0;
     uint64_t subsamples_ = 0;
+    // litAt_'s values: the current light leaves the sample dark, or lights it.
+    static constexpr uint8_t kDark = 1, kLit = 2;
 };
 
 } // namespace q3l
