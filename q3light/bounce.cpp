@@ -29,9 +29,6 @@ constexpr uint32_t kRaysPerTask = 512;
 constexpr double kQuantaPerMaxRay = 1073741824.0; // 2^30
 
 // Stream tags, so that the shooting, gathering and ray-count streams of one patch are independent.
-// Points per side of a gathering patch at which bounce lights are taken (one: its centre; the light of a
-// patch is interpolated between patch centres anyway).
-constexpr int kBounceLightPointsPerSide = 1;
 constexpr uint64_t kShootTag = 1, kGatherTag = 2, kRouletteTag = 3, kBounceLightTag = 4;
 
 uint64_t patchStream(uint64_t seed, uint64_t tag, uint64_t patch, uint64_t bounce) {
@@ -364,6 +361,19 @@ void shootBounces(const PatchSet& patches, const RayTracer& tracer, const std::v
 void addIndirectToLuxels(const BounceSolution& solution, const Scene& scene, const LightmapLayout& layout,
                          int gatherRays, LuxelLight& luxels, BounceStats& stats);
 
+// q3map2's bounce lights of the solved radiosity (bounce_lights.h): the cut's pieces, or without -fast
+// pieces cut for that alone.
+LightSet bounceLights(const Scene& scene, const PatchSet& patches, const FastBounceCut* cut,
+                      const LuxelLight& luxels, std::span<const glm::vec3> radiosity,
+                      const BounceSettings& settings) {
+    std::optional<FastBounceCut> lookup;
+    if (!cut)
+        lookup.emplace(scene, patches, settings.bounceScale, settings.falloffTolerance, &luxels.perGrid);
+    return bounceLightSet(scene, patches, cut ? *cut : *lookup, radiosity,
+                          settings.fastCut ? settings.falloffTolerance : QualityTier{}.cutoff,
+                          settings.fastCut);
+}
+
 } // namespace
 
 BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const LightmapLayout& layout,
@@ -410,22 +420,14 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             stats.iterations > 0
                 ? reflectance[p] * (radiosity[p] + indirect[p] - (capped ? unshot[p] : glm::vec3(0.0f)))
                 : glm::vec3(0.0f);
-    if (stats.iterations > 0) {
-        // The bounce lights are the cut's pieces; without -fast they are cut for that alone.
-        std::optional<FastBounceCut> lookup;
-        if (!cut)
-            lookup.emplace(scene, patches, settings.bounceScale, settings.falloffTolerance, &luxels.perGrid);
-        solution.lights_ = bounceLightSet(scene, patches, cut ? *cut : *lookup, radiosity,
-                                          settings.fastCut ? settings.falloffTolerance : QualityTier{}.cutoff,
-                                          settings.fastCut);
-        spdlog::debug("bounce: {} bounce lights, at {:.2f} s", solution.lights_.areas.size(),
-                      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    }
+    if (stats.iterations > 0)
+        solution.lights_ = bounceLights(scene, patches, cut, luxels, radiosity, settings);
     const PatchMemory memory = patches.memory();
     spdlog::debug("bounce: patch tables {:.1f} MiB, solver {:.1f} MiB, luxel tables {:.1f} MiB",
                   double(memory.patchBytes) / 1048576.0, double(count * kSolverBytesPerPatch) / 1048576.0,
                   double(memory.luxelBytes) / 1048576.0);
-    stats.patchBytes = memory.patchBytes + count * kSolverBytesPerPatch + (cut ? cut->bytes() : 0);
+    stats.patchBytes = memory.patchBytes + count * kSolverBytesPerPatch + (cut ? cut->bytes() : 0) +
+                       solution.lights_.areas.capacity() * sizeof(AreaLight);
     stats.luxelBytes = memory.luxelBytes;
     for (const LuxelGrid& grid : layout.grids)
         stats.luxels += uint64_t(grid.width) * uint64_t(grid.height);
@@ -465,26 +467,12 @@ BounceSolution solveBounce(const Scene& scene, const RayTracer& tracer, const Li
             indirect[p] = sum / float(gatherRays);
         });
         stats.rays += uint64_t(rayGatherers.size()) * uint64_t(gatherRays);
-        const uint64_t lightSeed = patchStream(settings.seed, kBounceLightTag, 0, 0);
-        // The ray gatherers' rays do not see the surfaces out of the tracer either: their bounce lights add
-        // what those send.
-        const LightSet untraced = untracedBounceLights(solution.lights_, traced);
-        if (!untraced.areas.empty() && !rayGatherers.empty()) {
-            const DirectLighting lighting(scene, untraced, tracer);
-            stats.rays += addLightAtPatches(patches, lighting, rayGatherers, kBounceLightPointsPerSide,
-                                            lightSeed, indirect);
-        }
-        if (!lightGatherers.empty()) {
-            const DirectLighting lighting(scene, solution.lights_, tracer);
-            stats.rays += addLightAtPatches(patches, lighting, lightGatherers, kBounceLightPointsPerSide,
-                                            lightSeed, indirect);
-        }
-        spdlog::debug(
-            "bounce: {} patches gathered {} rays each, {} lit by {} bounce lights ({} of surfaces out "
-            "of the tracer), at {:.2f} s",
-            rayGatherers.size(), gatherRays, lightGatherers.size(), solution.lights_.areas.size(),
-            untraced.areas.size(),
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        stats.rays += addBounceLightsToGatherers(scene, tracer, patches, solution.lights_, traced,
+                                                 rayGatherers, lightGatherers,
+                                                 patchStream(settings.seed, kBounceLightTag, 0, 0), indirect);
+        spdlog::debug("bounce: {} patches gathered {} rays each, {} lit by {} bounce lights, at {:.2f} s",
+                      rayGatherers.size(), gatherRays, lightGatherers.size(), solution.lights_.areas.size(),
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
     addIndirectToLuxels(solution, scene, layout, gatherRays, luxels, stats);
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

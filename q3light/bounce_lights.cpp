@@ -8,6 +8,7 @@
 #include <glm/geometric.hpp>
 #include <tbb/parallel_for.h>
 
+#include "bsp/vec_math.h"
 #include "q3light/area_lights.h"
 #include "q3light/sampling.h"
 
@@ -20,6 +21,35 @@ constexpr float kRadiosityMin = 0.0001f;
 // How far q3map2's eight-unit viewpoint can move a point (areaLightViewpoint): from 8 units behind a light's
 // plane to 8 in front.
 constexpr float kViewpointReach = 16.0f;
+
+// The plane of a light's polygon (unit normal by its winding, n · x = d); a zero normal for a degenerate
+// or non-planar one (no bound from it).
+struct LightPlane {
+    glm::vec3 normal{0.0f};
+    float d = 0.0f;
+};
+LightPlane planeOf(const AreaLight& l) {
+    glm::vec3 newell(0.0f);
+    for (int i = 0; i < l.vertexCount; ++i)
+        newell += glm::cross(l.vertices[size_t(i)], l.vertices[size_t((i + 1) % l.vertexCount)]);
+    const float length = glm::length(newell);
+    if (!(length > 0.0f)) return {};
+    LightPlane plane{newell / length, glm::dot(newell / length, l.vertices[0])};
+    for (int i = 1; i < l.vertexCount; ++i)
+        if (std::abs(glm::dot(plane.normal, l.vertices[size_t(i)]) - plane.d) > 1e-3f) return {};
+    return plane;
+}
+
+// |F| = |∫ cosθ_p cosθ_l / (π r²) dA| ≤ A h / (π d³) for a planar polygon at height h over its plane and at
+// least d from `from`; from anywhere within kViewpointReach of `from`: h + reach and d − reach. True when
+// that bound times the light's value is at or under `cutoff`.
+bool planeBoundBelow(const AreaLight& l, const LightPlane& plane, const glm::vec3& from, float cutoff) {
+    if (plane.normal == glm::vec3(0.0f)) return false;
+    const float h = std::abs(glm::dot(plane.normal, from) - plane.d) + kViewpointReach;
+    const float d = glm::length(l.centroid - from) - l.radius - kViewpointReach;
+    if (!(d > 1.0f) || h > d) return false;
+    return l.value * l.area * h / (bsp::kPi * d * d * d) <= cutoff;
+}
 
 } // namespace
 
@@ -122,6 +152,9 @@ uint64_t addLightAtPatches(const PatchSet& patches, const DirectLighting& lighti
     });
     std::atomic<uint64_t> rays{0};
     const float cutoff = lighting.lights().areaCutoff;
+    std::vector<LightPlane> planes(lighting.lights().areas.size());
+    for (size_t k = 0; k < planes.size(); ++k)
+        planes[k] = planeOf(lighting.lights().areas[k]);
     const float step = 1.0f / float(pointsPerSide);
     tbb::parallel_for(size_t(0), receivers.size(), [&](size_t k) {
         const uint32_t p = receivers[k];
@@ -137,7 +170,7 @@ uint64_t addLightAtPatches(const PatchSet& patches, const DirectLighting& lighti
                 const SurfaceSample sample = patches.samplePoint(
                     p, u, sampling::hashCombine(seed, uint64_t(p) * 64u + uint64_t(b * pointsPerSide + a)));
                 const glm::vec3 origin = patches.rayOrigin(p, sample);
-                // Beyond its envelope, or where even the form factor's bound from anywhere within the 16
+                // Beyond its envelope, or where even a bound of the form factor from anywhere within the 16
                 // units the eight-unit viewpoint may move the point is cut, a light adds nothing
                 // (areaLightTerms).
                 within.areas.clear();
@@ -145,7 +178,8 @@ uint64_t addLightAtPatches(const PatchSet& patches, const DirectLighting& lighti
                     const AreaLight& l = lights[k];
                     if (glm::length(l.origin - origin) < l.envelope &&
                         !formFactorBoundBelow(l.centroid, l.radius + kViewpointReach, l.area, l.value, origin,
-                                              cutoff))
+                                              cutoff) &&
+                        !planeBoundBelow(l, planes[k], origin, cutoff))
                         within.areas.push_back(k);
                 }
                 sum += lighting.lightAt(origin, sample.normal, within, true, stats);
@@ -154,6 +188,26 @@ uint64_t addLightAtPatches(const PatchSet& patches, const DirectLighting& lighti
         rays.fetch_add(stats.shadowRays, std::memory_order_relaxed);
     });
     return rays.load();
+}
+
+uint64_t addBounceLightsToGatherers(const Scene& scene, const RayTracer& tracer, const PatchSet& patches,
+                                    const LightSet& lights, std::span<const uint8_t> traced,
+                                    std::span<const uint32_t> rayGatherers,
+                                    std::span<const uint32_t> lightGatherers, uint64_t seed,
+                                    std::vector<glm::vec3>& indirect) {
+    // One point per patch, its centre: a patch's light is interpolated between patch centres anyway.
+    constexpr int kPointsPerSide = 1;
+    uint64_t rays = 0;
+    const LightSet untraced = untracedBounceLights(lights, traced);
+    if (!untraced.areas.empty() && !rayGatherers.empty()) {
+        const DirectLighting lighting(scene, untraced, tracer);
+        rays += addLightAtPatches(patches, lighting, rayGatherers, kPointsPerSide, seed, indirect);
+    }
+    if (!lightGatherers.empty()) {
+        const DirectLighting lighting(scene, lights, tracer);
+        rays += addLightAtPatches(patches, lighting, lightGatherers, kPointsPerSide, seed, indirect);
+    }
+    return rays;
 }
 
 } // namespace q3l

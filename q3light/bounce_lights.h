@@ -21,6 +21,7 @@
 #include "q3light/lights.h"
 #include "q3light/radiosity_patches.h"
 #include "q3light/scene.h"
+#include "q3light/trace_embree.h"
 
 namespace q3l {
 
@@ -28,7 +29,8 @@ namespace q3l {
 // colour × value is the mean of `radiosity` (per patch, 0–255 units, interpolated at the luxels) at its
 // RadSample points' luxels (a curved patch's piece: over the luxels it holds), with its PVS cluster and its
 // envelope for `areaCutoff` (q3map2's search with `q3map2Envelope`). Pieces that hold no mapped luxel,
-// whose light is under q3map2's RADIOSITY_MIN, or whose origin stays in solid are left out. The set has no other lights; its areaCutoff is `areaCutoff`.
+// whose light is under q3map2's RADIOSITY_MIN, or whose origin stays in solid are left out. The set has no
+// other lights; its areaCutoff is `areaCutoff`.
 LightSet bounceLightSet(const Scene& scene, const PatchSet& patches, const FastBounceCut& pieces,
                         std::span<const glm::vec3> radiosity, float areaCutoff, bool q3map2Envelope);
 
@@ -48,5 +50,14 @@ LightSet untracedBounceLights(const LightSet& lights, std::span<const uint8_t> t
 uint64_t addLightAtPatches(const PatchSet& patches, const DirectLighting& lighting,
                            std::span<const uint32_t> receivers, int pointsPerSide, uint64_t seed,
                            std::vector<glm::vec3>& indirect);
+
+// The gathering patches' light from bounce lights: those in `lightGatherers` (on surfaces out of the
+// tracer) take all of `lights` at their centres, those in `rayGatherers` (whose rays see the rest) the
+// lights of the surfaces `traced` marks 0 (untracedBounceLights). Returns the shadow rays traced.
+uint64_t addBounceLightsToGatherers(const Scene& scene, const RayTracer& tracer, const PatchSet& patches,
+                                    const LightSet& lights, std::span<const uint8_t> traced,
+                                    std::span<const uint32_t> rayGatherers,
+                                    std::span<const uint32_t> lightGatherers, uint64_t seed,
+                                    std::vector<glm::vec3>& indirect);
 
 } // namespace q3l
