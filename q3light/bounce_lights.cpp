@@ -2,7 +2,6 @@
 
 #include <atomic>
 #include <cmath>
-#include <map>
 #include <optional>
 
 #include <glm/geometric.hpp>
@@ -29,9 +28,7 @@ struct LightPlane {
     float d = 0.0f;
 };
 LightPlane planeOf(const AreaLight& l) {
-    glm::vec3 newell(0.0f);
-    for (int i = 0; i < l.vertexCount; ++i)
-        newell += glm::cross(l.vertices[size_t(i)], l.vertices[size_t((i + 1) % l.vertexCount)]);
+    const glm::vec3 newell = bsp::newellSum(std::span(l.vertices.data(), size_t(l.vertexCount)));
     const float length = glm::length(newell);
     if (!(length > 0.0f)) return {};
     LightPlane plane{newell / length, glm::dot(newell / length, l.vertices[0])};

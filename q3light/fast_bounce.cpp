@@ -163,13 +163,10 @@ FastBounceCut::Piece FastBounceCut::pieceOf(const AreaLight& l, std::vector<glm:
     Piece piece;
     piece.firstVertex = uint32_t(vertices.size());
     piece.vertexCount = uint32_t(l.vertexCount);
-    glm::vec3 newell(0.0f);
-    for (int i = 0; i < l.vertexCount; ++i) {
-        vertices.push_back(l.vertices[size_t(i)]);
-        newell += glm::cross(l.vertices[size_t(i)], l.vertices[size_t((i + 1) % l.vertexCount)]);
-    }
+    vertices.insert(vertices.end(), l.vertices.begin(), l.vertices.begin() + l.vertexCount);
     copyLightFields(l, piece);
-    piece.faceNormal = bsp::safeNormalize(newell);
+    piece.faceNormal =
+        bsp::safeNormalize(bsp::newellSum(std::span(l.vertices.data(), size_t(l.vertexCount))));
     return piece;
 }
 
