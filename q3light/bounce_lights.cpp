@@ -131,10 +131,10 @@ LightSet untracedBounceLights(const LightSet& lights, std::span<const uint8_t> t
     return set;
 }
 
-uint64_t addLightAtPatches(const PatchSet& patches, const DirectLighting& lighting,
-                           std::span<const uint32_t> receivers, int pointsPerSide, uint64_t seed,
-                           std::vector<glm::vec3>& indirect) {
-    if (lighting.lights().areas.empty() || receivers.empty() || pointsPerSide < 1) return 0;
+uint64_t addLightAtPatchCentres(const PatchSet& patches, const DirectLighting& lighting,
+                                std::span<const uint32_t> receivers, uint64_t seed,
+                                std::vector<glm::vec3>& indirect) {
+    if (lighting.lights().areas.empty() || receivers.empty()) return 0;
     const LightmapLayout& layout = patches.layout();
     // The lights that can reach each receiving grid (bounds, PVS, plane), found once per grid.
     std::vector<std::optional<LightCandidates>> candidates(layout.grids.size());
@@ -147,41 +147,32 @@ uint64_t addLightAtPatches(const PatchSet& patches, const DirectLighting& lighti
         DirectStats stats;
         candidates[grids[k]] = lighting.candidatesForGrid(layout, layout.grids[grids[k]], stats);
     });
-    std::atomic<uint64_t> rays{0};
+    const std::vector<AreaLight>& lights = lighting.lights().areas;
     const float cutoff = lighting.lights().areaCutoff;
-    std::vector<LightPlane> planes(lighting.lights().areas.size());
+    std::vector<LightPlane> planes(lights.size());
     for (size_t k = 0; k < planes.size(); ++k)
-        planes[k] = planeOf(lighting.lights().areas[k]);
-    const float step = 1.0f / float(pointsPerSide);
+        planes[k] = planeOf(lights[k]);
+    std::atomic<uint64_t> rays{0};
     tbb::parallel_for(size_t(0), receivers.size(), [&](size_t k) {
         const uint32_t p = receivers[k];
         const LightCandidates& near = *candidates[size_t(patches[p].grid)];
         if (near.areas.empty()) return;
+        const SurfaceSample sample =
+            patches.samplePoint(p, glm::vec2(0.5f), sampling::hashCombine(seed, uint64_t(p) * 64u));
+        const glm::vec3 origin = patches.rayOrigin(p, sample);
+        // The grid's lights within reach of the point (a large grid has many): beyond its envelope, or
+        // where even a bound of the form factor from anywhere within the 16 units the eight-unit viewpoint
+        // may move the point is cut, a light adds nothing (areaLightTerms).
+        LightCandidates within = near;
+        within.areas.clear();
+        for (uint32_t l : near.areas)
+            if (glm::length(lights[l].origin - origin) < lights[l].envelope &&
+                !formFactorBoundBelow(lights[l].centroid, lights[l].radius + kViewpointReach, lights[l].area,
+                                      lights[l].value, origin, cutoff) &&
+                !planeBoundBelow(lights[l], planes[l], origin, cutoff))
+                within.areas.push_back(l);
         DirectStats stats;
-        glm::vec3 sum(0.0f);
-        LightCandidates within = near; // the grid's lights within reach of the point (a large grid has many)
-        const std::vector<AreaLight>& lights = lighting.lights().areas;
-        for (int b = 0; b < pointsPerSide; ++b)
-            for (int a = 0; a < pointsPerSide; ++a) {
-                const glm::vec2 u((float(a) + 0.5f) * step, (float(b) + 0.5f) * step);
-                const SurfaceSample sample = patches.samplePoint(
-                    p, u, sampling::hashCombine(seed, uint64_t(p) * 64u + uint64_t(b * pointsPerSide + a)));
-                const glm::vec3 origin = patches.rayOrigin(p, sample);
-                // Beyond its envelope, or where even a bound of the form factor from anywhere within the 16
-                // units the eight-unit viewpoint may move the point is cut, a light adds nothing
-                // (areaLightTerms).
-                within.areas.clear();
-                for (uint32_t k : near.areas) {
-                    const AreaLight& l = lights[k];
-                    if (glm::length(l.origin - origin) < l.envelope &&
-                        !formFactorBoundBelow(l.centroid, l.radius + kViewpointReach, l.area, l.value, origin,
-                                              cutoff) &&
-                        !planeBoundBelow(l, planes[k], origin, cutoff))
-                        within.areas.push_back(k);
-                }
-                sum += lighting.lightAt(origin, sample.normal, within, true, stats);
-            }
-        indirect[p] += sum / float(pointsPerSide * pointsPerSide);
+        indirect[p] += lighting.lightAt(origin, sample.normal, within, true, stats);
         rays.fetch_add(stats.shadowRays, std::memory_order_relaxed);
     });
     return rays.load();
@@ -192,17 +183,15 @@ uint64_t addBounceLightsToGatherers(const Scene& scene, const RayTracer& tracer,
                                     std::span<const uint32_t> rayGatherers,
                                     std::span<const uint32_t> lightGatherers, uint64_t seed,
                                     std::vector<glm::vec3>& indirect) {
-    // One point per patch, its centre: a patch's light is interpolated between patch centres anyway.
-    constexpr int kPointsPerSide = 1;
     uint64_t rays = 0;
     const LightSet untraced = untracedBounceLights(lights, traced);
     if (!untraced.areas.empty() && !rayGatherers.empty()) {
         const DirectLighting lighting(scene, untraced, tracer);
-        rays += addLightAtPatches(patches, lighting, rayGatherers, kPointsPerSide, seed, indirect);
+        rays += addLightAtPatchCentres(patches, lighting, rayGatherers, seed, indirect);
     }
     if (!lightGatherers.empty()) {
         const DirectLighting lighting(scene, lights, tracer);
-        rays += addLightAtPatches(patches, lighting, lightGatherers, kPointsPerSide, seed, indirect);
+        rays += addLightAtPatchCentres(patches, lighting, lightGatherers, seed, indirect);
     }
     return rays;
 }

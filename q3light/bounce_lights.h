@@ -43,13 +43,13 @@ std::vector<uint8_t> tracedSurfaces(const PatchSet& patches);
 // patch's own other side included.
 LightSet untracedBounceLights(const LightSet& lights, std::span<const uint8_t> traced);
 
-// Adds to indirect[p] of every patch p in `receivers` the light of `lighting` (with shadows) at
-// `pointsPerSide`² stratified points over the patch, lifted off it as the gathers' are (their mean).
-// Deterministic for any thread count (each patch's points from `seed` and its index); returns the shadow
-// rays traced.
-uint64_t addLightAtPatches(const PatchSet& patches, const DirectLighting& lighting,
-                           std::span<const uint32_t> receivers, int pointsPerSide, uint64_t seed,
-                           std::vector<glm::vec3>& indirect);
+// Adds to indirect[p] of every patch p in `receivers` the light of `lighting` (with shadows) at the patch's
+// centre, lifted off it as the gathers' points are (a patch's light is interpolated between patch centres
+// anyway). Deterministic for any thread count (a buried centre is drawn again from `seed` and the patch's
+// index); returns the shadow rays traced.
+uint64_t addLightAtPatchCentres(const PatchSet& patches, const DirectLighting& lighting,
+                                std::span<const uint32_t> receivers, uint64_t seed,
+                                std::vector<glm::vec3>& indirect);
 
 // The gathering patches' light from bounce lights: those in `lightGatherers` (on surfaces out of the
 // tracer) take all of `lights` at their centres, those in `rayGatherers` (whose rays see the rest) the
